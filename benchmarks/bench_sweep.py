@@ -18,8 +18,8 @@ from contextlib import contextmanager
 from typing import Any
 
 from hybrid_impedance import scenarios
+from hybrid_impedance.experiments.sweep.runner import available_cores
 from hybrid_impedance.sweep import Study, Sweep, process_pool, run_study
-from hybrid_impedance.sweep.runner import available_cores
 
 
 def _study(duration: float, seeds: range) -> Study:

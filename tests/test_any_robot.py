@@ -9,6 +9,7 @@ import pytest
 
 from hybrid_impedance import (
     ABSMCPID,
+    EndEffectorPose,
     Measurement,
     Reference,
     Robot,
@@ -19,7 +20,7 @@ from hybrid_impedance import (
     metrics,
     scenarios,
 )
-from hybrid_impedance.trajectory import CosineTrajectory
+from hybrid_impedance.experiments.trajectory import CosineTrajectory
 
 
 @pytest.fixture(scope="module")
@@ -35,7 +36,7 @@ def test_wall_scenario_bounded_contact_and_tracking(wall_runs, name):
     scenario = Scenario.from_dict(r.metadata["scenario"])
     lateral = int(np.flatnonzero(np.asarray(scenario.controller.variable_c2.selection))[0])
     late = r.t > 2.0
-    assert np.sqrt(np.mean((r.x - r.x_d)[late, lateral] ** 2)) < 2e-3   # m, free axis
+    assert np.sqrt(np.mean(r.task_error[late, lateral] ** 2)) < 2e-3   # m, free axis
     assert set(np.unique(r.contact_face[:, 0])) == {-1, 5}       # table: from above
     assert np.unique(r.contact_face[:, 1]).size == 2             # wall: one face only
 
@@ -87,15 +88,16 @@ def test_pose_task_orientation_error_converges_in_free_motion():
     target = pin.log3(R0 @ pin.exp3(np.array([0.0, 0.0, 0.2])))   # turn 0.2 rad
     x0 = robot.ee_position(q0)
     reference = CosineTrajectory(offset=(*x0, *target), amplitude=(0.0,) * 6)
-    params = dataclasses.replace(base.controller, orientation=True, c1=20.0, c2_bar=20.0,
+    params = dataclasses.replace(base.controller, c1=20.0, c2_bar=20.0,
                                  impedance_inertia=1.0, variable_c2=None)
     r = base.replace(obstacles=(), reference=reference, controller=params,
-                     blend_duration=0.0).run()
-    ctrl = ABSMCPID(robot, params, 1e-3)
+                     task=EndEffectorPose(), blend_duration=0.0).run()
+    ctrl = ABSMCPID(robot, params, 1e-3, EndEffectorPose().build(robot))
     errors = []
     for k in range(len(r) - 500, len(r), 10):                # the last 0.5 s
         ctrl.task.update(r.q[k], r.v[k])
         errors.append(ctrl.task.errors(np.array(reference.offset), np.zeros(6))[0])
+        np.testing.assert_allclose(r.task_error[k], errors[-1], atol=1e-12)   # the logged one
     errors = np.abs(errors).mean(axis=0)
     assert np.linalg.norm(errors[3:]) < 5e-3                 # rad, from 0.2 rad at t = 0
     assert np.linalg.norm(errors[:3]) < 8e-3                 # m

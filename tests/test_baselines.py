@@ -10,6 +10,8 @@ from scipy.linalg import expm
 from hybrid_impedance import (
     ContactModel,
     CosineTrajectory,
+    EndEffectorPosition,
+    JointPositions,
     Measurement,
     Reference,
     Robot,
@@ -17,16 +19,21 @@ from hybrid_impedance import (
     Sensors,
     SimulationParams,
     Simulator,
-    compare,
     scenarios,
 )
-from hybrid_impedance.controllers.cartesian_impedance import CartesianImpedance
-from hybrid_impedance.controllers.computed_torque import ComputedTorque, ComputedTorqueParams
-from hybrid_impedance.controllers.iadsc import IADSC, IADSCParams
-from hybrid_impedance.controllers.operational_space import OperationalSpaceImpedance
-from hybrid_impedance.controllers.yang import YangDOB, YangParams
-from hybrid_impedance.robot import RobotTerms
-from hybrid_impedance.tasks import EndEffectorTask
+from hybrid_impedance.control.tasks import EndEffectorTask
+from hybrid_impedance.controllers import (
+    IADSC,
+    CartesianImpedance,
+    ComputedTorque,
+    ComputedTorqueParams,
+    IADSCParams,
+    OperationalSpaceImpedance,
+    YangDOB,
+    YangParams,
+)
+from hybrid_impedance.experiments import compare
+from hybrid_impedance.model.robot import RobotTerms
 
 HOLD = CosineTrajectory(offset=(0.3, 0.6), amplitude=(0.0, 0.0))     # rad, two-link arm
 Q0 = np.array([0.2, 0.5])                                             # 0.1 rad below HOLD
@@ -40,10 +47,22 @@ def _exact_plant(name: str) -> Robot:
     return Robot(model, "ee")
 
 
-def _run(controller, plant, reference, q0, duration, dt=1e-3, noise=0.0, seed=0):
+def _run(controller, plant, reference, q0, duration, dt=1e-3, noise=0.0, seed=0, task=None):
+    task = JointPositions() if task is None else task
     sensors = Sensors(SensorParams(noise, 0.005), plant.nv, dt, np.random.default_rng(seed))
     params = SimulationParams(duration, dt, dt, "rk4", seed=seed)
-    return Simulator(plant, controller, sensors, ContactModel(()), reference, params).run(q0)
+    return Simulator(plant, controller, sensors, ContactModel(()), reference, params,
+                     task).run(q0)
+
+
+def _study_controllers(dt: float) -> dict:
+    """The joint-space study's controllers, built on a fresh nominal model."""
+    model = Robot.load("two_link_arm")
+    params = compare.joint_space_controllers(posture=np.array(STUDY.reference.offset))
+    return {name: p.build(model, dt, JointPositions().build(model)) for name, p in params.items()}
+
+
+STUDY = compare.joint_space_study()["yang"]
 
 
 def _linear_response(A: np.ndarray, x0: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -67,7 +86,7 @@ def test_computed_torque_gives_the_critically_damped_pd_response():
              _exact_plant("two_link_arm"), HOLD, Q0, 1.0)
     # ë + 20 ė + 100 e = 0 from (e0, 0): e = e0 (1 + 10 t) exp(−10 t)
     expected = E0 * ((1 + 10 * r.t) * np.exp(-10 * r.t))[:, None]
-    assert np.abs(r.q - r.x_d - expected).max() < 0.03 * np.abs(E0).max()   # filter lag only
+    assert np.abs(r.task_error - expected).max() < 0.03 * np.abs(E0).max()   # filter lag only
 
 
 def test_yang_dob_gives_the_designed_response_and_estimates_the_disturbance():
@@ -81,7 +100,7 @@ def test_yang_dob_gives_the_designed_response_and_estimates_the_disturbance():
     # e = e0 (2 exp(−10 t) − exp(−20 t))
     t = r.t[:, None]
     expected = E0 * (2 * np.exp(-10 * t) - np.exp(-20 * t))
-    assert np.all(np.abs(r.q - r.x_d - expected).max(axis=0) < 0.06 * np.abs(E0))
+    assert np.all(np.abs(r.task_error - expected).max(axis=0) < 0.06 * np.abs(E0))
     # at rest the lumped disturbance of m̄ q̈ = u + d is d = −G(q): the DOB has found it
     np.testing.assert_allclose(ctrl.disturbance_estimate, -model.gravity(HOLD.offset), rtol=2e-3)
 
@@ -95,36 +114,31 @@ def test_iadsc_gives_the_dynamic_sliding_mode_response():
     A = np.array([[-10.0, 1.0, 0.0], [0.0, -10.0, 1.0], [0.0, 0.0, -20.0]])
     for j in range(2):
         expected = _linear_response(A, E0[j] * np.array([1.0, 10.0, 100.0]), r.t)
-        assert np.abs(r.q[:, j] - r.x_d[:, j] - expected).max() < 0.05 * abs(E0[j])
+        assert np.abs(r.task_error[:, j] - expected).max() < 0.05 * abs(E0[j])
 
 
 def test_joint_space_controllers_track_the_study_reference_on_the_nominal_plant():
     """The study's gains on the nominal plant (joint friction, no payload, no noise)."""
-    study = compare.JointSpaceStudy()
-    model = Robot.load("two_link_arm")
-    controllers = compare.joint_space_controllers(model, 1e-3, study.bandwidth,
-                                                  np.array(study.reference.offset))
     bounds = {"yang": 2e-3, "iadsc": 5e-3, "absmc-pid": 2e-3, "computed-torque": 0.1}  # rad
-    for name, ctrl in controllers.items():
-        r = _run(ctrl, Robot.load("two_link_arm"), study.reference, np.array(study.q0), 3.0)
+    for name, ctrl in _study_controllers(1e-3).items():
+        r = _run(ctrl, Robot.load("two_link_arm"), STUDY.reference, np.array(STUDY.q0), 3.0)
         late = r.t >= 2.0
-        assert np.abs(r.q - r.x_d)[late].max() < bounds[name], name
+        assert np.abs(r.task_error)[late].max() < bounds[name], name
 
 
 @pytest.mark.parametrize("name, noise", [("iadsc", 0.0), ("iadsc", 1e-4), ("absmc-pid", 1e-4)])
 def test_only_iadsc_torque_is_continuous(name, noise):
     """A torque with a bounded derivative R changes by at most R Δt per control step, so halving
     Δt halves the largest step change; a switching jump k̂ sign(s) does not shrink."""
-    study = compare.JointSpaceStudy()
     model = Robot.load("two_link_arm")
     largest, flips = {}, {}
+    surface = "sigma" if name == "iadsc" else "s"
     for dt in (1e-3, 5e-4):
-        ctrl = compare.joint_space_controllers(model, dt, study.bandwidth,
-                                               np.array(study.reference.offset))[name]
-        r = _run(ctrl, model.with_payload(study.payload_mass), study.reference,
-                 np.array(study.q0), 1.0, dt, noise)
+        ctrl = _study_controllers(dt)[name]
+        r = _run(ctrl, model.with_payload(STUDY.payload_mass), STUDY.reference,
+                 np.array(STUDY.q0), 1.0, dt, noise)
         largest[dt] = np.abs(np.diff(r.tau, axis=0)).max(axis=0)
-        flips[dt] = (np.diff(np.sign(r.s), axis=0) != 0).sum(axis=0)
+        flips[dt] = (np.diff(np.sign(r.diagnostics[surface]), axis=0) != 0).sum(axis=0)
     ratio = largest[5e-4] / largest[1e-3]
     if name == "iadsc":
         assert np.all(ratio < 0.55)
@@ -158,8 +172,8 @@ def test_cartesian_impedance_is_a_spring_damper_on_gravity_compensation():
     np.testing.assert_allclose(out.tau, terms.J.T @ force + terms.C @ v + terms.G, rtol=1e-10)
     # closed loop on the exact plant: it settles on the held reference
     r = _run(CartesianImpedance(model, impedance), _exact_plant("cool_arm_3dof"), hold,
-             q + 0.05, 3.0)
-    error = np.linalg.norm(r.x - r.x_d, axis=1)
+             q + 0.05, 3.0, task=EndEffectorPosition())
+    error = np.linalg.norm(r.task_error, axis=1)
     assert error[0] > 0.03 and error[-1] < 2e-4
 
 
@@ -167,8 +181,8 @@ def test_operational_space_impedance_realises_the_desired_impedance():
     model, q, hold = _cool_arm_hold()
     impedance = scenarios.THESIS_IMPEDANCE
     r = _run(OperationalSpaceImpedance(model, impedance), _exact_plant("cool_arm_3dof"), hold,
-             q + 0.05, 0.5)
-    error = r.x - r.x_d
+             q + 0.05, 0.5, task=EndEffectorPosition())
+    error = r.task_error
     m = np.broadcast_to(impedance.inertia, 3)
     for i, (b, k) in enumerate(zip(impedance.damping, impedance.stiffness, strict=True)):
         # M_d ë + B_d ė + K_d e = 0 (3.48 with F_e = 0), per axis, from (e0, 0)

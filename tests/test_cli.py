@@ -5,7 +5,7 @@ import json
 import numpy as np
 
 from hybrid_impedance import SimulationResult
-from hybrid_impedance.cli import main
+from hybrid_impedance.present.cli import main
 
 KEYS = ["peak_force", "peak_impact_force_z", "torque_norm", "torque_tv", "torque_rms",
         "sample_period", "tracking_rms_free"]

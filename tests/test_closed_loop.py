@@ -33,7 +33,7 @@ def test_free_motion_tracks_after_the_transient(free_runs):
     bounds = {"constant": 1.5e-3, "variable": 1.2e-2}      # m, max error for t > 4 s
     for kind, result in free_runs.items():
         late = result.t > 4.0
-        error = np.abs(result.x - result.x_d)[late]
+        error = np.abs(result.task_error)[late]
         assert error.max() < bounds[kind]
         assert np.all(result.force == 0)
 
@@ -52,8 +52,9 @@ def test_adaptive_gain_stays_bounded_by_its_leakage(free_runs):
     r = free_runs["variable"]
     late = r.t > 3.0
     # dk̂/dt = Γ(|s| − ε k̂): k̂ settles near |s|/ε
-    assert np.all(r.k_hat[late] <= np.abs(r.s[late]).max(axis=0) / 0.1 + 1e-9)
-    assert np.all(r.k_hat >= 0)
+    k_hat, s = r.diagnostics["k_hat"], r.diagnostics["s"]
+    assert np.all(k_hat[late] <= np.abs(s[late]).max(axis=0) / 0.1 + 1e-9)
+    assert np.all(k_hat >= 0)
 
 
 def test_controller_sees_only_the_measurement():

@@ -4,22 +4,25 @@ for every controller, bit-for-bit reproducibility, divergences recorded, the fil
 import argparse
 import csv
 import json
+from dataclasses import dataclass
 
 import numpy as np
 import pytest
 
 from hybrid_impedance import (
     ABSMCPID,
+    ControllerParams,
     ControlOutput,
     Measurement,
     Reference,
     Robot,
+    Scenario,
     SimulationResult,
-    compare,
-    compare_cli,
     scenarios,
 )
-from hybrid_impedance.tasks import EndEffectorTask, JointTask
+from hybrid_impedance.control.tasks import EndEffectorTask, JointTask
+from hybrid_impedance.experiments import compare, tables
+from hybrid_impedance.present.cli import compare as compare_cli
 
 
 def test_joint_and_task_space_absmc_pid_share_the_surface_and_adaptive_law():
@@ -42,26 +45,29 @@ def test_joint_and_task_space_absmc_pid_share_the_surface_and_adaptive_law():
                                    Reference(probe.x - e, probe.xdot - e_dot, zero))
         out_joint = joint_space.step(Measurement(t, q.copy(), v.copy(), zero),
                                      Reference(q - e, v - e_dot, zero))
-        np.testing.assert_allclose(out_joint.s, out_task.s, rtol=1e-9, atol=1e-12)
-        np.testing.assert_allclose(out_joint.k_hat, out_task.k_hat, rtol=1e-9, atol=1e-12)
-        np.testing.assert_allclose(out_joint.c2, out_task.c2, rtol=1e-9)
+        dj, dt = out_joint.diagnostics, out_task.diagnostics
+        np.testing.assert_allclose(dj["s"], dt["s"], rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(dj["k_hat"], dt["k_hat"], rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(dj["c2"], dt["c2"], rtol=1e-9)
     assert np.all(joint_space.k_hat > 0)                         # the adaptive law did run
     assert not np.allclose(out_joint.tau, out_task.tau)          # but the dynamics differ
 
 
 @pytest.fixture(scope="module")
 def short_study():
-    return compare.JointSpaceStudy().with_run(duration=0.3, seed=5)
+    return compare.joint_space_study(duration=0.3, seed=5)
 
 
 def test_joint_space_runs_repeat_bit_for_bit_and_share_the_noise(short_study):
-    first, again = short_study.run(), short_study.run()
-    other = short_study.with_run(seed=6).run()
+    first, again = compare.run_comparison(short_study), compare.run_comparison(short_study)
+    other = compare.run_comparison(compare.joint_space_study(duration=0.3, seed=6))
     noise = {}
     for name in first:
-        for series in ("q", "q_measured", "v_measured", "tau", "s", "k_hat"):
+        for series in ("q", "q_measured", "v_measured", "tau", "task_error"):
             assert np.array_equal(getattr(first[name].result, series),
                                   getattr(again[name].result, series)), (name, series)
+        for key, series in first[name].result.diagnostics.items():
+            assert np.array_equal(series, again[name].result.diagnostics[key]), (name, key)
         assert not np.array_equal(first[name].result.q_measured, other[name].result.q_measured)
         noise[name] = first[name].result.q_measured - first[name].result.q
     # every controller saw the same U(±1e-4 rad) noise sequence (the same seed, fresh sensors)
@@ -71,41 +77,49 @@ def test_joint_space_runs_repeat_bit_for_bit_and_share_the_noise(short_study):
         np.testing.assert_allclose(n, reference, atol=1e-12, err_msg=name)
 
 
-def test_contact_runs_repeat_bit_for_bit():
-    scenario = scenarios.thesis(True, duration=0.2, seed=3)
-    runs = [compare.run_controllers(compare.scenario_factory(scenario),
-                                    compare.contact_controllers(scenario)) for _ in range(2)]
+def test_contact_runs_repeat_bit_for_bit_and_rebuild_from_their_metadata():
+    study = compare.contact_study(duration=0.2, seed=3)
+    runs = [compare.run_comparison(study) for _ in range(2)]
     assert list(runs[0]) == ["absmc-pid-variable", "absmc-pid-constant", "cartesian-impedance",
                              "operational-space"]
     for name in runs[0]:
         a, b = runs[0][name].result, runs[1][name].result
         assert np.array_equal(a.tau, b.tau) and np.array_equal(a.force, b.force), name
-        assert a.metadata["controller"] == name and "controller" not in a.metadata["scenario"]
+        rebuilt = Scenario.from_dict(a.metadata["scenario"])
+        assert rebuilt.to_dict() == study[name].to_dict()   # the run's own controller
+        assert np.array_equal(rebuilt.run().tau, a.tau), name
 
 
-class _Runaway:
+class _RunawayLaw:
     """A controller that commands 10 kN·m on every joint."""
 
-    dim = 2
+    diagnostics: dict = {}
+
+    def __init__(self, n: int) -> None:
+        self.dim = n
 
     def reset(self) -> None:
         pass
 
     def step(self, measurement: Measurement, reference: Reference) -> ControlOutput:
-        z = np.zeros(2)
-        return ControlOutput(np.full(2, 1e4), z, z, z, z, z, z, z)
+        return ControlOutput(np.full(self.dim, 1e4), np.zeros(self.dim), {})
+
+
+@dataclass(frozen=True)
+class Runaway(ControllerParams, tag="test-runaway"):
+    def build(self, model, control_dt, task):
+        return _RunawayLaw(task.dim)
 
 
 def test_a_diverging_controller_is_recorded_not_raised(short_study):
-    model = short_study.model()
-    controllers = {"runaway": _Runaway(),
-                   "yang": compare.joint_space_controllers(model, 1e-3)["yang"]}
-    outcomes = compare.run_controllers(short_study.factory(), controllers)
+    study = {"runaway": short_study["yang"].replace(controller=Runaway()),
+             "yang": short_study["yang"]}
+    outcomes = compare.run_comparison(study)
     assert outcomes["runaway"].diverged is not None
     assert outcomes["runaway"].status.startswith("diverged at t = ")
     assert len(outcomes["runaway"].result) < 300
     assert outcomes["yang"].status == "ok" and len(outcomes["yang"].result) == 300
-    rows = compare.joint_space_table(outcomes, settle=2.0)
+    rows = tables.joint_space_table(outcomes, settle=2.0)
     assert [r["status"].split(" ")[0] for r in rows] == ["diverged", "diverged", "ok", "ok"]
     assert rows[0]["tracking_rms"] is None                 # it never got past the transient
 
@@ -125,11 +139,12 @@ def test_compare_joint_space_writes_the_table_plots_and_runs(tmp_path, capsys):
     table = json.loads((tmp_path / "table.json").read_text())
     assert [(r["controller"], int(r["joint"])) for r in rows] == [
         (name, j) for name in ("yang", "iadsc", "absmc-pid", "computed-torque") for j in (1, 2)]
-    assert table["parameters"]["simulation"]["seed"] == 2
+    assert table["seed"] == 2
     for row, saved in zip(rows, table["rows"], strict=True):
         result = SimulationResult.load(tmp_path / f"{row['controller']}.npz")
         tau = result.tau[:, saved["joint"] - 1]
         assert len(result) == 500 and saved["sample_period"] == 0.001
+        assert result.metadata["scenario"]["simulation"]["seed"] == 2
         assert saved["torque_rms"] == pytest.approx(np.sqrt(np.mean(tau ** 2)), rel=1e-12)
         assert saved["torque_tv_decimated"] == pytest.approx(np.abs(np.diff(tau[::10])).sum())
         assert saved["decimated_period"] == pytest.approx(0.01)
@@ -153,7 +168,9 @@ def test_compare_contact_writes_one_table(tmp_path, capsys):
 
 
 def test_compare_errors_are_clear(tmp_path, capsys):
-    assert _cli("joint-space", "--out", str(tmp_path), "--blend", "1") == 1
+    from hybrid_impedance.present.cli import main
+
+    assert main(["compare", "joint-space", "--out", str(tmp_path), "--blend", "1"]) == 1
     assert "--blend applies to the contact study only" in capsys.readouterr().err
-    assert _cli("contact", "--out", str(tmp_path), "--duration", "-1") == 1
+    assert main(["compare", "contact", "--out", str(tmp_path), "--duration", "-1"]) == 1
     assert "duration must be a finite number > 0" in capsys.readouterr().err

@@ -8,6 +8,7 @@ from hybrid_impedance import (
     ContactModel,
     ControlOutput,
     CosineTrajectory,
+    EndEffectorPosition,
     Robot,
     SensorParams,
     Sensors,
@@ -20,6 +21,7 @@ class ZeroTorque:
     """A controller that commands nothing: the plant moves under gravity and friction only."""
 
     dim = 3
+    diagnostics: dict = {}
 
     def __init__(self, n: int) -> None:
         self.n = n
@@ -28,8 +30,7 @@ class ZeroTorque:
         pass
 
     def step(self, measurement, reference) -> ControlOutput:
-        zero = np.zeros(3)
-        return ControlOutput(np.zeros(self.n), zero, zero, zero, zero, zero, zero, zero)
+        return ControlOutput(np.zeros(self.n), np.zeros(3), {})
 
 
 def _free_run(plant: Robot, integrator: str, duration: float = 2.0, viewer=None):
@@ -38,7 +39,7 @@ def _free_run(plant: Robot, integrator: str, duration: float = 2.0, viewer=None)
                             np.random.default_rng(0)),
                     ContactModel(()), CosineTrajectory((0.0, 0.0, 0.3), (0.0, 0.0, 0.0)),
                     SimulationParams(duration=duration, physics_dt=1e-3, control_dt=1e-3,
-                                     integrator=integrator))
+                                     integrator=integrator), EndEffectorPosition())
     return sim.run(np.array([0.3, 0.8, -0.5]), np.array([1.0, 0.0, 0.0]), viewer=viewer)
 
 

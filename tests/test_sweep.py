@@ -9,7 +9,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from hybrid_impedance import ParameterError, scenarios, sweep_cli
+from hybrid_impedance import ParameterError, scenarios
+from hybrid_impedance.present.cli import main
+from hybrid_impedance.present.cli import sweep as sweep_cli
 from hybrid_impedance.sweep import (
     LogUniform,
     Study,
@@ -193,5 +195,5 @@ def test_cli_writes_tables_and_plots(tmp_path, capsys):
     assert sweep_cli.run(parser.parse_args(["sweep", str(study), "--out", str(out)])) == 0
     assert "0 runs now, 4 from earlier" in capsys.readouterr().out
     assert json.loads((out / "runs.jsonl").read_text().splitlines()[0])["scenario"]["name"]
-    bad = parser.parse_args(["sweep", str(tmp_path / "missing.toml"), "--out", str(out)])
-    assert sweep_cli.run(bad) == 1 and "missing.toml" in capsys.readouterr().err
+    assert main(["sweep", str(tmp_path / "missing.toml"), "--out", str(out)]) == 1
+    assert "missing.toml" in capsys.readouterr().err

@@ -3,8 +3,13 @@
 import numpy as np
 import pytest
 
-from hybrid_impedance import Robot, RobotTerms, SingularityRobustDamping, TaskSpace
-from hybrid_impedance.scenarios import thesis_reference
+from hybrid_impedance import (
+    Robot,
+    RobotTerms,
+    SingularityRobustDamping,
+    TaskSpace,
+    thesis_reference,
+)
 
 
 @pytest.fixture(scope="module")

@@ -48,8 +48,9 @@ def test_seeded_runs_are_bit_for_bit_reproducible():
     a = scenarios.thesis(duration=1.0, seed=11).run()
     b = scenarios.thesis(duration=1.0, seed=11).run()
     c = scenarios.thesis(duration=1.0, seed=12).run()
-    for name in ("q", "tau", "force", "k_hat"):
+    for name in ("q", "tau", "force"):
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    np.testing.assert_array_equal(a.diagnostics["k_hat"], b.diagnostics["k_hat"])
     assert not np.array_equal(a.q, c.q)
 
 
@@ -57,8 +58,12 @@ def test_result_round_trips_through_npz(tmp_path, runs):
     r = runs["variable", 1.0]
     path = r.save(tmp_path / "run.npz")
     back = SimulationResult.load(path)
-    for name in ("t", "q", "x_d", "force", "tau", "c2", "damping_d", "contact_face"):
+    for name in ("t", "q", "x", "task_reference", "task_error", "force", "tau",
+                 "contact_face"):
         np.testing.assert_array_equal(getattr(back, name), getattr(r, name))
+    assert back.diagnostics.keys() == r.diagnostics.keys()
+    for name, series in r.diagnostics.items():
+        np.testing.assert_array_equal(back.diagnostics[name], series)
     assert back.metadata["scenario"] == r.metadata["scenario"]
     assert (tmp_path / "run.json").exists()
     rebuilt = Scenario.from_dict(back.metadata["scenario"])
@@ -66,13 +71,15 @@ def test_result_round_trips_through_npz(tmp_path, runs):
 
 
 def test_realised_impedance_follows_3_85_and_3_86(runs):
+    d = runs["variable", 0.0].diagnostics
     r = runs["variable", 0.0]
     c1 = np.array([30.0, 40.0, 20.0])
-    np.testing.assert_allclose(r.damping_d, 0.2 * (c1 + r.c2))
-    np.testing.assert_allclose(r.stiffness_d, 0.2 * c1 * r.c2)
-    np.testing.assert_allclose(r.c2[:, 1], 40.0)                  # Σ_y = 1: free axis
+    np.testing.assert_allclose(d["damping_d"], 0.2 * (c1 + d["c2"]))
+    np.testing.assert_allclose(d["stiffness_d"], 0.2 * c1 * d["c2"])
+    np.testing.assert_allclose(d["c2"][:, 1], 40.0)               # Σ_y = 1: free axis
     k = metrics.first_contact_index(r.force, 2)
-    assert r.stiffness_d[k, 2] < 0.5 * 80.0       # soft at the impact on the surface ...
-    assert r.stiffness_d[-1, 2] > 0.95 * 80.0     # ... and back to K_d,z as z_2 grows in contact
-    const = runs["constant", 0.0]
-    np.testing.assert_allclose(const.stiffness_d, [120.0, 320.0, 80.0] * np.ones((10_000, 1)))
+    assert d["stiffness_d"][k, 2] < 0.5 * 80.0    # soft at the impact on the surface ...
+    assert d["stiffness_d"][-1, 2] > 0.95 * 80.0  # ... and back to K_d,z as z_2 grows in contact
+    const = runs["constant", 0.0].diagnostics
+    np.testing.assert_allclose(const["stiffness_d"],
+                               [120.0, 320.0, 80.0] * np.ones((10_000, 1)))

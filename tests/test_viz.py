@@ -21,9 +21,9 @@ import umsgpack
 from tornado.websocket import websocket_connect
 
 from hybrid_impedance import Robot, scenarios
+from hybrid_impedance.present.viz._offline import MAIN_JS, OfflineWindow
+from hybrid_impedance.present.viz.replay import ROOT
 from hybrid_impedance.viz import LiveViewer, Replay, write_replay_html
-from hybrid_impedance.viz._offline import MAIN_JS, OfflineWindow
-from hybrid_impedance.viz.replay import ROOT
 
 CHROMIUM = Path("/usr/bin/chromium")
 FPS = 30.0
@@ -268,7 +268,7 @@ def test_live_view_at_30_fps_slows_the_physics_less_than_twice(live):
 
 
 def test_links_without_visuals_are_drawn_as_primitives(tmp_path):
-    from hybrid_impedance.viz.scene import visual_model
+    from hybrid_impedance.present.viz.scene import visual_model
 
     inertial = ('<inertial><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" '
                 'iyz="0" izz="0.01"/></inertial>')

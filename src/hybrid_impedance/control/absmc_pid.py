@@ -1,0 +1,234 @@
+"""ABSMC-PID: adaptive backstepping sliding-mode control with a PID sliding surface, for hybrid
+impedance control (SPEC §2–§5, seed equations (3.52)–(3.77)).
+
+Per control step, with e_x = x − x_d and the integral states z_1 = ∫e_x dt, ∫F_e dt:
+
+* z_2 = e_x + c_1 z_1                                              (3.56)
+* ẋ_t = ẋ_d − c_1 e_x − c_2 z_2 − k_f ∫F_e dt                     (3.69)
+* s = ẋ − ẋ_t = ė_x + (c_1 + c_2) e_x + c_1 c_2 z_1 + k_f ∫F_e    (3.64), (3.66)
+* ẍ_t = ẍ_d − c_2 ż_2 − c_1 ė_x − k_f F_e  [− ċ_2 z_2 if exact]    (3.68)
+* F_c = C_T ẋ_t + G_T + F_e + M̂_T ẍ_t − k̂ ⊙ sign(s) − W s       (3.76)
+* τ = Jᵀ F_c + (I − Jᵀ J̄ᵀ) τ_0 on a redundant arm (n > p), with the posture torque
+  τ_0 = M (−K_0 (q ⊖ q_0) − D_0 q̇) + G (on a redundant arm Jᵀ G_T carries only the
+  task-space share of gravity; the projected G holds the rest) and the dynamically consistent
+  inverse J̄ = M⁻¹ Jᵀ Λ,
+  Λ = (J M⁻¹ Jᵀ)⁻¹ (SPEC §1's null-space term; see ``EndEffectorTask.null_space_torque``)
+* dk̂/dt = Γ (|s| − ε k̂), k̂ ≥ 0                                    (3.74)
+
+The integral states and k̂ advance by forward Euler over the control period after the command is
+computed, so the command at t_k uses z_1(t_k) = Σ_{j<k} e_x(t_j) Δt.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from hybrid_impedance.control.adaptive_gain import AdaptiveGain
+from hybrid_impedance.control.base import ControllerParams
+from hybrid_impedance.control.impedance import Impedance, VariableC2
+from hybrid_impedance.control.tasks import EndEffectorTask, Task
+from hybrid_impedance.model.errors import ParameterError
+from hybrid_impedance.model.interfaces import ControlOutput, FloatArray, Measurement, Reference
+from hybrid_impedance.model.robot import Robot
+from hybrid_impedance.model.validation import as_vector, diagonal, positive_scalar, validated_flag
+
+__all__ = ["ABSMCPIDParams", "ABSMCPID"]
+
+
+@dataclass(frozen=True)
+class ABSMCPIDParams(ControllerParams, tag="absmc-pid"):
+    """Gains of the ABSMC-PID controller (SPEC §3–§5). Diagonal gains accept a scalar or vector
+    (one entry per task axis).
+
+    Parameters
+    ----------
+    c1 : c_1, 1/s.
+    c2_bar : c̄_2 (the constant c_2), 1/s.
+    impedance_inertia : M_d, kg; with c_1, c_2 it fixes the reported B_d(t), K_d(t) (3.65).
+    force_gain : k_f, dimensionless (1 in the seed; M_d⁻¹ makes (3.48) exact at ṡ = 0).
+    adaptation_gain : Γ of (3.74), 1/s... (N per m/s per s).
+    leakage : ε of (3.74), 1/N·(m/s) (≥ 0).
+    reaching_gain : W of (3.73), N·s/m.
+    inertia_estimate : M̂_T, a constant p×p (or diagonal) matrix in kg; ``None`` uses the
+        model's M_T at the measured state.
+    variable_c2 : the schedule (3.77), or ``None`` for constant c_2 = c̄_2.
+    exact_c2_rate : add the −ċ_2 z_2 term to ẍ_t that the seed's law (3.76) leaves out.
+    k_hat0 : k̂(0), N (≥ 0).
+    posture_stiffness : K_0 of the null-space posture torque, 1/s² (≥ 0; used when n > p);
+        the torque is scaled by the model's M, so K_0 = ω_0² for every joint, whatever its
+        inertia.
+    posture_damping : D_0 of the null-space posture torque, 1/s (≥ 0; 2 ω_0 is critical).
+    posture : q_0, rad; ``None`` holds the first measured configuration.
+    """
+
+    c1: FloatArray | float
+    c2_bar: FloatArray | float
+    impedance_inertia: FloatArray | float
+    force_gain: FloatArray | float = 1.0
+    adaptation_gain: FloatArray | float = 100.0
+    leakage: FloatArray | float = 0.1
+    reaching_gain: FloatArray | float = 10.0
+    inertia_estimate: FloatArray | None = None
+    variable_c2: VariableC2 | None = None
+    exact_c2_rate: bool = False
+    k_hat0: FloatArray | float = 0.0
+    posture_stiffness: FloatArray | float = 25.0
+    posture_damping: FloatArray | float = 10.0
+    posture: tuple[float, ...] | None = None
+
+    def __post_init__(self) -> None:
+        for name, zero_ok in [("c1", False), ("c2_bar", False), ("impedance_inertia", False),
+                              ("force_gain", False), ("adaptation_gain", False),
+                              ("leakage", True), ("reaching_gain", False), ("k_hat0", True),
+                              ("posture_stiffness", True), ("posture_damping", True)]:
+            object.__setattr__(self, name, diagonal(name, getattr(self, name), allow_zero=zero_ok))
+        if self.inertia_estimate is not None:
+            m = np.asarray(self.inertia_estimate, dtype=float)
+            if m.ndim < 2:
+                m = np.diag(np.atleast_1d(diagonal("inertia_estimate", m)))
+            if m.shape[0] != m.shape[1] or not np.all(np.isfinite(m)):
+                raise ParameterError(f"inertia_estimate must be a finite square matrix, "
+                                     f"got shape {m.shape}")
+            if not np.allclose(m, m.T) or np.linalg.eigvalsh(m)[0] <= 0:
+                raise ParameterError("inertia_estimate must be symmetric positive definite")
+            m.setflags(write=False)
+            object.__setattr__(self, "inertia_estimate", m)
+        if self.posture is not None:
+            object.__setattr__(self, "posture", tuple(float(a) for a in self.posture))
+        object.__setattr__(self, "exact_c2_rate", validated_flag("exact_c2_rate",
+                                                                 self.exact_c2_rate))
+
+    def build(self, model: Robot, control_dt: float, task: Task) -> ABSMCPID:
+        """The controller on ``task`` of the controller's ``model``."""
+        return ABSMCPID(model, self, control_dt, task)
+
+    @classmethod
+    def from_impedance(cls, impedance: Impedance, c1_root: str = "larger",
+                       **kwargs) -> ABSMCPIDParams:
+        """Gains that realise ``impedance`` through (3.65); other parameters as keywords."""
+        gains = impedance.gains(c1_root)
+        return cls(c1=gains.c1, c2_bar=gains.c2, impedance_inertia=impedance.inertia, **kwargs)
+
+    def vectors(self, p: int) -> dict[str, FloatArray]:
+        """The diagonal gains broadcast to p-vectors (raises if a size does not match p)."""
+        names = ("c1", "c2_bar", "impedance_inertia", "force_gain", "adaptation_gain",
+                 "leakage", "reaching_gain", "k_hat0")
+        out = {n: as_vector(n, getattr(self, n), p) for n in names}
+        if self.variable_c2 is not None:
+            out["selection"] = as_vector("selection", self.variable_c2.selection, p)
+            out["eta"] = as_vector("eta", self.variable_c2.eta, p)
+        if self.inertia_estimate is not None and self.inertia_estimate.shape != (p, p):
+            raise ParameterError(f"inertia_estimate is {self.inertia_estimate.shape}; "
+                                 f"the task space needs {p}x{p}")
+        return out
+
+
+class ABSMCPID:
+    """The ABSMC-PID hybrid impedance controller on a task of the controller's robot model.
+
+    Parameters
+    ----------
+    model
+        The controller's robot model (nominal: no payload). Its state is the measurement.
+    params
+        Gains, see :class:`ABSMCPIDParams`.
+    control_period
+        Δt between calls to :meth:`step`, s; integrates z_1, ∫F_e and k̂.
+    task
+        What is controlled: by default the end-effector position
+        (:class:`~hybrid_impedance.control.tasks.EndEffectorTask`); a
+        :class:`~hybrid_impedance.control.tasks.JointTask` gives the joint-space controller.
+
+    Attributes
+    ----------
+    diagnostics : logged per step, each a p-vector: ``s`` (3.64, m/s), ``k_hat`` (3.74, N),
+        ``c2`` (3.77, 1/s), ``c2_rate`` (ċ_2, 1/s²), ``damping_d`` (B_d(t) of (3.85), N·s/m),
+        ``stiffness_d`` (K_d(t) of (3.86), N/m).
+    """
+
+    DIAGNOSTICS = ("s", "k_hat", "c2", "c2_rate", "damping_d", "stiffness_d")
+
+    def __init__(self, model: Robot, params: ABSMCPIDParams, control_period: float,
+                 task: Task | None = None) -> None:
+        self.params = params
+        self.dt = positive_scalar("control_period", control_period)
+        self.task: Task = task if task is not None else EndEffectorTask(model)
+        self.model = model
+        p = self.dim = self.task.dim
+        self.diagnostics = dict.fromkeys(self.DIAGNOSTICS, p)
+        g = params.vectors(p)
+        self._c1, self._c2_bar, self._kf = g["c1"], g["c2_bar"], g["force_gain"]
+        self._W = g["reaching_gain"]
+        self.impedance_inertia = g["impedance_inertia"]
+        self._schedule = params.variable_c2
+        self._M_hat = params.inertia_estimate
+        self.adaptive = AdaptiveGain(g["adaptation_gain"], g["leakage"], g["k_hat0"], self.dt)
+        self._md_c1 = self.impedance_inertia * self._c1                # for (3.86)
+        self._zero = np.zeros(p)
+        self._posture_gains = None
+        if model.nv > p and (np.any(params.posture_stiffness) or np.any(params.posture_damping)):
+            self._posture_gains = (as_vector("posture_stiffness", params.posture_stiffness,
+                                             model.nv),
+                                   as_vector("posture_damping", params.posture_damping, model.nv))
+        self.posture: FloatArray | None = None
+        self.z1 = np.zeros(p)
+        self.force_integral = np.zeros(p)
+        self.reset()
+
+    @property
+    def c1(self) -> FloatArray:
+        return self._c1
+
+    @property
+    def k_hat(self) -> FloatArray:
+        """The adaptive switching gain k̂ now, N."""
+        return self.adaptive.value
+
+    def reset(self) -> None:
+        """Zero the integral states, set k̂ = k̂(0) and forget the held posture."""
+        self.posture = None if self.params.posture is None else np.array(self.params.posture)
+        self.z1[:] = 0.0
+        self.force_integral[:] = 0.0
+        self.adaptive.reset()
+
+    def step(self, measurement: Measurement, reference: Reference) -> ControlOutput:
+        """One control step: τ = Jᵀ F_c with F_c from (3.76), then advance the integral states."""
+        task, c1, kf, k_hat = self.task, self._c1, self._kf, self.adaptive.value
+        task.update(measurement.q, measurement.v)
+        x_d, xd_dot, xd_ddot = reference
+        force = task.measured_force(measurement.force)
+        e, e_dot = task.errors(x_d, xd_dot)               # e_x, ė_x
+        z2 = e + c1 * self.z1                             # (3.56)
+        z2_dot = e_dot + c1 * e                           # (3.57), ż_1 = e_x
+        if self._schedule is None:
+            c2, c2_rate = self._c2_bar, self._zero
+        else:
+            c2, c2_rate = self._schedule.c2(self._c2_bar, z2, z2_dot)          # (3.77)
+        xt_dot = xd_dot - c1 * e - c2 * z2 - kf * self.force_integral      # (3.69)
+        s = task.xdot - xt_dot                                              # (3.66)
+        xt_ddot = xd_ddot - c2 * z2_dot - c1 * e_dot - kf * force           # (3.68)
+        if self.params.exact_c2_rate:
+            xt_ddot -= c2_rate * z2
+        M_T, C_T, G_T = task.dynamics()
+        M_hat = M_T if self._M_hat is None else self._M_hat
+        F_c = (C_T @ xt_dot + G_T + force + M_hat @ xt_ddot
+               - k_hat * np.sign(s) - self._W * s)                         # (3.76)
+        tau = task.joint_torque(F_c)
+        if self._posture_gains is not None:
+            if self.posture is None:
+                self.posture = measurement.q.copy()
+            stiffness, damping = self._posture_gains
+            acceleration = (-stiffness * self.model.difference(self.posture, measurement.q)
+                            - damping * measurement.v)
+            tau += task.null_space_torque(task.terms.M @ acceleration + task.terms.G)
+        out = ControlOutput(tau, F_c, {
+            "s": s, "k_hat": k_hat.copy(), "c2": c2, "c2_rate": c2_rate,
+            "damping_d": self.impedance_inertia * (c1 + c2),               # (3.85)
+            "stiffness_d": self._md_c1 * c2})                              # (3.86)
+        # advance the integral states and the adaptive gain (3.74) over the control period
+        self.z1 += self.dt * e
+        self.force_integral += self.dt * force
+        self.adaptive.advance(s)                                            # (3.74)
+        return out

@@ -1,0 +1,296 @@
+"""Tasks: what a controller controls (one ABSMC-PID serves joint and task space).
+
+Two halves:
+
+* a *task specification* (:class:`EndEffectorPosition`, :class:`EndEffectorPose`,
+  :class:`JointPositions`) is a frozen, serialisable scenario field. It builds the runtime task
+  on the controller's model and gives the simulator the task's coordinates and error along a
+  run at the true state (:class:`~hybrid_impedance.model.interfaces.TaskCoordinates`);
+* a *runtime task* (:class:`EndEffectorTask`, :class:`JointTask`) maps the measured state
+  (q, v) to the task position x, its velocity ẋ and the task-space dynamics M_T, C_T, G_T
+  (SPEC §1), maps a task force to joint torques and back, and says which part of the measured
+  interaction force acts along its axes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+import pinocchio as pin
+
+from hybrid_impedance.control.taskspace import SingularityRobustDamping, TaskSpace
+from hybrid_impedance.model.errors import UnsupportedError
+from hybrid_impedance.model.interfaces import FloatArray
+from hybrid_impedance.model.robot import Robot, RobotTerms
+from hybrid_impedance.model.serialization import Tagged
+
+__all__ = ["Task", "TaskSpec", "EndEffectorPosition", "EndEffectorPose", "JointPositions",
+           "EndEffectorTask", "JointTask"]
+
+
+class Task(Protocol):
+    """The runtime task a controller works on (evaluated on the controller's model)."""
+
+    dim: int
+    robot: Robot
+    terms: RobotTerms
+    x: FloatArray
+    xdot: FloatArray
+
+    def update(self, q: FloatArray, v: FloatArray) -> None:
+        """Evaluate x, ẋ and the dynamics at the (measured) state."""
+        ...
+
+    def errors(self, x_d: FloatArray, xd_dot: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Task error e_x and its rate ė_x against the reference at the last update."""
+        ...
+
+    def dynamics(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """(M_T, C_T, G_T) at the last update."""
+        ...
+
+    def joint_torque(self, force: FloatArray) -> FloatArray:
+        """τ = Jᵀ F for a task force F."""
+        ...
+
+    def task_force(self, tau: FloatArray) -> FloatArray:
+        """F = J⁻ᵀ τ for a joint torque τ."""
+        ...
+
+    def null_space_torque(self, tau0: FloatArray) -> FloatArray:
+        """The part of a joint torque τ_0 that does not act on the task."""
+        ...
+
+    def measured_force(self, force: FloatArray) -> FloatArray:
+        """The measured F_e (world frame, N) along the task axes."""
+        ...
+
+
+# ---------------------------------------------------------------------- specifications
+@dataclass(frozen=True)
+class TaskSpec(Tagged, family="task"):
+    """Base of the task specifications (a scenario field)."""
+
+    def build(self, robot: Robot) -> Task:
+        """The runtime task on ``robot`` (the controller's model)."""
+        raise NotImplementedError
+
+    def axis_names(self, robot: Robot) -> tuple[str, ...]:
+        raise NotImplementedError
+
+    def position(self, robot: Robot, q: FloatArray) -> FloatArray:
+        """Task coordinates at one configuration q."""
+        raise NotImplementedError
+
+    def positions(self, robot: Robot, q: FloatArray, x: FloatArray) -> FloatArray:
+        """(T, p) task coordinates along a run (see
+        :class:`~hybrid_impedance.model.interfaces.TaskCoordinates`)."""
+        return np.array([self.position(robot, qk) for qk in q])
+
+    def errors(self, positions: FloatArray, references: FloatArray) -> FloatArray:
+        """(T, p) task error along a run."""
+        return positions - references
+
+
+@dataclass(frozen=True)
+class EndEffectorPosition(TaskSpec, tag="ee-position"):
+    """The end-effector frame's origin in the world frame (p = 3, the thesis), m.
+
+    Parameters
+    ----------
+    damping : singularity-robust damping of the pseudo-inverse (SPEC §9).
+    """
+
+    damping: SingularityRobustDamping = field(default_factory=SingularityRobustDamping)
+
+    def build(self, robot: Robot) -> EndEffectorTask:
+        return EndEffectorTask(robot, self.damping)
+
+    def axis_names(self, robot: Robot) -> tuple[str, ...]:
+        return ("x", "y", "z")
+
+    def position(self, robot: Robot, q: FloatArray) -> FloatArray:
+        return robot.ee_position(q)
+
+    def positions(self, robot: Robot, q: FloatArray, x: FloatArray) -> FloatArray:
+        return x
+
+
+@dataclass(frozen=True)
+class EndEffectorPose(TaskSpec, tag="ee-pose"):
+    """The end-effector frame's pose (p = 6): its origin (m), then its orientation as a
+    rotation vector log3(R) (rad); the error of the orientation is log3(R R_dᵀ), world frame.
+
+    Parameters
+    ----------
+    damping : singularity-robust damping of the pseudo-inverse (SPEC §9).
+    """
+
+    damping: SingularityRobustDamping = field(default_factory=SingularityRobustDamping)
+
+    def build(self, robot: Robot) -> EndEffectorTask:
+        return EndEffectorTask(robot, self.damping, orientation=True)
+
+    def axis_names(self, robot: Robot) -> tuple[str, ...]:
+        return ("x", "y", "z", "rx", "ry", "rz")
+
+    def position(self, robot: Robot, q: FloatArray) -> FloatArray:
+        pin.framesForwardKinematics(robot.model, robot.data, np.asarray(q, dtype=float))
+        placement = robot.data.oMf[robot.ee_id]
+        return np.concatenate([placement.translation, pin.log3(placement.rotation)])
+
+    def errors(self, positions: FloatArray, references: FloatArray) -> FloatArray:
+        out = positions - references
+        for k, (r, r_d) in enumerate(zip(positions[:, 3:], references[:, 3:], strict=True)):
+            out[k, 3:] = pin.log3(pin.exp3(r) @ pin.exp3(r_d).T)
+        return out
+
+
+@dataclass(frozen=True)
+class JointPositions(TaskSpec, tag="joints"):
+    """The joint positions themselves (p = n), rad; for revolute and prismatic joints."""
+
+    def build(self, robot: Robot) -> JointTask:
+        return JointTask(robot)
+
+    def axis_names(self, robot: Robot) -> tuple[str, ...]:
+        return tuple(f"q{i + 1}" for i in range(robot.nv))
+
+    def position(self, robot: Robot, q: FloatArray) -> FloatArray:
+        return np.array(q, dtype=float)
+
+    def positions(self, robot: Robot, q: FloatArray, x: FloatArray) -> FloatArray:
+        return q
+
+
+# ---------------------------------------------------------------------- runtime tasks
+class EndEffectorTask:
+    """The end-effector frame: its position (p = 3, the thesis) or its pose (p = 6).
+
+    For p = 6 the task velocity is the frame's spatial velocity in ``LOCAL_WORLD_ALIGNED``
+    (linear, then angular) and the orientation error is ``log3(R R_dᵀ)`` (world frame), with the
+    desired orientation R_d given in the reference as a rotation vector; ė uses ω − ω_d, the
+    usual first-order model of the orientation error's rate (exact at zero error).
+    Evaluates the *controller's* model of the robot (nominal masses), never the plant.
+
+    Parameters
+    ----------
+    robot
+        The controller's robot model.
+    damping
+        Singularity-robust damping of the pseudo-inverse.
+    orientation
+        Also control the orientation (p = 6).
+    """
+
+    def __init__(self, robot: Robot, damping: SingularityRobustDamping | None = None,
+                 orientation: bool = False) -> None:
+        self.robot = robot
+        self.dim = 6 if orientation else 3
+        self.terms = RobotTerms.zeros(robot.nv, self.dim)
+        self.space = TaskSpace(robot.nv, self.dim, damping)
+        self._redundant = robot.nv > self.dim
+        self._force = np.zeros(self.dim)
+
+    def update(self, q: FloatArray, v: FloatArray) -> None:
+        """Evaluate x, ẋ, M_T, C_T, G_T at the (measured) state."""
+        self.robot.evaluate(q, v, self.terms)
+        self.space.update(self.terms)
+
+    @property
+    def x(self) -> FloatArray:
+        """Position (m), and for p = 6 the orientation as a rotation vector (rad)."""
+        if self.dim == 3:
+            return self.terms.x
+        return np.concatenate([self.terms.x, pin.log3(self.terms.rotation)])
+
+    @property
+    def xdot(self) -> FloatArray:
+        return self.terms.xdot
+
+    def errors(self, x_d: FloatArray, xd_dot: FloatArray) -> tuple[FloatArray, FloatArray]:
+        terms = self.terms
+        if self.dim == 3:
+            return terms.x - x_d, terms.xdot - xd_dot
+        rotation_error = pin.log3(terms.rotation @ pin.exp3(x_d[3:]).T)
+        return np.concatenate([terms.x - x_d[:3], rotation_error]), terms.xdot - xd_dot
+
+    def dynamics(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        space = self.space
+        return space.M_T, space.C_T, space.G_T
+
+    def joint_torque(self, force: FloatArray) -> FloatArray:
+        """τ = Jᵀ F_c."""
+        return self.space.joint_torque(force)
+
+    def task_force(self, tau: FloatArray) -> FloatArray:
+        """F_c = J⁻ᵀ τ."""
+        return self.space.task_force(tau)
+
+    def null_space_torque(self, tau0: FloatArray) -> FloatArray:
+        """``(I − Jᵀ J̄ᵀ) τ_0`` with the dynamically consistent inverse J̄ = M⁻¹ Jᵀ Λ,
+        Λ = (J M⁻¹ Jᵀ + λ I)⁻¹ (Khatib; λ the task's singularity-robust damping): it produces no
+        task-space acceleration. Zero when n = p.
+
+        Λ here is the operational-space inertia, not SPEC §1's ``M_T = J⁻ᵀ M J⁺``: the two are
+        equal for a square J but differ on a redundant arm, and only Λ makes the projector
+        dynamically consistent."""
+        if not self._redundant:
+            return np.zeros_like(tau0)
+        J = self.space.J
+        solved = np.linalg.solve(self.terms.M, np.column_stack([tau0, J.T]))  # M⁻¹ [τ_0, Jᵀ]
+        inverse_inertia = J @ solved[:, 1:]
+        inverse_inertia.flat[:: self.dim + 1] += self.space.damping
+        return tau0 - J.T @ np.linalg.solve(inverse_inertia, J @ solved[:, 0])
+
+    def measured_force(self, force: FloatArray) -> FloatArray:
+        """The measured F_e (world frame) along the task axes; a point contact at the
+        end-effector origin exerts no moment about it."""
+        if self.dim == 3:
+            return force
+        self._force[:3] = force
+        return self._force
+
+
+class JointTask:
+    """The joint positions themselves: x = q, J = I, so M_T = M, C_T = C, G_T = G, τ = F_c.
+
+    Interaction forces are not part of this task (F_e = 0 in the joint-space law). For robots
+    with revolute and prismatic joints only.
+    """
+
+    def __init__(self, robot: Robot) -> None:
+        if robot.nq != robot.nv:
+            raise UnsupportedError(f"{robot.name} has continuous joints (nq = {robot.nq}, "
+                                   f"n = {robot.nv}); a joint task needs revolute or prismatic "
+                                   "joints only: use an end-effector task")
+        self.robot = robot
+        self.dim = robot.nv
+        self.terms = RobotTerms.zeros(robot.nv, 3)
+        self.x = np.zeros(self.dim)
+        self.xdot = np.zeros(self.dim)
+        self._zero = np.zeros(self.dim)
+
+    def update(self, q: FloatArray, v: FloatArray) -> None:
+        self.robot.evaluate(q, v, self.terms)
+        self.x, self.xdot = q, v
+
+    def errors(self, x_d: FloatArray, xd_dot: FloatArray) -> tuple[FloatArray, FloatArray]:
+        return self.x - x_d, self.xdot - xd_dot
+
+    def dynamics(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        return self.terms.M, self.terms.C, self.terms.G
+
+    def joint_torque(self, force: FloatArray) -> FloatArray:
+        return force
+
+    def task_force(self, tau: FloatArray) -> FloatArray:
+        return tau
+
+    def null_space_torque(self, tau0: FloatArray) -> FloatArray:
+        return self._zero
+
+    def measured_force(self, force: FloatArray) -> FloatArray:
+        return self._zero

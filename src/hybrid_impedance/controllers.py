@@ -1,0 +1,23 @@
+"""Every shipped controller (a public alias of :mod:`hybrid_impedance.control`)."""
+
+from hybrid_impedance.control.absmc_pid import ABSMCPID, ABSMCPIDParams
+from hybrid_impedance.control.base import ControllerParams
+from hybrid_impedance.control.baselines import (
+    IADSC,
+    CartesianImpedance,
+    CartesianImpedanceParams,
+    ComputedTorque,
+    ComputedTorqueParams,
+    IADSCParams,
+    OperationalSpaceImpedance,
+    OperationalSpaceParams,
+    YangDOB,
+    YangParams,
+)
+from hybrid_impedance.model.interfaces import Controller, ControlOutput, Measurement, Reference
+
+__all__ = ["ABSMCPID", "ABSMCPIDParams", "CartesianImpedance", "CartesianImpedanceParams",
+           "ComputedTorque", "ComputedTorqueParams", "Controller", "ControlOutput",
+           "ControllerParams", "IADSC", "IADSCParams", "Measurement",
+           "OperationalSpaceImpedance", "OperationalSpaceParams", "Reference", "YangDOB",
+           "YangParams"]

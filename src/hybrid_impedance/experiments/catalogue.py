@@ -1,0 +1,197 @@
+"""Named scenarios. ``thesis()`` is Section 3.3.3 of the seed (SPEC §7).
+
+Defaults chosen where SPEC §7 leaves the choice open (each is a parameter):
+
+* integrator RK4 with a 1 ms step, control period 1 ms (ZOH): the peak z impact force is the
+  same to 0.01 N at 0.5 ms and 0.25 ms (semi-implicit Euler needs 0.1 ms to come within 2 %);
+* pseudo-differentiator time constant 5 ms; k̂(0) = 0;
+* pseudo-inverse damping λ = 0 while σ_min(J) ≥ 0.04 m, rising to 1e-3 m² at a singularity;
+* the surface is the box x ∈ [0.08, 0.55] m, y ∈ [0, 0.55] m, z ∈ [0.23, 0.33] m (top face at
+  z_e = 0.33 m; it spans, with 5 cm or more to spare, every (x, y) the end effector visits below
+  z = 0.36 m in the four thesis runs, and leaves the robot's base outside; 10 cm deep, so that even
+  a soft surface pressed down to z_d = 0.30 m is left through its top face), K = 10⁴ N/m; the
+  vertical wall is the box x ∈ [0.08, 0.15] m, y ∈ [0, 0.55] m, z ∈ [0.30, 0.36] m (face at
+  x_e = 0.15 m, touched from +x, 3 cm above the surface, sunk into it so that x and z contact can
+  coexist as in the seed), K = 2000 N/m; no contact damping;
+* the link data of the COOL-arm reconstruction ``urdf/cool_arm_3dof.urdf``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from hybrid_impedance.control.absmc_pid import ABSMCPIDParams
+from hybrid_impedance.control.impedance import Impedance, VariableC2
+from hybrid_impedance.control.tasks import EndEffectorPose, EndEffectorPosition, TaskSpec
+from hybrid_impedance.experiments.placement import working_configuration
+from hybrid_impedance.experiments.scenario import Scenario
+from hybrid_impedance.experiments.seed_figures import SEED_FIGURES
+from hybrid_impedance.experiments.trajectory import CosineTrajectory, thesis_reference
+from hybrid_impedance.model.interfaces import FloatArray
+from hybrid_impedance.model.robot import Robot
+from hybrid_impedance.plant.contact import BoxObstacle
+from hybrid_impedance.plant.integrators import stable_physics_dt
+from hybrid_impedance.plant.sensors import SensorParams
+from hybrid_impedance.plant.simulation import SimulationParams
+
+__all__ = ["THESIS_IMPEDANCE", "SEED_FIGURES", "elbow_branch", "thesis", "thesis_controller",
+           "thesis_obstacles", "wall", "working_configuration"]
+
+
+
+THESIS_IMPEDANCE = Impedance(inertia=0.2, damping=(10.0, 16.0, 8.0), stiffness=(120.0, 320.0, 80.0))
+"""SPEC §7: M_d = 0.2 I kg, B_d = diag(10, 16, 8) N·s/m, K_d = diag(120, 320, 80) N/m."""
+
+THESIS_INERTIA_ESTIMATE = np.diag([2.5, 2.5, 10.0])
+"""The seed's constant M̂_T = M̄_b = diag(2.5, 2.5, 10) kg."""
+
+
+def thesis_obstacles() -> tuple[BoxObstacle, ...]:
+    """The surface at z_e = 0.33 m (K_z = 10⁴ N/m) and the wall at x_e = 0.15 m (K_x = 2000 N/m)."""
+    return (
+        BoxObstacle.from_bounds("surface", (0.08, 0.0, 0.23), (0.55, 0.55, 0.33), 10_000.0),
+        BoxObstacle.from_bounds("wall", (0.08, 0.0, 0.30), (0.15, 0.55, 0.36), 2_000.0),
+    )
+
+
+def thesis_controller(variable_c2: bool = True, **overrides: Any) -> ABSMCPIDParams:
+    """SPEC §7 gains: c_1 = diag(30, 40, 20), c̄_2 = diag(20, 40, 20) from THESIS_IMPEDANCE via
+    (3.65); k_f = 1, Γ = 100, ε = 0.1, W = 10, M̂_T = diag(2.5, 2.5, 10); with ``variable_c2``
+    the schedule (3.96) Σ = diag(0, 1, 0), η = diag(100, 1, 1)."""
+    params: dict[str, Any] = dict(
+        force_gain=1.0, adaptation_gain=100.0, leakage=0.1, reaching_gain=10.0,
+        inertia_estimate=THESIS_INERTIA_ESTIMATE,
+        variable_c2=VariableC2(selection=(0.0, 1.0, 0.0), eta=(100.0, 1.0, 1.0))
+        if variable_c2 else None)
+    params.update(overrides)
+    return ABSMCPIDParams.from_impedance(THESIS_IMPEDANCE, "larger", **params)
+
+
+def thesis(variable_c2: bool = True, blend: float = 0.0, duration: float = 10.0,
+           seed: int = 0) -> Scenario:
+    """The thesis experiment (SPEC §7).
+
+    Parameters
+    ----------
+    variable_c2 : variable (3.96) or constant c_2.
+    blend : 0 for the literal scenario (reference applied from t = 0 at q = 0); otherwise the
+        reference is blended in from the start pose over this many seconds (SPEC §9).
+    duration : simulated time, s.
+    seed : sensor-noise seed.
+    """
+    kind = "variable" if variable_c2 else "constant"
+    return Scenario(
+        name=f"thesis-{kind}" + (f"-blend{blend:g}s" if blend else ""),
+        controller=thesis_controller(variable_c2),
+        reference=thesis_reference(),
+        task=EndEffectorPosition(),
+        robot="cool_arm_3dof",
+        ee_frame="ee",
+        torque_limits=False,
+        payload_mass=0.5,
+        q0=(0.0, 0.0, 0.0),
+        blend_duration=blend,
+        obstacles=thesis_obstacles(),
+        sensors=SensorParams(position_noise=1e-4, velocity_time_constant=0.005),
+        simulation=SimulationParams(duration=duration, physics_dt=0.001, control_dt=0.001,
+                                    integrator="rk4", seed=seed),
+    )
+
+
+def elbow_branch(q: FloatArray) -> str:
+    """Elbow branch of the COOL-arm reconstruction at joint positions q: "up" when the elbow
+    joint q_3 > 0 (the elbow above the shoulder–wrist line), "down" when q_3 < 0."""
+    return "up" if q[2] > 0 else "down"
+
+
+ROTATIONAL_GAINS = {"c1": 20.0, "c2_bar": 20.0, "impedance_inertia": 0.2}
+"""c_1, c̄_2 (1/s) and M_d of the orientation axes of the pose variant of :func:`wall`: error
+poles at 20 rad/s, as the thesis's z axis."""
+
+
+def wall(robot: str = "panda", *, ee_frame: str | None = None,
+         locked_joints: tuple[str, ...] | str = "auto", variable_c2: bool = True,
+         impedance: Impedance = THESIS_IMPEDANCE, payload: float = 0.5, radius: float = 0.05,
+         duration: float = 5.0, seed: int = 0, pose: bool = False) -> Scenario:
+    """"Push against a wall" for any fixed-base arm, placed from the arm's own configuration.
+
+    From a well-conditioned start pose x_0 (:func:`working_configuration`), the reference is a
+    circle of ``radius`` (m) at 1 rad/s around the point below x_0, in the horizontal plane, 2 cm
+    below a table whose surface is 3 cm below x_0 (so the arm presses on it), starting on the
+    side nearest the base. A wall 3 cm tall stands on the table across the arm's forward axis
+    (the horizontal world axis x_0 points along most), half a radius beyond the circle's
+    centre, touched from the robot's side; the table starts 5 cm behind the circle, so that it
+    does not cover the robot's base. The reference is blended in over 1 s.
+
+    The gains come from ``impedance`` by (3.65) (larger root as c_1), the adaptive and reaching
+    gains are the thesis's, M̂_T is the model's M_T, and the variable c_2 treats the forward and
+    vertical axes as contact axes (Σ = 0) and the lateral one as free (Σ = 1). ``ee_frame`` and
+    ``locked_joints`` are as for :meth:`Robot.load`. Torques are
+    clipped at the URDF effort limits; noise and payload as in the thesis. Control runs at 1 kHz
+    and the RK4 physics step is 1 ms or the largest divisor of it that the robot's joint
+    friction allows (:func:`~hybrid_impedance.plant.integrators.stable_physics_dt`).
+
+    With ``pose`` the task is the end-effector pose (p = 6): the tool also holds its start
+    orientation (a constant rotation vector in the reference), with :data:`ROTATIONAL_GAINS`
+    on the orientation axes, which are free-motion axes of the variable c_2 (Σ = 1).
+    """
+    model = Robot.load(robot, ee_frame, locked_joints)
+    q0 = working_configuration(model)
+    plant = model.with_payload(payload) if payload > 0 else model
+    control_dt = 0.001
+    physics_dt = control_dt / max(1.0, np.ceil(control_dt / (0.8 * stable_physics_dt(plant, q0))))
+    x0 = model.ee_position(q0)
+    forward = int(np.argmax(np.abs(x0[:2])))
+    lateral = 1 - forward
+    sign = 1.0 if x0[forward] >= 0 else -1.0
+    table = x0[2] - 0.03
+    center = x0.copy()
+    offset, amplitude, phase = np.zeros(3), np.zeros(3), np.zeros(3)
+    offset[:2], offset[2] = center[:2], table - 0.02
+    amplitude[forward], phase[forward] = sign * radius, np.pi        # start nearest the base
+    amplitude[lateral], phase[lateral] = radius, np.pi / 2           # sin(t + π): a circle
+    face = center[forward] + sign * 0.5 * radius
+    lower, upper = center - 0.4, center + 0.4            # the table: 0.4 m to either side,
+    lower[forward], upper[forward] = sorted((center[forward] - sign * (radius + 0.05),
+                                             center[forward] + sign * 0.4))   # not under the base
+    lower[2], upper[2] = table - 0.05, table
+    wall_lower, wall_upper = lower.copy(), upper.copy()
+    wall_upper[2] = table + 0.03
+    wall_lower[forward], wall_upper[forward] = sorted((face, face + sign * 0.1))
+    selection = np.zeros(3)
+    selection[lateral] = 1.0
+    gains = impedance.gains("larger")
+    c1, c2_bar = np.broadcast_to(gains.c1, 3), np.broadcast_to(gains.c2, 3)
+    inertia, eta = np.broadcast_to(impedance.inertia, 3), np.array([100.0, 100.0, 1.0])
+    task: TaskSpec = EndEffectorPosition()
+    if pose:
+        task = EndEffectorPose()
+        rotation = pin.log3(pin.SE3(model.data.oMf[model.ee_id]).rotation)
+        offset, amplitude, phase = (np.concatenate([a, b]) for a, b in (
+            (offset, rotation), (amplitude, np.zeros(3)), (phase, np.zeros(3))))
+        rot = ROTATIONAL_GAINS
+        c1, c2_bar, inertia = (np.concatenate([a, np.full(3, rot[k])]) for a, k in (
+            (c1, "c1"), (c2_bar, "c2_bar"), (inertia, "impedance_inertia")))
+        selection, eta = np.concatenate([selection, np.ones(3)]), np.concatenate([eta,
+                                                                                  np.ones(3)])
+    params = ABSMCPIDParams(
+        c1=c1, c2_bar=c2_bar, impedance_inertia=inertia, force_gain=1.0,
+        adaptation_gain=100.0, leakage=0.1, reaching_gain=10.0, inertia_estimate=None,
+        variable_c2=VariableC2(selection=tuple(selection), eta=tuple(eta))
+        if variable_c2 else None)
+    kind = "variable" if variable_c2 else "constant"
+    return Scenario(
+        name=f"wall-{robot}-{kind}" + ("-pose" if pose else ""), controller=params,
+        reference=CosineTrajectory(tuple(offset), tuple(amplitude), 1.0, tuple(phase)),
+        task=task, robot=robot, ee_frame=model.ee_frame, locked_joints=locked_joints,
+        torque_limits=True,
+        payload_mass=payload,
+        q0=tuple(q0), blend_duration=1.0,
+        obstacles=(BoxObstacle.from_bounds("table", lower, upper, 10_000.0),
+                   BoxObstacle.from_bounds("wall", wall_lower, wall_upper, 2_000.0)),
+        sensors=SensorParams(position_noise=1e-4, velocity_time_constant=0.005),
+        simulation=SimulationParams(duration=duration, physics_dt=float(physics_dt),
+                                    control_dt=control_dt, integrator="rk4", seed=seed))

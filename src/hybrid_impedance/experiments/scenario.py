@@ -1,0 +1,158 @@
+"""`Scenario`: everything that defines a closed-loop run, as one frozen, serialisable dataclass.
+
+The controller is any :class:`~hybrid_impedance.control.base.ControllerParams` (the toolkit's or
+a user's own) and the task any :class:`~hybrid_impedance.control.tasks.TaskSpec`; both are
+written with their type tag, so ``Scenario.from_dict(result.metadata["scenario"])`` rebuilds
+every saved run.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from hybrid_impedance.control.base import ControllerParams
+from hybrid_impedance.control.tasks import EndEffectorPosition, TaskSpec
+from hybrid_impedance.experiments.trajectory import BlendedTrajectory, CosineTrajectory
+from hybrid_impedance.model.errors import ParameterError
+from hybrid_impedance.model.interfaces import FloatArray, Trajectory
+from hybrid_impedance.model.robot import Robot
+from hybrid_impedance.model.serialization import from_dict, to_jsonable
+from hybrid_impedance.model.validation import positive_scalar, validated_flag
+from hybrid_impedance.plant.contact import BoxObstacle, ContactModel
+from hybrid_impedance.plant.sensors import SensorParams, Sensors
+from hybrid_impedance.plant.simulation import (
+    ProgressCallback,
+    SimulationParams,
+    SimulationResult,
+    Simulator,
+    Viewer,
+)
+
+__all__ = ["Scenario"]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A closed-loop experiment: robot, plant uncertainty, task, reference, controller,
+    environment, sensors and time stepping.
+
+    Parameters
+    ----------
+    name : label.
+    controller : the parameters of any controller (ABSMC-PID, a baseline, or one of your own).
+    reference : desired motion in the task's coordinates (m for positions, rad for a rotation
+        vector or joints).
+    task : what is controlled: :class:`~hybrid_impedance.control.tasks.EndEffectorPosition`
+        (the default, p = 3), ``EndEffectorPose`` (p = 6) or ``JointPositions`` (p = n).
+    robot : URDF path, bundled URDF name or example-robot-data name.
+    ee_frame : end-effector frame (None: the robot's default, see :class:`Robot`).
+    locked_joints : joints fixed in the model (e.g. gripper fingers); "auto" locks those named
+        *finger* or *gripper*.
+    torque_limits : clip the command at the URDF effort limits (joints whose limit is 0 or
+        missing stay unlimited); the applied torque is logged next to the command.
+    payload_mass : point mass added at the end effector of the *plant* only, kg (0: none).
+    q0 : initial joint positions, rad (default: the robot's reference configuration).
+    blend_duration : if > 0, the reference is blended in from the start pose over this many
+        seconds (:class:`~hybrid_impedance.experiments.trajectory.BlendedTrajectory`); 0
+        applies it as is.
+    obstacles : boxes the end effector can touch.
+    sensors : sensor models.
+    simulation : time stepping and seed.
+    """
+
+    name: str
+    controller: ControllerParams
+    reference: CosineTrajectory
+    task: TaskSpec = field(default_factory=EndEffectorPosition)
+    robot: str = "cool_arm_3dof"
+    ee_frame: str | None = None
+    locked_joints: tuple[str, ...] | str = "auto"
+    torque_limits: bool = True
+    payload_mass: float = 0.0
+    q0: tuple[float, ...] | None = None
+    blend_duration: float = 0.0
+    obstacles: tuple[BoxObstacle, ...] = ()
+    sensors: SensorParams = field(default_factory=SensorParams)
+    simulation: SimulationParams = field(default_factory=SimulationParams)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.controller, ControllerParams):
+            raise ParameterError(f"controller must be the parameters of a controller (a "
+                                 f"ControllerParams subclass), got {type(self.controller)}")
+        if not isinstance(self.task, TaskSpec):
+            raise ParameterError(f"task must be a task specification (EndEffectorPosition, "
+                                 f"EndEffectorPose, JointPositions), got {type(self.task)}")
+        object.__setattr__(self, "payload_mass",
+                           positive_scalar("payload_mass", self.payload_mass, allow_zero=True))
+        object.__setattr__(self, "blend_duration", positive_scalar(
+            "blend_duration", self.blend_duration, allow_zero=True))
+        object.__setattr__(self, "torque_limits", validated_flag("torque_limits",
+                                                                 self.torque_limits))
+        if self.q0 is not None:
+            q0 = np.asarray(self.q0, dtype=float)
+            if q0.ndim != 1 or not np.all(np.isfinite(q0)):
+                raise ParameterError(f"q0 must be a list of finite joint positions, got "
+                                     f"{self.q0!r}")
+            object.__setattr__(self, "q0", tuple(float(a) for a in q0))
+        object.__setattr__(self, "obstacles", tuple(self.obstacles))
+        if not isinstance(self.locked_joints, str):
+            object.__setattr__(self, "locked_joints", tuple(self.locked_joints))
+
+    # ------------------------------------------------------------------ variants
+    def replace(self, **changes: Any) -> Scenario:
+        """A copy with some fields changed (``dataclasses.replace``)."""
+        return dataclasses.replace(self, **changes)
+
+    def with_duration(self, duration: float) -> Scenario:
+        return self.replace(simulation=dataclasses.replace(self.simulation, duration=duration))
+
+    # ------------------------------------------------------------------ serialisation
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready description of the whole scenario (controller and task with their
+        type tags)."""
+        return to_jsonable(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Scenario:
+        """The scenario :meth:`to_dict` described (e.g. ``result.metadata["scenario"]``)."""
+        scenario: Scenario = from_dict(cls, data)
+        return scenario
+
+    # ------------------------------------------------------------------ running
+    def build(self) -> tuple[Simulator, FloatArray]:
+        """The simulator for this scenario and the initial joint positions."""
+        model = Robot.load(self.robot, self.ee_frame, self.locked_joints)
+        plant = (model.with_payload(self.payload_mass) if self.payload_mass > 0
+                 else Robot.load(self.robot, self.ee_frame, self.locked_joints))
+        q0 = model.reference_q if self.q0 is None else np.array(self.q0)
+        if q0.shape != (model.nq,):
+            raise ParameterError(f"q0 has {q0.size} entries; {model.name} needs {model.nq}")
+        sim = self.simulation
+        task = self.task.build(model)
+        controller = self.controller.build(model, sim.control_dt, task)
+        if len(self.reference.offset) != task.dim:
+            raise ParameterError(
+                f"the reference has {len(self.reference.offset)} coordinates but the task "
+                f"{self.task.tag!r} has {task.dim} ({', '.join(self.task.axis_names(model))})")
+        trajectory: Trajectory = self.reference
+        if self.blend_duration > 0:
+            trajectory = BlendedTrajectory(self.reference, tuple(self.task.position(model, q0)),
+                                           self.blend_duration)
+        sensors = Sensors(self.sensors, model.nv, sim.control_dt,
+                          np.random.default_rng(sim.seed), robot=model)
+        effort = plant.effort_limit
+        limit = np.where(effort > 0, effort, np.inf) if self.torque_limits else None
+        simulator = Simulator(plant, controller, sensors, ContactModel(self.obstacles),
+                              trajectory, sim, self.task, metadata={"scenario": self.to_dict()},
+                              torque_limit=limit)
+        return simulator, q0
+
+    def run(self, progress: ProgressCallback | None = None,
+            viewer: Viewer | None = None) -> SimulationResult:
+        """Build and run the scenario from rest at q0 (``viewer``: see :meth:`Simulator.run`)."""
+        simulator, q0 = self.build()
+        return simulator.run(q0, progress=progress, viewer=viewer)

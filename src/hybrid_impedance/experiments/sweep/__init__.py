@@ -1,0 +1,47 @@
+"""Parameter sweeps: grids and random samples over any scenario parameter, run on any
+``concurrent.futures.Executor`` (a local process pool by default, a Dask cluster through a
+``dask.distributed.Client``), results as a tidy pandas DataFrame (CSV and Parquet).
+
+::
+
+    import numpy as np
+    from hybrid_impedance import scenarios
+    from hybrid_impedance.sweep import Study, Sweep, run_study
+
+    study = Study(base=scenarios.thesis(duration=2.0), sweeps=(Sweep("stiffness", grid={
+        "obstacles[0].stiffness": np.geomspace(1e3, 1e5, 5),    # K_e of the surface, N/m
+        "variable_c2": [True, False], "seed": range(5)}),))
+    outcome = run_study(study, out="out/stiffness")             # resumes if run again
+    outcome.table                                               # one row per point
+
+* :mod:`~hybrid_impedance.experiments.sweep.parameters`: dotted names
+  (``obstacles[0].stiffness``) and
+  aliases (``seed``, ``duration``, ``variable_c2``), set with validation;
+* :mod:`~hybrid_impedance.experiments.sweep.study`: :class:`Sweep`, :class:`Study`, the TOML format;
+* :mod:`~hybrid_impedance.experiments.sweep.runner`: :func:`run_study`, executors, resuming;
+* :mod:`~hybrid_impedance.experiments.sweep.records`: scenario hash, flattened metrics,
+  checkpoint, tables;
+* :mod:`~hybrid_impedance.present.sweep_report`: mean ± std summaries and plots.
+"""
+
+from hybrid_impedance.experiments.sweep.parameters import ALIASES, get_parameter, set_parameters
+from hybrid_impedance.experiments.sweep.records import scenario_hash
+from hybrid_impedance.experiments.sweep.runner import (
+    SweepOutcome,
+    evaluate,
+    process_pool,
+    run_study,
+)
+from hybrid_impedance.experiments.sweep.study import (
+    Choice,
+    Integers,
+    LogUniform,
+    Study,
+    Sweep,
+    Uniform,
+    load_study,
+)
+
+__all__ = ["ALIASES", "Choice", "Integers", "LogUniform", "Study", "Sweep", "SweepOutcome",
+           "Uniform", "evaluate", "get_parameter", "load_study", "process_pool", "run_study",
+           "scenario_hash", "set_parameters"]

@@ -1,0 +1,237 @@
+"""Scenario parameters by dotted name, e.g. ``obstacles[0].stiffness``, ``controller.leakage``.
+
+A name is a path through :meth:`~hybrid_impedance.Scenario.to_dict`: field names separated by
+dots, list entries as ``[i]`` (0-based), e.g. ``controller.variable_c2.eta[0]`` (η_x, 1/m²).
+Setting parameters first checks each value's type against the field's annotation (a number for a
+float, an integer for the seed, true/false for a flag, a list for a vector, ...), then rebuilds
+the scenario with :meth:`~hybrid_impedance.Scenario.from_dict`, so every value is validated as if
+the scenario had been written by hand. Errors are :class:`~hybrid_impedance.ParameterError`
+naming the parameter.
+
+Aliases
+-------
+``seed``
+    ``simulation.seed``, the sensor-noise seed (int).
+``duration``
+    ``simulation.duration``, simulated time (s).
+``variable_c2``
+    true or false: ``true`` sets ``controller.variable_c2`` to the thesis schedule (3.96),
+    Σ = diag(0, 1, 0), η = diag(100, 1, 1) 1/m²; ``false`` sets it to ``None`` (constant
+    c_2 = c̄_2).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+import types
+import typing
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any, Literal, get_args, get_origin, get_type_hints
+
+import numpy as np
+
+from hybrid_impedance.experiments.catalogue import thesis_controller
+from hybrid_impedance.experiments.scenario import Scenario
+from hybrid_impedance.model.errors import ParameterError
+from hybrid_impedance.model.serialization import resolve_tagged, to_jsonable
+
+__all__ = ["ALIASES", "Alias", "get_parameter", "parse", "set_parameters"]
+
+_PART = re.compile(r"([A-Za-z_]\w*)((?:\[\d+\])*)")
+_INDEX = re.compile(r"\[(\d+)\]")
+_KINDS = {bool: "true or false", int: "an integer", float: "a number", str: "a string",
+          type(None): "none"}
+
+
+@dataclass(frozen=True)
+class Alias:
+    """A short parameter name standing for a scenario field.
+
+    Parameters
+    ----------
+    target : dotted name of the field.
+    to_field : alias value → field value (raises ParameterError on a bad value).
+    from_field : field value → alias value.
+    """
+
+    target: str
+    to_field: Callable[[Any], Any] = lambda value: value
+    from_field: Callable[[Any], Any] = lambda value: value
+
+
+def _thesis_schedule(on: Any) -> dict | None:
+    if not isinstance(on, (bool, np.bool_)):
+        raise ParameterError(f"variable_c2 must be true or false, got {on!r}")
+    return to_jsonable(thesis_controller(True).variable_c2) if on else None
+
+
+ALIASES: dict[str, Alias] = {
+    "seed": Alias("simulation.seed"),
+    "duration": Alias("simulation.duration"),
+    "variable_c2": Alias("controller.variable_c2", _thesis_schedule,
+                         lambda schedule: schedule is not None),
+}
+"""Short names accepted wherever a dotted name is (see the module docstring)."""
+
+
+def parse(name: str) -> tuple[str | int, ...]:
+    """The path of a dotted name: field names (str) and list indices (int).
+
+    Raises
+    ------
+    ParameterError
+        If ``name`` is not of the form ``field[.field|[i]]...``.
+    """
+    tokens: list[str | int] = []
+    for part in name.split("."):
+        match = _PART.fullmatch(part)
+        if match is None:
+            raise ParameterError(f"{name!r} is not a parameter name: write fields separated by "
+                                 "dots and list entries as [i], e.g. 'obstacles[0].stiffness'")
+        tokens.append(match[1])
+        tokens.extend(int(i) for i in _INDEX.findall(match[2]))
+    return tuple(tokens)
+
+
+def _render(tokens: tuple[str | int, ...]) -> str:
+    return "".join(f"[{t}]" if isinstance(t, int) else f".{t}" for t in tokens).lstrip(".")
+
+
+def _dataclass_in(hint: Any) -> Any:
+    """The dataclass ``hint`` is, or the first one of its union."""
+    if dataclasses.is_dataclass(hint):
+        return hint
+    return next((a for a in get_args(hint) if dataclasses.is_dataclass(a)), None)
+
+
+def _element(hint: Any, index: int) -> Any:
+    """The annotation of entry ``index`` of a sequence annotated by ``hint``."""
+    for option in (hint, *get_args(hint)):
+        if get_origin(option) is tuple:
+            args = get_args(option)
+            if len(args) == 2 and args[1] is Ellipsis:
+                return args[0]
+            return args[index] if index < len(args) else Any
+        if option is np.ndarray:
+            return np.ndarray | float
+    return Any
+
+
+def _conforms(hint: Any, value: Any) -> bool:
+    """Whether ``value`` has the kind the annotation ``hint`` asks for (entries of sequences
+    are left to the dataclass's own validation)."""
+    origin = get_origin(hint)
+    if origin in (typing.Union, types.UnionType):
+        return any(_conforms(arg, value) for arg in get_args(hint))
+    if origin is Literal:
+        return value in get_args(hint)
+    if hint is type(None):
+        return value is None
+    if hint is bool:
+        return isinstance(value, (bool, np.bool_))
+    if hint is int:
+        return isinstance(value, (int, np.integer)) and not isinstance(value, bool)
+    if hint is float:
+        return (isinstance(value, (int, float, np.integer, np.floating))
+                and not isinstance(value, bool))
+    if hint is str:
+        return isinstance(value, str)
+    if origin is tuple or hint is np.ndarray:
+        return isinstance(value, (list, tuple, np.ndarray))
+    if dataclasses.is_dataclass(hint):
+        return isinstance(value, (hint, Mapping))
+    return True
+
+
+def _describe(hint: Any) -> str:
+    origin = get_origin(hint)
+    if origin in (typing.Union, types.UnionType):
+        return " or ".join(_describe(arg) for arg in get_args(hint))
+    if origin is Literal:
+        return "one of " + ", ".join(repr(a) for a in get_args(hint))
+    if origin is tuple or hint is np.ndarray:
+        return "a list"
+    if dataclasses.is_dataclass(hint):
+        return f"a table of {hint.__name__} fields"
+    return _KINDS.get(hint, str(hint))
+
+
+def _assign(node: Any, hint: Any, path: tuple[str | int, ...], depth: int, value: Any,
+            name: str) -> Any:
+    """Copy of ``node`` (to_dict data annotated by ``hint``) with ``path[depth:]`` set to
+    ``value``."""
+    if depth == len(path):
+        if not _conforms(hint, value):
+            raise ParameterError(f"parameter {name!r} must be {_describe(hint)}, got {value!r}")
+        return _plain(value)
+    token, here = path[depth], _render(path[:depth]) or "the scenario"
+    if isinstance(token, str):
+        cls = resolve_tagged(hint, node) if isinstance(node, dict) else None
+        cls = cls or _dataclass_in(hint)
+        known = [] if cls is None else [f.name for f in dataclasses.fields(cls) if f.init]
+        if token not in known:
+            raise ParameterError(f"unknown parameter {name!r}: {here} has no field {token!r}"
+                                 + (f"; its fields are {known}" if known else ""))
+        if node is None:
+            raise ParameterError(f"cannot set {name!r}: {here} is None in the base scenario; "
+                                 f"set {here!r} as a whole")
+        out = dict(node)
+        out[token] = _assign(node[token], get_type_hints(cls)[token], path, depth + 1, value,
+                             name)
+        return out
+    if not isinstance(node, list) or token >= len(node):
+        size = f"has {len(node)} entries" if isinstance(node, list) else "is not a list"
+        raise ParameterError(f"unknown parameter {name!r}: {here} {size}")
+    out = list(node)
+    out[token] = _assign(node[token], _element(hint, token), path, depth + 1, value, name)
+    return out
+
+
+def _plain(value: Any) -> Any:
+    """``value`` as JSON-ready data (mappings, sequences, NumPy values and dataclasses)."""
+    if isinstance(value, Mapping):
+        return {key: _plain(v) for key, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    return to_jsonable(value)
+
+
+def _set(data: dict, name: str, value: Any) -> dict:
+    alias = ALIASES.get(name)
+    path = parse(alias.target if alias else name)
+    return _assign(data, Scenario, path, 0, alias.to_field(value) if alias else value, name)
+
+
+def set_parameters(base: Scenario, parameters: Mapping[str, Any]) -> Scenario:
+    """``base`` with the named parameters set, validated.
+
+    Parameters
+    ----------
+    base : the scenario to start from.
+    parameters : dotted name or alias → value, applied in order.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown name, a value of the wrong type, or a value the scenario refuses; the
+        message names the parameter.
+    """
+    data = base.to_dict()
+    for name, value in parameters.items():
+        data = _set(data, name, value)
+    try:
+        return Scenario.from_dict(data)
+    except (ParameterError, TypeError, ValueError) as err:
+        raise ParameterError(f"parameters {dict(parameters)} refused: {err}") from None
+
+
+def get_parameter(data: dict, name: str) -> Any:
+    """Value of parameter ``name`` (dotted name or alias) in scenario data ``data``
+    (:meth:`~hybrid_impedance.Scenario.to_dict`); None below a field that is None."""
+    alias = ALIASES.get(name)
+    node: Any = data
+    for token in parse(alias.target if alias else name):
+        node = None if node is None else node[token]
+    return alias.from_field(node) if alias else node

@@ -1,0 +1,364 @@
+"""Studies: a base scenario and sweeps (grids and random samples) over its parameters.
+
+In Python::
+
+    study = Study(base=scenarios.thesis(duration=2.0), sweeps=(
+        Sweep("stiffness", grid={"obstacles[0].stiffness": np.geomspace(1e3, 1e5, 5),
+                                 "variable_c2": [True, False], "seed": range(5)}),
+        Sweep("gains", random={"controller.adaptation_gain": LogUniform(10.0, 1000.0)},
+              samples=20, random_seed=1),
+    ))
+
+In TOML (:func:`load_study`)::
+
+    name = "impact-force"               # label of the study
+    [base]                              # the scenario every point starts from:
+    scenario = "thesis"                 #   a named scenario and its keyword arguments,
+    duration = 10.0
+    # file = "base.json"                #   or a Scenario.to_dict() JSON file (path relative
+    #                                   #   to the TOML file)
+    [base.set]                          # optional: parameters changed in the base
+    "sensors.velocity_time_constant" = 0.002
+    [plot]
+    metrics = ["peak_impact_force_z"]   # result columns summarised and plotted (the default)
+
+    [[sweep]]
+    name = "stiffness"
+    [sweep.grid]                        # every combination of the values is a point
+    "obstacles[0].stiffness" = { geomspace = [1e3, 1e5, 5] }   # N/m
+    variable_c2 = [true, false]
+    seed = { range = [0, 5] }
+
+    [[sweep]]
+    name = "gains"
+    samples = 20                        # random draws, each combined with every grid point
+    random_seed = 1
+    [sweep.random]
+    "controller.adaptation_gain" = { loguniform = [10.0, 1000.0] }
+    "controller.leakage" = { uniform = [0.0, 0.5] }
+
+Grid values are a list, ``{ linspace = [start, stop, n] }``, ``{ geomspace = [start, stop, n] }``
+(numbers rounded to 12 significant digits, so the middle of ``geomspace = [1e3, 1e5, 5]`` is
+exactly 1e4) or ``{ range = [start, stop] }`` / ``[start, stop, step]`` (integers, stop
+excluded). Distributions are ``uniform``, ``loguniform`` (``[low, high]``), ``integers``
+(``[low, high]``, high excluded) and ``choice`` (a list). Parameter names are dotted names or
+aliases (:mod:`hybrid_impedance.sweep.parameters`).
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import sys
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hybrid_impedance.experiments import catalogue
+from hybrid_impedance.experiments.scenario import Scenario
+from hybrid_impedance.experiments.sweep.parameters import set_parameters
+from hybrid_impedance.experiments.sweep.records import scenario_hash
+from hybrid_impedance.model.errors import ParameterError
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:
+    import tomli as tomllib
+
+__all__ = ["Choice", "Distribution", "Integers", "LogUniform", "NAMED_SCENARIOS", "Point",
+           "Study", "Sweep", "Uniform", "load_study"]
+
+NAMED_SCENARIOS = {"thesis": catalogue.thesis, "wall": catalogue.wall}
+"""Base scenarios a TOML study can name (``[base] scenario = "thesis"``)."""
+
+
+def _bounds(kind: str, low: float, high: float) -> None:
+    if not (math.isfinite(low) and math.isfinite(high) and low < high):
+        raise ParameterError(f"{kind} needs finite low < high, got [{low}, {high}]")
+
+
+@dataclass(frozen=True)
+class Uniform:
+    """Uniform on [low, high)."""
+
+    low: float
+    high: float
+
+    def __post_init__(self) -> None:
+        _bounds("uniform", self.low, self.high)
+
+    def draw(self, rng: np.random.Generator, n: int) -> list[float]:
+        return rng.uniform(self.low, self.high, n).tolist()
+
+
+@dataclass(frozen=True)
+class LogUniform:
+    """Log-uniform on [low, high), 0 < low < high."""
+
+    low: float
+    high: float
+
+    def __post_init__(self) -> None:
+        _bounds("loguniform", self.low, self.high)
+        if self.low <= 0:
+            raise ParameterError(f"loguniform needs low > 0, got {self.low}")
+
+    def draw(self, rng: np.random.Generator, n: int) -> list[float]:
+        return np.exp(rng.uniform(np.log(self.low), np.log(self.high), n)).tolist()
+
+
+@dataclass(frozen=True)
+class Integers:
+    """Integers uniform in [low, high)."""
+
+    low: int
+    high: int
+
+    def __post_init__(self) -> None:
+        _bounds("integers", self.low, self.high)
+
+    def draw(self, rng: np.random.Generator, n: int) -> list[int]:
+        return rng.integers(self.low, self.high, n).tolist()
+
+
+@dataclass(frozen=True)
+class Choice:
+    """One of ``values``, each equally likely."""
+
+    values: tuple[Any, ...]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "values", tuple(self.values))
+        if not self.values:
+            raise ParameterError("choice needs at least one value")
+
+    def draw(self, rng: np.random.Generator, n: int) -> list[Any]:
+        return [self.values[i] for i in rng.integers(0, len(self.values), n)]
+
+
+Distribution = Uniform | LogUniform | Integers | Choice
+
+
+@dataclass(frozen=True)
+class Point:
+    """One point of a study: its parameters and the validated scenario they give.
+
+    Attributes
+    ----------
+    sweep : name of its sweep. index : its position in the sweep.
+    parameters : name → value as given. scenario : the base with them set.
+    key : :func:`~hybrid_impedance.sweep.records.scenario_hash` of the scenario.
+    """
+
+    sweep: str
+    index: int
+    parameters: dict[str, Any]
+    scenario: Scenario
+    key: str
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """One sweep of a study.
+
+    Parameters
+    ----------
+    name : label, the ``sweep`` column of the results (unique within a study).
+    grid : parameter name → values; every combination is a point (the last name varies
+        fastest).
+    random : parameter name → distribution, drawn ``samples`` times; each draw is combined with
+        every grid point.
+    samples : number of random draws (> 0 exactly when ``random`` is given).
+    random_seed : seed of the draws.
+    """
+
+    name: str
+    grid: Mapping[str, Sequence[Any]] = field(default_factory=dict)
+    random: Mapping[str, Distribution] = field(default_factory=dict)
+    samples: int = 0
+    random_seed: int = 0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "grid", {k: tuple(v) for k, v in self.grid.items()})
+        object.__setattr__(self, "random", dict(self.random))
+        if not self.grid and not self.random:
+            raise ParameterError(f"sweep {self.name!r} has no parameters")
+        empty = [k for k, v in self.grid.items() if not v]
+        if empty:
+            raise ParameterError(f"sweep {self.name!r}: no values for {empty}")
+        both = sorted(set(self.grid) & set(self.random))
+        if both:
+            raise ParameterError(f"sweep {self.name!r}: {both} both in grid and random")
+        if not isinstance(self.samples, int) or self.samples < 0:
+            raise ParameterError(f"sweep {self.name!r}: samples must be an integer >= 0, "
+                                 f"got {self.samples!r}")
+        if (self.samples > 0) != bool(self.random):
+            raise ParameterError(f"sweep {self.name!r}: give samples > 0 exactly when there are "
+                                 f"random parameters (samples = {self.samples})")
+
+    @property
+    def parameters(self) -> tuple[str, ...]:
+        """Names of the swept parameters, grid first."""
+        return (*self.grid, *self.random)
+
+    def combinations(self) -> list[dict[str, Any]]:
+        """Parameter values of every point: each random draw times the grid."""
+        rng = np.random.default_rng(self.random_seed)
+        draws = {name: dist.draw(rng, self.samples) for name, dist in self.random.items()}
+        samples = [dict(zip(draws, values, strict=True))
+                   for values in zip(*draws.values(), strict=True)] or [{}]
+        grid = [dict(zip(self.grid, values, strict=True))
+                for values in itertools.product(*self.grid.values())]
+        return [{**g, **s} for s in samples for g in grid]
+
+
+@dataclass(frozen=True)
+class Study:
+    """A base scenario and the sweeps over it.
+
+    Parameters
+    ----------
+    base : the scenario every point starts from.
+    sweeps : the sweeps; their rows are concatenated in the results.
+    name : label.
+    metrics : result columns the summary tables and plots show.
+    """
+
+    base: Scenario
+    sweeps: tuple[Sweep, ...]
+    name: str = "study"
+    metrics: tuple[str, ...] = ("peak_impact_force_z",)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "sweeps", tuple(self.sweeps))
+        object.__setattr__(self, "metrics", tuple(self.metrics))
+        names = [s.name for s in self.sweeps]
+        if not names or len(set(names)) != len(names):
+            raise ParameterError(f"a study needs sweeps with distinct names, got {names}")
+
+    @property
+    def parameters(self) -> tuple[str, ...]:
+        """Every swept parameter, in order of first appearance."""
+        return tuple(dict.fromkeys(p for s in self.sweeps for p in s.parameters))
+
+    def points(self) -> list[Point]:
+        """Every point, validated.
+
+        Raises
+        ------
+        ParameterError
+            Naming the parameter, for the first point that cannot be built.
+        """
+        out = []
+        for sweep in self.sweeps:
+            for index, values in enumerate(sweep.combinations()):
+                try:
+                    scenario = set_parameters(self.base, values)
+                except ParameterError as err:
+                    raise ParameterError(f"sweep {sweep.name!r}: {err}") from None
+                out.append(Point(sweep.name, index, values, scenario, scenario_hash(scenario)))
+        return out
+
+
+# ---------------------------------------------------------------------------------- TOML
+def _keys(table: Mapping[str, Any], allowed: set[str], where: str) -> None:
+    unknown = sorted(set(table) - allowed)
+    if unknown:
+        raise ParameterError(f"{where}: unknown key(s) {unknown}; known: {sorted(allowed)}")
+
+
+def _round(values: np.ndarray) -> list[float]:
+    return [float(f"{v:.12g}") for v in values]
+
+
+_SPACES = {"linspace": lambda a, b, n: _round(np.linspace(a, b, int(n))),
+           "geomspace": lambda a, b, n: _round(np.geomspace(a, b, int(n))),
+           "range": lambda *args: list(range(*args))}
+
+_DISTRIBUTIONS = {"uniform": lambda a: Uniform(*a), "loguniform": lambda a: LogUniform(*a),
+                  "integers": lambda a: Integers(*a), "choice": lambda a: Choice(tuple(a))}
+
+
+def _one(spec: Any, kinds: Mapping[str, Any], where: str) -> tuple[str, Any]:
+    if not (isinstance(spec, dict) and len(spec) == 1 and next(iter(spec)) in kinds):
+        raise ParameterError(f"{where} must be {{ {' | '.join(kinds)} = [...] }}, got {spec!r}")
+    return next(iter(spec.items()))
+
+
+def _grid_values(spec: Any, where: str) -> list[Any]:
+    if isinstance(spec, list):
+        return spec
+    kind, args = _one(spec, _SPACES, where)
+    try:
+        return _SPACES[kind](*args)
+    except (TypeError, ValueError) as err:
+        raise ParameterError(f"{where}: {kind} = {args!r}: {err}") from None
+
+
+def _distribution(spec: Any, where: str) -> Distribution:
+    kind, args = _one(spec, _DISTRIBUTIONS, where)
+    try:
+        return _DISTRIBUTIONS[kind](args)
+    except (TypeError, ValueError) as err:
+        raise ParameterError(f"{where}: {kind} = {args!r}: {err}") from None
+
+
+def _sweep(spec: Mapping[str, Any], number: int) -> Sweep:
+    where = f"[[sweep]] {number}"
+    _keys(spec, {"name", "grid", "random", "samples", "random_seed"}, where)
+    name = spec.get("name", f"sweep{number}")
+    grid = {k: _grid_values(v, f"sweep {name!r} grid {k!r}")
+            for k, v in spec.get("grid", {}).items()}
+    random = {k: _distribution(v, f"sweep {name!r} random {k!r}")
+              for k, v in spec.get("random", {}).items()}
+    return Sweep(name, grid, random, spec.get("samples", 0), spec.get("random_seed", 0))
+
+
+def _base(spec: Mapping[str, Any], folder: Path) -> Scenario:
+    options = dict(spec)
+    overrides = options.pop("set", {})
+    if "file" in options:
+        _keys(options, {"file"}, "[base] with a file")
+        base = Scenario.from_dict(json.loads((folder / options["file"]).read_text()))
+    elif "scenario" in options:
+        name = options.pop("scenario")
+        if name not in NAMED_SCENARIOS:
+            raise ParameterError(f"[base]: unknown scenario {name!r}; known: "
+                                 f"{sorted(NAMED_SCENARIOS)}")
+        try:
+            base = NAMED_SCENARIOS[name](**options)
+        except TypeError as err:
+            raise ParameterError(f"[base]: scenario {name!r}: {err}") from None
+    else:
+        raise ParameterError("[base] needs 'scenario' (a named scenario) or 'file'")
+    return set_parameters(base, overrides)
+
+
+def load_study(path: str | Path) -> Study:
+    """Read a study from a TOML file (format in the module docstring).
+
+    Raises
+    ------
+    FileNotFoundError
+        If there is no such file.
+    ParameterError
+        For a malformed file, unknown keys or parameters, or refused values.
+    """
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as err:
+        raise ParameterError(f"{path}: {err}") from None
+    _keys(data, {"name", "base", "plot", "sweep"}, str(path))
+    _keys(data.get("plot", {}), {"metrics"}, "[plot]")
+    if "base" not in data:
+        raise ParameterError(f"{path}: no [base] table")
+    sweeps = tuple(_sweep(s, i + 1) for i, s in enumerate(data.get("sweep", [])))
+    plot = data.get("plot", {})
+    return Study(base=_base(data["base"], path.parent), sweeps=sweeps,
+                 name=data.get("name", path.stem),
+                 **({"metrics": tuple(plot["metrics"])} if "metrics" in plot else {}))

@@ -1,0 +1,102 @@
+"""Comparison tables over the outcomes of
+:func:`~hybrid_impedance.experiments.compare.run_comparison`.
+
+Every row states the sample period its torque figures were computed at (SPEC §9: ‖u‖ grows
+like √(number of samples), TV with the sample rate and the noise).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from hybrid_impedance.analysis import metrics
+from hybrid_impedance.experiments.catalogue import elbow_branch
+from hybrid_impedance.experiments.compare import Outcome
+from hybrid_impedance.plant.contact import FACE_NAMES
+from hybrid_impedance.plant.result import SimulationResult
+
+__all__ = ["COMPARISON_PERIOD", "INTENDED_FACES", "joint_space_table", "contact_table",
+           "faces_ok"]
+
+COMPARISON_PERIOD = 0.01
+"""A second sample period (s) at which the joint-space table also reports ‖u‖ and TV (every
+10th control sample), to set next to the seed's Table 3.2, whose sample period is not stated."""
+
+INTENDED_FACES = {"surface": FACE_NAMES.index("+z"), "wall": FACE_NAMES.index("+x")}
+"""The face of each thesis obstacle the arm must touch (SPEC §9: no contact from behind)."""
+
+
+def joint_space_table(outcomes: Mapping[str, Outcome], settle: float,
+                      comparison_period: float = COMPARISON_PERIOD) -> list[dict[str, Any]]:
+    """One row per controller and joint.
+
+    Columns: ``tracking_rms`` and ``max_error`` of the joint error after ``settle`` seconds
+    (rad; None if the run ended before), ``torque_norm`` ‖u‖, ``torque_tv`` TV, ``torque_rms``,
+    ``torque_peak`` (N·m) at ``sample_period`` (s), and ‖u‖, TV again on every k-th sample
+    (``torque_norm_decimated``, ``torque_tv_decimated`` at ``decimated_period``).
+    """
+    rows = []
+    for name, outcome in outcomes.items():
+        r = outcome.result
+        error = np.abs(r.task_error)[r.t >= settle]
+        every = max(round(comparison_period / r.sample_period), 1)
+        tau = r.tau
+        figures = {"torque_norm": metrics.torque_norm(tau),
+                   "torque_tv": metrics.total_variation(tau), "torque_rms": metrics.rms(tau),
+                   "torque_peak": np.max(np.abs(tau), axis=0),
+                   "torque_norm_decimated": metrics.torque_norm(tau[::every]),
+                   "torque_tv_decimated": metrics.total_variation(tau[::every])}
+        for j in range(tau.shape[1]):
+            rows.append({
+                "controller": name, "joint": j + 1, "status": outcome.status,
+                "tracking_rms": float(np.sqrt(np.mean(error[:, j] ** 2))) if len(error) else None,
+                "max_error": float(error[:, j].max()) if len(error) else None,
+                **{key: float(value[j]) for key, value in figures.items()},
+                "sample_period": r.sample_period, "decimated_period": every * r.sample_period,
+                "settle": settle})
+    return rows
+
+
+def faces_ok(result: SimulationResult) -> bool:
+    """Whether every contact with a thesis obstacle was on its intended face."""
+    names = result.metadata.get("obstacles", [])
+    return all(set(np.unique(result.contact_face[:, i]).tolist()) <= {-1, INTENDED_FACES[name]}
+               for i, name in enumerate(names) if name in INTENDED_FACES)
+
+
+def contact_table(outcomes: Mapping[str, Outcome], steady_window: float = 2.0,
+                  impact_window: float = 0.5, settle: float = 1.0) -> list[dict[str, Any]]:
+    """One row per controller.
+
+    Columns: ``peak_impact_force_{x,y,z}`` (N, the largest |F_e| within ``impact_window`` s of
+    the first contact on that axis, 0 without contact); ``steady_force_{x,z}``, the mean F_e
+    over the last ``steady_window`` s (N; F_e is the force on the environment, so pressing down
+    on the surface is F_z < 0); ``tracking_rms_free_{x,y,z}`` (m, after ``settle`` s, samples
+    without contact along that axis; None if there are none); per joint ``torque_norm_j*``,
+    ``torque_tv_j*``, ``torque_rms_j*``, ``torque_peak_j*`` (N·m) at ``sample_period`` (s);
+    ``elbow_branch`` at the end; ``contact_faces_ok`` (every contact on the intended face).
+    """
+    rows = []
+    for name, outcome in outcomes.items():
+        r = outcome.result
+        steady = r.force[r.t >= r.t[-1] - steady_window]
+        row: dict[str, Any] = {"controller": name, "status": outcome.status}
+        for i, axis in enumerate("xyz"):
+            row[f"peak_impact_force_{axis}"] = metrics.peak_impact_force(r.t, r.force, i,
+                                                                         impact_window)
+        row["steady_force_x"] = float(steady[:, 0].mean())
+        row["steady_force_z"] = float(steady[:, 2].mean())
+        for axis, value in zip(r.task_axes, metrics.tracking_rms_free(r, settle), strict=True):
+            row[f"tracking_rms_free_{axis}"] = value
+        for key, values in (("torque_norm", metrics.torque_norm(r.tau)),
+                            ("torque_tv", metrics.total_variation(r.tau)),
+                            ("torque_rms", metrics.rms(r.tau)),
+                            ("torque_peak", np.max(np.abs(r.tau), axis=0))):
+            row.update({f"{key}_j{j + 1}": float(v) for j, v in enumerate(values)})
+        row.update(elbow_branch=elbow_branch(r.q[-1]), contact_faces_ok=faces_ok(r),
+                   sample_period=r.sample_period, steady_window=steady_window)
+        rows.append(row)
+    return rows

@@ -1,0 +1,85 @@
+"""Task-space references returning (x_d, ẋ_d, ẍ_d), evaluated on whole time grids at once."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from hybrid_impedance.model.errors import ParameterError
+from hybrid_impedance.model.interfaces import FloatArray, Trajectory
+from hybrid_impedance.model.validation import positive_scalar
+
+__all__ = ["Trajectory", "CosineTrajectory", "BlendedTrajectory", "thesis_reference"]
+
+
+def _vector(name: str, value: Any) -> FloatArray:
+    arr = np.atleast_1d(np.asarray(value, dtype=float))
+    if arr.ndim != 1 or not np.all(np.isfinite(arr)):
+        raise ParameterError(f"{name} must be a finite vector, got {value!r}")
+    return arr
+
+
+@dataclass(frozen=True)
+class CosineTrajectory:
+    """Per axis ``x_d,i(t) = offset_i + amplitude_i cos(ω_i t + φ_i)``.
+
+    Parameters
+    ----------
+    offset : m. amplitude : m. angular_frequency : ω, rad/s. phase : φ, rad.
+    """
+
+    offset: tuple[float, ...]
+    amplitude: tuple[float, ...]
+    angular_frequency: tuple[float, ...] | float = 1.0
+    phase: tuple[float, ...] | float = 0.0
+
+    def __post_init__(self) -> None:
+        p = _vector("offset", self.offset).size
+        for name in ("offset", "amplitude", "angular_frequency", "phase"):
+            arr = np.broadcast_to(_vector(name, getattr(self, name)), (p,))
+            object.__setattr__(self, name, tuple(float(a) for a in arr))
+
+    def sample(self, t: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        t = np.asarray(t, dtype=float)[:, None]
+        w, a = np.array(self.angular_frequency), np.array(self.amplitude)
+        arg = w * t + np.array(self.phase)
+        c, s = np.cos(arg), np.sin(arg)
+        return np.array(self.offset) + a * c, -a * w * s, -a * w * w * c
+
+
+def thesis_reference() -> CosineTrajectory:
+    """(3.94): ``x_d = [0.1 cos t + 0.2, 0.1 cos t + 0.2, 0.3]`` m."""
+    return CosineTrajectory(offset=(0.2, 0.2, 0.3), amplitude=(0.1, 0.1, 0.0))
+
+
+@dataclass(frozen=True)
+class BlendedTrajectory:
+    """Blend from a fixed start position into a target trajectory over ``duration`` seconds.
+
+    ``x = x_0 + β(t/T)(x_target − x_0)`` with the quintic smoothstep β(u) = 10u³ − 15u⁴ + 6u⁵
+    (β, β̇ and β̈ continuous; β = 1 after T), so ẋ and ẍ start at zero from rest.
+    """
+
+    target: CosineTrajectory
+    start: tuple[float, ...]
+    duration: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "start", tuple(float(a) for a in _vector("start", self.start)))
+        object.__setattr__(self, "duration", positive_scalar("blend duration", self.duration))
+
+    def sample(self, t: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        t = np.asarray(t, dtype=float)
+        xt, vt, at = self.target.sample(t)
+        T = self.duration
+        u = np.clip(t / T, 0.0, 1.0)[:, None]
+        inside = (t < T)[:, None]
+        beta = u**3 * (10 - 15 * u + 6 * u**2)
+        dbeta = np.where(inside, 30 * u**2 * (1 - u) ** 2 / T, 0.0)
+        ddbeta = np.where(inside, 60 * u * (1 - u) * (1 - 2 * u) / T**2, 0.0)
+        delta = xt - np.array(self.start)
+        return (np.array(self.start) + beta * delta,
+                dbeta * delta + beta * vt,
+                ddbeta * delta + 2 * dbeta * vt + beta * at)

@@ -1,0 +1,39 @@
+"""The one exception root of the toolkit and the error types every layer raises.
+
+Every error the toolkit raises on purpose is a :class:`HybridImpedanceError`; its message names
+the problem and the fix in one line. Types that were ``ValueError`` before the root existed stay
+``ValueError`` too, so ``except ValueError`` keeps working.
+"""
+
+from __future__ import annotations
+
+__all__ = ["HybridImpedanceError", "ParameterError", "RobotModelError", "UnknownFrameError",
+           "URDFError", "ResultFileError", "UnsupportedError"]
+
+
+class HybridImpedanceError(Exception):
+    """Root of every error the toolkit raises on purpose."""
+
+
+class ParameterError(HybridImpedanceError, ValueError):
+    """A parameter has the wrong type or shape, is not finite, or violates its constraint."""
+
+
+class RobotModelError(HybridImpedanceError, ValueError):
+    """The robot description cannot be used (missing file, bad model, unsupported joints)."""
+
+
+class UnknownFrameError(RobotModelError):
+    """The requested frame is not in the model; the message lists the frames that are."""
+
+
+class URDFError(RobotModelError):
+    """A URDF file is unusable; the message names the file, the element and the fix."""
+
+
+class ResultFileError(HybridImpedanceError, ValueError):
+    """A file is not a result this version of the toolkit can read; the message says why."""
+
+
+class UnsupportedError(HybridImpedanceError):
+    """A combination the toolkit does not support (e.g. a joint-space law on a Cartesian task)."""

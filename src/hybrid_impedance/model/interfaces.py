@@ -1,0 +1,113 @@
+"""The data and protocols that cross layers (DESIGN.md, rule 2): what the sensors give a
+controller, what a controller returns, and what the simulator needs of a controller, a task and
+a reference. They live at the bottom so that plant and control both use them without using
+each other.
+
+A controller sees only a :class:`Measurement` (DESIGN.md, rule 1: the plant is not the
+controller) and a :class:`Reference`, and returns a :class:`ControlOutput`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, NamedTuple, Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from hybrid_impedance.model.robot import Robot
+
+__all__ = ["Measurement", "Reference", "ControlOutput", "Controller", "TaskCoordinates",
+           "Trajectory", "FloatArray"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(slots=True)
+class Measurement:
+    """What the sensors report at one control instant.
+
+    Attributes
+    ----------
+    t : time, s.
+    q : (nq,) measured (noisy) joint positions, rad.
+    v : (n,) estimated joint velocities (pseudo-differentiated positions), rad/s.
+    force : (3,) measured interaction force F_e on the environment, world frame, N.
+    """
+
+    t: float
+    q: FloatArray
+    v: FloatArray
+    force: FloatArray
+
+
+class Reference(NamedTuple):
+    """Desired task motion at one instant: x_d, ẋ_d, ẍ_d in the task's coordinates (m for a
+    position, rad for an orientation or a joint)."""
+
+    position: FloatArray
+    velocity: FloatArray
+    acceleration: FloatArray
+
+
+class ControlOutput(NamedTuple):
+    """Command and diagnostics of one control step.
+
+    Attributes
+    ----------
+    tau : (n,) joint torque command, N·m.
+    force_command : (p,) task-space force F_c (N, or N·m for joint and orientation axes).
+    diagnostics : named arrays the controller declared in :attr:`Controller.diagnostics`
+        (ABSMC-PID: s, k̂, c_2, ċ_2, B_d, K_d); the simulator logs each one per step.
+    """
+
+    tau: FloatArray
+    force_command: FloatArray
+    diagnostics: Mapping[str, FloatArray]
+
+
+class Controller(Protocol):
+    """What the simulator needs of a controller.
+
+    Attributes
+    ----------
+    dim : p, the size of the task it controls (and of ``force_command``).
+    diagnostics : name → length of every array it puts into ``ControlOutput.diagnostics``
+        (the same names at every step).
+    """
+
+    dim: int
+    diagnostics: Mapping[str, int]
+
+    def reset(self) -> None: ...
+
+    def step(self, measurement: Measurement, reference: Reference) -> ControlOutput: ...
+
+
+class Trajectory(Protocol):
+    """A reference evaluated on a whole time grid at once."""
+
+    def sample(self, t: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Positions, velocities and accelerations, each of shape (T, p)."""
+        ...
+
+
+class TaskCoordinates(Protocol):
+    """What the simulator needs of a task to log it at the true state: its axes, its
+    coordinates along a run and the error in its own coordinates."""
+
+    def axis_names(self, robot: Robot) -> tuple[str, ...]:
+        """One label per task axis, e.g. ("x", "y", "z")."""
+        ...
+
+    def positions(self, robot: Robot, q: FloatArray, x: FloatArray) -> FloatArray:
+        """(T, p) task coordinates for the (T, nq) joint positions q whose end-effector points
+        are x (T, 3)."""
+        ...
+
+    def errors(self, positions: FloatArray, references: FloatArray) -> FloatArray:
+        """(T, p) task error of ``positions`` against ``references`` (a rotation-vector error
+        for orientation axes)."""
+        ...

@@ -1,0 +1,144 @@
+"""Frozen parameter dataclasses to and from JSON-ready dictionaries (no pickling), with type
+tags for fields that hold one of several classes (any controller, any task).
+
+A *family* is a base class declared with ``class ControllerParams(Tagged, family="controller")``;
+each concrete class of it registers under a tag (``class ABSMCPIDParams(ControllerParams,
+tag="absmc-pid")``, or ``module.QualName`` when none is given). :func:`to_jsonable` writes such
+an object as ``{"type": tag, **fields}`` and :func:`from_dict` finds the class again by its tag,
+so a class of a user's own round-trips as soon as the module defining it has been imported.
+Nothing is ever imported by name from a file.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+from typing import Any, ClassVar, get_args, get_origin, get_type_hints
+
+import numpy as np
+
+from hybrid_impedance.model.errors import ParameterError
+
+__all__ = ["Tagged", "to_jsonable", "from_dict", "registered"]
+
+_REGISTRY: dict[str, dict[str, type]] = {}
+
+
+class Tagged:
+    """Base of the families of interchangeable parameter classes (see the module docstring)."""
+
+    family: ClassVar[str]
+    tag: ClassVar[str]
+
+    def __init_subclass__(cls, *, family: str | None = None, tag: str | None = None,
+                          abstract: bool = False, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        if family is not None:
+            cls.family = family
+            _REGISTRY.setdefault(family, {})
+            return
+        if abstract:                     # an intermediate base of a family, never built
+            return
+        tag = tag or f"{cls.__module__}.{cls.__qualname__}"
+        known = _REGISTRY[cls.family]
+        old = known.get(tag)
+        if old is not None and (old.__module__, old.__qualname__) != (cls.__module__,
+                                                                      cls.__qualname__):
+            raise ParameterError(f"{cls.family} type {tag!r} is taken by "
+                                 f"{old.__module__}.{old.__qualname__}; give "
+                                 f"{cls.__qualname__} another tag=")
+        known[tag] = cls                 # a redefinition (a re-run notebook cell) replaces
+        cls.tag = tag
+
+
+def registered(family: str) -> dict[str, type]:
+    """Tag → class of every class of ``family`` defined so far."""
+    return dict(_REGISTRY.get(family, {}))
+
+
+def to_jsonable(obj: Any) -> Any:
+    """Nested dataclasses, tuples and arrays as dicts, lists and numbers; tagged classes with
+    their ``"type"``."""
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        fields = {f.name: to_jsonable(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+        return {"type": obj.tag, **fields} if isinstance(obj, Tagged) else fields
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, (tuple, list)):
+        return [to_jsonable(a) for a in obj]
+    return obj
+
+
+def _family_of(hint: Any) -> str | None:
+    if isinstance(hint, type) and issubclass(hint, Tagged) and "family" in hint.__dict__:
+        return hint.family
+    return None
+
+
+def resolve_tagged(hint: Any, value: Any) -> type | None:
+    """The concrete class a tagged family annotation ``hint`` stands for in ``value`` (a dict
+    with a ``"type"``), or None if ``hint`` is not a family.
+
+    Raises
+    ------
+    ParameterError
+        If the tag is missing or unknown.
+    """
+    family = _family_of(hint)
+    if family is None:
+        return None
+    if not isinstance(value, dict) or "type" not in value:
+        raise ParameterError(f"a {family} must be given as a table with a 'type' (one of "
+                             f"{sorted(_REGISTRY[family])}), got {value!r}")
+    cls = _REGISTRY[family].get(value["type"])
+    if cls is None:
+        raise ParameterError(
+            f"unknown {family} type {value['type']!r}; known: {sorted(_REGISTRY[family])}. A "
+            f"{family} of your own is known once the module that defines it is imported")
+    return cls
+
+
+def _build(hint: Any, value: Any) -> Any:
+    if value is None:
+        return None
+    concrete = resolve_tagged(hint, value)
+    if concrete is not None:
+        return from_dict(concrete, value)
+    origin = get_origin(hint)
+    if origin in (typing.Union, types.UnionType):
+        for arg in get_args(hint):
+            if dataclasses.is_dataclass(arg) and isinstance(value, dict):
+                return from_dict(arg, value)  # type: ignore[arg-type]
+        return value
+    if origin is tuple and isinstance(value, list):
+        args = get_args(hint)
+        if args and (dataclasses.is_dataclass(args[0]) or _family_of(args[0])):
+            return tuple(_build(args[0], v) for v in value)
+        return tuple(value)
+    if dataclasses.is_dataclass(hint) and isinstance(value, dict):
+        return from_dict(hint, value)  # type: ignore[arg-type]
+    return value
+
+
+def from_dict(cls: type, data: dict) -> Any:
+    """Rebuild dataclass ``cls`` from :func:`to_jsonable` output, validating on the way."""
+    if not isinstance(data, dict):
+        raise ParameterError(f"{cls.__name__} must be given as a table of its fields, "
+                             f"got {data!r}")
+    data = dict(data)
+    tag = data.pop("type", None)
+    if isinstance(cls, type) and issubclass(cls, Tagged) and tag not in (None, cls.tag):
+        raise ParameterError(f"{cls.__name__} has type {cls.tag!r}, not {tag!r}")
+    hints = get_type_hints(cls)
+    names = {f.name for f in dataclasses.fields(cls) if f.init}
+    unknown = sorted(set(data) - names)
+    if unknown:
+        raise ParameterError(f"{cls.__name__} has no parameter(s) {unknown}; "
+                             f"known: {sorted(names)}")
+    try:
+        return cls(**{k: _build(hints[k], v) for k, v in data.items()})
+    except TypeError as err:
+        raise ParameterError(f"{cls.__name__}: {err}") from None

@@ -1,0 +1,90 @@
+"""Validation of user parameters: turns bad input into errors that name the parameter."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hybrid_impedance.model.errors import ParameterError
+
+__all__ = ["ParameterError", "diagonal", "positive_scalar", "as_vector", "validated_flag",
+           "validate_diagonals"]
+
+
+def diagonal(name: str, value, *, allow_zero: bool = False) -> np.ndarray | float:
+    """Validate a diagonal gain given as a scalar, a vector or a diagonal matrix.
+
+    Parameters
+    ----------
+    name
+        Parameter name, used in the error message.
+    value
+        Scalar, 1-D array of the diagonal, or square diagonal matrix.
+    allow_zero
+        Accept zero entries (for example a leakage or a selection entry); negative entries are
+        always refused.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        A float for a scalar input, else the 1-D diagonal (float64, read-only).
+    """
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 2:
+        if arr.shape[0] != arr.shape[1]:
+            raise ParameterError(f"{name} must be a scalar, a vector or a square matrix, "
+                                 f"got a matrix of shape {arr.shape}")
+        if np.any(arr - np.diag(np.diag(arr))):
+            raise ParameterError(f"{name} must be diagonal; give its diagonal as a vector")
+        arr = np.diag(arr).copy()
+    elif arr.ndim > 2:
+        raise ParameterError(f"{name} must be a scalar, a vector or a square matrix, "
+                             f"got an array of shape {arr.shape}")
+    if arr.size == 0:
+        raise ParameterError(f"{name} is empty")
+    if not np.all(np.isfinite(arr)):
+        raise ParameterError(f"{name} must be finite, got {arr.tolist()}")
+    if allow_zero and np.any(arr < 0):
+        raise ParameterError(f"{name} must be >= 0, got {arr.tolist()}")
+    if not allow_zero and np.any(arr <= 0):
+        raise ParameterError(f"{name} must be > 0, got {arr.tolist()}")
+    if arr.ndim == 0:
+        return float(arr)
+    arr.setflags(write=False)
+    return arr
+
+
+def positive_scalar(name: str, value, *, allow_zero: bool = False) -> float:
+    """Validate a finite positive (or non-negative) scalar."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a number, got {value!r}") from None
+    if not np.isfinite(x) or x < 0 or (x == 0 and not allow_zero):
+        bound = ">= 0" if allow_zero else "> 0"
+        raise ParameterError(f"{name} must be a finite number {bound}, got {value!r}")
+    return x
+
+
+def as_vector(name: str, value, size: int) -> np.ndarray:
+    """Broadcast a validated diagonal (scalar or vector) to a vector of ``size`` entries."""
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 0:
+        return np.full(size, float(arr))
+    if arr.shape != (size,):
+        raise ParameterError(f"{name} has {arr.size} entries; the task space has {size} axes")
+    return arr.copy()
+
+
+def validated_flag(name: str, value: object) -> bool:
+    """A flag given as ``True``/``False`` (a NumPy bool too); anything else, a string such as
+    ``"no"`` included, is an error rather than a truthy value."""
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    raise ParameterError(f"{name} must be true or false, got {value!r}")
+
+
+def validate_diagonals(obj: object, fields: dict[str, bool]) -> None:
+    """Validate the diagonal-gain fields of a frozen dataclass in place: ``fields`` maps each
+    field name to whether zero entries are allowed (see :func:`diagonal`)."""
+    for name, allow_zero in fields.items():
+        object.__setattr__(obj, name, diagonal(name, getattr(obj, name), allow_zero=allow_zero))

@@ -1,0 +1,289 @@
+"""Fixed-step closed-loop simulation of a plant, its sensors, contact and a controller.
+
+Per control period Δt_c (zero-order hold of τ), the simulator
+
+1. evaluates the plant's end-effector point and the contact force F_e at the true state,
+2. samples the sensors (noisy q, pseudo-differentiated v, measured F_e),
+3. asks the controller for τ and logs the step,
+4. integrates the plant ``M q̈ + C q̇ + G + f(q̇) = τ − Jᵀ F_e`` (Pinocchio ABA) over Δt_c in
+   physics steps of Δt ≤ Δt_c, by semi-implicit Euler or classical RK4, with the contact force
+   re-evaluated at every step (every RK4 stage).
+
+Time series are logged at the control instants, so metrics computed from them have the control
+period as sample period.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Literal, Protocol
+
+import numpy as np
+
+from hybrid_impedance.model.errors import HybridImpedanceError, ParameterError
+from hybrid_impedance.model.interfaces import (
+    Controller,
+    FloatArray,
+    Reference,
+    TaskCoordinates,
+    Trajectory,
+)
+from hybrid_impedance.model.robot import Robot
+from hybrid_impedance.model.validation import positive_scalar
+from hybrid_impedance.plant.contact import ContactModel
+from hybrid_impedance.plant.integrators import INTEGRATORS, stable_physics_dt
+from hybrid_impedance.plant.result import SimulationResult
+from hybrid_impedance.plant.sensors import Sensors
+
+__all__ = ["SimulationParams", "SimulationResult", "SimulationDiverged", "Simulator",
+           "Viewer", "stable_physics_dt"]
+
+Integrator = Literal["semi-implicit-euler", "rk4"]
+
+
+@dataclass(frozen=True)
+class SimulationParams:
+    """Time stepping.
+
+    Parameters
+    ----------
+    duration : simulated time, s.
+    physics_dt : plant integration step Δt, s (≤ control_dt, dividing it).
+    control_dt : control period Δt_c, s.
+    integrator : ``"semi-implicit-euler"`` (v += Δt q̈, then q += Δt v) or ``"rk4"``.
+    max_joint_speed : |q̇| above which the run is declared diverged, rad/s.
+    seed : seed of the random generator for all sensor noise.
+    """
+
+    duration: float = 10.0
+    physics_dt: float = 0.0005
+    control_dt: float = 0.001
+    integrator: Integrator = "semi-implicit-euler"
+    max_joint_speed: float = 50.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for name in ("duration", "physics_dt", "control_dt", "max_joint_speed"):
+            object.__setattr__(self, name, positive_scalar(name, getattr(self, name)))
+        if self.physics_dt > self.control_dt * (1 + 1e-9):
+            raise ParameterError(
+                f"physics_dt = {self.physics_dt} s is larger than control_dt = "
+                f"{self.control_dt} s; the plant must be integrated at least as finely as the "
+                "controller runs (lower physics_dt or raise control_dt)")
+        ratio = self.control_dt / self.physics_dt
+        if abs(ratio - round(ratio)) > 1e-6:
+            raise ParameterError(f"control_dt / physics_dt = {ratio:.6g} must be an integer")
+        if isinstance(self.seed, (bool, np.bool_)) or not isinstance(self.seed, (int, np.integer)) \
+                or self.seed < 0:
+            raise ParameterError(f"seed must be a non-negative integer, got {self.seed!r}")
+        object.__setattr__(self, "seed", int(self.seed))
+        if self.duration < self.control_dt * (1 - 1e-9):
+            raise ParameterError(f"duration = {self.duration:g} s is shorter than one control "
+                                 f"period ({self.control_dt:g} s): nothing would be simulated")
+        if self.integrator not in ("semi-implicit-euler", "rk4"):
+            raise ParameterError(f"integrator must be 'semi-implicit-euler' or 'rk4', "
+                                 f"got {self.integrator!r}")
+
+    @property
+    def substeps(self) -> int:
+        return round(self.control_dt / self.physics_dt)
+
+    @property
+    def steps(self) -> int:
+        """Number of control steps."""
+        return int(math.floor(self.duration / self.control_dt + 1e-9))
+
+
+class SimulationDiverged(HybridImpedanceError, RuntimeError):
+    """The simulation produced a non-finite state or a joint speed above the bound.
+
+    Attributes
+    ----------
+    time : simulated time at which it was detected, s.
+    reason : what diverged.
+    result : the run up to (and including) the last finite sample.
+    """
+
+    def __init__(self, time: float, reason: str, result: SimulationResult) -> None:
+        super().__init__(f"simulation diverged at t = {time:.4f} s: {reason}. The run up to "
+                         "then is in this exception's .result; check the gains, the velocity "
+                         "filter time constant (SPEC §9) and physics_dt")
+        self.time, self.reason, self.result = time, reason, result
+
+
+ProgressCallback = Callable[[float, float], None]
+
+
+class Viewer(Protocol):
+    """Anything the simulator can show the true state to at every control step."""
+
+    def update(self, t: float, q: FloatArray, x: FloatArray, force: FloatArray) -> None: ...
+
+
+class Simulator:
+    """Closed loop of a plant, sensors, contact model and controller.
+
+    Parameters
+    ----------
+    plant : the simulated robot (true masses, payload).
+    controller : any :class:`~hybrid_impedance.model.interfaces.Controller`.
+    sensors : the sensor suite (owns the random generator).
+    contact : the obstacles.
+    trajectory : the task reference, in the task's coordinates.
+    params : time stepping.
+    task : the task's coordinates and error at the true state, for the log
+        (a :class:`~hybrid_impedance.control.tasks.TaskSpec`).
+    metadata : JSON-serialisable description stored with the result (e.g. the scenario).
+    torque_limit : (n,) actuator effort limits (N·m) the command is clipped at, or None for
+        ideal actuators.
+    """
+
+    def __init__(self, plant: Robot, controller: Controller, sensors: Sensors,
+                 contact: ContactModel, trajectory: Trajectory, params: SimulationParams,
+                 task: TaskCoordinates, metadata: dict[str, Any] | None = None,
+                 torque_limit: FloatArray | None = None) -> None:
+        self.plant, self.controller, self.sensors = plant, controller, sensors
+        self.contact, self.trajectory, self.params = contact, trajectory, params
+        self.task = task
+        self.metadata = dict(metadata or {})
+        if torque_limit is not None:
+            torque_limit = np.asarray(torque_limit, dtype=float)
+            if torque_limit.shape != (plant.nv,) or np.any(torque_limit <= 0):
+                raise ParameterError(f"torque_limit must be {plant.nv} positive numbers, got "
+                                     f"{torque_limit.tolist()}; check the URDF effort limits")
+        self.torque_limit = torque_limit
+
+    def run(self, q0: FloatArray | tuple[float, ...], v0: FloatArray | None = None,
+            progress: ProgressCallback | None = None,
+            viewer: Viewer | None = None) -> SimulationResult:
+        """Simulate from (q0, v0) for ``params.duration`` seconds.
+
+        Parameters
+        ----------
+        q0, v0 : initial joint positions (rad) and velocities (rad/s, default rest).
+        progress : called as ``progress(t, duration)`` about a hundred times during the run.
+        viewer : any object with ``update(t, q, x, force)``, called at every control step with
+            the true state (e.g. :class:`~hybrid_impedance.viz.LiveViewer`, which draws only
+            at its own frame rate of simulated time).
+
+        Raises
+        ------
+        SimulationDiverged
+            On a non-finite state or |q̇| > ``params.max_joint_speed``; its ``.result`` holds
+            the samples computed until then.
+        """
+        prm, plant, n, nq = self.params, self.plant, self.plant.nv, self.plant.nq
+        controller = self.controller
+        p = controller.dim
+        q = np.array(q0, dtype=float)
+        v = np.zeros(n) if v0 is None else np.array(v0, dtype=float)
+        if q.shape != (nq,) or v.shape != (n,):
+            raise ParameterError(f"q0 must have {nq} entries and v0 {n}")
+        steps, sub, h = prm.steps, prm.substeps, prm.physics_dt
+        limit_dt = stable_physics_dt(plant, q)
+        if h > limit_dt:
+            raise ParameterError(
+                f"physics_dt = {h:g} s is too large for {plant.name}'s joint friction: explicit "
+                f"integration is unstable above {limit_dt:.3g} s at q0 (a light link with a "
+                "large URDF <dynamics damping>); use a physics_dt that divides control_dt and "
+                f"is below {limit_dt:.3g} s")
+        t = np.arange(steps) * prm.control_dt
+        ref_x, ref_v, ref_a = self.trajectory.sample(t)
+        if ref_x.shape[1] != p:
+            raise ParameterError(f"the reference has {ref_x.shape[1]} coordinates; the "
+                                 f"controller's task has {p}: give a reference of the task")
+        log = {name: np.zeros((steps, nq)) for name in ("q", "q_measured")}
+        log.update({name: np.zeros((steps, n)) for name in ("v", "v_measured", "tau",
+                                                            "tau_applied")})
+        log.update(x=np.zeros((steps, 3)), force=np.zeros((steps, 3)),
+                   force_command=np.zeros((steps, p)))
+        declared = dict(controller.diagnostics)
+        diagnostics = {name: np.zeros((steps, size)) for name, size in declared.items()}
+        diagnostic_logs = tuple(diagnostics.items())
+        faces = np.full((steps, len(self.contact.obstacles)), -1, dtype=np.int8)
+        lq, lv, lqm, lvm, ltau, lapp, lx, lf, lfc = (log[k] for k in (
+            "q", "v", "q_measured", "v_measured", "tau", "tau_applied", "x", "force",
+            "force_command"))
+
+        F = np.zeros(3)
+        contact = self.contact
+        step_plant, integrate = INTEGRATORS[prm.integrator], plant.integrate
+        limit = self.torque_limit
+
+        def acceleration(qs: FloatArray, vs: FloatArray, tau: FloatArray) -> FloatArray:
+            """q̈ of the plant under τ and the contact force at (qs, vs)."""
+            xs, Js = plant.point_kinematics(qs)
+            contact.force(xs, Js @ vs, F)
+            return plant.forward_dynamics(qs, vs, tau - Js.T @ F)
+
+        self.sensors.reset(q)
+        controller.reset()
+        report_every = max(steps // 100, 1)
+        started = time.perf_counter()
+        for k in range(steps):
+            x, J = plant.point_kinematics(q)
+            contact.force(x, J @ v, F)
+            meas = self.sensors.measure(t[k], q, F)
+            out = controller.step(meas, Reference(ref_x[k], ref_v[k], ref_a[k]))
+            if k == 0:
+                _check_output(controller, out, n, p)
+            tau = out.tau if limit is None else np.clip(out.tau, -limit, limit)
+            lq[k], lv[k], lqm[k], lvm[k], ltau[k], lapp[k] = q, v, meas.q, meas.v, out.tau, tau
+            lx[k], lf[k], lfc[k] = x, F, out.force_command
+            for name, series in diagnostic_logs:
+                series[k] = out.diagnostics[name]
+            faces[k] = contact.faces
+            if viewer is not None:
+                viewer.update(t[k], q, x, F)
+            a = plant.forward_dynamics(q, v, tau - J.T @ F)    # first stage: the sensed state
+            for j in range(sub):
+                if j:
+                    a = acceleration(q, v, tau)
+                q, v = step_plant(acceleration, integrate, q, v, tau, h, a)
+            speed = float(np.max(np.abs(v)))
+            if not (speed <= prm.max_joint_speed):      # also catches NaN
+                reason = (f"joint speed {speed:.3g} rad/s exceeds max_joint_speed "
+                          f"{prm.max_joint_speed:g} rad/s" if np.isfinite(speed)
+                          else "the joint state became non-finite (NaN or inf)")
+                result = self._result(t, ref_x, log, diagnostics, faces, k + 1, started)
+                raise SimulationDiverged(float(t[k] + prm.control_dt), reason, result)
+            if progress is not None and (k + 1) % report_every == 0:
+                progress(float(t[k] + prm.control_dt), prm.duration)
+        return self._result(t, ref_x, log, diagnostics, faces, steps, started)
+
+    def _result(self, t: FloatArray, ref_x: FloatArray, log: dict[str, FloatArray],
+                diagnostics: dict[str, FloatArray], faces: np.ndarray, length: int,
+                started: float) -> SimulationResult:
+        meta = dict(self.metadata)
+        meta.update(control_dt=self.params.control_dt, physics_dt=self.params.physics_dt,
+                    wall_time_s=round(time.perf_counter() - started, 3),
+                    obstacles=[ob.name for ob in self.contact.obstacles],
+                    task_axes=list(self.task.axis_names(self.plant)),
+                    diagnostics=list(diagnostics))
+        arrays = {name: a[:length] for name, a in log.items()}
+        reference = ref_x[:length]
+        position = self.task.positions(self.plant, arrays["q"], arrays["x"])
+        return SimulationResult(
+            t=t[:length], task_position=position, task_reference=reference,
+            task_error=self.task.errors(position, reference), contact_face=faces[:length],
+            diagnostics={name: a[:length] for name, a in diagnostics.items()}, metadata=meta,
+            **arrays)
+
+
+def _check_output(controller: Controller, out: Any, n: int, p: int) -> None:
+    """The first output of a controller has the shapes and diagnostics it declared."""
+    name = type(controller).__name__
+    if np.shape(out.tau) != (n,) or np.shape(out.force_command) != (p,):
+        raise ParameterError(f"{name} returned tau of shape {np.shape(out.tau)} and "
+                             f"force_command of shape {np.shape(out.force_command)}; the plant "
+                             f"has {n} joints and the controller's task {p} axes")
+    declared, given = dict(controller.diagnostics), dict(out.diagnostics)
+    wrong = {k: np.shape(v) for k, v in given.items() if np.shape(v) != (declared.get(k),)}
+    if set(declared) != set(given) or wrong:
+        raise ParameterError(f"{name} declares the diagnostics {declared} but returned "
+                             f"{ {k: np.size(v) for k, v in given.items()} }; make "
+                             "controller.diagnostics name every array of ControlOutput."
+                             "diagnostics with its length")

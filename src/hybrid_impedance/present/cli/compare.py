@@ -1,0 +1,179 @@
+"""``hybrid-impedance compare {joint-space,contact} --out DIR [--duration S] [--seed N]
+[--blend S]``.
+
+``joint-space`` runs Yang et al.'s controller, IADSC, the joint-space ABSMC-PID and computed
+torque on the 2-DoF arm (:func:`~hybrid_impedance.experiments.compare.joint_space_study`) and
+writes ``table.csv``, ``table.json``, ``torques_joint1.png``, ``torques_joint2.png`` (the seed's
+Figure 3.2), ``errors.png`` and one ``<controller>.npz`` per run into DIR. ``contact`` runs the
+ABSMC-PID (variable and constant c_2), Cartesian impedance and operational-space impedance on the
+thesis scenario and writes ``table.csv``, ``table.json``, ``forces.png``, ``torques.png`` and the
+runs. Both print their table next to the seed's. Every run's NPZ rebuilds its own scenario.
+
+:func:`add_parser` adds the subcommand to the main parser; :func:`run` executes it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from matplotlib.figure import Figure
+
+from hybrid_impedance.experiments import compare, tables
+from hybrid_impedance.experiments.seed_figures import SEED_FIGURES, SEED_TABLE_3_2
+from hybrid_impedance.model.errors import ParameterError
+from hybrid_impedance.present import plots
+from hybrid_impedance.present.text import columns
+
+__all__ = ["add_parser", "run"]
+
+
+def add_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Add the ``compare`` subcommand to ``subparsers`` (from ``add_subparsers``)."""
+    parser = subparsers.add_parser(
+        "compare", help="compare controllers on one plant, noise seed and payload",
+        description=(__doc__ or "").split("\n\n")[1])
+    parser.add_argument("study", choices=["joint-space", "contact"],
+                        help="joint-space: 2-DoF arm (seed Table 3.2); contact: the thesis "
+                             "scenario (seed Table 3.3)")
+    parser.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
+    parser.add_argument("--duration", type=float, default=None, metavar="SECONDS",
+                        help="simulated time (default 20 s joint-space, 10 s contact)")
+    parser.add_argument("--seed", type=int, default=0, help="sensor-noise seed")
+    parser.add_argument("--blend", type=float, default=0.0, metavar="SECONDS",
+                        help="contact only: blend the reference in from the start pose over "
+                             "SECONDS (0: the literal scenario; 1 s is the documented variant)")
+    return parser
+
+
+def _report(outcome: compare.Outcome) -> None:
+    wall = outcome.result.metadata.get("wall_time_s", float("nan"))
+    print(f"  {outcome.name:<20} {outcome.status}  ({wall:.1f} s wall)", file=sys.stderr)
+
+
+def _cell(value: Any, scale: float = 1.0, digits: int = 3) -> str:
+    if value is None:
+        return "—"
+    if isinstance(value, (bool, str)):
+        return str(value)
+    return f"{value * scale:.{digits}g}"
+
+
+def _write_table(rows: list[dict[str, Any]], out: Path, about: dict[str, Any]) -> list[Path]:
+    """``table.csv`` (one line per row) and ``table.json`` (``about`` and the rows)."""
+    names = list(dict.fromkeys(key for row in rows for key in row))
+    csv_path, json_path = out / "table.csv", out / "table.json"
+    with csv_path.open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=names)
+        writer.writeheader()
+        writer.writerows(rows)
+    json_path.write_text(json.dumps({**about, "rows": rows}, indent=2) + "\n")
+    return [csv_path, json_path]
+
+
+def _save_runs(outcomes: Mapping[str, compare.Outcome], out: Path) -> list[Path]:
+    return [o.result.save(out / f"{name}.npz") for name, o in outcomes.items()]
+
+
+def _save(fig: Figure, path: Path) -> Path:
+    fig.savefig(path, dpi=110)
+    plots.plt.close(fig)
+    return path
+
+
+def _joint_space_figures(outcomes: Mapping[str, compare.Outcome], out: Path) -> list[Path]:
+    """Torques per joint, one panel per controller (the seed's Figure 3.2), and |q − q_d|."""
+    results = {name: o.result for name, o in outcomes.items()}
+    n = next(iter(results.values())).tau.shape[1]
+    written = [_save(plots.torque_panels(results, j), out / f"torques_joint{j + 1}.png")
+               for j in range(n)]
+    written.append(_save(plots.joint_errors(results), out / "errors.png"))
+    return written
+
+
+def _joint_space_text(rows: list[dict[str, Any]]) -> str:
+    seed = SEED_TABLE_3_2
+    header = ["controller", "joint", "RMS e (mrad)", "max e (mrad)", "‖u‖", "TV", "RMS τ",
+              "peak τ", "‖u‖ @10ms", "TV @10ms", "seed ‖u‖", "seed TV", "status"]
+    body = []
+    for r in rows:
+        ref = seed.get(r["controller"])
+        j = r["joint"] - 1
+        body.append([r["controller"], str(r["joint"]), _cell(r["tracking_rms"], 1e3),
+                     _cell(r["max_error"], 1e3), _cell(r["torque_norm"]), _cell(r["torque_tv"]),
+                     _cell(r["torque_rms"]), _cell(r["torque_peak"]),
+                     _cell(r["torque_norm_decimated"]), _cell(r["torque_tv_decimated"]),
+                     _cell(ref and ref["torque_norm"][j]), _cell(ref and ref["torque_tv"][j]),
+                     r["status"]])
+    r0 = rows[0]
+    return (columns(header, body) + f"\n(torques in N·m at a sample period of "
+            f"{r0['sample_period'] * 1e3:g} ms, '@10ms' on every "
+            f"{round(r0['decimated_period'] / r0['sample_period'])}th sample; errors after "
+            f"t = {r0['settle']:g} s; the seed's sample period is not stated)")
+
+
+def _contact_text(rows: list[dict[str, Any]]) -> str:
+    seed = SEED_FIGURES
+    lines = [("status", "status", 1.0), ("peak impact F x (N)", "peak_impact_force_x", 1.0),
+             ("peak impact F z (N)", "peak_impact_force_z", 1.0),
+             ("steady F_x, last 2 s (N)", "steady_force_x", 1.0),
+             ("steady F_z, last 2 s (N)", "steady_force_z", 1.0),
+             *((f"free tracking RMS {a} (mm)", f"tracking_rms_free_{a}", 1e3) for a in "xyz"),
+             *((f"{label} joint {j} (N·m)", f"{key}_j{j}", 1.0)
+               for label, key in (("‖u‖", "torque_norm"), ("TV", "torque_tv"),
+                                  ("RMS τ", "torque_rms"), ("peak |τ|", "torque_peak"))
+               for j in (1, 2, 3)),
+             ("elbow branch at the end", "elbow_branch", 1.0),
+             ("contacts on intended faces", "contact_faces_ok", 1.0)]
+    seeds = {"peak_impact_force_z": "26 / 52", "peak_impact_force_x": "≤ 30",
+             **{f"torque_norm_j{j + 1}": f"{seed['torque_norm']['variable'][j]:g} / "
+                f"{seed['torque_norm']['constant'][j]:g}" for j in range(3)},
+             **{f"torque_tv_j{j + 1}": f"{seed['torque_tv']['variable'][j]:g} / "
+                f"{seed['torque_tv']['constant'][j]:g}" for j in range(3)}}
+    header = ["figure", *(r["controller"] for r in rows), "seed (var / const)"]
+    body = [[label, *(_cell(r[key], scale) for r in rows), seeds.get(key, "")]
+            for label, key, scale in lines]
+    return (columns(header, body) + f"\n(sample period {rows[0]['sample_period'] * 1e3:g} "
+            "ms; F_e is the force on the environment: pressing on the surface is F_z < 0; the "
+            "seed's sample period is not stated)")
+
+
+def _run_joint_space(args: argparse.Namespace) -> list[Path]:
+    if args.blend:
+        raise ParameterError("--blend applies to the contact study only; drop it")
+    duration = 20.0 if args.duration is None else args.duration
+    outcomes = compare.run_comparison(compare.joint_space_study(duration, args.seed), _report)
+    rows = tables.joint_space_table(outcomes, compare.JOINT_SPACE_SETTLE)
+    about = {"study": "joint-space", "duration": duration, "seed": args.seed,
+             "seed_table_3_2": SEED_TABLE_3_2}
+    print(_joint_space_text(rows))
+    return [*_write_table(rows, args.out, about), *_joint_space_figures(outcomes, args.out),
+            *_save_runs(outcomes, args.out)]
+
+
+def _run_contact(args: argparse.Namespace) -> list[Path]:
+    duration = 10.0 if args.duration is None else args.duration
+    outcomes = compare.run_comparison(compare.contact_study(args.blend, duration, args.seed),
+                                      _report)
+    rows = tables.contact_table(outcomes)
+    about = {"study": "contact", "duration": duration, "blend": args.blend, "seed": args.seed,
+             "seed_figures": SEED_FIGURES}
+    print(_contact_text(rows))
+    runs = {name: o.result for name, o in outcomes.items()}
+    return [*_write_table(rows, args.out, about),
+            _save(plots.forces(runs), args.out / "forces.png"),
+            _save(plots.torques(runs), args.out / "torques.png"), *_save_runs(outcomes, args.out)]
+
+
+def run(args: argparse.Namespace) -> int:
+    """Execute the ``compare`` subcommand parsed by :func:`add_parser`; returns the exit status."""
+    args.out.mkdir(parents=True, exist_ok=True)
+    written = (_run_joint_space if args.study == "joint-space" else _run_contact)(args)
+    for path in written:
+        print(f"wrote {path}")
+    return 0

@@ -1,0 +1,57 @@
+"""``hybrid-impedance run {thesis,wall} --out DIR ...``: a named scenario, variable and
+constant c_2, with its files (:mod:`hybrid_impedance.present.reports`)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+from hybrid_impedance.present.reports import Progress, run_thesis, run_wall
+
+__all__ = ["add_parser", "run"]
+
+
+def add_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Add the ``run`` subcommand to ``subparsers`` (from ``add_subparsers``)."""
+    parser = subparsers.add_parser("run", help="run a named scenario")
+    parser.add_argument("scenario", choices=["thesis", "wall"],
+                        help="thesis: SPEC §7 on the COOL arm; wall: push against a wall, any "
+                             "arm")
+    parser.add_argument("--out", type=Path, default=Path("out"), help="output folder")
+    parser.add_argument("--duration", type=float, default=None,
+                        help="simulated time, s (default 10 for thesis, 5 for wall)")
+    parser.add_argument("--blend", type=float, default=0.0, metavar="SECONDS",
+                        help="thesis: blend the reference in from the start pose over SECONDS "
+                             "(0: the literal scenario)")
+    parser.add_argument("--robot", default="panda",
+                        help="wall: a URDF path or an example-robot-data name (panda, ur5, ...)")
+    parser.add_argument("--payload", type=float, default=0.5, help="wall: payload mass, kg")
+    parser.add_argument("--ee-frame", default=None,
+                        help="wall: end-effector frame (default: picked by name)")
+    parser.add_argument("--lock", default="auto", metavar="JOINTS",
+                        help="wall: comma-separated joints to lock, 'auto' (those named "
+                             "*finger* or *gripper*) or 'none'")
+    parser.add_argument("--pose", action="store_true",
+                        help="wall: control the tool's orientation too (a 6-D task)")
+    parser.add_argument("--seed", type=int, default=0, help="sensor-noise seed")
+    return parser
+
+
+def run(args: argparse.Namespace) -> int:
+    """Execute the ``run`` subcommand parsed by :func:`add_parser`; returns the exit status."""
+    if args.scenario == "thesis":
+        duration = 10.0 if args.duration is None else args.duration
+        report, table = run_thesis(args.out, duration, args.blend, args.seed, Progress)
+    else:
+        lock = ("auto" if args.lock == "auto" else () if args.lock == "none"
+                else tuple(args.lock.split(",")))
+        duration = 5.0 if args.duration is None else args.duration
+        report, table = run_wall(args.out, args.robot, duration, args.seed, args.payload,
+                                 args.ee_frame, lock, args.pose, Progress)
+    print(table)
+    for note in report.notes:
+        print(note, file=sys.stderr)
+    print(f"wrote {args.out}/metrics.json, variable.npz, constant.npz, replay.html and plots")
+    return 0

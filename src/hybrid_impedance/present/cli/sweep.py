@@ -1,0 +1,110 @@
+"""``hybrid-impedance sweep STUDY.toml --out DIR [--workers N | --scheduler ADDRESS]``.
+
+Runs a study file (format: :mod:`hybrid_impedance.sweep.study`) on a local process pool or a
+Dask cluster, resuming from the runs already in DIR, and writes ``results.csv``,
+``results.parquet``, ``runs.jsonl``, ``summary.csv`` and one PNG per swept parameter into DIR.
+A point that fails is recorded with its error; the exit status is 0 once the sweep is complete.
+
+:func:`add_parser` adds the subcommand to the main parser; :func:`run` executes it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from hybrid_impedance.model.errors import ParameterError
+
+__all__ = ["add_parser", "run"]
+
+
+class _Progress:
+    """``[######------]  45/90 runs  2 not ok  1m20s left`` on stderr, redrawn in place."""
+
+    def __init__(self, width: int = 30) -> None:
+        self.width, self.failed, self.started = width, 0, time.perf_counter()
+
+    def __call__(self, done: int, total: int, record: dict[str, Any]) -> None:
+        self.failed += record["status"] != "ok"
+        elapsed = time.perf_counter() - self.started
+        left = int(elapsed / done * (total - done))
+        filled = self.width * done // total
+        bar = "#" * filled + "-" * (self.width - filled)
+        print(f"\r[{bar}] {done:4d}/{total} runs  {self.failed} not ok  "
+              f"{left // 60}m{left % 60:02d}s left ", end="\n" if done == total else "",
+              file=sys.stderr, flush=True)
+
+
+def _positive(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
+def add_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Add the ``sweep`` subcommand to ``subparsers`` (from ``add_subparsers``)."""
+    parser = subparsers.add_parser(
+        "sweep", help="run a parameter study (TOML) locally or on a Dask cluster",
+        description="Run a study file on a local process pool or a Dask cluster, resuming "
+                    "from the runs already in DIR; write results.csv, results.parquet, "
+                    "runs.jsonl, summary.csv and one PNG per swept parameter into DIR.")
+    parser.add_argument("study", type=Path, help="study file (TOML), see studies/")
+    parser.add_argument("--out", type=Path, required=True, metavar="DIR",
+                        help="output folder; runs already in it are not run again")
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=_positive, metavar="N",
+                       help="local worker processes (default: one per core)")
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="address of a Dask scheduler, e.g. tcp://10.0.0.5:8786 "
+                            "(needs dask.distributed; workers need hybrid_impedance)")
+    parser.add_argument("--fresh", action="store_true",
+                        help="discard the runs already in DIR instead of resuming")
+    return parser
+
+
+def _client(address: str | None) -> contextlib.AbstractContextManager[Any]:
+    if address is None:
+        return contextlib.nullcontext()
+    try:
+        from dask.distributed import Client
+    except ImportError:
+        raise ParameterError("--scheduler needs dask.distributed: "
+                             "pip install 'dask[distributed]'") from None
+    return Client(address)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Execute the ``sweep`` subcommand parsed by :func:`add_parser`; returns the exit status."""
+    from hybrid_impedance.experiments.sweep import load_study, run_study
+    from hybrid_impedance.experiments.sweep.runner import available_cores
+    from hybrid_impedance.present.sweep_report import format_summary, summary, write_report
+
+    try:
+        study = load_study(args.study)
+        with _client(args.scheduler) as client:
+            where = (f"Dask scheduler {args.scheduler}" if client is not None
+                     else f"{args.workers or available_cores()} local processes")
+            print(f"study {study.name!r} from {args.study} on {where} -> {args.out}",
+                  file=sys.stderr)
+            outcome = run_study(study, args.out, client, workers=args.workers,
+                                resume=not args.fresh, progress=_Progress())
+    except KeyboardInterrupt:
+        print(f"\ninterrupted: the finished runs are in {args.out / 'runs.jsonl'}; run the same "
+              "command again to resume", file=sys.stderr)
+        return 130
+    table = outcome.table
+    written = write_report(study, table, args.out)
+    print(format_summary(summary(study, table)))
+    bad = table[table["status"] != "ok"]
+    for row in bad.head(5).itertuples():
+        print(f"  {row.sweep}[{row.point}] {row.status}: {str(row.error)[:160]}", file=sys.stderr)
+    print(f"{len(table)} points: {outcome.executed} runs now, {outcome.reused} from earlier, "
+          f"{len(bad)} not ok")
+    for path in (*outcome.files, *written):
+        print(f"wrote {path}")
+    return 0

@@ -1,0 +1,22 @@
+"""Plain-text tables for the command line."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+__all__ = ["columns", "fmt"]
+
+
+def columns(head: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
+    """Rows as left-aligned text columns under a header and a rule."""
+    widths = [max(len(str(r[i])) for r in [head, *rows]) for i in range(len(head))]
+    lines = ["  ".join(str(cell).ljust(w) for cell, w in zip(row, widths, strict=True))
+             for row in [head, *rows]]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)
+
+
+def fmt(values: Sequence[float | None], digits: int = 1, scale: float = 1.0) -> str:
+    """Numbers joined by " / ", "—" for a missing one."""
+    return " / ".join("—" if v is None else f"{v * scale:.{digits}f}" for v in values)

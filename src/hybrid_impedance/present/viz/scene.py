@@ -1,0 +1,211 @@
+"""Drawing the parts of a scene into a meshcat visualizer: robot, obstacles, paths, force arrow.
+
+Every function and class here takes a ``meshcat.Visualizer`` node (live or offline) and draws
+under it, in the world frame of the simulation (z up, metres). Colours are ``0xRRGGBB`` integers.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable
+from pathlib import Path
+
+import meshcat.geometry as mg
+import meshcat.transformations as tf
+import numpy as np
+import pinocchio as pin
+from pinocchio.visualize import MeshcatVisualizer
+
+from hybrid_impedance.model.robot import Robot
+from hybrid_impedance.plant.contact import BoxObstacle
+
+__all__ = ["PALETTE", "visual_model", "RobotDrawing", "draw_obstacles", "draw_path",
+           "ForceArrow", "set_camera", "rgba"]
+
+PALETTE = (0x1F77B4, 0xFF7F0E, 0x2CA02C, 0xD62728, 0x9467BD, 0x8C564B)
+"""Run colours, in the order of matplotlib's default cycle (as in :mod:`hybrid_impedance.plots`)."""
+
+OBSTACLE_COLOR = 0x8C8C8C
+PATH_COLOR = 0x202020
+
+
+def rgba(color: int, alpha: float = 1.0) -> list[float]:
+    """``0xRRGGBB`` as the [r, g, b, a] list (each in [0, 1]) that Pinocchio takes."""
+    return [((color >> 16) & 255) / 255, ((color >> 8) & 255) / 255, (color & 255) / 255, alpha]
+
+
+def visual_model(robot: Robot) -> pin.GeometryModel:
+    """The visual geometry of a robot, its URDF ``<visual>`` meshes and primitives, attached to
+    the joints of ``robot.model`` (also when joints of the URDF are locked in it). A joint whose
+    links have no ``<visual>`` at all is drawn as a sphere with a rod to its child joint (or to
+    the frames it carries), so that every robot is visible.
+
+    A robot from example-robot-data takes that package's URDF and mesh folder; one from a URDF
+    file resolves ``package://`` URIs in ``robot.package_dirs`` and then in the folders above the
+    URDF file, as :func:`~hybrid_impedance.urdf_check.check_urdf` did (Pinocchio falls back on
+    ``ROS_PACKAGE_PATH``).
+    """
+    urdf, package_dirs = robot.source, list(robot.package_dirs)
+    if urdf.startswith("example-robot-data:"):
+        from example_robot_data.robots_loader import ROBOTS
+
+        loader = ROBOTS[urdf.split(":", 1)[1]]()
+        urdf, package_dirs = loader.df_path, [os.path.join(loader.model_path, "..", "..")]
+    else:
+        package_dirs += [str(folder) for folder in Path(urdf).resolve().parents]
+    geometry = pin.buildGeomFromUrdf(robot.model, urdf, pin.GeometryType.VISUAL,
+                                     package_dirs=package_dirs or None)
+    _add_sticks(robot.model, geometry)
+    return geometry
+
+
+def _add_sticks(model: pin.Model, geometry: pin.GeometryModel, radius: float = 0.02) -> None:
+    """Primitive stand-ins for the joints that carry no visual geometry."""
+    import coal
+
+    drawn = {g.parentJoint for g in geometry.geometryObjects}
+    for j in range(1, model.njoints):
+        if j in drawn:
+            continue
+        ends = [model.jointPlacements[c].translation for c in range(j + 1, model.njoints)
+                if model.parents[c] == j]
+        ends += [f.placement.translation for f in model.frames
+                 if f.parentJoint == j and np.linalg.norm(f.placement.translation) > 1e-9]
+        geometry.addGeometryObject(pin.GeometryObject(
+            f"{model.names[j]}_joint", j, pin.SE3.Identity(), coal.Sphere(1.5 * radius)))
+        for k, end in enumerate(ends[:1]):
+            length = float(np.linalg.norm(end))
+            axis = end / length
+            rotation = pin.Quaternion.FromTwoVectors(np.array([0.0, 0.0, 1.0]), axis).matrix()
+            geometry.addGeometryObject(pin.GeometryObject(
+                f"{model.names[j]}_rod{k}", j, pin.SE3(rotation, 0.5 * end),
+                coal.Cylinder(radius, length)))
+
+
+class RobotDrawing:
+    """A robot drawn from its visual model under ``vis`` (Pinocchio's ``MeshcatVisualizer``).
+
+    Parameters
+    ----------
+    robot
+        The robot; only its kinematics and its visual geometry are used.
+    vis
+        The meshcat node to draw under (the geometry goes to ``vis/robot/visuals/<name>``).
+    color
+        One colour for every primitive (``None`` keeps the URDF materials; meshes with their
+        own materials keep them).
+    """
+
+    def __init__(self, robot: Robot, vis, color: int | None = None) -> None:
+        self.vis = vis
+        self._viz = MeshcatVisualizer(robot.model, None, visual_model(robot))
+        self._viz.initViewer(viewer=vis)
+        self._viz.loadViewerModel("robot", visual_color=None if color is None else rgba(color))
+        gm = self._viz.visual_model
+        moving = [g for g in gm.geometryObjects if g.parentJoint != 0]
+        self._ids = [gm.getGeometryId(g.name) for g in moving]
+        self.nodes = [self._viz.getViewerNodeName(g, pin.GeometryType.VISUAL) for g in moving]
+        """Paths (relative to ``vis``) of the geometries that move with the joints."""
+        self._scales = [np.diag([*g.meshScale, 1.0]) for g in moving]
+
+    def poses(self, q: np.ndarray) -> list[np.ndarray]:
+        """Rigid world poses (4×4) of the moving geometries at joint positions q (rad), in the
+        order of :attr:`nodes`."""
+        viz = self._viz
+        pin.forwardKinematics(viz.model, viz.data, np.asarray(q, dtype=float))
+        pin.updateGeometryPlacements(viz.model, viz.data, viz.visual_model, viz.visual_data)
+        return [viz.visual_data.oMg[i].homogeneous for i in self._ids]
+
+    def draw(self, q: np.ndarray) -> None:
+        """Place the robot at joint positions q (rad), mesh scales included."""
+        for node, pose, scale in zip(self.nodes, self.poses(q), self._scales, strict=True):
+            self.vis[node].set_transform(pose @ scale)
+
+
+def draw_obstacles(vis, obstacles: Iterable[BoxObstacle], color: int = OBSTACLE_COLOR,
+                   opacity: float = 0.3) -> None:
+    """Translucent boxes under ``vis/obstacles/<name>``."""
+    for ob in obstacles:
+        node = vis["obstacles"][ob.name]
+        node.set_object(mg.Box([2.0 * h for h in ob.half_extents]),
+                        mg.MeshLambertMaterial(color=color, opacity=opacity, transparent=True))
+        node.set_transform(tf.translation_matrix(ob.center))
+
+
+def draw_path(node, points: np.ndarray, color: int = PATH_COLOR, linewidth: float = 2.0) -> None:
+    """A polyline through ``points`` (N×3, m) as the object of ``node``."""
+    positions = np.ascontiguousarray(np.asarray(points, dtype=np.float32).T)
+    node.set_object(mg.Line(mg.PointsGeometry(positions),
+                            mg.LineBasicMaterial(color=color, linewidth=linewidth)))
+
+
+def _rotation_y_to(direction: np.ndarray) -> np.ndarray:
+    """4×4 rotation taking +y onto the unit vector ``direction``."""
+    y = np.array([0.0, 1.0, 0.0])
+    axis = np.cross(y, direction)
+    s, c = float(np.linalg.norm(axis)), float(y @ direction)
+    if s < 1e-12:
+        return np.eye(4) if c > 0 else tf.rotation_matrix(np.pi, [1.0, 0.0, 0.0])
+    return tf.rotation_matrix(np.arctan2(s, c), axis / s)
+
+
+class ForceArrow:
+    """An arrow at a point along a force, its length proportional to the force's magnitude.
+
+    The arrow node is ``vis/force``: its +y axis points along the force, with a shaft
+    (``force/shaft``, a unit cylinder scaled in y) and a cone head (``force/head``).
+
+    Parameters
+    ----------
+    vis
+        The meshcat node to draw under.
+    scale
+        Arrow length per newton, m/N.
+    color
+        Arrow colour.
+    radius
+        Shaft radius, m (the head is 2.5 times as wide and 5 times as long).
+    """
+
+    def __init__(self, vis, scale: float = 0.01, color: int = 0xD62728,
+                 radius: float = 0.006) -> None:
+        self.node, self.scale, self.radius = vis["force"], float(scale), float(radius)
+        self._shown = False
+        material = mg.MeshLambertMaterial(color=color)
+        self.node["shaft"].set_object(mg.Cylinder(1.0, radius), material)
+        self.node["head"].set_object(
+            mg.Cylinder(5.0 * radius, radiusTop=0.0, radiusBottom=2.5 * radius), material)
+        self.node.set_property("visible", False)
+
+    def geometry(self, point: np.ndarray, force: np.ndarray) -> tuple[np.ndarray, float, bool]:
+        """Pose of the arrow node (4×4, rigid), shaft length (m) and visibility for a force
+        (N) applied at ``point`` (m); a zero force gives an invisible arrow."""
+        force = np.asarray(force, dtype=float)
+        magnitude = float(np.linalg.norm(force))
+        pose = tf.translation_matrix(np.asarray(point, dtype=float))
+        if magnitude == 0.0:
+            return pose, 0.0, False
+        return pose @ _rotation_y_to(force / magnitude), self.scale * magnitude, True
+
+    def head_offset(self, length: float) -> list[float]:
+        """Position of the head's centre in the arrow frame for a shaft of ``length`` m."""
+        return [0.0, length + 2.5 * self.radius, 0.0]
+
+    def draw(self, point: np.ndarray, force: np.ndarray) -> None:
+        """Show the arrow for ``force`` (N) at ``point`` (m), or hide it if the force is zero."""
+        pose, length, visible = self.geometry(point, force)
+        if visible != self._shown:
+            self.node.set_property("visible", visible)
+            self._shown = visible
+        if not visible:
+            return
+        self.node.set_transform(pose)
+        self.node["shaft"].set_transform(tf.translation_matrix([0.0, 0.5 * length, 0.0])
+                                         @ np.diag([1.0, max(length, 1e-6), 1.0, 1.0]))
+        self.node["head"].set_transform(tf.translation_matrix(self.head_offset(length)))
+
+
+def set_camera(vis, position) -> None:
+    """Put the default camera at ``position`` (world frame, m)."""
+    x, y, z = (float(a) for a in position)
+    vis["/Cameras/default/rotated/<object>"].set_property("position", [x, z, -y])
