@@ -233,14 +233,25 @@ PACKAGE = Path(hi.__file__).parent
 def test_imports_point_down_the_layers():
     """Each module of a layer imports only its own layer and those below (control and plant,
     siblings, never each other)."""
+    checked = 0
     for path in PACKAGE.rglob("*.py"):
-        layer = path.relative_to(PACKAGE).parts[0]
-        if layer not in LAYERS:
+        parts = path.relative_to(PACKAGE).parts
+        if parts[0] not in LAYERS:
             continue                                 # the public aliases at the top level
         for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith(
-                    "hybrid_impedance."):
-                target = node.module.split(".")[1]
-                assert target in LAYERS, (path, node.module)
-                ok = target == layer or LAYERS[target] < LAYERS[layer]
-                assert ok, f"{path.relative_to(PACKAGE)} imports {node.module}"
+            if not isinstance(node, ast.ImportFrom):
+                continue
+            if node.level:                           # relative: resolve against the package
+                package = list(parts[:-1])
+                base = package[:len(package) - (node.level - 1)]
+                target = [*base, *(node.module or "").split(".")]
+                target = [t for t in target if t] or [node.names[0].name]
+            elif (node.module or "").startswith("hybrid_impedance"):
+                target = node.module.split(".")[1:]
+            else:
+                continue
+            assert target[0] in LAYERS, (path, node.module)
+            assert LAYERS[target[0]] < LAYERS[parts[0]] or target[0] == parts[0], \
+                f"{'/'.join(parts)} imports {'.'.join(target)}"
+            checked += 1
+    assert checked > 150                             # the walk did see the package's imports

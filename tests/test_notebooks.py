@@ -11,10 +11,11 @@ from nbclient import NotebookClient
 NOTEBOOKS = sorted((Path(__file__).resolve().parents[1] / "notebooks").glob("*.ipynb"))
 
 
-def test_the_three_notebooks_are_there():
+def test_the_notebooks_are_there():
     assert [p.name for p in NOTEBOOKS] == ["01_quickstart.ipynb",
                                            "02_variable_vs_constant_impedance.ipynb",
-                                           "03_your_own_robot.ipynb"]
+                                           "03_your_own_robot.ipynb",
+                                           "04_your_own_controller.ipynb"]
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)

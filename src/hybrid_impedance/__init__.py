@@ -6,15 +6,10 @@ The package is layered (ARCHITECTURE.md): ``model`` < ``control``, ``plant`` < `
 entry points.
 """
 
-from hybrid_impedance.control.absmc_pid import ABSMCPID, ABSMCPIDParams
-from hybrid_impedance.control.base import ControllerParams
-from hybrid_impedance.control.impedance import (
-    BacksteppingGains,
-    Impedance,
-    VariableC2,
-    theorem6_margins,
-)
-from hybrid_impedance.control.tasks import (
+from .control.absmc_pid import ABSMCPID, ABSMCPIDParams
+from .control.base import ControllerParams
+from .control.impedance import BacksteppingGains, Impedance, VariableC2, theorem6_margins
+from .control.tasks import (
     EndEffectorPose,
     EndEffectorPosition,
     EndEffectorTask,
@@ -22,14 +17,10 @@ from hybrid_impedance.control.tasks import (
     JointTask,
     TaskSpec,
 )
-from hybrid_impedance.control.taskspace import SingularityRobustDamping, TaskSpace
-from hybrid_impedance.experiments.scenario import Scenario
-from hybrid_impedance.experiments.trajectory import (
-    BlendedTrajectory,
-    CosineTrajectory,
-    thesis_reference,
-)
-from hybrid_impedance.model.errors import (
+from .control.taskspace import SingularityRobustDamping, TaskSpace
+from .experiments.scenario import Scenario
+from .experiments.trajectory import BlendedTrajectory, CosineTrajectory, thesis_reference
+from .model.errors import (
     HybridImpedanceError,
     ParameterError,
     ResultFileError,
@@ -38,13 +29,13 @@ from hybrid_impedance.model.errors import (
     UnsupportedError,
     URDFError,
 )
-from hybrid_impedance.model.filters import PseudoDifferentiator
-from hybrid_impedance.model.interfaces import ControlOutput, Measurement, Reference
-from hybrid_impedance.model.robot import Robot, RobotTerms
-from hybrid_impedance.plant.contact import BoxObstacle, ContactModel
-from hybrid_impedance.plant.result import SimulationResult
-from hybrid_impedance.plant.sensors import SensorParams, Sensors
-from hybrid_impedance.plant.simulation import SimulationDiverged, SimulationParams, Simulator
+from .model.filters import PseudoDifferentiator
+from .model.interfaces import ControlOutput, Measurement, Reference
+from .model.robot import Robot, RobotTerms
+from .plant.contact import BoxObstacle, ContactModel
+from .plant.result import SimulationResult
+from .plant.sensors import SensorParams, Sensors
+from .plant.simulation import SimulationDiverged, SimulationParams, Simulator
 
 __all__ = [
     "ABSMCPID", "ABSMCPIDParams", "BacksteppingGains", "BlendedTrajectory", "BoxObstacle",

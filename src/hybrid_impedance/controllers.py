@@ -1,8 +1,8 @@
 """Every shipped controller (a public alias of :mod:`hybrid_impedance.control`)."""
 
-from hybrid_impedance.control.absmc_pid import ABSMCPID, ABSMCPIDParams
-from hybrid_impedance.control.base import ControllerParams
-from hybrid_impedance.control.baselines import (
+from .control.absmc_pid import ABSMCPID, ABSMCPIDParams
+from .control.base import ControllerParams
+from .control.baselines import (
     IADSC,
     CartesianImpedance,
     CartesianImpedanceParams,
@@ -14,7 +14,7 @@ from hybrid_impedance.control.baselines import (
     YangDOB,
     YangParams,
 )
-from hybrid_impedance.model.interfaces import Controller, ControlOutput, Measurement, Reference
+from .model.interfaces import Controller, ControlOutput, Measurement, Reference
 
 __all__ = ["ABSMCPID", "ABSMCPIDParams", "CartesianImpedance", "CartesianImpedanceParams",
            "ComputedTorque", "ComputedTorqueParams", "Controller", "ControlOutput",

@@ -1,6 +1,6 @@
 """Figures of merit (a public alias of :mod:`hybrid_impedance.analysis.metrics`)."""
 
-from hybrid_impedance.analysis.metrics import (
+from .analysis.metrics import (
     first_contact_index,
     free_samples,
     peak_force,

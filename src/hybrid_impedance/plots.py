@@ -1,6 +1,6 @@
 """Figures (a public alias of :mod:`hybrid_impedance.present.plots`)."""
 
-from hybrid_impedance.present.plots import (
+from .present.plots import (
     SavedFigures,
     forces,
     impedance,

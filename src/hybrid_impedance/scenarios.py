@@ -1,6 +1,6 @@
 """Named scenarios (a public alias of :mod:`hybrid_impedance.experiments.catalogue`)."""
 
-from hybrid_impedance.experiments.catalogue import (
+from .experiments.catalogue import (
     ROTATIONAL_GAINS,
     THESIS_IMPEDANCE,
     THESIS_INERTIA_ESTIMATE,
@@ -10,8 +10,8 @@ from hybrid_impedance.experiments.catalogue import (
     thesis_obstacles,
     wall,
 )
-from hybrid_impedance.experiments.placement import working_configuration
-from hybrid_impedance.experiments.seed_figures import SEED_FIGURES
+from .experiments.placement import working_configuration
+from .experiments.seed_figures import SEED_FIGURES
 
 __all__ = ["ROTATIONAL_GAINS", "SEED_FIGURES", "THESIS_IMPEDANCE", "THESIS_INERTIA_ESTIMATE",
            "elbow_branch", "thesis", "thesis_controller", "thesis_obstacles", "wall",

@@ -1,7 +1,7 @@
 """Parameter sweeps (a public alias of :mod:`hybrid_impedance.experiments.sweep`, with the
 reports of :mod:`hybrid_impedance.present.sweep_report`)."""
 
-from hybrid_impedance.experiments.sweep import (
+from .experiments.sweep import (
     ALIASES,
     Choice,
     Integers,
@@ -18,7 +18,7 @@ from hybrid_impedance.experiments.sweep import (
     scenario_hash,
     set_parameters,
 )
-from hybrid_impedance.present.sweep_report import format_summary, summary, write_report
+from .present.sweep_report import format_summary, summary, write_report
 
 __all__ = ["ALIASES", "Choice", "Integers", "LogUniform", "Study", "Sweep", "SweepOutcome",
            "Uniform", "evaluate", "format_summary", "get_parameter", "load_study",

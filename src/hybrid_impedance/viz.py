@@ -1,11 +1,5 @@
 """Meshcat views (a public alias of :mod:`hybrid_impedance.present.viz`)."""
 
-from hybrid_impedance.present.viz import (
-    LiveViewer,
-    MeshcatServer,
-    Replay,
-    serve_replay,
-    write_replay_html,
-)
+from .present.viz import LiveViewer, MeshcatServer, Replay, serve_replay, write_replay_html
 
 __all__ = ["LiveViewer", "MeshcatServer", "Replay", "serve_replay", "write_replay_html"]

@@ -19,9 +19,9 @@ from typing import Any
 
 import numpy as np
 
-from hybrid_impedance.control.impedance import theorem6_margins
-from hybrid_impedance.model.interfaces import FloatArray
-from hybrid_impedance.plant.result import SimulationResult
+from ..control.impedance import theorem6_margins
+from ..model.interfaces import FloatArray
+from ..plant.result import SimulationResult
 
 __all__ = ["torque_norm", "total_variation", "rms", "peak_force", "first_contact_index",
            "peak_impact_force", "free_samples", "tracking_rms_free", "theorem6_along_run",

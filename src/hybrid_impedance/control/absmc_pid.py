@@ -21,18 +21,20 @@ computed, so the command at t_k uses z_1(t_k) = Σ_{j<k} e_x(t_j) Δt.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any, Literal
 
 import numpy as np
 
-from hybrid_impedance.control.adaptive_gain import AdaptiveGain
-from hybrid_impedance.control.base import ControllerParams
-from hybrid_impedance.control.impedance import Impedance, VariableC2
-from hybrid_impedance.control.tasks import EndEffectorTask, Task
-from hybrid_impedance.model.errors import ParameterError
-from hybrid_impedance.model.interfaces import ControlOutput, FloatArray, Measurement, Reference
-from hybrid_impedance.model.robot import Robot
-from hybrid_impedance.model.validation import as_vector, diagonal, positive_scalar, validated_flag
+from ..model.errors import ParameterError
+from ..model.interfaces import ControlOutput, FloatArray, Gain, Measurement, Reference
+from ..model.robot import Robot
+from ..model.validation import as_vector, diagonal, positive_scalar
+from .adaptive_gain import AdaptiveGain
+from .base import ControllerParams
+from .impedance import Impedance, VariableC2
+from .tasks import EndEffectorTask, Task
 
 __all__ = ["ABSMCPIDParams", "ABSMCPID"]
 
@@ -63,27 +65,28 @@ class ABSMCPIDParams(ControllerParams, tag="absmc-pid"):
     posture : q_0, rad; ``None`` holds the first measured configuration.
     """
 
-    c1: FloatArray | float
-    c2_bar: FloatArray | float
-    impedance_inertia: FloatArray | float
-    force_gain: FloatArray | float = 1.0
-    adaptation_gain: FloatArray | float = 100.0
-    leakage: FloatArray | float = 0.1
-    reaching_gain: FloatArray | float = 10.0
-    inertia_estimate: FloatArray | None = None
+    c1: Gain
+    c2_bar: Gain
+    impedance_inertia: Gain
+    force_gain: Gain = 1.0
+    adaptation_gain: Gain = 100.0
+    leakage: Gain = 0.1
+    reaching_gain: Gain = 10.0
+    inertia_estimate: FloatArray | Sequence[Sequence[float]] | None = None
     variable_c2: VariableC2 | None = None
     exact_c2_rate: bool = False
-    k_hat0: FloatArray | float = 0.0
-    posture_stiffness: FloatArray | float = 25.0
-    posture_damping: FloatArray | float = 10.0
+    k_hat0: Gain = 0.0
+    posture_stiffness: Gain = 25.0
+    posture_damping: Gain = 10.0
     posture: tuple[float, ...] | None = None
 
+    DIAGONALS = {"c1": False, "c2_bar": False, "impedance_inertia": False, "force_gain": False,
+                 "adaptation_gain": False, "leakage": True, "reaching_gain": False,
+                 "k_hat0": True, "posture_stiffness": True, "posture_damping": True}
+    FLAGS = ("exact_c2_rate",)
+
     def __post_init__(self) -> None:
-        for name, zero_ok in [("c1", False), ("c2_bar", False), ("impedance_inertia", False),
-                              ("force_gain", False), ("adaptation_gain", False),
-                              ("leakage", True), ("reaching_gain", False), ("k_hat0", True),
-                              ("posture_stiffness", True), ("posture_damping", True)]:
-            object.__setattr__(self, name, diagonal(name, getattr(self, name), allow_zero=zero_ok))
+        super().__post_init__()
         if self.inertia_estimate is not None:
             m = np.asarray(self.inertia_estimate, dtype=float)
             if m.ndim < 2:
@@ -97,16 +100,15 @@ class ABSMCPIDParams(ControllerParams, tag="absmc-pid"):
             object.__setattr__(self, "inertia_estimate", m)
         if self.posture is not None:
             object.__setattr__(self, "posture", tuple(float(a) for a in self.posture))
-        object.__setattr__(self, "exact_c2_rate", validated_flag("exact_c2_rate",
-                                                                 self.exact_c2_rate))
 
     def build(self, model: Robot, control_dt: float, task: Task) -> ABSMCPID:
         """The controller on ``task`` of the controller's ``model``."""
         return ABSMCPID(model, self, control_dt, task)
 
     @classmethod
-    def from_impedance(cls, impedance: Impedance, c1_root: str = "larger",
-                       **kwargs) -> ABSMCPIDParams:
+    def from_impedance(cls, impedance: Impedance,
+                       c1_root: Literal["larger", "smaller"] = "larger",
+                       **kwargs: Any) -> ABSMCPIDParams:
         """Gains that realise ``impedance`` through (3.65); other parameters as keywords."""
         gains = impedance.gains(c1_root)
         return cls(c1=gains.c1, c2_bar=gains.c2, impedance_inertia=impedance.inertia, **kwargs)
@@ -119,9 +121,9 @@ class ABSMCPIDParams(ControllerParams, tag="absmc-pid"):
         if self.variable_c2 is not None:
             out["selection"] = as_vector("selection", self.variable_c2.selection, p)
             out["eta"] = as_vector("eta", self.variable_c2.eta, p)
-        if self.inertia_estimate is not None and self.inertia_estimate.shape != (p, p):
-            raise ParameterError(f"inertia_estimate is {self.inertia_estimate.shape}; "
-                                 f"the task space needs {p}x{p}")
+        shape = None if self.inertia_estimate is None else np.shape(self.inertia_estimate)
+        if shape is not None and shape != (p, p):
+            raise ParameterError(f"inertia_estimate is {shape}; the task space needs {p}x{p}")
         return out
 
 
@@ -202,6 +204,8 @@ class ABSMCPID:
         e, e_dot = task.errors(x_d, xd_dot)               # e_x, ė_x
         z2 = e + c1 * self.z1                             # (3.56)
         z2_dot = e_dot + c1 * e                           # (3.57), ż_1 = e_x
+        c2: FloatArray
+        c2_rate: FloatArray
         if self._schedule is None:
             c2, c2_rate = self._c2_bar, self._zero
         else:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hybrid_impedance.model.validation import ParameterError
+from ..model.validation import ParameterError
 
 __all__ = ["AdaptiveGain"]
 

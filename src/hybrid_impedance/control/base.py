@@ -15,23 +15,42 @@ and a :class:`~hybrid_impedance.experiments.scenario.Scenario` holds them in its
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, ClassVar
 
-from hybrid_impedance.model.errors import UnsupportedError
-from hybrid_impedance.model.interfaces import Controller
-from hybrid_impedance.model.serialization import Tagged
+from ..model.errors import UnsupportedError
+from ..model.interfaces import Controller
+from ..model.serialization import Tagged
+from ..model.validation import positive_scalar, validate_diagonals, validated_flag
 
 if TYPE_CHECKING:
-    from hybrid_impedance.control.tasks import Task
-    from hybrid_impedance.model.robot import Robot
+    from ..model.robot import Robot
+    from .tasks import Task
 
 __all__ = ["ControllerParams", "require_joint_task"]
 
 
 @dataclass(frozen=True)
 class ControllerParams(Tagged, family="controller"):
-    """Base of every controller's parameters (a frozen dataclass with a type tag)."""
+    """Base of every controller's parameters (a frozen dataclass with a type tag).
+
+    A subclass declares which of its fields are validated (and converted) at construction:
+    ``DIAGONALS`` (diagonal gains: a scalar or one entry per axis, > 0, or ≥ 0 where the value
+    is True), ``POSITIVE`` (finite scalars > 0, e.g. time constants in s) and ``FLAGS`` (true
+    or false, never a truthy string).
+    """
+
+    DIAGONALS: ClassVar[Mapping[str, bool]] = {}
+    POSITIVE: ClassVar[tuple[str, ...]] = ()
+    FLAGS: ClassVar[tuple[str, ...]] = ()
+
+    def __post_init__(self) -> None:
+        validate_diagonals(self, self.DIAGONALS)
+        for name in self.POSITIVE:
+            object.__setattr__(self, name, positive_scalar(name, getattr(self, name)))
+        for name in self.FLAGS:
+            object.__setattr__(self, name, validated_flag(name, getattr(self, name)))
 
     def build(self, model: Robot, control_dt: float, task: Task) -> Controller:
         """The controller, on the controller's own robot ``model`` (nominal: no payload) and
@@ -42,7 +61,7 @@ class ControllerParams(Tagged, family="controller"):
 
 def require_joint_task(task: Task, law: str) -> None:
     """Refuse a task that is not the joints themselves, for the joint-space laws."""
-    from hybrid_impedance.control.tasks import JointTask
+    from .tasks import JointTask
 
     if not isinstance(task, JointTask):
         raise UnsupportedError(f"{law} is a joint-space law; give the scenario "

@@ -9,12 +9,14 @@ All matrices are diagonal and handled as vectors of their diagonals.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Literal
+from dataclasses import dataclass, field
+from typing import Any, Literal
 
 import numpy as np
 
-from hybrid_impedance.model.validation import ParameterError, diagonal
+from ..model.errors import ParameterError
+from ..model.interfaces import FloatArray, Gain
+from ..model.validation import diagonal
 
 __all__ = ["Impedance", "BacksteppingGains", "VariableC2", "theorem6_margins"]
 
@@ -30,9 +32,9 @@ class Impedance:
     stiffness : K_d, N/m.
     """
 
-    inertia: np.ndarray | float
-    damping: np.ndarray | float
-    stiffness: np.ndarray | float
+    inertia: Gain
+    damping: Gain
+    stiffness: Gain
 
     def __post_init__(self) -> None:
         for name in ("inertia", "damping", "stiffness"):
@@ -69,14 +71,14 @@ class Impedance:
 class BacksteppingGains:
     """Backstepping design parameters c_1, c_2 (1/s, diagonal), SPEC §3."""
 
-    c1: np.ndarray | float
-    c2: np.ndarray | float
+    c1: Gain
+    c2: Gain
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "c1", diagonal("c1", self.c1))
         object.__setattr__(self, "c2", diagonal("c2", self.c2))
 
-    def impedance(self, inertia) -> Impedance:
+    def impedance(self, inertia: Gain) -> Impedance:
         """The impedance (M_d, B_d, K_d) realised with desired inertia M_d, from (3.65)."""
         m = diagonal("impedance inertia", inertia)
         c1, c2 = np.asarray(self.c1), np.asarray(self.c2)
@@ -93,8 +95,10 @@ class VariableC2:
     eta : η, 1/m² (> 0).
     """
 
-    selection: np.ndarray | float
-    eta: np.ndarray | float
+    selection: Gain
+    eta: Gain
+    _free: FloatArray = field(init=False, repr=False, compare=False)
+    _eta: FloatArray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         sel = diagonal("selection", self.selection, allow_zero=True)
@@ -103,16 +107,21 @@ class VariableC2:
                 f"selection entries must be 0 or 1, got {np.asarray(sel).tolist()}")
         object.__setattr__(self, "selection", sel)
         object.__setattr__(self, "eta", diagonal("eta", self.eta))
+        object.__setattr__(self, "_free", 1.0 - np.asarray(sel))
+        object.__setattr__(self, "_eta", np.asarray(self.eta))
 
-    def c2(self, c2_bar, z2: np.ndarray, z2_dot=0.0) -> tuple[np.ndarray, np.ndarray]:
+    def c2(self, c2_bar: FloatArray | float, z2: FloatArray,
+           z2_dot: FloatArray | float = 0.0) -> tuple[FloatArray, FloatArray]:
         """c_2(z_2) (3.77), 1/s, and its rate ċ_2 = (1 − Σ) c̄_2 · 2 η z_2 ż_2 exp(−η z_2²),
         1/s², for the nominal gain c̄_2 (1/s), the backstepping error z_2 (m) and its rate
         ż_2 (m/s; 0 when only c_2 is wanted)."""
-        soft = (1.0 - self.selection) * c2_bar * np.exp(-self.eta * z2 * z2)
-        return c2_bar - soft, 2.0 * self.eta * z2 * z2_dot * soft
+        eta = self._eta
+        soft = self._free * c2_bar * np.exp(-eta * z2 * z2)
+        return c2_bar - soft, 2.0 * eta * z2 * z2_dot * soft
 
 
-def theorem6_margins(c1, c2, c2_rate, inertia) -> tuple[np.ndarray, np.ndarray]:
+def theorem6_margins(c1: Any, c2: Any, c2_rate: Any,
+                     inertia: Any) -> tuple[FloatArray, FloatArray]:
     """The two Theorem 6 margins per axis, for B_d = M_d(c_1 + c_2) and K_d = M_d c_1 c_2.
 
     With constant M_d, c_1 and time-varying c_2:

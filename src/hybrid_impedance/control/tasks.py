@@ -20,11 +20,11 @@ from typing import Protocol
 import numpy as np
 import pinocchio as pin
 
-from hybrid_impedance.control.taskspace import SingularityRobustDamping, TaskSpace
-from hybrid_impedance.model.errors import UnsupportedError
-from hybrid_impedance.model.interfaces import FloatArray
-from hybrid_impedance.model.robot import Robot, RobotTerms
-from hybrid_impedance.model.serialization import Tagged
+from ..model.errors import UnsupportedError
+from ..model.interfaces import FloatArray
+from ..model.robot import Robot, RobotTerms
+from ..model.serialization import Tagged
+from .taskspace import SingularityRobustDamping, TaskSpace
 
 __all__ = ["Task", "TaskSpec", "EndEffectorPosition", "EndEffectorPose", "JointPositions",
            "EndEffectorTask", "JointTask"]
@@ -33,11 +33,26 @@ __all__ = ["Task", "TaskSpec", "EndEffectorPosition", "EndEffectorPose", "JointP
 class Task(Protocol):
     """The runtime task a controller works on (evaluated on the controller's model)."""
 
-    dim: int
-    robot: Robot
-    terms: RobotTerms
-    x: FloatArray
-    xdot: FloatArray
+    @property
+    def dim(self) -> int: ...
+
+    @property
+    def robot(self) -> Robot: ...
+
+    @property
+    def terms(self) -> RobotTerms:
+        """The robot's M, C, G, J, J̇ at the last update (the controller's model)."""
+        ...
+
+    @property
+    def x(self) -> FloatArray:
+        """Task position at the last update."""
+        ...
+
+    @property
+    def xdot(self) -> FloatArray:
+        """Task velocity at the last update."""
+        ...
 
     def update(self, q: FloatArray, v: FloatArray) -> None:
         """Evaluate x, ẋ and the dynamics at the (measured) state."""
@@ -269,8 +284,8 @@ class JointTask:
         self.robot = robot
         self.dim = robot.nv
         self.terms = RobotTerms.zeros(robot.nv, 3)
-        self.x = np.zeros(self.dim)
-        self.xdot = np.zeros(self.dim)
+        self.x: FloatArray = np.zeros(self.dim)
+        self.xdot: FloatArray = np.zeros(self.dim)
         self._zero = np.zeros(self.dim)
 
     def update(self, q: FloatArray, v: FloatArray) -> None:

@@ -19,8 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import lapack
 
-from hybrid_impedance.model.robot import RobotTerms
-from hybrid_impedance.model.validation import positive_scalar
+from ..model.robot import RobotTerms
+from ..model.validation import positive_scalar
 
 __all__ = ["SingularityRobustDamping", "TaskSpace"]
 

@@ -23,19 +23,19 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from hybrid_impedance.control.absmc_pid import ABSMCPIDParams
-from hybrid_impedance.control.impedance import Impedance, VariableC2
-from hybrid_impedance.control.tasks import EndEffectorPose, EndEffectorPosition, TaskSpec
-from hybrid_impedance.experiments.placement import working_configuration
-from hybrid_impedance.experiments.scenario import Scenario
-from hybrid_impedance.experiments.seed_figures import SEED_FIGURES
-from hybrid_impedance.experiments.trajectory import CosineTrajectory, thesis_reference
-from hybrid_impedance.model.interfaces import FloatArray
-from hybrid_impedance.model.robot import Robot
-from hybrid_impedance.plant.contact import BoxObstacle
-from hybrid_impedance.plant.integrators import stable_physics_dt
-from hybrid_impedance.plant.sensors import SensorParams
-from hybrid_impedance.plant.simulation import SimulationParams
+from ..control.absmc_pid import ABSMCPIDParams
+from ..control.impedance import Impedance, VariableC2
+from ..control.tasks import EndEffectorPose, EndEffectorPosition, TaskSpec
+from ..model.interfaces import FloatArray
+from ..model.robot import Robot
+from ..plant.contact import BoxObstacle
+from ..plant.integrators import stable_physics_dt
+from ..plant.sensors import SensorParams
+from ..plant.simulation import SimulationParams
+from .placement import working_configuration
+from .scenario import Scenario
+from .seed_figures import SEED_FIGURES
+from .trajectory import CosineTrajectory, thesis_reference
 
 __all__ = ["THESIS_IMPEDANCE", "SEED_FIGURES", "elbow_branch", "thesis", "thesis_controller",
            "thesis_obstacles", "wall", "working_configuration"]

@@ -15,27 +15,28 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from hybrid_impedance.control.absmc_pid import ABSMCPIDParams
-from hybrid_impedance.control.base import ControllerParams
-from hybrid_impedance.control.baselines import (
+from ..control.absmc_pid import ABSMCPIDParams
+from ..control.base import ControllerParams
+from ..control.baselines import (
     CartesianImpedanceParams,
     ComputedTorqueParams,
     IADSCParams,
     OperationalSpaceParams,
     YangParams,
 )
-from hybrid_impedance.control.tasks import JointPositions
-from hybrid_impedance.experiments.catalogue import THESIS_IMPEDANCE, thesis, thesis_controller
-from hybrid_impedance.experiments.scenario import Scenario
-from hybrid_impedance.experiments.trajectory import CosineTrajectory
-from hybrid_impedance.model.interfaces import FloatArray
-from hybrid_impedance.model.robot import Robot, RobotTerms
-from hybrid_impedance.model.validation import positive_scalar
-from hybrid_impedance.plant.sensors import SensorParams
-from hybrid_impedance.plant.simulation import SimulationDiverged, SimulationParams, SimulationResult
+from ..control.tasks import JointPositions
+from ..model.interfaces import FloatArray
+from ..model.robot import Robot, RobotTerms
+from ..model.validation import positive_scalar
+from ..plant.sensors import SensorParams
+from ..plant.simulation import SimulationDiverged, SimulationParams, SimulationResult
+from .catalogue import THESIS_IMPEDANCE, thesis, thesis_controller
+from .scenario import Scenario
+from .trajectory import CosineTrajectory
 
 __all__ = ["Outcome", "run_comparison", "vary_controller", "joint_space_controllers",
            "joint_space_study", "contact_controllers", "contact_study", "JOINT_SPACE_SETTLE"]
@@ -116,7 +117,7 @@ def joint_space_controllers(robot: str = "two_link_arm", bandwidth: float = 10.0
     posture = model.neutral() if posture is None else np.asarray(posture, dtype=float)
     model.evaluate(posture, np.zeros(model.nv), terms)
     m_bar = np.diag(terms.M).copy()
-    adaptive = {"adaptation_gain": 100.0, "leakage": 0.1}
+    adaptive: dict[str, Any] = {"adaptation_gain": 100.0, "leakage": 0.1}
     return {
         "yang": YangParams(nominal_inertia=m_bar, surface_gain=w, feedback_gain=2 * w * m_bar,
                            nonlinear_damping=m_bar, observer_time_constant=0.02, **adaptive),

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from hybrid_impedance.model.interfaces import FloatArray
-from hybrid_impedance.model.robot import Robot, RobotTerms
+from ..model.interfaces import FloatArray
+from ..model.robot import Robot, RobotTerms
 
 __all__ = ["working_configuration"]
 

@@ -14,23 +14,23 @@ from typing import Any
 
 import numpy as np
 
-from hybrid_impedance.control.base import ControllerParams
-from hybrid_impedance.control.tasks import EndEffectorPosition, TaskSpec
-from hybrid_impedance.experiments.trajectory import BlendedTrajectory, CosineTrajectory
-from hybrid_impedance.model.errors import ParameterError
-from hybrid_impedance.model.interfaces import FloatArray, Trajectory
-from hybrid_impedance.model.robot import Robot
-from hybrid_impedance.model.serialization import from_dict, to_jsonable
-from hybrid_impedance.model.validation import positive_scalar, validated_flag
-from hybrid_impedance.plant.contact import BoxObstacle, ContactModel
-from hybrid_impedance.plant.sensors import SensorParams, Sensors
-from hybrid_impedance.plant.simulation import (
+from ..control.base import ControllerParams
+from ..control.tasks import EndEffectorPosition, TaskSpec
+from ..model.errors import ParameterError
+from ..model.interfaces import FloatArray, Trajectory
+from ..model.robot import Robot
+from ..model.serialization import from_dict, to_jsonable
+from ..model.validation import positive_scalar, validated_flag
+from ..plant.contact import BoxObstacle, ContactModel
+from ..plant.sensors import SensorParams, Sensors
+from ..plant.simulation import (
     ProgressCallback,
     SimulationParams,
     SimulationResult,
     Simulator,
     Viewer,
 )
+from .trajectory import BlendedTrajectory, CosineTrajectory
 
 __all__ = ["Scenario"]
 

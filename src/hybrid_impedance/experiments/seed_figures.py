@@ -3,9 +3,11 @@ stated."""
 
 from __future__ import annotations
 
+from typing import Any
+
 __all__ = ["SEED_FIGURES", "SEED_TABLE_3_2"]
 
-SEED_FIGURES = {
+SEED_FIGURES: dict[str, Any] = {
     "peak_impact_force_z": {"variable": 26.0, "constant": 52.0},
     "peak_force_x_max": 30.0,
     "torque_norm": {"variable": [316.59, 341.32, 230.78], "constant": [322.63, 407.32, 233.77]},
@@ -13,7 +15,7 @@ SEED_FIGURES = {
 }
 """The seed's Section 3.3.3 figures and Table 3.3 (variable and constant c_2), N and N·m."""
 
-SEED_TABLE_3_2 = {
+SEED_TABLE_3_2: dict[str, dict[str, tuple[float, float]]] = {
     "yang": {"torque_norm": (5e3, 2.7e3), "torque_tv": (2.9e5, 1.59e5)},
     "iadsc": {"torque_norm": (5e3, 2.1e3), "torque_tv": (0.47e5, 0.25e5)},
     "absmc-pid": {"torque_norm": (4.6e3, 3.04e3), "torque_tv": (4.04e5, 1.9e5)},

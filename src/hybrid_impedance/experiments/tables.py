@@ -12,11 +12,11 @@ from typing import Any
 
 import numpy as np
 
-from hybrid_impedance.analysis import metrics
-from hybrid_impedance.experiments.catalogue import elbow_branch
-from hybrid_impedance.experiments.compare import Outcome
-from hybrid_impedance.plant.contact import FACE_NAMES
-from hybrid_impedance.plant.result import SimulationResult
+from ..analysis import metrics
+from ..plant.contact import FACE_NAMES
+from ..plant.result import SimulationResult
+from .catalogue import elbow_branch
+from .compare import Outcome
 
 __all__ = ["COMPARISON_PERIOD", "INTENDED_FACES", "joint_space_table", "contact_table",
            "faces_ok"]

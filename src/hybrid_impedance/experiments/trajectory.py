@@ -7,9 +7,9 @@ from typing import Any
 
 import numpy as np
 
-from hybrid_impedance.model.errors import ParameterError
-from hybrid_impedance.model.interfaces import FloatArray, Trajectory
-from hybrid_impedance.model.validation import positive_scalar
+from ..model.errors import ParameterError
+from ..model.interfaces import FloatArray, Trajectory
+from ..model.validation import positive_scalar
 
 __all__ = ["Trajectory", "CosineTrajectory", "BlendedTrajectory", "thesis_reference"]
 

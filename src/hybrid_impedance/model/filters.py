@@ -7,7 +7,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from hybrid_impedance.model.interfaces import FloatArray
+from .interfaces import FloatArray
 
 __all__ = ["PseudoDifferentiator"]
 

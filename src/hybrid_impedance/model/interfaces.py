@@ -9,20 +9,25 @@ controller) and a :class:`Reference`, and returns a :class:`ControlOutput`.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, NamedTuple, Protocol
+from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 if TYPE_CHECKING:
-    from hybrid_impedance.model.robot import Robot
+    from .robot import Robot
 
 __all__ = ["Measurement", "Reference", "ControlOutput", "Controller", "TaskCoordinates",
-           "Trajectory", "FloatArray"]
+           "Trajectory", "FloatArray", "Gain"]
 
-FloatArray = NDArray[np.float64]
+FloatArray = NDArray[np.floating[Any]]
+"""A float array (float64 throughout the toolkit)."""
+
+Gain = float | Sequence[float] | NDArray[np.floating[Any]]
+"""A diagonal gain as a parameter accepts it: a scalar, a vector or a list; a parameters class
+validates it once, at construction, into a float or a read-only float array."""
 
 
 @dataclass(slots=True)
@@ -78,8 +83,11 @@ class Controller(Protocol):
         (the same names at every step).
     """
 
-    dim: int
-    diagnostics: Mapping[str, int]
+    @property
+    def dim(self) -> int: ...
+
+    @property
+    def diagnostics(self) -> Mapping[str, int]: ...
 
     def reset(self) -> None: ...
 

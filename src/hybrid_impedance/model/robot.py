@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from hybrid_impedance.model.errors import ParameterError, RobotModelError, UnknownFrameError
-from hybrid_impedance.model.urdf_check import check_urdf
-from hybrid_impedance.model.validation import positive_scalar
+from .errors import ParameterError, RobotModelError, UnknownFrameError
+from .urdf_check import check_urdf
+from .validation import positive_scalar
 
 __all__ = ["Robot", "RobotTerms", "RobotModelError", "UnknownFrameError", "bundled_urdf"]
 

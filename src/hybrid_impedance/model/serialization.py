@@ -18,7 +18,7 @@ from typing import Any, ClassVar, get_args, get_origin, get_type_hints
 
 import numpy as np
 
-from hybrid_impedance.model.errors import ParameterError
+from .errors import ParameterError
 
 __all__ = ["Tagged", "to_jsonable", "from_dict", "registered"]
 
@@ -61,7 +61,8 @@ def to_jsonable(obj: Any) -> Any:
     """Nested dataclasses, tuples and arrays as dicts, lists and numbers; tagged classes with
     their ``"type"``."""
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        fields = {f.name: to_jsonable(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+        fields = {f.name: to_jsonable(getattr(obj, f.name)) for f in dataclasses.fields(obj)
+                  if f.init}                     # init=False fields are derived state
         return {"type": obj.tag, **fields} if isinstance(obj, Tagged) else fields
     if isinstance(obj, np.ndarray):
         return obj.tolist()

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hybrid_impedance.model.errors import URDFError
+from .errors import URDFError
 
 __all__ = ["URDFError", "check_urdf", "resolve_mesh"]
 

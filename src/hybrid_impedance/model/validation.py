@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
 
-from hybrid_impedance.model.errors import ParameterError
+from .errors import ParameterError
 
 __all__ = ["ParameterError", "diagonal", "positive_scalar", "as_vector", "validated_flag",
            "validate_diagonals"]
@@ -83,7 +85,7 @@ def validated_flag(name: str, value: object) -> bool:
     raise ParameterError(f"{name} must be true or false, got {value!r}")
 
 
-def validate_diagonals(obj: object, fields: dict[str, bool]) -> None:
+def validate_diagonals(obj: object, fields: Mapping[str, bool]) -> None:
     """Validate the diagonal-gain fields of a frozen dataclass in place: ``fields`` maps each
     field name to whether zero entries are allowed (see :func:`diagonal`)."""
     for name, allow_zero in fields.items():

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hybrid_impedance.model.validation import ParameterError, positive_scalar
+from ..model.validation import ParameterError, positive_scalar
 
 __all__ = ["BoxObstacle", "ContactModel", "FACE_NAMES"]
 

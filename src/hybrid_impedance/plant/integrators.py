@@ -8,8 +8,8 @@ from collections.abc import Callable
 import numpy as np
 import pinocchio as pin
 
-from hybrid_impedance.model.interfaces import FloatArray
-from hybrid_impedance.model.robot import Robot
+from ..model.interfaces import FloatArray
+from ..model.robot import Robot
 
 __all__ = ["INTEGRATORS", "Acceleration", "Integrate", "rk4", "semi_implicit_euler",
            "stable_physics_dt"]

@@ -14,8 +14,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from hybrid_impedance.model.errors import ResultFileError
-from hybrid_impedance.model.interfaces import FloatArray
+from ..model.errors import ResultFileError
+from ..model.interfaces import FloatArray
 
 __all__ = ["SimulationResult", "FORMAT", "FORMAT_VERSION", "atomic_write"]
 

@@ -11,12 +11,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from hybrid_impedance.model.filters import PseudoDifferentiator
-from hybrid_impedance.model.interfaces import FloatArray, Measurement
-from hybrid_impedance.model.validation import positive_scalar
+from ..model.filters import PseudoDifferentiator
+from ..model.interfaces import FloatArray, Measurement
+from ..model.validation import positive_scalar
 
 if TYPE_CHECKING:
-    from hybrid_impedance.model.robot import Robot
+    from ..model.robot import Robot
 
 __all__ = ["SensorParams", "PseudoDifferentiator", "Sensors"]
 

@@ -17,26 +17,20 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, Literal, Protocol
 
 import numpy as np
 
-from hybrid_impedance.model.errors import HybridImpedanceError, ParameterError
-from hybrid_impedance.model.interfaces import (
-    Controller,
-    FloatArray,
-    Reference,
-    TaskCoordinates,
-    Trajectory,
-)
-from hybrid_impedance.model.robot import Robot
-from hybrid_impedance.model.validation import positive_scalar
-from hybrid_impedance.plant.contact import ContactModel
-from hybrid_impedance.plant.integrators import INTEGRATORS, stable_physics_dt
-from hybrid_impedance.plant.result import SimulationResult
-from hybrid_impedance.plant.sensors import Sensors
+from ..model.errors import HybridImpedanceError, ParameterError
+from ..model.interfaces import Controller, FloatArray, Reference, TaskCoordinates, Trajectory
+from ..model.robot import Robot
+from ..model.validation import positive_scalar
+from .contact import ContactModel
+from .integrators import INTEGRATORS, stable_physics_dt
+from .result import SimulationResult
+from .sensors import Sensors
 
 __all__ = ["SimulationParams", "SimulationResult", "SimulationDiverged", "Simulator",
            "Viewer", "stable_physics_dt"]
@@ -254,8 +248,8 @@ class Simulator:
                 progress(float(t[k] + prm.control_dt), prm.duration)
         return self._result(t, ref_x, log, diagnostics, faces, steps, started)
 
-    def _result(self, t: FloatArray, ref_x: FloatArray, log: dict[str, FloatArray],
-                diagnostics: dict[str, FloatArray], faces: np.ndarray, length: int,
+    def _result(self, t: FloatArray, ref_x: FloatArray, log: Mapping[str, FloatArray],
+                diagnostics: Mapping[str, FloatArray], faces: np.ndarray, length: int,
                 started: float) -> SimulationResult:
         meta = dict(self.metadata)
         meta.update(control_dt=self.params.control_dt, physics_dt=self.params.physics_dt,

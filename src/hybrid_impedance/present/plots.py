@@ -18,8 +18,8 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
-from hybrid_impedance.plant.contact import BoxObstacle
-from hybrid_impedance.plant.result import SimulationResult
+from ..plant.contact import BoxObstacle
+from ..plant.result import SimulationResult
 
 __all__ = ["tracking", "forces", "torques", "paths", "sliding", "impedance", "save_all",
            "SavedFigures", "stacked_figure", "series_panels", "torque_panels", "joint_errors"]

@@ -18,15 +18,15 @@ from typing import Any
 
 import numpy as np
 
-from hybrid_impedance.analysis import metrics
-from hybrid_impedance.experiments import catalogue
-from hybrid_impedance.experiments.scenario import Scenario
-from hybrid_impedance.experiments.seed_figures import SEED_FIGURES
-from hybrid_impedance.plant.result import SimulationResult, atomic_write
-from hybrid_impedance.plant.simulation import ProgressCallback
-from hybrid_impedance.present import plots
-from hybrid_impedance.present.text import columns, fmt
-from hybrid_impedance.present.viz import write_replay_html
+from ..analysis import metrics
+from ..experiments import catalogue
+from ..experiments.scenario import Scenario
+from ..experiments.seed_figures import SEED_FIGURES
+from ..plant.result import SimulationResult, atomic_write
+from ..plant.simulation import ProgressCallback
+from . import plots
+from .text import columns, fmt
+from .viz import write_replay_html
 
 __all__ = ["PairReport", "run_pair", "run_thesis", "run_wall", "thesis_table", "wall_table"]
 

@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from hybrid_impedance.experiments.sweep.study import Study
+from ..experiments.sweep.study import Study
 
 __all__ = ["SEEDS", "Panel", "aggregate", "format_summary", "panels", "plot", "summary",
            "write_report"]

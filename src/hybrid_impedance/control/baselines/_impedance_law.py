@@ -5,12 +5,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from hybrid_impedance.control.base import ControllerParams
-from hybrid_impedance.control.impedance import Impedance
-from hybrid_impedance.control.tasks import EndEffectorTask, Task
-from hybrid_impedance.model.interfaces import ControlOutput, FloatArray
-from hybrid_impedance.model.robot import Robot
-from hybrid_impedance.model.validation import as_vector
+from ...model.errors import ParameterError
+from ...model.interfaces import ControlOutput, FloatArray
+from ...model.robot import Robot
+from ...model.validation import as_vector
+from ..base import ControllerParams
+from ..impedance import Impedance
+from ..tasks import EndEffectorTask, Task
 
 __all__ = ["ImpedanceLaw", "ImpedanceLawParams"]
 
@@ -21,6 +22,12 @@ class ImpedanceLawParams(ControllerParams, abstract=True):
     K_d (N/m) of (3.48), one entry per task axis (or a scalar)."""
 
     impedance: Impedance
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not isinstance(self.impedance, Impedance):
+            raise ParameterError(f"impedance must be an Impedance(inertia, damping, stiffness), "
+                                 f"got {self.impedance!r}")
 
 
 class ImpedanceLaw:

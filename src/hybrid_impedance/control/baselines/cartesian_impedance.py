@@ -16,10 +16,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from hybrid_impedance.control.baselines._impedance_law import ImpedanceLaw, ImpedanceLawParams
-from hybrid_impedance.control.tasks import Task
-from hybrid_impedance.model.interfaces import ControlOutput, Measurement, Reference
-from hybrid_impedance.model.robot import Robot
+from ...model.interfaces import ControlOutput, Measurement, Reference
+from ...model.robot import Robot
+from ..tasks import Task
+from ._impedance_law import ImpedanceLaw, ImpedanceLawParams
 
 __all__ = ["CartesianImpedance", "CartesianImpedanceParams"]
 

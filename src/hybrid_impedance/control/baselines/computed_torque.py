@@ -10,11 +10,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from hybrid_impedance.control.base import ControllerParams, require_joint_task
-from hybrid_impedance.control.tasks import JointTask, Task
-from hybrid_impedance.model.interfaces import ControlOutput, FloatArray, Measurement, Reference
-from hybrid_impedance.model.robot import Robot
-from hybrid_impedance.model.validation import as_vector, validate_diagonals
+from ...model.interfaces import ControlOutput, Gain, Measurement, Reference
+from ...model.robot import Robot
+from ...model.validation import as_vector
+from ..base import ControllerParams, require_joint_task
+from ..tasks import JointTask, Task
 
 __all__ = ["ComputedTorqueParams", "ComputedTorque"]
 
@@ -29,11 +29,10 @@ class ComputedTorqueParams(ControllerParams, tag="computed-torque"):
     derivative_gain : K_D, 1/s (joint acceleration per rad/s of error).
     """
 
-    proportional_gain: FloatArray | float = 100.0
-    derivative_gain: FloatArray | float = 20.0
+    proportional_gain: Gain = 100.0
+    derivative_gain: Gain = 20.0
 
-    def __post_init__(self) -> None:
-        validate_diagonals(self, {"proportional_gain": False, "derivative_gain": False})
+    DIAGONALS = {"proportional_gain": False, "derivative_gain": False}
 
     def build(self, model: Robot, control_dt: float, task: Task) -> ComputedTorque:
         """The controller on the joints (``task`` must be the joint task)."""

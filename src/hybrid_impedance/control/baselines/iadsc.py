@@ -34,13 +34,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hybrid_impedance.control.adaptive_gain import AdaptiveGain
-from hybrid_impedance.control.base import ControllerParams, require_joint_task
-from hybrid_impedance.control.tasks import JointTask, Task
-from hybrid_impedance.model.filters import PseudoDifferentiator
-from hybrid_impedance.model.interfaces import ControlOutput, FloatArray, Measurement, Reference
-from hybrid_impedance.model.robot import Robot
-from hybrid_impedance.model.validation import as_vector, positive_scalar, validate_diagonals
+from ...model.filters import PseudoDifferentiator
+from ...model.interfaces import ControlOutput, FloatArray, Gain, Measurement, Reference
+from ...model.robot import Robot
+from ...model.validation import as_vector, positive_scalar
+from ..adaptive_gain import AdaptiveGain
+from ..base import ControllerParams, require_joint_task
+from ..tasks import JointTask, Task
 
 __all__ = ["IADSCParams", "IADSC"]
 
@@ -60,20 +60,17 @@ class IADSCParams(ControllerParams, tag="iadsc"):
     surface_filter_time_constant : T_σ of the pseudo-derivative of s, s.
     """
 
-    surface_gain: FloatArray | float = 10.0
-    dynamic_surface_gain: FloatArray | float = 10.0
-    reaching_gain: FloatArray | float = 20.0
-    adaptation_gain: FloatArray | float = 100.0
-    leakage: FloatArray | float = 0.1
-    k_hat0: FloatArray | float = 0.0
+    surface_gain: Gain = 10.0
+    dynamic_surface_gain: Gain = 10.0
+    reaching_gain: Gain = 20.0
+    adaptation_gain: Gain = 100.0
+    leakage: Gain = 0.1
+    k_hat0: Gain = 0.0
     surface_filter_time_constant: float = 0.005
 
-    def __post_init__(self) -> None:
-        validate_diagonals(self, {"surface_gain": False, "dynamic_surface_gain": False,
-                                  "reaching_gain": False, "adaptation_gain": False,
-                                  "leakage": True, "k_hat0": True})
-        object.__setattr__(self, "surface_filter_time_constant", positive_scalar(
-            "surface_filter_time_constant", self.surface_filter_time_constant))
+    DIAGONALS = {"surface_gain": False, "dynamic_surface_gain": False, "reaching_gain": False,
+                 "adaptation_gain": False, "leakage": True, "k_hat0": True}
+    POSITIVE = ("surface_filter_time_constant",)
 
     def build(self, model: Robot, control_dt: float, task: Task) -> IADSC:
         """The controller on the joints (``task`` must be the joint task)."""

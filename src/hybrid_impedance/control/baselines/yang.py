@@ -38,13 +38,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hybrid_impedance.control.adaptive_gain import AdaptiveGain
-from hybrid_impedance.control.base import ControllerParams, require_joint_task
-from hybrid_impedance.control.tasks import Task
-from hybrid_impedance.model.filters import PseudoDifferentiator
-from hybrid_impedance.model.interfaces import ControlOutput, FloatArray, Measurement, Reference
-from hybrid_impedance.model.robot import Robot
-from hybrid_impedance.model.validation import as_vector, positive_scalar, validate_diagonals
+from ...model.filters import PseudoDifferentiator
+from ...model.interfaces import ControlOutput, Gain, Measurement, Reference
+from ...model.robot import Robot
+from ...model.validation import as_vector, positive_scalar
+from ..adaptive_gain import AdaptiveGain
+from ..base import ControllerParams, require_joint_task
+from ..tasks import Task
 
 __all__ = ["YangParams", "YangDOB"]
 
@@ -65,21 +65,19 @@ class YangParams(ControllerParams, tag="yang"):
     k_hat0 : k̂(0), N·m (≥ 0).
     """
 
-    nominal_inertia: FloatArray | float
-    surface_gain: FloatArray | float = 10.0
-    feedback_gain: FloatArray | float = 100.0
-    nonlinear_damping: FloatArray | float = 0.0
+    nominal_inertia: Gain
+    surface_gain: Gain = 10.0
+    feedback_gain: Gain = 100.0
+    nonlinear_damping: Gain = 0.0
     observer_time_constant: float = 0.02
-    adaptation_gain: FloatArray | float = 100.0
-    leakage: FloatArray | float = 0.0
-    k_hat0: FloatArray | float = 0.0
+    adaptation_gain: Gain = 100.0
+    leakage: Gain = 0.0
+    k_hat0: Gain = 0.0
 
-    def __post_init__(self) -> None:
-        validate_diagonals(self, {"nominal_inertia": False, "surface_gain": False,
-                                  "feedback_gain": False, "nonlinear_damping": True,
-                                  "adaptation_gain": False, "leakage": True, "k_hat0": True})
-        object.__setattr__(self, "observer_time_constant", positive_scalar(
-            "observer_time_constant", self.observer_time_constant))
+    DIAGONALS = {"nominal_inertia": False, "surface_gain": False, "feedback_gain": False,
+                 "nonlinear_damping": True, "adaptation_gain": False, "leakage": True,
+                 "k_hat0": True}
+    POSITIVE = ("observer_time_constant",)
 
     def build(self, model: Robot, control_dt: float, task: Task) -> YangDOB:
         """The controller on the joints (``task`` must be the joint task)."""

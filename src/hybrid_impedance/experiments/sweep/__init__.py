@@ -5,8 +5,8 @@
 ::
 
     import numpy as np
-    from hybrid_impedance import scenarios
-    from hybrid_impedance.sweep import Study, Sweep, run_study
+    from ... import scenarios
+    from ...sweep import Study, Sweep, run_study
 
     study = Study(base=scenarios.thesis(duration=2.0), sweeps=(Sweep("stiffness", grid={
         "obstacles[0].stiffness": np.geomspace(1e3, 1e5, 5),    # K_e of the surface, N/m
@@ -24,23 +24,10 @@
 * :mod:`~hybrid_impedance.present.sweep_report`: mean ± std summaries and plots.
 """
 
-from hybrid_impedance.experiments.sweep.parameters import ALIASES, get_parameter, set_parameters
-from hybrid_impedance.experiments.sweep.records import scenario_hash
-from hybrid_impedance.experiments.sweep.runner import (
-    SweepOutcome,
-    evaluate,
-    process_pool,
-    run_study,
-)
-from hybrid_impedance.experiments.sweep.study import (
-    Choice,
-    Integers,
-    LogUniform,
-    Study,
-    Sweep,
-    Uniform,
-    load_study,
-)
+from .parameters import ALIASES, get_parameter, set_parameters
+from .records import scenario_hash
+from .runner import SweepOutcome, evaluate, process_pool, run_study
+from .study import Choice, Integers, LogUniform, Study, Sweep, Uniform, load_study
 
 __all__ = ["ALIASES", "Choice", "Integers", "LogUniform", "Study", "Sweep", "SweepOutcome",
            "Uniform", "evaluate", "get_parameter", "load_study", "process_pool", "run_study",

@@ -32,10 +32,10 @@ from typing import Any, Literal, get_args, get_origin, get_type_hints
 
 import numpy as np
 
-from hybrid_impedance.experiments.catalogue import thesis_controller
-from hybrid_impedance.experiments.scenario import Scenario
-from hybrid_impedance.model.errors import ParameterError
-from hybrid_impedance.model.serialization import resolve_tagged, to_jsonable
+from ...model.errors import ParameterError
+from ...model.serialization import resolve_tagged, to_jsonable
+from ..catalogue import thesis_controller
+from ..scenario import Scenario
 
 __all__ = ["ALIASES", "Alias", "get_parameter", "parse", "set_parameters"]
 

@@ -20,7 +20,7 @@ from typing import Any
 
 import pandas as pd
 
-from hybrid_impedance.experiments.scenario import Scenario
+from ..scenario import Scenario
 
 __all__ = ["FINISHED", "JOINT_FIGURES", "TASK_FIGURES", "append_run", "flatten", "read_runs",
            "scenario_hash",

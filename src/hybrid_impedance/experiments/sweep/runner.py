@@ -26,20 +26,14 @@ from typing import Any
 
 import pandas as pd
 
-from hybrid_impedance.analysis import metrics
-from hybrid_impedance.experiments.scenario import Scenario
-from hybrid_impedance.experiments.sweep.parameters import get_parameter
-from hybrid_impedance.experiments.sweep.records import (
-    FINISHED,
-    append_run,
-    flatten,
-    read_runs,
-    write_table,
-)
-from hybrid_impedance.experiments.sweep.study import Point, Study
-from hybrid_impedance.plant.contact import FACE_NAMES
-from hybrid_impedance.plant.result import SimulationResult
-from hybrid_impedance.plant.simulation import SimulationDiverged
+from ...analysis import metrics
+from ...plant.contact import FACE_NAMES
+from ...plant.result import SimulationResult
+from ...plant.simulation import SimulationDiverged
+from ..scenario import Scenario
+from .parameters import get_parameter
+from .records import FINISHED, append_run, flatten, read_runs, write_table
+from .study import Point, Study
 
 __all__ = ["SweepOutcome", "available_cores", "evaluate", "process_pool", "run_study", "table"]
 

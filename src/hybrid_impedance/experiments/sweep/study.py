@@ -58,11 +58,11 @@ from typing import Any
 
 import numpy as np
 
-from hybrid_impedance.experiments import catalogue
-from hybrid_impedance.experiments.scenario import Scenario
-from hybrid_impedance.experiments.sweep.parameters import set_parameters
-from hybrid_impedance.experiments.sweep.records import scenario_hash
-from hybrid_impedance.model.errors import ParameterError
+from ...model.errors import ParameterError
+from .. import catalogue
+from ..scenario import Scenario
+from .parameters import set_parameters
+from .records import scenario_hash
 
 if sys.version_info >= (3, 11):
     import tomllib

@@ -10,8 +10,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from hybrid_impedance.model.errors import HybridImpedanceError
-from hybrid_impedance.present.cli import compare, replay, run, sweep
+from ...model.errors import HybridImpedanceError
+from . import compare, replay, run, sweep
 
 __all__ = ["main"]
 

@@ -24,11 +24,11 @@ from typing import Any
 
 from matplotlib.figure import Figure
 
-from hybrid_impedance.experiments import compare, tables
-from hybrid_impedance.experiments.seed_figures import SEED_FIGURES, SEED_TABLE_3_2
-from hybrid_impedance.model.errors import ParameterError
-from hybrid_impedance.present import plots
-from hybrid_impedance.present.text import columns
+from ...experiments import compare, tables
+from ...experiments.seed_figures import SEED_FIGURES, SEED_TABLE_3_2
+from ...model.errors import ParameterError
+from .. import plots
+from ..text import columns
 
 __all__ = ["add_parser", "run"]
 

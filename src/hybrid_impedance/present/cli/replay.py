@@ -7,8 +7,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from hybrid_impedance.plant.result import SimulationResult
-from hybrid_impedance.present.viz import serve_replay, write_replay_html
+from ...plant.result import SimulationResult
+from ..viz import serve_replay, write_replay_html
 
 __all__ = ["add_parser", "run", "replay_runs"]
 

@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from hybrid_impedance.present.reports import Progress, run_thesis, run_wall
+from ..reports import Progress, run_thesis, run_wall
 
 __all__ = ["add_parser", "run"]
 

@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from hybrid_impedance.model.errors import ParameterError
+from ...model.errors import ParameterError
 
 __all__ = ["add_parser", "run"]
 
@@ -80,9 +80,9 @@ def _client(address: str | None) -> contextlib.AbstractContextManager[Any]:
 
 def run(args: argparse.Namespace) -> int:
     """Execute the ``sweep`` subcommand parsed by :func:`add_parser`; returns the exit status."""
-    from hybrid_impedance.experiments.sweep import load_study, run_study
-    from hybrid_impedance.experiments.sweep.runner import available_cores
-    from hybrid_impedance.present.sweep_report import format_summary, summary, write_report
+    from ...experiments.sweep import load_study, run_study
+    from ...experiments.sweep.runner import available_cores
+    from ..sweep_report import format_summary, summary, write_report
 
     try:
         study = load_study(args.study)

@@ -6,8 +6,8 @@
   by side, as one HTML file that opens offline, or in a live server.
 """
 
-from hybrid_impedance.present.viz._server import MeshcatServer
-from hybrid_impedance.present.viz.live import LiveViewer
-from hybrid_impedance.present.viz.replay import Replay, serve_replay, write_replay_html
+from ._server import MeshcatServer
+from .live import LiveViewer
+from .replay import Replay, serve_replay, write_replay_html
 
 __all__ = ["LiveViewer", "MeshcatServer", "Replay", "serve_replay", "write_replay_html"]

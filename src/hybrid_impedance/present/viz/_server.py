@@ -19,6 +19,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from typing import IO
 
 import meshcat
 import zmq
@@ -126,8 +127,9 @@ class MeshcatServer:
     def _read_url(self, timeout: float) -> str:
         deadline = time.monotonic() + timeout
         text = b""
+        stdout = self._stdout
         with selectors.DefaultSelector() as sel:
-            sel.register(self.process.stdout, selectors.EVENT_READ)
+            sel.register(stdout, selectors.EVENT_READ)
             while time.monotonic() < deadline:
                 if self.process.poll() is not None:
                     self._log.seek(0)
@@ -136,7 +138,7 @@ class MeshcatServer:
                                        f"{self.process.returncode} while starting: "
                                        + " | ".join(tail))
                 if sel.select(timeout=0.1):
-                    text += os.read(self.process.stdout.fileno(), 4096)
+                    text += os.read(stdout.fileno(), 4096)
                     for line in text.decode().splitlines():
                         if line.startswith("web_url="):
                             return line.split("=", 1)[1]
@@ -150,8 +152,14 @@ class MeshcatServer:
             except subprocess.TimeoutExpired:
                 os.killpg(self.process.pid, signal.SIGKILL)
                 self.process.wait(timeout=3)
-        self.process.stdout.close()
+        self._stdout.close()
         self._log.close()
+
+    @property
+    def _stdout(self) -> IO[bytes]:
+        """The server's standard output (it is started with ``stdout=PIPE``)."""
+        assert self.process.stdout is not None
+        return self.process.stdout
 
     def close(self) -> None:
         """Disconnect and stop the server (idempotent)."""

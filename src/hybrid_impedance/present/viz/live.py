@@ -10,18 +10,11 @@ from typing import Any
 
 import numpy as np
 
-from hybrid_impedance.experiments.scenario import Scenario
-from hybrid_impedance.model.robot import Robot
-from hybrid_impedance.plant.contact import BoxObstacle
-from hybrid_impedance.present.viz._server import MeshcatServer
-from hybrid_impedance.present.viz.scene import (
-    PALETTE,
-    ForceArrow,
-    RobotDrawing,
-    draw_obstacles,
-    draw_path,
-    set_camera,
-)
+from ...experiments.scenario import Scenario
+from ...model.robot import Robot
+from ...plant.contact import BoxObstacle
+from ._server import MeshcatServer
+from .scene import PALETTE, ForceArrow, RobotDrawing, draw_obstacles, draw_path, set_camera
 
 __all__ = ["LiveViewer"]
 

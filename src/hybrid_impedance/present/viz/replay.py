@@ -20,19 +20,12 @@ import numpy as np
 import pinocchio as pin
 from meshcat.animation import Animation
 
-from hybrid_impedance.model.robot import Robot
-from hybrid_impedance.plant.contact import BoxObstacle
-from hybrid_impedance.plant.result import SimulationResult
-from hybrid_impedance.present.viz._offline import OfflineWindow, camera_target_js, scene_html
-from hybrid_impedance.present.viz._server import MeshcatServer
-from hybrid_impedance.present.viz.scene import (
-    PALETTE,
-    ForceArrow,
-    RobotDrawing,
-    draw_obstacles,
-    draw_path,
-    set_camera,
-)
+from ...model.robot import Robot
+from ...plant.contact import BoxObstacle
+from ...plant.result import SimulationResult
+from ._offline import OfflineWindow, camera_target_js, scene_html
+from ._server import MeshcatServer
+from .scene import PALETTE, ForceArrow, RobotDrawing, draw_obstacles, draw_path, set_camera
 
 __all__ = ["Replay", "write_replay_html", "serve_replay"]
 

@@ -16,8 +16,8 @@ import numpy as np
 import pinocchio as pin
 from pinocchio.visualize import MeshcatVisualizer
 
-from hybrid_impedance.model.robot import Robot
-from hybrid_impedance.plant.contact import BoxObstacle
+from ...model.robot import Robot
+from ...plant.contact import BoxObstacle
 
 __all__ = ["PALETTE", "visual_model", "RobotDrawing", "draw_obstacles", "draw_path",
            "ForceArrow", "set_camera", "rgba"]
