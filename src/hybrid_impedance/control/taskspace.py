@@ -45,8 +45,10 @@ class SingularityRobustDamping:
     max_damping: float = 1e-3
 
     def __post_init__(self) -> None:
-        positive_scalar("damping threshold", self.threshold)
-        positive_scalar("max_damping", self.max_damping, allow_zero=True)
+        object.__setattr__(self, "threshold", positive_scalar("damping threshold",
+                                                              self.threshold))
+        object.__setattr__(self, "max_damping", positive_scalar("max_damping", self.max_damping,
+                                                                allow_zero=True))
 
     def __call__(self, sigma_min: float) -> float:
         if sigma_min >= self.threshold:

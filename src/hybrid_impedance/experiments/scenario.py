@@ -9,6 +9,7 @@ every saved run.
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -16,11 +17,11 @@ import numpy as np
 
 from ..control.base import ControllerParams
 from ..control.tasks import EndEffectorPosition, TaskSpec
-from ..model.errors import ParameterError
+from ..model.errors import JointLimitWarning, ParameterError
 from ..model.interfaces import FloatArray, Trajectory
 from ..model.robot import Robot
 from ..model.serialization import from_dict, to_jsonable
-from ..model.validation import positive_scalar, validated_flag
+from ..model.validation import positive_scalar, validated_flag, validated_text
 from ..plant.contact import BoxObstacle, ContactModel
 from ..plant.sensors import SensorParams, Sensors
 from ..plant.simulation import (
@@ -86,6 +87,17 @@ class Scenario:
         if not isinstance(self.task, TaskSpec):
             raise ParameterError(f"task must be a task specification (EndEffectorPosition, "
                                  f"EndEffectorPose, JointPositions), got {type(self.task)}")
+        for name, optional in (("name", False), ("robot", False), ("ee_frame", True)):
+            validated_text(name, getattr(self, name), optional=optional)
+        if not isinstance(self.locked_joints, str):
+            joints = tuple(self.locked_joints)
+            for joint in joints:
+                validated_text("each locked joint", joint)
+            object.__setattr__(self, "locked_joints", joints)
+        elif self.locked_joints != "auto":
+            raise ParameterError(f"locked_joints must be 'auto' or a list of joint names, got "
+                                 f"{self.locked_joints!r} (write ['{self.locked_joints}'] for "
+                                 "one joint)")
         object.__setattr__(self, "payload_mass",
                            positive_scalar("payload_mass", self.payload_mass, allow_zero=True))
         object.__setattr__(self, "blend_duration", positive_scalar(
@@ -99,8 +111,6 @@ class Scenario:
                                      f"{self.q0!r}")
             object.__setattr__(self, "q0", tuple(float(a) for a in q0))
         object.__setattr__(self, "obstacles", tuple(self.obstacles))
-        if not isinstance(self.locked_joints, str):
-            object.__setattr__(self, "locked_joints", tuple(self.locked_joints))
 
     # ------------------------------------------------------------------ variants
     def replace(self, **changes: Any) -> Scenario:
@@ -131,6 +141,14 @@ class Scenario:
         q0 = model.reference_q if self.q0 is None else np.array(self.q0)
         if q0.shape != (model.nq,):
             raise ParameterError(f"q0 has {q0.size} entries; {model.name} needs {model.nq}")
+        lower, upper = model.model.lowerPositionLimit, model.model.upperPositionLimit
+        outside = np.flatnonzero((q0 < lower - 1e-9) | (q0 > upper + 1e-9))
+        if outside.size:              # the plant does not enforce position limits: warn
+            i = int(outside[0])
+            warnings.warn(f"q0[{i}] = {q0[i]:g} rad is outside the joint limits [{lower[i]:g}, "
+                          f"{upper[i]:g}] of {model.name} (the plant does not enforce them); "
+                          "give a q0 within the URDF <limit>s to start from a reachable pose",
+                          JointLimitWarning, stacklevel=3)
         sim = self.simulation
         task = self.task.build(model)
         controller = self.controller.build(model, sim.control_dt, task)
@@ -151,8 +169,9 @@ class Scenario:
                               torque_limit=limit)
         return simulator, q0
 
-    def run(self, progress: ProgressCallback | None = None,
-            viewer: Viewer | None = None) -> SimulationResult:
-        """Build and run the scenario from rest at q0 (``viewer``: see :meth:`Simulator.run`)."""
+    def run(self, progress: ProgressCallback | None = None, viewer: Viewer | None = None,
+            memory_limit: int | str | None = None) -> SimulationResult:
+        """Build and run the scenario from rest at q0 (``viewer``, ``memory_limit``: see
+        :meth:`Simulator.run`)."""
         simulator, q0 = self.build()
-        return simulator.run(q0, progress=progress, viewer=viewer)
+        return simulator.run(q0, progress=progress, viewer=viewer, memory_limit=memory_limit)

@@ -78,7 +78,7 @@ class BlendedTrajectory:
         inside = (t < T)[:, None]
         beta = u**3 * (10 - 15 * u + 6 * u**2)
         dbeta = np.where(inside, 30 * u**2 * (1 - u) ** 2 / T, 0.0)
-        ddbeta = np.where(inside, 60 * u * (1 - u) * (1 - 2 * u) / T**2, 0.0)
+        ddbeta = np.where(inside, 60 * u * (1 - u) * (1 - 2 * u) / T / T, 0.0)
         delta = xt - np.array(self.start)
         return (np.array(self.start) + beta * delta,
                 dbeta * delta + beta * vt,

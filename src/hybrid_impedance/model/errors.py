@@ -8,7 +8,8 @@ the problem and the fix in one line. Types that were ``ValueError`` before the r
 from __future__ import annotations
 
 __all__ = ["HybridImpedanceError", "ParameterError", "RobotModelError", "UnknownFrameError",
-           "URDFError", "ResultFileError", "UnsupportedError"]
+           "URDFError", "ResultFileError", "ResourceLimitError", "UnsupportedError",
+           "JointLimitWarning"]
 
 
 class HybridImpedanceError(Exception):
@@ -33,6 +34,15 @@ class URDFError(RobotModelError):
 
 class ResultFileError(HybridImpedanceError, ValueError):
     """A file is not a result this version of the toolkit can read; the message says why."""
+
+
+class ResourceLimitError(HybridImpedanceError):
+    """A run, replay or study would need more memory or points than the limit allows."""
+
+
+class JointLimitWarning(UserWarning):
+    """A start configuration lies outside the URDF joint limits (which the plant does not
+    enforce)."""
 
 
 class UnsupportedError(HybridImpedanceError):

@@ -3,16 +3,17 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 
 from .errors import ParameterError
 
 __all__ = ["ParameterError", "diagonal", "positive_scalar", "as_vector", "validated_flag",
-           "validate_diagonals"]
+           "validate_diagonals", "validated_text"]
 
 
-def diagonal(name: str, value, *, allow_zero: bool = False) -> np.ndarray | float:
+def diagonal(name: str, value: Any, *, allow_zero: bool = False) -> np.ndarray | float:
     """Validate a diagonal gain given as a scalar, a vector or a diagonal matrix.
 
     Parameters
@@ -30,7 +31,7 @@ def diagonal(name: str, value, *, allow_zero: bool = False) -> np.ndarray | floa
     float or numpy.ndarray
         A float for a scalar input, else the 1-D diagonal (float64, read-only).
     """
-    arr = np.asarray(value, dtype=float)
+    arr = _numbers(name, value)
     if arr.ndim == 2:
         if arr.shape[0] != arr.shape[1]:
             raise ParameterError(f"{name} must be a scalar, a vector or a square matrix, "
@@ -55,19 +56,31 @@ def diagonal(name: str, value, *, allow_zero: bool = False) -> np.ndarray | floa
     return arr
 
 
-def positive_scalar(name: str, value, *, allow_zero: bool = False) -> float:
-    """Validate a finite positive (or non-negative) scalar."""
+def _numbers(name: str, value: Any) -> np.ndarray:
+    """``value`` as a float array, refusing what only converts by accident: strings, flags
+    (True is not 1 N/m) and objects."""
     try:
-        x = float(value)
+        raw = np.asarray(value)
     except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be a number, got {value!r}") from None
+        raise ParameterError(f"{name} must be numbers, got {value!r}") from None
+    if raw.dtype.kind not in "iuf":
+        raise ParameterError(f"{name} must be a number or numbers, got {value!r}")
+    return raw.astype(float)
+
+
+def positive_scalar(name: str, value: Any, *, allow_zero: bool = False) -> float:
+    """Validate a finite positive (or non-negative) scalar; a string or a flag is refused."""
+    arr = _numbers(name, value)
+    if arr.ndim != 0:
+        raise ParameterError(f"{name} must be a single number, got {value!r}")
+    x = float(arr)
     if not np.isfinite(x) or x < 0 or (x == 0 and not allow_zero):
         bound = ">= 0" if allow_zero else "> 0"
         raise ParameterError(f"{name} must be a finite number {bound}, got {value!r}")
     return x
 
 
-def as_vector(name: str, value, size: int) -> np.ndarray:
+def as_vector(name: str, value: Any, size: int) -> np.ndarray:
     """Broadcast a validated diagonal (scalar or vector) to a vector of ``size`` entries."""
     arr = np.asarray(value, dtype=float)
     if arr.ndim == 0:
@@ -90,3 +103,13 @@ def validate_diagonals(obj: object, fields: Mapping[str, bool]) -> None:
     field name to whether zero entries are allowed (see :func:`diagonal`)."""
     for name, allow_zero in fields.items():
         object.__setattr__(obj, name, diagonal(name, getattr(obj, name), allow_zero=allow_zero))
+
+
+def validated_text(name: str, value: object, *, optional: bool = False) -> str | None:
+    """A name given as a string (or None where ``optional``)."""
+    if value is None and optional:
+        return None
+    if isinstance(value, str):
+        return value
+    raise ParameterError(f"{name} must be a string{' or none' if optional else ''}, "
+                         f"got {value!r}")

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.validation import ParameterError, positive_scalar
+from ..model.validation import ParameterError, positive_scalar, validated_text
 
 __all__ = ["BoxObstacle", "ContactModel", "FACE_NAMES"]
 
@@ -41,6 +41,7 @@ class BoxObstacle:
     damping: float = 0.0
 
     def __post_init__(self) -> None:
+        validated_text("obstacle name", self.name)
         for field_name in ("center", "half_extents"):
             arr = np.asarray(getattr(self, field_name), dtype=float)
             if arr.shape != (3,) or not np.all(np.isfinite(arr)):

@@ -14,10 +14,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..model.errors import ResultFileError
+from ..model.errors import ParameterError, ResultFileError
 from ..model.interfaces import FloatArray
 
-__all__ = ["SimulationResult", "FORMAT", "FORMAT_VERSION", "atomic_write"]
+__all__ = ["SimulationResult", "FORMAT", "FORMAT_VERSION", "atomic_write", "writable_folder"]
 
 FORMAT = "hybrid-impedance result"
 FORMAT_VERSION = 2
@@ -128,6 +128,12 @@ class SimulationResult:
         path = Path(path)
         if not path.is_file():
             raise FileNotFoundError(f"no simulation result at {path}")
+        with path.open("rb") as handle:
+            magic = handle.read(4)
+        if magic != b"PK\x03\x04":
+            kind = "an empty file" if not magic else "not an NPZ (zip) file"
+            raise ResultFileError(f"{path} is not a hybrid-impedance result ({kind}); give a "
+                                  ".npz written by 'run'")
         try:
             npz = np.load(path, allow_pickle=False)
         except (OSError, ValueError, zipfile.BadZipFile, EOFError) as err:
@@ -176,6 +182,23 @@ class SimulationResult:
 
 _SERIES = tuple(f.name for f in fields(SimulationResult)
                 if f.name not in ("metadata", "diagnostics"))
+
+
+def writable_folder(folder: str | Path, flag: str = "--out") -> Path:
+    """Create ``folder`` if needed and check that files can be written into it, before any
+    work starts: a folder that is a file, or one that cannot be written, is a
+    :class:`~hybrid_impedance.model.errors.ParameterError` naming it and the fix."""
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise ParameterError(f"{flag} {folder} is a file, not a folder; give a folder")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as err:
+        raise ParameterError(f"cannot write into {flag} {folder} ({err.strerror or err}); "
+                             "choose a folder you can write to") from None
+    return folder
 
 
 class atomic_write:  # noqa: N801 (used like open())

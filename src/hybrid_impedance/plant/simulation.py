@@ -25,6 +25,7 @@ import numpy as np
 
 from ..model.errors import HybridImpedanceError, ParameterError
 from ..model.interfaces import Controller, FloatArray, Reference, TaskCoordinates, Trajectory
+from ..model.resources import check_memory
 from ..model.robot import Robot
 from ..model.validation import positive_scalar
 from .contact import ContactModel
@@ -151,8 +152,8 @@ class Simulator:
         self.torque_limit = torque_limit
 
     def run(self, q0: FloatArray | tuple[float, ...], v0: FloatArray | None = None,
-            progress: ProgressCallback | None = None,
-            viewer: Viewer | None = None) -> SimulationResult:
+            progress: ProgressCallback | None = None, viewer: Viewer | None = None,
+            memory_limit: int | str | None = None) -> SimulationResult:
         """Simulate from (q0, v0) for ``params.duration`` seconds.
 
         Parameters
@@ -162,9 +163,14 @@ class Simulator:
         viewer : any object with ``update(t, q, x, force)``, called at every control step with
             the true state (e.g. :class:`~hybrid_impedance.viz.LiveViewer`, which draws only
             at its own frame rate of simulated time).
+        memory_limit : bytes (or a size such as "2G") the run's log may take; default half of
+            the available memory or ``HI_MEMORY_LIMIT`` (:mod:`~hybrid_impedance.model.
+            resources`). The log is estimated, and refused above it, before it is allocated.
 
         Raises
         ------
+        ResourceLimitError
+            If the log would need more memory than the limit.
         SimulationDiverged
             On a non-finite state or |q̇| > ``params.max_joint_speed``; its ``.result`` holds
             the samples computed until then.
@@ -184,6 +190,11 @@ class Simulator:
                 f"integration is unstable above {limit_dt:.3g} s at q0 (a light link with a "
                 "large URDF <dynamics damping>); use a physics_dt that divides control_dt and "
                 f"is below {limit_dt:.3g} s")
+        declared = dict(controller.diagnostics)
+        check_memory(f"the log of a {prm.duration:g} s run ({steps} control steps)",
+                     steps * _bytes_per_step(nq, n, p, sum(declared.values()),
+                                             len(self.contact.obstacles)),
+                     "shorten the duration or raise control_dt", memory_limit)
         t = np.arange(steps) * prm.control_dt
         ref_x, ref_v, ref_a = self.trajectory.sample(t)
         if ref_x.shape[1] != p:
@@ -194,7 +205,6 @@ class Simulator:
                                                             "tau_applied")})
         log.update(x=np.zeros((steps, 3)), force=np.zeros((steps, 3)),
                    force_command=np.zeros((steps, p)))
-        declared = dict(controller.diagnostics)
         diagnostics = {name: np.zeros((steps, size)) for name, size in declared.items()}
         diagnostic_logs = tuple(diagnostics.items())
         faces = np.full((steps, len(self.contact.obstacles)), -1, dtype=np.int8)
@@ -265,6 +275,14 @@ class Simulator:
             task_error=self.task.errors(position, reference), contact_face=faces[:length],
             diagnostics={name: a[:length] for name, a in diagnostics.items()}, metadata=meta,
             **arrays)
+
+
+def _bytes_per_step(nq: int, n: int, p: int, diagnostics: int, obstacles: int) -> int:
+    """Bytes the log and the result hold per control step: t; q and q_measured (nq each); v,
+    v_measured, tau, tau_applied (n each); x and force (3 each); the reference's position,
+    velocity and acceleration and force_command, task position and error (p each); the
+    diagnostics; one contact face per obstacle."""
+    return 8 * (1 + 2 * nq + 4 * n + 6 + 6 * p + diagnostics) + obstacles
 
 
 def _check_output(controller: Controller, out: Any, n: int, p: int) -> None:

@@ -19,7 +19,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
 from ..plant.contact import BoxObstacle
-from ..plant.result import SimulationResult
+from ..plant.result import SimulationResult, atomic_write
 
 __all__ = ["tracking", "forces", "torques", "paths", "sliding", "impedance", "save_all",
            "SavedFigures", "stacked_figure", "series_panels", "torque_panels", "joint_errors"]
@@ -197,7 +197,8 @@ def save_all(runs: Runs, folder: str | Path,
             continue
         fig = make()
         path = folder / f"{name}.png"
-        fig.savefig(path, dpi=110)
+        with atomic_write(path) as handle:
+            fig.savefig(handle, format="png", dpi=110)
         plt.close(fig)
         saved.written.append(path)
     return saved

@@ -22,11 +22,11 @@ from ..analysis import metrics
 from ..experiments import catalogue
 from ..experiments.scenario import Scenario
 from ..experiments.seed_figures import SEED_FIGURES
-from ..plant.result import SimulationResult, atomic_write
+from ..plant.result import SimulationResult, atomic_write, writable_folder
 from ..plant.simulation import ProgressCallback
 from . import plots
 from .text import columns, fmt
-from .viz import write_replay_html
+from .viz import Replay
 
 __all__ = ["PairReport", "run_pair", "run_thesis", "run_wall", "thesis_table", "wall_table"]
 
@@ -56,19 +56,22 @@ class PairReport:
 def run_pair(scenarios: Mapping[str, Scenario], out: str | Path,
              progress: Callable[[str], ProgressCallback] | None = None,
              extra: Callable[[dict[str, SimulationResult], dict[str, Any]], None] | None = None,
-             ) -> PairReport:
+             memory_limit: int | str | None = None) -> PairReport:
     """Run ``{"variable": ..., "constant": ...}`` and write both runs, ``metrics.json``, the
     plots and ``replay.html`` into ``out``.
 
     ``progress(kind)`` makes the progress callback of each run; ``extra(results, figures)``
-    may add figures to ``metrics.json`` before it is written.
+    may add figures to ``metrics.json`` before it is written. The folder is checked to be
+    writable before the runs start, and every file is written under a temporary name and moved
+    into place, so a failure leaves no half-written file; ``memory_limit`` bounds each run's log
+    and the replay (:mod:`hybrid_impedance.model.resources`).
     """
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = writable_folder(out)
     results: dict[str, SimulationResult] = {}
     figures: dict[str, Any] = {}
     for kind, scenario in scenarios.items():
-        result = scenario.run(progress=None if progress is None else progress(kind))
+        result = scenario.run(progress=None if progress is None else progress(kind),
+                              memory_limit=memory_limit)
         results[kind] = result
         figures[kind] = metrics.summary(result)
         figures[kind]["torque_saturated_fraction"] = np.mean(
@@ -81,7 +84,7 @@ def run_pair(scenarios: Mapping[str, Scenario], out: str | Path,
     files = [r.save(out / f"{kind}.npz") for kind, r in results.items()]
     saved = plots.save_all(results, out, next(iter(scenarios.values())).obstacles)
     files += saved.written
-    files.append(write_replay_html(results, out / "replay.html"))
+    files.append(Replay(results, memory_limit=memory_limit).save_html(out / "replay.html"))
     with atomic_write(out / "metrics.json") as handle:
         handle.write((json.dumps(figures, indent=2) + "\n").encode())
     files.append(out / "metrics.json")
@@ -137,8 +140,8 @@ def wall_table(figures: dict[str, Any]) -> str:
 
 
 def run_thesis(out: str | Path, duration: float = 10.0, blend: float = 0.0, seed: int = 0,
-               progress: Callable[[str], ProgressCallback] | None = None
-               ) -> tuple[PairReport, str]:
+               progress: Callable[[str], ProgressCallback] | None = None,
+               memory_limit: int | str | None = None) -> tuple[PairReport, str]:
     """The thesis scenario (SPEC §7), variable and constant c_2; returns the report and the
     table with the seed's figures alongside."""
     pair = {kind: catalogue.thesis(kind == "variable", blend=blend, duration=duration,
@@ -150,15 +153,15 @@ def run_thesis(out: str | Path, duration: float = 10.0, blend: float = 0.0, seed
             branches[kind] = figures[kind]["elbow_branch"] = catalogue.elbow_branch(r.q[-1])
         figures["scenario"] = {"duration": duration, "blend": blend, "seed": seed}
 
-    report = run_pair(pair, out, progress, extra)
+    report = run_pair(pair, out, progress, extra, memory_limit)
     return report, thesis_table(report.figures, branches)
 
 
 def run_wall(out: str | Path, robot: str = "panda", duration: float = 5.0, seed: int = 0,
              payload: float = 0.5, ee_frame: str | None = None,
              locked_joints: tuple[str, ...] | str = "auto", pose: bool = False,
-             progress: Callable[[str], ProgressCallback] | None = None
-             ) -> tuple[PairReport, str]:
+             progress: Callable[[str], ProgressCallback] | None = None,
+             memory_limit: int | str | None = None) -> tuple[PairReport, str]:
     """"Push against a wall" (:func:`~hybrid_impedance.experiments.catalogue.wall`) on any
     fixed-base arm, variable and constant c_2; returns the report and its table."""
     pair = {kind: catalogue.wall(robot, ee_frame=ee_frame, locked_joints=locked_joints,
@@ -171,7 +174,7 @@ def run_wall(out: str | Path, robot: str = "panda", duration: float = 5.0, seed:
         for kind, r in results.items():
             figures[kind]["task_axes"] = list(r.task_axes)
 
-    report = run_pair(pair, out, progress, extra)
+    report = run_pair(pair, out, progress, extra, memory_limit)
     return report, wall_table(report.figures)
 
 

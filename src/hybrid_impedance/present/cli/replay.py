@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from pathlib import Path
 from typing import Any
 
+from ...model.errors import ParameterError
 from ...plant.result import SimulationResult
-from ..viz import serve_replay, write_replay_html
+from ..viz import Replay, serve_replay
 
 __all__ = ["add_parser", "run", "replay_runs"]
 
@@ -20,19 +22,31 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser.add_argument("--html", type=Path, help="write a self-contained HTML replay here")
     parser.add_argument("--open", action="store_true",
                         help="serve the replay in a local Meshcat server until Ctrl-C")
-    parser.add_argument("--fps", type=float, default=30.0, help="frames per simulated second")
+    parser.add_argument("--fps", type=float, default=30.0,
+                        help="frames per simulated second (at most the runs' sample rate)")
+    parser.add_argument("--memory-limit", metavar="SIZE", default=None,
+                        help="memory the replay may plan to use, e.g. 2G (default: half of the "
+                             "available memory, or HI_MEMORY_LIMIT)")
     return parser
 
 
-def replay_runs(paths: list[Path], html: Path | None, serve: bool, fps: float) -> None:
+def replay_runs(paths: list[Path], html: Path | None, serve: bool, fps: float,
+                memory_limit: int | str | None = None) -> None:
     """Write and/or serve a Meshcat replay of saved runs (side by side when several)."""
     runs = {path.stem: SimulationResult.load(path) for path in paths}
     if html is None and not serve:
         html = paths[0].with_suffix(".html")
+    if html is not None and html.is_dir():
+        raise ParameterError(f"--html {html} is a folder; give a file name, e.g. "
+                             f"{html / 'replay.html'}")
+    replay = Replay(runs, fps=fps, memory_limit=memory_limit)
+    if replay.fps < fps:
+        print(f"note: --fps {fps:g} is above the runs' sample rate; replaying at "
+              f"{replay.fps:g} frames per second", file=sys.stderr)
     if html is not None:
-        print(f"wrote {write_replay_html(runs, html, fps)}")
+        print(f"wrote {replay.save_html(html)}")
     if serve:
-        server = serve_replay(runs, fps)
+        server = serve_replay(runs, replay.fps)
         print(f"Meshcat replay at {server.url} (Ctrl-C to stop)")
         try:
             while True:
@@ -45,5 +59,5 @@ def replay_runs(paths: list[Path], html: Path | None, serve: bool, fps: float) -
 
 def run(args: argparse.Namespace) -> int:
     """Execute the ``replay`` subcommand parsed by :func:`add_parser`."""
-    replay_runs(args.runs, args.html, args.open, args.fps)
+    replay_runs(args.runs, args.html, args.open, args.fps, args.memory_limit)
     return 0

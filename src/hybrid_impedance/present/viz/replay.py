@@ -10,6 +10,7 @@ Animations).
 from __future__ import annotations
 
 import html
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,14 +21,21 @@ import numpy as np
 import pinocchio as pin
 from meshcat.animation import Animation
 
+from ...model.errors import ParameterError
+from ...model.resources import check_memory
 from ...model.robot import Robot
 from ...plant.contact import BoxObstacle
-from ...plant.result import SimulationResult
+from ...plant.result import SimulationResult, atomic_write
 from ._offline import OfflineWindow, camera_target_js, scene_html
 from ._server import MeshcatServer
 from .scene import PALETTE, ForceArrow, RobotDrawing, draw_obstacles, draw_path, set_camera
 
 __all__ = ["Replay", "write_replay_html", "serve_replay"]
+
+FRAME_BYTES = 2_000
+"""Memory a replay may hold per animation frame and per drawn frame of a robot (plus three for
+its arrow, trail and path), bytes: 0.57–0.74 kB measured for the thesis pair at 120 and 30 fps,
+so this bound is about three times what it takes."""
 
 Results = SimulationResult | str | Path | Mapping[str, SimulationResult | str | Path]
 """One run (a result or the path of its NPZ) or ``{label: run}``."""
@@ -85,7 +93,8 @@ class Replay:
         A :class:`~hybrid_impedance.SimulationResult`, the path of a saved one (NPZ), or
         ``{label: result or path}`` for runs drawn side by side (in this order, along +y).
     fps
-        Animation frame rate, frames per second of simulated time.
+        Animation frame rate, frames per second of simulated time (at most the runs' sample
+        rate: a higher one is lowered to it).
     force_scale
         Force arrow length per newton, m/N.
     spacing
@@ -96,6 +105,16 @@ class Replay:
     view
         Direction from the centre of the paths to the camera, world frame (default: in front
         (+x), to the right and above).
+    memory_limit
+        Bytes (or a size such as "2G") the replay may plan to use; default: half of the
+        available memory, or ``HI_MEMORY_LIMIT`` (:mod:`hybrid_impedance.model.resources`).
+
+    Raises
+    ------
+    ParameterError
+        For a non-positive or non-finite fps, force scale or trail step.
+    ResourceLimitError
+        If the frames would need more memory than the limit.
 
     Examples
     --------
@@ -104,12 +123,18 @@ class Replay:
 
     def __init__(self, results: Results, fps: float = 30.0, force_scale: float = 0.01,
                  spacing: float | None = None, trail_step: float = 0.1,
-                 view: tuple[float, float, float] = (1.0, -0.45, 0.55)) -> None:
-        if not fps > 0 or not force_scale > 0 or not trail_step > 0:
-            raise ValueError("fps, force_scale and trail_step must be positive")
-        self.fps, self.force_scale, self.trail_step = float(fps), float(force_scale), trail_step
-        self.view = np.asarray(view, dtype=float) / np.linalg.norm(view)
+                 view: tuple[float, float, float] = (1.0, -0.45, 0.55),
+                 memory_limit: int | str | None = None) -> None:
+        for name, value in (("fps", fps), ("force_scale", force_scale),
+                            ("trail_step", trail_step)):
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ParameterError(f"replay {name} must be a finite number > 0, got {value!r}")
         runs = _as_results(results)
+        rate = min(1.0 / r.sample_period for r in runs.values())
+        self.fps = float(min(fps, rate))
+        """Frames per second of simulated time: the one asked for, at most the sample rate."""
+        self.force_scale, self.trail_step = float(force_scale), trail_step
+        self.view = np.asarray(view, dtype=float) / np.linalg.norm(view)
         obstacles = {label: tuple(BoxObstacle(**d) for d in r.metadata["scenario"]["obstacles"])
                      for label, r in runs.items()}
         if spacing is None:
@@ -128,6 +153,9 @@ class Replay:
         duration = max(float(r.t[-1] - r.t[0]) for r in runs.values())
         self.frames = int(np.floor(duration * self.fps + 1e-9)) + 1
         """Number of animation frames (frame k shows time k / fps)."""
+        drawn = sum(len(run.robot.model.frames) + 3 for run in self.runs)
+        check_memory(f"a replay of {self.frames} frames", FRAME_BYTES * drawn * self.frames,
+                     "lower --fps or replay a shorter run", memory_limit)
 
     # ------------------------------------------------------------------ layout
     def _path_points(self) -> np.ndarray:
@@ -238,10 +266,13 @@ class Replay:
                 'style="width: 100%; height: 520px; border: none"></iframe>')
 
     def save_html(self, path: str | Path) -> Path:
-        """Write :meth:`html` to ``path`` (folders created); returns the path."""
+        """Write :meth:`html` to ``path`` (folders created; written under a temporary name and
+        moved into place); returns the path."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(self.html(), encoding="utf-8")
+        page = self.html().encode("utf-8")
+        with atomic_write(path) as handle:
+            handle.write(page)
         return path
 
 
