@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 import hybrid_impedance as hi
+import hybrid_impedance.experiments.engines
 from hybrid_impedance import metrics, plots, scenarios
 from hybrid_impedance.experiments import compare
 from hybrid_impedance.present.cli import main
@@ -255,3 +256,13 @@ def test_imports_point_down_the_layers():
                 f"{'/'.join(parts)} imports {'.'.join(target)}"
             checked += 1
     assert checked > 150                             # the walk did see the package's imports
+
+
+def test_engines_are_chosen_by_name_and_auto_records_its_choice():
+    scenario = scenarios.thesis(duration=0.05)
+    reference = scenario.run()
+    assert reference.metadata["engine"] == "python"
+    auto = scenario.run(engine="auto")
+    assert auto.metadata["engine"] in hi.experiments.engines.engine_names()
+    with pytest.raises(hi.ParameterError, match="there is no engine 'warp'"):
+        scenario.run(engine="warp")

@@ -170,8 +170,11 @@ class Scenario:
         return simulator, q0
 
     def run(self, progress: ProgressCallback | None = None, viewer: Viewer | None = None,
-            memory_limit: int | str | None = None) -> SimulationResult:
-        """Build and run the scenario from rest at q0 (``viewer``, ``memory_limit``: see
-        :meth:`Simulator.run`)."""
-        simulator, q0 = self.build()
-        return simulator.run(q0, progress=progress, viewer=viewer, memory_limit=memory_limit)
+            memory_limit: int | str | None = None, engine: str = "python") -> SimulationResult:
+        """Run the scenario from rest at q0 on ``engine`` ("python", the reference; another
+        registered engine; or "auto", the fastest that can run it; see
+        :mod:`~hybrid_impedance.experiments.engines`). ``viewer`` and ``memory_limit``: see
+        :meth:`Simulator.run`."""
+        from .engines import run_with
+
+        return run_with(self, engine, progress, viewer, memory_limit)

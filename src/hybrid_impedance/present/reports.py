@@ -56,7 +56,7 @@ class PairReport:
 def run_pair(scenarios: Mapping[str, Scenario], out: str | Path,
              progress: Callable[[str], ProgressCallback] | None = None,
              extra: Callable[[dict[str, SimulationResult], dict[str, Any]], None] | None = None,
-             memory_limit: int | str | None = None) -> PairReport:
+             memory_limit: int | str | None = None, engine: str = "python") -> PairReport:
     """Run ``{"variable": ..., "constant": ...}`` and write both runs, ``metrics.json``, the
     plots and ``replay.html`` into ``out``.
 
@@ -64,14 +64,15 @@ def run_pair(scenarios: Mapping[str, Scenario], out: str | Path,
     may add figures to ``metrics.json`` before it is written. The folder is checked to be
     writable before the runs start, and every file is written under a temporary name and moved
     into place, so a failure leaves no half-written file; ``memory_limit`` bounds each run's log
-    and the replay (:mod:`hybrid_impedance.model.resources`).
+    and the replay (:mod:`hybrid_impedance.model.resources`); ``engine`` runs them
+    (:mod:`hybrid_impedance.experiments.engines`).
     """
     out = writable_folder(out)
     results: dict[str, SimulationResult] = {}
     figures: dict[str, Any] = {}
     for kind, scenario in scenarios.items():
         result = scenario.run(progress=None if progress is None else progress(kind),
-                              memory_limit=memory_limit)
+                              memory_limit=memory_limit, engine=engine)
         results[kind] = result
         figures[kind] = metrics.summary(result)
         figures[kind]["torque_saturated_fraction"] = np.mean(
@@ -141,7 +142,8 @@ def wall_table(figures: dict[str, Any]) -> str:
 
 def run_thesis(out: str | Path, duration: float = 10.0, blend: float = 0.0, seed: int = 0,
                progress: Callable[[str], ProgressCallback] | None = None,
-               memory_limit: int | str | None = None) -> tuple[PairReport, str]:
+               memory_limit: int | str | None = None,
+               engine: str = "python") -> tuple[PairReport, str]:
     """The thesis scenario (SPEC §7), variable and constant c_2; returns the report and the
     table with the seed's figures alongside."""
     pair = {kind: catalogue.thesis(kind == "variable", blend=blend, duration=duration,
@@ -153,7 +155,7 @@ def run_thesis(out: str | Path, duration: float = 10.0, blend: float = 0.0, seed
             branches[kind] = figures[kind]["elbow_branch"] = catalogue.elbow_branch(r.q[-1])
         figures["scenario"] = {"duration": duration, "blend": blend, "seed": seed}
 
-    report = run_pair(pair, out, progress, extra, memory_limit)
+    report = run_pair(pair, out, progress, extra, memory_limit, engine)
     return report, thesis_table(report.figures, branches)
 
 
@@ -161,7 +163,8 @@ def run_wall(out: str | Path, robot: str = "panda", duration: float = 5.0, seed:
              payload: float = 0.5, ee_frame: str | None = None,
              locked_joints: tuple[str, ...] | str = "auto", pose: bool = False,
              progress: Callable[[str], ProgressCallback] | None = None,
-             memory_limit: int | str | None = None) -> tuple[PairReport, str]:
+             memory_limit: int | str | None = None,
+             engine: str = "python") -> tuple[PairReport, str]:
     """"Push against a wall" (:func:`~hybrid_impedance.experiments.catalogue.wall`) on any
     fixed-base arm, variable and constant c_2; returns the report and its table."""
     pair = {kind: catalogue.wall(robot, ee_frame=ee_frame, locked_joints=locked_joints,
@@ -174,7 +177,7 @@ def run_wall(out: str | Path, robot: str = "panda", duration: float = 5.0, seed:
         for kind, r in results.items():
             figures[kind]["task_axes"] = list(r.task_axes)
 
-    report = run_pair(pair, out, progress, extra, memory_limit)
+    report = run_pair(pair, out, progress, extra, memory_limit, engine)
     return report, wall_table(report.figures)
 
 

@@ -36,6 +36,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser.add_argument("--pose", action="store_true",
                         help="wall: control the tool's orientation too (a 6-D task)")
     parser.add_argument("--seed", type=int, default=0, help="sensor-noise seed")
+    parser.add_argument("--engine", default="python", metavar="NAME",
+                        help="python (the reference), a compiled or MuJoCo engine where "
+                             "installed, or auto (the fastest that can run the scenario)")
     parser.add_argument("--memory-limit", metavar="SIZE", default=None,
                         help="memory a run may plan to use, e.g. 2G (default: half of the "
                              "available memory, or HI_MEMORY_LIMIT)")
@@ -47,13 +50,14 @@ def run(args: argparse.Namespace) -> int:
     if args.scenario == "thesis":
         duration = 10.0 if args.duration is None else args.duration
         report, table = run_thesis(args.out, duration, args.blend, args.seed, Progress,
-                                   args.memory_limit)
+                                   args.memory_limit, args.engine)
     else:
         lock = ("auto" if args.lock == "auto" else () if args.lock == "none"
                 else tuple(args.lock.split(",")))
         duration = 5.0 if args.duration is None else args.duration
         report, table = run_wall(args.out, args.robot, duration, args.seed, args.payload,
-                                 args.ee_frame, lock, args.pose, Progress, args.memory_limit)
+                                 args.ee_frame, lock, args.pose, Progress, args.memory_limit,
+                                 args.engine)
     print(table)
     for note in report.notes:
         print(note, file=sys.stderr)

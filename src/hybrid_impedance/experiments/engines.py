@@ -1,0 +1,138 @@
+"""Engines: the ways to run one :class:`~hybrid_impedance.experiments.scenario.Scenario`.
+
+``"python"`` is the readable reference (the :class:`~hybrid_impedance.plant.simulation.
+Simulator` loop, and the only home of user-written controllers); other engines register here
+(:func:`register_engine`) and say, for each scenario, whether they can run it. ``"auto"`` takes
+the fastest registered engine that can and falls back to Python otherwise; the engine that ran
+is written into ``result.metadata["engine"]``, with ``"engine_note"`` saying why when ``"auto"``
+fell back.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Protocol
+
+from ..model.errors import ParameterError, UnsupportedError
+from ..plant.result import SimulationResult
+from ..plant.simulation import ProgressCallback, Viewer
+
+if TYPE_CHECKING:
+    from .scenario import Scenario
+
+__all__ = ["Engine", "PythonEngine", "register_engine", "engine_names", "run_with"]
+
+
+class Engine(Protocol):
+    """What an engine offers.
+
+    Attributes
+    ----------
+    name : the engine's name (``engine=`` on every run).
+    speed_rank : higher is faster; ``"auto"`` tries engines from the highest rank down.
+    """
+
+    name: str
+    speed_rank: int
+
+    def unsupported(self, scenario: Scenario) -> str | None:
+        """None if the engine can run ``scenario``, else one line saying why not."""
+        ...
+
+    def run(self, scenario: Scenario, progress: ProgressCallback | None,
+            viewer: Viewer | None, memory_limit: int | str | None) -> SimulationResult:
+        """Run ``scenario`` from rest at its q0."""
+        ...
+
+
+class PythonEngine:
+    """The reference engine: the scenario's :class:`Simulator`."""
+
+    name = "python"
+    speed_rank = 0
+
+    def unsupported(self, scenario: Scenario) -> str | None:
+        return None
+
+    def run(self, scenario: Scenario, progress: ProgressCallback | None,
+            viewer: Viewer | None, memory_limit: int | str | None) -> SimulationResult:
+        simulator, q0 = scenario.build()
+        return simulator.run(q0, progress=progress, viewer=viewer, memory_limit=memory_limit)
+
+
+_ENGINES: dict[str, Engine] = {"python": PythonEngine()}
+_LOADERS: dict[str, tuple[Callable[[], Engine], str]] = {}
+
+
+def register_engine(name: str, load: Callable[[], Engine], install: str) -> None:
+    """Make engine ``name`` available; ``load()`` imports and returns it when first asked for
+    (raising ImportError if its optional dependency is missing, in which case ``install``
+    says how to get it)."""
+    _LOADERS[name] = (load, install)
+
+
+def _engine(name: str) -> Engine | str:
+    """The engine, or why it cannot be had."""
+    if name in _ENGINES:
+        return _ENGINES[name]
+    if name not in _LOADERS:
+        return f"there is no engine {name!r}; engines: {', '.join(engine_names())}, auto"
+    load, install = _LOADERS[name]
+    try:
+        _ENGINES[name] = engine = load()
+    except ImportError as err:
+        return f"the {name} engine is not installed ({err}); {install}"
+    return engine
+
+
+def engine_names() -> list[str]:
+    """Every engine name ``engine=`` accepts (besides "auto")."""
+    return sorted({*_ENGINES, *_LOADERS})
+
+
+def run_with(scenario: Scenario, engine: str = "python",
+             progress: ProgressCallback | None = None, viewer: Viewer | None = None,
+             memory_limit: int | str | None = None) -> SimulationResult:
+    """Run ``scenario`` on ``engine`` ("python", a registered engine, or "auto").
+
+    Raises
+    ------
+    ParameterError
+        For an engine that does not exist or is not installed.
+    UnsupportedError
+        If the named engine cannot run this scenario (the message says why; "auto" never
+        raises it, it falls back to Python).
+    """
+    if not isinstance(engine, str):
+        raise ParameterError(f"engine must be a name, got {engine!r}")
+    note = None
+    if engine == "auto":
+        chosen: Engine = _ENGINES["python"]
+        reasons = []
+        for name in sorted(_LOADERS, key=lambda n: -_rank(n)):
+            candidate = _engine(name)
+            reason = candidate if isinstance(candidate, str) else candidate.unsupported(scenario)
+            if reason is None and not isinstance(candidate, str):
+                chosen = candidate
+                break
+            reasons.append(f"{name}: {reason}")
+        note = "; ".join(reasons) if chosen.name == "python" and reasons else None
+    else:
+        found = _engine(engine)
+        if isinstance(found, str):
+            raise ParameterError(found)
+        reason = found.unsupported(scenario)
+        if reason is not None:
+            raise UnsupportedError(f"the {engine} engine cannot run {scenario.name!r}: {reason}; "
+                                   "use engine='python' (or 'auto', which falls back to it)")
+        chosen = found
+    result = chosen.run(scenario, progress, viewer, memory_limit)
+    result.metadata["engine"] = chosen.name
+    if note is not None:
+        result.metadata["engine_note"] = f"auto ran python: {note}"
+    return result
+
+
+def _rank(name: str) -> int:
+    engine = _ENGINES.get(name)
+    return engine.speed_rank if engine is not None else {"compiled": 10}.get(name, 1)
