@@ -22,7 +22,9 @@ from .experiments.scenario import Scenario
 from .experiments.trajectory import BlendedTrajectory, CosineTrajectory, thesis_reference
 from .model.errors import (
     HybridImpedanceError,
+    JointLimitWarning,
     ParameterError,
+    ResourceLimitError,
     ResultFileError,
     RobotModelError,
     UnknownFrameError,
@@ -39,13 +41,13 @@ from .plant.simulation import SimulationDiverged, SimulationParams, Simulator
 
 __all__ = [
     "ABSMCPID", "ABSMCPIDParams", "BacksteppingGains", "BlendedTrajectory", "BoxObstacle",
-    "ContactModel", "ControlOutput", "ControllerParams", "CosineTrajectory", "EndEffectorPose",
+    "ContactModel", "ControllerParams", "ControlOutput", "CosineTrajectory", "EndEffectorPose",
     "EndEffectorPosition", "EndEffectorTask", "HybridImpedanceError", "Impedance",
-    "JointPositions", "JointTask", "Measurement", "ParameterError", "PseudoDifferentiator",
-    "Reference", "ResultFileError", "Robot", "RobotModelError", "RobotTerms", "Scenario",
-    "SensorParams", "Sensors", "SimulationDiverged", "SimulationParams", "SimulationResult",
-    "Simulator", "SingularityRobustDamping", "TaskSpace", "TaskSpec", "URDFError",
-    "UnknownFrameError", "UnsupportedError", "VariableC2", "theorem6_margins",
-    "thesis_reference",
+    "JointLimitWarning", "JointPositions", "JointTask", "Measurement", "ParameterError",
+    "PseudoDifferentiator", "Reference", "ResourceLimitError", "ResultFileError", "Robot",
+    "RobotModelError", "RobotTerms", "Scenario", "SensorParams", "Sensors", "SimulationDiverged",
+    "SimulationParams", "SimulationResult", "Simulator", "SingularityRobustDamping", "TaskSpace",
+    "TaskSpec", "theorem6_margins", "thesis_reference", "UnknownFrameError", "UnsupportedError",
+    "URDFError", "VariableC2",
 ]
 __version__ = "0.2.0"
