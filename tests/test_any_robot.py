@@ -17,6 +17,7 @@ from hybrid_impedance import (
     RobotTerms,
     Scenario,
     UnknownFrameError,
+    URDFError,
     metrics,
     scenarios,
 )
@@ -191,7 +192,9 @@ def test_unknown_locked_joint_lists_the_joints():
 def test_fingers_are_locked_by_default():
     panda = Robot.load("panda")
     assert panda.nv == 7 and panda.ee_frame == "panda_hand_tcp"
-    assert Robot.load("panda", locked_joints=()).nv == 9
+    assert Robot.load("panda", locked_joints=["panda_finger_joint2"]).nv == 8
+    with pytest.raises(URDFError, match="joint 'panda_finger_joint2' has <mimic"):
+        Robot.load("panda", locked_joints=())            # it would move on its own
 
 
 def test_measurement_with_wrong_posture_size_is_not_silently_used():

@@ -8,7 +8,13 @@ the problem and the fix in one line. Types that were ``ValueError`` before the r
 from __future__ import annotations
 
 __all__ = ["HybridImpedanceError", "ParameterError", "RobotModelError", "UnknownFrameError",
-           "URDFError", "ResultFileError", "UnsupportedError"]
+           "URDFError", "ResultFileError", "UnsupportedError", "one_line"]
+
+
+def one_line(text: object) -> str:
+    """``text`` with its line breaks and runs of blanks as single spaces: for quoting another
+    library's message (Pinocchio's, lxml's) in an error that must stay on one line."""
+    return " ".join(str(text).split())
 
 
 class HybridImpedanceError(Exception):

@@ -8,14 +8,20 @@ end-effector frame in the world frame (SPEC §1, p = 3), with Jacobians in Pinoc
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-from hybrid_impedance.model.errors import ParameterError, RobotModelError, UnknownFrameError
-from hybrid_impedance.model.urdf_check import check_urdf
+from hybrid_impedance.model.errors import (
+    ParameterError,
+    RobotModelError,
+    UnknownFrameError,
+    one_line,
+)
+from hybrid_impedance.model.urdf_check import check_model, check_urdf
 from hybrid_impedance.model.validation import positive_scalar
 
 __all__ = ["Robot", "RobotTerms", "RobotModelError", "UnknownFrameError", "bundled_urdf"]
@@ -86,32 +92,57 @@ def _default_ee_frame(model: pin.Model) -> str:
     return names[-1]
 
 
-def _lock_joints(model: pin.Model, q_ref: np.ndarray, locked) -> tuple[pin.Model, np.ndarray]:
-    """Reduced model with the named joints fixed at their reference positions.
-
-    ``locked="auto"`` locks the joints whose names contain "finger" or "gripper", unless that
-    would leave fewer than three joints (the robot is then a finger or a gripper itself).
-    """
+def _locked_names(model: pin.Model, locked: Collection[str] | str, label: str) -> list[str]:
+    """The joints to lock: ``locked`` checked against the model's joints, or for ``"auto"`` the
+    joints whose names contain "finger" or "gripper", unless that would leave fewer than three
+    joints (the robot is then a finger or a gripper itself)."""
     names = list(model.names)[1:]
     if locked == "auto":
-        locked = [n for n in names if "finger" in n.lower() or "gripper" in n.lower()]
-        if len(names) - len(locked) < 3:
-            locked = []
-    unknown = [n for n in locked if n not in names]
+        chosen = [n for n in names if "finger" in n.lower() or "gripper" in n.lower()]
+        return chosen if len(names) - len(chosen) >= 3 else []
+    chosen = list(locked)
+    unknown = [n for n in chosen if n not in names]
     if unknown:
-        raise RobotModelError(f"cannot lock {unknown}: no such joint; joints: {', '.join(names)}")
+        raise RobotModelError(f"cannot lock {unknown} in {label}: no such joint; joints: "
+                              f"{', '.join(names)}")
+    if set(names) <= set(chosen):
+        raise RobotModelError(f"locked_joints={chosen} locks every joint of {label}, which "
+                              "leaves nothing to control; lock fewer joints (at least one must "
+                              "move)")
+    return chosen
+
+
+def _lock_joints(model: pin.Model, q_ref: np.ndarray,
+                 locked: list[str]) -> tuple[pin.Model, np.ndarray]:
+    """Reduced model with the named joints fixed at their reference positions, and the
+    reference configuration of the joints that remain."""
     if not locked:
         return model, q_ref
     try:
         reduced = pin.buildReducedModel(model, [model.getJointId(n) for n in locked], q_ref)
     except (RuntimeError, ValueError) as err:
-        raise RobotModelError(f"Pinocchio could not lock the joints {locked}: {err}; pass "
-                              "locked_joints=() (or other names) to keep them") from err
+        raise RobotModelError(f"Pinocchio could not lock the joints {locked}: "
+                              f"{one_line(err)}; pass locked_joints=() (or other names) to "
+                              "keep them") from err
     kept = [model.joints[model.getJointId(n)] for n in list(reduced.names)[1:]]
     return reduced, np.concatenate([q_ref[j.idx_q:j.idx_q + j.nq] for j in kept])
 
 
-@dataclass
+def _check_fixed_base_arm(model: pin.Model, label: str) -> None:
+    """Refuse a model without moving joints or with a joint of more than one degree of
+    freedom."""
+    if model.nv == 0:
+        raise RobotModelError(f"{label} has no moving joints")
+    for j in list(model.joints)[1:]:
+        if j.nv != 1:
+            raise RobotModelError(
+                f"{label} has a {j.shortname()} joint ({model.names[j.id]!r}) with "
+                f"{j.nv} degrees of freedom: a free-floating or mobile base? This toolkit is "
+                "for fixed-base arms; load the arm without its floating base (or lock that "
+                "joint)")
+
+
+@dataclass(init=False)
 class Robot:
     """A fixed-base arm: Pinocchio model and data, and the end-effector frame of its task.
 
@@ -134,47 +165,43 @@ class Robot:
     package_dirs
         Folders that ``package://`` URIs resolve against.
     reference_q
-        A reference configuration (example-robot-data's reference posture; neutral by default).
+        A reference configuration (example-robot-data's reference posture; neutral by default),
+        stored as a new float array.
     """
 
     model: pin.Model
-    ee_frame: str | None = "ee"
-    name: str = ""
-    source: str = ""
-    package_dirs: tuple[str, ...] = ()
-    reference_q: np.ndarray | None = None
-    data: pin.Data = field(init=False, repr=False)
-    ee_id: int = field(init=False)
+    ee_frame: str
+    name: str
+    source: str
+    package_dirs: tuple[str, ...]
+    reference_q: np.ndarray
+    data: pin.Data = field(repr=False)
+    ee_id: int
 
-    def __post_init__(self) -> None:
-        label = self.name or self.model.name or "the model"
-        if self.model.nv == 0:
-            raise RobotModelError(f"{label} has no moving joints")
-        for j in list(self.model.joints)[1:]:
-            if j.nv != 1:
-                raise RobotModelError(
-                    f"{label} has a {j.shortname()} joint ({self.model.names[j.id]!r}) with "
-                    f"{j.nv} degrees of freedom: a free-floating or mobile base? This toolkit is "
-                    "for fixed-base arms; load the arm without its floating base (or lock that "
-                    "joint)")
-        if self.ee_frame is None:
-            self.ee_frame = _default_ee_frame(self.model)
-        if not self.model.existFrame(self.ee_frame):
-            frames = [n for n in self.frame_names if n != "universe"]
+    def __init__(self, model: pin.Model, ee_frame: str | None = "ee", name: str = "",
+                 source: str = "", package_dirs: tuple[str, ...] = (),
+                 reference_q: np.ndarray | None = None) -> None:
+        label = name or model.name or "the model"
+        _check_fixed_base_arm(model, label)
+        ee_frame = _default_ee_frame(model) if ee_frame is None else ee_frame
+        if not model.existFrame(ee_frame):
+            frames = [f.name for f in model.frames if f.name != "universe"]
             raise UnknownFrameError(
-                f"frame {self.ee_frame!r} is not in {label}; pass one of: {', '.join(frames)}")
-        self.name = self.name or self.model.name
-        self.data = self.model.createData()
-        self.ee_id = self.model.getFrameId(self.ee_frame)
-        q_ref = pin.neutral(self.model) if self.reference_q is None else self.reference_q
+                f"frame {ee_frame!r} is not in {label}; pass one of: {', '.join(frames)}")
+        self.model, self.ee_frame = model, ee_frame
+        self.name, self.source, self.package_dirs = name or model.name, source, package_dirs
+        self.data = model.createData()
+        self.ee_id = model.getFrameId(ee_frame)
+        q_ref = pin.neutral(model) if reference_q is None else reference_q
         self.reference_q = np.array(q_ref, dtype=float)
 
     # ------------------------------------------------------------------ construction
     @classmethod
     def from_urdf(cls, path: str | Path, ee_frame: str | None = None,
                   package_dirs: tuple[str, ...] | list[str] = (),
-                  locked_joints=()) -> Robot:
-        """Load a robot from a URDF file, validated first (:func:`~.urdf_check.check_urdf`).
+                  locked_joints: Collection[str] | str = ()) -> Robot:
+        """Load a robot from a URDF file, validated before and after Pinocchio reads it
+        (:func:`~.urdf_check.check_urdf`, :func:`~.urdf_check.check_model`).
 
         Parameters
         ----------
@@ -185,20 +212,23 @@ class Robot:
         package_dirs
             Folders that ``package://`` URIs resolve against.
         locked_joints
-            Joint names to fix at their neutral position (e.g. gripper fingers), or ``"auto"``.
+            Joint names to fix at their neutral position (e.g. gripper fingers, or a
+            ``<mimic>`` joint), or ``"auto"``.
         """
         path = Path(path).expanduser()
         if not path.is_file():
             raise RobotModelError(f"URDF file not found: {path}; check the path "
                                   "(relative paths are taken from the current folder)")
         package_dirs = tuple(str(Path(p).expanduser()) for p in package_dirs)
-        check_urdf(path, package_dirs)
+        description = check_urdf(path, package_dirs)
         try:
             model = pin.buildModelFromUrdf(str(path))
         except (RuntimeError, ValueError) as err:
-            raise RobotModelError(f"Pinocchio could not build a model from {path}: {err}") \
-                from err
-        model, q_ref = _lock_joints(model, pin.neutral(model), locked_joints)
+            raise RobotModelError(f"Pinocchio could not build a model from {path}: "
+                                  f"{one_line(err)}; fix the element it names") from err
+        locked = _locked_names(model, locked_joints, str(path))
+        check_model(model, description, locked)
+        model, q_ref = _lock_joints(model, pin.neutral(model), locked)
         inertia = np.diag(pin.crba(model, model.createData(), q_ref))
         if np.any(inertia <= 0):
             idle = [model.names[j.id] for j in list(model.joints)[1:] if inertia[j.idx_v] <= 0]
@@ -210,9 +240,10 @@ class Robot:
 
     @classmethod
     def from_example_robot_data(cls, name: str, ee_frame: str | None = None,
-                                locked_joints="auto") -> Robot:
+                                locked_joints: Collection[str] | str = "auto") -> Robot:
         """Load a robot of ``example-robot-data`` by name (e.g. ``"ur5"``), at its reference
-        posture, with its gripper fingers locked by default."""
+        posture, with its gripper fingers locked by default. Its URDF file and the model
+        example-robot-data builds from it are validated as for :meth:`from_urdf`."""
         from example_robot_data.robots_loader import ROBOTS
 
         if name not in ROBOTS:
@@ -220,19 +251,22 @@ class Robot:
                                   f"known names: {', '.join(sorted(ROBOTS))}")
         loader = ROBOTS[name]()
         wrapper = loader.robot
+        urdf = Path(loader.df_path).resolve()
         if ROBOTS[name].free_flyer:
             raise RobotModelError(
                 f"example-robot-data loads {name!r} with a free-floating base; this toolkit is "
                 "for fixed-base arms. If it is an arm on a fixed base, load its URDF by path "
-                f"(Robot.from_urdf({str(Path(loader.df_path).resolve())!r})); otherwise try "
+                f"(Robot.from_urdf({str(urdf)!r})); otherwise try "
                 "panda, ur5, kinova, z1, xarm7, ...")
-        model, q_ref = _lock_joints(wrapper.model, np.asarray(wrapper.q0, dtype=float),
-                                    locked_joints)
+        locked = _locked_names(wrapper.model, locked_joints, name)
+        check_model(wrapper.model, check_urdf(urdf), locked)
+        model, q_ref = _lock_joints(wrapper.model, np.asarray(wrapper.q0, dtype=float), locked)
         return cls(model, ee_frame, name=name, source=f"example-robot-data:{name}",
                    reference_q=q_ref)
 
     @classmethod
-    def load(cls, source: str | Path, ee_frame: str | None = None, locked_joints="auto") -> Robot:
+    def load(cls, source: str | Path, ee_frame: str | None = None,
+             locked_joints: Collection[str] | str = "auto") -> Robot:
         """Load from a URDF path, a bundled URDF name or an example-robot-data name.
 
         ``"cool_arm_3dof"`` names the bundled COOL-arm reconstruction; ``"example-robot-data:ur5"``
@@ -334,8 +368,9 @@ class Robot:
         out.C = pin.computeCoriolisMatrix(m, d, q, v)
         placement = pin.updateFramePlacement(m, d, f)
         out.x, out.rotation = placement.translation, placement.rotation
-        out.J = pin.getFrameJacobian(m, d, f, _LWA)[:p]
-        out.dJ = pin.getFrameJacobianTimeVariation(m, d, f, _LWA)[:p]
+        # reshape: Pinocchio returns the 6×1 Jacobians of a one-joint model as 1-D arrays
+        out.J = pin.getFrameJacobian(m, d, f, _LWA).reshape(6, -1)[:p]
+        out.dJ = pin.getFrameJacobianTimeVariation(m, d, f, _LWA).reshape(6, -1)[:p]
         out.xdot = out.J @ v
         out.M = pin.crba(m, d, q)
         out.G = pin.computeGeneralizedGravity(m, d, q)
@@ -346,7 +381,7 @@ class Robot:
         m, d, f = self.model, self.data, self.ee_id
         pin.computeJointJacobians(m, d, q)
         x = pin.updateFramePlacement(m, d, f).translation
-        return x, pin.getFrameJacobian(m, d, f, _LWA)[:3]
+        return x, pin.getFrameJacobian(m, d, f, _LWA).reshape(6, -1)[:3]
 
     def forward_dynamics(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """Joint accelerations of ``M q̈ + C q̇ + G + f(q̇) = τ`` (ABA), rad/s², with the joint

@@ -38,7 +38,8 @@ def visual_model(robot: Robot) -> pin.GeometryModel:
     """The visual geometry of a robot, its URDF ``<visual>`` meshes and primitives, attached to
     the joints of ``robot.model`` (also when joints of the URDF are locked in it). A joint whose
     links have no ``<visual>`` at all is drawn as a sphere with a rod to its child joint (or to
-    the frames it carries), so that every robot is visible.
+    the frames it carries), so that every robot is visible; a child joint or frame at the
+    joint's own origin gets no rod (it would have zero length).
 
     A robot from example-robot-data takes that package's URDF and mesh folder; one from a URDF
     file resolves ``package://`` URIs in ``robot.package_dirs`` and then in the folders above the
@@ -69,8 +70,8 @@ def _add_sticks(model: pin.Model, geometry: pin.GeometryModel, radius: float = 0
             continue
         ends = [model.jointPlacements[c].translation for c in range(j + 1, model.njoints)
                 if model.parents[c] == j]
-        ends += [f.placement.translation for f in model.frames
-                 if f.parentJoint == j and np.linalg.norm(f.placement.translation) > 1e-9]
+        ends += [f.placement.translation for f in model.frames if f.parentJoint == j]
+        ends = [end for end in ends if np.linalg.norm(end) > 1e-9]   # no zero-length rod
         geometry.addGeometryObject(pin.GeometryObject(
             f"{model.names[j]}_joint", j, pin.SE3.Identity(), coal.Sphere(1.5 * radius)))
         for k, end in enumerate(ends[:1]):
