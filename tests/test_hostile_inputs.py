@@ -98,7 +98,7 @@ BAD_PARAMETERS = {
                              "must be < 1 for the adaptive law"),
     "wrong q0 length": (lambda: BASE.replace(q0=(0.0, 0.0)).build(), "q0 has 2 entries"),
     "pose reference on a position task": (lambda: BASE.replace(
-        task=hi.EndEffectorPose()).build(), "c1 has 3 entries; the task space has 6 axes"),
+        task=hi.EndEffectorPose()).build(), "has 3 joints but the end-effector task has 6"),
     "unknown controller type": (lambda: hi.Scenario.from_dict(
         {**BASE.to_dict(), "controller": {"type": "magic"}}), "unknown controller type"),
     "unknown field": (lambda: hi.Scenario.from_dict({**BASE.to_dict(), "speed": 1}),

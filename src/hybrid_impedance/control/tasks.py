@@ -204,6 +204,11 @@ class EndEffectorTask:
                  orientation: bool = False) -> None:
         self.robot = robot
         self.dim = 6 if orientation else 3
+        if robot.nv < self.dim:
+            raise UnsupportedError(
+                f"{robot.name} has {robot.nv} joint{'s' if robot.nv > 1 else ''} but the "
+                f"end-effector task has {self.dim} coordinates, which it cannot all move: use "
+                f"task=JointPositions() or an arm with at least {self.dim} joints")
         self.terms = RobotTerms.zeros(robot.nv, self.dim)
         self.space = TaskSpace(robot.nv, self.dim, damping)
         self._redundant = robot.nv > self.dim
