@@ -8,7 +8,7 @@ the problem and the fix in one line. Types that were ``ValueError`` before the r
 from __future__ import annotations
 
 __all__ = ["HybridImpedanceError", "ParameterError", "RobotModelError", "UnknownFrameError",
-           "URDFError", "ResultFileError", "UnsupportedError"]
+           "URDFError", "ResultFileError", "UnsupportedError", "FolderInUseError"]
 
 
 class HybridImpedanceError(Exception):
@@ -37,3 +37,7 @@ class ResultFileError(HybridImpedanceError, ValueError):
 
 class UnsupportedError(HybridImpedanceError):
     """A combination the toolkit does not support (e.g. a joint-space law on a Cartesian task)."""
+
+
+class FolderInUseError(HybridImpedanceError):
+    """An output folder is held by another running sweep; the message names its process."""

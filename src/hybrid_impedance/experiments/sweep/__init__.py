@@ -19,14 +19,18 @@
   aliases (``seed``, ``duration``, ``variable_c2``), set with validation;
 * :mod:`~hybrid_impedance.experiments.sweep.study`: :class:`Sweep`, :class:`Study`, the TOML format;
 * :mod:`~hybrid_impedance.experiments.sweep.runner`: :func:`run_study`, executors, resuming;
+* :mod:`~hybrid_impedance.experiments.sweep.workers`: the default process pool, whose workers
+  never outlive the sweep;
+* :mod:`~hybrid_impedance.experiments.sweep.lock`: one sweep at a time per output folder;
 * :mod:`~hybrid_impedance.experiments.sweep.records`: scenario hash, flattened metrics,
-  checkpoint, tables;
+  checkpoint (validated line by line), tables;
 * :mod:`~hybrid_impedance.present.sweep_report`: mean ± std summaries and plots.
 """
 
 from hybrid_impedance.experiments.sweep.parameters import ALIASES, get_parameter, set_parameters
 from hybrid_impedance.experiments.sweep.records import scenario_hash
 from hybrid_impedance.experiments.sweep.runner import (
+    CheckpointWarning,
     SweepOutcome,
     evaluate,
     process_pool,
@@ -42,6 +46,6 @@ from hybrid_impedance.experiments.sweep.study import (
     load_study,
 )
 
-__all__ = ["ALIASES", "Choice", "Integers", "LogUniform", "Study", "Sweep", "SweepOutcome",
-           "Uniform", "evaluate", "get_parameter", "load_study", "process_pool", "run_study",
-           "scenario_hash", "set_parameters"]
+__all__ = ["ALIASES", "CheckpointWarning", "Choice", "Integers", "LogUniform", "Study", "Sweep",
+           "SweepOutcome", "Uniform", "evaluate", "get_parameter", "load_study", "process_pool",
+           "run_study", "scenario_hash", "set_parameters"]

@@ -140,7 +140,7 @@ def _conforms(hint: Any, value: Any) -> bool:
         return isinstance(value, str)
     if origin is tuple or hint is np.ndarray:
         return isinstance(value, (list, tuple, np.ndarray))
-    if dataclasses.is_dataclass(hint):
+    if isinstance(hint, type) and dataclasses.is_dataclass(hint):
         return isinstance(value, (hint, Mapping))
     return True
 
@@ -153,7 +153,7 @@ def _describe(hint: Any) -> str:
         return "one of " + ", ".join(repr(a) for a in get_args(hint))
     if origin is tuple or hint is np.ndarray:
         return "a list"
-    if dataclasses.is_dataclass(hint):
+    if isinstance(hint, type) and dataclasses.is_dataclass(hint):
         return f"a table of {hint.__name__} fields"
     return _KINDS.get(hint, str(hint))
 
@@ -184,9 +184,9 @@ def _assign(node: Any, hint: Any, path: tuple[str | int, ...], depth: int, value
     if not isinstance(node, list) or token >= len(node):
         size = f"has {len(node)} entries" if isinstance(node, list) else "is not a list"
         raise ParameterError(f"unknown parameter {name!r}: {here} {size}")
-    out = list(node)
-    out[token] = _assign(node[token], _element(hint, token), path, depth + 1, value, name)
-    return out
+    entries = list(node)
+    entries[token] = _assign(node[token], _element(hint, token), path, depth + 1, value, name)
+    return entries
 
 
 def _plain(value: Any) -> Any:

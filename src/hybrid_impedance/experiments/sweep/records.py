@@ -7,6 +7,11 @@ figures of :func:`hybrid_impedance.metrics.summary` flattened into scalars (``pe
 ``torque_rms_j2``, ...), the final joint positions ``final_q_j1...`` (rad) and, per obstacle,
 the faces touched (``contact_faces_surface = "+z"``, names of
 :data:`~hybrid_impedance.contact.FACE_NAMES`).
+
+The checkpoint ``runs.jsonl`` has one JSON line per run: its record with the ``scenario_hash``
+and the full ``scenario``. Each line is appended whole (:func:`append_run`); on reading
+(:func:`load_checkpoint`) only lines that are such records (:func:`record_problem`) are trusted,
+the others are reported by line number, and a last line torn by a crash is cut off.
 """
 
 from __future__ import annotations
@@ -14,7 +19,10 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-from collections.abc import Mapping, Sequence
+import os
+import re
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -22,9 +30,9 @@ import pandas as pd
 
 from hybrid_impedance.experiments.scenario import Scenario
 
-__all__ = ["FINISHED", "JOINT_FIGURES", "TASK_FIGURES", "append_run", "flatten", "read_runs",
-           "scenario_hash",
-           "write_table"]
+__all__ = ["FINISHED", "JOINT_FIGURES", "RECORD_FIELDS", "STATUSES", "TASK_FIGURES", "Checkpoint",
+           "Rejected", "append_run", "flatten", "load_checkpoint", "record_problem",
+           "scenario_hash", "write_table"]
 
 FINISHED = frozenset({"ok", "diverged"})
 """Statuses a resumed sweep does not run again (an ``"error"`` run is retried)."""
@@ -49,11 +57,15 @@ def _canonical(value: Any) -> Any:
     return value
 
 
+def _hash(data: dict[str, Any]) -> str:
+    text = json.dumps(_canonical(data), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
 def scenario_hash(scenario: Scenario) -> str:
     """sha256 (hex) of the canonical JSON of ``scenario.to_dict()`` (sorted keys, no spaces,
     integral floats written as integers)."""
-    text = json.dumps(_canonical(scenario.to_dict()), sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(text.encode()).hexdigest()
+    return _hash(scenario.to_dict())
 
 
 def flatten(figures: Mapping[str, Any],
@@ -79,26 +91,134 @@ def flatten(figures: Mapping[str, Any],
     return out
 
 
-def read_runs(path: Path) -> dict[str, dict]:
-    """Records of a checkpoint file by scenario hash (the last one wins; a line cut short by an
-    interrupted write is ignored). Empty if the file does not exist."""
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+STATUSES: dict[str, tuple[str, ...]] = {
+    "ok": ("peak_impact_force_z", "peak_force_z", "torque_rms_j1", "final_q_j1", "duration"),
+    "diverged": ("diverged_at",),
+    "error": (),
+}
+"""Statuses of a record and the figures (numbers, NaN allowed) a record of each always has."""
+
+_HEX64 = re.compile(r"[0-9a-f]{64}")
+
+RECORD_FIELDS: dict[str, tuple[str, Callable[[Any], bool]]] = {
+    "scenario_hash": ("64 hex digits",
+                      lambda v: isinstance(v, str) and _HEX64.fullmatch(v) is not None),
+    "scenario": ("a table", lambda v: isinstance(v, dict)),
+    "status": ("one of ok, diverged, error", lambda v: isinstance(v, str) and v in STATUSES),
+    "error": ("a string or null", lambda v: v is None or isinstance(v, str)),
+    "wall_time": ("a number", _is_number),
+}
+"""Fields of every checkpoint entry: name → (what it must be, test)."""
+
+
+def record_problem(entry: Any) -> str | None:
+    """Why a decoded checkpoint line is not a run :func:`append_run` wrote, or None if it is:
+    the fields of :data:`RECORD_FIELDS`, the figures of its status (:data:`STATUSES`), and a
+    ``scenario_hash`` that is the hash of its ``scenario``."""
+    if not isinstance(entry, dict):
+        return f"not a record but a JSON {type(entry).__name__}"
+    missing = [name for name in RECORD_FIELDS if name not in entry]
+    if missing:
+        return f"not a record: no {', '.join(missing)}"
+    for name, (kind, test) in RECORD_FIELDS.items():
+        if not test(entry[name]):
+            return f"{name} must be {kind}, got {entry[name]!r:.80}"
+    figures = STATUSES[entry["status"]]
+    absent = [name for name in figures if not _is_number(entry.get(name))]
+    if absent:
+        return f"status {entry['status']!r} without the figure(s) {', '.join(absent)}"
+    if _hash(entry["scenario"]) != entry["scenario_hash"]:
+        return "scenario_hash is not the hash of its scenario"
+    return None
+
+
+@dataclass(frozen=True)
+class Rejected:
+    """A checkpoint line that is not trusted: its number (from 1) and why."""
+
+    line: int
+    reason: str
+
+    def __str__(self) -> str:
+        return f"line {self.line}: {self.reason}"
+
+
+@dataclass(frozen=True)
+class Checkpoint:
+    """The runs of a checkpoint file.
+
+    Attributes
+    ----------
+    runs : valid records by scenario hash (the last one wins), without the hash.
+    rejected : the lines not trusted, in order (their points are run again).
+    """
+
+    runs: dict[str, dict]
+    rejected: tuple[Rejected, ...]
+
+
+def _entry(raw: bytes) -> dict[str, Any] | str:
+    """The record on a checkpoint line, or why it is not one."""
+    if not raw.strip():
+        return "an empty line"
+    try:
+        entry = json.loads(raw)
+    except json.JSONDecodeError as err:
+        return f"not JSON ({err.msg}, character {err.pos})"
+    except (UnicodeDecodeError, RecursionError) as err:     # not UTF-8, nested too deep
+        return f"not JSON ({type(err).__name__})"
+    return record_problem(entry) or entry
+
+
+def load_checkpoint(path: Path) -> Checkpoint:
+    """Read a checkpoint file, validating every line (:func:`record_problem`), and cut off a
+    torn last line (a write interrupted by a crash: no final newline) so that the next
+    :func:`append_run` starts a line of its own. Empty if the file does not exist. Call it only
+    while holding the folder's lock (:func:`~hybrid_impedance.experiments.sweep.lock.hold_folder`).
+    """
     runs: dict[str, dict] = {}
+    rejected: list[Rejected] = []
     if not path.is_file():
-        return runs
-    for line in path.read_text().splitlines():
-        try:
-            entry = json.loads(line)
-        except json.JSONDecodeError:
-            continue
-        runs[entry.pop("scenario_hash")] = entry
-    return runs
+        return Checkpoint(runs, ())
+    end = 0
+    with path.open("rb") as stream:
+        for number, raw in enumerate(stream, 1):
+            if not raw.endswith(b"\n"):
+                rejected.append(Rejected(number, "cut short by an interrupted write; removed"))
+                break
+            end += len(raw)
+            entry = _entry(raw)
+            if isinstance(entry, str):
+                rejected.append(Rejected(number, entry))
+            else:
+                runs[entry.pop("scenario_hash")] = entry
+    if end < path.stat().st_size:
+        os.truncate(path, end)
+    return Checkpoint(runs, tuple(rejected))
+
+
+def _write_all(fd: int, data: bytes) -> None:
+    view = memoryview(data)
+    while view:
+        view = view[os.write(fd, view):]
 
 
 def append_run(path: Path, key: str, scenario: Scenario, record: Mapping[str, Any]) -> None:
-    """Append one run (hash, full scenario, record) to the checkpoint file, as a JSON line."""
+    """Append one run (hash, full scenario, record) to the checkpoint file as one JSON line, in
+    one ``write`` to a file opened with ``O_APPEND`` (unbuffered: nothing left to flush), then
+    ``fsync``: once this returns the run survives a crash, and a crash during it leaves at most
+    a torn last line, which :func:`load_checkpoint` removes."""
     entry = {"scenario_hash": key, "scenario": scenario.to_dict(), **record}
-    with path.open("a") as stream:
-        stream.write(json.dumps(entry) + "\n")
+    fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+    try:
+        _write_all(fd, (json.dumps(entry) + "\n").encode())
+        os.fsync(fd)
+    finally:
+        os.close(fd)
 
 
 def write_table(table: pd.DataFrame, folder: Path) -> tuple[Path, Path]:

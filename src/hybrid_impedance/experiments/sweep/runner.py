@@ -2,24 +2,30 @@
 
 Each distinct scenario of the study (points with the same scenario hash run once) is submitted
 as ``executor.submit(evaluate, scenario)``: the scenario dataclass is pickled by the executor as
-usual. The default executor is a local process pool with one worker per available core (``spawn``
-start method, safe in a process that already runs threads); a ``dask.distributed.Client`` is used
-through ``client.get_executor()`` (every worker needs ``hybrid_impedance`` installed). As with
-any process pool, a script that runs a sweep must do so under ``if __name__ == "__main__":``.
+usual. The default executor is a local process pool with one worker per available core
+(:mod:`~hybrid_impedance.experiments.sweep.workers`: spawned, and never outliving the sweep); a
+``dask.distributed.Client`` is used through ``client.get_executor()`` (every worker needs
+``hybrid_impedance`` installed). As with any process pool, a script that runs a sweep must do so
+under ``if __name__ == "__main__":``.
 
-With an output folder, every finished run is appended to ``runs.jsonl`` (scenario hash, the full
-scenario, the record) as soon as it is known, so an interrupted or repeated sweep resumes: runs
-whose hash is already there with status ``"ok"`` or ``"diverged"`` are not run again.
+With an output folder, the sweep holds the folder's lock
+(:mod:`~hybrid_impedance.experiments.sweep.lock`) from start to end, and every finished run is
+appended to ``runs.jsonl`` (scenario hash, the full scenario, the record) as soon as it is known,
+so an interrupted or repeated sweep resumes: runs whose hash is already there in a valid record
+with status ``"ok"`` or ``"diverged"`` are not run again. Lines that are not valid records are
+reported (a :class:`CheckpointWarning` and :attr:`SweepOutcome.rejected`) and their points run
+again. An exception in the sweep, e.g. a KeyboardInterrupt, stops the default pool at once:
+runs not started are cancelled and the workers running the others are killed.
 """
 
 from __future__ import annotations
 
 import contextlib
-import multiprocessing
-import os
+import math
 import time
+import warnings
 from collections.abc import Callable
-from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from concurrent.futures import Executor, Future, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -28,20 +34,25 @@ import pandas as pd
 
 from hybrid_impedance.analysis import metrics
 from hybrid_impedance.experiments.scenario import Scenario
+from hybrid_impedance.experiments.sweep.lock import hold_folder
 from hybrid_impedance.experiments.sweep.parameters import get_parameter
 from hybrid_impedance.experiments.sweep.records import (
     FINISHED,
+    Checkpoint,
+    Rejected,
     append_run,
     flatten,
-    read_runs,
+    load_checkpoint,
     write_table,
 )
 from hybrid_impedance.experiments.sweep.study import Point, Study
+from hybrid_impedance.experiments.sweep.workers import available_cores, owned_pool, process_pool
 from hybrid_impedance.plant.contact import FACE_NAMES
 from hybrid_impedance.plant.result import SimulationResult
 from hybrid_impedance.plant.simulation import SimulationDiverged
 
-__all__ = ["SweepOutcome", "available_cores", "evaluate", "process_pool", "run_study", "table"]
+__all__ = ["CheckpointWarning", "SweepOutcome", "available_cores", "evaluate", "process_pool",
+           "run_study", "table"]
 
 Progress = Callable[[int, int, dict], None]
 """Called as ``progress(done, total, record)`` after each run of a sweep."""
@@ -49,17 +60,8 @@ Progress = Callable[[int, int, dict], None]
 CHECKPOINT = "runs.jsonl"
 
 
-def available_cores() -> int:
-    """Cores this process may run on."""
-    if hasattr(os, "sched_getaffinity"):
-        return len(os.sched_getaffinity(0))
-    return os.cpu_count() or 1
-
-
-def process_pool(workers: int | None = None) -> ProcessPoolExecutor:
-    """The default executor: ``workers`` processes (default one per available core), spawned."""
-    return ProcessPoolExecutor(workers or available_cores(),
-                               mp_context=multiprocessing.get_context("spawn"))
+class CheckpointWarning(UserWarning):
+    """Lines of a sweep's checkpoint are not valid records; their points are run again."""
 
 
 def _faces(scenario: Scenario, result: SimulationResult) -> dict[str, str]:
@@ -101,17 +103,19 @@ class SweepOutcome:
     executed : runs computed by this call.
     reused : runs taken from the output folder's checkpoint (resumed).
     files : the tables written (CSV, Parquet); empty without an output folder.
+    rejected : lines of the checkpoint that were not valid records (not trusted).
     """
 
     table: pd.DataFrame
     executed: int
     reused: int
     files: tuple[Path, ...] = ()
+    rejected: tuple[Rejected, ...] = ()
 
 
-def _executor(executor: Any, workers: int | None) -> contextlib.AbstractContextManager:
+def _executor(executor: Any, workers: int | None) -> contextlib.AbstractContextManager[Executor]:
     if executor is None:
-        return process_pool(workers)
+        return owned_pool(workers)
     if workers is not None:
         raise ValueError("give either an executor or a number of workers, not both")
     if hasattr(executor, "get_executor"):           # a dask.distributed.Client
@@ -138,31 +142,65 @@ def run_study(study: Study, out: str | Path | None = None, executor: Executor | 
     Raises
     ------
     ParameterError
-        Before anything runs, if a point cannot be built (the message names the parameter).
+        Before anything runs, if the study has too many points or a point cannot be built (the
+        message names the parameter).
+    FolderInUseError
+        Before anything runs, if another sweep holds ``out``.
     """
     points = study.points()
     scenarios = {p.key: p.scenario for p in points}
     folder = None if out is None else Path(out)
-    checkpoint = None if folder is None else folder / CHECKPOINT
-    done: dict[str, dict] = {}
-    if checkpoint is not None:
-        folder.mkdir(parents=True, exist_ok=True)
-        if resume:
-            done = {k: r for k, r in read_runs(checkpoint).items()
-                    if k in scenarios and r["status"] in FINISHED}
-        else:
-            checkpoint.write_text("")
-    runs = dict(done)
-    with _executor(executor, workers) as pool:
-        futures = {pool.submit(evaluate, s): k for k, s in scenarios.items() if k not in done}
+    with _holding(folder):
+        earlier = _earlier(folder, resume)
+        done = {k: r for k, r in earlier.runs.items() if k in scenarios and r["status"] in FINISHED}
+        todo = {k: s for k, s in scenarios.items() if k not in done}
+        runs = {**done, **_execute(todo, _executor(executor, workers), progress,
+                                   None if folder is None else folder / CHECKPOINT)}
+        result = table(study, points, runs)
+        files = () if folder is None else write_table(result, folder)
+    return SweepOutcome(result, executed=len(todo), reused=len(done), files=files,
+                        rejected=earlier.rejected)
+
+
+def _holding(folder: Path | None) -> contextlib.AbstractContextManager[None]:
+    """The output folder, created, locked for the ``with`` block (nothing without one)."""
+    if folder is None:
+        return contextlib.nullcontext()
+    folder.mkdir(parents=True, exist_ok=True)
+    return hold_folder(folder)
+
+
+def _earlier(folder: Path | None, resume: bool) -> Checkpoint:
+    """The runs already in the folder's checkpoint, its rejected lines warned about; none
+    without a folder, or without resuming (then the checkpoint is emptied)."""
+    if folder is None:
+        return Checkpoint({}, ())
+    path = folder / CHECKPOINT
+    if not resume:
+        path.write_bytes(b"")
+        return Checkpoint({}, ())
+    earlier = load_checkpoint(path)
+    if earlier.rejected:
+        shown = "; ".join(map(str, earlier.rejected[:5]))
+        more = len(earlier.rejected) - 5
+        warnings.warn(f"{path}: {len(earlier.rejected)} line(s) ignored, not valid records (the "
+                      f"points they held run again): {shown}"
+                      + (f"; and {more} more" if more > 0 else ""), CheckpointWarning,
+                      stacklevel=3)
+    return earlier
+
+
+def _execute(scenarios: dict[str, Scenario], pool: contextlib.AbstractContextManager[Executor],
+             progress: Progress | None, checkpoint: Path | None) -> dict[str, dict]:
+    """Run ``scenarios`` (hash → scenario) on the executor ``pool`` gives, appending each
+    record to the checkpoint as soon as it is known; their records by hash."""
+    runs: dict[str, dict] = {}
+    with pool as executor:
+        futures = {executor.submit(evaluate, s): k for k, s in scenarios.items()}
         try:
             for count, future in enumerate(as_completed(futures), 1):
                 key = futures[future]
-                try:
-                    record = future.result()
-                except Exception as err:     # the worker died or the task was lost
-                    record = {"status": "error", "error": f"{type(err).__name__}: {err}"}
-                runs[key] = record
+                runs[key] = record = _record(future)
                 if checkpoint is not None:
                     append_run(checkpoint, key, scenarios[key], record)
                 if progress is not None:
@@ -170,9 +208,17 @@ def run_study(study: Study, out: str | Path | None = None, executor: Executor | 
         finally:
             for future in futures:
                 future.cancel()
-    result = table(study, points, runs)
-    files = () if folder is None else write_table(result, folder)
-    return SweepOutcome(result, executed=len(futures), reused=len(done), files=files)
+    return runs
+
+
+def _record(future: Future) -> dict[str, Any]:
+    """The record a finished run returned, or an ``"error"`` record if it was lost."""
+    try:
+        record: dict[str, Any] = future.result()
+    except Exception as err:     # the worker died or the task was lost
+        record = {"status": "error", "error": f"{type(err).__name__}: {err}",
+                  "wall_time": math.nan}
+    return record
 
 
 def table(study: Study, points: list[Point], runs: dict[str, dict]) -> pd.DataFrame:

@@ -12,6 +12,7 @@ In Python::
 In TOML (:func:`load_study`)::
 
     name = "impact-force"               # label of the study
+    # max_points = 200000               # refuse a study of more points (default 100 000)
     [base]                              # the scenario every point starts from:
     scenario = "thesis"                 #   a named scenario and its keyword arguments,
     duration = 10.0
@@ -43,6 +44,11 @@ exactly 1e4) or ``{ range = [start, stop] }`` / ``[start, stop, step]`` (integer
 excluded). Distributions are ``uniform``, ``loguniform`` (``[low, high]``), ``integers``
 (``[low, high]``, high excluded) and ``choice`` (a list). Parameter names are dotted names or
 aliases (:mod:`hybrid_impedance.sweep.parameters`).
+
+A study counts its points before building them and refuses more than ``max_points``
+(:data:`MAX_POINTS` unless given), and a grid generator refuses more values than that before
+generating them: a typo such as ``linspace = [0, 1, 1e12]`` fails at once instead of filling the
+memory.
 """
 
 from __future__ import annotations
@@ -51,7 +57,7 @@ import itertools
 import json
 import math
 import sys
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -69,11 +75,24 @@ if sys.version_info >= (3, 11):
 else:
     import tomli as tomllib
 
-__all__ = ["Choice", "Distribution", "Integers", "LogUniform", "NAMED_SCENARIOS", "Point",
-           "Study", "Sweep", "Uniform", "load_study"]
+__all__ = ["Choice", "Distribution", "Integers", "LogUniform", "MAX_POINTS", "NAMED_SCENARIOS",
+           "Point", "Study", "Sweep", "Uniform", "load_study"]
 
-NAMED_SCENARIOS = {"thesis": catalogue.thesis, "wall": catalogue.wall}
+NAMED_SCENARIOS: dict[str, Callable[..., Scenario]] = {"thesis": catalogue.thesis,
+                                                       "wall": catalogue.wall}
 """Base scenarios a TOML study can name (``[base] scenario = "thesis"``)."""
+
+MAX_POINTS = 100_000
+"""Default limit on the number of points of a study (:attr:`Study.max_points`)."""
+
+_RAISE = ("raise the limit (Study(max_points=...), max_points = N in the study file, "
+          "--max-points N on the command line)")
+
+
+def _check_limit(max_points: Any) -> int:
+    if isinstance(max_points, bool) or not isinstance(max_points, int) or max_points < 1:
+        raise ParameterError(f"max_points must be an integer >= 1, got {max_points!r}")
+    return max_points
 
 
 def _bounds(kind: str, low: float, high: float) -> None:
@@ -169,7 +188,7 @@ class Sweep:
     ----------
     name : label, the ``sweep`` column of the results (unique within a study).
     grid : parameter name → values; every combination is a point (the last name varies
-        fastest).
+        fastest). A ``range`` stays a range (counted, not expanded, by :attr:`size`).
     random : parameter name → distribution, drawn ``samples`` times; each draw is combined with
         every grid point.
     samples : number of random draws (> 0 exactly when ``random`` is given).
@@ -183,7 +202,8 @@ class Sweep:
     random_seed: int = 0
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "grid", {k: tuple(v) for k, v in self.grid.items()})
+        object.__setattr__(self, "grid", {k: v if isinstance(v, range) else tuple(v)
+                                          for k, v in self.grid.items()})
         object.__setattr__(self, "random", dict(self.random))
         if not self.grid and not self.random:
             raise ParameterError(f"sweep {self.name!r} has no parameters")
@@ -204,6 +224,11 @@ class Sweep:
     def parameters(self) -> tuple[str, ...]:
         """Names of the swept parameters, grid first."""
         return (*self.grid, *self.random)
+
+    @property
+    def size(self) -> int:
+        """Number of points, counted without building them."""
+        return math.prod(len(v) for v in self.grid.values()) * max(self.samples, 1)
 
     def combinations(self) -> list[dict[str, Any]]:
         """Parameter values of every point: each random draw times the grid."""
@@ -226,16 +251,19 @@ class Study:
     sweeps : the sweeps; their rows are concatenated in the results.
     name : label.
     metrics : result columns the summary tables and plots show.
+    max_points : :meth:`points` refuses a study of more points than this.
     """
 
     base: Scenario
     sweeps: tuple[Sweep, ...]
     name: str = "study"
     metrics: tuple[str, ...] = ("peak_impact_force_z",)
+    max_points: int = MAX_POINTS
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "sweeps", tuple(self.sweeps))
         object.__setattr__(self, "metrics", tuple(self.metrics))
+        _check_limit(self.max_points)
         names = [s.name for s in self.sweeps]
         if not names or len(set(names)) != len(names):
             raise ParameterError(f"a study needs sweeps with distinct names, got {names}")
@@ -245,14 +273,25 @@ class Study:
         """Every swept parameter, in order of first appearance."""
         return tuple(dict.fromkeys(p for s in self.sweeps for p in s.parameters))
 
+    @property
+    def size(self) -> int:
+        """Number of points, counted without building them."""
+        return sum(sweep.size for sweep in self.sweeps)
+
     def points(self) -> list[Point]:
         """Every point, validated.
 
         Raises
         ------
         ParameterError
-            Naming the parameter, for the first point that cannot be built.
+            If the study has more than ``max_points`` points (before building any), or, naming
+            the parameter, for the first point that cannot be built.
         """
+        if self.size > self.max_points:
+            sizes = ", ".join(f"{s.name!r} {s.size:,}" for s in self.sweeps)
+            raise ParameterError(f"study {self.name!r} has {self.size:,} points ({sizes}), more "
+                                 f"than max_points = {self.max_points:,}: use fewer values or "
+                                 f"samples, or {_RAISE}")
         out = []
         for sweep in self.sweeps:
             for index, values in enumerate(sweep.combinations()):
@@ -275,12 +314,16 @@ def _round(values: np.ndarray) -> list[float]:
     return [float(f"{v:.12g}") for v in values]
 
 
-_SPACES = {"linspace": lambda a, b, n: _round(np.linspace(a, b, int(n))),
-           "geomspace": lambda a, b, n: _round(np.geomspace(a, b, int(n))),
-           "range": lambda *args: list(range(*args))}
+_SPACES: dict[str, tuple[Callable[..., int], Callable[..., list[Any]]]] = {
+    "linspace": (lambda a, b, n: int(n), lambda a, b, n: _round(np.linspace(a, b, int(n)))),
+    "geomspace": (lambda a, b, n: int(n), lambda a, b, n: _round(np.geomspace(a, b, int(n)))),
+    "range": (lambda *args: len(range(*args)), lambda *args: list(range(*args))),
+}
+"""Grid generators: name → (number of values, values), both of the TOML arguments."""
 
-_DISTRIBUTIONS = {"uniform": lambda a: Uniform(*a), "loguniform": lambda a: LogUniform(*a),
-                  "integers": lambda a: Integers(*a), "choice": lambda a: Choice(tuple(a))}
+_DISTRIBUTIONS: dict[str, Callable[[Any], Distribution]] = {
+    "uniform": lambda a: Uniform(*a), "loguniform": lambda a: LogUniform(*a),
+    "integers": lambda a: Integers(*a), "choice": lambda a: Choice(tuple(a))}
 
 
 def _one(spec: Any, kinds: Mapping[str, Any], where: str) -> tuple[str, Any]:
@@ -289,13 +332,25 @@ def _one(spec: Any, kinds: Mapping[str, Any], where: str) -> tuple[str, Any]:
     return next(iter(spec.items()))
 
 
-def _grid_values(spec: Any, where: str) -> list[Any]:
+def _grid_values(spec: Any, where: str, limit: int) -> list[Any]:
+    """The values of a grid entry: a list, or a generator refused above ``limit`` values
+    before it allocates them."""
     if isinstance(spec, list):
         return spec
     kind, args = _one(spec, _SPACES, where)
+    count, generate = _SPACES[kind]
+    n = _apply(count, kind, args, where)
+    if n > limit:
+        raise ParameterError(f"{where}: {kind} = {args!r} gives {n:,} values, more than "
+                             f"max_points = {limit:,}: use fewer, or {_RAISE}")
+    return _apply(generate, kind, args, where)
+
+
+def _apply(function: Callable[..., Any], kind: str, args: Any, where: str) -> Any:
+    """``function(*args)`` of a grid generator, its errors as a ParameterError."""
     try:
-        return _SPACES[kind](*args)
-    except (TypeError, ValueError) as err:
+        return function(*args)
+    except (TypeError, ValueError, OverflowError) as err:
         raise ParameterError(f"{where}: {kind} = {args!r}: {err}") from None
 
 
@@ -307,15 +362,37 @@ def _distribution(spec: Any, where: str) -> Distribution:
         raise ParameterError(f"{where}: {kind} = {args!r}: {err}") from None
 
 
-def _sweep(spec: Mapping[str, Any], number: int) -> Sweep:
+def _sweep(spec: Mapping[str, Any], number: int, limit: int) -> Sweep:
     where = f"[[sweep]] {number}"
     _keys(spec, {"name", "grid", "random", "samples", "random_seed"}, where)
     name = spec.get("name", f"sweep{number}")
-    grid = {k: _grid_values(v, f"sweep {name!r} grid {k!r}")
+    grid = {k: _grid_values(v, f"sweep {name!r} grid {k!r}", limit)
             for k, v in spec.get("grid", {}).items()}
     random = {k: _distribution(v, f"sweep {name!r} random {k!r}")
               for k, v in spec.get("random", {}).items()}
     return Sweep(name, grid, random, spec.get("samples", 0), spec.get("random_seed", 0))
+
+
+def _base_file(path: Path) -> Scenario:
+    """The scenario of a ``Scenario.to_dict()`` JSON file.
+
+    Raises
+    ------
+    ParameterError
+        Naming the file, if it is not JSON or not a scenario.
+    """
+    try:
+        data = json.loads(path.read_bytes())
+    except json.JSONDecodeError as err:
+        raise ParameterError(f"[base] file {path} is not JSON ({err.msg} at line {err.lineno} "
+                             f"column {err.colno}): give a Scenario.to_dict() JSON file") from None
+    except (UnicodeDecodeError, RecursionError) as err:
+        raise ParameterError(f"[base] file {path} is not JSON text ({type(err).__name__}): "
+                             "give a Scenario.to_dict() JSON file") from None
+    try:
+        return Scenario.from_dict(data)
+    except (TypeError, ValueError) as err:            # ParameterError is a ValueError
+        raise ParameterError(f"[base] file {path} is not a scenario: {err}") from None
 
 
 def _base(spec: Mapping[str, Any], folder: Path) -> Scenario:
@@ -323,7 +400,7 @@ def _base(spec: Mapping[str, Any], folder: Path) -> Scenario:
     overrides = options.pop("set", {})
     if "file" in options:
         _keys(options, {"file"}, "[base] with a file")
-        base = Scenario.from_dict(json.loads((folder / options["file"]).read_text()))
+        base = _base_file(folder / options["file"])
     elif "scenario" in options:
         name = options.pop("scenario")
         if name not in NAMED_SCENARIOS:
@@ -338,27 +415,36 @@ def _base(spec: Mapping[str, Any], folder: Path) -> Scenario:
     return set_parameters(base, overrides)
 
 
-def load_study(path: str | Path) -> Study:
+def load_study(path: str | Path, max_points: int | None = None) -> Study:
     """Read a study from a TOML file (format in the module docstring).
+
+    Parameters
+    ----------
+    path : the TOML file.
+    max_points : limit on the number of points; None for the file's ``max_points`` (default
+        :data:`MAX_POINTS`).
 
     Raises
     ------
     FileNotFoundError
         If there is no such file.
     ParameterError
-        For a malformed file, unknown keys or parameters, or refused values.
+        For a malformed file, unknown keys or parameters, refused values, or a grid generator
+        giving more than ``max_points`` values.
     """
     path = Path(path)
     try:
         data = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as err:
         raise ParameterError(f"{path}: {err}") from None
-    _keys(data, {"name", "base", "plot", "sweep"}, str(path))
+    _keys(data, {"name", "base", "plot", "sweep", "max_points"}, str(path))
     _keys(data.get("plot", {}), {"metrics"}, "[plot]")
     if "base" not in data:
         raise ParameterError(f"{path}: no [base] table")
-    sweeps = tuple(_sweep(s, i + 1) for i, s in enumerate(data.get("sweep", [])))
+    limit = _check_limit(data.get("max_points", MAX_POINTS) if max_points is None
+                         else max_points)
+    sweeps = tuple(_sweep(s, i + 1, limit) for i, s in enumerate(data.get("sweep", [])))
     plot = data.get("plot", {})
     return Study(base=_base(data["base"], path.parent), sweeps=sweeps,
-                 name=data.get("name", path.stem),
+                 name=data.get("name", path.stem), max_points=limit,
                  **({"metrics": tuple(plot["metrics"])} if "metrics" in plot else {}))

@@ -1,9 +1,13 @@
-"""``hybrid-impedance sweep STUDY.toml --out DIR [--workers N | --scheduler ADDRESS]``.
+"""``hybrid-impedance sweep STUDY.toml --out DIR [--workers N | --scheduler ADDRESS]
+[--max-points N] [--fresh]``.
 
 Runs a study file (format: :mod:`hybrid_impedance.sweep.study`) on a local process pool or a
 Dask cluster, resuming from the runs already in DIR, and writes ``results.csv``,
 ``results.parquet``, ``runs.jsonl``, ``summary.csv`` and one PNG per swept parameter into DIR.
-A point that fails is recorded with its error; the exit status is 0 once the sweep is complete.
+A point that fails is recorded with its error; the exit status is 0 once the sweep is complete,
+130 after a Ctrl-C (the finished runs are kept: the same command resumes), 1 for an error (e.g.
+DIR in use by another sweep). Lines of ``runs.jsonl`` that are not valid records are reported as
+one warning and their points run again.
 
 :func:`add_parser` adds the subcommand to the main parser; :func:`run` executes it.
 """
@@ -14,9 +18,11 @@ import argparse
 import contextlib
 import sys
 import time
+import warnings
 from pathlib import Path
-from typing import Any
+from typing import Any, TextIO
 
+from hybrid_impedance.experiments.sweep.study import MAX_POINTS
 from hybrid_impedance.model.errors import ParameterError
 
 __all__ = ["add_parser", "run"]
@@ -64,6 +70,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                             "(needs dask.distributed; workers need hybrid_impedance)")
     parser.add_argument("--fresh", action="store_true",
                         help="discard the runs already in DIR instead of resuming")
+    parser.add_argument("--max-points", type=_positive, metavar="N",
+                        help="refuse a study of more than N points (default: the study file's "
+                             f"max_points, else {MAX_POINTS})")
     return parser
 
 
@@ -78,15 +87,22 @@ def _client(address: str | None) -> contextlib.AbstractContextManager[Any]:
     return Client(address)
 
 
+def _warning(message: Warning | str, category: type[Warning], filename: str, lineno: int,
+             file: TextIO | None = None, line: str | None = None) -> None:
+    """``warnings.showwarning`` of the subcommand: one line on stderr."""
+    print(f"hybrid-impedance sweep: warning: {message}", file=sys.stderr)
+
+
 def run(args: argparse.Namespace) -> int:
     """Execute the ``sweep`` subcommand parsed by :func:`add_parser`; returns the exit status."""
     from hybrid_impedance.experiments.sweep import load_study, run_study
-    from hybrid_impedance.experiments.sweep.runner import available_cores
+    from hybrid_impedance.experiments.sweep.workers import available_cores
     from hybrid_impedance.present.sweep_report import format_summary, summary, write_report
 
     try:
-        study = load_study(args.study)
-        with _client(args.scheduler) as client:
+        study = load_study(args.study, args.max_points)
+        with _client(args.scheduler) as client, warnings.catch_warnings():
+            warnings.showwarning = _warning
             where = (f"Dask scheduler {args.scheduler}" if client is not None
                      else f"{args.workers or available_cores()} local processes")
             print(f"study {study.name!r} from {args.study} on {where} -> {args.out}",

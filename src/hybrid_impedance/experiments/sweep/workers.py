@@ -1,0 +1,106 @@
+"""The default executor: a local process pool whose workers never outlive the sweep.
+
+Workers are spawned (``spawn`` start method, safe in a process that already runs threads) and
+bound to the main process in the pool's initializer:
+
+* they ignore SIGINT, so a Ctrl-C in the terminal (sent to the whole process group) reaches only
+  the main process, which then stops the pool (:func:`owned_pool`);
+* on Linux, ``prctl(PR_SET_PDEATHSIG, SIGKILL)`` has the kernel kill a worker as soon as the
+  main process dies, even by SIGKILL;
+* everywhere, a watchdog thread exits the worker once its parent process id changes (the main
+  process died and the worker was re-parented), within :data:`WATCH_PERIOD`.
+
+The ``multiprocessing`` resource tracker that ``spawn`` starts exits by itself once the main
+process and every worker are gone (it reads a pipe they all hold open), so it does not linger
+either.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import multiprocessing
+import os
+import signal
+import sys
+import threading
+import time
+from collections.abc import Iterator
+from concurrent.futures import ProcessPoolExecutor
+
+__all__ = ["WATCH_PERIOD", "available_cores", "owned_pool", "process_pool"]
+
+WATCH_PERIOD = 0.5
+"""Seconds between two checks of a worker's watchdog that its main process is alive."""
+
+_PR_SET_PDEATHSIG = 1
+
+
+def available_cores() -> int:
+    """Cores this process may run on."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
+
+
+def _die_with_parent() -> None:
+    """Ask the kernel to SIGKILL this process when its parent dies (Linux only; elsewhere, and
+    if the call fails, the watchdog alone does it)."""
+    if sys.platform == "linux":
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+
+
+def _watch(parent: int) -> None:
+    """Exit this process as soon as its parent is no longer ``parent``."""
+    while os.getppid() == parent:
+        time.sleep(WATCH_PERIOD)
+    os._exit(1)
+
+
+def _bind_to_parent(parent: int) -> None:
+    """Pool initializer: ignore SIGINT and exit when the process ``parent`` dies.
+
+    Parameters
+    ----------
+    parent : process id of the main process (the one that started the pool).
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _die_with_parent()
+    if os.getppid() != parent:        # it died before the death signal was armed
+        os._exit(1)
+    threading.Thread(target=_watch, args=(parent,), name="parent-watchdog", daemon=True).start()
+
+
+def process_pool(workers: int | None = None) -> ProcessPoolExecutor:
+    """The default executor: ``workers`` processes (default one per available core), spawned,
+    that exit when the process calling this dies (see the module docstring)."""
+    return ProcessPoolExecutor(workers or available_cores(),
+                               mp_context=multiprocessing.get_context("spawn"),
+                               initializer=_bind_to_parent, initargs=(os.getpid(),))
+
+
+def _stop(pool: ProcessPoolExecutor) -> None:
+    """Stop ``pool`` now: cancel the runs not started and kill the workers running the others
+    (their runs are lost, the finished ones are already recorded). ``ProcessPoolExecutor`` has
+    no public way to do it before Python 3.14, hence its ``_processes``."""
+    processes = list((pool._processes or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in processes:
+        process.kill()
+    for process in processes:
+        process.join()
+
+
+@contextlib.contextmanager
+def owned_pool(workers: int | None = None) -> Iterator[ProcessPoolExecutor]:
+    """:func:`process_pool` for the ``with`` block; shut down when the block ends, and stopped at
+    once (:func:`_stop`) if it ends by an exception, e.g. a KeyboardInterrupt."""
+    pool = process_pool(workers)
+    try:
+        yield pool
+    except BaseException:
+        _stop(pool)
+        raise
+    finally:
+        pool.shutdown(wait=True)
