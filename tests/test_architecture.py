@@ -267,3 +267,18 @@ def test_engines_are_chosen_by_name_and_auto_records_its_choice():
     assert auto.metadata["engine"] in hi.experiments.engines.engine_names()
     with pytest.raises(hi.ParameterError, match="there is no engine 'warp'"):
         scenario.run(engine="warp")
+
+
+def test_a_sweep_varies_the_controller_itself(tmp_path):
+    laws = compare.contact_controllers()
+    base = scenarios.thesis(blend=1.0, duration=0.2)
+    study = Study(base=base, sweeps=(Sweep("law", grid={
+        "controller": [laws["absmc-pid-constant"], laws["cartesian-impedance"],
+                       laws["operational-space"]]}),))
+    with ThreadPoolExecutor(1) as pool:
+        outcome = run_study(study, tmp_path, executor=pool)
+    table = outcome.table
+    assert list(table["controller"]) == ["absmc-pid", "cartesian-impedance", "operational-space"]
+    assert list(table["status"]) == ["ok"] * 3
+    assert table["torque_rms_j2"].nunique() == 3                 # three different laws ran
+    assert (tmp_path / "results.parquet").exists()

@@ -21,6 +21,7 @@ from .control.taskspace import SingularityRobustDamping, TaskSpace
 from .experiments.scenario import Scenario
 from .experiments.trajectory import BlendedTrajectory, CosineTrajectory, thesis_reference
 from .model.errors import (
+    FolderInUseError,
     HybridImpedanceError,
     JointLimitWarning,
     ParameterError,
@@ -42,12 +43,12 @@ from .plant.simulation import SimulationDiverged, SimulationParams, Simulator
 __all__ = [
     "ABSMCPID", "ABSMCPIDParams", "BacksteppingGains", "BlendedTrajectory", "BoxObstacle",
     "ContactModel", "ControllerParams", "ControlOutput", "CosineTrajectory", "EndEffectorPose",
-    "EndEffectorPosition", "EndEffectorTask", "HybridImpedanceError", "Impedance",
-    "JointLimitWarning", "JointPositions", "JointTask", "Measurement", "ParameterError",
-    "PseudoDifferentiator", "Reference", "ResourceLimitError", "ResultFileError", "Robot",
-    "RobotModelError", "RobotTerms", "Scenario", "SensorParams", "Sensors", "SimulationDiverged",
-    "SimulationParams", "SimulationResult", "Simulator", "SingularityRobustDamping", "TaskSpace",
-    "TaskSpec", "theorem6_margins", "thesis_reference", "UnknownFrameError", "UnsupportedError",
-    "URDFError", "VariableC2",
+    "EndEffectorPosition", "EndEffectorTask", "FolderInUseError", "HybridImpedanceError",
+    "Impedance", "JointLimitWarning", "JointPositions", "JointTask", "Measurement",
+    "ParameterError", "PseudoDifferentiator", "Reference", "ResourceLimitError",
+    "ResultFileError", "Robot", "RobotModelError", "RobotTerms", "Scenario", "SensorParams",
+    "Sensors", "SimulationDiverged", "SimulationParams", "SimulationResult", "Simulator",
+    "SingularityRobustDamping", "TaskSpace", "TaskSpec", "theorem6_margins", "thesis_reference",
+    "UnknownFrameError", "UnsupportedError", "URDFError", "VariableC2",
 ]
 __version__ = "0.2.0"

@@ -3,6 +3,7 @@ reports of :mod:`hybrid_impedance.present.sweep_report`)."""
 
 from .experiments.sweep import (
     ALIASES,
+    CheckpointWarning,
     Choice,
     Integers,
     LogUniform,
@@ -20,7 +21,8 @@ from .experiments.sweep import (
 )
 from .present.sweep_report import format_summary, summary, write_report
 
-__all__ = ["ALIASES", "Choice", "Integers", "LogUniform", "Study", "Sweep", "SweepOutcome",
-           "Uniform", "evaluate", "format_summary", "get_parameter", "load_study",
-           "process_pool", "run_study", "scenario_hash", "set_parameters", "summary",
-           "write_report"]
+__all__ = [
+    "ALIASES", "CheckpointWarning", "Choice", "Integers", "LogUniform", "Study", "Sweep",
+    "SweepOutcome", "Uniform", "evaluate", "format_summary", "get_parameter", "load_study",
+    "process_pool", "run_study", "scenario_hash", "set_parameters", "summary", "write_report",
+]

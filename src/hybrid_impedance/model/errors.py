@@ -9,7 +9,7 @@ from __future__ import annotations
 
 __all__ = ["HybridImpedanceError", "ParameterError", "RobotModelError", "UnknownFrameError",
            "URDFError", "ResultFileError", "ResourceLimitError", "UnsupportedError",
-           "JointLimitWarning", "one_line"]
+           "FolderInUseError", "JointLimitWarning", "one_line"]
 
 
 def one_line(text: object) -> str:
@@ -53,3 +53,7 @@ class JointLimitWarning(UserWarning):
 
 class UnsupportedError(HybridImpedanceError):
     """A combination the toolkit does not support (e.g. a joint-space law on a Cartesian task)."""
+
+
+class FolderInUseError(HybridImpedanceError):
+    """An output folder is held by another running sweep; the message names its process."""

@@ -22,6 +22,7 @@ Aliases
 
 from __future__ import annotations
 
+import collections.abc
 import dataclasses
 import re
 import types
@@ -106,6 +107,11 @@ def _dataclass_in(hint: Any) -> Any:
     return next((a for a in get_args(hint) if dataclasses.is_dataclass(a)), None)
 
 
+def _is_array(hint: Any) -> bool:
+    """Whether ``hint`` is a NumPy array or a sequence of numbers (``Gain``'s vector forms)."""
+    return hint is np.ndarray or get_origin(hint) in (np.ndarray, collections.abc.Sequence)
+
+
 def _element(hint: Any, index: int) -> Any:
     """The annotation of entry ``index`` of a sequence annotated by ``hint``."""
     for option in (hint, *get_args(hint)):
@@ -114,8 +120,8 @@ def _element(hint: Any, index: int) -> Any:
             if len(args) == 2 and args[1] is Ellipsis:
                 return args[0]
             return args[index] if index < len(args) else Any
-        if option is np.ndarray:
-            return np.ndarray | float
+        if _is_array(option):
+            return float | list
     return Any
 
 
@@ -138,9 +144,11 @@ def _conforms(hint: Any, value: Any) -> bool:
                 and not isinstance(value, bool))
     if hint is str:
         return isinstance(value, str)
-    if origin is tuple or hint is np.ndarray:
+    if origin is tuple or _is_array(hint):
         return isinstance(value, (list, tuple, np.ndarray))
-    if dataclasses.is_dataclass(hint):
+    if hint is list:
+        return isinstance(value, (list, tuple, np.ndarray))
+    if isinstance(hint, type) and dataclasses.is_dataclass(hint):
         return isinstance(value, (hint, Mapping))
     return True
 
@@ -148,12 +156,12 @@ def _conforms(hint: Any, value: Any) -> bool:
 def _describe(hint: Any) -> str:
     origin = get_origin(hint)
     if origin in (typing.Union, types.UnionType):
-        return " or ".join(_describe(arg) for arg in get_args(hint))
+        return " or ".join(dict.fromkeys(_describe(arg) for arg in get_args(hint)))
     if origin is Literal:
         return "one of " + ", ".join(repr(a) for a in get_args(hint))
-    if origin is tuple or hint is np.ndarray:
+    if origin is tuple or _is_array(hint) or hint is list:
         return "a list"
-    if dataclasses.is_dataclass(hint):
+    if isinstance(hint, type) and dataclasses.is_dataclass(hint):
         return f"a table of {hint.__name__} fields"
     return _KINDS.get(hint, str(hint))
 
@@ -184,9 +192,9 @@ def _assign(node: Any, hint: Any, path: tuple[str | int, ...], depth: int, value
     if not isinstance(node, list) or token >= len(node):
         size = f"has {len(node)} entries" if isinstance(node, list) else "is not a list"
         raise ParameterError(f"unknown parameter {name!r}: {here} {size}")
-    out = list(node)
-    out[token] = _assign(node[token], _element(hint, token), path, depth + 1, value, name)
-    return out
+    entries = list(node)
+    entries[token] = _assign(node[token], _element(hint, token), path, depth + 1, value, name)
+    return entries
 
 
 def _plain(value: Any) -> Any:
