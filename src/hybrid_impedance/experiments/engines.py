@@ -6,6 +6,10 @@ Simulator` loop, and the only home of user-written controllers); other engines r
 the fastest registered engine that can and falls back to Python otherwise; the engine that ran
 is written into ``result.metadata["engine"]``, with ``"engine_note"`` saying why when ``"auto"``
 fell back.
+
+``"mujoco"`` (:mod:`~hybrid_impedance.experiments.mujoco_engine`, with ``pip install -e
+".[mujoco]"``) runs the same sensors and controller on MuJoCo, set up by ``Scenario.mujoco``;
+it is another plant, not a faster one, so ``"auto"`` never picks it.
 """
 
 from __future__ import annotations
@@ -29,7 +33,9 @@ class Engine(Protocol):
     Attributes
     ----------
     name : the engine's name (``engine=`` on every run).
-    speed_rank : higher is faster; ``"auto"`` tries engines from the highest rank down.
+    speed_rank : higher is faster; ``"auto"`` tries engines from the highest rank down to the
+        Python engine's (0). An engine ranked below it simulates another plant (MuJoCo) and is
+        never picked by ``"auto"``: it runs only when asked for by name.
     """
 
     name: str
@@ -110,6 +116,8 @@ def run_with(scenario: Scenario, engine: str = "python",
         chosen: Engine = _ENGINES["python"]
         reasons = []
         for name in sorted(_LOADERS, key=lambda n: -_rank(n)):
+            if _rank(name) < PythonEngine.speed_rank:      # another plant, not a faster one
+                continue
             candidate = _engine(name)
             reason = candidate if isinstance(candidate, str) else candidate.unsupported(scenario)
             if reason is None and not isinstance(candidate, str):
@@ -135,4 +143,17 @@ def run_with(scenario: Scenario, engine: str = "python",
 
 def _rank(name: str) -> int:
     engine = _ENGINES.get(name)
-    return engine.speed_rank if engine is not None else {"compiled": 10}.get(name, 1)
+    return engine.speed_rank if engine is not None else _EXPECTED_RANKS.get(name, 1)
+
+
+_EXPECTED_RANKS = {"compiled": 10, "mujoco": -1}
+"""The rank of an engine not loaded yet, so that "auto" need not import it to skip it."""
+
+
+def _load_mujoco() -> Engine:
+    from .mujoco_engine import MujocoEngine
+
+    return MujocoEngine()
+
+
+register_engine("mujoco", _load_mujoco, 'pip install -e ".[mujoco]"')

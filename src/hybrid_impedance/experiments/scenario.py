@@ -23,6 +23,7 @@ from ..model.robot import Robot
 from ..model.serialization import from_dict, to_jsonable
 from ..model.validation import positive_scalar, validated_flag, validated_text
 from ..plant.contact import BoxObstacle, ContactModel
+from ..plant.mujoco import MujocoSettings
 from ..plant.sensors import SensorParams, Sensors
 from ..plant.simulation import (
     ProgressCallback,
@@ -63,6 +64,9 @@ class Scenario:
     obstacles : boxes the end effector can touch.
     sensors : sensor models.
     simulation : time stepping and seed.
+    mujoco : the MuJoCo plant's step, integrator and contact mode, read by ``engine="mujoco"``
+        only (:class:`~hybrid_impedance.plant.mujoco.MujocoSettings`; the Python plant ignores
+        them).
     """
 
     name: str
@@ -79,6 +83,7 @@ class Scenario:
     obstacles: tuple[BoxObstacle, ...] = ()
     sensors: SensorParams = field(default_factory=SensorParams)
     simulation: SimulationParams = field(default_factory=SimulationParams)
+    mujoco: MujocoSettings = field(default_factory=MujocoSettings)
 
     def __post_init__(self) -> None:
         if not isinstance(self.controller, ControllerParams):

@@ -1,0 +1,338 @@
+"""The closed loop of :class:`~hybrid_impedance.plant.simulation.Simulator` with MuJoCo as the
+plant.
+
+Everything but the physics is the toolkit's own: the sensors, the controller, the reference,
+the task's log, torque clipping, divergence detection and the result. Per control period Δt_c,
+the loop
+
+1. reads the true state from MuJoCo and evaluates the end-effector point x (MuJoCo's site) and
+   the contact force F_e there,
+2. samples the sensors, asks the controller for τ (clipped at the effort limits), logs the step,
+3. applies τ as a generalised force held over Δt_c and advances MuJoCo in steps of
+   ``settings.physics_dt``.
+
+Contact, by ``settings.contact``:
+
+* ``"penalty"``: F_e is the toolkit's :class:`~hybrid_impedance.plant.contact.ContactModel` at
+  MuJoCo's x and ẋ, evaluated before every MuJoCo step and applied to the massless ``ee`` body
+  (−F_e, at the end-effector point) for that step. MuJoCo holds an applied force over its step
+  while the Python plant's RK4 re-evaluates contact at every stage, so the two converge as the
+  MuJoCo step shrinks.
+* ``"native"``: MuJoCo's constraint solver makes the contact of the ``ee`` sphere with the box
+  geoms. F_e is the sum of its contact forces in the world frame, on the environment (pressing
+  down on a surface is F_z < 0), at the control instant under the torque held until then (what
+  a force sensor reads just before the new command); ``contact_face`` is the face of each box
+  the contact normal leaves through.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from ...model.errors import ParameterError, RobotModelError
+from ...model.interfaces import Controller, FloatArray, Reference, TaskCoordinates, Trajectory
+from ...model.resources import check_memory
+from ...model.robot import Robot
+from ..contact import ContactModel
+from ..integrators import stable_physics_dt
+from ..result import SimulationResult
+from ..sensors import Sensors
+from ..simulation import (
+    ProgressCallback,
+    SimulationDiverged,
+    SimulationParams,
+    Simulator,
+    Viewer,
+    _bytes_per_step,
+    _check_output,
+)
+from .mjcf import EE, mjcf, obstacle_geom
+from .settings import MujocoSettings
+
+__all__ = ["MujocoPlant", "MujocoSimulator", "problem"]
+
+_BAD_STATE = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
+              mujoco.mjtWarning.mjWARN_BADQACC)
+
+
+def problem(plant: Robot, contact: ContactModel, params: SimulationParams,
+            settings: MujocoSettings, q0: FloatArray) -> str | None:
+    """Why MuJoCo cannot run this plant, its obstacles and these time steps (one line), or
+    None.
+
+    Parameters
+    ----------
+    plant : the simulated robot (payload included).
+    contact : the obstacles.
+    params : the scenario's time stepping (its control period is used).
+    settings : the MuJoCo settings.
+    q0 : initial joint positions, rad (for the friction stability bound of explicit RK4).
+    """
+    if settings.contact == "native":
+        thin = [ob.name for ob in contact.obstacles if min(ob.half_extents) <= settings.ee_radius]
+        if thin:
+            return (f"obstacle(s) {thin} are not thicker than the end-effector sphere "
+                    f"(mujoco.ee_radius = {settings.ee_radius:g} m on every side); lower "
+                    "mujoco.ee_radius or thicken them")
+    h, control_dt = settings.physics_dt, params.control_dt
+    if h > control_dt * (1 + 1e-9):
+        return (f"mujoco.physics_dt = {h:g} s is larger than control_dt = {control_dt:g} s; "
+                "lower mujoco.physics_dt")
+    ratio = control_dt / h
+    if abs(ratio - round(ratio)) > 1e-6:
+        return (f"control_dt / mujoco.physics_dt = {ratio:.6g} must be an integer; give a "
+                "mujoco.physics_dt that divides control_dt")
+    if settings.integrator == "rk4":
+        limit = stable_physics_dt(plant, q0)
+        if h > limit:
+            return (f"mujoco.physics_dt = {h:g} s is too large for {plant.name}'s joint "
+                    f"friction with explicit RK4 (unstable above {limit:.3g} s at q0); lower "
+                    "it or use mujoco.integrator = 'euler' or 'implicit'")
+    return None
+
+
+class MujocoPlant:
+    """A plant's MuJoCo model and data, and the map between MuJoCo's state and Pinocchio's.
+
+    Parameters
+    ----------
+    robot : the simulated robot (payload included).
+    contact : the box obstacles (MuJoCo geoms in native contact mode).
+    settings : the MuJoCo settings.
+
+    Raises
+    ------
+    RobotModelError
+        If MuJoCo refuses the model (e.g. a moving link without mass or inertia).
+    """
+
+    def __init__(self, robot: Robot, contact: ContactModel, settings: MujocoSettings) -> None:
+        try:
+            self.model = mujoco.MjModel.from_xml_string(mjcf(robot, contact.obstacles,
+                                                             settings))
+        except ValueError as err:
+            reason = " ".join(str(err).split())
+            raise RobotModelError(f"MuJoCo refuses the model of {robot.name}: {reason}") \
+                from None
+        self.data = mujoco.MjData(self.model)
+        self.robot, self.settings = robot, settings
+        self.nq = robot.nq
+        joints = list(robot.model.joints)[1:]
+        self._dofs = np.array([self.model.joint(robot.model.names[j.id]).dofadr[0]
+                               for j in joints], int)
+        """MuJoCo's dof of each Pinocchio velocity index (every joint has one)."""
+        plain = [j for j in joints if j.nq == 1]
+        circle = [j for j in joints if j.nq == 2]          # continuous: (cos θ, sin θ)
+        self._plain_q = np.array([j.idx_q for j in plain], int)
+        self._plain_v = self._dofs[[j.idx_v for j in plain]]
+        self._circle_q = np.array([j.idx_q for j in circle], int)
+        self._circle_v = self._dofs[[j.idx_v for j in circle]]
+        self.ee_body = self.model.body(EE).id
+        self.ee_site = self.model.site(EE).id
+        self._jacobian = np.zeros((3, self.model.nv))
+        native = settings.contact == "native"
+        self._ee_geom = self.model.geom(EE).id if native else -1
+        self._obstacle_of = {self.model.geom(obstacle_geom(i)).id: i
+                             for i in range(len(contact.obstacles))} if native else {}
+        self._wrench = np.zeros(6)
+
+    # ------------------------------------------------------------------ state
+    def set_state(self, q: FloatArray, v: FloatArray) -> None:
+        """Set MuJoCo's qpos, qvel from Pinocchio's q (rad, m) and v (rad/s, m/s)."""
+        d = self.data
+        d.qpos[self._plain_v] = q[self._plain_q]
+        d.qpos[self._circle_v] = np.arctan2(q[self._circle_q + 1], q[self._circle_q])
+        d.qvel[self._dofs] = v
+
+    def state(self) -> tuple[FloatArray, FloatArray]:
+        """Pinocchio's (q, v) of MuJoCo's state (new arrays)."""
+        d = self.data
+        q = np.empty(self.nq)
+        q[self._plain_q] = d.qpos[self._plain_v]
+        angle = d.qpos[self._circle_v]
+        q[self._circle_q], q[self._circle_q + 1] = np.cos(angle), np.sin(angle)
+        return q, d.qvel[self._dofs]
+
+    def set_torque(self, tau: FloatArray) -> None:
+        """Apply joint torques τ (N·m, N), held until the next call."""
+        self.data.qfrc_applied[self._dofs] = tau
+
+    # ------------------------------------------------------------------ end effector, contact
+    def ee_point(self) -> tuple[FloatArray, FloatArray]:
+        """End-effector point x (m) and its velocity ẋ (m/s) at the current state, world
+        frame (MuJoCo's kinematics; new arrays)."""
+        m, d = self.model, self.data
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        mujoco.mj_jacSite(m, d, self._jacobian, None, self.ee_site)
+        return d.site_xpos[self.ee_site].copy(), self._jacobian @ d.qvel
+
+    def apply_ee_force(self, force: FloatArray) -> None:
+        """Apply ``force`` (N, world frame) at the end-effector point, held until the next
+        call."""
+        self.data.xfrc_applied[self.ee_body, :3] = force
+
+    def native_contact(self, out: FloatArray, faces: np.ndarray) -> FloatArray:
+        """Run MuJoCo's forward dynamics at the current state and write the contact force on
+        the environment (N, world frame) into ``out`` and each obstacle's face in contact (−1
+        for none) into ``faces``; returns ``out``."""
+        m, d = self.model, self.data
+        mujoco.mj_forward(m, d)
+        out[:] = 0.0
+        faces[:] = -1
+        strongest = np.zeros(len(faces))
+        wrench = self._wrench
+        for i in range(d.ncon):
+            c = d.contact[i]
+            if c.efc_address < 0:
+                continue
+            g1, g2 = int(c.geom[0]), int(c.geom[1])
+            box = self._obstacle_of[g2 if g1 == self._ee_geom else g1]
+            sign = 1.0 if g1 == self._ee_geom else -1.0
+            mujoco.mj_contactForce(m, d, i, wrench)
+            frame = c.frame.reshape(3, 3)        # rows: normal (geom1 → geom2), tangents
+            force = sign * (frame.T @ wrench[:3])    # on geom2: on the box when geom1 is ee
+            out += force
+            outward = -sign * frame[0]
+            axis = int(np.argmax(np.abs(outward)))
+            if wrench[0] > strongest[box]:
+                strongest[box] = wrench[0]
+                faces[box] = 2 * axis + (outward[axis] > 0.0)
+        return out
+
+
+class MujocoSimulator(Simulator):
+    """The closed loop of :class:`Simulator` (same sensors, controller, reference, task log,
+    torque clipping and result) with MuJoCo as the plant.
+
+    Parameters
+    ----------
+    plant, controller, sensors, contact, trajectory, params, task, metadata, torque_limit
+        As for :class:`Simulator`; ``params.physics_dt`` and ``params.integrator`` are those of
+        the Python plant and unused here.
+    settings : the MuJoCo plant's time step, integrator and contact.
+    """
+
+    def __init__(self, plant: Robot, controller: Controller, sensors: Sensors,
+                 contact: ContactModel, trajectory: Trajectory, params: SimulationParams,
+                 task: TaskCoordinates, settings: MujocoSettings,
+                 metadata: dict[str, Any] | None = None,
+                 torque_limit: FloatArray | None = None) -> None:
+        super().__init__(plant, controller, sensors, contact, trajectory, params, task,
+                         metadata, torque_limit)
+        self.settings = settings
+
+    @classmethod
+    def like(cls, simulator: Simulator, settings: MujocoSettings) -> MujocoSimulator:
+        """The MuJoCo loop with every part of ``simulator`` but its physics."""
+        s = simulator
+        return cls(s.plant, s.controller, s.sensors, s.contact, s.trajectory, s.params, s.task,
+                   settings, s.metadata, s.torque_limit)
+
+    def run(self, q0: FloatArray | tuple[float, ...], v0: FloatArray | None = None,
+            progress: ProgressCallback | None = None, viewer: Viewer | None = None,
+            memory_limit: int | str | None = None) -> SimulationResult:
+        """Simulate from (q0, v0) for ``params.duration`` seconds; the arguments, the result
+        and the errors are those of :meth:`Simulator.run`. A state MuJoCo finds non-finite
+        (and would reset) is a divergence too."""
+        prm, settings, n, nq = self.params, self.settings, self.plant.nv, self.plant.nq
+        controller = self.controller
+        p = controller.dim
+        q = np.array(q0, dtype=float)
+        v = np.zeros(n) if v0 is None else np.array(v0, dtype=float)
+        if q.shape != (nq,) or v.shape != (n,):
+            raise ParameterError(f"q0 must have {nq} entries and v0 {n}")
+        reason = problem(self.plant, self.contact, prm, settings, q)
+        if reason is not None:
+            raise ParameterError(reason)
+        steps, sub = prm.steps, round(prm.control_dt / settings.physics_dt)
+        declared = dict(controller.diagnostics)
+        check_memory(f"the log of a {prm.duration:g} s run ({steps} control steps)",
+                     steps * _bytes_per_step(nq, n, p, sum(declared.values()),
+                                             len(self.contact.obstacles)),
+                     "shorten the duration or raise control_dt", memory_limit)
+        mj = MujocoPlant(self.plant, self.contact, settings)
+        t = np.arange(steps) * prm.control_dt
+        ref_x, ref_v, ref_a = self.trajectory.sample(t)
+        if ref_x.shape[1] != p:
+            raise ParameterError(f"the reference has {ref_x.shape[1]} coordinates; the "
+                                 f"controller's task has {p}: give a reference of the task")
+        log = {name: np.zeros((steps, nq)) for name in ("q", "q_measured")}
+        log.update({name: np.zeros((steps, n)) for name in ("v", "v_measured", "tau",
+                                                            "tau_applied")})
+        log.update(x=np.zeros((steps, 3)), force=np.zeros((steps, 3)),
+                   force_command=np.zeros((steps, p)))
+        diagnostics = {name: np.zeros((steps, size)) for name, size in declared.items()}
+        diagnostic_logs = tuple(diagnostics.items())
+        faces = np.full((steps, len(self.contact.obstacles)), -1, dtype=np.int8)
+        lq, lv, lqm, lvm, ltau, lapp, lx, lf, lfc = (log[k] for k in (
+            "q", "v", "q_measured", "v_measured", "tau", "tau_applied", "x", "force",
+            "force_command"))
+
+        F = np.zeros(3)
+        contact, native = self.contact, settings.contact == "native"
+        contact_faces = contact.faces if not native else np.full(len(contact.obstacles), -1,
+                                                                 dtype=np.int8)
+        limit = self.torque_limit
+        m, d = mj.model, mj.data
+        step = mujoco.mj_step
+
+        def penalty_force() -> FloatArray:
+            """F_e at the current state, and −F_e applied at the end effector; returns x."""
+            x_now, xdot = mj.ee_point()
+            contact.force(x_now, xdot, F)
+            mj.apply_ee_force(-F)
+            return x_now
+
+        mj.set_state(q, v)
+        self.sensors.reset(q)
+        controller.reset()
+        report_every = max(steps // 100, 1)
+        started = time.perf_counter()
+        for k in range(steps):
+            q, v = mj.state()
+            if native:
+                mj.native_contact(F, contact_faces)
+                x = d.site_xpos[mj.ee_site].copy()
+            else:
+                x = penalty_force()
+            meas = self.sensors.measure(t[k], q, F)
+            out = controller.step(meas, Reference(ref_x[k], ref_v[k], ref_a[k]))
+            if k == 0:
+                _check_output(controller, out, n, p)
+            tau = out.tau if limit is None else np.clip(out.tau, -limit, limit)
+            lq[k], lv[k], lqm[k], lvm[k], ltau[k], lapp[k] = q, v, meas.q, meas.v, out.tau, tau
+            lx[k], lf[k], lfc[k] = x, F, out.force_command
+            for name, series in diagnostic_logs:
+                series[k] = out.diagnostics[name]
+            faces[k] = contact_faces
+            if viewer is not None:
+                viewer.update(t[k], q, x, F)
+            mj.set_torque(tau)
+            for j in range(sub):
+                if j and not native:
+                    penalty_force()
+                step(m, d)
+            speed = float(np.max(np.abs(d.qvel)))
+            bad = any(d.warning[w].number for w in _BAD_STATE)
+            if bad or not (speed <= prm.max_joint_speed):      # also catches NaN
+                reason = (f"joint speed {speed:.3g} rad/s exceeds max_joint_speed "
+                          f"{prm.max_joint_speed:g} rad/s" if np.isfinite(speed) and not bad
+                          else "the joint state became non-finite (NaN, inf or too large "
+                               "for MuJoCo)")
+                result = self._mujoco_result(t, ref_x, log, diagnostics, faces, k + 1,
+                                             started)
+                raise SimulationDiverged(float(t[k] + prm.control_dt), reason, result)
+            if progress is not None and (k + 1) % report_every == 0:
+                progress(float(t[k] + prm.control_dt), prm.duration)
+        return self._mujoco_result(t, ref_x, log, diagnostics, faces, steps, started)
+
+    def _mujoco_result(self, *args: Any) -> SimulationResult:
+        result = self._result(*args)
+        result.metadata.update(physics_dt=self.settings.physics_dt,
+                               mujoco_version=mujoco.__version__)
+        return result
