@@ -171,6 +171,6 @@ def test_compare_errors_are_clear(tmp_path, capsys):
     from hybrid_impedance.present.cli import main
 
     assert main(["compare", "joint-space", "--out", str(tmp_path), "--blend", "1"]) == 1
-    assert "--blend applies to the contact study only" in capsys.readouterr().err
+    assert "--blend applies to the contact and engines studies only" in capsys.readouterr().err
     assert main(["compare", "contact", "--out", str(tmp_path), "--duration", "-1"]) == 1
     assert "duration must be a finite number > 0" in capsys.readouterr().err

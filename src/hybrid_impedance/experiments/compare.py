@@ -7,6 +7,8 @@
   Table 3.2): :func:`joint_space_study` on the 2-DoF arm.
 * The contact study (the thesis scenario, SPEC §7; the seed's Table 3.3):
   :func:`contact_study`.
+* The engine study (one controller, three plants): the thesis pair on the Python plant and on
+  MuJoCo with penalty and with native contact, :func:`engine_study`.
 
 The tables of both are in :mod:`hybrid_impedance.analysis.tables`.
 """
@@ -32,6 +34,7 @@ from ..control.tasks import JointPositions
 from ..model.interfaces import FloatArray
 from ..model.robot import Robot, RobotTerms
 from ..model.validation import positive_scalar
+from ..plant.mujoco import MujocoSettings
 from ..plant.sensors import SensorParams
 from ..plant.simulation import SimulationDiverged, SimulationParams, SimulationResult
 from .catalogue import THESIS_IMPEDANCE, thesis, thesis_controller
@@ -39,7 +42,8 @@ from .scenario import Scenario
 from .trajectory import CosineTrajectory
 
 __all__ = ["Outcome", "run_comparison", "vary_controller", "joint_space_controllers",
-           "joint_space_study", "contact_controllers", "contact_study", "JOINT_SPACE_SETTLE"]
+           "joint_space_study", "contact_controllers", "contact_study", "JOINT_SPACE_SETTLE",
+           "ENGINE_PLANTS", "engine_study"]
 
 JOINT_SPACE_SETTLE = 2.0
 """The joint-space study measures tracking errors after this time, s."""
@@ -66,7 +70,8 @@ class Outcome:
 
 
 def run_comparison(scenarios: Mapping[str, Scenario],
-                   report: Callable[[Outcome], None] | None = None) -> dict[str, Outcome]:
+                   report: Callable[[Outcome], None] | None = None,
+                   engines: Mapping[str, str] | None = None) -> dict[str, Outcome]:
     """Run every scenario in order and collect the outcomes.
 
     Parameters
@@ -76,11 +81,15 @@ def run_comparison(scenarios: Mapping[str, Scenario],
         :func:`vary_controller`).
     report
         Called with each outcome as soon as it is known (e.g. to print progress).
+    engines
+        ``{name: engine}`` for the scenarios not to run on the Python engine (see
+        :mod:`~hybrid_impedance.experiments.engines`).
     """
     outcomes: dict[str, Outcome] = {}
+    engines = engines or {}
     for name, scenario in scenarios.items():
         try:
-            outcome = Outcome(name, scenario.run())
+            outcome = Outcome(name, scenario.run(engine=engines.get(name, "python")))
         except SimulationDiverged as err:
             outcome = Outcome(name, err.result, f"t = {err.time:.3f} s: {err.reason}")
         outcomes[name] = outcome
@@ -172,3 +181,31 @@ def contact_study(blend: float = 0.0, duration: float = 10.0,
     base = thesis(True, blend=blend, duration=duration, seed=seed).replace(
         name="contact" + (f"-blend{blend:g}s" if blend else ""))
     return vary_controller(base, contact_controllers())
+
+
+# ---------------------------------------------------------------------- engines, the thesis
+ENGINE_PLANTS: dict[str, tuple[str, MujocoSettings]] = {
+    "python": ("python", MujocoSettings()),
+    "mujoco-penalty": ("mujoco", MujocoSettings(contact="penalty")),
+    "mujoco-native": ("mujoco", MujocoSettings(contact="native")),
+}
+"""The plants of :func:`engine_study`: label → (engine, MuJoCo settings). The Python plant
+(RK4 at 1 ms, penalty contact re-evaluated at every stage); MuJoCo with the same penalty force,
+held over each 5e-5 s step (the cross-check); MuJoCo's own soft contact with friction, at its
+default ``solref``, ``solimp`` and μ = 1 (:class:`~hybrid_impedance.plant.mujoco.
+MujocoSettings`)."""
+
+
+def engine_study(blend: float = 0.0, duration: float = 10.0,
+                 seed: int = 0) -> tuple[dict[str, Scenario], dict[str, str]]:
+    """The thesis pair (variable and constant c_2) on each plant of :data:`ENGINE_PLANTS`: the
+    scenarios ``<plant>-<variable|constant>`` and the engine each runs on, for
+    :func:`run_comparison`."""
+    scenarios, engines = {}, {}
+    for label, (engine, settings) in ENGINE_PLANTS.items():
+        for kind in ("variable", "constant"):
+            base = thesis(kind == "variable", blend=blend, duration=duration, seed=seed)
+            name = f"{label}-{kind}"
+            scenarios[name] = base.replace(name=f"{base.name}-{label}", mujoco=settings)
+            engines[name] = engine
+    return scenarios, engines

@@ -7,6 +7,7 @@ like √(number of samples), TV with the sample rate and the noise).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -17,9 +18,10 @@ from ..plant.contact import FACE_NAMES
 from ..plant.result import SimulationResult
 from .catalogue import elbow_branch
 from .compare import Outcome
+from .sweep.records import flatten
 
 __all__ = ["COMPARISON_PERIOD", "INTENDED_FACES", "joint_space_table", "contact_table",
-           "faces_ok"]
+           "engine_table", "faces_ok", "lift_offs"]
 
 COMPARISON_PERIOD = 0.01
 """A second sample period (s) at which the joint-space table also reports ‖u‖ and TV (every
@@ -99,4 +101,44 @@ def contact_table(outcomes: Mapping[str, Outcome], steady_window: float = 2.0,
         row.update(elbow_branch=elbow_branch(r.q[-1]), contact_faces_ok=faces_ok(r),
                    sample_period=r.sample_period, steady_window=steady_window)
         rows.append(row)
+    return rows
+
+
+def lift_offs(force: np.ndarray, axis: int = 2) -> int:
+    """How many times a contact along ``axis`` ends (the force returns to 0) and is made again:
+    the bounces."""
+    touching = (force[:, axis] != 0.0).astype(int)
+    starts = int(np.sum(np.diff(touching) == 1)) + int(touching[0])
+    return max(starts - 1, 0)
+
+
+def engine_table(outcomes: Mapping[str, Outcome],
+                 steady_window: float = 2.0) -> list[dict[str, Any]]:
+    """One row per run of :func:`~hybrid_impedance.experiments.compare.engine_study` (named
+    ``<plant>-<variable|constant>``).
+
+    Columns: ``engine`` (the plant's label), ``c2`` (variable or constant), ``status``; the
+    figures of ``metrics.json`` (:func:`~hybrid_impedance.analysis.metrics.summary`, lists
+    flattened: ``peak_force_z``, ``torque_norm_j2``, ``tracking_rms_free_x``, ...; None where
+    a figure is undefined), ``impact_ratio_z`` (variable / constant on the same plant);
+    ``surface_lift_offs`` (:func:`lift_offs` along z), ``steady_force_{x,y,z}`` (N, mean over the
+    last ``steady_window`` s), ``elbow_branch``, ``contact_faces_ok`` and ``wall_time_s``.
+    """
+    figures = {name: metrics.summary(o.result) for name, o in outcomes.items()}
+    rows = []
+    for name, outcome in outcomes.items():
+        r = outcome.result
+        plant, kind = name.rsplit("-", 1)
+        constant = figures.get(f"{plant}-constant", {}).get("peak_impact_force_z")
+        flat = flatten(figures[name], r.task_axes)
+        steady = r.force[r.t >= r.t[-1] - steady_window].mean(axis=0)
+        rows.append({
+            "engine": plant, "c2": kind, "status": outcome.status,
+            **{k: None if isinstance(v, float) and math.isnan(v) else v for k, v in flat.items()},
+            "impact_ratio_z": (figures[f"{plant}-variable"]["peak_impact_force_z"] / constant
+                               if constant and f"{plant}-variable" in figures else None),
+            "surface_lift_offs": lift_offs(r.force, 2),
+            **{f"steady_force_{a}": float(steady[i]) for i, a in enumerate("xyz")},
+            "elbow_branch": elbow_branch(r.q[-1]), "contact_faces_ok": faces_ok(r),
+            "wall_time_s": r.metadata.get("wall_time_s")})
     return rows

@@ -1,4 +1,4 @@
-"""``hybrid-impedance compare {joint-space,contact} --out DIR [--duration S] [--seed N]
+"""``hybrid-impedance compare {joint-space,contact,engines} --out DIR [--duration S] [--seed N]
 [--blend S]``.
 
 ``joint-space`` runs Yang et al.'s controller, IADSC, the joint-space ABSMC-PID and computed
@@ -7,7 +7,13 @@ writes ``table.csv``, ``table.json``, ``torques_joint1.png``, ``torques_joint2.p
 Figure 3.2), ``errors.png`` and one ``<controller>.npz`` per run into DIR. ``contact`` runs the
 ABSMC-PID (variable and constant c_2), Cartesian impedance and operational-space impedance on the
 thesis scenario and writes ``table.csv``, ``table.json``, ``forces.png``, ``torques.png`` and the
-runs. Both print their table next to the seed's. Every run's NPZ rebuilds its own scenario.
+runs. Both print their table next to the seed's. ``engines`` runs the thesis pair (variable and
+constant c_2) on the Python plant, on MuJoCo with the same penalty contact and on MuJoCo with its
+native contact (:func:`~hybrid_impedance.experiments.compare.engine_study`; needs ``pip install
+-e ".[mujoco]"``) and writes ``table.csv``, ``table.json`` (the figures of ``metrics.json`` per
+run), ``forces_variable.png``, ``forces_constant.png`` (the three plants overlaid),
+``replay.html`` (the three variable-c_2 runs side by side) and the runs. Every run's NPZ rebuilds
+its own scenario.
 
 :func:`add_parser` adds the subcommand to the main parser; :func:`run` executes it.
 """
@@ -27,8 +33,10 @@ from matplotlib.figure import Figure
 from ...experiments import compare, tables
 from ...experiments.seed_figures import SEED_FIGURES, SEED_TABLE_3_2
 from ...model.errors import ParameterError
+from ...model.serialization import to_jsonable
 from .. import plots
 from ..text import columns
+from ..viz import write_replay_html
 
 __all__ = ["add_parser", "run"]
 
@@ -38,16 +46,19 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser = subparsers.add_parser(
         "compare", help="compare controllers on one plant, noise seed and payload",
         description=(__doc__ or "").split("\n\n")[1])
-    parser.add_argument("study", choices=["joint-space", "contact"],
+    parser.add_argument("study", choices=["joint-space", "contact", "engines"],
                         help="joint-space: 2-DoF arm (seed Table 3.2); contact: the thesis "
-                             "scenario (seed Table 3.3)")
+                             "scenario (seed Table 3.3); engines: the thesis pair on the "
+                             "Python plant and on MuJoCo (penalty and native contact)")
     parser.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
     parser.add_argument("--duration", type=float, default=None, metavar="SECONDS",
-                        help="simulated time (default 20 s joint-space, 10 s contact)")
+                        help="simulated time (default 20 s joint-space, 10 s contact and "
+                             "engines)")
     parser.add_argument("--seed", type=int, default=0, help="sensor-noise seed")
     parser.add_argument("--blend", type=float, default=0.0, metavar="SECONDS",
-                        help="contact only: blend the reference in from the start pose over "
-                             "SECONDS (0: the literal scenario; 1 s is the documented variant)")
+                        help="contact and engines: blend the reference in from the start "
+                             "pose over SECONDS (0: the literal scenario; 1 s is the documented "
+                             "variant)")
     return parser
 
 
@@ -145,7 +156,8 @@ def _contact_text(rows: list[dict[str, Any]]) -> str:
 
 def _run_joint_space(args: argparse.Namespace) -> list[Path]:
     if args.blend:
-        raise ParameterError("--blend applies to the contact study only; drop it")
+        raise ParameterError("--blend applies to the contact and engines studies only; drop "
+                             "it")
     duration = 20.0 if args.duration is None else args.duration
     outcomes = compare.run_comparison(compare.joint_space_study(duration, args.seed), _report)
     rows = tables.joint_space_table(outcomes, compare.JOINT_SPACE_SETTLE)
@@ -170,10 +182,61 @@ def _run_contact(args: argparse.Namespace) -> list[Path]:
             _save(plots.torques(runs), args.out / "torques.png"), *_save_runs(outcomes, args.out)]
 
 
+_ENGINE_LINES = (
+    ("status", "status", 1.0, 3), ("peak impact F_z (N)", "peak_impact_force_z", 1.0, 3),
+    ("impact ratio z (var/const)", "impact_ratio_z", 1.0, 2),
+    *((f"peak |F_e| {a} (N)", f"peak_force_{a}", 1.0, 3) for a in "xyz"),
+    *((f"steady F_{a}, last 2 s (N)", f"steady_force_{a}", 1.0, 3) for a in "xyz"),
+    ("surface lift-offs", "surface_lift_offs", 1.0, 3),
+    *((f"{label} joint {j} (N·m)", f"{key}_j{j}", 1.0, 4)
+      for label, key in (("‖u‖", "torque_norm"), ("TV", "torque_tv"), ("peak |τ|", "torque_peak"))
+      for j in (1, 2, 3)),
+    *((f"free tracking RMS {a} (mm)", f"tracking_rms_free_{a}", 1e3, 3) for a in "xyz"),
+    ("elbow branch at the end", "elbow_branch", 1.0, 3),
+    ("contacts on intended faces", "contact_faces_ok", 1.0, 3),
+    ("wall time (s)", "wall_time_s", 1.0, 3))
+
+
+def _engine_text(rows: list[dict[str, Any]]) -> str:
+    plants = list(dict.fromkeys(r["engine"] for r in rows))
+    blocks = []
+    for kind in ("variable", "constant"):
+        by_plant = {r["engine"]: r for r in rows if r["c2"] == kind}
+        body = [[label, *(_cell(by_plant[p].get(key), scale, digits) if p in by_plant else "—"
+                          for p in plants)] for label, key, scale, digits in _ENGINE_LINES]
+        body[0][1:] = [status.split(":")[0] for status in body[0][1:]]   # the reason: in the log
+        blocks.append(columns([f"{kind} c2", *plants], body))
+    return ("\n\n".join(blocks) + f"\n(sample period {rows[0]['sample_period'] * 1e3:g} ms; F_e is "
+            "the force on the environment: pressing on the surface is F_z < 0)")
+
+
+def _run_engines(args: argparse.Namespace) -> list[Path]:
+    duration = 10.0 if args.duration is None else args.duration
+    scenarios, engines = compare.engine_study(args.blend, duration, args.seed)
+    outcomes = compare.run_comparison(scenarios, _report, engines)
+    rows = tables.engine_table(outcomes)
+    about = {"study": "engines", "duration": duration, "blend": args.blend, "seed": args.seed,
+             "plants": {label: {"engine": engine, "mujoco": to_jsonable(settings)}
+                        for label, (engine, settings) in compare.ENGINE_PLANTS.items()}}
+    print(_engine_text(rows))
+    written = _write_table(rows, args.out, about)
+    for kind in ("variable", "constant"):
+        runs = {name.rsplit("-", 1)[0]: o.result for name, o in outcomes.items()
+                if name.endswith(kind)}
+        written.append(_save(plots.forces(runs, axes=(0, 1, 2)),
+                             args.out / f"forces_{kind}.png"))
+        if kind == "variable":
+            written.append(write_replay_html(runs, args.out / "replay.html"))
+    return [*written, *_save_runs(outcomes, args.out)]
+
+
+_STUDIES = {"joint-space": _run_joint_space, "contact": _run_contact, "engines": _run_engines}
+
+
 def run(args: argparse.Namespace) -> int:
     """Execute the ``compare`` subcommand parsed by :func:`add_parser`; returns the exit status."""
     args.out.mkdir(parents=True, exist_ok=True)
-    written = (_run_joint_space if args.study == "joint-space" else _run_contact)(args)
+    written = _STUDIES[args.study](args)
     for path in written:
         print(f"wrote {path}")
     return 0
