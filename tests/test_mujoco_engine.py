@@ -11,6 +11,8 @@ import dataclasses
 import importlib.util
 import json
 import os
+import subprocess
+import sys
 from dataclasses import dataclass
 from typing import Any
 
@@ -109,6 +111,7 @@ FREE_MOTION = {"cool_arm_3dof": lambda: thesis(duration=1.0).replace(q0=(0.3, 0.
                "kinova": lambda: wall("kinova", duration=1.0)}     # continuous joints
 
 
+@pytest.mark.filterwarnings("ignore::hybrid_impedance.model.errors.JointLimitWarning")  # Kinova
 @pytest.mark.parametrize("controller", [ZeroTorque(), TaskPDGravity()], ids=["free", "pd"])
 @pytest.mark.parametrize("robot", FREE_MOTION)
 def test_free_motion_and_a_pd_gravity_loop_agree_with_the_python_plant(robot, controller):
@@ -258,6 +261,20 @@ def test_auto_never_picks_mujoco_and_a_scenario_it_cannot_run_says_why():
                                                    1e4),))
     with pytest.raises(hi.UnsupportedError, match="not thicker than the end-effector sphere"):
         _on_mujoco(thin, contact="native")
+
+
+def test_without_mujoco_the_engine_says_how_to_install_it_and_the_rest_works():
+    code = ("import sys; sys.modules['mujoco'] = None\n"           # import mujoco now fails
+            "import hybrid_impedance as hi\nfrom hybrid_impedance import scenarios\n"
+            "scenario = scenarios.thesis(duration=0.01)\n"
+            "assert scenario.run(engine='auto').metadata['engine'] == 'python'\n"
+            "try:\n    scenario.run(engine='mujoco')\n"
+            "except hi.ParameterError as err:\n    print(err)\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120, env={**os.environ, "PYTHONWARNINGS": "ignore"})
+    assert done.returncode == 0, done.stderr
+    assert "the mujoco engine is not installed" in done.stdout
+    assert 'pip install -e ".[mujoco]"' in done.stdout
 
 
 def test_compare_engines_writes_the_table_the_force_plots_and_the_replays(tmp_path, capsys):

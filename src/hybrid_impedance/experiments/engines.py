@@ -8,8 +8,9 @@ is written into ``result.metadata["engine"]``, with ``"engine_note"`` saying why
 fell back.
 
 ``"mujoco"`` (:mod:`~hybrid_impedance.experiments.mujoco_engine`, with ``pip install -e
-".[mujoco]"``) runs the same sensors and controller on MuJoCo, set up by ``Scenario.mujoco``;
-it is another plant, not a faster one, so ``"auto"`` never picks it.
+".[mujoco]"``) runs the same sensors and controller (any controller: it calls the Python one) on
+MuJoCo, set up by ``Scenario.mujoco``; it is another plant, not a faster one, so ``"auto"``
+never picks it.
 """
 
 from __future__ import annotations

@@ -11,6 +11,7 @@ Importing this module imports ``mujoco`` (``pip install -e ".[mujoco]"``).
 
 from __future__ import annotations
 
+import warnings
 from typing import TYPE_CHECKING
 
 from ..model.errors import RobotModelError
@@ -31,7 +32,9 @@ class MujocoEngine:
     speed_rank = -1
 
     def unsupported(self, scenario: Scenario) -> str | None:
-        simulator, q0 = scenario.build()
+        with warnings.catch_warnings():        # the run builds the scenario again, and warns
+            warnings.simplefilter("ignore")
+            simulator, q0 = scenario.build()
         reason = problem(simulator.plant, simulator.contact, scenario.simulation,
                          scenario.mujoco, q0)
         if reason is not None:
