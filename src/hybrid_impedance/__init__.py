@@ -8,6 +8,12 @@ entry points.
 
 from .control.absmc_pid import ABSMCPID, ABSMCPIDParams
 from .control.base import ControllerParams
+from .control.contact_aware import (
+    ApproachShaping,
+    ApproachSurface,
+    ContactSelection,
+    IntegralManagement,
+)
 from .control.impedance import BacksteppingGains, Impedance, VariableC2, theorem6_margins
 from .control.tasks import (
     EndEffectorPose,
@@ -38,14 +44,14 @@ from .plant.sensors import SensorParams, Sensors
 from .plant.simulation import SimulationDiverged, SimulationParams, Simulator
 
 __all__ = [
-    "ABSMCPID", "ABSMCPIDParams", "BacksteppingGains", "BlendedTrajectory", "BoxObstacle",
-    "ContactModel", "ControlOutput", "ControllerParams", "CosineTrajectory", "EndEffectorPose",
-    "EndEffectorPosition", "EndEffectorTask", "HybridImpedanceError", "Impedance",
-    "JointPositions", "JointTask", "Measurement", "ParameterError", "PseudoDifferentiator",
-    "Reference", "ResultFileError", "Robot", "RobotModelError", "RobotTerms", "Scenario",
-    "SensorParams", "Sensors", "SimulationDiverged", "SimulationParams", "SimulationResult",
-    "Simulator", "SingularityRobustDamping", "TaskSpace", "TaskSpec", "URDFError",
-    "UnknownFrameError", "UnsupportedError", "VariableC2", "theorem6_margins",
-    "thesis_reference",
+    "ABSMCPID", "ABSMCPIDParams", "ApproachShaping", "ApproachSurface", "BacksteppingGains",
+    "BlendedTrajectory", "BoxObstacle", "ContactModel", "ContactSelection", "ControlOutput",
+    "ControllerParams", "CosineTrajectory", "EndEffectorPose", "EndEffectorPosition",
+    "EndEffectorTask", "HybridImpedanceError", "Impedance", "IntegralManagement", "JointPositions",
+    "JointTask", "Measurement", "ParameterError", "PseudoDifferentiator", "Reference",
+    "ResultFileError", "Robot", "RobotModelError", "RobotTerms", "Scenario", "SensorParams",
+    "Sensors", "SimulationDiverged", "SimulationParams", "SimulationResult", "Simulator",
+    "SingularityRobustDamping", "TaskSpace", "TaskSpec", "URDFError", "UnknownFrameError",
+    "UnsupportedError", "VariableC2", "theorem6_margins", "thesis_reference",
 ]
 __version__ = "0.2.0"

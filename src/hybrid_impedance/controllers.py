@@ -14,10 +14,17 @@ from .control.baselines import (
     YangDOB,
     YangParams,
 )
+from .control.contact_aware import (
+    ApproachShaping,
+    ApproachSurface,
+    ContactSelection,
+    IntegralManagement,
+)
 from .model.interfaces import Controller, ControlOutput, Measurement, Reference
 
-__all__ = ["ABSMCPID", "ABSMCPIDParams", "CartesianImpedance", "CartesianImpedanceParams",
-           "ComputedTorque", "ComputedTorqueParams", "Controller", "ControlOutput",
-           "ControllerParams", "IADSC", "IADSCParams", "Measurement",
+__all__ = ["ABSMCPID", "ABSMCPIDParams", "ApproachShaping", "ApproachSurface",
+           "CartesianImpedance", "CartesianImpedanceParams", "ComputedTorque",
+           "ComputedTorqueParams", "ContactSelection", "ControlOutput", "Controller",
+           "ControllerParams", "IADSC", "IADSCParams", "IntegralManagement", "Measurement",
            "OperationalSpaceImpedance", "OperationalSpaceParams", "Reference", "YangDOB",
            "YangParams"]

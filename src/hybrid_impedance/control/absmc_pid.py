@@ -15,6 +15,11 @@ Per control step, with e_x = x − x_d and the integral states z_1 = ∫e_x dt, 
   Λ = (J M⁻¹ Jᵀ)⁻¹ (SPEC §1's null-space term; see ``EndEffectorTask.null_space_torque``)
 * dk̂/dt = Γ (|s| − ε k̂), k̂ ≥ 0                                    (3.74)
 
+Three contact-aware extensions, each off by default (:mod:`.contact_aware`): a selection Σ(t)
+of (3.77) switched by the sensed force (``contact_selection``), the integral states set at the
+touch and conditional integration (``integral``) and a governed approach to known surfaces
+(``approach``). With all three off the law is the seed's, operation for operation.
+
 The integral states and k̂ advance by forward Euler over the control period after the command is
 computed, so the command at t_k uses z_1(t_k) = Σ_{j<k} e_x(t_j) Δt.
 """
@@ -27,12 +32,19 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ..model.errors import ParameterError
+from ..model.errors import ParameterError, UnsupportedError
 from ..model.interfaces import ControlOutput, FloatArray, Gain, Measurement, Reference
 from ..model.robot import Robot
 from ..model.validation import as_vector, diagonal, positive_scalar
 from .adaptive_gain import AdaptiveGain
 from .base import ControllerParams
+from .contact_aware import (
+    ApproachGovernor,
+    ApproachShaping,
+    ContactSelection,
+    ForceSelection,
+    IntegralManagement,
+)
 from .impedance import Impedance, VariableC2
 from .tasks import EndEffectorTask, Task
 
@@ -63,6 +75,14 @@ class ABSMCPIDParams(ControllerParams, tag="absmc-pid"):
         inertia.
     posture_damping : D_0 of the null-space posture torque, 1/s (≥ 0; 2 ω_0 is critical).
     posture : q_0, rad; ``None`` holds the first measured configuration.
+    contact_selection : Σ(t) of (3.77) from the sensed force (:class:`~.contact_aware.
+        ContactSelection`; needs ``variable_c2``, whose fixed Σ then marks the axes that may
+        become contact axes), or ``None`` for the seed's fixed Σ.
+    integral : management of z_1 (:class:`~.contact_aware.IntegralManagement`: conditional
+        integration, and a reset at the touch, which needs ``contact_selection``), or ``None``
+        for the seed's plain integral.
+    approach : the approach-speed bound towards known surfaces (:class:`~.contact_aware.
+        ApproachShaping`; end-effector tasks), or ``None``.
     """
 
     c1: Gain
@@ -79,6 +99,9 @@ class ABSMCPIDParams(ControllerParams, tag="absmc-pid"):
     posture_stiffness: Gain = 25.0
     posture_damping: Gain = 10.0
     posture: tuple[float, ...] | None = None
+    contact_selection: ContactSelection | None = None
+    integral: IntegralManagement | None = None
+    approach: ApproachShaping | None = None
 
     DIAGONALS = {"c1": False, "c2_bar": False, "impedance_inertia": False, "force_gain": False,
                  "adaptation_gain": False, "leakage": True, "reaching_gain": False,
@@ -100,6 +123,21 @@ class ABSMCPIDParams(ControllerParams, tag="absmc-pid"):
             object.__setattr__(self, "inertia_estimate", m)
         if self.posture is not None:
             object.__setattr__(self, "posture", tuple(float(a) for a in self.posture))
+        for name, kind in (("contact_selection", ContactSelection),
+                           ("integral", IntegralManagement),
+                           ("approach", ApproachShaping)):
+            value = getattr(self, name)
+            if value is not None and not isinstance(value, kind):
+                raise ParameterError(f"{name} must be a {kind.__name__} or None, got {value!r}")
+        if self.contact_selection is not None and self.variable_c2 is None:
+            raise ParameterError("contact_selection switches the selection Σ of the variable "
+                                 "c_2: give variable_c2 too (its Σ marks the possible contact "
+                                 "axes)")
+        if (self.integral is not None and self.integral.at_touch != "keep"
+                and self.contact_selection is None):
+            raise ParameterError(f"integral.at_touch = {self.integral.at_touch!r} acts when a "
+                                 "contact begins, which contact_selection detects: give "
+                                 "contact_selection too")
 
     def build(self, model: Robot, control_dt: float, task: Task) -> ABSMCPID:
         """The controller on ``task`` of the controller's ``model``."""
@@ -147,10 +185,14 @@ class ABSMCPID:
     ----------
     diagnostics : logged per step, each a p-vector: ``s`` (3.64, m/s), ``k_hat`` (3.74, N),
         ``c2`` (3.77, 1/s), ``c2_rate`` (ċ_2, 1/s²), ``damping_d`` (B_d(t) of (3.85), N·s/m),
-        ``stiffness_d`` (K_d(t) of (3.86), N/m).
+        ``stiffness_d`` (K_d(t) of (3.86), N/m); with a contact-aware option on, also
+        :attr:`CONTACT_DIAGNOSTICS`.
     """
 
     DIAGNOSTICS = ("s", "k_hat", "c2", "c2_rate", "damping_d", "stiffness_d")
+    CONTACT_DIAGNOSTICS = ("sigma", "z1", "approach_bound")
+    """Logged too when a contact-aware option is on: Σ(t) (1 free, 0 contact), z_1 (m·s) and
+    1 where the approach bound acted on an axis, else 0."""
 
     def __init__(self, model: Robot, params: ABSMCPIDParams, control_period: float,
                  task: Task | None = None) -> None:
@@ -159,7 +201,6 @@ class ABSMCPID:
         self.task: Task = task if task is not None else EndEffectorTask(model)
         self.model = model
         p = self.dim = self.task.dim
-        self.diagnostics = dict.fromkeys(self.DIAGNOSTICS, p)
         g = params.vectors(p)
         self._c1, self._c2_bar, self._kf = g["c1"], g["c2_bar"], g["force_gain"]
         self._W = g["reaching_gain"]
@@ -168,13 +209,29 @@ class ABSMCPID:
         self._M_hat = params.inertia_estimate
         self.adaptive = AdaptiveGain(g["adaptation_gain"], g["leakage"], g["k_hat0"], self.dt)
         self._md_c1 = self.impedance_inertia * self._c1                # for (3.86)
-        self._zero = np.zeros(p)
+        self._zero, self._ones = np.zeros(p), np.ones(p)
         self._posture_gains = None
         if model.nv > p and (np.any(params.posture_stiffness) or np.any(params.posture_damping)):
             self._posture_gains = (as_vector("posture_stiffness", params.posture_stiffness,
                                              model.nv),
                                    as_vector("posture_damping", params.posture_damping, model.nv))
         self.posture: FloatArray | None = None
+        integral = params.integral or IntegralManagement(None)
+        self._windup_limit, self._at_touch = integral.windup_limit, integral.at_touch
+        self._contact_axes = (np.ones(p, dtype=bool) if params.variable_c2 is None
+                              else g["selection"] == 0)
+        self._selection = None if params.contact_selection is None else ForceSelection(
+            params.contact_selection, self._contact_axes, self._c1, self.dt)
+        self._approach = None
+        if params.approach is not None:
+            if not isinstance(self.task, EndEffectorTask):
+                raise UnsupportedError("approach shaping bounds the end effector's approach "
+                                       "to surfaces: use an end-effector task")
+            self._approach = ApproachGovernor(params.approach, p, self.dt)
+        self._aware = (self._selection is not None or self._approach is not None
+                       or params.integral is not None)
+        self.diagnostics = dict.fromkeys(self.DIAGNOSTICS + (self.CONTACT_DIAGNOSTICS
+                                                             if self._aware else ()), p)
         self.z1 = np.zeros(p)
         self.force_integral = np.zeros(p)
         self.reset()
@@ -194,27 +251,47 @@ class ABSMCPID:
         self.z1[:] = 0.0
         self.force_integral[:] = 0.0
         self.adaptive.reset()
+        if self._selection is not None:
+            self._selection.reset()
+        if self._approach is not None:
+            self._approach.reset()
 
     def step(self, measurement: Measurement, reference: Reference) -> ControlOutput:
         """One control step: τ = Jᵀ F_c with F_c from (3.76), then advance the integral states."""
         task, c1, kf, k_hat = self.task, self._c1, self._kf, self.adaptive.value
         task.update(measurement.q, measurement.v)
+        if self._approach is not None:                    # the governed reference x_g
+            reference = self._approach.govern(task.x, reference)
         x_d, xd_dot, xd_ddot = reference
         force = task.measured_force(measurement.force)
         e, e_dot = task.errors(x_d, xd_dot)               # e_x, ė_x
+        selection, touched = self._selection, None
+        if selection is not None:
+            touched = selection.update(force)
+            if not touched.any():
+                touched = None
+            elif self._at_touch != "keep":                # both integrals start afresh
+                self.z1[touched] = 0.0
+                self.force_integral[touched] = 0.0
         z2 = e + c1 * self.z1                             # (3.56)
         z2_dot = e_dot + c1 * e                           # (3.57), ż_1 = e_x
         c2: FloatArray
         c2_rate: FloatArray
         if self._schedule is None:
             c2, c2_rate = self._c2_bar, self._zero
-        else:
+        elif selection is None:
             c2, c2_rate = self._schedule.c2(self._c2_bar, z2, z2_dot)          # (3.77)
+        else:                                             # (3.77) with the sensed Σ(t)
+            c2, c2_rate = self._schedule.c2_switched(self._c2_bar, z2, z2_dot, selection.sigma,
+                                                     selection.rate)
+        if touched is not None and self._at_touch == "sliding":    # s = 0 at the touch
+            self.force_integral[touched] = ((xd_dot - c1 * e - c2 * z2 - task.xdot)
+                                            / kf)[touched]
         xt_dot = xd_dot - c1 * e - c2 * z2 - kf * self.force_integral      # (3.69)
-        s = task.xdot - xt_dot                                              # (3.66)
         xt_ddot = xd_ddot - c2 * z2_dot - c1 * e_dot - kf * force           # (3.68)
         if self.params.exact_c2_rate:
             xt_ddot -= c2_rate * z2
+        s = task.xdot - xt_dot                                              # (3.66)
         M_T, C_T, G_T = task.dynamics()
         M_hat = M_T if self._M_hat is None else self._M_hat
         F_c = (C_T @ xt_dot + G_T + force + M_hat @ xt_ddot
@@ -227,12 +304,23 @@ class ABSMCPID:
             acceleration = (-stiffness * self.model.difference(self.posture, measurement.q)
                             - damping * measurement.v)
             tau += task.null_space_torque(task.terms.M @ acceleration + task.terms.G)
-        out = ControlOutput(tau, F_c, {
+        diagnostics = {
             "s": s, "k_hat": k_hat.copy(), "c2": c2, "c2_rate": c2_rate,
             "damping_d": self.impedance_inertia * (c1 + c2),               # (3.85)
-            "stiffness_d": self._md_c1 * c2})                              # (3.86)
+            "stiffness_d": self._md_c1 * c2}                               # (3.86)
+        if self._aware:
+            diagnostics.update(
+                sigma=self._ones if selection is None else selection.sigma.copy(),
+                z1=self.z1.copy(),
+                approach_bound=self._zero if self._approach is None
+                else self._approach.bounded.astype(float))
+        out = ControlOutput(tau, F_c, diagnostics)
         # advance the integral states and the adaptive gain (3.74) over the control period
-        self.z1 += self.dt * e
+        if self._windup_limit is None:
+            self.z1 += self.dt * e
+        else:                                             # conditional integration
+            held = self._contact_axes & (np.abs(s) > self._windup_limit)
+            self.z1 += self.dt * np.where(held, 0.0, e)
         self.force_integral += self.dt * force
         self.adaptive.advance(s)                                            # (3.74)
         return out

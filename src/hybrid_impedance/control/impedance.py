@@ -119,6 +119,23 @@ class VariableC2:
         soft = self._free * c2_bar * np.exp(-eta * z2 * z2)
         return c2_bar - soft, 2.0 * eta * z2 * z2_dot * soft
 
+    def c2_switched(self, c2_bar: FloatArray, z2: FloatArray, z2_dot: FloatArray,
+                    sigma: FloatArray, sigma_rate: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """c_2 (3.77) with a time-varying selection Σ(t) in place of the fixed one (the
+        :class:`~hybrid_impedance.control.contact_aware.ContactSelection` extension), 1/s,
+        and its rate, 1/s², which then also carries the switching:
+        ``ċ_2 = (1 − Σ) c̄_2 2 η z_2 ż_2 e^{−η z_2²} + Σ̇ c̄_2 e^{−η z_2²}``.
+
+        Parameters
+        ----------
+        c2_bar : c̄_2, 1/s. z2 : z_2, m. z2_dot : ż_2, m/s.
+        sigma : Σ(t) per axis, in [0, 1]. sigma_rate : Σ̇ per axis, 1/s.
+        """
+        exponential = c2_bar * np.exp(-self._eta * z2 * z2)
+        soft = (1.0 - sigma) * exponential
+        return (c2_bar - soft,
+                2.0 * self._eta * z2 * z2_dot * soft + sigma_rate * exponential)
+
 
 def theorem6_margins(c1: Any, c2: Any, c2_rate: Any,
                      inertia: Any) -> tuple[FloatArray, FloatArray]:

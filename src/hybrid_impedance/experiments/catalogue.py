@@ -13,7 +13,12 @@ Defaults chosen where SPEC §7 leaves the choice open (each is a parameter):
   vertical wall is the box x ∈ [0.08, 0.15] m, y ∈ [0, 0.55] m, z ∈ [0.30, 0.36] m (face at
   x_e = 0.15 m, touched from +x, 3 cm above the surface, sunk into it so that x and z contact can
   coexist as in the seed), K = 2000 N/m; no contact damping;
-* the link data of the COOL-arm reconstruction ``urdf/cool_arm_3dof.urdf``.
+* the link data of the COOL-arm reconstruction ``urdf/cool_arm_3dof.urdf``;
+* the intended faces: the surface's top ("+z") and the wall's face towards the arm ("+x");
+  the impact metrics count only contacts there.
+
+``contact_aware=True`` gives the best contact-aware configuration of ABSMC-PID found by
+``studies/contact_aware.toml`` (:func:`contact_aware_options`), on the same scenario.
 """
 
 from __future__ import annotations
@@ -24,8 +29,10 @@ import numpy as np
 import pinocchio as pin
 
 from ..control.absmc_pid import ABSMCPIDParams
+from ..control.contact_aware import ApproachShaping, ApproachSurface, ContactSelection
 from ..control.impedance import Impedance, VariableC2
 from ..control.tasks import EndEffectorPose, EndEffectorPosition, TaskSpec
+from ..model.errors import ParameterError
 from ..model.interfaces import FloatArray
 from ..model.robot import Robot
 from ..plant.contact import BoxObstacle
@@ -37,9 +44,9 @@ from .scenario import Scenario
 from .seed_figures import SEED_FIGURES
 from .trajectory import CosineTrajectory, thesis_reference
 
-__all__ = ["THESIS_IMPEDANCE", "SEED_FIGURES", "elbow_branch", "thesis", "thesis_controller",
-           "thesis_obstacles", "wall", "working_configuration"]
-
+__all__ = ["THESIS_IMPEDANCE", "SEED_FIGURES", "approach_surfaces", "contact_aware_options",
+           "elbow_branch", "thesis", "thesis_controller", "thesis_obstacles", "wall",
+           "working_configuration"]
 
 
 THESIS_IMPEDANCE = Impedance(inertia=0.2, damping=(10.0, 16.0, 8.0), stiffness=(120.0, 320.0, 80.0))
@@ -52,9 +59,30 @@ THESIS_INERTIA_ESTIMATE = np.diag([2.5, 2.5, 10.0])
 def thesis_obstacles() -> tuple[BoxObstacle, ...]:
     """The surface at z_e = 0.33 m (K_z = 10⁴ N/m) and the wall at x_e = 0.15 m (K_x = 2000 N/m)."""
     return (
-        BoxObstacle.from_bounds("surface", (0.08, 0.0, 0.23), (0.55, 0.55, 0.33), 10_000.0),
-        BoxObstacle.from_bounds("wall", (0.08, 0.0, 0.30), (0.15, 0.55, 0.36), 2_000.0),
+        BoxObstacle.from_bounds("surface", (0.08, 0.0, 0.23), (0.55, 0.55, 0.33), 10_000.0,
+                                intended_face="+z"),
+        BoxObstacle.from_bounds("wall", (0.08, 0.0, 0.30), (0.15, 0.55, 0.36), 2_000.0,
+                                intended_face="+x"),
     )
+
+
+def approach_surfaces(obstacles: tuple[BoxObstacle, ...]) -> tuple[ApproachSurface, ...]:
+    """The intended faces of ``obstacles`` as surfaces the controller knows (for
+    :class:`~hybrid_impedance.control.contact_aware.ApproachShaping`)."""
+    return tuple(ApproachSurface(ob.intended_face, ob.face_position(ob.intended_face))
+                 for ob in obstacles if ob.intended_face is not None)
+
+
+def contact_aware_options(obstacles: tuple[BoxObstacle, ...]) -> dict[str, Any]:
+    """The best contact-aware configuration of ABSMC-PID (README, "Why the impact halves"),
+    as :class:`~hybrid_impedance.control.absmc_pid.ABSMCPIDParams` fields: the force-sensed
+    selection Σ(t) with its defaults (touch at 1 N, release below 0.1 N for 0.2 s,
+    re-stiffening at half of c_1) and approach shaping towards the intended faces of
+    ``obstacles`` (v_c = 0.05 m/s, T = 0.2 s); the integral is left as the seed has it (its
+    conditional integration lowers the impact further but costs 13–23 % of free tracking on
+    the thesis's y axis)."""
+    return {"contact_selection": ContactSelection(),
+            "approach": ApproachShaping(approach_surfaces(obstacles))}
 
 
 def thesis_controller(variable_c2: bool = True, **overrides: Any) -> ABSMCPIDParams:
@@ -71,7 +99,7 @@ def thesis_controller(variable_c2: bool = True, **overrides: Any) -> ABSMCPIDPar
 
 
 def thesis(variable_c2: bool = True, blend: float = 0.0, duration: float = 10.0,
-           seed: int = 0) -> Scenario:
+           seed: int = 0, contact_aware: bool = False) -> Scenario:
     """The thesis experiment (SPEC §7).
 
     Parameters
@@ -81,11 +109,18 @@ def thesis(variable_c2: bool = True, blend: float = 0.0, duration: float = 10.0,
         reference is blended in from the start pose over this many seconds (SPEC §9).
     duration : simulated time, s.
     seed : sensor-noise seed.
+    contact_aware : the variable c_2 with the options of :func:`contact_aware_options`
+        (needs ``variable_c2``).
     """
-    kind = "variable" if variable_c2 else "constant"
+    if contact_aware and not variable_c2:
+        raise ParameterError("the contact-aware options act on the variable c_2: give "
+                             "variable_c2=True with contact_aware=True")
+    kind = ("contact-aware" if contact_aware else "variable") if variable_c2 else "constant"
+    obstacles = thesis_obstacles()
+    options = contact_aware_options(obstacles) if contact_aware else {}
     return Scenario(
         name=f"thesis-{kind}" + (f"-blend{blend:g}s" if blend else ""),
-        controller=thesis_controller(variable_c2),
+        controller=thesis_controller(variable_c2, **options),
         reference=thesis_reference(),
         task=EndEffectorPosition(),
         robot="cool_arm_3dof",
@@ -94,7 +129,7 @@ def thesis(variable_c2: bool = True, blend: float = 0.0, duration: float = 10.0,
         payload_mass=0.5,
         q0=(0.0, 0.0, 0.0),
         blend_duration=blend,
-        obstacles=thesis_obstacles(),
+        obstacles=obstacles,
         sensors=SensorParams(position_noise=1e-4, velocity_time_constant=0.005),
         simulation=SimulationParams(duration=duration, physics_dt=0.001, control_dt=0.001,
                                     integrator="rk4", seed=seed),
@@ -115,7 +150,8 @@ poles at 20 rad/s, as the thesis's z axis."""
 def wall(robot: str = "panda", *, ee_frame: str | None = None,
          locked_joints: tuple[str, ...] | str = "auto", variable_c2: bool = True,
          impedance: Impedance = THESIS_IMPEDANCE, payload: float = 0.5, radius: float = 0.05,
-         duration: float = 5.0, seed: int = 0, pose: bool = False) -> Scenario:
+         duration: float = 5.0, seed: int = 0, pose: bool = False,
+         contact_aware: bool = False) -> Scenario:
     """"Push against a wall" for any fixed-base arm, placed from the arm's own configuration.
 
     From a well-conditioned start pose x_0 (:func:`working_configuration`), the reference is a
@@ -137,7 +173,14 @@ def wall(robot: str = "panda", *, ee_frame: str | None = None,
     With ``pose`` the task is the end-effector pose (p = 6): the tool also holds its start
     orientation (a constant rotation vector in the reference), with :data:`ROTATIONAL_GAINS`
     on the orientation axes, which are free-motion axes of the variable c_2 (Σ = 1).
+
+    The intended faces are the table's top ("+z") and the wall's face towards the robot; with
+    ``contact_aware`` the variable c_2 has the options of :func:`contact_aware_options`
+    (needs ``variable_c2``).
     """
+    if contact_aware and not variable_c2:
+        raise ParameterError("the contact-aware options act on the variable c_2: give "
+                             "variable_c2=True with contact_aware=True")
     model = Robot.load(robot, ee_frame, locked_joints)
     q0 = working_configuration(model)
     plant = model.with_payload(payload) if payload > 0 else model
@@ -177,12 +220,16 @@ def wall(robot: str = "panda", *, ee_frame: str | None = None,
             (c1, "c1"), (c2_bar, "c2_bar"), (inertia, "impedance_inertia")))
         selection, eta = np.concatenate([selection, np.ones(3)]), np.concatenate([eta,
                                                                                   np.ones(3)])
+    toward_robot = ("-" if sign > 0 else "+") + "xy"[forward]
+    obstacles = (BoxObstacle.from_bounds("table", lower, upper, 10_000.0, intended_face="+z"),
+                 BoxObstacle.from_bounds("wall", wall_lower, wall_upper, 2_000.0,
+                                         intended_face=toward_robot))
     params = ABSMCPIDParams(
         c1=c1, c2_bar=c2_bar, impedance_inertia=inertia, force_gain=1.0,
         adaptation_gain=100.0, leakage=0.1, reaching_gain=10.0, inertia_estimate=None,
         variable_c2=VariableC2(selection=tuple(selection), eta=tuple(eta))
-        if variable_c2 else None)
-    kind = "variable" if variable_c2 else "constant"
+        if variable_c2 else None, **(contact_aware_options(obstacles) if contact_aware else {}))
+    kind = ("contact-aware" if contact_aware else "variable") if variable_c2 else "constant"
     return Scenario(
         name=f"wall-{robot}-{kind}" + ("-pose" if pose else ""), controller=params,
         reference=CosineTrajectory(tuple(offset), tuple(amplitude), 1.0, tuple(phase)),
@@ -190,8 +237,7 @@ def wall(robot: str = "panda", *, ee_frame: str | None = None,
         torque_limits=True,
         payload_mass=payload,
         q0=tuple(q0), blend_duration=1.0,
-        obstacles=(BoxObstacle.from_bounds("table", lower, upper, 10_000.0),
-                   BoxObstacle.from_bounds("wall", wall_lower, wall_upper, 2_000.0)),
+        obstacles=obstacles,
         sensors=SensorParams(position_noise=1e-4, velocity_time_constant=0.005),
         simulation=SimulationParams(duration=duration, physics_dt=float(physics_dt),
                                     control_dt=control_dt, integrator="rk4", seed=seed))

@@ -32,6 +32,10 @@ class BoxObstacle:
     half_extents : half side lengths, m (> 0).
     stiffness : penalty stiffness K along the face normal, N/m (> 0).
     damping : penalty damping D along the face normal, N·s/m (≥ 0).
+    intended_face : the face the end effector is meant to touch, one of :data:`FACE_NAMES`
+        (e.g. ``"+z"``, the top of a table), or ``None`` for any; the impact metrics count
+        only contacts on it (a landing on a wall's top is not the wall's impact), and report
+        whether every contact was made there (SPEC §9).
     """
 
     name: str
@@ -39,6 +43,7 @@ class BoxObstacle:
     half_extents: tuple[float, float, float]
     stiffness: float
     damping: float = 0.0
+    intended_face: str | None = None
 
     def __post_init__(self) -> None:
         validated_text("obstacle name", self.name)
@@ -54,14 +59,24 @@ class BoxObstacle:
                            positive_scalar(f"obstacle {self.name!r} stiffness", self.stiffness))
         object.__setattr__(self, "damping", positive_scalar(
             f"obstacle {self.name!r} damping", self.damping, allow_zero=True))
+        face = validated_text(f"obstacle {self.name!r} intended_face", self.intended_face,
+                              optional=True)
+        if face is not None and face not in FACE_NAMES:
+            raise ParameterError(f"obstacle {self.name!r}: intended_face must be one of "
+                                 f"{list(FACE_NAMES)} or none, got {face!r}")
 
     @classmethod
-    def from_bounds(cls, name: str, lower, upper, stiffness: float,
-                    damping: float = 0.0) -> BoxObstacle:
+    def from_bounds(cls, name: str, lower, upper, stiffness: float, damping: float = 0.0,
+                    intended_face: str | None = None) -> BoxObstacle:
         """A box given by its lower and upper corners, m."""
         lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
         return cls(name, tuple(0.5 * (lower + upper)), tuple(0.5 * (upper - lower)),
-                   stiffness, damping)
+                   stiffness, damping, intended_face)
+
+    def face_position(self, face: str) -> float:
+        """The coordinate of a face (one of :data:`FACE_NAMES`) along its axis, m."""
+        axis = "xyz".index(face[1])
+        return float(self.upper[axis] if face[0] == "+" else self.lower[axis])
 
     @property
     def lower(self) -> np.ndarray:
