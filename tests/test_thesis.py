@@ -31,6 +31,11 @@ def test_every_contact_is_made_from_the_intended_side(runs, kind, blend):
     surface, wall = faces[:, 0], faces[:, 1]
     assert set(np.unique(surface)) == {-1, 5}        # only ever the top (+z) face
     assert set(np.unique(wall)) == {-1, 1}           # only ever the +x face
+    # so the intended-face rule of the impact metrics changes none of the thesis figures
+    summary = metrics.summary(runs[kind, blend])
+    assert summary["contacts_on_intended_faces"] is True
+    assert summary["peak_impact_force_z"] == metrics.peak_impact_force(runs[kind, blend].t,
+                                                                       runs[kind, blend].force)
 
 
 @pytest.mark.parametrize("kind, blend", VARIANTS)

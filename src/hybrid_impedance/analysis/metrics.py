@@ -11,6 +11,11 @@ so every figure is reported with its sample period.
 Every figure works for any task (p = 3, p = 6, joints) and any controller: the tracking figures
 use the result's task error, and the Theorem 6 margins are given for a run whose controller logs
 ``c2`` and ``c2_rate`` and whose parameters carry ``c1`` and ``impedance_inertia`` (ABSMC-PID).
+
+Impacts are counted per obstacle and face: an obstacle with an ``intended_face`` (the scenario's
+:class:`~hybrid_impedance.plant.contact.BoxObstacle`) contributes only contacts on that face,
+so that a landing on a wall's top is not scored as the surface impact; an obstacle without one
+contributes every contact (which is all there is for a result without a scenario).
 """
 
 from __future__ import annotations
@@ -21,11 +26,12 @@ import numpy as np
 
 from ..control.impedance import theorem6_margins
 from ..model.interfaces import FloatArray
+from ..plant.contact import FACE_NAMES
 from ..plant.result import SimulationResult
 
 __all__ = ["torque_norm", "total_variation", "rms", "peak_force", "first_contact_index",
-           "peak_impact_force", "free_samples", "tracking_rms_free", "theorem6_along_run",
-           "summary"]
+           "peak_impact_force", "intended_contact", "impacts", "free_samples",
+           "tracking_rms_free", "theorem6_along_run", "summary"]
 
 
 def torque_norm(u: FloatArray) -> FloatArray:
@@ -48,21 +54,115 @@ def peak_force(force: FloatArray) -> FloatArray:
     return np.max(np.abs(force), axis=0)
 
 
-def first_contact_index(force: FloatArray, axis: int) -> int | None:
-    """Index of the first sample with a non-zero force along ``axis``, or None."""
-    hits = np.flatnonzero(force[:, axis] != 0.0)
+def first_contact_index(force: FloatArray, axis: int,
+                        contact: np.ndarray | None = None) -> int | None:
+    """Index of the first sample with a non-zero force along ``axis`` (and, if a (T,) mask
+    ``contact`` is given, where it is True), or None."""
+    touching = force[:, axis] != 0.0
+    hits = np.flatnonzero(touching if contact is None else touching & contact)
     return int(hits[0]) if hits.size else None
 
 
-def peak_impact_force(t: FloatArray, force: FloatArray, axis: int = 2,
-                      window: float = 0.5) -> float:
+def _impact(t: FloatArray, force: FloatArray, axis: int, window: float,
+            contact: np.ndarray | None) -> tuple[int, int] | None:
+    """(first contact, peak) sample indices of the first impact along ``axis``: the first
+    sample with a force along it (where ``contact`` is True), and the largest |F_e| within
+    ``window`` seconds of it (among those samples); None without contact."""
+    counted = force[:, axis] != 0.0
+    if contact is not None:
+        counted &= contact
+    hits = np.flatnonzero(counted)
+    if not hits.size:
+        return None
+    k0 = int(hits[0])
+    inside = np.flatnonzero(counted & (t >= t[k0]) & (t <= t[k0] + window))
+    return k0, int(inside[np.argmax(np.abs(force[inside, axis]))])
+
+
+def peak_impact_force(t: FloatArray, force: FloatArray, axis: int = 2, window: float = 0.5,
+                      contact: np.ndarray | None = None) -> float:
     """Peak |F_e| along ``axis`` within ``window`` seconds of the first contact on that axis, N
-    (0 if there is no contact). The seed's 26 N / 52 N are this figure for the z axis."""
-    k0 = first_contact_index(force, axis)
-    if k0 is None:
-        return 0.0
-    inside = (t >= t[k0]) & (t <= t[k0] + window)
-    return float(np.max(np.abs(force[inside, axis])))
+    (0 if there is no contact); with a (T,) mask ``contact`` (:func:`intended_contact`), only
+    the samples where it is True count. The seed's 26 N / 52 N are this figure for the z
+    axis."""
+    hit = _impact(t, force, axis, window, contact)
+    return 0.0 if hit is None else float(abs(force[hit[1], axis]))
+
+
+def _obstacles(result: SimulationResult) -> list[dict[str, Any]]:
+    """Name and intended face of each obstacle of the run (from its scenario; intended face
+    None where the scenario gives none)."""
+    described = result.metadata.get("scenario", {}).get("obstacles", [])
+    names = result.metadata.get("obstacles", [d.get("name") for d in described])
+    faces = [d.get("intended_face") for d in described] or [None] * len(names)
+    return [{"name": n, "intended_face": f} for n, f in zip(names, faces, strict=True)]
+
+
+def intended_contact(result: SimulationResult, axis: int) -> np.ndarray:
+    """(T,) mask of the samples where some obstacle touches the end effector on a face along
+    ``axis`` (0, 1, 2 for x, y, z) that counts: its intended face, or any face of an obstacle
+    without one."""
+    faces = result.contact_face
+    mask = np.zeros(len(result), dtype=bool)
+    for i, ob in enumerate(_obstacles(result)):
+        wanted = ob["intended_face"]
+        if wanted is None:
+            mask |= (faces[:, i] >= 0) & (faces[:, i] // 2 == axis)
+        elif FACE_NAMES.index(wanted) // 2 == axis:
+            mask |= faces[:, i] == FACE_NAMES.index(wanted)
+    return mask
+
+
+def _speed_at(result: SimulationResult, k: int, axis: int) -> float | None:
+    """|ẋ| of the end-effector point along ``axis`` over the control period before sample k,
+    m/s (the approach speed at a contact that begins at k); None at k = 0."""
+    if k == 0:
+        return None
+    return float(abs(result.x[k, axis] - result.x[k - 1, axis]) / result.sample_period)
+
+
+def _stiffness_at(result: SimulationResult, k: int | None, axis: int) -> float | None:
+    """The ``stiffness_d`` diagnostic (K_d(t), N/m) along the Cartesian ``axis`` at sample k,
+    or None if the run has none there."""
+    names = result.task_axes
+    if k is None or "stiffness_d" not in result.diagnostics or "xyz"[axis] not in names:
+        return None
+    return float(result.diagnostics["stiffness_d"][k, names.index("xyz"[axis])])
+
+
+def impacts(result: SimulationResult, window: float = 0.5) -> dict[str, dict[str, Any]]:
+    """The first impact on each obstacle, by obstacle name: ``intended_face`` (None: any),
+    ``faces`` touched (comma-separated :data:`FACE_NAMES`, "" for none), ``on_intended_face``
+    (every contact on it), and, along the normal of the intended face (of the face touched
+    first where none is intended), ``first_contact_time`` (s), ``peak_impact_force`` (N,
+    :func:`peak_impact_force` over this obstacle's counted contacts), ``impact_speed`` (m/s,
+    the approach speed over the control period before the touch), ``stiffness_d_at_contact``
+    and ``stiffness_d_at_peak`` (the ``stiffness_d`` diagnostic, N/m, where logged). The
+    figures are None without a counted contact."""
+    out: dict[str, dict[str, Any]] = {}
+    t, force = result.t, result.force
+    for i, ob in enumerate(_obstacles(result)):
+        column = result.contact_face[:, i]
+        touched = sorted(set(column.tolist()) - {-1})
+        wanted = ob["intended_face"]
+        first = np.flatnonzero(column >= 0)
+        face = (FACE_NAMES.index(wanted) if wanted is not None
+                else int(column[first[0]]) if first.size else None)
+        entry: dict[str, Any] = {
+            "intended_face": wanted, "faces": ",".join(FACE_NAMES[f] for f in touched),
+            "on_intended_face": wanted is None or all(f == face for f in touched),
+            "first_contact_time": None, "peak_impact_force": None, "impact_speed": None,
+            "stiffness_d_at_contact": None, "stiffness_d_at_peak": None}
+        hit = None if face is None else _impact(t, force, face // 2, window, column == face)
+        if face is not None and hit is not None:
+            axis, (k0, k_peak) = face // 2, hit
+            entry.update(first_contact_time=float(t[k0]),
+                         peak_impact_force=float(abs(force[k_peak, axis])),
+                         impact_speed=_speed_at(result, k0, axis),
+                         stiffness_d_at_contact=_stiffness_at(result, k0, axis),
+                         stiffness_d_at_peak=_stiffness_at(result, k_peak, axis))
+        out[ob["name"]] = entry
+    return out
 
 
 def free_samples(result: SimulationResult) -> np.ndarray:
@@ -89,29 +189,49 @@ def theorem6_along_run(result: SimulationResult, c1: Any,
                        impedance_inertia: Any) -> tuple[FloatArray, FloatArray]:
     """Theorem 6 margins (i) and (ii) at every sample, each of shape (T, p) (see
     :func:`~hybrid_impedance.control.impedance.theorem6_margins`), from the run's ``c2`` and
-    ``c2_rate`` diagnostics."""
+    ``c2_rate`` diagnostics (whose ċ_2 includes the switching of a sensed selection Σ(t))."""
     d = result.diagnostics
     return theorem6_margins(c1, d["c2"], d["c2_rate"], impedance_inertia)
 
 
 def summary(result: SimulationResult, impact_window: float = 0.5,
             settle: float = 1.0) -> dict[str, Any]:
-    """The SPEC §8 figures of one run as a JSON-ready dict (SI units)."""
+    """The SPEC §8 figures of one run as a JSON-ready dict (SI units).
+
+    ``peak_impact_force_z`` and ``first_contact_time_z`` count the contacts of
+    :func:`intended_contact` along z; ``impact_speed_z`` (m/s) and ``impact_stiffness_d_z`` /
+    ``impact_stiffness_d_peak_z`` (K_d,z(t) at the first contact and at the peak, N/m) go with
+    them; ``impacts`` has the same per obstacle (:func:`impacts`) and
+    ``contacts_on_intended_faces`` says whether every contact was on its obstacle's intended
+    face. ``tracking_free_samples`` counts the samples :func:`tracking_rms_free` averages per
+    axis; ``theorem6_time_negative_i`` / ``_ii`` are the time (s) each margin was negative, per
+    axis.
+    """
     ctrl = result.metadata.get("scenario", {}).get("controller", {})
+    hit = _impact(result.t, result.force, 2, impact_window, intended_contact(result, 2))
+    k0, k_peak = (None, None) if hit is None else hit
+    per_obstacle = impacts(result, impact_window)
+    free = free_samples(result) & (result.t >= settle)[:, None]
     out = {
         "sample_period": result.sample_period,
         "samples": len(result),
         "duration": float(result.t[-1] + result.sample_period) if len(result) else 0.0,
         "peak_force": peak_force(result.force).tolist(),
-        "peak_impact_force_z": peak_impact_force(result.t, result.force, 2, impact_window),
+        "peak_impact_force_z": 0.0 if k_peak is None else float(abs(result.force[k_peak, 2])),
         "impact_window": impact_window,
-        "first_contact_time_z": (None if (k := first_contact_index(result.force, 2)) is None
-                                 else float(result.t[k])),
+        "first_contact_time_z": None if k0 is None else float(result.t[k0]),
+        "impact_speed_z": None if k0 is None else _speed_at(result, k0, 2),
+        "impact_stiffness_d_z": _stiffness_at(result, k0, 2),
+        "impact_stiffness_d_peak_z": _stiffness_at(result, k_peak, 2),
+        "impacts": per_obstacle,
+        "contacts_on_intended_faces": all(e["on_intended_face"]
+                                          for e in per_obstacle.values()),
         "torque_norm": torque_norm(result.tau).tolist(),
         "torque_tv": total_variation(result.tau).tolist(),
         "torque_rms": rms(result.tau).tolist(),
         "torque_peak": np.max(np.abs(result.tau), axis=0).tolist(),
         "tracking_rms_free": tracking_rms_free(result, settle),
+        "tracking_free_samples": free.sum(axis=0).tolist(),
         "tracking_settle_time": settle,
     }
     if {"c2", "c2_rate"} <= set(result.diagnostics) and {"c1", "impedance_inertia"} <= set(ctrl):
@@ -119,4 +239,7 @@ def summary(result: SimulationResult, impact_window: float = 0.5,
         out["theorem6_min_margin_i"] = margin_i.min(axis=0).tolist()
         out["theorem6_min_margin_ii"] = margin_ii.min(axis=0).tolist()
         out["theorem6_fraction_ii_positive"] = (margin_ii > 0).mean(axis=0).tolist()
+        period = result.sample_period
+        out["theorem6_time_negative_i"] = ((margin_i < 0).sum(axis=0) * period).tolist()
+        out["theorem6_time_negative_ii"] = ((margin_ii < 0).sum(axis=0) * period).tolist()
     return out

@@ -32,8 +32,9 @@ FINISHED = frozenset({"ok", "diverged"})
 JOINT_FIGURES = frozenset({"torque_norm", "torque_tv", "torque_rms", "torque_peak", "final_q"})
 """Figures given per joint (columns ``_j1``, ``_j2``, ...)."""
 
-TASK_FIGURES = frozenset({"tracking_rms_free", "theorem6_min_margin_i", "theorem6_min_margin_ii",
-                          "theorem6_fraction_ii_positive"})
+TASK_FIGURES = frozenset({"tracking_rms_free", "tracking_free_samples", "theorem6_min_margin_i",
+                          "theorem6_min_margin_ii", "theorem6_fraction_ii_positive",
+                          "theorem6_time_negative_i", "theorem6_time_negative_ii"})
 """Figures given per task axis (columns named after the run's task axes); other lists are per
 force axis (``_x``, ``_y``, ``_z``)."""
 
@@ -58,12 +59,16 @@ def scenario_hash(scenario: Scenario) -> str:
 
 def flatten(figures: Mapping[str, Any],
             task_axes: Sequence[str] = ("x", "y", "z")) -> dict[str, Any]:
-    """Lists of per-axis or per-joint figures as one scalar column each; None (a figure that
-    is not defined for the run) as NaN. Per-task-axis figures are labelled with the run's
-    ``task_axes`` (``x``, ..., ``rz`` or ``q1``, ...), per-joint ones ``j1``, ..., and force
-    figures ``x``, ``y``, ``z``."""
+    """Lists of per-axis or per-joint figures as one scalar column each, and tables of
+    figures (such as ``impacts``) as one column per entry, ``impacts_surface_impact_speed``;
+    None (a figure that is not defined for the run) as NaN. Per-task-axis figures are labelled
+    with the run's ``task_axes`` (``x``, ..., ``rz`` or ``q1``, ...), per-joint ones ``j1``,
+    ..., and force figures ``x``, ``y``, ``z``."""
     out: dict[str, Any] = {}
     for key, value in figures.items():
+        if isinstance(value, Mapping):            # e.g. impacts: obstacle → figures
+            out.update({f"{key}_{name}": v for name, v in flatten(value, task_axes).items()})
+            continue
         if not isinstance(value, list):
             out[key] = math.nan if value is None else value
             continue
