@@ -3,6 +3,7 @@ and the seed's law is untouched when they are off."""
 
 import dataclasses
 
+import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
@@ -21,6 +22,7 @@ from hybrid_impedance import (
     UnsupportedError,
     VariableC2,
     metrics,
+    plots,
     scenarios,
     theorem6_margins,
 )
@@ -246,3 +248,21 @@ def test_approach_shaping_needs_an_end_effector_task():
     robot = Robot.load("cool_arm_3dof")
     with pytest.raises(UnsupportedError, match="end-effector task"):
         params.build(robot, DT, JointPositions().build(robot))
+
+
+def test_first_contact_figure_aligns_the_runs_on_their_touch(blended):
+    literal = blended["literal"]
+    runs = {"literal": literal, "approach": blended["approach"],
+            "free": dataclasses.replace(literal, force=np.zeros_like(literal.force),
+                                        contact_face=np.full_like(literal.contact_face, -1))}
+    fig = plots.first_contact(runs, before=0.1, after=0.4)
+    force_panel, _, _, stiffness_panel = fig.axes
+    lines = [line for line in force_panel.get_lines() if line.get_linestyle() != ":"]
+    assert len(lines) == 3 and "(no contact)" in lines[2].get_label()
+    for line, name in zip(lines[:2], ("literal", "approach"), strict=True):
+        t, f = line.get_data()
+        assert t[0] == pytest.approx(-0.1, abs=1e-3) and t[-1] == pytest.approx(0.4, abs=1e-3)
+        assert np.all(f[t < 0] == 0.0) and f[np.argmin(np.abs(t))] != 0.0    # touch at t = 0
+        assert name in line.get_label() and "peak" in line.get_label()
+    assert len(stiffness_panel.get_lines()) == 3          # two runs and the t = 0 marker
+    plt.close(fig)

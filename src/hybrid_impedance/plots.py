@@ -2,11 +2,13 @@
 
 from .present.plots import (
     SavedFigures,
+    first_contact,
     forces,
     impedance,
     joint_errors,
     paths,
     save_all,
+    save_figure,
     sliding,
     stacked_figure,
     torque_panels,
@@ -14,5 +16,6 @@ from .present.plots import (
     tracking,
 )
 
-__all__ = ["SavedFigures", "forces", "impedance", "joint_errors", "paths", "save_all",
-           "sliding", "stacked_figure", "torque_panels", "torques", "tracking"]
+__all__ = ["SavedFigures", "first_contact", "forces", "impedance", "joint_errors", "paths",
+           "save_all", "save_figure", "sliding", "stacked_figure", "torque_panels", "torques",
+           "tracking"]

@@ -58,9 +58,10 @@ class ContactSelection:
     is a *free* axis, Σ_i(t) = 1 and c_2,i = c̄_2,i (stiff tracking), until the measured force
     along it reaches ``force_on``; from that control step on it is a *contact* axis,
     Σ_i(t) = 0 and the soft c_2,i(z_2) of (3.77), until the force has stayed below
-    ``force_off`` for ``dwell`` seconds (a bounce shorter than that keeps the axis soft). Then
-    Σ_i jumps to ``stiffen_from`` and grows as Σ̇_i = ρ c_1,i Σ_i (ρ = ``stiffen_rate``) until
-    it is 1 again.
+    ``force_off`` for ``dwell`` seconds (a bounce shorter than that keeps the axis soft; so
+    does resting on the surface with almost no force for a while, as (3.77) does right after a
+    touch, where K_d ≈ M_d c_1 c̄_2 η z_2² ≈ 0). Then Σ_i jumps to ``stiffen_from`` and grows
+    as Σ̇_i = ρ c_1,i Σ_i (ρ = ``stiffen_rate``) until it is 1 again.
 
     The rate Σ̇ enters ċ_2 (logged as ``c2_rate``, used by ``exact_c2_rate`` and by the
     Theorem 6 margins): ċ_2 = (1 − Σ) c̄_2 2 η z_2 ż_2 E + Σ̇ c̄_2 E with E = e^{−η z_2²}.
@@ -259,10 +260,10 @@ class ForceSelection:
 
     def reset(self) -> None:
         """Every axis free."""
-        self.sigma[:] = 1.0
-        self.rate[:] = 0.0
-        self.in_contact[:] = False
-        self._quiet[:] = 0.0
+        self.sigma = np.ones_like(self.sigma)
+        self.rate = np.zeros_like(self.rate)
+        self.in_contact = np.zeros_like(self.in_contact)
+        self._quiet = np.zeros_like(self._quiet)
 
     def update(self, force: FloatArray) -> np.ndarray:
         """Advance Σ(t) with the measured force F_e (N, along the task axes); returns the mask

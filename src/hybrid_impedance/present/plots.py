@@ -18,11 +18,13 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
+from ..analysis import metrics
 from ..plant.contact import BoxObstacle
 from ..plant.result import SimulationResult, atomic_write
 
-__all__ = ["tracking", "forces", "torques", "paths", "sliding", "impedance", "save_all",
-           "SavedFigures", "stacked_figure", "series_panels", "torque_panels", "joint_errors"]
+__all__ = ["tracking", "forces", "torques", "paths", "sliding", "impedance", "first_contact",
+           "save_all", "save_figure", "SavedFigures", "stacked_figure", "series_panels",
+           "torque_panels", "joint_errors"]
 
 AXIS = "xyz"
 Runs = Mapping[str, SimulationResult]
@@ -139,6 +141,41 @@ def impedance(runs: Runs) -> Figure:
                      ("c_2 (1/s)", "B_d (N·s/m)", "K_d (N/m)"), 2)
 
 
+def first_contact(runs: Runs, before: float = 0.1, after: float = 0.4) -> Figure:
+    """The first impact on the surface, run by run: F_z, ż, s_z and K_d,z against the time
+    since each run's first contact on an intended z face (:func:`~hybrid_impedance.analysis.
+    metrics.intended_contact`), from ``before`` seconds ahead of it to ``after`` seconds past
+    it. ż is the end-effector point's (true) velocity, finite-differenced; s and K_d are the
+    ``s`` and ``stiffness_d`` diagnostics, drawn where a run has them. A run without a surface
+    contact is left out with a note in the legend."""
+    fig, panels = stacked_figure(4, "First contact with the surface", 2.0)
+    panels[-1].set_xlabel("time since the first contact (s)")
+    for name, r in runs.items():
+        contact = metrics.intended_contact(r, 2)
+        k0 = metrics.first_contact_index(r.force, 2, contact)
+        if k0 is None:
+            panels[0].plot([], [], label=f"{name} (no contact)")
+            continue
+        window = (r.t >= r.t[k0] - before) & (r.t <= r.t[k0] + after)
+        t = r.t[window] - r.t[k0]
+        velocity = np.gradient(r.x[:, 2], r.t)[window]
+        peak = metrics.peak_impact_force(r.t, r.force, 2, 0.5, contact)
+        panels[0].plot(t, r.force[window, 2], lw=0.9, label=f"{name}: peak {peak:.1f} N")
+        panels[1].plot(t, velocity, lw=0.9)
+        if "z" in r.task_axes:
+            axis = r.task_axes.index("z")
+            for panel, diagnostic in ((panels[2], "s"), (panels[3], "stiffness_d")):
+                if diagnostic in r.diagnostics:
+                    panel.plot(t, r.diagnostics[diagnostic][window, axis], lw=0.9)
+    for ax, label in zip(panels, ("F_z (N)", "ż (m/s)", "s_z (m/s)", "K_d,z (N/m)"),
+                         strict=True):
+        ax.set_ylabel(label)
+        ax.axvline(0.0, color="k", lw=0.6, ls=":")
+        ax.grid(alpha=0.3)
+    panels[0].legend(loc="best", fontsize=8)
+    return fig
+
+
 def torque_panels(runs: Runs, joint: int) -> Figure:
     """Torque of one joint, one panel per run on a common scale (the seed's Figure 3.2)."""
     period = next(iter(runs.values())).sample_period
@@ -195,10 +232,14 @@ def save_all(runs: Runs, folder: str | Path,
         if lacking:
             saved.skipped[name] = f"the runs lack the diagnostics {lacking}"
             continue
-        fig = make()
-        path = folder / f"{name}.png"
-        with atomic_write(path) as handle:
-            fig.savefig(handle, format="png", dpi=110)
-        plt.close(fig)
-        saved.written.append(path)
+        saved.written.append(save_figure(make(), folder / f"{name}.png"))
     return saved
+
+
+def save_figure(fig: Figure, path: str | Path) -> Path:
+    """Write ``fig`` as a PNG to ``path`` (atomically) and close it; returns the path."""
+    path = Path(path)
+    with atomic_write(path) as handle:
+        fig.savefig(handle, format="png", dpi=110)
+    plt.close(fig)
+    return path

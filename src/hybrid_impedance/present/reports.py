@@ -5,6 +5,12 @@ scenarios (variable and constant c_2) with their files.
 ``hybrid-impedance run wall --robot panda --out OUT``. Each writes ``variable.npz``,
 ``constant.npz`` (with ``.json`` metadata), ``metrics.json``, the PNG plots and ``replay.html``
 into the folder, and returns the figures and the text table.
+
+With ``contact_aware=True`` (``--contact-aware``) the "variable" run is the contact-aware
+configuration (:func:`~hybrid_impedance.experiments.catalogue.contact_aware_options`), so
+``impact_ratio_z`` is contact-aware / constant; the seed's literal variable law runs too, for
+``first_contact.png`` (F_z, ż, s_z and K_d,z around the first contact of the three laws) and
+the ``literal_variable`` and ``impact_ratio_z_literal`` entries of ``metrics.json``.
 """
 
 from __future__ import annotations
@@ -31,6 +37,8 @@ from .viz import Replay
 __all__ = ["PairReport", "run_pair", "run_thesis", "run_wall", "thesis_table", "wall_table"]
 
 PAIR = ("variable", "constant")
+LITERAL = "literal_variable"
+"""Key of the seed's literal variable law in ``metrics.json`` of a contact-aware pair."""
 
 
 @dataclass(frozen=True)
@@ -97,15 +105,39 @@ def _impact(figures: dict[str, Any], kind: str) -> str:
     return f"{peak:.1f}" if figures[kind]["first_contact_time_z"] is not None else "no contact"
 
 
+def _number(value: float | None, digits: int = 2) -> str:
+    return "—" if value is None else f"{value:.{digits}f}"
+
+
+def _impact_rows(v: dict[str, Any], c: dict[str, Any]) -> list[tuple[str, str, str]]:
+    """The approach speed and K_d,z at the first surface contact, and the intended faces."""
+    return [("approach speed at contact (m/s)", _number(v["impact_speed_z"]),
+             _number(c["impact_speed_z"])),
+            ("K_d,z at contact / at peak (N/m)",
+             f"{_number(v['impact_stiffness_d_z'], 1)} / "
+             f"{_number(v['impact_stiffness_d_peak_z'], 1)}",
+             f"{_number(c['impact_stiffness_d_z'], 1)} / "
+             f"{_number(c['impact_stiffness_d_peak_z'], 1)}"),
+            ("every contact on its intended face", str(v["contacts_on_intended_faces"]),
+             str(c["contacts_on_intended_faces"]))]
+
+
+def _label(figures: dict[str, Any]) -> str:
+    return "contact-aware" if LITERAL in figures else "variable c2"
+
+
 def thesis_table(figures: dict[str, Any], branches: dict[str, str]) -> str:
     """The thesis pair's figures next to the seed's (SPEC §8)."""
     seed = SEED_FIGURES
     v, c = figures["variable"], figures["constant"]
     ratio = figures["impact_ratio_z"]
+    short = "aware" if LITERAL in figures else "var"
     rows = [
         ("peak z impact force (N)", _impact(figures, "variable"), _impact(figures, "constant"),
          "26 / 52"),
-        ("impact ratio z (var/const)", "—" if ratio is None else f"{ratio:.2f}", "", "0.50"),
+        (f"impact ratio z ({short}/const)", "—" if ratio is None else f"{ratio:.2f}", "",
+         "0.50"),
+        *[(*row, "—") for row in _impact_rows(v, c)],
         ("peak |F_e| x / y / z (N)", fmt(v["peak_force"]), fmt(c["peak_force"]), "≤ 30 (x)"),
         ("‖u‖ joints 1/2/3 (N·m)", fmt(v["torque_norm"]), fmt(c["torque_norm"]),
          f"{fmt(seed['torque_norm']['variable'])} | {fmt(seed['torque_norm']['constant'])}"),
@@ -118,7 +150,11 @@ def thesis_table(figures: dict[str, Any], branches: dict[str, str]) -> str:
          fmt(c["tracking_rms_free"][:2], 2, 1e3), "alike"),
         ("elbow branch at the end", branches["variable"], branches["constant"], "—"),
     ]
-    head = ("figure", "variable c2", "constant c2", "seed (var / const)")
+    if LITERAL in figures:
+        literal = figures["impact_ratio_z_literal"]
+        rows.insert(2, ("impact ratio z (literal var/const)",
+                        "—" if literal is None else f"{literal:.2f}", "", "0.50"))
+    head = ("figure", _label(figures), "constant c2", "seed (var / const)")
     return (columns(head, rows) + f"\n(sample period {v['sample_period'] * 1e3:g} ms; the "
             "seed's is not stated)")
 
@@ -129,6 +165,7 @@ def wall_table(figures: dict[str, Any]) -> str:
     axes = "/".join(v.get("task_axes", ["x", "y", "z"]))
     rows = [("peak z impact force (N)", _impact(figures, "variable"),
              _impact(figures, "constant")),
+            *_impact_rows(v, c),
             ("peak |F_e| x / y / z (N)", fmt(v["peak_force"]), fmt(c["peak_force"])),
             ("RMS τ per joint (N·m)", fmt(v["torque_rms"], 2), fmt(c["torque_rms"], 2)),
             ("peak |τ| per joint (N·m)", fmt(v["torque_peak"]), fmt(c["torque_peak"])),
@@ -136,24 +173,69 @@ def wall_table(figures: dict[str, Any]) -> str:
              fmt(c["torque_saturated_fraction"], 2)),
             (f"free tracking RMS {axes} (mm, mrad)", fmt(v["tracking_rms_free"], 2, 1e3),
              fmt(c["tracking_rms_free"], 2, 1e3))]
-    return columns(("figure", "variable c2", "constant c2"), rows)
+    return columns(("figure", _label(figures), "constant c2"), rows)
+
+
+def _with_literal(literal: Scenario | None, out: str | Path,
+                  progress: Callable[[str], ProgressCallback] | None,
+                  memory_limit: int | str | None) -> tuple[
+        dict[str, SimulationResult], Callable[[dict[str, SimulationResult], dict[str, Any]],
+                                              None]]:
+    """For a contact-aware pair: the literal variable law's run (none for ``literal=None``),
+    made once ``out`` is known to be writable, and the ``extra`` step that adds its figures to
+    ``metrics.json``."""
+    if literal is not None:
+        writable_folder(out)
+    runs = {} if literal is None else {LITERAL: literal.run(
+        progress=None if progress is None else progress("literal"), memory_limit=memory_limit)}
+
+    def add(results: dict[str, SimulationResult], figures: dict[str, Any]) -> None:
+        if not runs:
+            return
+        summary = figures[LITERAL] = metrics.summary(runs[LITERAL])
+        const = figures["constant"]["peak_impact_force_z"]
+        figures["impact_ratio_z_literal"] = (summary["peak_impact_force_z"] / const
+                                             if const else None)
+
+    return runs, add
+
+
+def _first_contact_figure(report: PairReport, literal: dict[str, SimulationResult],
+                          out: str | Path) -> None:
+    """Write ``first_contact.png`` of the three laws of a contact-aware pair."""
+    if literal:
+        runs = {"constant c2": report.results["constant"],
+                "literal variable c2": literal[LITERAL],
+                "contact-aware": report.results["variable"]}
+        report.files.append(plots.save_figure(plots.first_contact(runs),
+                                              Path(out) / "first_contact.png"))
 
 
 def run_thesis(out: str | Path, duration: float = 10.0, blend: float = 0.0, seed: int = 0,
                progress: Callable[[str], ProgressCallback] | None = None,
-               memory_limit: int | str | None = None) -> tuple[PairReport, str]:
-    """The thesis scenario (SPEC §7), variable and constant c_2; returns the report and the
-    table with the seed's figures alongside."""
-    pair = {kind: catalogue.thesis(kind == "variable", blend=blend, duration=duration,
-                                   seed=seed) for kind in PAIR}
+               memory_limit: int | str | None = None,
+               contact_aware: bool = False) -> tuple[PairReport, str]:
+    """The thesis scenario (SPEC §7), variable (or, with ``contact_aware``, contact-aware)
+    and constant c_2; returns the report and the table with the seed's figures alongside."""
+    def scenario(kind: str, aware: bool = False) -> Scenario:
+        return catalogue.thesis(kind == "variable", blend=blend, duration=duration, seed=seed,
+                                contact_aware=aware)
+
+    pair = {kind: scenario(kind, contact_aware and kind == "variable") for kind in PAIR}
+    literal, add_literal = _with_literal(scenario("variable") if contact_aware else None, out,
+                                         progress, memory_limit)
     branches: dict[str, str] = {}
 
     def extra(results: dict[str, SimulationResult], figures: dict[str, Any]) -> None:
         for kind, r in results.items():
             branches[kind] = figures[kind]["elbow_branch"] = catalogue.elbow_branch(r.q[-1])
         figures["scenario"] = {"duration": duration, "blend": blend, "seed": seed}
+        if contact_aware:
+            figures["scenario"]["contact_aware"] = True
+        add_literal(results, figures)
 
     report = run_pair(pair, out, progress, extra, memory_limit)
+    _first_contact_figure(report, literal, out)
     return report, thesis_table(report.figures, branches)
 
 
@@ -161,20 +243,31 @@ def run_wall(out: str | Path, robot: str = "panda", duration: float = 5.0, seed:
              payload: float = 0.5, ee_frame: str | None = None,
              locked_joints: tuple[str, ...] | str = "auto", pose: bool = False,
              progress: Callable[[str], ProgressCallback] | None = None,
-             memory_limit: int | str | None = None) -> tuple[PairReport, str]:
+             memory_limit: int | str | None = None,
+             contact_aware: bool = False) -> tuple[PairReport, str]:
     """"Push against a wall" (:func:`~hybrid_impedance.experiments.catalogue.wall`) on any
-    fixed-base arm, variable and constant c_2; returns the report and its table."""
-    pair = {kind: catalogue.wall(robot, ee_frame=ee_frame, locked_joints=locked_joints,
-                                 variable_c2=kind == "variable", duration=duration, seed=seed,
-                                 payload=payload, pose=pose) for kind in PAIR}
+    fixed-base arm, variable (or, with ``contact_aware``, contact-aware) and constant c_2;
+    returns the report and its table."""
+    def scenario(kind: str, aware: bool = False) -> Scenario:
+        return catalogue.wall(robot, ee_frame=ee_frame, locked_joints=locked_joints,
+                              variable_c2=kind == "variable", duration=duration, seed=seed,
+                              payload=payload, pose=pose, contact_aware=aware)
+
+    pair = {kind: scenario(kind, contact_aware and kind == "variable") for kind in PAIR}
+    literal, add_literal = _with_literal(scenario("variable") if contact_aware else None, out,
+                                         progress, memory_limit)
 
     def extra(results: dict[str, SimulationResult], figures: dict[str, Any]) -> None:
         figures["scenario"] = {"robot": robot, "duration": duration, "seed": seed,
                                "payload": payload, "pose": pose}
+        if contact_aware:
+            figures["scenario"]["contact_aware"] = True
         for kind, r in results.items():
             figures[kind]["task_axes"] = list(r.task_axes)
+        add_literal(results, figures)
 
     report = run_pair(pair, out, progress, extra, memory_limit)
+    _first_contact_figure(report, literal, out)
     return report, wall_table(report.figures)
 
 

@@ -1,5 +1,6 @@
-"""``hybrid-impedance run {thesis,wall} --out DIR ...``: a named scenario, variable and
-constant c_2, with its files (:mod:`hybrid_impedance.present.reports`)."""
+"""``hybrid-impedance run {thesis,wall} --out DIR ...``: a named scenario, variable (or, with
+``--contact-aware``, contact-aware) and constant c_2, with its files
+(:mod:`hybrid_impedance.present.reports`)."""
 
 from __future__ import annotations
 
@@ -35,6 +36,10 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                              "*finger* or *gripper*) or 'none'")
     parser.add_argument("--pose", action="store_true",
                         help="wall: control the tool's orientation too (a 6-D task)")
+    parser.add_argument("--contact-aware", action="store_true",
+                        help="run the contact-aware ABSMC-PID (sensed selection and approach "
+                             "shaping) against the constant c_2, and the literal variable c_2 "
+                             "for first_contact.png")
     parser.add_argument("--seed", type=int, default=0, help="sensor-noise seed")
     parser.add_argument("--memory-limit", metavar="SIZE", default=None,
                         help="memory a run may plan to use, e.g. 2G (default: half of the "
@@ -47,15 +52,18 @@ def run(args: argparse.Namespace) -> int:
     if args.scenario == "thesis":
         duration = 10.0 if args.duration is None else args.duration
         report, table = run_thesis(args.out, duration, args.blend, args.seed, Progress,
-                                   args.memory_limit)
+                                   args.memory_limit, args.contact_aware)
     else:
         lock = ("auto" if args.lock == "auto" else () if args.lock == "none"
                 else tuple(args.lock.split(",")))
         duration = 5.0 if args.duration is None else args.duration
         report, table = run_wall(args.out, args.robot, duration, args.seed, args.payload,
-                                 args.ee_frame, lock, args.pose, Progress, args.memory_limit)
+                                 args.ee_frame, lock, args.pose, Progress, args.memory_limit,
+                                 args.contact_aware)
     print(table)
     for note in report.notes:
         print(note, file=sys.stderr)
-    print(f"wrote {args.out}/metrics.json, variable.npz, constant.npz, replay.html and plots")
+    kind = "contact-aware" if args.contact_aware else "variable"
+    print(f"wrote {args.out}/metrics.json, variable.npz ({kind}), constant.npz, replay.html and "
+          "plots")
     return 0
