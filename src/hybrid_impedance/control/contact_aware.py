@@ -164,8 +164,9 @@ class ApproachSurface:
     position: float
 
     def __post_init__(self) -> None:
-        face = validated_text("face", self.face)
-        if len(face) != 2 or face[0] not in "+-" or face[1] not in _AXES:
+        face = self.face
+        if not isinstance(face, str) or len(face) != 2 or face[0] not in "+-" \
+                or face[1] not in _AXES:
             raise ParameterError(f"face must be one of +x, -x, +y, -y, +z, -z, got {face!r}")
         position = self.position
         if (isinstance(position, (bool, np.bool_))
