@@ -4,6 +4,8 @@ from .experiments.catalogue import (
     ROTATIONAL_GAINS,
     THESIS_IMPEDANCE,
     THESIS_INERTIA_ESTIMATE,
+    approach_surfaces,
+    contact_aware_options,
     elbow_branch,
     thesis,
     thesis_controller,
@@ -14,5 +16,5 @@ from .experiments.placement import working_configuration
 from .experiments.seed_figures import SEED_FIGURES
 
 __all__ = ["ROTATIONAL_GAINS", "SEED_FIGURES", "THESIS_IMPEDANCE", "THESIS_INERTIA_ESTIMATE",
-           "elbow_branch", "thesis", "thesis_controller", "thesis_obstacles", "wall",
-           "working_configuration"]
+           "approach_surfaces", "contact_aware_options", "elbow_branch", "thesis",
+           "thesis_controller", "thesis_obstacles", "wall", "working_configuration"]
