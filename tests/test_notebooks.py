@@ -15,7 +15,8 @@ def test_the_notebooks_are_there():
     assert [p.name for p in NOTEBOOKS] == ["01_quickstart.ipynb",
                                            "02_variable_vs_constant_impedance.ipynb",
                                            "03_your_own_robot.ipynb",
-                                           "04_your_own_controller.ipynb"]
+                                           "04_your_own_controller.ipynb",
+                                           "05_why_the_impact_halves.ipynb"]
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)

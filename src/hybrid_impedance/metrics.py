@@ -3,6 +3,8 @@
 from .analysis.metrics import (
     first_contact_index,
     free_samples,
+    impacts,
+    intended_contact,
     peak_force,
     peak_impact_force,
     rms,
@@ -13,6 +15,6 @@ from .analysis.metrics import (
     tracking_rms_free,
 )
 
-__all__ = ["first_contact_index", "free_samples", "peak_force", "peak_impact_force", "rms",
-           "summary", "theorem6_along_run", "torque_norm", "total_variation",
-           "tracking_rms_free"]
+__all__ = ["first_contact_index", "free_samples", "impacts", "intended_contact", "peak_force",
+           "peak_impact_force", "rms", "summary", "theorem6_along_run", "torque_norm",
+           "total_variation", "tracking_rms_free"]
