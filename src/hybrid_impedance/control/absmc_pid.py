@@ -68,7 +68,9 @@ class ABSMCPIDParams(ControllerParams, tag="absmc-pid"):
     inertia_estimate : M̂_T, a constant p×p (or diagonal) matrix in kg; ``None`` uses the
         model's M_T at the measured state.
     variable_c2 : the schedule (3.77), or ``None`` for constant c_2 = c̄_2.
-    exact_c2_rate : add the −ċ_2 z_2 term to ẍ_t that the seed's law (3.76) leaves out.
+    exact_c2_rate : add the −ċ_2 z_2 term to ẍ_t that the seed's law (3.76) leaves out (with
+        ``contact_selection``, ċ_2 includes the Σ̇ term of the switching; a touch moves Σ from
+        1 to 0 in one control period, so the term is then a one-period pulse).
     k_hat0 : k̂(0), N (≥ 0).
     posture_stiffness : K_0 of the null-space posture torque, 1/s² (≥ 0; used when n > p);
         the torque is scaled by the model's M, so K_0 = ω_0² for every joint, whatever its
@@ -81,7 +83,7 @@ class ABSMCPIDParams(ControllerParams, tag="absmc-pid"):
     integral : management of z_1 (:class:`~.contact_aware.IntegralManagement`: conditional
         integration, and a reset at the touch, which needs ``contact_selection``), or ``None``
         for the seed's plain integral.
-    approach : the approach-speed bound towards known surfaces (:class:`~.contact_aware.
+    approach : the governed approach to known surfaces (:class:`~.contact_aware.
         ApproachShaping`; end-effector tasks), or ``None``.
     """
 
@@ -192,7 +194,7 @@ class ABSMCPID:
     DIAGNOSTICS = ("s", "k_hat", "c2", "c2_rate", "damping_d", "stiffness_d")
     CONTACT_DIAGNOSTICS = ("sigma", "z1", "approach_bound")
     """Logged too when a contact-aware option is on: Σ(t) (1 free, 0 contact), z_1 (m·s) and
-    1 where the approach bound acted on an axis, else 0."""
+    1 where the approach governor held the reference back on an axis, else 0."""
 
     def __init__(self, model: Robot, params: ABSMCPIDParams, control_period: float,
                  task: Task | None = None) -> None:

@@ -204,7 +204,8 @@ class ApproachShaping:
     v √(m k): choose v_c for the force you accept (ISO/TS 15066's v_max = F_max / √(m k)).
     The target velocity ẋ_t (3.69) adds −c_1 e_x − c_2 z_2 to ẋ_g, so the arm meets the face
     near v_c only if it tracks x_g closely; how closely is measured (``metrics.summary``'s
-    ``impact_speed_z``).
+    ``impact_speed_z``). The run's logged task error stays the error to x_d, the reference the
+    user asked for.
 
     Parameters
     ----------
