@@ -8,6 +8,12 @@ entry points.
 
 from .control.absmc_pid import ABSMCPID, ABSMCPIDParams
 from .control.base import ControllerParams
+from .control.contact_aware import (
+    ApproachShaping,
+    ApproachSurface,
+    ContactSelection,
+    IntegralManagement,
+)
 from .control.impedance import BacksteppingGains, Impedance, VariableC2, theorem6_margins
 from .control.tasks import (
     EndEffectorPose,
@@ -41,10 +47,11 @@ from .plant.sensors import SensorParams, Sensors
 from .plant.simulation import SimulationDiverged, SimulationParams, Simulator
 
 __all__ = [
-    "ABSMCPID", "ABSMCPIDParams", "BacksteppingGains", "BlendedTrajectory", "BoxObstacle",
-    "ContactModel", "ControllerParams", "ControlOutput", "CosineTrajectory", "EndEffectorPose",
-    "EndEffectorPosition", "EndEffectorTask", "FolderInUseError", "HybridImpedanceError",
-    "Impedance", "JointLimitWarning", "JointPositions", "JointTask", "Measurement",
+    "ABSMCPID", "ABSMCPIDParams", "ApproachShaping", "ApproachSurface", "BacksteppingGains",
+    "BlendedTrajectory", "BoxObstacle", "ContactModel", "ContactSelection", "ControlOutput",
+    "ControllerParams", "CosineTrajectory", "EndEffectorPose", "EndEffectorPosition",
+    "EndEffectorTask", "FolderInUseError", "HybridImpedanceError", "Impedance",
+    "IntegralManagement", "JointLimitWarning", "JointPositions", "JointTask", "Measurement",
     "ParameterError", "PseudoDifferentiator", "Reference", "ResourceLimitError",
     "ResultFileError", "Robot", "RobotModelError", "RobotTerms", "Scenario", "SensorParams",
     "Sensors", "SimulationDiverged", "SimulationParams", "SimulationResult", "Simulator",
