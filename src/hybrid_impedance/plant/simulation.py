@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Literal, Protocol
 
@@ -33,7 +33,7 @@ from .integrators import INTEGRATORS, stable_physics_dt
 from .result import SimulationResult
 from .sensors import Sensors
 
-__all__ = ["SimulationParams", "SimulationResult", "SimulationDiverged", "Simulator",
+__all__ = ["RunLog", "SimulationParams", "SimulationResult", "SimulationDiverged", "Simulator",
            "Viewer", "stable_physics_dt"]
 
 Integrator = Literal["semi-implicit-euler", "rk4"]
@@ -175,39 +175,13 @@ class Simulator:
             On a non-finite state or |q̇| > ``params.max_joint_speed``; its ``.result`` holds
             the samples computed until then.
         """
-        prm, plant, n, nq = self.params, self.plant, self.plant.nv, self.plant.nq
-        controller = self.controller
-        p = controller.dim
-        q = np.array(q0, dtype=float)
-        v = np.zeros(n) if v0 is None else np.array(v0, dtype=float)
-        if q.shape != (nq,) or v.shape != (n,):
-            raise ParameterError(f"q0 must have {nq} entries and v0 {n}")
+        prm, plant, controller = self.params, self.plant, self.controller
+        n, p = plant.nv, controller.dim
+        q, v, run = self.prepare(q0, v0, memory_limit)
         steps, sub, h = prm.steps, prm.substeps, prm.physics_dt
-        limit_dt = stable_physics_dt(plant, q)
-        if h > limit_dt:
-            raise ParameterError(
-                f"physics_dt = {h:g} s is too large for {plant.name}'s joint friction: explicit "
-                f"integration is unstable above {limit_dt:.3g} s at q0 (a light link with a "
-                "large URDF <dynamics damping>); use a physics_dt that divides control_dt and "
-                f"is below {limit_dt:.3g} s")
-        declared = dict(controller.diagnostics)
-        check_memory(f"the log of a {prm.duration:g} s run ({steps} control steps)",
-                     steps * _bytes_per_step(nq, n, p, sum(declared.values()),
-                                             len(self.contact.obstacles)),
-                     "shorten the duration or raise control_dt", memory_limit)
-        t = np.arange(steps) * prm.control_dt
-        ref_x, ref_v, ref_a = self.trajectory.sample(t)
-        if ref_x.shape[1] != p:
-            raise ParameterError(f"the reference has {ref_x.shape[1]} coordinates; the "
-                                 f"controller's task has {p}: give a reference of the task")
-        log = {name: np.zeros((steps, nq)) for name in ("q", "q_measured")}
-        log.update({name: np.zeros((steps, n)) for name in ("v", "v_measured", "tau",
-                                                            "tau_applied")})
-        log.update(x=np.zeros((steps, 3)), force=np.zeros((steps, 3)),
-                   force_command=np.zeros((steps, p)))
-        diagnostics = {name: np.zeros((steps, size)) for name, size in declared.items()}
-        diagnostic_logs = tuple(diagnostics.items())
-        faces = np.full((steps, len(self.contact.obstacles)), -1, dtype=np.int8)
+        t, ref_x, ref_v, ref_a, log, faces = (run.t, run.ref_x, run.ref_v, run.ref_a, run.series,
+                                              run.faces)
+        diagnostic_logs = tuple(run.diagnostics.items())
         lq, lv, lqm, lvm, ltau, lapp, lx, lf, lfc = (log[k] for k in (
             "q", "v", "q_measured", "v_measured", "tau", "tau_applied", "x", "force",
             "force_command"))
@@ -249,32 +223,115 @@ class Simulator:
                 q, v = step_plant(acceleration, integrate, q, v, tau, h, a)
             speed = float(np.max(np.abs(v)))
             if not (speed <= prm.max_joint_speed):      # also catches NaN
-                reason = (f"joint speed {speed:.3g} rad/s exceeds max_joint_speed "
-                          f"{prm.max_joint_speed:g} rad/s" if np.isfinite(speed)
-                          else "the joint state became non-finite (NaN or inf)")
-                result = self._result(t, ref_x, log, diagnostics, faces, k + 1, started)
-                raise SimulationDiverged(float(t[k] + prm.control_dt), reason, result)
+                raise self.diverged(run, k + 1, started, speed)
             if progress is not None and (k + 1) % report_every == 0:
                 progress(float(t[k] + prm.control_dt), prm.duration)
-        return self._result(t, ref_x, log, diagnostics, faces, steps, started)
+        return self.result(run, steps, started)
 
-    def _result(self, t: FloatArray, ref_x: FloatArray, log: Mapping[str, FloatArray],
-                diagnostics: Mapping[str, FloatArray], faces: np.ndarray, length: int,
-                started: float) -> SimulationResult:
+    def prepare(self, q0: FloatArray | tuple[float, ...], v0: FloatArray | None = None,
+                memory_limit: int | str | None = None,
+                extra_bytes_per_step: int = 0) -> tuple[FloatArray, FloatArray, RunLog]:
+        """Check a start and allocate the log of a run: the first part of :meth:`run`, shared
+        with the other engines (:mod:`~hybrid_impedance.experiments.engines`).
+
+        Parameters
+        ----------
+        q0, v0, memory_limit : as for :meth:`run`.
+        extra_bytes_per_step : what else the run holds per control step (bytes), counted in
+            the memory budget (e.g. an engine's pre-drawn sensor noise).
+
+        Returns
+        -------
+        (q0, v0, log) : the start as arrays (rad, rad/s) and the empty log.
+        """
+        prm, plant = self.params, self.plant
+        n, nq, p = plant.nv, plant.nq, self.controller.dim
+        q = np.array(q0, dtype=float)
+        v = np.zeros(n) if v0 is None else np.array(v0, dtype=float)
+        if q.shape != (nq,) or v.shape != (n,):
+            raise ParameterError(f"q0 must have {nq} entries and v0 {n}")
+        steps, h = prm.steps, prm.physics_dt
+        limit_dt = stable_physics_dt(plant, q)
+        if h > limit_dt:
+            raise ParameterError(
+                f"physics_dt = {h:g} s is too large for {plant.name}'s joint friction: explicit "
+                f"integration is unstable above {limit_dt:.3g} s at q0 (a light link with a "
+                "large URDF <dynamics damping>); use a physics_dt that divides control_dt and "
+                f"is below {limit_dt:.3g} s")
+        declared = dict(self.controller.diagnostics)
+        check_memory(f"the log of a {prm.duration:g} s run ({steps} control steps)",
+                     steps * (_bytes_per_step(nq, n, p, sum(declared.values()),
+                                              len(self.contact.obstacles))
+                              + extra_bytes_per_step),
+                     "shorten the duration or raise control_dt", memory_limit)
+        t = np.arange(steps) * prm.control_dt
+        ref_x, ref_v, ref_a = self.trajectory.sample(t)
+        if ref_x.shape[1] != p:
+            raise ParameterError(f"the reference has {ref_x.shape[1]} coordinates; the "
+                                 f"controller's task has {p}: give a reference of the task")
+        series = {name: np.zeros((steps, nq)) for name in ("q", "q_measured")}
+        series.update({name: np.zeros((steps, n)) for name in ("v", "v_measured", "tau",
+                                                               "tau_applied")})
+        series.update(x=np.zeros((steps, 3)), force=np.zeros((steps, 3)),
+                      force_command=np.zeros((steps, p)))
+        diagnostics = {name: np.zeros((steps, size)) for name, size in declared.items()}
+        faces = np.full((steps, len(self.contact.obstacles)), -1, dtype=np.int8)
+        return q, v, RunLog(t, ref_x, ref_v, ref_a, series, diagnostics, faces)
+
+    def result(self, run: RunLog, length: int, started: float) -> SimulationResult:
+        """The result of the first ``length`` control steps of ``run``, with the task's
+        coordinates and error at the true state and the run's metadata; ``started`` is the
+        ``time.perf_counter()`` of the loop's start (for ``wall_time_s``)."""
         meta = dict(self.metadata)
         meta.update(control_dt=self.params.control_dt, physics_dt=self.params.physics_dt,
                     wall_time_s=round(time.perf_counter() - started, 3),
                     obstacles=[ob.name for ob in self.contact.obstacles],
                     task_axes=list(self.task.axis_names(self.plant)),
-                    diagnostics=list(diagnostics))
-        arrays = {name: a[:length] for name, a in log.items()}
-        reference = ref_x[:length]
+                    diagnostics=list(run.diagnostics))
+        arrays = {name: a[:length] for name, a in run.series.items()}
+        reference = run.ref_x[:length]
         position = self.task.positions(self.plant, arrays["q"], arrays["x"])
         return SimulationResult(
-            t=t[:length], task_position=position, task_reference=reference,
-            task_error=self.task.errors(position, reference), contact_face=faces[:length],
-            diagnostics={name: a[:length] for name, a in diagnostics.items()}, metadata=meta,
-            **arrays)
+            t=run.t[:length], task_position=position, task_reference=reference,
+            task_error=self.task.errors(position, reference),
+            contact_face=run.faces[:length],
+            diagnostics={name: a[:length] for name, a in run.diagnostics.items()},
+            metadata=meta, **arrays)
+
+    def diverged(self, run: RunLog, length: int, started: float,
+                 speed: float) -> SimulationDiverged:
+        """The error for a run whose ``length``-th control step ended with max |q̇| =
+        ``speed`` (rad/s; NaN for a non-finite state), with the samples until then."""
+        prm = self.params
+        reason = (f"joint speed {speed:.3g} rad/s exceeds max_joint_speed "
+                  f"{prm.max_joint_speed:g} rad/s" if np.isfinite(speed)
+                  else "the joint state became non-finite (NaN or inf)")
+        return SimulationDiverged(float(run.t[length - 1] + prm.control_dt), reason,
+                                  self.result(run, length, started))
+
+
+@dataclass(frozen=True)
+class RunLog:
+    """The arrays of one run, allocated by :meth:`Simulator.prepare` and filled step by step.
+
+    Attributes
+    ----------
+    t : (T,) control instants, s.
+    ref_x, ref_v, ref_a : (T, p) the reference and its first two derivatives at t.
+    series : the logged series of :class:`SimulationResult` by name (``q``, ``v``,
+        ``q_measured``, ``v_measured``, ``tau``, ``tau_applied``, ``x``, ``force``,
+        ``force_command``), each (T, ·).
+    diagnostics : the controller's declared diagnostics, each (T, ·).
+    faces : (T, n_obstacles) contact face per obstacle, −1 for none.
+    """
+
+    t: FloatArray
+    ref_x: FloatArray
+    ref_v: FloatArray
+    ref_a: FloatArray
+    series: dict[str, FloatArray]
+    diagnostics: dict[str, FloatArray]
+    faces: np.ndarray
 
 
 def _bytes_per_step(nq: int, n: int, p: int, diagnostics: int, obstacles: int) -> int:
