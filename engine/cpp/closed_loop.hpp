@@ -1,0 +1,72 @@
+// The closed loop of plant/simulation.py: per control step, the contact force at the true
+// state, the sensors, the controller, the log, then the plant integrated over the control period
+// (RK4 or semi-implicit Euler, (3.44) by ABA) with the contact re-evaluated at every stage.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "absmc_pid.hpp"
+#include "arm.hpp"
+#include "contact.hpp"
+#include "sensors.hpp"
+
+namespace hi {
+
+// Where the loop writes (row-major arrays of `steps` rows, owned by the caller) and what it
+// reads (the reference, sampled at the control instants).
+struct Log {
+  double *q, *v, *q_measured, *v_measured, *tau, *tau_applied, *x, *force, *force_command;
+  double *s, *k_hat, *c2, *c2_rate, *damping_d, *stiffness_d;
+  std::int8_t* contact_face;
+  const double *ref_x, *ref_v, *ref_a;
+};
+
+struct Stepping {
+  int steps;                // control steps
+  int substeps;             // physics steps per control step
+  double physics_dt;        // s
+  double control_dt;        // s
+  bool rk4;                 // else semi-implicit Euler
+  double max_joint_speed;   // rad/s
+  Vec torque_limit;         // N·m (inf: unlimited), or empty for ideal actuators
+};
+
+struct SensorModel {
+  double time_constant;           // T_f, s
+  const double* position_noise;   // (steps + 1)×n or null
+  const double* force_noise;      // steps×3 or null
+};
+
+class ClosedLoop {
+ public:
+  ClosedLoop(const std::string& plant_text, const std::string& model_text, int frame, int p,
+             ABSMCPIDGains gains, SingularityRobustDamping damping, std::vector<Box> boxes,
+             SensorModel sensors, Stepping stepping, Log log, const Vec& q0, const Vec& v0);
+
+  // Run the control steps up to (not including) `until`. Returns false if the run diverged
+  // (a non-finite state, or |q̇| above the bound) in the last step taken.
+  bool advance(int until);
+
+  int done = 0;        // control steps taken
+  double speed = 0.0;  // max |q̇| after the last step, rad/s (NaN if non-finite)
+
+ private:
+  void acceleration(const Vec& q, const Vec& v, Vec& a);  // q̈ under τ and F_e at (q, v)
+  void integrate_rk4(const Vec& a1);
+  void integrate_euler(const Vec& a1);
+
+  Arm plant_, model_;
+  ContactModel contact_;
+  Sensors sensors_;
+  ABSMCPID controller_;
+  Stepping st_;
+  Log log_;
+  int n_, nq_, p_;
+  Vec q_, v_, tau_;
+  Vec3 x_, xdot_, F_;
+  Mat J3_;
+  Vec tau_c_, a1_, a2_, a3_, a4_, v2_, v3_, v4_, qs_, dq_, q_next_;
+};
+
+}  // namespace hi

@@ -1,0 +1,177 @@
+// Python bindings (nanobind): the closed loop writing into NumPy arrays that Python allocated,
+// and the C++ floor of the Pinocchio calls of one step. Marshalling and every check of a
+// scenario live in hybrid_impedance/experiments/compiled.py; this file only checks the shapes
+// of what it is given.
+#include <nanobind/eigen/dense.h>
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+#include <nanobind/stl/array.h>
+#include <nanobind/stl/map.h>
+#include <nanobind/stl/optional.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/vector.h>
+
+#include <array>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "closed_loop.hpp"
+
+namespace nb = nanobind;
+using namespace nb::literals;
+
+namespace {
+
+using Array = nb::ndarray<nb::device::cpu>;
+
+// A C-contiguous (rows × cols) array of T, checked before the loop ever writes into it.
+template <typename T>
+T* rows(const std::map<std::string, Array>& arrays, const std::string& name, std::size_t n_rows,
+        std::size_t n_cols) {
+  const auto found = arrays.find(name);
+  if (found == arrays.end()) throw std::invalid_argument("no array '" + name + "'");
+  const Array& a = found->second;
+  const bool ok = a.dtype() == nb::dtype<T>() && a.ndim() == 2 && a.shape(0) == n_rows &&
+                  a.shape(1) == n_cols && (n_rows < 2 || a.stride(0) == (int64_t)n_cols) &&
+                  (n_cols < 2 || a.stride(1) == 1);
+  if (!ok)
+    throw std::invalid_argument("array '" + name + "' must be C-contiguous, of shape (" +
+                                std::to_string(n_rows) + ", " + std::to_string(n_cols) +
+                                ") and of the log's dtype");
+  return static_cast<T*>(a.data());
+}
+
+hi::Vec gain(const std::map<std::string, hi::Vec>& gains, const std::string& name, long size) {
+  const auto found = gains.find(name);
+  if (found == gains.end()) throw std::invalid_argument("no gain '" + name + "'");
+  if (found->second.size() != size)
+    throw std::invalid_argument("gain '" + name + "' must have " + std::to_string(size) +
+                                " entries");
+  return found->second;
+}
+
+// The loop and the arrays it reads and writes (held, so that they outlive it).
+struct PyClosedLoop {
+  std::map<std::string, Array> arrays;
+  std::unique_ptr<hi::ClosedLoop> loop;
+
+  PyClosedLoop(const std::string& plant, const std::string& model, int frame, int p, int nq,
+               int n, const std::map<std::string, hi::Vec>& gains, bool exact_c2_rate,
+               std::optional<hi::Mat> inertia_estimate, std::optional<hi::Vec> posture,
+               std::array<double, 2> damping, const std::vector<std::array<double, 8>>& boxes,
+               double time_constant, std::map<std::string, Array> arrays_,
+               std::optional<hi::Vec> torque_limit, int steps, int substeps, double physics_dt,
+               double control_dt, bool rk4, double max_joint_speed, const hi::Vec& q0,
+               const hi::Vec& v0)
+      : arrays(std::move(arrays_)) {
+    if (p != 3 && p != 6) throw std::invalid_argument("the task dimension must be 3 or 6");
+    if (q0.size() != nq || v0.size() != n) throw std::invalid_argument("q0 or v0 has the wrong size");
+    hi::ABSMCPIDGains g;
+    g.c1 = gain(gains, "c1", p);
+    g.c2_bar = gain(gains, "c2_bar", p);
+    g.impedance_inertia = gain(gains, "impedance_inertia", p);
+    g.force_gain = gain(gains, "force_gain", p);
+    g.adaptation_gain = gain(gains, "adaptation_gain", p);
+    g.leakage = gain(gains, "leakage", p);
+    g.reaching_gain = gain(gains, "reaching_gain", p);
+    g.k_hat0 = gain(gains, "k_hat0", p);
+    g.variable_c2 = gains.count("selection") > 0;
+    g.selection = g.variable_c2 ? gain(gains, "selection", p) : hi::Vec::Zero(p);
+    g.eta = g.variable_c2 ? gain(gains, "eta", p) : hi::Vec::Zero(p);
+    g.exact_c2_rate = exact_c2_rate;
+    if (inertia_estimate && (inertia_estimate->rows() != p || inertia_estimate->cols() != p))
+      throw std::invalid_argument("inertia_estimate must be p×p");
+    g.inertia_estimate = std::move(inertia_estimate);
+    g.posture_term = gains.count("posture_stiffness") > 0;
+    if (g.posture_term) {
+      g.posture_stiffness = gain(gains, "posture_stiffness", n);
+      g.posture_damping = gain(gains, "posture_damping", n);
+    }
+    if (posture && posture->size() != nq) throw std::invalid_argument("posture must have nq entries");
+    g.posture = std::move(posture);
+
+    std::vector<hi::Box> box_list;
+    for (const auto& b : boxes) box_list.push_back({b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]});
+    const auto S = static_cast<std::size_t>(steps);
+    const auto P = static_cast<std::size_t>(p);
+    const auto N = static_cast<std::size_t>(n);
+    hi::Log log{};
+    log.q = rows<double>(arrays, "q", S, nq);
+    log.q_measured = rows<double>(arrays, "q_measured", S, nq);
+    log.v = rows<double>(arrays, "v", S, N);
+    log.v_measured = rows<double>(arrays, "v_measured", S, N);
+    log.tau = rows<double>(arrays, "tau", S, N);
+    log.tau_applied = rows<double>(arrays, "tau_applied", S, N);
+    log.x = rows<double>(arrays, "x", S, 3);
+    log.force = rows<double>(arrays, "force", S, 3);
+    log.force_command = rows<double>(arrays, "force_command", S, P);
+    log.s = rows<double>(arrays, "s", S, P);
+    log.k_hat = rows<double>(arrays, "k_hat", S, P);
+    log.c2 = rows<double>(arrays, "c2", S, P);
+    log.c2_rate = rows<double>(arrays, "c2_rate", S, P);
+    log.damping_d = rows<double>(arrays, "damping_d", S, P);
+    log.stiffness_d = rows<double>(arrays, "stiffness_d", S, P);
+    log.contact_face = rows<std::int8_t>(arrays, "contact_face", S, box_list.size());
+    log.ref_x = rows<double>(arrays, "ref_x", S, P);
+    log.ref_v = rows<double>(arrays, "ref_v", S, P);
+    log.ref_a = rows<double>(arrays, "ref_a", S, P);
+    hi::SensorModel sensors{time_constant, nullptr, nullptr};
+    if (arrays.count("position_noise"))
+      sensors.position_noise = rows<double>(arrays, "position_noise", S + 1, N);
+    if (arrays.count("force_noise")) sensors.force_noise = rows<double>(arrays, "force_noise", S, 3);
+    hi::Stepping stepping{steps, substeps, physics_dt, control_dt, rk4, max_joint_speed,
+                          torque_limit ? *torque_limit : hi::Vec()};
+    if (stepping.torque_limit.size() != 0 && stepping.torque_limit.size() != n)
+      throw std::invalid_argument("torque_limit must have n entries");
+    loop = std::make_unique<hi::ClosedLoop>(plant, model, frame, p, std::move(g),
+                                            hi::SingularityRobustDamping{damping[0], damping[1]},
+                                            std::move(box_list), sensors, std::move(stepping),
+                                            log, q0, v0);
+  }
+};
+
+}  // namespace
+
+NB_MODULE(_engine, m) {
+  m.doc() = "The compiled closed-loop engine of hybrid-impedance (ABSMC-PID on Pinocchio)";
+  m.attr("PINOCCHIO_VERSION") = hi::pinocchio_version();
+
+  nb::class_<PyClosedLoop>(m, "ClosedLoop",
+                           "The closed loop of one scenario, writing into the given arrays")
+      .def(nb::init<const std::string&, const std::string&, int, int, int, int,
+                    const std::map<std::string, hi::Vec>&, bool, std::optional<hi::Mat>,
+                    std::optional<hi::Vec>, std::array<double, 2>,
+                    const std::vector<std::array<double, 8>>&, double,
+                    std::map<std::string, Array>, std::optional<hi::Vec>, int, int, double,
+                    double, bool, double, const hi::Vec&, const hi::Vec&>(),
+           "plant"_a, "model"_a, "frame"_a, "p"_a, "nq"_a, "n"_a, "gains"_a, "exact_c2_rate"_a,
+           "inertia_estimate"_a.none(), "posture"_a.none(), "damping"_a, "boxes"_a,
+           "time_constant"_a, "arrays"_a, "torque_limit"_a.none(), "steps"_a, "substeps"_a,
+           "physics_dt"_a, "control_dt"_a, "rk4"_a, "max_joint_speed"_a, "q0"_a, "v0"_a)
+      .def(
+          "advance", [](PyClosedLoop& self, int until) { return self.loop->advance(until); },
+          "until"_a, nb::call_guard<nb::gil_scoped_release>(),
+          "Run the control steps up to `until`; False if the last one diverged.")
+      .def_prop_ro("done", [](const PyClosedLoop& self) { return self.loop->done; },
+                   "Control steps taken.")
+      .def_prop_ro("speed", [](const PyClosedLoop& self) { return self.loop->speed; },
+                   "max |q̇| after the last step, rad/s (NaN if non-finite).");
+
+  m.def(
+      "pinocchio_floor",
+      [](const std::string& plant, const std::string& model, int frame, int p,
+         const hi::Vec& q, const hi::Vec& v, const hi::Vec& tau, int substeps, int repeats) {
+        hi::Arm plant_arm(plant, frame, p), model_arm(model, frame, p);
+        nb::gil_scoped_release release;
+        return hi::pinocchio_floor(plant_arm, model_arm, q, v, tau, substeps, repeats);
+      },
+      "plant"_a, "model"_a, "frame"_a, "p"_a, "q"_a, "v"_a, "tau"_a, "substeps"_a = 1,
+      "repeats"_a = 20000,
+      "µs of exactly the Pinocchio calls of one control step (the controller's model pass, "
+      "the sensing pass and 4 × substeps RK4 stages), timed alone in C++: best of three "
+      "blocks of `repeats`.");
+}

@@ -1,0 +1,89 @@
+// Task-space dynamics (SPEC §1) with the singularity-robust damping of SPEC §9, as
+// control/taskspace.py: J⁺ = Jᵀ (J Jᵀ + λ I)⁻¹, J⁻ᵀ = (J Jᵀ + λ I)⁻¹ J,
+// M_T = J⁻ᵀ M J⁺, C_T = J⁻ᵀ C J⁺ − M_T J̇ J⁺, G_T = J⁻ᵀ G.
+#pragma once
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+#include <algorithm>
+#include <cmath>
+
+#include "arm.hpp"
+
+namespace hi {
+
+// λ(σ_min) = 0 for σ_min ≥ threshold, max_damping (1 − (σ_min / threshold)²) below (SPEC §9).
+struct SingularityRobustDamping {
+  double threshold;    // m/rad
+  double max_damping;  // m²
+
+  double operator()(double sigma_min) const {
+    if (sigma_min >= threshold) return 0.0;
+    const double ratio = sigma_min / threshold;
+    return max_damping * (1.0 - ratio * ratio);
+  }
+};
+
+class TaskSpace {
+ public:
+  TaskSpace(int n, int p, SingularityRobustDamping law)
+      : p_(p), law_(law), certified_(law.threshold * law.threshold), J(p, n), Jinv_T(p, n),
+        M_T(p, p), C_T(p, p), G_T(p), JJt_(p, p), Jp_(n, p), MJp_(n, p), CJp_(n, p),
+        dJJp_(p, p), llt_(p), lu_(p), eig_(p) {}
+
+  // J⁻ᵀ, M_T, C_T and G_T at the state `terms` describes. The undamped Cholesky solve comes
+  // first; its factor certifies σ_min(J) ≥ threshold through
+  // λ_min(J Jᵀ) ≥ det / (tr / (p − 1))^(p − 1); only below that is σ_min computed and λ applied.
+  void update(const Terms& terms) {
+    const Mat& Jt = terms.J;
+    JJt_.noalias() = Jt * Jt.transpose();
+    double bound = 0.0;
+    llt_.compute(JJt_);
+    if (llt_.info() == Eigen::Success) {
+      const double root = llt_.matrixLLT().diagonal().prod();
+      const double det = root * root;
+      bound = p_ == 1 ? det : det / std::pow(JJt_.trace() / (p_ - 1), p_ - 1);
+    }
+    if (bound >= certified_) {
+      sigma_min = std::sqrt(bound);
+      damping = 0.0;
+      Jinv_T = llt_.solve(Jt);  // (J Jᵀ)⁻¹ J
+    } else {
+      eig_.compute(JJt_, Eigen::EigenvaluesOnly);
+      sigma_min = std::sqrt(std::max(eig_.eigenvalues()(0), 0.0));
+      damping = law_(sigma_min);
+      JJt_.diagonal().array() += damping;
+      lu_.compute(JJt_);
+      Jinv_T = lu_.solve(Jt);  // J⁻ᵀ = (J Jᵀ + λ I)⁻¹ J
+    }
+    J = Jt;
+    Jp_ = Jinv_T.transpose();                         // J⁺
+    MJp_.noalias() = terms.M * Jp_;
+    M_T.noalias() = Jinv_T * MJp_;                    // M_T = J⁻ᵀ M J⁺
+    CJp_.noalias() = terms.C * Jp_;
+    dJJp_.noalias() = terms.dJ * Jp_;
+    C_T.noalias() = Jinv_T * CJp_;
+    C_T.noalias() -= M_T * dJJp_;                     // C_T = J⁻ᵀ C J⁺ − M_T J̇ J⁺
+    G_T.noalias() = Jinv_T * terms.G;                 // G_T = J⁻ᵀ G
+  }
+
+ private:
+  int p_;
+  SingularityRobustDamping law_;
+  double certified_;
+
+ public:
+  Mat J, Jinv_T, M_T, C_T;
+  Vec G_T;
+  double sigma_min = 0.0;  // m/rad (a certified lower bound where it clears the threshold)
+  double damping = 0.0;    // the λ used, m²
+
+ private:
+  Mat JJt_, Jp_, MJp_, CJp_, dJJp_;
+  Eigen::LLT<Mat> llt_;
+  Eigen::PartialPivLU<Mat> lu_;
+  Eigen::SelfAdjointEigenSolver<Mat> eig_;
+};
+
+}  // namespace hi

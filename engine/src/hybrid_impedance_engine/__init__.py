@@ -1,0 +1,21 @@
+"""The compiled closed-loop engine of hybrid-impedance (C++, Pinocchio, nanobind).
+
+Not used directly: ``Scenario.run(engine="compiled")`` (or ``"auto"``) runs a scenario on it
+through :mod:`hybrid_impedance.experiments.compiled`, which holds every check and the
+marshalling. This package only loads the extension, after Pinocchio (whose
+``libpinocchio_default.so`` the extension links), and refuses to load against another
+Pinocchio than the one it was built with.
+"""
+
+from __future__ import annotations
+
+import pinocchio
+
+from ._engine import PINOCCHIO_VERSION, ClosedLoop, pinocchio_floor
+
+__all__ = ["PINOCCHIO_VERSION", "ClosedLoop", "pinocchio_floor"]
+
+if pinocchio.__version__ != PINOCCHIO_VERSION:
+    raise ImportError(f"the compiled engine was built against Pinocchio {PINOCCHIO_VERSION} but "
+                      f"this environment has {pinocchio.__version__}; rebuild it: "
+                      "pip install ./engine")
