@@ -15,12 +15,12 @@ from typing import TYPE_CHECKING, Protocol
 
 from ..model.errors import ParameterError, UnsupportedError
 from ..plant.result import SimulationResult
-from ..plant.simulation import ProgressCallback, Viewer
+from ..plant.simulation import ProgressCallback, SimulationDiverged, Viewer
 
 if TYPE_CHECKING:
     from .scenario import Scenario
 
-__all__ = ["Engine", "PythonEngine", "register_engine", "engine_names", "run_with"]
+__all__ = ["Engine", "PythonEngine", "choose", "register_engine", "engine_names", "run_with"]
 
 
 class Engine(Protocol):
@@ -90,10 +90,9 @@ def engine_names() -> list[str]:
     return sorted({*_ENGINES, *_LOADERS})
 
 
-def run_with(scenario: Scenario, engine: str = "python",
-             progress: ProgressCallback | None = None, viewer: Viewer | None = None,
-             memory_limit: int | str | None = None) -> SimulationResult:
-    """Run ``scenario`` on ``engine`` ("python", a registered engine, or "auto").
+def choose(scenario: Scenario, engine: str = "python") -> tuple[Engine, str | None]:
+    """The engine that runs ``scenario`` for the name ``engine`` ("python", a registered engine,
+    or "auto"), and for "auto" falling back to Python, the note saying why (else None).
 
     Raises
     ------
@@ -105,32 +104,60 @@ def run_with(scenario: Scenario, engine: str = "python",
     """
     if not isinstance(engine, str):
         raise ParameterError(f"engine must be a name, got {engine!r}")
-    note = None
     if engine == "auto":
-        chosen: Engine = _ENGINES["python"]
         reasons = []
         for name in sorted(_LOADERS, key=lambda n: -_rank(n)):
             candidate = _engine(name)
             reason = candidate if isinstance(candidate, str) else candidate.unsupported(scenario)
             if reason is None and not isinstance(candidate, str):
-                chosen = candidate
-                break
+                return candidate, None
             reasons.append(f"{name}: {reason}")
-        note = "; ".join(reasons) if chosen.name == "python" and reasons else None
-    else:
-        found = _engine(engine)
-        if isinstance(found, str):
-            raise ParameterError(found)
-        reason = found.unsupported(scenario)
-        if reason is not None:
-            raise UnsupportedError(f"the {engine} engine cannot run {scenario.name!r}: {reason}; "
-                                   "use engine='python' (or 'auto', which falls back to it)")
-        chosen = found
-    result = chosen.run(scenario, progress, viewer, memory_limit)
-    result.metadata["engine"] = chosen.name
+        return _ENGINES["python"], "auto ran python: " + "; ".join(reasons) if reasons else None
+    found = _engine(engine)
+    if isinstance(found, str):
+        raise ParameterError(found)
+    reason = found.unsupported(scenario)
+    if reason is not None:
+        raise UnsupportedError(f"the {engine} engine cannot run {scenario.name!r}: {reason}; "
+                               "use engine='python' (or 'auto', which falls back to it)")
+    return found, None
+
+
+def run_with(scenario: Scenario, engine: str = "python",
+             progress: ProgressCallback | None = None, viewer: Viewer | None = None,
+             memory_limit: int | str | None = None) -> SimulationResult:
+    """Run ``scenario`` on ``engine`` ("python", a registered engine, or "auto").
+
+    Raises
+    ------
+    ParameterError, UnsupportedError
+        As :func:`choose`.
+    SimulationDiverged
+        From the run; its partial result's metadata names the engine too.
+    """
+    chosen, note = choose(scenario, engine)
+    try:
+        result = chosen.run(scenario, progress, viewer, memory_limit)
+    except SimulationDiverged as err:        # its partial result says who ran it too
+        _label(err.result, chosen, note)
+        raise
+    return _label(result, chosen, note)
+
+
+def _label(result: SimulationResult, engine: Engine, note: str | None) -> SimulationResult:
+    result.metadata["engine"] = engine.name
     if note is not None:
-        result.metadata["engine_note"] = f"auto ran python: {note}"
+        result.metadata["engine_note"] = note
     return result
+
+
+def _compiled() -> Engine:
+    from .compiled import load
+
+    return load()
+
+
+register_engine("compiled", _compiled, "pip install ./engine (from the repository's root)")
 
 
 def _rank(name: str) -> int:

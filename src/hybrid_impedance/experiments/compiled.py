@@ -1,0 +1,210 @@
+"""The compiled engine: the closed loop of :class:`~hybrid_impedance.plant.simulation.Simulator`
+with the ABSMC-PID law, in C++ (the optional ``hybrid_impedance_engine`` extension, built from
+this repository's ``engine/`` with ``pip install ./engine``).
+
+It runs a scenario the Python engine would run, with the same result: the scenario is built as
+for the Python engine (:meth:`Scenario.build`: the plant with its payload, the controller's
+model, the validated gains), the Pinocchio models cross to C++ through their serialisation, the
+log is the :class:`~hybrid_impedance.plant.simulation.RunLog` the Python engine fills (the C++
+loop writes into its arrays), and the result and a divergence are made by the same
+:class:`Simulator` methods. The sensor noise is drawn here, from the scenario's seeded generator
+and in the order the Python sensors draw it (per control step: the joint-position noise, then
+the force noise; one position sample before the first step), and handed over as arrays.
+
+What it runs, and what :meth:`CompiledEngine.unsupported` refuses (``"auto"`` then falls back
+to Python): the :class:`~hybrid_impedance.control.absmc_pid.ABSMCPIDParams` controller itself
+(not a subclass) on an end-effector task (:class:`EndEffectorPosition`, p = 3, or
+:class:`EndEffectorPose`, p = 6), with every option it has; any robot, payload, reference, box
+obstacles, sensors, torque limits and either integrator. A field that the engine does not know
+(an option added to one of those classes after it was written) is refused by name.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+
+from ..control.absmc_pid import ABSMCPID, ABSMCPIDParams
+from ..control.impedance import VariableC2
+from ..control.tasks import EndEffectorPose, EndEffectorPosition, EndEffectorTask
+from ..control.taskspace import SingularityRobustDamping
+from ..model.interfaces import FloatArray
+from ..model.validation import as_vector
+from ..plant.contact import BoxObstacle
+from ..plant.result import SimulationResult
+from ..plant.sensors import SensorParams
+from ..plant.simulation import ProgressCallback, SimulationParams, Simulator, Viewer
+from .scenario import Scenario
+
+__all__ = ["CompiledEngine", "KNOWN_FIELDS", "load"]
+
+KNOWN_FIELDS: dict[type, frozenset[str]] = {
+    Scenario: frozenset({"name", "controller", "reference", "task", "robot", "ee_frame",
+                         "locked_joints", "torque_limits", "payload_mass", "q0",
+                         "blend_duration", "obstacles", "sensors", "simulation"}),
+    ABSMCPIDParams: frozenset({"c1", "c2_bar", "impedance_inertia", "force_gain",
+                               "adaptation_gain", "leakage", "reaching_gain",
+                               "inertia_estimate", "variable_c2", "exact_c2_rate", "k_hat0",
+                               "posture_stiffness", "posture_damping", "posture"}),
+    VariableC2: frozenset({"selection", "eta", "_free", "_eta"}),
+    EndEffectorPosition: frozenset({"damping"}),
+    EndEffectorPose: frozenset({"damping"}),
+    SingularityRobustDamping: frozenset({"threshold", "max_damping"}),
+    BoxObstacle: frozenset({"name", "center", "half_extents", "stiffness", "damping"}),
+    SensorParams: frozenset({"position_noise", "velocity_time_constant", "force_noise"}),
+    SimulationParams: frozenset({"duration", "physics_dt", "control_dt", "integrator",
+                                 "max_joint_speed", "seed"}),
+}
+"""The fields of each class the compiled engine reads: every field it has today. A class that
+gains a field is refused until the engine learns it."""
+
+
+def _not_known(part: str, value: Any, kinds: tuple[type, ...]) -> str | None:
+    """Why ``value`` (the scenario's ``part``) is not something the engine runs, or None."""
+    if type(value) not in kinds:
+        names = " or ".join(k.__name__ for k in kinds)
+        return (f"its {part} is {type(value).__name__}; the compiled engine runs {names} only "
+                "(the Python engine runs any)")
+    new = sorted({f.name for f in dataclasses.fields(value)} - KNOWN_FIELDS[type(value)])
+    if new:
+        return (f"{type(value).__name__}.{new[0]} is newer than the compiled engine (it knows "
+                "that class's fields as they were when it was written); run it on Python")
+    return None
+
+
+class CompiledEngine:
+    """The engine ``"compiled"`` (see :mod:`~hybrid_impedance.experiments.engines`).
+
+    Parameters
+    ----------
+    module : the loaded ``hybrid_impedance_engine`` extension.
+    """
+
+    name = "compiled"
+    speed_rank = 10
+
+    def __init__(self, module: ModuleType) -> None:
+        self.module = module
+
+    def unsupported(self, scenario: Scenario) -> str | None:
+        """None if the compiled engine runs ``scenario`` as the Python engine would, else one
+        line saying what it does not run."""
+        checks: list[tuple[str, Any, tuple[type, ...]]] = [
+            ("scenario", scenario, (Scenario,)),
+            ("controller", scenario.controller, (ABSMCPIDParams,)),
+            ("task", scenario.task, (EndEffectorPosition, EndEffectorPose)),
+            ("sensors", scenario.sensors, (SensorParams,)),
+            ("simulation", scenario.simulation, (SimulationParams,)),
+        ]
+        damping = getattr(scenario.task, "damping", None)
+        if damping is not None:
+            checks.append(("task damping", damping, (SingularityRobustDamping,)))
+        schedule = getattr(scenario.controller, "variable_c2", None)
+        if schedule is not None:
+            checks.append(("variable c_2 schedule", schedule, (VariableC2,)))
+        checks += [("obstacle", ob, (BoxObstacle,)) for ob in scenario.obstacles]
+        for part, value, kinds in checks:
+            reason = _not_known(part, value, kinds)
+            if reason is not None:
+                return reason
+        return None
+
+    def run(self, scenario: Scenario, progress: ProgressCallback | None,
+            viewer: Viewer | None, memory_limit: int | str | None) -> SimulationResult:
+        """Run ``scenario`` (which :meth:`unsupported` accepts) from rest at its q0.
+
+        Raises
+        ------
+        ResourceLimitError
+            If the log and the pre-drawn noise would need more memory than the limit.
+        SimulationDiverged
+            As the Python engine does, with the samples until then in ``.result``.
+        """
+        simulator, q0 = scenario.build()
+        controller, task = simulator.controller, getattr(simulator.controller, "task", None)
+        assert isinstance(controller, ABSMCPID) and isinstance(task, EndEffectorTask)
+        prm, sensors = simulator.params, simulator.sensors.params
+        n, steps = simulator.plant.nv, prm.steps
+        noise_bytes = 8 * ((n if sensors.position_noise else 0)
+                           + (3 if sensors.force_noise else 0))
+        q, v, run = simulator.prepare(q0, None, memory_limit, extra_bytes_per_step=noise_bytes)
+        arrays: dict[str, np.ndarray] = {**run.series, **run.diagnostics,
+                                         "contact_face": run.faces}
+        for name, series in (("ref_x", run.ref_x), ("ref_v", run.ref_v), ("ref_a", run.ref_a)):
+            arrays[name] = np.ascontiguousarray(series, dtype=float)
+        arrays.update(_noise(simulator, steps))
+        loop = self.module.ClosedLoop(
+            **_controller(simulator, controller, task), arrays=arrays,
+            boxes=[(*ob.center, *ob.half_extents, ob.stiffness, ob.damping)
+                   for ob in simulator.contact.obstacles],
+            time_constant=sensors.velocity_time_constant, torque_limit=simulator.torque_limit,
+            steps=steps, substeps=prm.substeps, physics_dt=prm.physics_dt,
+            control_dt=prm.control_dt, rk4=prm.integrator == "rk4",
+            max_joint_speed=prm.max_joint_speed, q0=q, v0=v)
+        report_every = max(steps // 100, 1)
+        chunk = 1 if viewer is not None else report_every
+        started = time.perf_counter()
+        while loop.done < steps:
+            finite = loop.advance(min(loop.done + chunk, steps))
+            k = loop.done - 1
+            if viewer is not None:
+                viewer.update(float(run.t[k]), run.series["q"][k], run.series["x"][k],
+                              run.series["force"][k])
+            if not finite:
+                raise simulator.diverged(run, loop.done, started, loop.speed)
+            if progress is not None and loop.done % report_every == 0:
+                progress(float(run.t[k] + prm.control_dt), prm.duration)
+        return simulator.result(run, steps, started)
+
+
+def _controller(simulator: Simulator, controller: ABSMCPID,
+                task: EndEffectorTask) -> dict[str, Any]:
+    """The ABSMC-PID's models, gains and options as the extension takes them."""
+    params = controller.params
+    model, plant = controller.model, simulator.plant
+    p = controller.dim
+    gains = params.vectors(p)
+    if model.nv > p and (np.any(params.posture_stiffness) or np.any(params.posture_damping)):
+        gains["posture_stiffness"] = as_vector("posture_stiffness", params.posture_stiffness,
+                                               model.nv)
+        gains["posture_damping"] = as_vector("posture_damping", params.posture_damping, model.nv)
+    damping = task.space.damping_law
+    estimate = params.inertia_estimate
+    return dict(plant=plant.model.saveToString(), model=model.model.saveToString(),
+                frame=model.ee_id, p=p, nq=model.nq, n=model.nv,
+                gains={k: np.asarray(g, dtype=float) for k, g in gains.items()},
+                exact_c2_rate=params.exact_c2_rate,
+                inertia_estimate=None if estimate is None else np.asarray(estimate, dtype=float),
+                posture=None if params.posture is None else np.asarray(params.posture),
+                damping=(damping.threshold, damping.max_damping))
+
+
+def _noise(simulator: Simulator, steps: int) -> dict[str, FloatArray]:
+    """The sensor noise of a whole run, drawn from the scenario's generator in the order the
+    Python sensors draw it: a position sample at reset, then per control step a position
+    sample (U(±a) per joint, rad) and a force sample (N(0, σ²) per axis, N)."""
+    sensors = simulator.sensors
+    a, sigma, n, rng = sensors.params.position_noise, sensors.params.force_noise, sensors.n, \
+        sensors.rng
+    if not sigma:
+        return {"position_noise": rng.uniform(-a, a, (steps + 1, n))} if a else {}
+    position = np.zeros((steps + 1, n))
+    force = np.zeros((steps, 3))
+    if a:
+        position[0] = rng.uniform(-a, a, n)
+    for k in range(steps):
+        if a:
+            position[k + 1] = rng.uniform(-a, a, n)
+        force[k] = rng.normal(0.0, sigma, 3)
+    return {"position_noise": position, "force_noise": force} if a else {"force_noise": force}
+
+
+def load() -> CompiledEngine:
+    """The compiled engine; ImportError if the extension is not installed."""
+    import hybrid_impedance_engine
+
+    return CompiledEngine(hybrid_impedance_engine)

@@ -1,0 +1,214 @@
+"""The compiled engine (``engine/``, ``pip install ./engine``) against the Python reference: the
+same closed loop to rounding for every kind of scenario it supports, the same figures with
+noise, the same divergence, progress and viewer calls, and a clear refusal (or, for "auto", a
+fallback it records) for everything else."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+
+import numpy as np
+import pytest
+
+import hybrid_impedance as hi
+from hybrid_impedance import metrics, scenarios
+from hybrid_impedance.experiments import compare, compiled
+from hybrid_impedance.model.errors import ResourceLimitError
+from hybrid_impedance.plant.sensors import SensorParams
+from hybrid_impedance.plant.simulation import _bytes_per_step
+
+try:
+    import hybrid_impedance_engine
+except ImportError as err:
+    if os.environ.get("CI"):
+        pytest.fail(f"CI must build the compiled engine (pip install ./engine): {err}",
+                    pytrace=False)
+    pytest.skip(f"the compiled engine is not installed ({err}); pip install ./engine",
+                allow_module_level=True)
+
+QUIET = SensorParams(position_noise=0.0, velocity_time_constant=0.005)
+
+
+def _both(scenario: hi.Scenario) -> tuple[hi.SimulationResult, hi.SimulationResult]:
+    fast, reference = scenario.run(engine="compiled"), scenario.run(engine="python")
+    assert fast.metadata["engine"] == "compiled" and reference.metadata["engine"] == "python"
+    return fast, reference
+
+
+def _assert_same_run(fast: hi.SimulationResult, reference: hi.SimulationResult,
+                     q_tol: float = 1e-9, force_tol: float = 1e-7) -> None:
+    """The same samples: q within q_tol (rad) and F_e within force_tol (N) at every sample, the
+    other series to match, the same contact faces and the same metadata but the timing."""
+    assert len(fast) == len(reference)
+    np.testing.assert_allclose(fast.q, reference.q, rtol=0, atol=q_tol)
+    np.testing.assert_allclose(fast.force, reference.force, rtol=0, atol=force_tol)
+    for name in ("v", "q_measured", "v_measured", "x", "task_position", "task_error"):
+        np.testing.assert_allclose(getattr(fast, name), getattr(reference, name), rtol=0,
+                                   atol=1e-7, err_msg=name)
+    for name in ("tau", "tau_applied", "force_command"):
+        np.testing.assert_allclose(getattr(fast, name), getattr(reference, name), rtol=1e-7,
+                                   atol=1e-6, err_msg=name)
+    assert np.array_equal(fast.t, reference.t)
+    assert np.array_equal(fast.task_reference, reference.task_reference)
+    assert np.array_equal(fast.contact_face, reference.contact_face)
+    assert fast.diagnostics.keys() == reference.diagnostics.keys()
+    for name, series in reference.diagnostics.items():
+        np.testing.assert_allclose(fast.diagnostics[name], series, rtol=1e-7, atol=1e-6,
+                                   err_msg=name)
+    timing = {"wall_time_s", "engine"}
+    assert {k: v for k, v in fast.metadata.items() if k not in timing} == \
+        {k: v for k, v in reference.metadata.items() if k not in timing}
+
+
+NOISE_FREE = {
+    "thesis-variable": lambda: scenarios.thesis(True, duration=1.0),
+    "thesis-constant": lambda: scenarios.thesis(False, duration=1.0),
+    "thesis-variable-blended": lambda: scenarios.thesis(True, blend=1.0, duration=1.0),
+    "thesis-constant-blended": lambda: scenarios.thesis(False, blend=1.0, duration=1.0),
+    "ur5-pose (p = 6)": lambda: scenarios.wall("ur5", pose=True, duration=1.0),
+    "panda-wall (n = 7)": lambda: scenarios.wall("panda", duration=1.0),
+}
+
+
+@pytest.mark.parametrize("name", NOISE_FREE)
+def test_without_noise_both_engines_run_the_same_loop(name):
+    fast, reference = _both(NOISE_FREE[name]().replace(sensors=QUIET))
+    _assert_same_run(fast, reference)
+    assert np.abs(reference.force).max() > 1.0              # the run did press on something
+
+
+def test_every_option_of_the_law_and_the_plant_with_noise_on_both_sensors():
+    """M̂_T from the model, the exact ċ_2 term, k̂(0), a given posture on a redundant arm,
+    semi-implicit Euler in two physics steps per control period, saturated torques, and noise
+    on the positions and the force (drawn in the Python sensors' order)."""
+    base = scenarios.wall("panda", duration=0.5)
+    controller = dataclasses.replace(base.controller, exact_c2_rate=True, k_hat0=0.5,
+                                     posture=base.q0, posture_stiffness=16.0)
+    noisy = SensorParams(position_noise=2e-4, velocity_time_constant=0.004, force_noise=0.3)
+    _assert_same_run(*_both(base.replace(controller=controller, sensors=noisy)))
+    euler = dataclasses.replace(scenarios.thesis().simulation, duration=1.0, physics_dt=0.0005,
+                                integrator="semi-implicit-euler")
+    thesis = scenarios.thesis(True, blend=1.0).replace(
+        controller=scenarios.thesis_controller(True, inertia_estimate=None, exact_c2_rate=True),
+        sensors=SensorParams(force_noise=0.5), torque_limits=True, simulation=euler)
+    _assert_same_run(*_both(thesis))
+    fast, reference = _both(scenarios.thesis(False, duration=1.0).replace(torque_limits=True))
+    assert np.mean(reference.tau_applied != reference.tau) > 0.1         # saturated
+    _assert_same_run(fast, reference)
+
+
+def _figures(summary: dict) -> dict[str, object]:
+    """Every figure of a metrics summary, one entry per number."""
+    flat: dict[str, object] = {}
+    for key, value in summary.items():
+        if isinstance(value, (list, tuple, np.ndarray)):
+            flat.update({f"{key}[{i}]": v for i, v in enumerate(np.ravel(value))})
+        else:
+            flat[key] = value
+    return flat
+
+
+def test_with_noise_the_thesis_pair_gives_the_same_figures():
+    for variable in (True, False):
+        fast, reference = _both(scenarios.thesis(variable, duration=10.0))
+        got, want = _figures(metrics.summary(fast)), _figures(metrics.summary(reference))
+        assert got.keys() == want.keys()
+        for key, value in want.items():
+            if isinstance(value, (float, np.floating)) and not isinstance(value, bool):
+                assert got[key] == pytest.approx(value, rel=1e-6, abs=1e-12), key
+            else:
+                assert got[key] == value, key
+
+
+def test_a_divergence_is_the_same_error_with_the_same_partial_result():
+    stiff = scenarios.thesis(False, duration=0.6)
+    stiff = stiff.replace(obstacles=(dataclasses.replace(stiff.obstacles[0], stiffness=1e5),
+                                     *stiff.obstacles[1:]))
+    errors = []
+    for engine in ("compiled", "python"):
+        with pytest.raises(hi.SimulationDiverged) as caught:
+            stiff.run(engine=engine)
+        errors.append(caught.value)
+    fast, reference = errors
+    assert (fast.time, fast.reason) == (reference.time, reference.reason)
+    assert fast.result.metadata["engine"] == "compiled"
+    _assert_same_run(fast.result, reference.result, q_tol=1e-6, force_tol=1e-4)
+
+
+class _Recorder:
+    """A viewer that keeps what it was shown."""
+
+    def __init__(self) -> None:
+        self.frames: list[tuple[float, np.ndarray]] = []
+
+    def update(self, t, q, x, force) -> None:
+        self.frames.append((t, np.array(q)))
+
+
+def test_progress_and_viewer_see_what_they_see_on_python():
+    scenario = scenarios.thesis(duration=0.2)
+    calls: dict[str, list] = {}
+    viewers: dict[str, _Recorder] = {}
+    for engine in ("compiled", "python"):
+        calls[engine], viewers[engine] = [], _Recorder()
+        scenario.run(progress=lambda t, d, c=calls[engine]: c.append((t, d)),
+                     viewer=viewers[engine], engine=engine)
+    assert calls["compiled"] == calls["python"] and len(calls["python"]) == 100
+    fast, reference = viewers["compiled"].frames, viewers["python"].frames
+    assert [t for t, _ in fast] == [t for t, _ in reference] and len(fast) == 200
+    np.testing.assert_allclose(np.array([q for _, q in fast]),
+                               np.array([q for _, q in reference]), atol=1e-12)
+
+
+def test_the_memory_budget_counts_the_noise_too():
+    scenario = scenarios.thesis(duration=1.0)
+    steps = scenario.simulation.steps
+    limit = steps * (_bytes_per_step(3, 3, 3, 18, 2) + 12)   # the log, not its 24 B/step of noise
+    scenario.run(memory_limit=limit)
+    with pytest.raises(ResourceLimitError, match="the log of a 1 s run"):
+        scenario.run(engine="compiled", memory_limit=limit)
+
+
+# ---------------------------------------------------------------------- what it refuses
+def test_a_joint_task_and_a_baseline_are_refused_and_auto_falls_back_saying_why():
+    joint = compare.joint_space_study(duration=0.05)["absmc-pid"]
+    baseline = compare.contact_study(duration=0.05)["cartesian-impedance"]
+    for scenario, why in ((joint, "its task is JointPositions"),
+                          (baseline, "its controller is CartesianImpedanceParams")):
+        with pytest.raises(hi.UnsupportedError, match=f"compiled engine cannot run .*{why}"):
+            scenario.run(engine="compiled")
+        result = scenario.run(engine="auto")
+        assert result.metadata["engine"] == "python"
+        assert why in result.metadata["engine_note"]
+        assert result.metadata["engine_note"].count("\n") == 0
+    supported = scenarios.thesis(duration=0.05).run(engine="auto")
+    assert supported.metadata["engine"] == "compiled" and "engine_note" not in supported.metadata
+
+
+@dataclasses.dataclass(frozen=True)
+class _MyABSMCPID(hi.ABSMCPIDParams, tag="test-my-absmc-pid"):
+    """A user's variant of the law: only the Python engine runs user classes."""
+
+
+def test_a_users_subclass_and_an_option_the_engine_does_not_know_are_refused(monkeypatch):
+    base = scenarios.thesis(duration=0.05)
+    mine = base.replace(controller=_MyABSMCPID(**{
+        f.name: getattr(base.controller, f.name) for f in dataclasses.fields(base.controller)}))
+    engine = compiled.load()
+    assert "its controller is _MyABSMCPID" in (engine.unsupported(mine) or "")
+    assert engine.unsupported(base) is None
+    known = dict(compiled.KNOWN_FIELDS)
+    known[hi.ABSMCPIDParams] = known[hi.ABSMCPIDParams] - {"k_hat0"}
+    monkeypatch.setattr(compiled, "KNOWN_FIELDS", known)
+    assert "ABSMCPIDParams.k_hat0 is newer than the compiled engine" in (
+        engine.unsupported(base) or "")
+
+
+def test_the_floor_times_the_pinocchio_calls_of_a_step():
+    simulator, q0 = scenarios.thesis().build()
+    plant, model = simulator.plant, simulator.controller.model
+    floor = hybrid_impedance_engine.pinocchio_floor(
+        plant.model.saveToString(), model.model.saveToString(), model.ee_id, 3, q0 + 0.3,
+        np.full(3, 0.5), np.ones(3), 1, 200)
+    assert 0.1 < floor < 1000.0                              # µs per step
