@@ -35,6 +35,7 @@ from ..model.validation import positive_scalar
 from ..plant.sensors import SensorParams
 from ..plant.simulation import SimulationDiverged, SimulationParams, SimulationResult
 from .catalogue import THESIS_IMPEDANCE, thesis, thesis_controller
+from .engines import choose
 from .scenario import Scenario
 from .trajectory import CosineTrajectory
 
@@ -66,7 +67,8 @@ class Outcome:
 
 
 def run_comparison(scenarios: Mapping[str, Scenario],
-                   report: Callable[[Outcome], None] | None = None) -> dict[str, Outcome]:
+                   report: Callable[[Outcome], None] | None = None,
+                   engine: str = "python") -> dict[str, Outcome]:
     """Run every scenario in order and collect the outcomes.
 
     Parameters
@@ -76,11 +78,17 @@ def run_comparison(scenarios: Mapping[str, Scenario],
         :func:`vary_controller`).
     report
         Called with each outcome as soon as it is known (e.g. to print progress).
+    engine
+        What runs each scenario ("python", "compiled", "auto", ...; see
+        :mod:`~hybrid_impedance.experiments.engines`); the one that ran is in each result's
+        metadata. Every scenario is checked against it before the first one runs.
     """
+    for scenario in scenarios.values():
+        choose(scenario, engine)
     outcomes: dict[str, Outcome] = {}
     for name, scenario in scenarios.items():
         try:
-            outcome = Outcome(name, scenario.run())
+            outcome = Outcome(name, scenario.run(engine=engine))
         except SimulationDiverged as err:
             outcome = Outcome(name, err.result, f"t = {err.time:.3f} s: {err.reason}")
         outcomes[name] = outcome

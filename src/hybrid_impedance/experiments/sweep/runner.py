@@ -30,6 +30,7 @@ from ...analysis import metrics
 from ...plant.contact import FACE_NAMES
 from ...plant.result import SimulationResult
 from ...plant.simulation import SimulationDiverged
+from ..engines import choose
 from ..scenario import Scenario
 from .parameters import get_parameter
 from .records import FINISHED, append_run, flatten, read_runs, write_table
@@ -64,15 +65,16 @@ def _faces(scenario: Scenario, result: SimulationResult) -> dict[str, str]:
             for i, ob in enumerate(scenario.obstacles)}
 
 
-def evaluate(scenario: Scenario) -> dict[str, Any]:
-    """Run one scenario and return its record (see :mod:`~hybrid_impedance.sweep.records`).
+def evaluate(scenario: Scenario, engine: str = "python") -> dict[str, Any]:
+    """Run one scenario on ``engine`` (:mod:`~hybrid_impedance.experiments.engines`) and return
+    its record (see :mod:`~hybrid_impedance.sweep.records`).
 
     Never raises for a failing run: a :class:`~hybrid_impedance.SimulationDiverged` gives
     status ``"diverged"``, any other exception status ``"error"``, each with its message.
     """
     started = time.perf_counter()
     try:
-        result = scenario.run()
+        result = scenario.run(engine=engine)
         record = {"status": "ok", "error": None,
                   **flatten({**metrics.summary(result), "final_q": result.q[-1].tolist()},
                             result.task_axes),
@@ -115,7 +117,7 @@ def _executor(executor: Any, workers: int | None) -> contextlib.AbstractContextM
 
 def run_study(study: Study, out: str | Path | None = None, executor: Executor | Any = None, *,
               workers: int | None = None, resume: bool = True,
-              progress: Progress | None = None) -> SweepOutcome:
+              progress: Progress | None = None, engine: str = "python") -> SweepOutcome:
     """Run every point of ``study``.
 
     Parameters
@@ -128,11 +130,16 @@ def run_study(study: Study, out: str | Path | None = None, executor: Executor | 
     workers : size of the default process pool.
     resume : reuse the finished runs of ``out``'s checkpoint; False starts it afresh.
     progress : called after each run, see :data:`Progress`.
+    engine : what runs each point ("python", "compiled", "auto", ...; see
+        :mod:`~hybrid_impedance.experiments.engines`).
 
     Raises
     ------
     ParameterError
-        Before anything runs, if a point cannot be built (the message names the parameter).
+        Before anything runs, if a point cannot be built (the message names the parameter),
+        or if ``engine`` does not exist or is not installed.
+    UnsupportedError
+        Before anything runs, if the named engine cannot run a point ("auto" falls back).
     """
     points = study.points()
     scenarios = {p.key: p.scenario for p in points}
@@ -147,8 +154,11 @@ def run_study(study: Study, out: str | Path | None = None, executor: Executor | 
         else:
             checkpoint.write_text("")
     runs = dict(done)
+    for scenario in scenarios.values():
+        choose(scenario, engine)
     with _executor(executor, workers) as pool:
-        futures = {pool.submit(evaluate, s): k for k, s in scenarios.items() if k not in done}
+        futures = {pool.submit(evaluate, s, engine): k for k, s in scenarios.items()
+                   if k not in done}
         try:
             for count, future in enumerate(as_completed(futures), 1):
                 key = futures[future]

@@ -48,12 +48,18 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser.add_argument("--blend", type=float, default=0.0, metavar="SECONDS",
                         help="contact only: blend the reference in from the start pose over "
                              "SECONDS (0: the literal scenario; 1 s is the documented variant)")
+    parser.add_argument("--engine", default="python", metavar="NAME",
+                        help="python (the reference), compiled where installed, or auto (the "
+                             "fastest that can run each controller; the baselines run on "
+                             "python)")
     return parser
 
 
 def _report(outcome: compare.Outcome) -> None:
     wall = outcome.result.metadata.get("wall_time_s", float("nan"))
-    print(f"  {outcome.name:<20} {outcome.status}  ({wall:.1f} s wall)", file=sys.stderr)
+    engine = outcome.result.metadata.get("engine", "python")
+    print(f"  {outcome.name:<20} {outcome.status}  ({wall:.1f} s wall, {engine})",
+          file=sys.stderr)
 
 
 def _cell(value: Any, scale: float = 1.0, digits: int = 3) -> str:
@@ -147,7 +153,8 @@ def _run_joint_space(args: argparse.Namespace) -> list[Path]:
     if args.blend:
         raise ParameterError("--blend applies to the contact study only; drop it")
     duration = 20.0 if args.duration is None else args.duration
-    outcomes = compare.run_comparison(compare.joint_space_study(duration, args.seed), _report)
+    outcomes = compare.run_comparison(compare.joint_space_study(duration, args.seed), _report,
+                                      args.engine)
     rows = tables.joint_space_table(outcomes, compare.JOINT_SPACE_SETTLE)
     about = {"study": "joint-space", "duration": duration, "seed": args.seed,
              "seed_table_3_2": SEED_TABLE_3_2}
@@ -159,7 +166,7 @@ def _run_joint_space(args: argparse.Namespace) -> list[Path]:
 def _run_contact(args: argparse.Namespace) -> list[Path]:
     duration = 10.0 if args.duration is None else args.duration
     outcomes = compare.run_comparison(compare.contact_study(args.blend, duration, args.seed),
-                                      _report)
+                                      _report, args.engine)
     rows = tables.contact_table(outcomes)
     about = {"study": "contact", "duration": duration, "blend": args.blend, "seed": args.seed,
              "seed_figures": SEED_FIGURES}

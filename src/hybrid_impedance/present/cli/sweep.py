@@ -64,6 +64,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                             "(needs dask.distributed; workers need hybrid_impedance)")
     parser.add_argument("--fresh", action="store_true",
                         help="discard the runs already in DIR instead of resuming")
+    parser.add_argument("--engine", default="python", metavar="NAME",
+                        help="python (the reference), compiled where installed, or auto (the "
+                             "fastest that can run each point)")
     return parser
 
 
@@ -92,7 +95,8 @@ def run(args: argparse.Namespace) -> int:
             print(f"study {study.name!r} from {args.study} on {where} -> {args.out}",
                   file=sys.stderr)
             outcome = run_study(study, args.out, client, workers=args.workers,
-                                resume=not args.fresh, progress=_Progress())
+                                resume=not args.fresh, progress=_Progress(),
+                                engine=args.engine)
     except KeyboardInterrupt:
         print(f"\ninterrupted: the finished runs are in {args.out / 'runs.jsonl'}; run the same "
               "command again to resume", file=sys.stderr)
