@@ -269,12 +269,14 @@ class Simulator:
         if ref_x.shape[1] != p:
             raise ParameterError(f"the reference has {ref_x.shape[1]} coordinates; the "
                                  f"controller's task has {p}: give a reference of the task")
-        series = {name: np.zeros((steps, nq)) for name in ("q", "q_measured")}
+        series: dict[str, FloatArray] = {name: np.zeros((steps, nq))
+                                         for name in ("q", "q_measured")}
         series.update({name: np.zeros((steps, n)) for name in ("v", "v_measured", "tau",
                                                                "tau_applied")})
         series.update(x=np.zeros((steps, 3)), force=np.zeros((steps, 3)),
                       force_command=np.zeros((steps, p)))
-        diagnostics = {name: np.zeros((steps, size)) for name, size in declared.items()}
+        diagnostics: dict[str, FloatArray] = {name: np.zeros((steps, size))
+                                              for name, size in declared.items()}
         faces = np.full((steps, len(self.contact.obstacles)), -1, dtype=np.int8)
         return q, v, RunLog(t, ref_x, ref_v, ref_a, series, diagnostics, faces)
 
