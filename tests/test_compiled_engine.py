@@ -210,5 +210,5 @@ def test_the_floor_times_the_pinocchio_calls_of_a_step():
     plant, model = simulator.plant, simulator.controller.model
     floor = hybrid_impedance_engine.pinocchio_floor(
         plant.model.saveToString(), model.model.saveToString(), model.ee_id, 3, q0 + 0.3,
-        np.full(3, 0.5), np.ones(3), 1, 200)
+        np.full(3, 0.5), np.ones(3), 1, 100, 2)
     assert 0.1 < floor < 1000.0                              # µs per step

@@ -100,12 +100,12 @@ class ABSMCPID {
                - kf * force_.array();                              // (3.68)
     if (g_.exact_c2_rate) xt_ddot_.array() -= out.c2_rate.array() * z2_.array();
     const Mat& M_hat = g_.inertia_estimate ? *g_.inertia_estimate : space_.M_T;
-    MT_xt_.noalias() = M_hat * xt_ddot_;
-    out.force_command.noalias() = space_.C_T * xt_dot_;
+    MT_xt_.noalias() = M_hat.lazyProduct(xt_ddot_);
+    out.force_command.noalias() = space_.C_T.lazyProduct(xt_dot_);
     out.force_command = ((out.force_command + space_.G_T + force_ + MT_xt_).array()
                          - k_hat_.array() * out.s.array().sign()
                          - g_.reaching_gain.array() * out.s.array()).matrix();   // (3.76)
-    out.tau.noalias() = space_.J.transpose() * out.force_command;  // τ = Jᵀ F_c
+    out.tau.noalias() = space_.J.transpose().lazyProduct(out.force_command);  // τ = Jᵀ F_c
     if (g_.posture_term) add_posture_torque(q, v);
     out.k_hat = k_hat_;
     out.damping_d = g_.impedance_inertia.array() * (c1 + c2);     // (3.85)

@@ -26,6 +26,7 @@ struct Arm::Impl {
   pin::Data data;
   pin::FrameIndex frame;
   int p;
+  bool vector_space;  // nq = nv: every joint is 1-DoF and not continuous, so q ⊕ δ = q + δ
   Vec damping;
   pin::Data::Matrix6x J6, dJ6;
   Vec tau_f;
@@ -36,6 +37,7 @@ struct Arm::Impl {
       throw std::invalid_argument("end-effector frame index out of range");
     if (p != 3 && p != 6) throw std::invalid_argument("the task dimension must be 3 or 6");
     frame = static_cast<pin::FrameIndex>(frame_id);
+    vector_space = model.nq == model.nv;
     data = pin::Data(model);
     damping = model.damping;
     J6 = pin::Data::Matrix6x::Zero(6, model.nv);
@@ -83,9 +85,9 @@ void Arm::evaluate(const Vec& q, const Vec& v, Terms& out) {
   a.dJ6.setZero();
   pin::getFrameJacobianTimeVariation(m, d, a.frame, pin::LOCAL_WORLD_ALIGNED, a.dJ6);
   out.dJ = a.dJ6.topRows(a.p);
-  out.xdot.noalias() = out.J * v;
+  out.xdot.noalias() = out.J.lazyProduct(v);
   d.M.fill(0.0);
-  pin::crba(m, d, q);
+  pin::crba(m, d, Ref(q));
   d.M.triangularView<Eigen::StrictlyLower>() = d.M.transpose().triangularView<Eigen::StrictlyLower>();
   out.M = d.M;
   out.G = pin::computeGeneralizedGravity(m, d, q);
@@ -102,16 +104,23 @@ void Arm::forward_dynamics(const Vec& q, const Vec& v, const Vec& tau, Vec& ddq)
   ddq = impl_->data.ddq;
 }
 
+// On a vector space Pinocchio's q ⊕ δ is q + δ and q1 ⊖ q0 is q1 − q0: the same operations.
 void Arm::integrate(const Vec& q, const Vec& dq, Vec& out) const {
-  pin::integrate(impl_->model, q, dq, out);
+  if (impl_->vector_space)
+    out = q + dq;
+  else
+    pin::integrate(impl_->model, q, dq, out);
 }
 
 void Arm::difference(const Vec& q0, const Vec& q1, Vec& out) const {
-  pin::difference(impl_->model, q0, q1, out);
+  if (impl_->vector_space)
+    out = q1 - q0;
+  else
+    pin::difference(impl_->model, q0, q1, out);
 }
 
 double pinocchio_floor(Arm& plant, Arm& model, const Vec& q, const Vec& v, const Vec& tau,
-                       int substeps, int repeats) {
+                       int substeps, int repeats, int blocks) {
   // The calls of one closed-loop step with RK4 physics, as bench_step.py's Python floor: the
   // controller's model pass, the sensing pass (= the first RK4 stage), the other stages and
   // the q ⊕ δ of RK4.
@@ -119,7 +128,7 @@ double pinocchio_floor(Arm& plant, Arm& model, const Vec& q, const Vec& v, const
   Arm::Impl& mo = *model.impl_;
   Vec qi(q.size());
   double best = std::numeric_limits<double>::infinity();
-  for (int block = 0; block < 3; ++block) {
+  for (int block = 0; block < blocks; ++block) {
     const auto start = std::chrono::steady_clock::now();
     for (int r = 0; r < repeats; ++r) {
       pin::computeCoriolisMatrix(mo.model, mo.data, q, v);
@@ -129,7 +138,7 @@ double pinocchio_floor(Arm& plant, Arm& model, const Vec& q, const Vec& v, const
       mo.dJ6.setZero();
       pin::getFrameJacobianTimeVariation(mo.model, mo.data, mo.frame, pin::LOCAL_WORLD_ALIGNED,
                                          mo.dJ6);
-      pin::crba(mo.model, mo.data, q);
+      pin::crba(mo.model, mo.data, Ref(q));
       pin::computeGeneralizedGravity(mo.model, mo.data, q);
       pl.kinematics(q);
       pl.aba(q, v, tau);

@@ -34,10 +34,10 @@ ClosedLoop::ClosedLoop(const std::string& plant_text, const std::string& model_t
 
 void ClosedLoop::acceleration(const Vec& q, const Vec& v, Vec& a) {
   plant_.point_kinematics(q, x_, J3_);
-  xdot_.noalias() = J3_ * v;
+  xdot_.noalias() = J3_.lazyProduct(v);
   contact_.force(x_, xdot_, F_);
   tau_c_ = tau_;
-  tau_c_.noalias() -= J3_.transpose() * F_;
+  tau_c_.noalias() -= J3_.transpose().lazyProduct(F_);
   plant_.forward_dynamics(q, v, tau_c_, a);
 }
 
@@ -79,7 +79,7 @@ bool ClosedLoop::advance(int until) {
   for (int k = done; k < k_end; ++k) {
     // the contact force at the true state, the sensors and the controller
     plant_.point_kinematics(q_, x_, J3_);
-    xdot_.noalias() = J3_ * v_;
+    xdot_.noalias() = J3_.lazyProduct(v_);
     contact_.force(x_, xdot_, F_);
     sensors_.measure(k, q_, F_);
     const long r = static_cast<long>(k) * p_;
@@ -108,7 +108,7 @@ bool ClosedLoop::advance(int until) {
     std::copy(contact_.faces.begin(), contact_.faces.end(), log_.contact_face + k * faces);
     // the plant over the control period; the first stage is the sensed state
     tau_c_ = tau_;
-    tau_c_.noalias() -= J3_.transpose() * F_;
+    tau_c_.noalias() -= J3_.transpose().lazyProduct(F_);
     plant_.forward_dynamics(q_, v_, tau_c_, a1_);
     for (int j = 0; j < st_.substeps; ++j) {
       if (j) acceleration(q_, v_, a1_);

@@ -164,14 +164,15 @@ NB_MODULE(_engine, m) {
   m.def(
       "pinocchio_floor",
       [](const std::string& plant, const std::string& model, int frame, int p,
-         const hi::Vec& q, const hi::Vec& v, const hi::Vec& tau, int substeps, int repeats) {
+         const hi::Vec& q, const hi::Vec& v, const hi::Vec& tau, int substeps, int repeats,
+         int blocks) {
         hi::Arm plant_arm(plant, frame, p), model_arm(model, frame, p);
         nb::gil_scoped_release release;
-        return hi::pinocchio_floor(plant_arm, model_arm, q, v, tau, substeps, repeats);
+        return hi::pinocchio_floor(plant_arm, model_arm, q, v, tau, substeps, repeats, blocks);
       },
       "plant"_a, "model"_a, "frame"_a, "p"_a, "q"_a, "v"_a, "tau"_a, "substeps"_a = 1,
-      "repeats"_a = 20000,
+      "repeats"_a = 2000, "blocks"_a = 20,
       "µs of exactly the Pinocchio calls of one control step (the controller's model pass, "
-      "the sensing pass and 4 × substeps RK4 stages), timed alone in C++: best of three "
-      "blocks of `repeats`.");
+      "the sensing pass and 4 × substeps RK4 stages), timed alone in C++: the best of "
+      "`blocks` blocks of `repeats` steps.");
 }

@@ -37,7 +37,7 @@ class TaskSpace {
   // λ_min(J Jᵀ) ≥ det / (tr / (p − 1))^(p − 1); only below that is σ_min computed and λ applied.
   void update(const Terms& terms) {
     const Mat& Jt = terms.J;
-    JJt_.noalias() = Jt * Jt.transpose();
+    JJt_.noalias() = Jt.lazyProduct(Jt.transpose());
     double bound = 0.0;
     llt_.compute(JJt_);
     if (llt_.info() == Eigen::Success) {
@@ -59,13 +59,13 @@ class TaskSpace {
     }
     J = Jt;
     Jp_ = Jinv_T.transpose();                         // J⁺
-    MJp_.noalias() = terms.M * Jp_;
-    M_T.noalias() = Jinv_T * MJp_;                    // M_T = J⁻ᵀ M J⁺
-    CJp_.noalias() = terms.C * Jp_;
-    dJJp_.noalias() = terms.dJ * Jp_;
-    C_T.noalias() = Jinv_T * CJp_;
-    C_T.noalias() -= M_T * dJJp_;                     // C_T = J⁻ᵀ C J⁺ − M_T J̇ J⁺
-    G_T.noalias() = Jinv_T * terms.G;                 // G_T = J⁻ᵀ G
+    MJp_.noalias() = terms.M.lazyProduct(Jp_);
+    M_T.noalias() = Jinv_T.lazyProduct(MJp_);                   // M_T = J⁻ᵀ M J⁺
+    CJp_.noalias() = terms.C.lazyProduct(Jp_);
+    dJJp_.noalias() = terms.dJ.lazyProduct(Jp_);
+    C_T.noalias() = Jinv_T.lazyProduct(CJp_);
+    C_T.noalias() -= M_T.lazyProduct(dJJp_);                    // C_T = J⁻ᵀ C J⁺ − M_T J̇ J⁺
+    G_T.noalias() = Jinv_T.lazyProduct(terms.G);                // G_T = J⁻ᵀ G
   }
 
  private:
