@@ -1,25 +1,73 @@
-"""Throughput of parameter sweeps: runs per second with one worker and with every core, on a
-local process pool and on a Dask LocalCluster, and the speed-up.
+"""Sweeps: the example study on each engine, and runs per second against the number of workers.
 
-Run: python benchmarks/bench_sweep.py [--runs N] [--duration SECONDS]
-Each configuration first runs one warm-up scenario per worker (process start-up, imports), then
-times ``--runs`` thesis runs of ``--duration`` simulated seconds (distinct seeds, so none is
-deduplicated). The figures are wall-clock: other work on the machine lowers them, so the load
-average is printed too.
+Run: python benchmarks/bench_sweep.py [--python-seeds N] [--scaling]
+Times ``studies/impact_force.toml`` (90 distinct runs of 10 s) as ``hybrid-impedance sweep``
+runs it, on a fresh local process pool with one worker per core: in full on the compiled engine
+(``pip install ./engine``), and on the Python engine with the seeds cut to the first
+``--python-seeds`` (default 1 of 5: 18 runs), extrapolated to the 90 runs and labelled so (pass
+``--python-seeds 5`` for the whole study). Process start-up is timed apart (a warm-up run per
+worker) and counted once. ``--scaling`` also prints runs per second of 2 s thesis runs with one
+worker and with every core, on a process pool and on a Dask LocalCluster.
+The figures are wall-clock: other work on the machine lowers them, so the load average is
+printed too.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from pathlib import Path
 from typing import Any
 
-from hybrid_impedance import scenarios
+from hybrid_impedance import ParameterError, scenarios
 from hybrid_impedance.experiments.sweep.runner import available_cores
-from hybrid_impedance.sweep import Study, Sweep, process_pool, run_study
+from hybrid_impedance.sweep import Study, Sweep, load_study, process_pool, run_study
+
+STUDY = Path(__file__).resolve().parent.parent / "studies" / "impact_force.toml"
+
+
+def _distinct(study: Study) -> int:
+    return len({p.key for p in study.points()})
+
+
+def time_study(study: Study, engine: str, workers: int) -> tuple[float, float]:
+    """(start-up, study) wall-clock seconds: the pool's warm-up (one short run per worker),
+    then every distinct run of ``study`` on ``engine``."""
+    warm = Study(scenarios.thesis(duration=0.01), (Sweep("warm", grid={"seed": range(workers)}),))
+    with process_pool(workers) as pool:
+        start = time.perf_counter()
+        run_study(warm, executor=pool, engine=engine)
+        ready = time.perf_counter()
+        outcome = run_study(study, executor=pool, engine=engine)
+        done = time.perf_counter()
+    assert outcome.table["status"].isin(["ok", "diverged"]).all()
+    return ready - start, done - ready
+
+
+def study_on_both(seeds: int) -> None:
+    study, cores = load_study(STUDY), available_cores()
+    total = _distinct(study)
+    subset = dataclasses.replace(study, sweeps=tuple(
+        dataclasses.replace(s, grid={**s.grid, "seed": tuple(range(seeds))})
+        for s in study.sweeps))
+    runs = _distinct(subset)
+    print(f"{STUDY.name}: {total} distinct runs of {study.base.simulation.duration:g} s on "
+          f"{cores} worker processes")
+    print(f"{'engine':<10} {'runs':>5} {'start-up':>9} {'study':>8} {'runs/s':>7}  90 runs")
+    try:
+        start, took = time_study(study, "compiled", cores)
+        print(f"{'compiled':<10} {total:>5} {start:>8.1f}s {took:>7.1f}s {total / took:>7.1f}  "
+              f"{start + took:.1f} s")
+    except ParameterError as err:        # not installed: say so, time Python anyway
+        print(f"compiled   not run: {err}")
+    start, took = time_study(subset, "python", cores)
+    label = "measured" if runs == total else f"extrapolated from {runs} runs (seeds < {seeds})"
+    print(f"{'python':<10} {runs:>5} {start:>8.1f}s {took:>7.1f}s {runs / took:>7.1f}  "
+          f"{start + took * total / runs:.1f} s, {label}")
 
 
 def _study(duration: float, seeds: range) -> Study:
@@ -37,7 +85,8 @@ def _dask(workers: int) -> Iterator[Any]:
 
 def runs_per_second(backend: Callable[[int], Any], workers: int, runs: int,
                     duration: float) -> float:
-    """Runs per second of ``runs`` thesis runs on ``backend(workers)``, after a warm-up."""
+    """Runs per second of ``runs`` thesis runs (Python engine) on ``backend(workers)``, after
+    a warm-up."""
     with backend(workers) as executor:
         run_study(_study(duration, range(runs, runs + workers)), executor=executor)
         start = time.perf_counter()
@@ -47,21 +96,31 @@ def runs_per_second(backend: Callable[[int], Any], workers: int, runs: int,
     return runs / elapsed
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--runs", type=int, default=16, help="timed runs per configuration")
-    parser.add_argument("--duration", type=float, default=2.0, help="simulated time, s")
-    args = parser.parse_args()
+def scaling(runs: int, duration: float) -> None:
     cores = available_cores()
-    print(f"{args.runs} thesis runs of {args.duration:g} s each; {cores} cores; "
-          f"load average before: {os.getloadavg()[0]:.2f}")
+    print(f"\n{runs} thesis runs of {duration:g} s each (Python engine); {cores} cores")
     print(f"{'executor':<20} {'workers':>7} {'runs/s':>8} {'speed-up':>9}")
     for label, backend in (("process pool", process_pool), ("dask LocalCluster", _dask)):
         single = None
         for workers in sorted({1, cores}):
-            rate = runs_per_second(backend, workers, args.runs, args.duration)
+            rate = runs_per_second(backend, workers, runs, duration)
             single = single or rate
             print(f"{label:<20} {workers:>7} {rate:>8.2f} {rate / single:>8.2f}x")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--python-seeds", type=int, default=1,
+                        help="noise seeds per point of the Python engine's subset (5: all)")
+    parser.add_argument("--scaling", action="store_true",
+                        help="also time runs/s with one worker and with every core")
+    parser.add_argument("--runs", type=int, default=16, help="--scaling: timed runs")
+    parser.add_argument("--duration", type=float, default=2.0, help="--scaling: simulated s")
+    args = parser.parse_args()
+    print(f"load average before: {os.getloadavg()[0]:.2f}")
+    study_on_both(args.python_seeds)
+    if args.scaling:
+        scaling(args.runs, args.duration)
     print(f"load average after: {os.getloadavg()[0]:.2f}")
 
 
