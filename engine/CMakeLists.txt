@@ -24,8 +24,9 @@ execute_process(
   OUTPUT_VARIABLE nanobind_ROOT OUTPUT_STRIP_TRAILING_WHITESPACE)
 find_package(nanobind CONFIG REQUIRED)
 
-# The one unit that includes Pinocchio's algorithm headers (2-3 min, ~4 GB); the rest of the
-# engine sees it through arm.hpp and rebuilds in seconds.
+# The one unit that includes Pinocchio's algorithm headers (~35 s, ~1.9 GB, calling ABA and
+# CRBA through libpinocchio's explicit instantiations); the rest of the engine sees it through
+# arm.hpp and rebuilds in seconds.
 add_library(hi_arm OBJECT cpp/arm.cpp)
 set_target_properties(hi_arm PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(hi_arm PUBLIC pinocchio::pinocchio_default)

@@ -36,13 +36,12 @@ def _both(scenario: hi.Scenario) -> tuple[hi.SimulationResult, hi.SimulationResu
     return fast, reference
 
 
-def _assert_same_run(fast: hi.SimulationResult, reference: hi.SimulationResult,
-                     q_tol: float = 1e-9, force_tol: float = 1e-7) -> None:
-    """The same samples: q within q_tol (rad) and F_e within force_tol (N) at every sample, the
-    other series to match, the same contact faces and the same metadata but the timing."""
+def _assert_same_run(fast: hi.SimulationResult, reference: hi.SimulationResult) -> None:
+    """The same samples: q within 1e-9 rad and F_e within 1e-7 N at every sample, the other
+    series to match, the same contact faces and the same metadata but the timing."""
     assert len(fast) == len(reference)
-    np.testing.assert_allclose(fast.q, reference.q, rtol=0, atol=q_tol)
-    np.testing.assert_allclose(fast.force, reference.force, rtol=0, atol=force_tol)
+    np.testing.assert_allclose(fast.q, reference.q, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(fast.force, reference.force, rtol=0, atol=1e-7)
     for name in ("v", "q_measured", "v_measured", "x", "task_position", "task_error"):
         np.testing.assert_allclose(getattr(fast, name), getattr(reference, name), rtol=0,
                                    atol=1e-7, err_msg=name)
@@ -98,6 +97,14 @@ def test_every_option_of_the_law_and_the_plant_with_noise_on_both_sensors():
     _assert_same_run(fast, reference)
 
 
+@pytest.mark.filterwarnings("ignore::hybrid_impedance.model.errors.JointLimitWarning")
+def test_continuous_joints_take_noise_and_differences_on_their_manifold():
+    scenario = scenarios.wall("kinova", duration=0.5)              # nq = 9, n = 6
+    fast, reference = _both(scenario)
+    assert fast.q.shape == (500, 9)
+    _assert_same_run(fast, reference)
+
+
 def _figures(summary: dict) -> dict[str, object]:
     """Every figure of a metrics summary, one entry per number."""
     flat: dict[str, object] = {}
@@ -133,7 +140,7 @@ def test_a_divergence_is_the_same_error_with_the_same_partial_result():
     fast, reference = errors
     assert (fast.time, fast.reason) == (reference.time, reference.reason)
     assert fast.result.metadata["engine"] == "compiled"
-    _assert_same_run(fast.result, reference.result, q_tol=1e-6, force_tol=1e-4)
+    _assert_same_run(fast.result, reference.result)
 
 
 class _Recorder:
