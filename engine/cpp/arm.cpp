@@ -27,7 +27,7 @@ struct Arm::Impl {
   pin::FrameIndex frame;
   int p;
   bool vector_space;  // nq = nv: every joint is 1-DoF and not continuous, so q ⊕ δ = q + δ
-  Vec damping;
+  Vec damping;  // viscous joint friction D (URDF <dynamics damping>), N·m·s/rad
   pin::Data::Matrix6x J6, dJ6;
   Vec tau_f;
 
@@ -69,7 +69,6 @@ Arm::~Arm() = default;
 int Arm::nq() const { return impl_->model.nq; }
 int Arm::nv() const { return impl_->model.nv; }
 int Arm::p() const { return impl_->p; }
-const Vec& Arm::damping() const { return impl_->damping; }
 
 void Arm::evaluate(const Vec& q, const Vec& v, Terms& out) {
   Impl& a = *impl_;

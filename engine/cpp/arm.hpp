@@ -37,8 +37,6 @@ class Arm {
   int nq() const;
   int nv() const;
   int p() const;
-  // Viscous joint friction coefficients D (URDF <dynamics damping>), N·m·s/rad.
-  const Vec& damping() const;
 
   // Robot.evaluate: one Coriolis pass (placements, J, J̇), the frame placement, J and J̇, one
   // CRBA (made symmetric) and one gravity pass.

@@ -5,7 +5,8 @@ Simulator` loop, and the only home of user-written controllers); other engines r
 (:func:`register_engine`) and say, for each scenario, whether they can run it. ``"auto"`` takes
 the fastest registered engine that can and falls back to Python otherwise; the engine that ran
 is written into ``result.metadata["engine"]``, with ``"engine_note"`` saying why when ``"auto"``
-fell back.
+fell back. ``"compiled"`` (:mod:`~hybrid_impedance.experiments.compiled`, the optional extension
+built from the repository's ``engine/``) is registered here.
 """
 
 from __future__ import annotations
@@ -112,7 +113,7 @@ def choose(scenario: Scenario, engine: str = "python") -> tuple[Engine, str | No
             if reason is None and not isinstance(candidate, str):
                 return candidate, None
             reasons.append(f"{name}: {reason}")
-        return _ENGINES["python"], "auto ran python: " + "; ".join(reasons) if reasons else None
+        return _ENGINES["python"], ("auto ran python: " + "; ".join(reasons)) if reasons else None
     found = _engine(engine)
     if isinstance(found, str):
         raise ParameterError(found)
