@@ -267,7 +267,7 @@ def test_without_mujoco_the_engine_says_how_to_install_it_and_the_rest_works():
     code = ("import sys; sys.modules['mujoco'] = None\n"           # import mujoco now fails
             "import hybrid_impedance as hi\nfrom hybrid_impedance import scenarios\n"
             "scenario = scenarios.thesis(duration=0.01)\n"
-            "assert scenario.run(engine='auto').metadata['engine'] == 'python'\n"
+            "assert scenario.run(engine='auto').metadata['engine'] != 'mujoco'\n"
             "try:\n    scenario.run(engine='mujoco')\n"
             "except hi.ParameterError as err:\n    print(err)\n")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,

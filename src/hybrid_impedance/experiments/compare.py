@@ -38,6 +38,7 @@ from ..plant.mujoco import MujocoSettings
 from ..plant.sensors import SensorParams
 from ..plant.simulation import SimulationDiverged, SimulationParams, SimulationResult
 from .catalogue import THESIS_IMPEDANCE, thesis, thesis_controller
+from .engines import choose
 from .scenario import Scenario
 from .trajectory import CosineTrajectory
 
@@ -70,7 +71,7 @@ class Outcome:
 
 
 def run_comparison(scenarios: Mapping[str, Scenario],
-                   report: Callable[[Outcome], None] | None = None,
+                   report: Callable[[Outcome], None] | None = None, engine: str = "python",
                    engines: Mapping[str, str] | None = None) -> dict[str, Outcome]:
     """Run every scenario in order and collect the outcomes.
 
@@ -81,15 +82,21 @@ def run_comparison(scenarios: Mapping[str, Scenario],
         :func:`vary_controller`).
     report
         Called with each outcome as soon as it is known (e.g. to print progress).
+    engine
+        What runs each scenario ("python", "compiled", "auto", ...; see
+        :mod:`~hybrid_impedance.experiments.engines`); the one that ran is in each result's
+        metadata. Every scenario is checked against its engine before the first one runs.
     engines
-        ``{name: engine}`` for the scenarios not to run on the Python engine (see
-        :mod:`~hybrid_impedance.experiments.engines`).
+        ``{name: engine}`` for scenarios that run on another engine than ``engine`` (the
+        engine comparison runs one scenario on each).
     """
+    chosen = {name: (engines or {}).get(name, engine) for name in scenarios}
+    for name, scenario in scenarios.items():
+        choose(scenario, chosen[name])
     outcomes: dict[str, Outcome] = {}
-    engines = engines or {}
     for name, scenario in scenarios.items():
         try:
-            outcome = Outcome(name, scenario.run(engine=engines.get(name, "python")))
+            outcome = Outcome(name, scenario.run(engine=chosen[name]))
         except SimulationDiverged as err:
             outcome = Outcome(name, err.result, f"t = {err.time:.3f} s: {err.reason}")
         outcomes[name] = outcome

@@ -37,6 +37,7 @@ from ...analysis import metrics
 from ...plant.contact import FACE_NAMES
 from ...plant.result import SimulationResult
 from ...plant.simulation import SimulationDiverged
+from ..engines import choose
 from ..scenario import Scenario
 from .lock import hold_folder
 from .parameters import get_parameter
@@ -73,15 +74,16 @@ def _faces(scenario: Scenario, result: SimulationResult) -> dict[str, str]:
             for i, ob in enumerate(scenario.obstacles)}
 
 
-def evaluate(scenario: Scenario) -> dict[str, Any]:
-    """Run one scenario and return its record (see :mod:`~hybrid_impedance.sweep.records`).
+def evaluate(scenario: Scenario, engine: str = "python") -> dict[str, Any]:
+    """Run one scenario on ``engine`` (:mod:`~hybrid_impedance.experiments.engines`) and return
+    its record (see :mod:`~hybrid_impedance.sweep.records`).
 
     Never raises for a failing run: a :class:`~hybrid_impedance.SimulationDiverged` gives
     status ``"diverged"``, any other exception status ``"error"``, each with its message.
     """
     started = time.perf_counter()
     try:
-        result = scenario.run()
+        result = scenario.run(engine=engine)
         record = {"status": "ok", "error": None,
                   **flatten({**metrics.summary(result), "final_q": result.q[-1].tolist()},
                             result.task_axes),
@@ -126,7 +128,7 @@ def _executor(executor: Any, workers: int | None) -> contextlib.AbstractContextM
 
 def run_study(study: Study, out: str | Path | None = None, executor: Executor | Any = None, *,
               workers: int | None = None, resume: bool = True,
-              progress: Progress | None = None) -> SweepOutcome:
+              progress: Progress | None = None, engine: str = "python") -> SweepOutcome:
     """Run every point of ``study``.
 
     Parameters
@@ -139,24 +141,30 @@ def run_study(study: Study, out: str | Path | None = None, executor: Executor | 
     workers : size of the default process pool.
     resume : reuse the finished runs of ``out``'s checkpoint; False starts it afresh.
     progress : called after each run, see :data:`Progress`.
+    engine : what runs each point ("python", "compiled", "auto", ...; see
+        :mod:`~hybrid_impedance.experiments.engines`).
 
     Raises
     ------
     ParameterError
         Before anything runs, if the study has too many points or a point cannot be built (the
-        message names the parameter).
+        message names the parameter), or if ``engine`` does not exist or is not installed.
+    UnsupportedError
+        Before anything runs, if the named engine cannot run a point ("auto" falls back).
     FolderInUseError
         Before anything runs, if another sweep holds ``out``.
     """
     points = study.points()
     scenarios = {p.key: p.scenario for p in points}
     folder = None if out is None else Path(out)
+    for scenario in scenarios.values():
+        choose(scenario, engine)
     with _holding(folder):
         earlier = _earlier(folder, resume)
         done = {k: r for k, r in earlier.runs.items() if k in scenarios and r["status"] in FINISHED}
         todo = {k: s for k, s in scenarios.items() if k not in done}
         runs = {**done, **_execute(todo, _executor(executor, workers), progress,
-                                   None if folder is None else folder / CHECKPOINT)}
+                                   None if folder is None else folder / CHECKPOINT, engine)}
         result = table(study, points, runs)
         files = () if folder is None else write_table(result, folder)
     return SweepOutcome(result, executed=len(todo), reused=len(done), files=files,
@@ -192,12 +200,13 @@ def _earlier(folder: Path | None, resume: bool) -> Checkpoint:
 
 
 def _execute(scenarios: dict[str, Scenario], pool: contextlib.AbstractContextManager[Executor],
-             progress: Progress | None, checkpoint: Path | None) -> dict[str, dict]:
-    """Run ``scenarios`` (hash → scenario) on the executor ``pool`` gives, appending each
-    record to the checkpoint as soon as it is known; their records by hash."""
+             progress: Progress | None, checkpoint: Path | None,
+             engine: str = "python") -> dict[str, dict]:
+    """Run ``scenarios`` (hash → scenario) on the executor ``pool`` gives, on ``engine``,
+    appending each record to the checkpoint as soon as it is known; their records by hash."""
     runs: dict[str, dict] = {}
     with pool as executor:
-        futures = {executor.submit(evaluate, s): k for k, s in scenarios.items()}
+        futures = {executor.submit(evaluate, s, engine): k for k, s in scenarios.items()}
         try:
             for count, future in enumerate(as_completed(futures), 1):
                 key = futures[future]

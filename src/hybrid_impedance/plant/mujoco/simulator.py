@@ -35,7 +35,6 @@ import numpy as np
 
 from ...model.errors import ParameterError, RobotModelError
 from ...model.interfaces import Controller, FloatArray, Reference, TaskCoordinates, Trajectory
-from ...model.resources import check_memory
 from ...model.robot import Robot
 from ..contact import ContactModel
 from ..integrators import stable_physics_dt
@@ -43,12 +42,12 @@ from ..result import SimulationResult
 from ..sensors import Sensors
 from ..simulation import (
     ProgressCallback,
+    RunLog,
     SimulationDiverged,
     SimulationParams,
     Simulator,
     Viewer,
-    _bytes_per_step,
-    _check_output,
+    check_output,
 )
 from .mjcf import EE, mjcf, obstacle_geom
 from .settings import MujocoSettings
@@ -239,36 +238,18 @@ class MujocoSimulator(Simulator):
         """Simulate from (q0, v0) for ``params.duration`` seconds; the arguments, the result
         and the errors are those of :meth:`Simulator.run`. A state MuJoCo finds non-finite
         (and would reset) is a divergence too."""
-        prm, settings, n, nq = self.params, self.settings, self.plant.nv, self.plant.nq
+        prm, settings, n = self.params, self.settings, self.plant.nv
         controller = self.controller
         p = controller.dim
-        q = np.array(q0, dtype=float)
-        v = np.zeros(n) if v0 is None else np.array(v0, dtype=float)
-        if q.shape != (nq,) or v.shape != (n,):
-            raise ParameterError(f"q0 must have {nq} entries and v0 {n}")
+        q, v, run = self.prepare(q0, v0, memory_limit)
         reason = problem(self.plant, self.contact, prm, settings, q)
         if reason is not None:
             raise ParameterError(reason)
         steps, sub = prm.steps, round(prm.control_dt / settings.physics_dt)
-        declared = dict(controller.diagnostics)
-        check_memory(f"the log of a {prm.duration:g} s run ({steps} control steps)",
-                     steps * _bytes_per_step(nq, n, p, sum(declared.values()),
-                                             len(self.contact.obstacles)),
-                     "shorten the duration or raise control_dt", memory_limit)
         mj = MujocoPlant(self.plant, self.contact, settings)
-        t = np.arange(steps) * prm.control_dt
-        ref_x, ref_v, ref_a = self.trajectory.sample(t)
-        if ref_x.shape[1] != p:
-            raise ParameterError(f"the reference has {ref_x.shape[1]} coordinates; the "
-                                 f"controller's task has {p}: give a reference of the task")
-        log = {name: np.zeros((steps, nq)) for name in ("q", "q_measured")}
-        log.update({name: np.zeros((steps, n)) for name in ("v", "v_measured", "tau",
-                                                            "tau_applied")})
-        log.update(x=np.zeros((steps, 3)), force=np.zeros((steps, 3)),
-                   force_command=np.zeros((steps, p)))
-        diagnostics = {name: np.zeros((steps, size)) for name, size in declared.items()}
-        diagnostic_logs = tuple(diagnostics.items())
-        faces = np.full((steps, len(self.contact.obstacles)), -1, dtype=np.int8)
+        t, ref_x, ref_v, ref_a, log, faces = (run.t, run.ref_x, run.ref_v, run.ref_a, run.series,
+                                              run.faces)
+        diagnostic_logs = tuple(run.diagnostics.items())
         lq, lv, lqm, lvm, ltau, lapp, lx, lf, lfc = (log[k] for k in (
             "q", "v", "q_measured", "v_measured", "tau", "tau_applied", "x", "force",
             "force_command"))
@@ -303,7 +284,7 @@ class MujocoSimulator(Simulator):
             meas = self.sensors.measure(t[k], q, F)
             out = controller.step(meas, Reference(ref_x[k], ref_v[k], ref_a[k]))
             if k == 0:
-                _check_output(controller, out, n, p)
+                check_output(controller, out, n, p)
             tau = out.tau if limit is None else np.clip(out.tau, -limit, limit)
             lq[k], lv[k], lqm[k], lvm[k], ltau[k], lapp[k] = q, v, meas.q, meas.v, out.tau, tau
             lx[k], lf[k], lfc[k] = x, F, out.force_command
@@ -324,15 +305,14 @@ class MujocoSimulator(Simulator):
                           f"{prm.max_joint_speed:g} rad/s" if np.isfinite(speed) and not bad
                           else "the joint state became non-finite (NaN, inf or too large "
                                "for MuJoCo)")
-                result = self._mujoco_result(t, ref_x, log, diagnostics, faces, k + 1,
-                                             started)
-                raise SimulationDiverged(float(t[k] + prm.control_dt), reason, result)
+                raise SimulationDiverged(float(t[k] + prm.control_dt), reason,
+                                         self._mujoco_result(run, k + 1, started))
             if progress is not None and (k + 1) % report_every == 0:
                 progress(float(t[k] + prm.control_dt), prm.duration)
-        return self._mujoco_result(t, ref_x, log, diagnostics, faces, steps, started)
+        return self._mujoco_result(run, steps, started)
 
-    def _mujoco_result(self, *args: Any) -> SimulationResult:
-        result = self._result(*args)
+    def _mujoco_result(self, run: RunLog, length: int, started: float) -> SimulationResult:
+        result = self.result(run, length, started)
         result.metadata.update(physics_dt=self.settings.physics_dt,
                                mujoco_version=mujoco.__version__)
         return result

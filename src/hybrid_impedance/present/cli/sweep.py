@@ -73,6 +73,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser.add_argument("--max-points", type=_positive, metavar="N",
                         help="refuse a study of more than N points (default: the study file's "
                              f"max_points, else {MAX_POINTS})")
+    parser.add_argument("--engine", default="python", metavar="NAME",
+                        help="python (the reference), compiled where installed, or auto (the "
+                             "fastest that can run each point)")
     return parser
 
 
@@ -108,7 +111,8 @@ def run(args: argparse.Namespace) -> int:
             print(f"study {study.name!r} from {args.study} on {where} -> {args.out}",
                   file=sys.stderr)
             outcome = run_study(study, args.out, client, workers=args.workers,
-                                resume=not args.fresh, progress=_Progress())
+                                resume=not args.fresh, progress=_Progress(),
+                                engine=args.engine)
     except KeyboardInterrupt:
         print(f"\ninterrupted: the finished runs are in {args.out / 'runs.jsonl'}; run the same "
               "command again to resume", file=sys.stderr)
