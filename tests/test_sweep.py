@@ -2,12 +2,12 @@
 
 import argparse
 import json
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
+from sweep_helpers import CountingExecutor
 
 from hybrid_impedance import ParameterError, scenarios
 from hybrid_impedance.present.cli import main
@@ -24,18 +24,6 @@ from hybrid_impedance.sweep import (
 )
 
 STUDIES = Path(__file__).resolve().parents[1] / "studies"
-
-
-class CountingExecutor(ThreadPoolExecutor):
-    """In-process serial executor that counts the runs submitted to it."""
-
-    def __init__(self) -> None:
-        super().__init__(max_workers=1)
-        self.submitted = 0
-
-    def submit(self, fn, /, *args, **kwargs):
-        self.submitted += 1
-        return super().submit(fn, *args, **kwargs)
 
 
 @pytest.fixture(scope="module")

@@ -11,10 +11,10 @@ import subprocess
 import sys
 import time
 import warnings
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
+from sweep_helpers import CountingExecutor
 
 from hybrid_impedance import ParameterError, scenarios
 from hybrid_impedance.experiments.sweep.lock import LOCK
@@ -32,18 +32,6 @@ LONG = 60.0
 """Simulated seconds of a point that is still running when the test stops the sweep."""
 
 needs_proc = pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
-
-
-class CountingExecutor(ThreadPoolExecutor):
-    """In-process serial executor that counts the runs submitted to it."""
-
-    def __init__(self) -> None:
-        super().__init__(max_workers=1)
-        self.submitted = 0
-
-    def submit(self, fn, /, *args, **kwargs):
-        self.submitted += 1
-        return super().submit(fn, *args, **kwargs)
 
 
 @pytest.fixture(scope="module")

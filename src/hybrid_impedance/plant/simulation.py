@@ -176,20 +176,12 @@ class Simulator:
             the samples computed until then.
         """
         prm, plant, controller = self.params, self.plant, self.controller
-        n, p = plant.nv, controller.dim
         q, v, run = self.prepare(q0, v0, memory_limit)
-        steps, sub, h = prm.steps, prm.substeps, prm.physics_dt
-        t, ref_x, ref_v, ref_a, log, faces = (run.t, run.ref_x, run.ref_v, run.ref_a, run.series,
-                                              run.faces)
-        diagnostic_logs = tuple(run.diagnostics.items())
-        lq, lv, lqm, lvm, ltau, lapp, lx, lf, lfc = (log[k] for k in (
-            "q", "v", "q_measured", "v_measured", "tau", "tau_applied", "x", "force",
-            "force_command"))
+        steps, sub, h, t = prm.steps, prm.substeps, prm.physics_dt, run.t
 
         F = np.zeros(3)
         contact = self.contact
         step_plant, integrate = INTEGRATORS[prm.integrator], plant.integrate
-        limit = self.torque_limit
 
         def acceleration(qs: FloatArray, vs: FloatArray, tau: FloatArray) -> FloatArray:
             """q̈ of the plant under τ and the contact force at (qs, vs)."""
@@ -200,22 +192,12 @@ class Simulator:
         self.sensors.reset(q)
         controller.reset()
         report_every = max(steps // 100, 1)
+        control = self.control_step(run, viewer)
         started = time.perf_counter()
         for k in range(steps):
             x, J = plant.point_kinematics(q)
             contact.force(x, J @ v, F)
-            meas = self.sensors.measure(t[k], q, F)
-            out = controller.step(meas, Reference(ref_x[k], ref_v[k], ref_a[k]))
-            if k == 0:
-                check_output(controller, out, n, p)
-            tau = out.tau if limit is None else np.clip(out.tau, -limit, limit)
-            lq[k], lv[k], lqm[k], lvm[k], ltau[k], lapp[k] = q, v, meas.q, meas.v, out.tau, tau
-            lx[k], lf[k], lfc[k] = x, F, out.force_command
-            for name, series in diagnostic_logs:
-                series[k] = out.diagnostics[name]
-            faces[k] = contact.faces
-            if viewer is not None:
-                viewer.update(t[k], q, x, F)
+            tau = control(k, q, v, x, F, contact.faces)
             a = plant.forward_dynamics(q, v, tau - J.T @ F)    # first stage: the sensed state
             for j in range(sub):
                 if j:
@@ -227,6 +209,41 @@ class Simulator:
             if progress is not None and (k + 1) % report_every == 0:
                 progress(float(t[k] + prm.control_dt), prm.duration)
         return self.result(run, steps, started)
+
+    def control_step(self, run: RunLog, viewer: Viewer | None
+                     ) -> Callable[[int, FloatArray, FloatArray, FloatArray, FloatArray,
+                                    np.ndarray], FloatArray]:
+        """The part of control step k every engine's loop shares: sense the true state (q, v)
+        with the end-effector point x and the contact force F_e (faces: the obstacles' contact
+        faces), step the controller, clip τ at the torque limits, log the step into ``run``
+        and show it to the viewer; returns the applied τ. Made once per run (its closure
+        keeps the hot loop free of attribute look-ups)."""
+        controller, sensors, limit = self.controller, self.sensors, self.torque_limit
+        n, p = self.plant.nv, controller.dim
+        t, ref_x, ref_v, ref_a, log, faces = (run.t, run.ref_x, run.ref_v, run.ref_a, run.series,
+                                              run.faces)
+        diagnostic_logs = tuple(run.diagnostics.items())
+        lq, lv, lqm, lvm, ltau, lapp, lx, lf, lfc = (log[k] for k in (
+            "q", "v", "q_measured", "v_measured", "tau", "tau_applied", "x", "force",
+            "force_command"))
+
+        def control(k: int, q: FloatArray, v: FloatArray, x: FloatArray, F: FloatArray,
+                    faces_now: np.ndarray) -> FloatArray:
+            meas = sensors.measure(t[k], q, F)
+            out = controller.step(meas, Reference(ref_x[k], ref_v[k], ref_a[k]))
+            if k == 0:
+                check_output(controller, out, n, p)
+            tau = out.tau if limit is None else np.clip(out.tau, -limit, limit)
+            lq[k], lv[k], lqm[k], lvm[k], ltau[k], lapp[k] = q, v, meas.q, meas.v, out.tau, tau
+            lx[k], lf[k], lfc[k] = x, F, out.force_command
+            for name, series in diagnostic_logs:
+                series[k] = out.diagnostics[name]
+            faces[k] = faces_now
+            if viewer is not None:
+                viewer.update(t[k], q, x, F)
+            return tau
+
+        return control
 
     def prepare(self, q0: FloatArray | tuple[float, ...], v0: FloatArray | None = None,
                 memory_limit: int | str | None = None,

@@ -34,7 +34,7 @@ import mujoco
 import numpy as np
 
 from ...model.errors import ParameterError, RobotModelError
-from ...model.interfaces import Controller, FloatArray, Reference, TaskCoordinates, Trajectory
+from ...model.interfaces import Controller, FloatArray, TaskCoordinates, Trajectory
 from ...model.robot import Robot
 from ..contact import ContactModel
 from ..integrators import stable_physics_dt
@@ -47,7 +47,6 @@ from ..simulation import (
     SimulationParams,
     Simulator,
     Viewer,
-    check_output,
 )
 from .mjcf import EE, mjcf, obstacle_geom
 from .settings import MujocoSettings
@@ -238,27 +237,19 @@ class MujocoSimulator(Simulator):
         """Simulate from (q0, v0) for ``params.duration`` seconds; the arguments, the result
         and the errors are those of :meth:`Simulator.run`. A state MuJoCo finds non-finite
         (and would reset) is a divergence too."""
-        prm, settings, n = self.params, self.settings, self.plant.nv
-        controller = self.controller
-        p = controller.dim
+        prm, settings, controller = self.params, self.settings, self.controller
         q, v, run = self.prepare(q0, v0, memory_limit)
         reason = problem(self.plant, self.contact, prm, settings, q)
         if reason is not None:
             raise ParameterError(reason)
         steps, sub = prm.steps, round(prm.control_dt / settings.physics_dt)
         mj = MujocoPlant(self.plant, self.contact, settings)
-        t, ref_x, ref_v, ref_a, log, faces = (run.t, run.ref_x, run.ref_v, run.ref_a, run.series,
-                                              run.faces)
-        diagnostic_logs = tuple(run.diagnostics.items())
-        lq, lv, lqm, lvm, ltau, lapp, lx, lf, lfc = (log[k] for k in (
-            "q", "v", "q_measured", "v_measured", "tau", "tau_applied", "x", "force",
-            "force_command"))
+        t = run.t
 
         F = np.zeros(3)
         contact, native = self.contact, settings.contact == "native"
         contact_faces = contact.faces if not native else np.full(len(contact.obstacles), -1,
                                                                  dtype=np.int8)
-        limit = self.torque_limit
         m, d = mj.model, mj.data
         step = mujoco.mj_step
 
@@ -269,6 +260,7 @@ class MujocoSimulator(Simulator):
             mj.apply_ee_force(-F)
             return x_now
 
+        control = self.control_step(run, viewer)
         mj.set_state(q, v)
         self.sensors.reset(q)
         controller.reset()
@@ -281,19 +273,7 @@ class MujocoSimulator(Simulator):
                 x = d.site_xpos[mj.ee_site].copy()
             else:
                 x = penalty_force()
-            meas = self.sensors.measure(t[k], q, F)
-            out = controller.step(meas, Reference(ref_x[k], ref_v[k], ref_a[k]))
-            if k == 0:
-                check_output(controller, out, n, p)
-            tau = out.tau if limit is None else np.clip(out.tau, -limit, limit)
-            lq[k], lv[k], lqm[k], lvm[k], ltau[k], lapp[k] = q, v, meas.q, meas.v, out.tau, tau
-            lx[k], lf[k], lfc[k] = x, F, out.force_command
-            for name, series in diagnostic_logs:
-                series[k] = out.diagnostics[name]
-            faces[k] = contact_faces
-            if viewer is not None:
-                viewer.update(t[k], q, x, F)
-            mj.set_torque(tau)
+            mj.set_torque(control(k, q, v, x, F, contact_faces))
             for j in range(sub):
                 if j and not native:
                     penalty_force()
