@@ -38,7 +38,7 @@ from ..plant.mujoco import MujocoSettings
 from ..plant.sensors import SensorParams
 from ..plant.simulation import SimulationDiverged, SimulationParams, SimulationResult
 from .catalogue import THESIS_IMPEDANCE, thesis, thesis_controller
-from .engines import choose
+from .engines import choose, execute
 from .scenario import Scenario
 from .trajectory import CosineTrajectory
 
@@ -90,13 +90,12 @@ def run_comparison(scenarios: Mapping[str, Scenario],
         ``{name: engine}`` for scenarios that run on another engine than ``engine`` (the
         engine comparison runs one scenario on each).
     """
-    chosen = {name: (engines or {}).get(name, engine) for name in scenarios}
-    for name, scenario in scenarios.items():
-        choose(scenario, chosen[name])
+    chosen = {name: choose(scenario, (engines or {}).get(name, engine))
+              for name, scenario in scenarios.items()}
     outcomes: dict[str, Outcome] = {}
     for name, scenario in scenarios.items():
         try:
-            outcome = Outcome(name, scenario.run(engine=chosen[name]))
+            outcome = Outcome(name, execute(scenario, *chosen[name]))
         except SimulationDiverged as err:
             outcome = Outcome(name, err.result, f"t = {err.time:.3f} s: {err.reason}")
         outcomes[name] = outcome

@@ -94,7 +94,6 @@ class CompiledEngine:
     """
 
     name = "compiled"
-    speed_rank = 10
 
     def __init__(self, module: ModuleType) -> None:
         self.module = module

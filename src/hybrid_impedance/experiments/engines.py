@@ -27,7 +27,8 @@ from ..plant.simulation import ProgressCallback, SimulationDiverged, Viewer
 if TYPE_CHECKING:
     from .scenario import Scenario
 
-__all__ = ["Engine", "PythonEngine", "choose", "register_engine", "engine_names", "run_with"]
+__all__ = ["Engine", "PythonEngine", "choose", "engine_names", "execute", "register_engine",
+           "run_with"]
 
 
 class Engine(Protocol):
@@ -36,13 +37,9 @@ class Engine(Protocol):
     Attributes
     ----------
     name : the engine's name (``engine=`` on every run).
-    speed_rank : higher is faster; ``"auto"`` tries engines from the highest rank down to the
-        Python engine's (0). An engine ranked below it simulates another plant (MuJoCo) and is
-        never picked by ``"auto"``: it runs only when asked for by name.
     """
 
     name: str
-    speed_rank: int
 
     def unsupported(self, scenario: Scenario) -> str | None:
         """None if the engine can run ``scenario``, else one line saying why not."""
@@ -58,7 +55,6 @@ class PythonEngine:
     """The reference engine: the scenario's :class:`Simulator`."""
 
     name = "python"
-    speed_rank = 0
 
     def unsupported(self, scenario: Scenario) -> str | None:
         return None
@@ -71,13 +67,18 @@ class PythonEngine:
 
 _ENGINES: dict[str, Engine] = {"python": PythonEngine()}
 _LOADERS: dict[str, tuple[Callable[[], Engine], str]] = {}
+_RANKS: dict[str, int] = {"python": 0}
 
 
-def register_engine(name: str, load: Callable[[], Engine], install: str) -> None:
+def register_engine(name: str, load: Callable[[], Engine], install: str,
+                    speed_rank: int) -> None:
     """Make engine ``name`` available; ``load()`` imports and returns it when first asked for
     (raising ImportError if its optional dependency is missing, in which case ``install``
-    says how to get it)."""
+    says how to get it). ``speed_rank``: higher is faster; ``"auto"`` tries the engines ranked
+    above the Python engine (0), fastest first, without importing the others. An engine ranked
+    below it simulates another plant (MuJoCo) and runs only when asked for by name."""
     _LOADERS[name] = (load, install)
+    _RANKS[name] = speed_rank
 
 
 def _engine(name: str) -> Engine | str:
@@ -115,9 +116,8 @@ def choose(scenario: Scenario, engine: str = "python") -> tuple[Engine, str | No
         raise ParameterError(f"engine must be a name, got {engine!r}")
     if engine == "auto":
         reasons = []
-        for name in sorted(_LOADERS, key=lambda n: -_rank(n)):
-            if _rank(name) < PythonEngine.speed_rank:      # another plant, not a faster one
-                continue
+        for name in sorted((n for n in _LOADERS if _RANKS[n] > _RANKS["python"]),
+                           key=lambda n: -_RANKS[n]):
             candidate = _engine(name)
             reason = candidate if isinstance(candidate, str) else candidate.unsupported(scenario)
             if reason is None and not isinstance(candidate, str):
@@ -146,7 +146,14 @@ def run_with(scenario: Scenario, engine: str = "python",
     SimulationDiverged
         From the run; its partial result's metadata names the engine too.
     """
-    chosen, note = choose(scenario, engine)
+    return execute(scenario, *choose(scenario, engine), progress, viewer, memory_limit)
+
+
+def execute(scenario: Scenario, chosen: Engine, note: str | None,
+            progress: ProgressCallback | None = None, viewer: Viewer | None = None,
+            memory_limit: int | str | None = None) -> SimulationResult:
+    """Run ``scenario`` on the engine :func:`choose` gave (with its note), without checking
+    it again; the result's metadata names the engine."""
     try:
         result = chosen.run(scenario, progress, viewer, memory_limit)
     except SimulationDiverged as err:        # its partial result says who ran it too
@@ -168,16 +175,8 @@ def _compiled() -> Engine:
     return load()
 
 
-register_engine("compiled", _compiled, "pip install ./engine (from the repository's root)")
-
-
-def _rank(name: str) -> int:
-    engine = _ENGINES.get(name)
-    return engine.speed_rank if engine is not None else _EXPECTED_RANKS.get(name, 1)
-
-
-_EXPECTED_RANKS = {"compiled": 10, "mujoco": -1}
-"""The rank of an engine not loaded yet, so that "auto" need not import it to skip it."""
+register_engine("compiled", _compiled, "pip install ./engine (from the repository's root)",
+                speed_rank=10)
 
 
 def _load_mujoco() -> Engine:
@@ -186,4 +185,4 @@ def _load_mujoco() -> Engine:
     return MujocoEngine()
 
 
-register_engine("mujoco", _load_mujoco, 'pip install -e ".[mujoco]"')
+register_engine("mujoco", _load_mujoco, 'pip install -e ".[mujoco]"', speed_rank=-1)

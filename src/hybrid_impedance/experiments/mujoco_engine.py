@@ -3,8 +3,8 @@
 The scenario is built as for the Python engine (:meth:`Scenario.build`: the same controller,
 sensors, reference, task, obstacles and torque limits), and only the physics is replaced by
 :class:`~hybrid_impedance.plant.mujoco.simulator.MujocoSimulator`, set up by the scenario's
-``mujoco`` field. It is a different plant, not a faster one: its ``speed_rank`` is below the
-Python engine's, and ``"auto"`` never picks it.
+``mujoco`` field. It is a different plant, not a faster one: it is registered with a
+``speed_rank`` below the Python engine's, and ``"auto"`` never picks it.
 
 Importing this module imports ``mujoco`` (``pip install -e ".[mujoco]"``).
 """
@@ -29,7 +29,6 @@ class MujocoEngine:
     """Runs a scenario on MuJoCo (see the module docstring)."""
 
     name = "mujoco"
-    speed_rank = -1
 
     def unsupported(self, scenario: Scenario) -> str | None:
         with warnings.catch_warnings():        # the run builds the scenario again, and warns

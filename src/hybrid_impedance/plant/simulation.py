@@ -305,8 +305,7 @@ class Simulator:
         meta.update(control_dt=self.params.control_dt, physics_dt=self.params.physics_dt,
                     wall_time_s=round(time.perf_counter() - started, 3),
                     obstacles=[ob.name for ob in self.contact.obstacles],
-                    task_axes=list(self.task.axis_names(self.plant)),
-                    diagnostics=list(run.diagnostics))
+                    task_axes=list(self.task.axis_names(self.plant)))
         arrays = {name: a[:length] for name, a in run.series.items()}
         reference = run.ref_x[:length]
         position = self.task.positions(self.plant, arrays["q"], arrays["x"])
