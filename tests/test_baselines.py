@@ -25,10 +25,12 @@ from hybrid_impedance.control.tasks import EndEffectorTask
 from hybrid_impedance.controllers import (
     IADSC,
     CartesianImpedance,
+    CartesianImpedanceParams,
     ComputedTorque,
     ComputedTorqueParams,
     IADSCParams,
     OperationalSpaceImpedance,
+    OperationalSpaceParams,
     YangDOB,
     YangParams,
 )
@@ -159,7 +161,7 @@ def _cool_arm_hold():
 def test_cartesian_impedance_is_a_spring_damper_on_gravity_compensation():
     model, q, hold = _cool_arm_hold()
     impedance = scenarios.THESIS_IMPEDANCE
-    ctrl = CartesianImpedance(model, impedance)
+    ctrl = CartesianImpedance(model, CartesianImpedanceParams(impedance))
     v = np.array([0.2, -0.1, 0.3])
     x_d = model.ee_position(q) + np.array([0.01, -0.02, 0.005])
     out = ctrl.step(Measurement(0.0, q, v, np.array([0.0, 0.0, 40.0])),
@@ -171,8 +173,8 @@ def test_cartesian_impedance_is_a_spring_damper_on_gravity_compensation():
     np.testing.assert_allclose(out.force_command, force, rtol=1e-12)
     np.testing.assert_allclose(out.tau, terms.J.T @ force + terms.C @ v + terms.G, rtol=1e-10)
     # closed loop on the exact plant: it settles on the held reference
-    r = _run(CartesianImpedance(model, impedance), _exact_plant("cool_arm_3dof"), hold,
-             q + 0.05, 3.0, task=EndEffectorPosition())
+    r = _run(CartesianImpedance(model, CartesianImpedanceParams(impedance)),
+             _exact_plant("cool_arm_3dof"), hold, q + 0.05, 3.0, task=EndEffectorPosition())
     error = np.linalg.norm(r.task_error, axis=1)
     assert error[0] > 0.03 and error[-1] < 2e-4
 
@@ -180,8 +182,8 @@ def test_cartesian_impedance_is_a_spring_damper_on_gravity_compensation():
 def test_operational_space_impedance_realises_the_desired_impedance():
     model, q, hold = _cool_arm_hold()
     impedance = scenarios.THESIS_IMPEDANCE
-    r = _run(OperationalSpaceImpedance(model, impedance), _exact_plant("cool_arm_3dof"), hold,
-             q + 0.05, 0.5, task=EndEffectorPosition())
+    r = _run(OperationalSpaceImpedance(model, OperationalSpaceParams(impedance)),
+             _exact_plant("cool_arm_3dof"), hold, q + 0.05, 0.5, task=EndEffectorPosition())
     error = r.task_error
     m = np.broadcast_to(impedance.inertia, 3)
     for i, (b, k) in enumerate(zip(impedance.damping, impedance.stiffness, strict=True)):
@@ -196,7 +198,7 @@ def test_operational_space_impedance_is_the_model_inverse_at_the_target_accelera
     v, force = np.array([0.2, -0.1, 0.3]), np.array([3.0, 0.0, -10.0])
     x_d = model.ee_position(q) + np.array([0.01, -0.02, 0.005])
     ref = Reference(x_d, np.array([0.05, 0.0, -0.02]), np.array([1.0, -2.0, 0.5]))
-    out = OperationalSpaceImpedance(model, scenarios.THESIS_IMPEDANCE).step(
+    out = OperationalSpaceImpedance(model, OperationalSpaceParams(scenarios.THESIS_IMPEDANCE)).step(
         Measurement(0.0, q, v, force), ref)
     probe = EndEffectorTask(Robot.load("cool_arm_3dof"))
     probe.update(q, v)

@@ -67,6 +67,8 @@ NOISE_FREE = {
     "thesis-constant-blended": lambda: scenarios.thesis(False, blend=1.0, duration=1.0),
     "ur5-pose (p = 6)": lambda: scenarios.wall("ur5", pose=True, duration=1.0),
     "panda-wall (n = 7)": lambda: scenarios.wall("panda", duration=1.0),
+    "ur5-wall (n = 6, p = 3)": lambda: scenarios.wall("ur5", duration=1.0),
+    "kinova-wall (n = 6, p = 3, continuous)": lambda: scenarios.wall("kinova", duration=1.0),
 }
 
 

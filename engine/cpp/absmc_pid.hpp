@@ -18,7 +18,7 @@ struct ABSMCPIDGains {
   Vec selection, eta;               // Σ and η of (3.77), with variable_c2
   bool exact_c2_rate = false;       // add −ċ_2 z_2 to ẍ_t
   std::optional<Mat> inertia_estimate;  // constant M̂_T (p×p), or the model's M_T
-  bool posture_term = false;        // n > p and K_0 or D_0 non-zero
+  bool posture_term = false;        // n > p: μ_N and the null-space torque Nᵀ τ_0
   Vec posture_stiffness, posture_damping;
   std::optional<Vec> posture;       // q_0, or the first measured configuration
 };
@@ -50,11 +50,6 @@ class ABSMCPID {
       v->resize(p_);
     out.tau.resize(n_);
     for (Vec* v : {&offset_, &acceleration_, &tau0_}) v->resize(n_);
-    projected_.resize(p_);
-    lambda_.resize(p_);
-    rhs_.resize(n_, 1 + p_);
-    solved_.resize(n_, 1 + p_);
-    inverse_inertia_.resize(p_, p_);
     reset();
   }
 
@@ -73,7 +68,7 @@ class ABSMCPID {
             const double* xd_dot, const double* xd_ddot) {
     using Eigen::Map;
     model_.evaluate(q, v, terms_);  // task.update: the controller's model at the measurement
-    space_.update(terms_);
+    space_.update(terms_, v);
     const Map<const Vec> xd(x_d, p_), vd(xd_dot, p_), ad(xd_ddot, p_);
     force_.head<3>() = measured_force;  // no moment about the end-effector origin (p = 6)
     if (p_ == 6) force_.tail<3>().setZero();
@@ -105,6 +100,7 @@ class ABSMCPID {
     out.force_command = ((out.force_command + space_.G_T + force_ + MT_xt_).array()
                          - k_hat_.array() * out.s.array().sign()
                          - g_.reaching_gain.array() * out.s.array()).matrix();   // (3.76)
+    if (g_.posture_term) out.force_command += space_.coupling;    // + μ_N (n > p)
     out.tau.noalias() = space_.J.transpose().lazyProduct(out.force_command);  // τ = Jᵀ F_c
     if (g_.posture_term) add_posture_torque(q, v);
     out.k_hat = k_hat_;
@@ -120,8 +116,8 @@ class ABSMCPID {
   ControlOutput out;
 
  private:
-  // τ += (I − Jᵀ J̄ᵀ) τ_0, τ_0 = M (−K_0 (q ⊖ q_0) − D_0 q̇) + G, with the dynamically
-  // consistent inverse J̄ = M⁻¹ Jᵀ Λ, Λ = (J M⁻¹ Jᵀ + λ I)⁻¹ (SPEC §1's null-space term).
+  // τ += Nᵀ τ_0 = (I − Jᵀ J̄ᵀ) τ_0, τ_0 = M (−K_0 (q ⊖ q_0) − D_0 q̇) + G, with the task's
+  // dynamically consistent inverse J̄ = M⁻¹ Jᵀ Λ, Λ = (J M⁻¹ Jᵀ + λ I)⁻¹ (control/posture.py).
   void add_posture_torque(const Vec& q, const Vec& v) {
     if (!has_posture_) {
       posture_ = q;
@@ -132,16 +128,7 @@ class ABSMCPID {
                     - g_.posture_damping.array() * v.array();
     tau0_.noalias() = terms_.M * acceleration_;
     tau0_ += terms_.G;
-    rhs_.col(0) = tau0_;
-    rhs_.rightCols(p_) = space_.J.transpose();
-    lu_n_.compute(terms_.M);
-    solved_ = lu_n_.solve(rhs_);                                   // M⁻¹ [τ_0, Jᵀ]
-    inverse_inertia_.noalias() = space_.J * solved_.rightCols(p_);
-    inverse_inertia_.diagonal().array() += space_.damping;
-    projected_.noalias() = space_.J * solved_.col(0);
-    lu_p_.compute(inverse_inertia_);
-    lambda_.noalias() = lu_p_.solve(projected_);
-    tau0_.noalias() -= space_.J.transpose() * lambda_;
+    space_.project_null_space(tau0_);
     out.tau += tau0_;
   }
 
@@ -155,9 +142,7 @@ class ABSMCPID {
   Vec e_, e_dot_, z1_, force_integral_, k_hat_, force_, z2_, z2_dot_, xt_dot_, xt_ddot_, soft_,
       MT_xt_;
   bool has_posture_ = false;
-  Vec posture_, offset_, acceleration_, tau0_, projected_, lambda_;
-  Mat rhs_, solved_, inverse_inertia_;
-  Eigen::PartialPivLU<Mat> lu_n_, lu_p_;
+  Vec posture_, offset_, acceleration_, tau0_;
 };
 
 }  // namespace hi

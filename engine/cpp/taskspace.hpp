@@ -1,6 +1,9 @@
 // Task-space dynamics (SPEC §1) with the singularity-robust damping of SPEC §9, as
-// control/taskspace.py: J⁺ = Jᵀ (J Jᵀ + λ I)⁻¹, J⁻ᵀ = (J Jᵀ + λ I)⁻¹ J,
-// M_T = J⁻ᵀ M J⁺, C_T = J⁻ᵀ C J⁺ − M_T J̇ J⁺, G_T = J⁻ᵀ G.
+// control/taskspace.py. A square task (n = p): J⁺ = Jᵀ (J Jᵀ + λ I)⁻¹,
+// J⁻ᵀ = (J Jᵀ + λ I)⁻¹ J, M_T = J⁻ᵀ M J⁺, C_T = J⁻ᵀ C J⁺ − M_T J̇ J⁺, G_T = J⁻ᵀ G.
+// A redundant task (n > p), with the dynamically consistent inverse (docs/method.md §1):
+// Λ = (J M⁻¹ Jᵀ + λ I)⁻¹, J̄ = M⁻¹ Jᵀ Λ, J̄ᵀ in place of J⁻ᵀ, M_T = Λ,
+// C_T = J̄ᵀ C J̄ − Λ J̇ J̄, G_T = J̄ᵀ G, μ_N = (J̄ᵀ C − Λ J̇)(q̇ − J̄ ẋ).
 #pragma once
 
 #include <Eigen/Cholesky>
@@ -28,14 +31,16 @@ struct SingularityRobustDamping {
 class TaskSpace {
  public:
   TaskSpace(int n, int p, SingularityRobustDamping law)
-      : p_(p), law_(law), certified_(law.threshold * law.threshold), J(p, n), Jinv_T(p, n),
-        M_T(p, p), C_T(p, p), G_T(p), JJt_(p, p), Jp_(n, p), MJp_(n, p), CJp_(n, p),
-        dJJp_(p, p), llt_(p), lu_(p), eig_(p) {}
+      : p_(p), law_(law), certified_(law.threshold * law.threshold), redundant(n > p), J(p, n),
+        Jinv_T(p, n), M_T(p, p), C_T(p, p), G_T(p), coupling(Vec::Zero(p)), JJt_(p, p),
+        Jp_(n, p), MJp_(n, p), CJp_(n, p), dJJp_(p, p), MinvJt_(n, p), bias_(p, n),
+        null_velocity_(n), lambda_(p), llt_(p), lu_(p), lu_n_(n), eig_(p) {}
 
-  // J⁻ᵀ, M_T, C_T and G_T at the state `terms` describes. The undamped Cholesky solve comes
-  // first; its factor certifies σ_min(J) ≥ threshold through
-  // λ_min(J Jᵀ) ≥ det / (tr / (p − 1))^(p − 1); only below that is σ_min computed and λ applied.
-  void update(const Terms& terms) {
+  // J⁻ᵀ (J̄ᵀ), M_T, C_T, G_T (and μ_N at the joint velocity v, on a redundant task) at the
+  // state `terms` describes. The undamped Cholesky solve comes first; its factor certifies
+  // σ_min(J) ≥ threshold through λ_min(J Jᵀ) ≥ det / (tr / (p − 1))^(p − 1); only below that
+  // is σ_min computed and λ applied.
+  void update(const Terms& terms, const Vec& v) {
     const Mat& Jt = terms.J;
     JJt_.noalias() = Jt.lazyProduct(Jt.transpose());
     double bound = 0.0;
@@ -57,6 +62,10 @@ class TaskSpace {
       lu_.compute(JJt_);
       Jinv_T = lu_.solve(Jt);  // J⁻ᵀ = (J Jᵀ + λ I)⁻¹ J
     }
+    if (redundant) {
+      consistent(terms, v);
+      return;
+    }
     J = Jt;
     Jp_ = Jinv_T.transpose();                         // J⁺
     MJp_.noalias() = terms.M.lazyProduct(Jp_);
@@ -68,21 +77,50 @@ class TaskSpace {
     G_T.noalias() = Jinv_T.lazyProduct(terms.G);                // G_T = J⁻ᵀ G
   }
 
+  // τ_0 − Jᵀ J̄ᵀ τ_0 = Nᵀ τ_0, in place (a redundant task only).
+  void project_null_space(Vec& tau0) const {
+    lambda_.noalias() = Jinv_T * tau0;
+    tau0.noalias() -= J.transpose() * lambda_;
+  }
+
  private:
+  // The redundant task's terms with J̄ = M⁻¹ Jᵀ Λ, Λ = (J M⁻¹ Jᵀ + λ I)⁻¹.
+  void consistent(const Terms& terms, const Vec& v) {
+    J = terms.J;
+    lu_n_.compute(terms.M);
+    MinvJt_ = lu_n_.solve(J.transpose());                       // M⁻¹ Jᵀ
+    JJt_.noalias() = J * MinvJt_;
+    JJt_.diagonal().array() += damping;                         // J M⁻¹ Jᵀ + λ I
+    lu_.compute(JJt_);
+    M_T = lu_.inverse();                                        // Λ
+    Jp_.noalias() = MinvJt_ * M_T;                              // J̄ = M⁻¹ Jᵀ Λ
+    Jinv_T = Jp_.transpose();                                   // J̄ᵀ
+    bias_.noalias() = Jinv_T * terms.C;
+    bias_.noalias() -= M_T * terms.dJ;                          // J̄ᵀ C − Λ J̇
+    C_T.noalias() = bias_ * Jp_;                                // J̄ᵀ C J̄ − Λ J̇ J̄
+    G_T.noalias() = Jinv_T * terms.G;                           // G_T = J̄ᵀ G
+    null_velocity_.noalias() = -Jp_ * terms.xdot;
+    null_velocity_ += v;                                        // q̇ − J̄ ẋ
+    coupling.noalias() = bias_ * null_velocity_;                // μ_N
+  }
+
   int p_;
   SingularityRobustDamping law_;
   double certified_;
 
  public:
+  const bool redundant;
   Mat J, Jinv_T, M_T, C_T;
-  Vec G_T;
+  Vec G_T, coupling;
   double sigma_min = 0.0;  // m/rad (a certified lower bound where it clears the threshold)
   double damping = 0.0;    // the λ used, m²
 
  private:
-  Mat JJt_, Jp_, MJp_, CJp_, dJJp_;
+  Mat JJt_, Jp_, MJp_, CJp_, dJJp_, MinvJt_, bias_;
+  Vec null_velocity_;
+  mutable Vec lambda_;
   Eigen::LLT<Mat> llt_;
-  Eigen::PartialPivLU<Mat> lu_;
+  Eigen::PartialPivLU<Mat> lu_, lu_n_;
   Eigen::SelfAdjointEigenSolver<Mat> eig_;
 };
 

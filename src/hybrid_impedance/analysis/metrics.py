@@ -12,6 +12,16 @@ Every figure works for any task (p = 3, p = 6, joints) and any controller: the t
 use the result's task error, and the Theorem 6 margins are given for a run whose controller logs
 ``c2`` and ``c2_rate`` and whose parameters carry ``c1`` and ``impedance_inertia`` (ABSMC-PID).
 
+Contact along an obstacle's intended face is told apart three ways (:func:`contact_phases`):
+*contact* (touching it), *lift-off* (not touching it although the reference asks to press
+into it, after the first touch: a bounce or a release) and *free motion* (neither). The free
+tracking figures count free motion only, so a lift-off is not scored as tracking; lift-offs
+are their own figures.
+
+Torques: the ``torque_*`` figures are those of the command ``tau``; the ``torque_applied_*``
+figures those of ``tau_applied``, what the plant received (the command clipped at the effort
+limits), with the fraction of samples where they differ per joint.
+
 Impacts are counted per obstacle and face: an obstacle with an ``intended_face`` (the scenario's
 :class:`~hybrid_impedance.plant.contact.BoxObstacle`) contributes only contacts on that face,
 so that a landing on a wall's top is not scored as the surface impact; an obstacle without one
@@ -30,8 +40,9 @@ from ..plant.contact import FACE_NAMES
 from ..plant.result import SimulationResult
 
 __all__ = ["torque_norm", "total_variation", "rms", "peak_force", "first_contact_index",
-           "peak_impact_force", "intended_contact", "impacts", "free_samples",
-           "tracking_rms_free", "theorem6_along_run", "summary"]
+           "peak_impact_force", "intended_contact", "impacts", "contact_phases",
+           "free_samples", "tracking_rms_free", "saturated_fraction", "theorem6_along_run",
+           "summary"]
 
 
 def torque_norm(u: FloatArray) -> FloatArray:
@@ -90,12 +101,47 @@ def peak_impact_force(t: FloatArray, force: FloatArray, axis: int = 2, window: f
 
 
 def _obstacles(result: SimulationResult) -> list[dict[str, Any]]:
-    """Name and intended face of each obstacle of the run (from its scenario; intended face
-    None where the scenario gives none)."""
+    """Name, intended face and box (``center``, ``half_extents``, m; None without a scenario)
+    of each obstacle of the run (intended face None where the scenario gives none)."""
     described = result.metadata.get("scenario", {}).get("obstacles", [])
     names = result.metadata.get("obstacles", [d.get("name") for d in described])
-    faces = [d.get("intended_face") for d in described] or [None] * len(names)
-    return [{"name": n, "intended_face": f} for n, f in zip(names, faces, strict=True)]
+    if not described:
+        described = [{} for _ in names]
+    return [{"name": n, "intended_face": d.get("intended_face"), "center": d.get("center"),
+             "half_extents": d.get("half_extents")}
+            for n, d in zip(names, described, strict=True)]
+
+
+def contact_phases(result: SimulationResult) -> dict[str, dict[str, np.ndarray]]:
+    """Per obstacle with an intended face (by name), three exclusive (T,) masks:
+
+    * ``contact``: the end effector touches the intended face;
+    * ``lift_off``: it does not, but the reference point lies inside the obstacle (the
+      controller is asked to press into it), after the first touch of that face;
+    * ``pressed``: the reference point lies inside the obstacle (contact or lift-off or the
+      approach before the first touch).
+
+    Empty for a run without an end-effector reference or obstacle boxes."""
+    reference = result.ee_reference
+    out: dict[str, dict[str, np.ndarray]] = {}
+    if reference is None:
+        return out
+    for i, ob in enumerate(_obstacles(result)):
+        if ob["intended_face"] is None or ob["center"] is None:
+            continue
+        face = FACE_NAMES.index(ob["intended_face"])
+        offset = np.abs(reference - np.asarray(ob["center"], dtype=float))
+        pressed = np.all(offset < np.asarray(ob["half_extents"], dtype=float), axis=1)
+        contact = result.contact_face[:, i] == face
+        touched = np.cumsum(contact) > 0
+        out[ob["name"]] = {"contact": contact, "lift_off": pressed & ~contact & touched,
+                           "pressed": pressed}
+    return out
+
+
+def _lift_offs(mask: np.ndarray) -> int:
+    """The number of separate runs of True in a (T,) mask."""
+    return int(np.count_nonzero(np.diff(mask.astype(np.int8), prepend=0) == 1))
 
 
 def intended_contact(result: SimulationResult, axis: int) -> np.ndarray:
@@ -167,12 +213,20 @@ def impacts(result: SimulationResult, window: float = 0.5) -> dict[str, dict[str
 
 def free_samples(result: SimulationResult) -> np.ndarray:
     """(T, p) mask of the samples in free motion along each task axis: for a Cartesian axis
-    (x, y, z) no contact force along it; for any other axis (orientation, joints) no contact
-    force at all."""
+    (x, y, z) no contact force along it and no lift-off from an intended face normal to it
+    (:func:`contact_phases`); for any other axis (orientation, joints) no contact force at all
+    and no lift-off."""
     axes = result.task_axes
+    lifted = np.zeros((len(result), 3), dtype=bool)
+    lifted_any = np.zeros(len(result), dtype=bool)
+    faces = {ob["name"]: ob["intended_face"] for ob in _obstacles(result)}
+    for name, phases in contact_phases(result).items():
+        lifted[:, FACE_NAMES.index(faces[name]) // 2] |= phases["lift_off"]
+        lifted_any |= phases["lift_off"]
     any_contact = np.any(result.force != 0.0, axis=1)
-    return np.column_stack([result.force[:, "xyz".index(a)] == 0.0 if a in ("x", "y", "z")
-                            else ~any_contact for a in axes])
+    return np.column_stack([
+        (result.force[:, "xyz".index(a)] == 0.0) & ~lifted[:, "xyz".index(a)]
+        if a in ("x", "y", "z") else ~any_contact & ~lifted_any for a in axes])
 
 
 def tracking_rms_free(result: SimulationResult, settle: float = 1.0) -> list[float | None]:
@@ -183,6 +237,14 @@ def tracking_rms_free(result: SimulationResult, settle: float = 1.0) -> list[flo
     free = free_samples(result) & (result.t >= settle)[:, None]
     return [float(np.sqrt(np.mean(error[free[:, i], i] ** 2))) if free[:, i].any() else None
             for i in range(error.shape[1])]
+
+
+def saturated_fraction(result: SimulationResult) -> FloatArray:
+    """Per joint, the fraction of samples where the plant received another torque than the
+    command (``tau_applied ≠ tau``: clipped at the effort limit)."""
+    if not len(result):
+        return np.zeros(result.tau.shape[1])
+    return np.mean(result.tau != result.tau_applied, axis=0)
 
 
 def theorem6_along_run(result: SimulationResult, c1: Any,
@@ -204,13 +266,18 @@ def summary(result: SimulationResult, impact_window: float = 0.5,
     them; ``impacts`` has the same per obstacle (:func:`impacts`) and
     ``contacts_on_intended_faces`` says whether every contact was on its obstacle's intended
     face. ``tracking_free_samples`` counts the samples :func:`tracking_rms_free` averages per
-    axis; ``theorem6_time_negative_i`` / ``_ii`` are the time (s) each margin was negative, per
-    axis.
+    axis (free motion after the settling time); ``contact_time`` and ``lift_off_time`` (s) and
+    ``lift_offs`` (count) are per obstacle with an intended face (:func:`contact_phases`).
+    ``torque_*`` describe the command, ``torque_applied_*`` what the plant received, and
+    ``torque_saturated_fraction`` / ``torque_saturated_any`` the fraction of samples clipped
+    per joint / on any joint. ``theorem6_time_negative_i`` / ``_ii`` are the time (s) each
+    margin was negative, per axis.
     """
     ctrl = result.metadata.get("scenario", {}).get("controller", {})
     hit = _impact(result.t, result.force, 2, impact_window, intended_contact(result, 2))
     k0, k_peak = (None, None) if hit is None else hit
     per_obstacle = impacts(result, impact_window)
+    phases = contact_phases(result)
     free = free_samples(result) & (result.t >= settle)[:, None]
     out = {
         "sample_period": result.sample_period,
@@ -230,6 +297,16 @@ def summary(result: SimulationResult, impact_window: float = 0.5,
         "torque_tv": total_variation(result.tau).tolist(),
         "torque_rms": rms(result.tau).tolist(),
         "torque_peak": np.max(np.abs(result.tau), axis=0).tolist(),
+        "torque_applied_rms": rms(result.tau_applied).tolist(),
+        "torque_applied_peak": np.max(np.abs(result.tau_applied), axis=0).tolist(),
+        "torque_saturated_fraction": saturated_fraction(result).tolist(),
+        "torque_saturated_any": float(np.mean(np.any(result.tau != result.tau_applied,
+                                                     axis=1))) if len(result) else 0.0,
+        "contact_time": {name: float(ph["contact"].sum() * result.sample_period)
+                         for name, ph in phases.items()},
+        "lift_off_time": {name: float(ph["lift_off"].sum() * result.sample_period)
+                          for name, ph in phases.items()},
+        "lift_offs": {name: _lift_offs(ph["lift_off"]) for name, ph in phases.items()},
         "tracking_rms_free": tracking_rms_free(result, settle),
         "tracking_free_samples": free.sum(axis=0).tolist(),
         "tracking_settle_time": settle,

@@ -7,12 +7,13 @@ Per control step, with e_x = x − x_d and the integral states z_1 = ∫e_x dt, 
 * ẋ_t = ẋ_d − c_1 e_x − c_2 z_2 − k_f ∫F_e dt                     (3.69)
 * s = ẋ − ẋ_t = ė_x + (c_1 + c_2) e_x + c_1 c_2 z_1 + k_f ∫F_e    (3.64), (3.66)
 * ẍ_t = ẍ_d − c_2 ż_2 − c_1 ė_x − k_f F_e  [− ċ_2 z_2 if exact]    (3.68)
-* F_c = C_T ẋ_t + G_T + F_e + M̂_T ẍ_t − k̂ ⊙ sign(s) − W s       (3.76)
-* τ = Jᵀ F_c + (I − Jᵀ J̄ᵀ) τ_0 on a redundant arm (n > p), with the posture torque
-  τ_0 = M (−K_0 (q ⊖ q_0) − D_0 q̇) + G (on a redundant arm Jᵀ G_T carries only the
-  task-space share of gravity; the projected G holds the rest) and the dynamically consistent
-  inverse J̄ = M⁻¹ Jᵀ Λ,
-  Λ = (J M⁻¹ Jᵀ)⁻¹ (SPEC §1's null-space term; see ``EndEffectorTask.null_space_torque``)
+* F_c = C_T ẋ_t + G_T + F_e + M̂_T ẍ_t − k̂ ⊙ sign(s) − W s [+ μ_N]  (3.76)
+* τ = Jᵀ F_c, and on a redundant arm (n > p) τ = Jᵀ F_c + Nᵀ τ_0 with the posture torque
+  τ_0 = M (−K_0 (q ⊖ q_0) − D_0 q̇) + G (:mod:`.posture`). There M_T, C_T, G_T, the
+  null-space coupling μ_N and the projector Nᵀ = I − Jᵀ J̄ᵀ all come from one inverse, the
+  dynamically consistent J̄ = M⁻¹ Jᵀ Λ, Λ = (J M⁻¹ Jᵀ + λ I)⁻¹, so gravity is applied exactly
+  once (Jᵀ J̄ᵀ G + Nᵀ G = G) and (3.76)'s task model holds exactly (docs/method.md §1,
+  "Redundant arms"); μ_N = 0 on a square task
 * dk̂/dt = Γ (|s| − ε k̂), k̂ ≥ 0                                    (3.74)
 
 Three contact-aware extensions, each off by default (:mod:`.contact_aware`): a selection Σ(t)
@@ -46,6 +47,7 @@ from .contact_aware import (
     IntegralManagement,
 )
 from .impedance import Impedance, VariableC2
+from .posture import NullSpacePosture
 from .tasks import EndEffectorTask, Task
 
 __all__ = ["ABSMCPIDParams", "ABSMCPID"]
@@ -72,11 +74,12 @@ class ABSMCPIDParams(ControllerParams, tag="absmc-pid"):
         ``contact_selection``, ċ_2 includes the Σ̇ term of the switching; a touch moves Σ from
         1 to 0 in one control period, so the term is then a one-period pulse).
     k_hat0 : k̂(0), N (≥ 0).
-    posture_stiffness : K_0 of the null-space posture torque, 1/s² (≥ 0; used when n > p);
-        the torque is scaled by the model's M, so K_0 = ω_0² for every joint, whatever its
-        inertia.
+    posture_stiffness : K_0 of the null-space posture torque (:mod:`.posture`), 1/s² (≥ 0;
+        used when n > p); the torque is scaled by the model's M, so K_0 = ω_0² for every
+        joint, whatever its inertia.
     posture_damping : D_0 of the null-space posture torque, 1/s (≥ 0; 2 ω_0 is critical).
-    posture : q_0, rad; ``None`` holds the first measured configuration.
+    posture : q_0, rad (one entry per joint coordinate); ``None`` holds the first measured
+        configuration.
     contact_selection : Σ(t) of (3.77) from the sensed force (:class:`~.contact_aware.
         ContactSelection`; needs ``variable_c2``, whose fixed Σ then marks the axes that may
         become contact axes), or ``None`` for the seed's fixed Σ.
@@ -212,12 +215,8 @@ class ABSMCPID:
         self.adaptive = AdaptiveGain(g["adaptation_gain"], g["leakage"], g["k_hat0"], self.dt)
         self._md_c1 = self.impedance_inertia * self._c1                # for (3.86)
         self._zero, self._ones = np.zeros(p), np.ones(p)
-        self._posture_gains = None
-        if model.nv > p and (np.any(params.posture_stiffness) or np.any(params.posture_damping)):
-            self._posture_gains = (as_vector("posture_stiffness", params.posture_stiffness,
-                                             model.nv),
-                                   as_vector("posture_damping", params.posture_damping, model.nv))
-        self.posture: FloatArray | None = None
+        self.posture = NullSpacePosture(model, self.task, params.posture_stiffness,
+                                        params.posture_damping, params.posture)
         integral = params.integral or IntegralManagement(None)
         self._windup_limit, self._at_touch = integral.windup_limit, integral.at_touch
         self._contact_axes = (np.ones(p, dtype=bool) if params.variable_c2 is None
@@ -249,7 +248,7 @@ class ABSMCPID:
 
     def reset(self) -> None:
         """Zero the integral states, set k̂ = k̂(0) and forget the held posture."""
-        self.posture = None if self.params.posture is None else np.array(self.params.posture)
+        self.posture.reset()
         self.z1[:] = 0.0
         self.force_integral[:] = 0.0
         self.adaptive.reset()
@@ -298,14 +297,12 @@ class ABSMCPID:
         M_hat = M_T if self._M_hat is None else self._M_hat
         F_c = (C_T @ xt_dot + G_T + force + M_hat @ xt_ddot
                - k_hat * np.sign(s) - self._W * s)                         # (3.76)
+        null_space = self.posture.torque(measurement.q, measurement.v)
+        if null_space is not None:                        # n > p: + μ_N, then + Nᵀ τ_0
+            F_c += task.coupling
         tau = task.joint_torque(F_c)
-        if self._posture_gains is not None:
-            if self.posture is None:
-                self.posture = measurement.q.copy()
-            stiffness, damping = self._posture_gains
-            acceleration = (-stiffness * self.model.difference(self.posture, measurement.q)
-                            - damping * measurement.v)
-            tau += task.null_space_torque(task.terms.M @ acceleration + task.terms.G)
+        if null_space is not None:
+            tau += null_space
         diagnostics = {
             "s": s, "k_hat": k_hat.copy(), "c2": c2, "c2_rate": c2_rate,
             "damping_d": self.impedance_inertia * (c1 + c2),               # (3.85)

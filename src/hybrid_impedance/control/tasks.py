@@ -66,6 +66,16 @@ class Task(Protocol):
         """(M_T, C_T, G_T) at the last update."""
         ...
 
+    @property
+    def coupling(self) -> FloatArray:
+        """μ_N: the task-space force of the null-space motion (zero for a square task)."""
+        ...
+
+    @property
+    def redundant(self) -> bool:
+        """True when the robot has more joints than the task has coordinates (n > p)."""
+        ...
+
     def joint_torque(self, force: FloatArray) -> FloatArray:
         """τ = Jᵀ F for a task force F."""
         ...
@@ -211,13 +221,14 @@ class EndEffectorTask:
                 f"task=JointPositions() or an arm with at least {self.dim} joints")
         self.terms = RobotTerms.zeros(robot.nv, self.dim)
         self.space = TaskSpace(robot.nv, self.dim, damping)
-        self._redundant = robot.nv > self.dim
+        self.redundant = robot.nv > self.dim
         self._force = np.zeros(self.dim)
 
     def update(self, q: FloatArray, v: FloatArray) -> None:
-        """Evaluate x, ẋ, M_T, C_T, G_T at the (measured) state."""
+        """Evaluate x, ẋ, M_T, C_T, G_T (and μ_N on a redundant task) at the (measured)
+        state."""
         self.robot.evaluate(q, v, self.terms)
-        self.space.update(self.terms)
+        self.space.update(self.terms, v if self.redundant else None)
 
     @property
     def x(self) -> FloatArray:
@@ -241,6 +252,12 @@ class EndEffectorTask:
         space = self.space
         return space.M_T, space.C_T, space.G_T
 
+    @property
+    def coupling(self) -> FloatArray:
+        """μ_N, N: the task-space Coriolis force of the null-space motion on a redundant task
+        (zero on a square one), so that ``M_T ẍ + C_T ẋ + μ_N + G_T = F_c − F_e`` holds."""
+        return self.space.coupling
+
     def joint_torque(self, force: FloatArray) -> FloatArray:
         """τ = Jᵀ F_c."""
         return self.space.joint_torque(force)
@@ -250,20 +267,12 @@ class EndEffectorTask:
         return self.space.task_force(tau)
 
     def null_space_torque(self, tau0: FloatArray) -> FloatArray:
-        """``(I − Jᵀ J̄ᵀ) τ_0`` with the dynamically consistent inverse J̄ = M⁻¹ Jᵀ Λ,
-        Λ = (J M⁻¹ Jᵀ + λ I)⁻¹ (Khatib; λ the task's singularity-robust damping): it produces no
-        task-space acceleration. Zero when n = p.
-
-        Λ here is the operational-space inertia, not SPEC §1's ``M_T = J⁻ᵀ M J⁺``: the two are
-        equal for a square J but differ on a redundant arm, and only Λ makes the projector
-        dynamically consistent."""
-        if not self._redundant:
-            return np.zeros_like(tau0)
-        J = self.space.J
-        solved = np.linalg.solve(self.terms.M, np.column_stack([tau0, J.T]))  # M⁻¹ [τ_0, Jᵀ]
-        inverse_inertia = J @ solved[:, 1:]
-        inverse_inertia.flat[:: self.dim + 1] += self.space.damping
-        return tau0 - J.T @ np.linalg.solve(inverse_inertia, J @ solved[:, 0])
+        """``Nᵀ τ_0 = (I − Jᵀ J̄ᵀ) τ_0`` with the dynamically consistent inverse J̄ = M⁻¹ Jᵀ Λ,
+        Λ = (J M⁻¹ Jᵀ + λ I)⁻¹ (Khatib; λ the task's singularity-robust damping), the same
+        inverse that defines M_T, C_T, G_T and F_c on a redundant task
+        (:class:`~.taskspace.TaskSpace`): it produces no task-space acceleration where λ = 0.
+        Zero when n = p."""
+        return self.space.null_space_torque(tau0)
 
     def measured_force(self, force: FloatArray) -> FloatArray:
         """The measured F_e (world frame) along the task axes; a point contact at the
@@ -292,6 +301,8 @@ class JointTask:
         self.x: FloatArray = np.zeros(self.dim)
         self.xdot: FloatArray = np.zeros(self.dim)
         self._zero = np.zeros(self.dim)
+        self.coupling: FloatArray = self._zero
+        self.redundant = False
 
     def update(self, q: FloatArray, v: FloatArray) -> None:
         self.robot.evaluate(q, v, self.terms)

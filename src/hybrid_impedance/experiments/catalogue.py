@@ -146,6 +146,14 @@ ROTATIONAL_GAINS = {"c1": 20.0, "c2_bar": 20.0, "impedance_inertia": 0.2}
 """c_1, c̄_2 (1/s) and M_d of the orientation axes of the pose variant of :func:`wall`: error
 poles at 20 rad/s, as the thesis's z axis."""
 
+REACHING_STEP_RATIO = 0.1
+"""W Δt / Λ_rot of the orientation axes of the pose variant of :func:`wall`: their reaching
+gain W (and Γ with it) is lowered from the position axes' values until one control period of
+``Λ ṡ = −W s`` moves s by at most this fraction, Λ_rot the smallest eigenvalue of the
+rotational block of M_T at the start pose. A wrist's rotational inertia is 1e-3 kg·m² or less
+(Kinova, Z1), so the position axes' W = 10 N·s/m would give W Δt / Λ = 10 at 1 kHz, an
+unstable explicit step of the reaching law (the Kinova pose run diverged in 23 ms)."""
+
 
 def wall(robot: str = "panda", *, ee_frame: str | None = None,
          locked_joints: tuple[str, ...] | str = "auto", variable_c2: bool = True,
@@ -172,7 +180,10 @@ def wall(robot: str = "panda", *, ee_frame: str | None = None,
 
     With ``pose`` the task is the end-effector pose (p = 6): the tool also holds its start
     orientation (a constant rotation vector in the reference), with :data:`ROTATIONAL_GAINS`
-    on the orientation axes, which are free-motion axes of the variable c_2 (Σ = 1).
+    on the orientation axes, which are free-motion axes of the variable c_2 (Σ = 1), and their
+    reaching and adaptation gains lowered by :data:`REACHING_STEP_RATIO`; the start pose is
+    then well conditioned for the whole 6-D Jacobian (σ_min ≥ 0.2), not only its position rows
+    (the UR arms' wrist is singular at the 3-D start pose).
 
     The intended faces are the table's top ("+z") and the wall's face towards the robot; with
     ``contact_aware`` the variable c_2 has the options of :func:`contact_aware_options`
@@ -182,7 +193,7 @@ def wall(robot: str = "panda", *, ee_frame: str | None = None,
         raise ParameterError("the contact-aware options act on the variable c_2: give "
                              "variable_c2=True with contact_aware=True")
     model = Robot.load(robot, ee_frame, locked_joints)
-    q0 = working_configuration(model)
+    q0 = working_configuration(model, min_sigma=0.2 if pose else 0.1, dim=6 if pose else 3)
     plant = model.with_payload(payload) if payload > 0 else model
     control_dt = 0.001
     physics_dt = control_dt / max(1.0, np.ceil(control_dt / (0.8 * stable_physics_dt(plant, q0))))
@@ -210,8 +221,13 @@ def wall(robot: str = "panda", *, ee_frame: str | None = None,
     c1, c2_bar = np.broadcast_to(gains.c1, 3), np.broadcast_to(gains.c2, 3)
     inertia, eta = np.broadcast_to(impedance.inertia, 3), np.array([100.0, 100.0, 1.0])
     task: TaskSpec = EndEffectorPosition()
+    reaching, adaptation = np.full(3, 10.0), np.full(3, 100.0)
     if pose:
         task = EndEffectorPose()
+        scale = min(1.0, REACHING_STEP_RATIO * _rotational_inertia(model, task, q0)
+                    / (10.0 * control_dt))
+        reaching = np.concatenate([reaching, np.full(3, 10.0 * scale)])
+        adaptation = np.concatenate([adaptation, np.full(3, 100.0 * scale)])
         rotation = pin.log3(pin.SE3(model.data.oMf[model.ee_id]).rotation)
         offset, amplitude, phase = (np.concatenate([a, b]) for a, b in (
             (offset, rotation), (amplitude, np.zeros(3)), (phase, np.zeros(3))))
@@ -226,7 +242,8 @@ def wall(robot: str = "panda", *, ee_frame: str | None = None,
                                          intended_face=toward_robot))
     params = ABSMCPIDParams(
         c1=c1, c2_bar=c2_bar, impedance_inertia=inertia, force_gain=1.0,
-        adaptation_gain=100.0, leakage=0.1, reaching_gain=10.0, inertia_estimate=None,
+        adaptation_gain=_gain(adaptation), leakage=0.1, reaching_gain=_gain(reaching),
+        inertia_estimate=None,
         variable_c2=VariableC2(selection=tuple(selection), eta=tuple(eta))
         if variable_c2 else None, **(contact_aware_options(obstacles) if contact_aware else {}))
     kind = ("contact-aware" if contact_aware else "variable") if variable_c2 else "constant"
@@ -241,3 +258,16 @@ def wall(robot: str = "panda", *, ee_frame: str | None = None,
         sensors=SensorParams(position_noise=1e-4, velocity_time_constant=0.005),
         simulation=SimulationParams(duration=duration, physics_dt=float(physics_dt),
                                     control_dt=control_dt, integrator="rk4", seed=seed))
+
+
+def _gain(values: FloatArray) -> float | tuple[float, ...]:
+    """A diagonal gain as a scalar where all its entries are equal (as saved before)."""
+    return float(values[0]) if np.all(values == values[0]) else tuple(values.tolist())
+
+
+def _rotational_inertia(model: Robot, task: TaskSpec, q: FloatArray) -> float:
+    """The smallest eigenvalue of the rotational block of the pose task's M_T at q, kg·m²."""
+    runtime = task.build(model)
+    runtime.update(q, np.zeros(model.nv))
+    M_T = runtime.dynamics()[0]
+    return float(np.linalg.eigvalsh(M_T[3:, 3:])[0])

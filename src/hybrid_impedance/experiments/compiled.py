@@ -180,7 +180,7 @@ def _controller(simulator: Simulator, controller: ABSMCPID,
     model, plant = controller.model, simulator.plant
     p = controller.dim
     gains = params.vectors(p)
-    if model.nv > p and (np.any(params.posture_stiffness) or np.any(params.posture_damping)):
+    if model.nv > p:                                      # μ_N and Nᵀ τ_0 (control/posture.py)
         gains["posture_stiffness"] = as_vector("posture_stiffness", params.posture_stiffness,
                                                model.nv)
         gains["posture_damping"] = as_vector("posture_damping", params.posture_damping, model.nv)

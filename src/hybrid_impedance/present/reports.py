@@ -22,8 +22,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from ..analysis import metrics
 from ..experiments import catalogue
 from ..experiments.scenario import Scenario
@@ -83,8 +81,6 @@ def run_pair(scenarios: Mapping[str, Scenario], out: str | Path,
                               memory_limit=memory_limit, engine=engine)
         results[kind] = result
         figures[kind] = metrics.summary(result)
-        figures[kind]["torque_saturated_fraction"] = np.mean(
-            result.tau != result.tau_applied, axis=0).tolist()
     const_peak = figures["constant"]["peak_impact_force_z"]
     figures["impact_ratio_z"] = (figures["variable"]["peak_impact_force_z"] / const_peak
                                  if const_peak else None)

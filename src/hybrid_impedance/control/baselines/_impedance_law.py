@@ -1,16 +1,18 @@
-"""What the two impedance baselines share: their parameters (the desired impedance), the task,
-the impedance as p-vectors, a static law and the constant impedance they report."""
+"""What the two impedance baselines share: their parameters (the desired impedance and the
+null-space posture), the task, the impedance as p-vectors, the posture torque of a redundant
+arm, a static law and the constant impedance they report."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 from ...model.errors import ParameterError
-from ...model.interfaces import ControlOutput, FloatArray
+from ...model.interfaces import ControlOutput, FloatArray, Gain
 from ...model.robot import Robot
 from ...model.validation import as_vector
 from ..base import ControllerParams
 from ..impedance import Impedance
+from ..posture import NullSpacePosture
 from ..tasks import EndEffectorTask, Task
 
 __all__ = ["ImpedanceLaw", "ImpedanceLawParams"]
@@ -18,16 +20,33 @@ __all__ = ["ImpedanceLaw", "ImpedanceLawParams"]
 
 @dataclass(frozen=True)
 class ImpedanceLawParams(ControllerParams, abstract=True):
-    """Parameters of an impedance baseline: the desired impedance M_d (kg), B_d (N·s/m),
-    K_d (N/m) of (3.48), one entry per task axis (or a scalar)."""
+    """Parameters of an impedance baseline.
+
+    Parameters
+    ----------
+    impedance : the desired impedance M_d (kg), B_d (N·s/m), K_d (N/m) of (3.48), one entry
+        per task axis (or a scalar).
+    posture_stiffness : K_0 of the null-space posture torque on a redundant arm
+        (:mod:`~hybrid_impedance.control.posture`), 1/s² (≥ 0), as for the ABSMC-PID.
+    posture_damping : D_0 of the posture torque, 1/s (≥ 0).
+    posture : q_0, rad (one entry per joint coordinate); ``None`` holds the first measured
+        configuration.
+    """
 
     impedance: Impedance
+    posture_stiffness: Gain = 25.0
+    posture_damping: Gain = 10.0
+    posture: tuple[float, ...] | None = None
+
+    DIAGONALS = {"posture_stiffness": True, "posture_damping": True}
 
     def __post_init__(self) -> None:
         super().__post_init__()
         if not isinstance(self.impedance, Impedance):
             raise ParameterError(f"impedance must be an Impedance(inertia, damping, stiffness), "
                                  f"got {self.impedance!r}")
+        if self.posture is not None:
+            object.__setattr__(self, "posture", tuple(float(a) for a in self.posture))
 
 
 class ImpedanceLaw:
@@ -37,8 +56,8 @@ class ImpedanceLaw:
     ----------
     model
         The controller's robot model (nominal: no payload).
-    impedance
-        Desired impedance M_d (kg), B_d (N·s/m), K_d (N/m) of (3.48).
+    params
+        The desired impedance M_d (kg), B_d (N·s/m), K_d (N/m) of (3.48) and the posture.
     task
         What is controlled (default: the end-effector position).
 
@@ -47,9 +66,16 @@ class ImpedanceLaw:
     diagnostics : ``damping_d`` (B_d, N·s/m) and ``stiffness_d`` (K_d, N/m), constant.
     """
 
-    def __init__(self, model: Robot, impedance: Impedance, task: Task | None = None) -> None:
-        self.impedance = impedance
+    #: Whether the posture torque τ_0 carries G (the law's task force carries G_T = J̄ᵀ G).
+    POSTURE_GRAVITY = True
+
+    def __init__(self, model: Robot, params: ImpedanceLawParams,
+                 task: Task | None = None) -> None:
+        impedance = self.impedance = params.impedance
         self.task: Task = task if task is not None else EndEffectorTask(model)
+        self.posture = NullSpacePosture(model, self.task, params.posture_stiffness,
+                                        params.posture_damping, params.posture,
+                                        gravity=self.POSTURE_GRAVITY)
         p = self.dim = self.task.dim
         self.diagnostics = dict.fromkeys(("damping_d", "stiffness_d"), p)
         self._M = as_vector("impedance inertia", impedance.inertia, p)
@@ -58,7 +84,8 @@ class ImpedanceLaw:
         self._constant = {"damping_d": self._B, "stiffness_d": self._K}
 
     def reset(self) -> None:
-        """The law is static: nothing to reset."""
+        """Forget the held posture (the law itself is static)."""
+        self.posture.reset()
 
     def _output(self, tau: FloatArray, force: FloatArray) -> ControlOutput:
         """τ and F_c, with the constant impedance as diagnostics."""
