@@ -1,5 +1,9 @@
 """hybrid-impedance: robust variable hybrid impedance control (ABSMC-PID) of robot arms.
 
+Importing the package registers every shipped controller, task and trajectory class by its type
+tag (the imports below name each module that defines one), so any saved scenario rebuilds with
+``Scenario.from_dict`` in a fresh interpreter, whatever was imported before.
+
 The package is layered (ARCHITECTURE.md): ``model`` < ``control``, ``plant`` < ``analysis`` <
 ``experiments`` < ``present``, imports pointing down only. The names below, and the modules
 ``scenarios``, ``metrics``, ``plots``, ``viz``, ``sweep`` and ``controllers``, are the public
@@ -8,6 +12,18 @@ entry points.
 
 from .control.absmc_pid import ABSMCPID, ABSMCPIDParams
 from .control.base import ControllerParams
+from .control.baselines import (
+    IADSC,
+    CartesianImpedance,
+    CartesianImpedanceParams,
+    ComputedTorque,
+    ComputedTorqueParams,
+    IADSCParams,
+    OperationalSpaceImpedance,
+    OperationalSpaceParams,
+    YangDOB,
+    YangParams,
+)
 from .control.contact_aware import (
     ApproachShaping,
     ApproachSurface,
@@ -48,14 +64,16 @@ from .plant.simulation import SimulationDiverged, SimulationParams, Simulator
 
 __all__ = [
     "ABSMCPID", "ABSMCPIDParams", "ApproachShaping", "ApproachSurface", "BacksteppingGains",
-    "BlendedTrajectory", "BoxObstacle", "ContactModel", "ContactSelection", "ControlOutput",
-    "ControllerParams", "CosineTrajectory", "EndEffectorPose", "EndEffectorPosition",
-    "EndEffectorTask", "FolderInUseError", "HybridImpedanceError", "Impedance",
-    "IntegralManagement", "JointLimitWarning", "JointPositions", "JointTask", "Measurement",
-    "ParameterError", "PseudoDifferentiator", "Reference", "ResourceLimitError",
-    "ResultFileError", "Robot", "RobotModelError", "RobotTerms", "Scenario", "SensorParams",
-    "Sensors", "SimulationDiverged", "SimulationParams", "SimulationResult", "Simulator",
+    "BlendedTrajectory", "BoxObstacle", "CartesianImpedance", "CartesianImpedanceParams",
+    "ComputedTorque", "ComputedTorqueParams", "ContactModel", "ContactSelection",
+    "ControllerParams", "ControlOutput", "CosineTrajectory", "EndEffectorPose",
+    "EndEffectorPosition", "EndEffectorTask", "FolderInUseError", "HybridImpedanceError", "IADSC",
+    "IADSCParams", "Impedance", "IntegralManagement", "JointLimitWarning", "JointPositions",
+    "JointTask", "Measurement", "OperationalSpaceImpedance", "OperationalSpaceParams",
+    "ParameterError", "PseudoDifferentiator", "Reference", "ResourceLimitError", "ResultFileError",
+    "Robot", "RobotModelError", "RobotTerms", "Scenario", "SensorParams", "Sensors",
+    "SimulationDiverged", "SimulationParams", "SimulationResult", "Simulator",
     "SingularityRobustDamping", "TaskSpace", "TaskSpec", "theorem6_margins", "thesis_reference",
-    "UnknownFrameError", "UnsupportedError", "URDFError", "VariableC2",
+    "UnknownFrameError", "UnsupportedError", "URDFError", "VariableC2", "YangDOB", "YangParams",
 ]
 __version__ = "0.2.0"
