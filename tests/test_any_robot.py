@@ -88,7 +88,7 @@ def test_pose_task_orientation_error_converges_in_free_motion():
     R0 = robot.evaluate(q0, np.zeros(6), RobotTerms.zeros(6, 6)).rotation
     target = pin.log3(R0 @ pin.exp3(np.array([0.0, 0.0, 0.2])))   # turn 0.2 rad
     x0 = robot.ee_position(q0)
-    reference = CosineTrajectory(offset=(*x0, *target), amplitude=(0.0,) * 6)
+    reference = CosineTrajectory(offset=(*x0, *target), amplitude=(0.0,) * 6, space="ee-pose")
     params = dataclasses.replace(base.controller, c1=20.0, c2_bar=20.0,
                                  impedance_inertia=1.0, variable_c2=None)
     r = base.replace(obstacles=(), reference=reference, controller=params,

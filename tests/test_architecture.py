@@ -103,7 +103,7 @@ def test_every_shipped_controller_saves_reloads_and_rebuilds_bit_for_bit(tmp_pat
 
 def test_a_joint_space_law_on_a_cartesian_task_is_refused():
     scenario = _shipped()["yang"].replace(task=hi.EndEffectorPosition(), robot="cool_arm_3dof",
-                                          q0=(0.0, 0.5, -0.5))
+                                          q0=(0.0, 0.5, -0.5), reference=hi.thesis_reference())
     with pytest.raises(hi.UnsupportedError, match="joint-space law; give the scenario "
                                                   "task=JointPositions"):
         scenario.build()

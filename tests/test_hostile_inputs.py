@@ -97,8 +97,13 @@ BAD_PARAMETERS = {
                                         hi.Robot.load("cool_arm_3dof"))),
                              "must be < 1 for the adaptive law"),
     "wrong q0 length": (lambda: BASE.replace(q0=(0.0, 0.0)).build(), "q0 has 2 entries"),
-    "pose reference on a position task": (lambda: BASE.replace(
-        task=hi.EndEffectorPose()).build(), "has 3 joints but the end-effector task has 6"),
+    "pose task on a 3-joint arm": (lambda: BASE.replace(
+        task=hi.EndEffectorPose(), reference=hi.CosineTrajectory(
+            (0.2, 0.2, 0.3, 0.0, 0.0, 0.0), (0.0,) * 6, space="ee-pose")).build(),
+        "has 3 joints but the end-effector task has 6"),
+    "position reference on a pose task": (lambda: BASE.replace(task=hi.EndEffectorPose()),
+                                          "the reference is in 'ee-position' coordinates but "
+                                          "the task is 'ee-pose'"),
     "unknown controller type": (lambda: hi.Scenario.from_dict(
         {**BASE.to_dict(), "controller": {"type": "magic"}}), "unknown controller type"),
     "unknown field": (lambda: hi.Scenario.from_dict({**BASE.to_dict(), "speed": 1}),

@@ -22,6 +22,7 @@ import pytest
 import hybrid_impedance as hi
 from hybrid_impedance.analysis import metrics
 from hybrid_impedance.experiments.catalogue import thesis, wall
+from hybrid_impedance.experiments.compare import MUJOCO_PHYSICS_DT
 from hybrid_impedance.experiments.sweep import set_parameters
 from hybrid_impedance.experiments.trajectory import CosineTrajectory
 from hybrid_impedance.plant.contact import FACE_NAMES, BoxObstacle
@@ -85,8 +86,12 @@ class _PDLaw:
         return hi.ControlOutput(task.joint_torque(force) + task.terms.G, force, {})
 
 
-def _on_mujoco(scenario: hi.Scenario, **settings: Any) -> hi.SimulationResult:
-    return scenario.replace(mujoco=MujocoSettings(**settings)).run(engine="mujoco")
+def _on_mujoco(scenario: hi.Scenario, physics_dt: float = MUJOCO_PHYSICS_DT,
+               **settings: Any) -> hi.SimulationResult:
+    """``scenario`` on MuJoCo at ``physics_dt`` (s; the cross-check's 5e-5 s by default)."""
+    simulation = dataclasses.replace(scenario.simulation, physics_dt=physics_dt)
+    return scenario.replace(mujoco=MujocoSettings(**settings), simulation=simulation).run(
+        engine="mujoco")
 
 
 def _figures(result: hi.SimulationResult) -> dict[str, float]:
@@ -238,12 +243,17 @@ def test_settings_serialise_sweep_by_dotted_name_and_refuse_bad_values():
     assert hi.Scenario.from_dict(data).to_dict() == data
     del data["mujoco"]                                  # a scenario saved before the field
     assert hi.Scenario.from_dict(data).mujoco == MujocoSettings()
-    changed = set_parameters(scenario, {"mujoco.physics_dt": 1e-4, "mujoco.contact": "native",
+    changed = set_parameters(scenario, {"mujoco.ee_radius": 0.01, "mujoco.contact": "native",
                                         "mujoco.solref[0]": 0.01})
-    assert (changed.mujoco.physics_dt, changed.mujoco.contact, changed.mujoco.solref) == (
-        1e-4, "native", (0.01, 1.0))
+    assert (changed.mujoco.ee_radius, changed.mujoco.contact, changed.mujoco.solref) == (
+        0.01, "native", (0.01, 1.0))
+    saved = scenario.to_dict()
+    old = {**saved, "mujoco": {**saved["mujoco"], "physics_dt": 5e-5}}   # before one step
+    with pytest.raises(hi.ParameterError, match=r"MujocoSettings has no parameter\(s\) "
+                                                r"\['physics_dt'\]"):
+        hi.Scenario.from_dict(old)
     for bad, message in (({"contact": "soft"}, "mujoco.contact"),
-                         ({"physics_dt": 0.0}, "mujoco.physics_dt"),
+                         ({"ee_radius": 0.0}, "mujoco.ee_radius"),
                          ({"solref": (0.02, -1.0)}, "mujoco.solref"),
                          ({"solimp": (0.9, 0.95, 0.001)}, "mujoco.solimp"),
                          ({"friction": -1.0}, "mujoco.friction")):
@@ -255,8 +265,6 @@ def test_auto_never_picks_mujoco_and_a_scenario_it_cannot_run_says_why():
     scenario = thesis(duration=0.05)
     assert scenario.run(engine="auto").metadata["engine"] != "mujoco"
     assert "mujoco" in hi.experiments.engines.engine_names()
-    with pytest.raises(hi.UnsupportedError, match="must be an integer"):
-        _on_mujoco(scenario, physics_dt=3e-4)
     thin = scenario.replace(obstacles=(BoxObstacle("sheet", (0.3, 0.2, 0.3), (0.1, 0.1, 0.002),
                                                    1e4),))
     with pytest.raises(hi.UnsupportedError, match="not thicker than the end-effector sphere"):

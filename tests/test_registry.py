@@ -25,7 +25,7 @@ WRITE = textwrap.dedent("""
     posture = np.array([0.0, 0.4, -0.8])
     joints = cartesian.replace(
         task=hi.JointPositions(), obstacles=(), blend_duration=0.0, q0=tuple(posture - 0.05),
-        reference=hi.CosineTrajectory(tuple(posture), (0.1, 0.1, 0.1)))
+        reference=hi.CosineTrajectory(tuple(posture), (0.1, 0.1, 0.1), space="joints"))
     joint_laws = compare.joint_space_controllers("cool_arm_3dof", posture=posture)
     joint_impedance = hi.Impedance(0.2, 2.0, 10.0)
     # a 6-DoF arm for the pose task

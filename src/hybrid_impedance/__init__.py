@@ -41,12 +41,18 @@ from .control.tasks import (
 )
 from .control.taskspace import SingularityRobustDamping, TaskSpace
 from .experiments.scenario import Scenario
-from .experiments.trajectory import BlendedTrajectory, CosineTrajectory, thesis_reference
+from .experiments.trajectory import (
+    BlendedTrajectory,
+    CosineTrajectory,
+    TrajectorySpec,
+    thesis_reference,
+)
 from .model.errors import (
     FolderInUseError,
     HybridImpedanceError,
     JointLimitWarning,
     ParameterError,
+    ReferenceSpaceError,
     ResourceLimitError,
     ResultFileError,
     RobotModelError,
@@ -70,10 +76,11 @@ __all__ = [
     "EndEffectorPosition", "EndEffectorTask", "FolderInUseError", "HybridImpedanceError", "IADSC",
     "IADSCParams", "Impedance", "IntegralManagement", "JointLimitWarning", "JointPositions",
     "JointTask", "Measurement", "OperationalSpaceImpedance", "OperationalSpaceParams",
-    "ParameterError", "PseudoDifferentiator", "Reference", "ResourceLimitError", "ResultFileError",
-    "Robot", "RobotModelError", "RobotTerms", "Scenario", "SensorParams", "Sensors",
-    "SimulationDiverged", "SimulationParams", "SimulationResult", "Simulator",
-    "SingularityRobustDamping", "TaskSpace", "TaskSpec", "theorem6_margins", "thesis_reference",
-    "UnknownFrameError", "UnsupportedError", "URDFError", "VariableC2", "YangDOB", "YangParams",
+    "ParameterError", "PseudoDifferentiator", "Reference", "ReferenceSpaceError",
+    "ResourceLimitError", "ResultFileError", "Robot", "RobotModelError", "RobotTerms", "Scenario",
+    "SensorParams", "Sensors", "SimulationDiverged", "SimulationParams", "SimulationResult",
+    "Simulator", "SingularityRobustDamping", "TaskSpace", "TaskSpec", "theorem6_margins",
+    "thesis_reference", "TrajectorySpec", "UnknownFrameError", "UnsupportedError", "URDFError",
+    "VariableC2", "YangDOB", "YangParams",
 ]
 __version__ = "0.2.0"

@@ -232,7 +232,8 @@ def wall(robot: str = "panda", *, ee_frame: str | None = None,
     kind = ("contact-aware" if contact_aware else "variable") if variable_c2 else "constant"
     return Scenario(
         name=f"wall-{robot}-{kind}" + ("-pose" if pose else ""), controller=params,
-        reference=CosineTrajectory(tuple(offset), tuple(amplitude), 1.0, tuple(phase)),
+        reference=CosineTrajectory(tuple(offset), tuple(amplitude), 1.0, tuple(phase),
+                                   space=task.tag),
         task=task, robot=robot, ee_frame=model.ee_frame, locked_joints=locked_joints,
         torque_limits=True,
         payload_mass=payload,

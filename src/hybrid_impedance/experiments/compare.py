@@ -15,6 +15,7 @@ The tables of both are in :mod:`hybrid_impedance.analysis.tables`.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -44,7 +45,7 @@ from .trajectory import CosineTrajectory
 
 __all__ = ["Outcome", "run_comparison", "vary_controller", "joint_space_controllers",
            "joint_space_study", "contact_controllers", "contact_study", "JOINT_SPACE_SETTLE",
-           "ENGINE_PLANTS", "engine_study"]
+           "ENGINE_PLANTS", "MUJOCO_PHYSICS_DT", "engine_study"]
 
 JOINT_SPACE_SETTLE = 2.0
 """The joint-space study measures tracking errors after this time, s."""
@@ -157,7 +158,7 @@ def joint_space_study(duration: float = 20.0, seed: int = 0,
     the gains of :func:`joint_space_controllers` at the reference's offset posture.
     """
     reference = CosineTrajectory(offset=(0.0, 0.5), amplitude=(0.6, 0.5),
-                                 angular_frequency=(1.0, 2.0))
+                                 angular_frequency=(1.0, 2.0), space="joints")
     base = Scenario(
         name="joint-space", controller=ComputedTorqueParams(), reference=reference,
         task=JointPositions(), robot="two_link_arm", torque_limits=False, payload_mass=2.0,
@@ -197,9 +198,14 @@ ENGINE_PLANTS: dict[str, tuple[str, MujocoSettings]] = {
 }
 """The plants of :func:`engine_study`: label → (engine, MuJoCo settings). The Python plant
 (RK4 at 1 ms, penalty contact re-evaluated at every stage); MuJoCo with the same penalty force,
-held over each 5e-5 s step (the cross-check); MuJoCo's own soft contact with friction, at its
-default ``solref``, ``solimp`` and μ = 1 (:class:`~hybrid_impedance.plant.mujoco.
-MujocoSettings`)."""
+held over each step of :data:`MUJOCO_PHYSICS_DT` (the cross-check); MuJoCo's own soft contact
+with friction, at its default ``solref``, ``solimp`` and μ = 1 (:class:`~hybrid_impedance.
+plant.mujoco.MujocoSettings`)."""
+
+MUJOCO_PHYSICS_DT = 5e-5
+"""The RK4 step of the MuJoCo plants of :func:`engine_study`, s: MuJoCo holds the penalty
+force over its step, and at 5e-5 s the thesis pair's figures agree with the Python plant's
+within 1 % (at the Python plant's 1 ms the torque norms differ by up to about 30 %)."""
 
 
 def engine_study(blend: float = 0.0, duration: float = 10.0,
@@ -212,6 +218,9 @@ def engine_study(blend: float = 0.0, duration: float = 10.0,
         for kind in ("variable", "constant"):
             base = thesis(kind == "variable", blend=blend, duration=duration, seed=seed)
             name = f"{label}-{kind}"
-            scenarios[name] = base.replace(name=f"{base.name}-{label}", mujoco=settings)
+            simulation = base.simulation if engine != "mujoco" else dataclasses.replace(
+                base.simulation, physics_dt=MUJOCO_PHYSICS_DT)
+            scenarios[name] = base.replace(name=f"{base.name}-{label}", mujoco=settings,
+                                           simulation=simulation)
             engines[name] = engine
     return scenarios, engines

@@ -18,14 +18,12 @@ never picks it.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Protocol
+from typing import Protocol
 
 from ..model.errors import ParameterError, UnsupportedError
 from ..plant.result import SimulationResult
 from ..plant.simulation import ProgressCallback, SimulationDiverged, Viewer
-
-if TYPE_CHECKING:
-    from .scenario import Scenario
+from .scenario import Scenario, use_runner
 
 __all__ = ["Engine", "PythonEngine", "choose", "engine_names", "execute", "register_engine",
            "run_with"]
@@ -167,6 +165,9 @@ def _label(result: SimulationResult, engine: Engine, note: str | None) -> Simula
     if note is not None:
         result.metadata["engine_note"] = note
     return result
+
+
+use_runner(run_with)               # Scenario.run calls run_with; scenario.py imports no engine
 
 
 def _compiled() -> Engine:

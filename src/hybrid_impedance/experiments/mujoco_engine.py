@@ -39,7 +39,8 @@ class MujocoEngine:
         if reason is not None:
             return reason
         try:
-            MujocoPlant(simulator.plant, simulator.contact, scenario.mujoco)
+            MujocoPlant(simulator.plant, simulator.contact, scenario.mujoco,
+                        scenario.simulation)
         except RobotModelError as err:
             return str(err)
         return None

@@ -2,8 +2,14 @@
 
 The controller is any :class:`~hybrid_impedance.control.base.ControllerParams` (the toolkit's or
 a user's own) and the task any :class:`~hybrid_impedance.control.tasks.TaskSpec`; both are
-written with their type tag, so ``Scenario.from_dict(result.metadata["scenario"])`` rebuilds
-every saved run.
+written with their type tag, as is the reference (any
+:class:`~hybrid_impedance.experiments.trajectory.TrajectorySpec`), so
+``Scenario.from_dict(result.metadata["scenario"])`` rebuilds every saved run.
+
+The scenario is data: this module imports no engine. :meth:`Scenario.run` hands the scenario
+to the runner that :mod:`~hybrid_impedance.experiments.engines` installs with
+:func:`use_runner` when it is imported (the experiments package imports it), so the engines
+import the scenario and never the other way round.
 """
 
 from __future__ import annotations
@@ -11,13 +17,13 @@ from __future__ import annotations
 import dataclasses
 import warnings
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
 from ..control.base import ControllerParams
 from ..control.tasks import EndEffectorPosition, TaskSpec
-from ..model.errors import JointLimitWarning, ParameterError
+from ..model.errors import JointLimitWarning, ParameterError, ReferenceSpaceError
 from ..model.interfaces import FloatArray, Trajectory
 from ..model.robot import Robot
 from ..model.serialization import from_dict, to_jsonable
@@ -32,9 +38,27 @@ from ..plant.simulation import (
     Simulator,
     Viewer,
 )
-from .trajectory import BlendedTrajectory, CosineTrajectory
+from .trajectory import BlendedTrajectory, CosineTrajectory, TrajectorySpec
 
-__all__ = ["Scenario"]
+__all__ = ["Scenario", "ScenarioRunner", "use_runner"]
+
+
+class ScenarioRunner(Protocol):
+    """What runs a scenario on a named engine (:func:`~hybrid_impedance.experiments.engines.
+    run_with`)."""
+
+    def __call__(self, scenario: Scenario, engine: str, progress: ProgressCallback | None,
+                 viewer: Viewer | None, memory_limit: int | str | None
+                 ) -> SimulationResult: ...
+
+
+_RUNNER: dict[str, ScenarioRunner] = {}
+"""The runner :meth:`Scenario.run` calls, under the key "run" (set by :func:`use_runner`)."""
+
+
+def use_runner(runner: ScenarioRunner) -> None:
+    """Make ``runner`` the one :meth:`Scenario.run` calls (done by the engines module)."""
+    _RUNNER["run"] = runner
 
 
 @dataclass(frozen=True)
@@ -47,7 +71,9 @@ class Scenario:
     name : label.
     controller : the parameters of any controller (ABSMC-PID, a baseline, or one of your own).
     reference : desired motion in the task's coordinates (m for positions, rad for a rotation
-        vector or joints).
+        vector or joints): any registered trajectory
+        (:class:`~hybrid_impedance.experiments.trajectory.TrajectorySpec`, the toolkit's
+        ``CosineTrajectory`` or one of your own) whose ``space`` is the task's tag.
     task : what is controlled: :class:`~hybrid_impedance.control.tasks.EndEffectorPosition`
         (the default, p = 3), ``EndEffectorPose`` (p = 6) or ``JointPositions`` (p = n).
     robot : URDF path, bundled URDF name or example-robot-data name.
@@ -71,7 +97,7 @@ class Scenario:
 
     name: str
     controller: ControllerParams
-    reference: CosineTrajectory
+    reference: Trajectory
     task: TaskSpec = field(default_factory=EndEffectorPosition)
     robot: str = "cool_arm_3dof"
     ee_frame: str | None = None
@@ -92,6 +118,15 @@ class Scenario:
         if not isinstance(self.task, TaskSpec):
             raise ParameterError(f"task must be a task specification (EndEffectorPosition, "
                                  f"EndEffectorPose, JointPositions), got {type(self.task)}")
+        if not isinstance(self.reference, TrajectorySpec):
+            raise ParameterError(f"reference must be a registered trajectory (CosineTrajectory, "
+                                 f"or a frozen dataclass subclassing TrajectorySpec with a "
+                                 f"tag=), got {type(self.reference).__name__}")
+        if self.reference.space != self.task.tag:
+            raise ReferenceSpaceError(
+                f"the reference is in {self.reference.space!r} coordinates but the task is "
+                f"{self.task.tag!r}; give a reference of the task's coordinates "
+                f"(space={self.task.tag!r}), or the task {self.reference.space!r}")
         for name, optional in (("name", False), ("robot", False), ("ee_frame", True)):
             validated_text(name, getattr(self, name), optional=optional)
         if not isinstance(self.locked_joints, str):
@@ -133,7 +168,13 @@ class Scenario:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> Scenario:
-        """The scenario :meth:`to_dict` described (e.g. ``result.metadata["scenario"]``)."""
+        """The scenario :meth:`to_dict` described (e.g. ``result.metadata["scenario"]``).
+
+        A reference without a ``"type"`` (written before references had tags, when a cosine
+        was the only kind) is read as a ``CosineTrajectory``."""
+        reference = data.get("reference") if isinstance(data, dict) else None
+        if isinstance(reference, dict) and "type" not in reference:
+            data = {**data, "reference": {"type": CosineTrajectory.tag, **reference}}
         scenario: Scenario = from_dict(cls, data)
         return scenario
 
@@ -157,10 +198,12 @@ class Scenario:
         sim = self.simulation
         task = self.task.build(model)
         controller = self.controller.build(model, sim.control_dt, task)
-        if len(self.reference.offset) != task.dim:
-            raise ParameterError(
-                f"the reference has {len(self.reference.offset)} coordinates but the task "
-                f"{self.task.tag!r} has {task.dim} ({', '.join(self.task.axis_names(model))})")
+        size = self.reference.sample(np.zeros(1))[0].shape[1]
+        if size != task.dim:
+            raise ReferenceSpaceError(
+                f"the reference has {size} coordinates but the task {self.task.tag!r} of "
+                f"{model.name} has {task.dim} ({', '.join(self.task.axis_names(model))}); give "
+                f"a reference of {task.dim} coordinates")
         trajectory: Trajectory = self.reference
         if self.blend_duration > 0:
             trajectory = BlendedTrajectory(self.reference, tuple(self.task.position(model, q0)),
@@ -180,6 +223,4 @@ class Scenario:
         registered engine; or "auto", the fastest that can run it; see
         :mod:`~hybrid_impedance.experiments.engines`). ``viewer`` and ``memory_limit``: see
         :meth:`Simulator.run`."""
-        from .engines import run_with
-
-        return run_with(self, engine, progress, viewer, memory_limit)
+        return _RUNNER["run"](self, engine, progress, viewer, memory_limit)

@@ -1,17 +1,39 @@
-"""Task-space references returning (x_d, ẋ_d, ẍ_d), evaluated on whole time grids at once."""
+"""Task-space references returning (x_d, ẋ_d, ẍ_d), evaluated on whole time grids at once.
+
+Every reference a :class:`~hybrid_impedance.experiments.scenario.Scenario` holds is a frozen
+dataclass of the ``"trajectory"`` family (:class:`TrajectorySpec`), written with its type tag,
+so a user's own trajectory class saves and rebuilds like a controller::
+
+    @dataclass(frozen=True)
+    class Ramp(TrajectorySpec, tag="ramp"):
+        start: tuple[float, ...]
+        rate: tuple[float, ...]                     # m/s
+
+        def sample(self, t):
+            t = np.asarray(t, dtype=float)[:, None]
+            rate = np.array(self.rate)
+            return np.array(self.start) + rate * t, rate + 0 * t, 0 * t * rate
+
+Each reference says whose coordinates it gives (``space``, the tag of the task: ``"ee-position"``
+by default, ``"ee-pose"``, ``"joints"``), so a scenario refuses a reference in metres on a task
+in radians.
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from ..model.errors import ParameterError
 from ..model.interfaces import FloatArray, Trajectory
-from ..model.validation import positive_scalar
+from ..model.serialization import Tagged
+from ..model.validation import positive_scalar, validated_text
 
-__all__ = ["Trajectory", "CosineTrajectory", "BlendedTrajectory", "thesis_reference"]
+__all__ = ["Trajectory", "TrajectorySpec", "CosineTrajectory", "BlendedTrajectory",
+           "thesis_reference"]
 
 
 def _vector(name: str, value: Any) -> FloatArray:
@@ -22,12 +44,35 @@ def _vector(name: str, value: Any) -> FloatArray:
 
 
 @dataclass(frozen=True)
-class CosineTrajectory:
+class TrajectorySpec(Tagged, ABC, family="trajectory", stands_for=Trajectory):
+    """Base of every reference a scenario can hold (the ``Trajectory`` protocol, registered by
+    a type tag).
+
+    Parameters
+    ----------
+    space : the tag of the task whose coordinates the reference gives (keyword only):
+        ``"ee-position"`` (m, the default), ``"ee-pose"`` (m, then a rotation vector in rad) or
+        ``"joints"`` (rad, or m for a prismatic joint), or a task of your own.
+    """
+
+    space: str = field(default="ee-position", kw_only=True)
+
+    def __post_init__(self) -> None:
+        validated_text("space", self.space)
+
+    @abstractmethod
+    def sample(self, t: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Positions, velocities and accelerations at the times ``t`` (s), each (T, p)."""
+
+
+@dataclass(frozen=True)
+class CosineTrajectory(TrajectorySpec, tag="cosine"):
     """Per axis ``x_d,i(t) = offset_i + amplitude_i cos(ω_i t + φ_i)``.
 
     Parameters
     ----------
-    offset : m. amplitude : m. angular_frequency : ω, rad/s. phase : φ, rad.
+    offset : in the task's units (m, rad). amplitude : same units. angular_frequency : ω,
+        rad/s. phase : φ, rad. space : see :class:`TrajectorySpec`.
     """
 
     offset: tuple[float, ...]
@@ -36,6 +81,7 @@ class CosineTrajectory:
     phase: tuple[float, ...] | float = 0.0
 
     def __post_init__(self) -> None:
+        super().__post_init__()
         p = _vector("offset", self.offset).size
         for name in ("offset", "amplitude", "angular_frequency", "phase"):
             arr = np.broadcast_to(_vector(name, getattr(self, name)), (p,))
@@ -55,18 +101,24 @@ def thesis_reference() -> CosineTrajectory:
 
 
 @dataclass(frozen=True)
-class BlendedTrajectory:
+class BlendedTrajectory(TrajectorySpec, tag="blended"):
     """Blend from a fixed start position into a target trajectory over ``duration`` seconds.
 
     ``x = x_0 + β(t/T)(x_target − x_0)`` with the quintic smoothstep β(u) = 10u³ − 15u⁴ + 6u⁵
-    (β, β̇ and β̈ continuous; β = 1 after T), so ẋ and ẍ start at zero from rest.
+    (β, β̇ and β̈ continuous; β = 1 after T), so ẋ and ẍ start at zero from rest. Its ``space``
+    is the target's.
     """
 
-    target: CosineTrajectory
+    target: Trajectory
     start: tuple[float, ...]
     duration: float
+    space: str = field(default="", init=False)
 
     def __post_init__(self) -> None:
+        if not isinstance(self.target, TrajectorySpec):
+            raise ParameterError(f"the blend's target must be a registered trajectory (a "
+                                 f"TrajectorySpec), got {type(self.target).__name__}")
+        object.__setattr__(self, "space", self.target.space)
         object.__setattr__(self, "start", tuple(float(a) for a in _vector("start", self.start)))
         object.__setattr__(self, "duration", positive_scalar("blend duration", self.duration))
 

@@ -8,8 +8,8 @@ the problem and the fix in one line. Types that were ``ValueError`` before the r
 from __future__ import annotations
 
 __all__ = ["HybridImpedanceError", "ParameterError", "RobotModelError", "UnknownFrameError",
-           "URDFError", "ResultFileError", "ResourceLimitError", "UnsupportedError",
-           "FolderInUseError", "JointLimitWarning", "one_line"]
+           "URDFError", "ReferenceSpaceError", "ResultFileError", "ResourceLimitError",
+           "UnsupportedError", "FolderInUseError", "JointLimitWarning", "one_line"]
 
 
 def one_line(text: object) -> str:
@@ -24,6 +24,11 @@ class HybridImpedanceError(Exception):
 
 class ParameterError(HybridImpedanceError, ValueError):
     """A parameter has the wrong type or shape, is not finite, or violates its constraint."""
+
+
+class ReferenceSpaceError(ParameterError):
+    """A scenario's reference is not in its task's coordinates (a Cartesian reference in m on a
+    joint task in rad, 3 coordinates on a 6-D pose task, a joint count that is not the arm's)."""
 
 
 class RobotModelError(HybridImpedanceError, ValueError):

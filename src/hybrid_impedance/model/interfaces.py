@@ -95,7 +95,16 @@ class Controller(Protocol):
 
 
 class Trajectory(Protocol):
-    """A reference evaluated on a whole time grid at once."""
+    """A reference evaluated on a whole time grid at once.
+
+    Attributes
+    ----------
+    space : the tag of the task whose coordinates it gives (``"ee-position"``, ``"ee-pose"``,
+        ``"joints"``, or a task of a user's own).
+    """
+
+    @property
+    def space(self) -> str: ...
 
     def sample(self, t: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Positions, velocities and accelerations, each of shape (T, p)."""

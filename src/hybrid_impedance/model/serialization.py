@@ -7,6 +7,9 @@ tag="absmc-pid")``, or ``module.QualName`` when none is given). :func:`to_jsonab
 an object as ``{"type": tag, **fields}`` and :func:`from_dict` finds the class again by its tag,
 so a class of a user's own round-trips as soon as the module defining it has been imported.
 Nothing is ever imported by name from a file.
+
+A family may also stand for a protocol (``stands_for=``): a dataclass field annotated with that
+protocol (``Scenario.reference: Trajectory``) is then rebuilt from the family's tags.
 """
 
 from __future__ import annotations
@@ -23,6 +26,8 @@ from .errors import ParameterError
 __all__ = ["Tagged", "to_jsonable", "from_dict", "registered"]
 
 _REGISTRY: dict[str, dict[str, type]] = {}
+_PROTOCOLS: dict[Any, str] = {}
+"""Protocol → the family whose classes a field annotated with it holds."""
 
 
 class Tagged:
@@ -32,11 +37,14 @@ class Tagged:
     tag: ClassVar[str]
 
     def __init_subclass__(cls, *, family: str | None = None, tag: str | None = None,
-                          abstract: bool = False, **kwargs: Any) -> None:
+                          abstract: bool = False, stands_for: Any = None,
+                          **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
         if family is not None:
             cls.family = family
             _REGISTRY.setdefault(family, {})
+            if stands_for is not None:
+                _PROTOCOLS[stands_for] = family
             return
         if abstract:                     # an intermediate base of a family, never built
             return
@@ -76,7 +84,10 @@ def to_jsonable(obj: Any) -> Any:
 def _family_of(hint: Any) -> str | None:
     if isinstance(hint, type) and issubclass(hint, Tagged) and "family" in hint.__dict__:
         return hint.family
-    return None
+    try:
+        return _PROTOCOLS.get(hint)
+    except TypeError:                    # an unhashable annotation is no family
+        return None
 
 
 def resolve_tagged(hint: Any, value: Any) -> type | None:

@@ -36,7 +36,9 @@ from .sensors import Sensors
 __all__ = ["RunLog", "SimulationParams", "SimulationResult", "SimulationDiverged", "Simulator",
            "Viewer", "stable_physics_dt"]
 
-Integrator = Literal["semi-implicit-euler", "rk4"]
+Integrator = Literal["semi-implicit-euler", "rk4", "implicit", "implicitfast"]
+INTEGRATOR_NAMES = ("semi-implicit-euler", "rk4", "implicit", "implicitfast")
+"""Every ``SimulationParams.integrator``; the last two are MuJoCo's only."""
 
 
 @dataclass(frozen=True)
@@ -46,9 +48,13 @@ class SimulationParams:
     Parameters
     ----------
     duration : simulated time, s.
-    physics_dt : plant integration step Δt, s (≤ control_dt, dividing it).
+    physics_dt : plant integration step Δt, s (≤ control_dt, dividing it), of whichever plant
+        runs the scenario (the Python plant, or MuJoCo with ``engine="mujoco"``).
     control_dt : control period Δt_c, s.
-    integrator : ``"semi-implicit-euler"`` (v += Δt q̈, then q += Δt v) or ``"rk4"``.
+    integrator : ``"semi-implicit-euler"`` (v += Δt q̈, then q += Δt v; MuJoCo's Euler, which
+        also treats the joint damping implicitly) or ``"rk4"`` (classical fourth order);
+        ``"implicit"`` and ``"implicitfast"`` are MuJoCo's integrators implicit in the
+        velocity-dependent forces, which only ``engine="mujoco"`` runs.
     max_joint_speed : |q̇| above which the run is declared diverged, rad/s.
     seed : seed of the random generator for all sensor noise.
     """
@@ -78,8 +84,8 @@ class SimulationParams:
         if self.duration < self.control_dt * (1 - 1e-9):
             raise ParameterError(f"duration = {self.duration:g} s is shorter than one control "
                                  f"period ({self.control_dt:g} s): nothing would be simulated")
-        if self.integrator not in ("semi-implicit-euler", "rk4"):
-            raise ParameterError(f"integrator must be 'semi-implicit-euler' or 'rk4', "
+        if self.integrator not in INTEGRATOR_NAMES:
+            raise ParameterError(f"integrator must be one of {', '.join(INTEGRATOR_NAMES)}, "
                                  f"got {self.integrator!r}")
 
     @property
@@ -246,8 +252,8 @@ class Simulator:
         return control
 
     def prepare(self, q0: FloatArray | tuple[float, ...], v0: FloatArray | None = None,
-                memory_limit: int | str | None = None,
-                extra_bytes_per_step: int = 0) -> tuple[FloatArray, FloatArray, RunLog]:
+                memory_limit: int | str | None = None, extra_bytes_per_step: int = 0,
+                python_plant: bool = True) -> tuple[FloatArray, FloatArray, RunLog]:
         """Check a start and allocate the log of a run: the first part of :meth:`run`, shared
         with the other engines (:mod:`~hybrid_impedance.experiments.engines`).
 
@@ -256,6 +262,9 @@ class Simulator:
         q0, v0, memory_limit : as for :meth:`run`.
         extra_bytes_per_step : what else the run holds per control step (bytes), counted in
             the memory budget (e.g. an engine's pre-drawn sensor noise).
+        python_plant : the run integrates our plant (Python or compiled): its integrator must
+            be one of ours, with a step the joint friction allows; False for MuJoCo, whose
+            plant checks its own.
 
         Returns
         -------
@@ -268,7 +277,11 @@ class Simulator:
         if q.shape != (nq,) or v.shape != (n,):
             raise ParameterError(f"q0 must have {nq} entries and v0 {n}")
         steps, h = prm.steps, prm.physics_dt
-        limit_dt = stable_physics_dt(plant, q)
+        if python_plant and prm.integrator not in INTEGRATORS:
+            raise ParameterError(f"integrator {prm.integrator!r} is MuJoCo's; our plant "
+                                 f"integrates with {' or '.join(map(repr, INTEGRATORS))}: run "
+                                 "with engine='mujoco' or choose one of those")
+        limit_dt = stable_physics_dt(plant, q) if python_plant else np.inf
         if h > limit_dt:
             raise ParameterError(
                 f"physics_dt = {h:g} s is too large for {plant.name}'s joint friction: explicit "

@@ -43,8 +43,10 @@ __all__ = ["mjcf", "EE", "obstacle_geom"]
 EE = "ee"
 """Name of the end-effector body, site and (native contact) sphere geom."""
 
-_INTEGRATOR = {"rk4": "RK4", "euler": "Euler", "implicit": "implicit",
+_INTEGRATOR = {"rk4": "RK4", "semi-implicit-euler": "Euler", "implicit": "implicit",
                "implicitfast": "implicitfast"}
+"""MuJoCo's name of each ``SimulationParams.integrator`` (MuJoCo's Euler is semi-implicit and
+treats the joint damping implicitly)."""
 
 
 def obstacle_geom(index: int) -> str:
@@ -98,9 +100,11 @@ def _body(robot: Robot, parent: ET.Element, joint: int) -> ET.Element:
     return body
 
 
-def mjcf(robot: Robot, obstacles: Sequence[BoxObstacle], settings: MujocoSettings) -> str:
+def mjcf(robot: Robot, obstacles: Sequence[BoxObstacle], settings: MujocoSettings,
+         physics_dt: float, integrator: str) -> str:
     """The MJCF text of ``robot`` (the plant, payload included) and, in native contact mode,
-    of ``obstacles``, with the time step and integrator of ``settings``.
+    of ``obstacles`` (as ``settings`` say), with the time step ``physics_dt`` (s) and the
+    integrator (a ``SimulationParams.integrator``) of the scenario.
 
     Raises
     ------
@@ -111,8 +115,8 @@ def mjcf(robot: Robot, obstacles: Sequence[BoxObstacle], settings: MujocoSetting
     root = ET.Element("mujoco", model=robot.name or "plant")
     ET.SubElement(root, "compiler", angle="radian", autolimits="false",
                   inertiafromgeom="false", fusestatic="false", discardvisual="true")
-    ET.SubElement(root, "option", timestep=repr(settings.physics_dt),
-                  integrator=_INTEGRATOR[settings.integrator],
+    ET.SubElement(root, "option", timestep=repr(physics_dt),
+                  integrator=_INTEGRATOR[integrator],
                   gravity=_numbers(model.gravity.linear), cone=settings.cone)
     world = ET.SubElement(root, "worldbody")
     bodies = {0: world}

@@ -1,7 +1,8 @@
-"""`MujocoSettings`: how the MuJoCo plant steps and, in native mode, how it makes contact.
+"""`MujocoSettings`: how the MuJoCo plant makes contact.
 
 Needs no ``mujoco``: every scenario carries these settings (``Scenario.mujoco``), and only the
-``"mujoco"`` engine reads them.
+``"mujoco"`` engine reads them. The time step and the integrator are not among them: every plant
+steps with the scenario's :class:`~hybrid_impedance.plant.simulation.SimulationParams`.
 """
 
 from __future__ import annotations
@@ -14,12 +15,10 @@ import numpy as np
 from ...model.errors import ParameterError
 from ...model.validation import positive_scalar
 
-__all__ = ["MujocoSettings", "CONTACT_MODES", "MUJOCO_INTEGRATORS"]
+__all__ = ["MujocoSettings", "CONTACT_MODES"]
 
 ContactMode = Literal["penalty", "native"]
-MujocoIntegrator = Literal["rk4", "euler", "implicit", "implicitfast"]
 CONTACT_MODES = ("penalty", "native")
-MUJOCO_INTEGRATORS = ("rk4", "euler", "implicit", "implicitfast")
 
 
 @dataclass(frozen=True)
@@ -35,12 +34,10 @@ class MujocoSettings:
         cross-check mode). ``"native"``: the obstacles are MuJoCo box geoms, the end effector a
         sphere geom of radius ``ee_radius``, and MuJoCo's soft-constraint solver makes the
         contact, with friction; the obstacles' ``stiffness`` and ``damping`` are then unused.
-    physics_dt : MuJoCo time step, s (dividing the control period). The default 5e-5 s makes
-        the held penalty force converge: the thesis pair's figures agree with the Python plant's
-        within 1 % (at 1 ms the torque norms differ by up to about 30 %).
-    integrator : MuJoCo's ``"rk4"`` (classical fourth order, explicit in the joint friction,
-        as the Python plant's RK4), ``"euler"`` (semi-implicit, implicit in the joint friction),
-        ``"implicit"`` or ``"implicitfast"`` (implicit in the velocity-dependent forces).
+        MuJoCo holds the penalty force over its step (the Python plant's RK4 evaluates it at
+        every stage), so the cross-check needs a fine ``simulation.physics_dt``: at 5e-5 s the
+        thesis pair's figures agree with the Python plant's within 1 % (at 1 ms the torque
+        norms differ by up to about 30 %).
     solref : native contact: MuJoCo's ``solref`` (time constant s, damping ratio), MuJoCo's
         default (0.02 s, 1: a critically damped constraint); two non-positive numbers give
         MuJoCo's direct form (−stiffness, −damping).
@@ -56,8 +53,6 @@ class MujocoSettings:
     """
 
     contact: ContactMode = "penalty"
-    physics_dt: float = 5e-5
-    integrator: MujocoIntegrator = "rk4"
     solref: tuple[float, float] = (0.02, 1.0)
     solimp: tuple[float, float, float, float, float] = (0.9, 0.95, 0.001, 0.5, 2.0)
     friction: float = 1.0
@@ -65,13 +60,12 @@ class MujocoSettings:
     ee_radius: float = 0.005
 
     def __post_init__(self) -> None:
-        for name, options in (("contact", CONTACT_MODES), ("integrator", MUJOCO_INTEGRATORS),
-                              ("cone", ("elliptic", "pyramidal"))):
+        for name, options in (("contact", CONTACT_MODES), ("cone", ("elliptic", "pyramidal"))):
             if getattr(self, name) not in options:
                 raise ParameterError(f"mujoco.{name} must be one of {', '.join(options)}, got "
                                      f"{getattr(self, name)!r}")
-        for name in ("physics_dt", "ee_radius"):
-            object.__setattr__(self, name, positive_scalar(f"mujoco.{name}", getattr(self, name)))
+        object.__setattr__(self, "ee_radius", positive_scalar("mujoco.ee_radius",
+                                                              self.ee_radius))
         object.__setattr__(self, "friction",
                            positive_scalar("mujoco.friction", self.friction, allow_zero=True))
         solref = _numbers("mujoco.solref", self.solref, 2)

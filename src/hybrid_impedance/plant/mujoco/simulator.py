@@ -9,7 +9,7 @@ the loop
    the contact force F_e there,
 2. samples the sensors, asks the controller for τ (clipped at the effort limits), logs the step,
 3. applies τ as a generalised force held over Δt_c and advances MuJoCo in steps of
-   ``settings.physics_dt``.
+   ``params.physics_dt`` with ``params.integrator`` (the scenario's, as for the Python plant).
 
 Contact, by ``settings.contact``:
 
@@ -40,14 +40,7 @@ from ..contact import ContactModel
 from ..integrators import stable_physics_dt
 from ..result import SimulationResult
 from ..sensors import Sensors
-from ..simulation import (
-    ProgressCallback,
-    RunLog,
-    SimulationDiverged,
-    SimulationParams,
-    Simulator,
-    Viewer,
-)
+from ..simulation import ProgressCallback, SimulationDiverged, SimulationParams, Simulator, Viewer
 from .mjcf import EE, mjcf, obstacle_geom
 from .settings import MujocoSettings
 
@@ -66,7 +59,7 @@ def problem(plant: Robot, contact: ContactModel, params: SimulationParams,
     ----------
     plant : the simulated robot (payload included).
     contact : the obstacles.
-    params : the scenario's time stepping (its control period is used).
+    params : the scenario's time stepping (MuJoCo steps with its physics_dt and integrator).
     settings : the MuJoCo settings.
     q0 : initial joint positions, rad (for the friction stability bound of explicit RK4).
     """
@@ -76,20 +69,14 @@ def problem(plant: Robot, contact: ContactModel, params: SimulationParams,
             return (f"obstacle(s) {thin} are not thicker than the end-effector sphere "
                     f"(mujoco.ee_radius = {settings.ee_radius:g} m on every side); lower "
                     "mujoco.ee_radius or thicken them")
-    h, control_dt = settings.physics_dt, params.control_dt
-    if h > control_dt * (1 + 1e-9):
-        return (f"mujoco.physics_dt = {h:g} s is larger than control_dt = {control_dt:g} s; "
-                "lower mujoco.physics_dt")
-    ratio = control_dt / h
-    if abs(ratio - round(ratio)) > 1e-6:
-        return (f"control_dt / mujoco.physics_dt = {ratio:.6g} must be an integer; give a "
-                "mujoco.physics_dt that divides control_dt")
-    if settings.integrator == "rk4":
+    h = params.physics_dt
+    if params.integrator == "rk4":
         limit = stable_physics_dt(plant, q0)
         if h > limit:
-            return (f"mujoco.physics_dt = {h:g} s is too large for {plant.name}'s joint "
+            return (f"simulation.physics_dt = {h:g} s is too large for {plant.name}'s joint "
                     f"friction with explicit RK4 (unstable above {limit:.3g} s at q0); lower "
-                    "it or use mujoco.integrator = 'euler' or 'implicit'")
+                    "it or use simulation.integrator = 'semi-implicit-euler' or 'implicit' "
+                    "(MuJoCo's, implicit in the friction)")
     return None
 
 
@@ -101,6 +88,7 @@ class MujocoPlant:
     robot : the simulated robot (payload included).
     contact : the box obstacles (MuJoCo geoms in native contact mode).
     settings : the MuJoCo settings.
+    params : the scenario's time stepping (MuJoCo's time step and integrator).
 
     Raises
     ------
@@ -108,10 +96,11 @@ class MujocoPlant:
         If MuJoCo refuses the model (e.g. a moving link without mass or inertia).
     """
 
-    def __init__(self, robot: Robot, contact: ContactModel, settings: MujocoSettings) -> None:
+    def __init__(self, robot: Robot, contact: ContactModel, settings: MujocoSettings,
+                 params: SimulationParams) -> None:
         try:
-            self.model = mujoco.MjModel.from_xml_string(mjcf(robot, contact.obstacles,
-                                                             settings))
+            self.model = mujoco.MjModel.from_xml_string(mjcf(
+                robot, contact.obstacles, settings, params.physics_dt, params.integrator))
         except ValueError as err:
             reason = " ".join(str(err).split())
             raise RobotModelError(f"MuJoCo refuses the model of {robot.name}: {reason}") \
@@ -210,9 +199,9 @@ class MujocoSimulator(Simulator):
     Parameters
     ----------
     plant, controller, sensors, contact, trajectory, params, task, metadata, torque_limit
-        As for :class:`Simulator`; ``params.physics_dt`` and ``params.integrator`` are those of
-        the Python plant and unused here.
-    settings : the MuJoCo plant's time step, integrator and contact.
+        As for :class:`Simulator` (MuJoCo steps with ``params.physics_dt`` and
+        ``params.integrator``).
+    settings : the MuJoCo plant's contact.
     """
 
     def __init__(self, plant: Robot, controller: Controller, sensors: Sensors,
@@ -221,7 +210,8 @@ class MujocoSimulator(Simulator):
                  metadata: dict[str, Any] | None = None,
                  torque_limit: FloatArray | None = None) -> None:
         super().__init__(plant, controller, sensors, contact, trajectory, params, task,
-                         metadata, torque_limit)
+                         {**(metadata or {}), "mujoco_version": mujoco.__version__},
+                         torque_limit)
         self.settings = settings
 
     @classmethod
@@ -238,12 +228,12 @@ class MujocoSimulator(Simulator):
         and the errors are those of :meth:`Simulator.run`. A state MuJoCo finds non-finite
         (and would reset) is a divergence too."""
         prm, settings, controller = self.params, self.settings, self.controller
-        q, v, run = self.prepare(q0, v0, memory_limit)
+        q, v, run = self.prepare(q0, v0, memory_limit, python_plant=False)
         reason = problem(self.plant, self.contact, prm, settings, q)
         if reason is not None:
             raise ParameterError(reason)
-        steps, sub = prm.steps, round(prm.control_dt / settings.physics_dt)
-        mj = MujocoPlant(self.plant, self.contact, settings)
+        steps, sub = prm.steps, prm.substeps
+        mj = MujocoPlant(self.plant, self.contact, settings, prm)
         t = run.t
 
         F = np.zeros(3)
@@ -286,13 +276,7 @@ class MujocoSimulator(Simulator):
                           else "the joint state became non-finite (NaN, inf or too large "
                                "for MuJoCo)")
                 raise SimulationDiverged(float(t[k] + prm.control_dt), reason,
-                                         self._mujoco_result(run, k + 1, started))
+                                         self.result(run, k + 1, started))
             if progress is not None and (k + 1) % report_every == 0:
                 progress(float(t[k] + prm.control_dt), prm.duration)
-        return self._mujoco_result(run, steps, started)
-
-    def _mujoco_result(self, run: RunLog, length: int, started: float) -> SimulationResult:
-        result = self.result(run, length, started)
-        result.metadata.update(physics_dt=self.settings.physics_dt,
-                               mujoco_version=mujoco.__version__)
-        return result
+        return self.result(run, steps, started)
