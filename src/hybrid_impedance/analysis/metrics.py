@@ -9,8 +9,10 @@ The seed does not define its torque norms; following SPEC §8:
 so every figure is reported with its sample period.
 
 Every figure works for any task (p = 3, p = 6, joints) and any controller: the tracking figures
-use the result's task error, and the Theorem 6 margins are given for a run whose controller logs
-``c2`` and ``c2_rate`` and whose parameters carry ``c1`` and ``impedance_inertia`` (ABSMC-PID).
+use the result's task error, and the Theorem 6 margins are those the run's controller
+parameters give (:meth:`~hybrid_impedance.control.base.ControllerParams.theorem6_margins`:
+ABSMC-PID's, from its logged c_2 and ċ_2; None for the other laws). The run's obstacles, time
+steps and axes come from its typed run information (``result.info``).
 
 Impacts are counted per obstacle and face: an obstacle with an ``intended_face`` (the scenario's
 :class:`~hybrid_impedance.plant.contact.BoxObstacle`) contributes only contacts on that face,
@@ -24,14 +26,18 @@ from typing import Any
 
 import numpy as np
 
+from ..control.base import ControllerParams
 from ..control.impedance import theorem6_margins
+from ..model.errors import ParameterError
 from ..model.interfaces import FloatArray
+from ..model.serialization import from_tagged
 from ..plant.contact import FACE_NAMES
 from ..plant.result import SimulationResult
 
 __all__ = ["torque_norm", "total_variation", "rms", "peak_force", "first_contact_index",
            "peak_impact_force", "intended_contact", "impacts", "free_samples",
-           "tracking_rms_free", "theorem6_along_run", "summary"]
+           "tracking_rms_free", "theorem6_along_run", "controller_params", "saturated_fraction",
+           "impact_ratio", "summary"]
 
 
 def torque_norm(u: FloatArray) -> FloatArray:
@@ -89,23 +95,14 @@ def peak_impact_force(t: FloatArray, force: FloatArray, axis: int = 2, window: f
     return 0.0 if hit is None else float(abs(force[hit[1], axis]))
 
 
-def _obstacles(result: SimulationResult) -> list[dict[str, Any]]:
-    """Name and intended face of each obstacle of the run (from its scenario; intended face
-    None where the scenario gives none)."""
-    described = result.metadata.get("scenario", {}).get("obstacles", [])
-    names = result.metadata.get("obstacles", [d.get("name") for d in described])
-    faces = [d.get("intended_face") for d in described] or [None] * len(names)
-    return [{"name": n, "intended_face": f} for n, f in zip(names, faces, strict=True)]
-
-
 def intended_contact(result: SimulationResult, axis: int) -> np.ndarray:
     """(T,) mask of the samples where some obstacle touches the end effector on a face along
     ``axis`` (0, 1, 2 for x, y, z) that counts: its intended face, or any face of an obstacle
     without one."""
     faces = result.contact_face
     mask = np.zeros(len(result), dtype=bool)
-    for i, ob in enumerate(_obstacles(result)):
-        wanted = ob["intended_face"]
+    for i, ob in enumerate(result.info.obstacles):
+        wanted = ob.intended_face
         if wanted is None:
             mask |= (faces[:, i] >= 0) & (faces[:, i] // 2 == axis)
         elif FACE_NAMES.index(wanted) // 2 == axis:
@@ -141,10 +138,10 @@ def impacts(result: SimulationResult, window: float = 0.5) -> dict[str, dict[str
     figures are None without a counted contact."""
     out: dict[str, dict[str, Any]] = {}
     t, force = result.t, result.force
-    for i, ob in enumerate(_obstacles(result)):
+    for i, ob in enumerate(result.info.obstacles):
         column = result.contact_face[:, i]
         touched = sorted(set(column.tolist()) - {-1})
-        wanted = ob["intended_face"]
+        wanted = ob.intended_face
         first = np.flatnonzero(column >= 0)
         face = (FACE_NAMES.index(wanted) if wanted is not None
                 else int(column[first[0]]) if first.size else None)
@@ -161,7 +158,7 @@ def impacts(result: SimulationResult, window: float = 0.5) -> dict[str, dict[str
                          impact_speed=_speed_at(result, k0, axis),
                          stiffness_d_at_contact=_stiffness_at(result, k0, axis),
                          stiffness_d_at_peak=_stiffness_at(result, k_peak, axis))
-        out[ob["name"]] = entry
+        out[ob.name] = entry
     return out
 
 
@@ -194,6 +191,31 @@ def theorem6_along_run(result: SimulationResult, c1: Any,
     return theorem6_margins(c1, d["c2"], d["c2_rate"], impedance_inertia)
 
 
+def controller_params(result: SimulationResult) -> ControllerParams | None:
+    """The run's controller parameters, rebuilt by their type tag from the saved scenario, or
+    None for a result without one, or whose controller class is not registered in this
+    interpreter (a user's class whose module is not imported)."""
+    data = result.info.scenario.get("controller")
+    try:
+        params = from_tagged(ControllerParams, data) if isinstance(data, dict) else None
+    except ParameterError:
+        return None
+    return params if isinstance(params, ControllerParams) else None
+
+
+def saturated_fraction(result: SimulationResult) -> list[float]:
+    """Per joint, the fraction of the control samples at which the actuator clipped the
+    command (applied τ ≠ commanded τ)."""
+    return np.mean(result.tau != result.tau_applied, axis=0).tolist()
+
+
+def impact_ratio(variable: dict[str, Any], constant: dict[str, Any],
+                 key: str = "peak_impact_force_z") -> float | None:
+    """The ratio of two runs' peak impact forces, ``variable[key] / constant[key]``, from
+    their :func:`summary`; None when the constant run has no impact (0 N)."""
+    return variable[key] / constant[key] if constant[key] else None
+
+
 def summary(result: SimulationResult, impact_window: float = 0.5,
             settle: float = 1.0) -> dict[str, Any]:
     """The SPEC §8 figures of one run as a JSON-ready dict (SI units).
@@ -204,10 +226,11 @@ def summary(result: SimulationResult, impact_window: float = 0.5,
     them; ``impacts`` has the same per obstacle (:func:`impacts`) and
     ``contacts_on_intended_faces`` says whether every contact was on its obstacle's intended
     face. ``tracking_free_samples`` counts the samples :func:`tracking_rms_free` averages per
-    axis; ``theorem6_time_negative_i`` / ``_ii`` are the time (s) each margin was negative, per
-    axis.
+    axis; ``torque_saturated_fraction`` is :func:`saturated_fraction`; the ``theorem6_*``
+    figures (for a controller whose parameters give margins, :func:`controller_params`) are the
+    smallest margins, the fraction of samples with (ii) > 0, and ``theorem6_time_negative_i`` /
+    ``_ii``, the time (s) each margin was negative, per axis.
     """
-    ctrl = result.metadata.get("scenario", {}).get("controller", {})
     hit = _impact(result.t, result.force, 2, impact_window, intended_contact(result, 2))
     k0, k_peak = (None, None) if hit is None else hit
     per_obstacle = impacts(result, impact_window)
@@ -230,12 +253,15 @@ def summary(result: SimulationResult, impact_window: float = 0.5,
         "torque_tv": total_variation(result.tau).tolist(),
         "torque_rms": rms(result.tau).tolist(),
         "torque_peak": np.max(np.abs(result.tau), axis=0).tolist(),
+        "torque_saturated_fraction": saturated_fraction(result),
         "tracking_rms_free": tracking_rms_free(result, settle),
         "tracking_free_samples": free.sum(axis=0).tolist(),
         "tracking_settle_time": settle,
     }
-    if {"c2", "c2_rate"} <= set(result.diagnostics) and {"c1", "impedance_inertia"} <= set(ctrl):
-        margin_i, margin_ii = theorem6_along_run(result, ctrl["c1"], ctrl["impedance_inertia"])
+    params = controller_params(result)
+    margins = None if params is None else params.theorem6_margins(result.diagnostics)
+    if margins is not None:
+        margin_i, margin_ii = margins
         out["theorem6_min_margin_i"] = margin_i.min(axis=0).tolist()
         out["theorem6_min_margin_ii"] = margin_ii.min(axis=0).tolist()
         out["theorem6_fraction_ii_positive"] = (margin_ii > 0).mean(axis=0).tolist()

@@ -26,7 +26,7 @@ computed, so the command at t_k uses z_1(t_k) = Σ_{j<k} e_x(t_j) Δt.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -45,7 +45,7 @@ from .contact_aware import (
     ForceSelection,
     IntegralManagement,
 )
-from .impedance import Impedance, VariableC2
+from .impedance import Impedance, VariableC2, theorem6_margins
 from .tasks import EndEffectorTask, Task
 
 __all__ = ["ABSMCPIDParams", "ABSMCPID"]
@@ -144,6 +144,16 @@ class ABSMCPIDParams(ControllerParams, tag="absmc-pid"):
     def build(self, model: Robot, control_dt: float, task: Task) -> ABSMCPID:
         """The controller on ``task`` of the controller's ``model``."""
         return ABSMCPID(model, self, control_dt, task)
+
+    def theorem6_margins(self, diagnostics: Mapping[str, FloatArray]
+                         ) -> tuple[FloatArray, FloatArray] | None:
+        """The Theorem 6 margins (i) and (ii) along a run, each (T, p), from its ``c2`` and
+        ``c2_rate`` diagnostics (whose ċ_2 includes the switching of a sensed selection Σ(t))
+        and these c_1 and M_d."""
+        if not {"c2", "c2_rate"} <= set(diagnostics):
+            return None
+        return theorem6_margins(self.c1, diagnostics["c2"], diagnostics["c2_rate"],
+                                self.impedance_inertia)
 
     @classmethod
     def from_impedance(cls, impedance: Impedance,

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, ClassVar
 
 from ..model.errors import UnsupportedError
-from ..model.interfaces import Controller
+from ..model.interfaces import Controller, FloatArray
 from ..model.serialization import Tagged
 from ..model.validation import positive_scalar, validate_diagonals, validated_flag
 
@@ -51,6 +51,14 @@ class ControllerParams(Tagged, family="controller"):
             object.__setattr__(self, name, positive_scalar(name, getattr(self, name)))
         for name in self.FLAGS:
             object.__setattr__(self, name, validated_flag(name, getattr(self, name)))
+
+    def theorem6_margins(self, diagnostics: Mapping[str, FloatArray]
+                         ) -> tuple[FloatArray, FloatArray] | None:
+        """The Theorem 6 margins (i) and (ii), each (T, p), along a run whose controller logged
+        ``diagnostics`` (by name, each (T, ·)), or None for a law the theorem does not cover
+        (every law but ABSMC-PID's; see :func:`~hybrid_impedance.control.impedance.
+        theorem6_margins`)."""
+        return None
 
     def build(self, model: Robot, control_dt: float, task: Task) -> Controller:
         """The controller, on the controller's own robot ``model`` (nominal: no payload) and

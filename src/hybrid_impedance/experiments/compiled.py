@@ -126,8 +126,10 @@ class CompiledEngine:
         return None
 
     def run(self, scenario: Scenario, progress: ProgressCallback | None,
-            viewer: Viewer | None, memory_limit: int | str | None) -> SimulationResult:
-        """Run ``scenario`` (which :meth:`unsupported` accepts) from rest at its q0.
+            viewer: Viewer | None, memory_limit: int | str | None,
+            note: str | None = None) -> SimulationResult:
+        """Run ``scenario`` (which :meth:`unsupported` accepts) from rest at its q0 (``note``:
+        see :class:`~hybrid_impedance.experiments.engines.Engine`).
 
         Raises
         ------
@@ -136,7 +138,7 @@ class CompiledEngine:
         SimulationDiverged
             As the Python engine does, with the samples until then in ``.result``.
         """
-        simulator, q0 = scenario.build()
+        simulator, q0 = scenario.build(self.name, note)
         controller, task = simulator.controller, getattr(simulator.controller, "task", None)
         assert isinstance(controller, ABSMCPID) and isinstance(task, EndEffectorTask)
         prm, sensors = simulator.params, simulator.sensors.params

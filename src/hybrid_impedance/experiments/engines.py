@@ -4,8 +4,9 @@
 Simulator` loop, and the only home of user-written controllers); other engines register here
 (:func:`register_engine`) and say, for each scenario, whether they can run it. ``"auto"`` takes
 the fastest registered engine that can and falls back to Python otherwise; the engine that ran
-is written into ``result.metadata["engine"]``, with ``"engine_note"`` saying why when ``"auto"``
-fell back.
+is written into ``result.metadata["engine"]`` (read as ``result.info.engine``), with
+``"engine_note"`` saying why when ``"auto"`` fell back; each engine writes them when it builds
+the run, never into a result afterwards.
 
 ``"compiled"`` (:mod:`~hybrid_impedance.experiments.compiled`, the optional extension built from
 the repository's ``engine/``, ``pip install ./engine``) runs ABSMC-PID scenarios in C++.
@@ -22,7 +23,7 @@ from typing import Protocol
 
 from ..model.errors import ParameterError, UnsupportedError
 from ..plant.result import SimulationResult
-from ..plant.simulation import ProgressCallback, SimulationDiverged, Viewer
+from ..plant.simulation import ProgressCallback, Viewer
 from .scenario import Scenario, use_runner
 
 __all__ = ["Engine", "PythonEngine", "choose", "engine_names", "execute", "register_engine",
@@ -44,8 +45,10 @@ class Engine(Protocol):
         ...
 
     def run(self, scenario: Scenario, progress: ProgressCallback | None,
-            viewer: Viewer | None, memory_limit: int | str | None) -> SimulationResult:
-        """Run ``scenario`` from rest at its q0."""
+            viewer: Viewer | None, memory_limit: int | str | None,
+            note: str | None = None) -> SimulationResult:
+        """Run ``scenario`` from rest at its q0; the result's metadata names this engine and
+        ``note`` (why "auto" chose it), as ``scenario.build(self.name, note)`` writes them."""
         ...
 
 
@@ -58,8 +61,9 @@ class PythonEngine:
         return None
 
     def run(self, scenario: Scenario, progress: ProgressCallback | None,
-            viewer: Viewer | None, memory_limit: int | str | None) -> SimulationResult:
-        simulator, q0 = scenario.build()
+            viewer: Viewer | None, memory_limit: int | str | None,
+            note: str | None = None) -> SimulationResult:
+        simulator, q0 = scenario.build(self.name, note)
         return simulator.run(q0, progress=progress, viewer=viewer, memory_limit=memory_limit)
 
 
@@ -151,20 +155,8 @@ def execute(scenario: Scenario, chosen: Engine, note: str | None,
             progress: ProgressCallback | None = None, viewer: Viewer | None = None,
             memory_limit: int | str | None = None) -> SimulationResult:
     """Run ``scenario`` on the engine :func:`choose` gave (with its note), without checking
-    it again; the result's metadata names the engine."""
-    try:
-        result = chosen.run(scenario, progress, viewer, memory_limit)
-    except SimulationDiverged as err:        # its partial result says who ran it too
-        _label(err.result, chosen, note)
-        raise
-    return _label(result, chosen, note)
-
-
-def _label(result: SimulationResult, engine: Engine, note: str | None) -> SimulationResult:
-    result.metadata["engine"] = engine.name
-    if note is not None:
-        result.metadata["engine_note"] = note
-    return result
+    it again; the result's metadata (and a divergence's partial result's) names the engine."""
+    return chosen.run(scenario, progress, viewer, memory_limit, note)
 
 
 use_runner(run_with)               # Scenario.run calls run_with; scenario.py imports no engine

@@ -46,7 +46,8 @@ class MujocoEngine:
         return None
 
     def run(self, scenario: Scenario, progress: ProgressCallback | None,
-            viewer: Viewer | None, memory_limit: int | str | None) -> SimulationResult:
-        simulator, q0 = scenario.build()
+            viewer: Viewer | None, memory_limit: int | str | None,
+            note: str | None = None) -> SimulationResult:
+        simulator, q0 = scenario.build(self.name, note)
         return MujocoSimulator.like(simulator, scenario.mujoco).run(
             q0, progress=progress, viewer=viewer, memory_limit=memory_limit)

@@ -179,8 +179,11 @@ class Scenario:
         return scenario
 
     # ------------------------------------------------------------------ running
-    def build(self) -> tuple[Simulator, FloatArray]:
-        """The simulator for this scenario and the initial joint positions."""
+    def build(self, engine: str = "python",
+              engine_note: str | None = None) -> tuple[Simulator, FloatArray]:
+        """The simulator for this scenario and the initial joint positions; ``engine`` (and
+        ``engine_note``, why "auto" chose it) name what will run it in the result's
+        metadata, written before the run."""
         model = Robot.load(self.robot, self.ee_frame, self.locked_joints)
         plant = (model.with_payload(self.payload_mass) if self.payload_mass > 0
                  else Robot.load(self.robot, self.ee_frame, self.locked_joints))
@@ -212,8 +215,10 @@ class Scenario:
                           np.random.default_rng(sim.seed), robot=model)
         effort = plant.effort_limit
         limit = np.where(effort > 0, effort, np.inf) if self.torque_limits else None
+        metadata = {"scenario": self.to_dict(), "engine": engine,
+                    **({} if engine_note is None else {"engine_note": engine_note})}
         simulator = Simulator(plant, controller, sensors, ContactModel(self.obstacles),
-                              trajectory, sim, self.task, metadata={"scenario": self.to_dict()},
+                              trajectory, sim, self.task, metadata=metadata,
                               torque_limit=limit)
         return simulator, q0
 

@@ -64,7 +64,7 @@ def joint_space_table(outcomes: Mapping[str, Outcome], settle: float,
 
 def faces_ok(result: SimulationResult) -> bool:
     """Whether every contact with a thesis obstacle was on its intended face."""
-    names = result.metadata.get("obstacles", [])
+    names = [ob.name for ob in result.info.obstacles]
     return all(set(np.unique(result.contact_face[:, i]).tolist()) <= {-1, INTENDED_FACES[name]}
                for i, name in enumerate(names) if name in INTENDED_FACES)
 
@@ -129,16 +129,16 @@ def engine_table(outcomes: Mapping[str, Outcome],
     for name, outcome in outcomes.items():
         r = outcome.result
         plant, kind = name.rsplit("-", 1)
-        constant = figures.get(f"{plant}-constant", {}).get("peak_impact_force_z")
         flat = flatten(figures[name], r.task_axes)
         steady = r.force[r.t >= r.t[-1] - steady_window].mean(axis=0)
         rows.append({
             "engine": plant, "c2": kind, "status": outcome.status,
             **{k: None if isinstance(v, float) and math.isnan(v) else v for k, v in flat.items()},
-            "impact_ratio_z": (figures[f"{plant}-variable"]["peak_impact_force_z"] / constant
-                               if constant and f"{plant}-variable" in figures else None),
+            "impact_ratio_z": metrics.impact_ratio(figures[f"{plant}-variable"],
+                                                   figures[f"{plant}-constant"])
+            if {f"{plant}-variable", f"{plant}-constant"} <= set(figures) else None,
             "surface_lift_offs": lift_offs(r.force, 2),
             **{f"steady_force_{a}": float(steady[i]) for i, a in enumerate("xyz")},
             "elbow_branch": elbow_branch(r.q[-1]), "contact_faces_ok": faces_ok(r),
-            "wall_time_s": r.metadata.get("wall_time_s")})
+            "wall_time_s": r.info.wall_time_s})
     return rows

@@ -23,7 +23,7 @@ import numpy as np
 
 from .errors import ParameterError
 
-__all__ = ["Tagged", "to_jsonable", "from_dict", "registered"]
+__all__ = ["Tagged", "to_jsonable", "from_dict", "from_tagged", "registered"]
 
 _REGISTRY: dict[str, dict[str, type]] = {}
 _PROTOCOLS: dict[Any, str] = {}
@@ -111,6 +111,21 @@ def resolve_tagged(hint: Any, value: Any) -> type | None:
             f"unknown {family} type {value['type']!r}; known: {sorted(_REGISTRY[family])}. A "
             f"{family} of your own is known once the module that defines it is imported")
     return cls
+
+
+def from_tagged(family: type, data: Any) -> Any:
+    """The object of the tagged ``family`` (a family base class or the protocol it stands
+    for) that ``data`` (:func:`to_jsonable` output with its ``"type"``) describes.
+
+    Raises
+    ------
+    ParameterError
+        If the tag is missing or unknown, or a field is wrong.
+    """
+    concrete = resolve_tagged(family, data)
+    if concrete is None:
+        raise ParameterError(f"{getattr(family, '__name__', family)} is not a tagged family")
+    return from_dict(concrete, data)
 
 
 def _build(hint: Any, value: Any) -> Any:

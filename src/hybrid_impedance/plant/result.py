@@ -8,6 +8,7 @@ import os
 import tempfile
 import zipfile
 from dataclasses import dataclass, field, fields
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -16,6 +17,7 @@ from numpy.typing import NDArray
 
 from ..model.errors import ParameterError, ResultFileError
 from ..model.interfaces import FloatArray
+from .run_info import RunInfo
 
 __all__ = ["SimulationResult", "FORMAT", "FORMAT_VERSION", "atomic_write", "writable_folder"]
 
@@ -72,18 +74,24 @@ class SimulationResult:
     diagnostics: dict[str, FloatArray] = field(default_factory=dict)
     metadata: dict[str, Any] = field(default_factory=dict)
 
+    @cached_property
+    def info(self) -> RunInfo:
+        """The run information of :attr:`metadata` as a typed record (read once)."""
+        return RunInfo.from_metadata(self.metadata)
+
     @property
     def sample_period(self) -> float:
         """Sample period of the series, s."""
-        return float(self.metadata.get("control_dt", self.t[1] - self.t[0]))
+        period = self.info.control_dt
+        return float(self.t[1] - self.t[0]) if period is None else period
 
     @property
     def task_axes(self) -> tuple[str, ...]:
         """Labels of the task axes (``x, y, z``; ``x, y, z, rx, ry, rz``; ``q1, q2, ...``)."""
-        axes = self.metadata.get("task_axes")
+        axes = self.info.task_axes
         if axes is None:
             return tuple(str(i) for i in range(self.task_position.shape[1]))
-        return tuple(axes)
+        return axes
 
     @property
     def ee_reference(self) -> FloatArray | None:

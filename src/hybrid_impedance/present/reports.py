@@ -22,8 +22,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from ..analysis import metrics
 from ..experiments import catalogue
 from ..experiments.scenario import Scenario
@@ -83,11 +81,7 @@ def run_pair(scenarios: Mapping[str, Scenario], out: str | Path,
                               memory_limit=memory_limit, engine=engine)
         results[kind] = result
         figures[kind] = metrics.summary(result)
-        figures[kind]["torque_saturated_fraction"] = np.mean(
-            result.tau != result.tau_applied, axis=0).tolist()
-    const_peak = figures["constant"]["peak_impact_force_z"]
-    figures["impact_ratio_z"] = (figures["variable"]["peak_impact_force_z"] / const_peak
-                                 if const_peak else None)
+    figures["impact_ratio_z"] = metrics.impact_ratio(figures["variable"], figures["constant"])
     if extra is not None:
         extra(results, figures)
     files = [r.save(out / f"{kind}.npz") for kind, r in results.items()]
@@ -194,10 +188,9 @@ def _with_literal(literal: Scenario | None, out: str | Path,
     def add(results: dict[str, SimulationResult], figures: dict[str, Any]) -> None:
         if not runs:
             return
-        summary = figures[LITERAL] = metrics.summary(runs[LITERAL])
-        const = figures["constant"]["peak_impact_force_z"]
-        figures["impact_ratio_z_literal"] = (summary["peak_impact_force_z"] / const
-                                             if const else None)
+        figures[LITERAL] = metrics.summary(runs[LITERAL])
+        figures["impact_ratio_z_literal"] = metrics.impact_ratio(figures[LITERAL],
+                                                                 figures["constant"])
 
     return runs, add
 

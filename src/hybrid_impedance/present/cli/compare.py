@@ -67,8 +67,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def _report(outcome: compare.Outcome) -> None:
-    wall = outcome.result.metadata.get("wall_time_s", float("nan"))
-    engine = outcome.result.metadata.get("engine", "python")
+    info = outcome.result.info
+    wall = float("nan") if info.wall_time_s is None else info.wall_time_s
+    engine = info.engine or "python"
     print(f"  {outcome.name:<20} {outcome.status}  ({wall:.1f} s wall, {engine})",
           file=sys.stderr)
 
