@@ -9,8 +9,10 @@ The seed does not define its torque norms; following SPEC §8:
 so every figure is reported with its sample period.
 
 Every figure works for any task (p = 3, p = 6, joints) and any controller: the tracking figures
-use the result's task error, and the Theorem 6 margins are given for a run whose controller logs
-``c2`` and ``c2_rate`` and whose parameters carry ``c1`` and ``impedance_inertia`` (ABSMC-PID).
+use the result's task error, and the Theorem 6 margins are those the run's controller
+parameters give (:meth:`~hybrid_impedance.control.base.ControllerParams.theorem6_margins`:
+ABSMC-PID's, from its logged c_2 and ċ_2; None for the other laws). The run's obstacles, time
+steps and axes come from its typed run information (``result.info``).
 
 Contact along an obstacle's intended face is told apart three ways (:func:`contact_phases`):
 *contact* (touching it), *lift-off* (not touching it although the reference asks to press
@@ -34,15 +36,18 @@ from typing import Any
 
 import numpy as np
 
+from ..control.base import ControllerParams
 from ..control.impedance import theorem6_margins
+from ..model.errors import ParameterError
 from ..model.interfaces import FloatArray
+from ..model.serialization import from_tagged
 from ..plant.contact import FACE_NAMES
 from ..plant.result import SimulationResult
 
 __all__ = ["torque_norm", "total_variation", "rms", "peak_force", "first_contact_index",
            "peak_impact_force", "intended_contact", "impacts", "contact_phases",
-           "free_samples", "tracking_rms_free", "saturated_fraction", "theorem6_along_run",
-           "summary"]
+           "free_samples", "tracking_rms_free", "theorem6_along_run", "controller_params",
+           "saturated_fraction", "impact_ratio", "summary"]
 
 
 def torque_norm(u: FloatArray) -> FloatArray:
@@ -100,18 +105,6 @@ def peak_impact_force(t: FloatArray, force: FloatArray, axis: int = 2, window: f
     return 0.0 if hit is None else float(abs(force[hit[1], axis]))
 
 
-def _obstacles(result: SimulationResult) -> list[dict[str, Any]]:
-    """Name, intended face and box (``center``, ``half_extents``, m; None without a scenario)
-    of each obstacle of the run (intended face None where the scenario gives none)."""
-    described = result.metadata.get("scenario", {}).get("obstacles", [])
-    names = result.metadata.get("obstacles", [d.get("name") for d in described])
-    if not described:
-        described = [{} for _ in names]
-    return [{"name": n, "intended_face": d.get("intended_face"), "center": d.get("center"),
-             "half_extents": d.get("half_extents")}
-            for n, d in zip(names, described, strict=True)]
-
-
 def contact_phases(result: SimulationResult) -> dict[str, dict[str, np.ndarray]]:
     """Per obstacle with an intended face (by name), three exclusive (T,) masks:
 
@@ -126,15 +119,15 @@ def contact_phases(result: SimulationResult) -> dict[str, dict[str, np.ndarray]]
     out: dict[str, dict[str, np.ndarray]] = {}
     if reference is None:
         return out
-    for i, ob in enumerate(_obstacles(result)):
-        if ob["intended_face"] is None or ob["center"] is None:
+    for i, ob in enumerate(result.info.obstacles):
+        if ob.intended_face is None or ob.center is None or ob.half_extents is None:
             continue
-        face = FACE_NAMES.index(ob["intended_face"])
-        offset = np.abs(reference - np.asarray(ob["center"], dtype=float))
-        pressed = np.all(offset < np.asarray(ob["half_extents"], dtype=float), axis=1)
+        face = FACE_NAMES.index(ob.intended_face)
+        offset = np.abs(reference - np.asarray(ob.center))
+        pressed = np.all(offset < np.asarray(ob.half_extents), axis=1)
         contact = result.contact_face[:, i] == face
         touched = np.cumsum(contact) > 0
-        out[ob["name"]] = {"contact": contact, "lift_off": pressed & ~contact & touched,
+        out[ob.name] = {"contact": contact, "lift_off": pressed & ~contact & touched,
                            "pressed": pressed}
     return out
 
@@ -150,8 +143,8 @@ def intended_contact(result: SimulationResult, axis: int) -> np.ndarray:
     without one."""
     faces = result.contact_face
     mask = np.zeros(len(result), dtype=bool)
-    for i, ob in enumerate(_obstacles(result)):
-        wanted = ob["intended_face"]
+    for i, ob in enumerate(result.info.obstacles):
+        wanted = ob.intended_face
         if wanted is None:
             mask |= (faces[:, i] >= 0) & (faces[:, i] // 2 == axis)
         elif FACE_NAMES.index(wanted) // 2 == axis:
@@ -187,10 +180,10 @@ def impacts(result: SimulationResult, window: float = 0.5) -> dict[str, dict[str
     figures are None without a counted contact."""
     out: dict[str, dict[str, Any]] = {}
     t, force = result.t, result.force
-    for i, ob in enumerate(_obstacles(result)):
+    for i, ob in enumerate(result.info.obstacles):
         column = result.contact_face[:, i]
         touched = sorted(set(column.tolist()) - {-1})
-        wanted = ob["intended_face"]
+        wanted = ob.intended_face
         first = np.flatnonzero(column >= 0)
         face = (FACE_NAMES.index(wanted) if wanted is not None
                 else int(column[first[0]]) if first.size else None)
@@ -207,7 +200,7 @@ def impacts(result: SimulationResult, window: float = 0.5) -> dict[str, dict[str
                          impact_speed=_speed_at(result, k0, axis),
                          stiffness_d_at_contact=_stiffness_at(result, k0, axis),
                          stiffness_d_at_peak=_stiffness_at(result, k_peak, axis))
-        out[ob["name"]] = entry
+        out[ob.name] = entry
     return out
 
 
@@ -219,9 +212,9 @@ def free_samples(result: SimulationResult) -> np.ndarray:
     axes = result.task_axes
     lifted = np.zeros((len(result), 3), dtype=bool)
     lifted_any = np.zeros(len(result), dtype=bool)
-    faces = {ob["name"]: ob["intended_face"] for ob in _obstacles(result)}
+    faces = {ob.name: ob.intended_face for ob in result.info.obstacles}
     for name, phases in contact_phases(result).items():
-        lifted[:, FACE_NAMES.index(faces[name]) // 2] |= phases["lift_off"]
+        lifted[:, FACE_NAMES.index(str(faces[name])) // 2] |= phases["lift_off"]
         lifted_any |= phases["lift_off"]
     any_contact = np.any(result.force != 0.0, axis=1)
     return np.column_stack([
@@ -239,14 +232,6 @@ def tracking_rms_free(result: SimulationResult, settle: float = 1.0) -> list[flo
             for i in range(error.shape[1])]
 
 
-def saturated_fraction(result: SimulationResult) -> FloatArray:
-    """Per joint, the fraction of samples where the plant received another torque than the
-    command (``tau_applied ≠ tau``: clipped at the effort limit)."""
-    if not len(result):
-        return np.zeros(result.tau.shape[1])
-    return np.mean(result.tau != result.tau_applied, axis=0)
-
-
 def theorem6_along_run(result: SimulationResult, c1: Any,
                        impedance_inertia: Any) -> tuple[FloatArray, FloatArray]:
     """Theorem 6 margins (i) and (ii) at every sample, each of shape (T, p) (see
@@ -254,6 +239,31 @@ def theorem6_along_run(result: SimulationResult, c1: Any,
     ``c2_rate`` diagnostics (whose ċ_2 includes the switching of a sensed selection Σ(t))."""
     d = result.diagnostics
     return theorem6_margins(c1, d["c2"], d["c2_rate"], impedance_inertia)
+
+
+def controller_params(result: SimulationResult) -> ControllerParams | None:
+    """The run's controller parameters, rebuilt by their type tag from the saved scenario, or
+    None for a result without one, or whose controller class is not registered in this
+    interpreter (a user's class whose module is not imported)."""
+    data = result.info.scenario.get("controller")
+    try:
+        params = from_tagged(ControllerParams, data) if isinstance(data, dict) else None
+    except ParameterError:
+        return None
+    return params if isinstance(params, ControllerParams) else None
+
+
+def saturated_fraction(result: SimulationResult) -> list[float]:
+    """Per joint, the fraction of the control samples at which the actuator clipped the
+    command (applied τ ≠ commanded τ)."""
+    return np.mean(result.tau != result.tau_applied, axis=0).tolist()
+
+
+def impact_ratio(variable: dict[str, Any], constant: dict[str, Any],
+                 key: str = "peak_impact_force_z") -> float | None:
+    """The ratio of two runs' peak impact forces, ``variable[key] / constant[key]``, from
+    their :func:`summary`; None when the constant run has no impact (0 N)."""
+    return variable[key] / constant[key] if constant[key] else None
 
 
 def summary(result: SimulationResult, impact_window: float = 0.5,
@@ -269,11 +279,12 @@ def summary(result: SimulationResult, impact_window: float = 0.5,
     axis (free motion after the settling time); ``contact_time`` and ``lift_off_time`` (s) and
     ``lift_offs`` (count) are per obstacle with an intended face (:func:`contact_phases`).
     ``torque_*`` describe the command, ``torque_applied_*`` what the plant received, and
-    ``torque_saturated_fraction`` / ``torque_saturated_any`` the fraction of samples clipped
-    per joint / on any joint. ``theorem6_time_negative_i`` / ``_ii`` are the time (s) each
-    margin was negative, per axis.
+    ``torque_saturated_fraction`` (:func:`saturated_fraction`) / ``torque_saturated_any`` the
+    fraction of samples clipped per joint / on any joint. The ``theorem6_*`` figures (for a
+    controller whose parameters give margins, :func:`controller_params`) are the smallest
+    margins, the fraction of samples with (ii) > 0, and ``theorem6_time_negative_i`` /
+    ``_ii``, the time (s) each margin was negative, per axis.
     """
-    ctrl = result.metadata.get("scenario", {}).get("controller", {})
     hit = _impact(result.t, result.force, 2, impact_window, intended_contact(result, 2))
     k0, k_peak = (None, None) if hit is None else hit
     per_obstacle = impacts(result, impact_window)
@@ -299,7 +310,7 @@ def summary(result: SimulationResult, impact_window: float = 0.5,
         "torque_peak": np.max(np.abs(result.tau), axis=0).tolist(),
         "torque_applied_rms": rms(result.tau_applied).tolist(),
         "torque_applied_peak": np.max(np.abs(result.tau_applied), axis=0).tolist(),
-        "torque_saturated_fraction": saturated_fraction(result).tolist(),
+        "torque_saturated_fraction": saturated_fraction(result),
         "torque_saturated_any": float(np.mean(np.any(result.tau != result.tau_applied,
                                                      axis=1))) if len(result) else 0.0,
         "contact_time": {name: float(ph["contact"].sum() * result.sample_period)
@@ -311,8 +322,10 @@ def summary(result: SimulationResult, impact_window: float = 0.5,
         "tracking_free_samples": free.sum(axis=0).tolist(),
         "tracking_settle_time": settle,
     }
-    if {"c2", "c2_rate"} <= set(result.diagnostics) and {"c1", "impedance_inertia"} <= set(ctrl):
-        margin_i, margin_ii = theorem6_along_run(result, ctrl["c1"], ctrl["impedance_inertia"])
+    params = controller_params(result)
+    margins = None if params is None else params.theorem6_margins(result.diagnostics)
+    if margins is not None:
+        margin_i, margin_ii = margins
         out["theorem6_min_margin_i"] = margin_i.min(axis=0).tolist()
         out["theorem6_min_margin_ii"] = margin_ii.min(axis=0).tolist()
         out["theorem6_fraction_ii_positive"] = (margin_ii > 0).mean(axis=0).tolist()
