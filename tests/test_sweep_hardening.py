@@ -18,7 +18,7 @@ from sweep_helpers import CountingExecutor
 
 from hybrid_impedance import ParameterError, scenarios
 from hybrid_impedance.experiments.sweep.lock import LOCK
-from hybrid_impedance.experiments.sweep.records import load_checkpoint, record_problem
+from hybrid_impedance.experiments.sweep.records import REJECTED, load_checkpoint, record_problem
 from hybrid_impedance.experiments.sweep.runner import CHECKPOINT, CheckpointWarning
 from hybrid_impedance.experiments.sweep.workers import WATCH_PERIOD
 from hybrid_impedance.model.errors import FolderInUseError
@@ -90,7 +90,14 @@ def test_lines_that_are_not_records_are_reported_by_number_and_run_again(study, 
     assert "line 2" in str(caught[0].message) and "line 3" in str(caught[0].message)
     assert pool.submitted == 1 and (out.executed, out.reused) == (1, 1)
     assert out.table["torque_rms_j1"].map(math.isfinite).all()       # no NaN figures trusted
-    assert load_checkpoint(checkpoint).runs.keys() == set(out.table["scenario_hash"])
+    assert load_checkpoint(checkpoint).runs.keys() == {(key, "python")
+                                                       for key in out.table["scenario_hash"]}
+    rejected = _lines(tmp_path / REJECTED)                      # kept aside, reported once:
+    assert rejected == [b'["not", "a", "record"]\n', hash_only.encode() + b"\n"]
+    with CountingExecutor() as pool, warnings.catch_warnings():
+        warnings.simplefilter("error", CheckpointWarning)
+        again = run_study(study, tmp_path, executor=pool)
+    assert pool.submitted == 0 and again.rejected == () and again.reused == 2
 
 
 @pytest.mark.parametrize("line, reason", [

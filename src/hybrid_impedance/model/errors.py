@@ -9,7 +9,7 @@ from __future__ import annotations
 
 __all__ = ["HybridImpedanceError", "ParameterError", "RobotModelError", "UnknownFrameError",
            "URDFError", "ResultFileError", "ResourceLimitError", "UnsupportedError",
-           "FolderInUseError", "JointLimitWarning", "one_line"]
+           "FolderInUseError", "UnsafeFileError", "JointLimitWarning", "one_line"]
 
 
 def one_line(text: object) -> str:
@@ -57,3 +57,7 @@ class UnsupportedError(HybridImpedanceError):
 
 class FolderInUseError(HybridImpedanceError):
     """An output folder is held by another running sweep; the message names its process."""
+
+
+class UnsafeFileError(HybridImpedanceError):
+    """A file the toolkit writes or keeps open is a symbolic link or not a regular file."""

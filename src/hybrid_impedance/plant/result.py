@@ -4,7 +4,6 @@ and its NPZ file format."""
 from __future__ import annotations
 
 import json
-import os
 import tempfile
 import zipfile
 from dataclasses import dataclass, field, fields
@@ -15,6 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..model.errors import ParameterError, ResultFileError
+from ..model.files import atomic_write
 from ..model.interfaces import FloatArray
 
 __all__ = ["SimulationResult", "FORMAT", "FORMAT_VERSION", "atomic_write", "writable_folder"]
@@ -199,28 +199,6 @@ def writable_folder(folder: str | Path, flag: str = "--out") -> Path:
         raise ParameterError(f"cannot write into {flag} {folder} ({err.strerror or err}); "
                              "choose a folder you can write to") from None
     return folder
-
-
-class atomic_write:  # noqa: N801 (used like open())
-    """``with atomic_write(path) as handle:`` writes a binary file under a temporary name in
-    the same folder and moves it onto ``path`` only when the block succeeds."""
-
-    def __init__(self, path: Path) -> None:
-        self.path = Path(path)
-
-    def __enter__(self):
-        fd, name = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".part",
-                                    dir=self.path.parent)
-        self._name = name
-        self._handle = os.fdopen(fd, "wb")
-        return self._handle
-
-    def __exit__(self, kind, value, traceback) -> None:
-        self._handle.close()
-        if kind is None:
-            os.replace(self._name, self.path)
-        else:
-            os.unlink(self._name)
 
 
 def _json_default(obj: Any) -> Any:

@@ -20,6 +20,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from ..experiments.sweep.study import Study
+from ..model.files import atomic_write
 
 __all__ = ["SEEDS", "Panel", "aggregate", "format_summary", "panels", "plot", "summary",
            "write_report"]
@@ -123,7 +124,8 @@ def write_report(study: Study, table: pd.DataFrame, folder: str | Path) -> list[
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / "summary.csv"
-    summary(study, table).to_csv(path, index=False)
+    with atomic_write(path) as handle:
+        summary(study, table).to_csv(handle, index=False)
     written = [path]
     for panel in panels(study, table):
         png = folder / (f"{_slug(panel.sweep)}__{_slug(panel.metric)}_vs_"

@@ -8,10 +8,16 @@ figures of :func:`hybrid_impedance.metrics.summary` flattened into scalars (``pe
 the faces touched (``contact_faces_surface = "+z"``, names of
 :data:`~hybrid_impedance.contact.FACE_NAMES`).
 
+Every record names the ``engine`` that ran it (``"python"``, ``"compiled"``, ...; for
+``engine="auto"`` the one auto chose): a run is reused only by a sweep on the same engine, so the
+resume key is the scenario hash and the engine.
+
 The checkpoint ``runs.jsonl`` has one JSON line per run: its record with the ``scenario_hash``
 and the full ``scenario``. Each line is appended whole (:func:`append_run`); on reading
-(:func:`load_checkpoint`) only lines that are such records (:func:`record_problem`) are trusted,
-the others are reported by line number, and a last line torn by a crash is cut off.
+(:func:`load_checkpoint`) only lines that are such records (:func:`record_problem`: the fields,
+and an ``"ok"`` record's required figures finite and in range) are trusted. The others are
+reported by line number once: they are moved to ``runs.rejected.jsonl`` (kept, never trusted)
+and the checkpoint is rewritten without them; a last line torn by a crash is moved there too.
 """
 
 from __future__ import annotations
@@ -28,11 +34,15 @@ from typing import Any
 
 import pandas as pd
 
+from ...model.files import atomic_write, open_regular, write_all
 from ..scenario import Scenario
 
-__all__ = ["FINISHED", "JOINT_FIGURES", "RECORD_FIELDS", "STATUSES", "TASK_FIGURES", "Checkpoint",
-           "Rejected", "append_run", "flatten", "load_checkpoint", "record_problem",
+__all__ = ["FINISHED", "JOINT_FIGURES", "RECORD_FIELDS", "REJECTED", "STATUSES", "TASK_FIGURES",
+           "Checkpoint", "Rejected", "append_run", "flatten", "load_checkpoint", "record_problem",
            "scenario_hash", "write_table"]
+
+REJECTED = "runs.rejected.jsonl"
+"""File next to the checkpoint that receives its rejected lines (see the module docstring)."""
 
 FINISHED = frozenset({"ok", "diverged"})
 """Statuses a resumed sweep does not run again (an ``"error"`` run is retried)."""
@@ -105,7 +115,10 @@ STATUSES: dict[str, tuple[str, ...]] = {
     "diverged": ("diverged_at",),
     "error": (),
 }
-"""Statuses of a record and the figures (numbers, NaN allowed) a record of each always has."""
+"""Statuses of a record and the figures (finite numbers) a record of each always has."""
+
+_NON_NEGATIVE = frozenset({"peak_impact_force_z", "peak_force_z", "torque_rms_j1", "diverged_at"})
+"""Required figures that cannot be negative (N, N·m, s)."""
 
 _HEX64 = re.compile(r"[0-9a-f]{64}")
 
@@ -116,6 +129,7 @@ RECORD_FIELDS: dict[str, tuple[str, Callable[[Any], bool]]] = {
     "status": ("one of ok, diverged, error", lambda v: isinstance(v, str) and v in STATUSES),
     "error": ("a string or null", lambda v: v is None or isinstance(v, str)),
     "wall_time": ("a number", _is_number),
+    "engine": ("an engine name", lambda v: isinstance(v, str) and v.isidentifier()),
 }
 """Fields of every checkpoint entry: name → (what it must be, test)."""
 
@@ -138,6 +152,25 @@ def record_problem(entry: Any) -> str | None:
         return f"status {entry['status']!r} without the figure(s) {', '.join(absent)}"
     if _hash(entry["scenario"]) != entry["scenario_hash"]:
         return "scenario_hash is not the hash of its scenario"
+    for name in figures:
+        value = entry[name]
+        if not math.isfinite(value) or (name in _NON_NEGATIVE and value < 0):
+            kind = "finite and >= 0" if name in _NON_NEGATIVE else "finite"
+            return f"status {entry['status']!r} with {name} = {value!r}; it must be {kind}"
+    if "duration" in figures:
+        return _duration_problem(entry["duration"], entry["scenario"])
+    return None
+
+
+def _duration_problem(duration: float, scenario: dict[str, Any]) -> str | None:
+    """Why an ok record's simulated ``duration`` (s) cannot be its scenario's, or None."""
+    simulation = scenario.get("simulation")
+    planned = simulation.get("duration") if isinstance(simulation, dict) else None
+    if not isinstance(planned, (int, float)) or isinstance(planned, bool):
+        return "its scenario has no simulation.duration to check the record's duration against"
+    if not 0 < duration <= planned * (1 + 1e-9):
+        return (f"status 'ok' with duration = {duration!r} s, not in (0, {planned!r}] s, its "
+                "scenario's simulation.duration")
     return None
 
 
@@ -158,11 +191,11 @@ class Checkpoint:
 
     Attributes
     ----------
-    runs : valid records by scenario hash (the last one wins), without the hash.
+    runs : valid records by (scenario hash, engine) (the last one wins), without the hash.
     rejected : the lines not trusted, in order (their points are run again).
     """
 
-    runs: dict[str, dict]
+    runs: dict[tuple[str, str], dict]
     rejected: tuple[Rejected, ...]
 
 
@@ -180,36 +213,54 @@ def _entry(raw: bytes) -> dict[str, Any] | str:
 
 
 def load_checkpoint(path: Path) -> Checkpoint:
-    """Read a checkpoint file, validating every line (:func:`record_problem`), and cut off a
-    torn last line (a write interrupted by a crash: no final newline) so that the next
-    :func:`append_run` starts a line of its own. Empty if the file does not exist. Call it only
-    while holding the folder's lock (:func:`~hybrid_impedance.experiments.sweep.lock.hold_folder`).
+    """Read a checkpoint file, validating every line (:func:`record_problem`). Lines that are
+    not records, and a torn last line (a write interrupted by a crash: no final newline), are
+    appended to :data:`REJECTED` next to it and the checkpoint is rewritten without them
+    (atomically), so each is reported once and the next :func:`append_run` starts a line of its
+    own. Empty if the file does not exist. Call it only while holding the folder's lock
+    (:func:`~hybrid_impedance.experiments.sweep.lock.hold_folder`).
+
+    Raises
+    ------
+    UnsafeFileError
+        If the checkpoint or :data:`REJECTED` is a symbolic link or not a regular file.
     """
-    runs: dict[str, dict] = {}
+    runs: dict[tuple[str, str], dict] = {}
     rejected: list[Rejected] = []
-    if not path.is_file():
+    if not os.path.lexists(path):
         return Checkpoint(runs, ())
-    end = 0
-    with path.open("rb") as stream:
+    kept: list[bytes] = []
+    dropped: list[bytes] = []
+    fd = open_regular(path, os.O_RDONLY, "the sweep's checkpoint")
+    with os.fdopen(fd, "rb") as stream:
         for number, raw in enumerate(stream, 1):
             if not raw.endswith(b"\n"):
-                rejected.append(Rejected(number, "cut short by an interrupted write; removed"))
+                rejected.append(Rejected(number, "cut short by an interrupted write; moved to "
+                                                 f"{REJECTED}"))
+                dropped.append(raw + b"\n")
                 break
-            end += len(raw)
             entry = _entry(raw)
             if isinstance(entry, str):
                 rejected.append(Rejected(number, entry))
+                dropped.append(raw)
             else:
-                runs[entry.pop("scenario_hash")] = entry
-    if end < path.stat().st_size:
-        os.truncate(path, end)
+                kept.append(raw)
+                runs[entry.pop("scenario_hash"), entry["engine"]] = entry
+    if dropped:
+        _append(path.with_name(REJECTED), b"".join(dropped), "the sweep's rejected lines")
+        with atomic_write(path) as handle:
+            handle.write(b"".join(kept))
     return Checkpoint(runs, tuple(rejected))
 
 
-def _write_all(fd: int, data: bytes) -> None:
-    view = memoryview(data)
-    while view:
-        view = view[os.write(fd, view):]
+def _append(path: Path, data: bytes, what: str) -> None:
+    """Append ``data`` to ``path`` in one ``write`` (``O_APPEND``), then ``fsync``."""
+    fd = open_regular(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, what)
+    try:
+        write_all(fd, data)
+        os.fsync(fd)
+    finally:
+        os.close(fd)
 
 
 def append_run(path: Path, key: str, scenario: Scenario, record: Mapping[str, Any]) -> None:
@@ -218,17 +269,14 @@ def append_run(path: Path, key: str, scenario: Scenario, record: Mapping[str, An
     ``fsync``: once this returns the run survives a crash, and a crash during it leaves at most
     a torn last line, which :func:`load_checkpoint` removes."""
     entry = {"scenario_hash": key, "scenario": scenario.to_dict(), **record}
-    fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
-    try:
-        _write_all(fd, (json.dumps(entry) + "\n").encode())
-        os.fsync(fd)
-    finally:
-        os.close(fd)
+    _append(path, (json.dumps(entry) + "\n").encode(), "the sweep's checkpoint")
 
 
 def write_table(table: pd.DataFrame, folder: Path) -> tuple[Path, Path]:
     """Write ``results.csv`` and ``results.parquet`` into ``folder``; returns their paths."""
     csv, parquet = folder / "results.csv", folder / "results.parquet"
-    table.to_csv(csv, index=False)
-    table.to_parquet(parquet, index=False)
+    with atomic_write(csv) as handle:
+        table.to_csv(handle, index=False)
+    with atomic_write(parquet) as handle:
+        table.to_parquet(handle, index=False)
     return csv, parquet

@@ -12,10 +12,13 @@ With an output folder, the sweep holds the folder's lock
 (:mod:`~hybrid_impedance.experiments.sweep.lock`) from start to end, and every finished run is
 appended to ``runs.jsonl`` (scenario hash, the full scenario, the record) as soon as it is known,
 so an interrupted or repeated sweep resumes: runs whose hash is already there in a valid record
-with status ``"ok"`` or ``"diverged"`` are not run again. Lines that are not valid records are
-reported (a :class:`CheckpointWarning` and :attr:`SweepOutcome.rejected`) and their points run
-again. An exception in the sweep, e.g. a KeyboardInterrupt, stops the default pool at once:
-runs not started are cancelled and the workers running the others are killed.
+with status ``"ok"`` or ``"diverged"``, run on the same engine, are not run again (a sweep
+resumed on another engine says so and runs them again). Lines that are not valid records are
+reported once (a :class:`CheckpointWarning` and :attr:`SweepOutcome.rejected`; they are moved
+to ``runs.rejected.jsonl``) and their points run again. The tables, and the report a caller
+writes (``report=``), are written before the lock is released. An exception in the sweep, e.g.
+a KeyboardInterrupt, stops the default pool at once: runs not started are cancelled and the
+workers running the others are killed.
 """
 
 from __future__ import annotations
@@ -25,7 +28,7 @@ import json
 import math
 import time
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from concurrent.futures import Executor, Future, as_completed
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,15 +37,17 @@ from typing import Any
 import pandas as pd
 
 from ...analysis import metrics
+from ...model.files import atomic_write
 from ...plant.contact import FACE_NAMES
 from ...plant.result import SimulationResult
 from ...plant.simulation import SimulationDiverged
-from ..engines import choose
+from ..engines import choose, execute
 from ..scenario import Scenario
 from .lock import hold_folder
 from .parameters import get_parameter
 from .records import (
     FINISHED,
+    REJECTED,
     Checkpoint,
     Rejected,
     append_run,
@@ -76,14 +81,18 @@ def _faces(scenario: Scenario, result: SimulationResult) -> dict[str, str]:
 
 def evaluate(scenario: Scenario, engine: str = "python") -> dict[str, Any]:
     """Run one scenario on ``engine`` (:mod:`~hybrid_impedance.experiments.engines`) and return
-    its record (see :mod:`~hybrid_impedance.sweep.records`).
+    its record (see :mod:`~hybrid_impedance.sweep.records`), whose ``engine`` is the engine
+    that ran it (for "auto", the one chosen).
 
     Never raises for a failing run: a :class:`~hybrid_impedance.SimulationDiverged` gives
     status ``"diverged"``, any other exception status ``"error"``, each with its message.
     """
     started = time.perf_counter()
+    ran = engine
     try:
-        result = scenario.run(engine=engine)
+        chosen, note = choose(scenario, engine)
+        ran = chosen.name
+        result = execute(scenario, chosen, note)
         record = {"status": "ok", "error": None,
                   **flatten({**metrics.summary(result), "final_q": result.q[-1].tolist()},
                             result.task_axes),
@@ -93,6 +102,7 @@ def evaluate(scenario: Scenario, engine: str = "python") -> dict[str, Any]:
     except Exception as err:  # one failing point must not stop the sweep
         record = {"status": "error", "error": f"{type(err).__name__}: {err}"}
     record["wall_time"] = round(time.perf_counter() - started, 3)
+    record["engine"] = ran
     return record
 
 
@@ -126,9 +136,16 @@ def _executor(executor: Any, workers: int | None) -> contextlib.AbstractContextM
     return contextlib.nullcontext(executor)
 
 
+Report = Callable[[pd.DataFrame], Sequence[Path]]
+"""Called as ``report(table)`` with the results while the output folder is still locked; it
+writes its files (e.g. :func:`~hybrid_impedance.present.sweep_report.write_report`) and
+returns their paths."""
+
+
 def run_study(study: Study, out: str | Path | None = None, executor: Executor | Any = None, *,
               workers: int | None = None, resume: bool = True,
-              progress: Progress | None = None, engine: str = "python") -> SweepOutcome:
+              progress: Progress | None = None, engine: str = "python",
+              report: Report | None = None) -> SweepOutcome:
     """Run every point of ``study``.
 
     Parameters
@@ -142,7 +159,9 @@ def run_study(study: Study, out: str | Path | None = None, executor: Executor | 
     resume : reuse the finished runs of ``out``'s checkpoint; False starts it afresh.
     progress : called after each run, see :data:`Progress`.
     engine : what runs each point ("python", "compiled", "auto", ...; see
-        :mod:`~hybrid_impedance.experiments.engines`).
+        :mod:`~hybrid_impedance.experiments.engines`); a run is reused only from a record of
+        the same engine.
+    report : see :data:`Report`; its files are added to :attr:`SweepOutcome.files`.
 
     Raises
     ------
@@ -157,18 +176,37 @@ def run_study(study: Study, out: str | Path | None = None, executor: Executor | 
     points = study.points()
     scenarios = {p.key: p.scenario for p in points}
     folder = None if out is None else Path(out)
-    for scenario in scenarios.values():
-        choose(scenario, engine)
+    engines = {key: choose(scenario, engine)[0].name for key, scenario in scenarios.items()}
     with _holding(folder):
         earlier = _earlier(folder, resume)
-        done = {k: r for k, r in earlier.runs.items() if k in scenarios and r["status"] in FINISHED}
+        done = {key: earlier.runs[key, name] for key, name in engines.items()
+                if earlier.runs.get((key, name), {}).get("status") in FINISHED}
+        _warn_other_engines(earlier, engines, done, folder)
         todo = {k: s for k, s in scenarios.items() if k not in done}
-        runs = {**done, **_execute(todo, _executor(executor, workers), progress,
-                                   None if folder is None else folder / CHECKPOINT, engine)}
+        runs = {**done, **_execute(todo, engines, _executor(executor, workers), progress,
+                                   None if folder is None else folder / CHECKPOINT)}
         result = table(study, points, runs)
         files = () if folder is None else write_table(result, folder)
+        if report is not None:
+            files = (*files, *report(result))
     return SweepOutcome(result, executed=len(todo), reused=len(done), files=files,
                         rejected=earlier.rejected)
+
+
+def _warn_other_engines(earlier: Checkpoint, engines: dict[str, str], done: dict[str, dict],
+                        folder: Path | None) -> None:
+    """Say so when finished runs of the study's points in the checkpoint ran on another engine
+    than this sweep's (they are not reused)."""
+    other = sorted({name for (key, name), record in earlier.runs.items()
+                    if key in engines and key not in done and name != engines[key]
+                    and record["status"] in FINISHED})
+    if other:
+        count = sum(1 for key in engines if key not in done and any(
+            (key, name) in earlier.runs for name in other))
+        warnings.warn(f"{folder}: {count} point(s) finished on the {', '.join(other)} engine; "
+                      f"this sweep runs them again on {', '.join(sorted(set(engines.values())))} "
+                      "(a run is reused only on the engine that made it)", CheckpointWarning,
+                      stacklevel=3)
 
 
 def _holding(folder: Path | None) -> contextlib.AbstractContextManager[None]:
@@ -186,31 +224,33 @@ def _earlier(folder: Path | None, resume: bool) -> Checkpoint:
         return Checkpoint({}, ())
     path = folder / CHECKPOINT
     if not resume:
-        path.write_bytes(b"")
+        with atomic_write(path):
+            pass
         return Checkpoint({}, ())
     earlier = load_checkpoint(path)
     if earlier.rejected:
         shown = "; ".join(map(str, earlier.rejected[:5]))
         more = len(earlier.rejected) - 5
-        warnings.warn(f"{path}: {len(earlier.rejected)} line(s) ignored, not valid records (the "
-                      f"points they held run again): {shown}"
+        warnings.warn(f"{path}: {len(earlier.rejected)} line(s) ignored, not valid records "
+                      f"(moved to {REJECTED}; the points they held run again): {shown}"
                       + (f"; and {more} more" if more > 0 else ""), CheckpointWarning,
                       stacklevel=3)
     return earlier
 
 
-def _execute(scenarios: dict[str, Scenario], pool: contextlib.AbstractContextManager[Executor],
-             progress: Progress | None, checkpoint: Path | None,
-             engine: str = "python") -> dict[str, dict]:
-    """Run ``scenarios`` (hash → scenario) on the executor ``pool`` gives, on ``engine``,
-    appending each record to the checkpoint as soon as it is known; their records by hash."""
+def _execute(scenarios: dict[str, Scenario], engines: dict[str, str],
+             pool: contextlib.AbstractContextManager[Executor], progress: Progress | None,
+             checkpoint: Path | None) -> dict[str, dict]:
+    """Run ``scenarios`` (hash → scenario) on the executor ``pool`` gives, each on its engine
+    (hash → engine name), appending each record to the checkpoint as soon as it is known;
+    their records by hash."""
     runs: dict[str, dict] = {}
     with pool as executor:
-        futures = {executor.submit(evaluate, s, engine): k for k, s in scenarios.items()}
+        futures = {executor.submit(evaluate, s, engines[k]): k for k, s in scenarios.items()}
         try:
             for count, future in enumerate(as_completed(futures), 1):
                 key = futures[future]
-                runs[key] = record = _record(future)
+                runs[key] = record = _record(future, engines[key])
                 if checkpoint is not None:
                     append_run(checkpoint, key, scenarios[key], record)
                 if progress is not None:
@@ -221,13 +261,13 @@ def _execute(scenarios: dict[str, Scenario], pool: contextlib.AbstractContextMan
     return runs
 
 
-def _record(future: Future) -> dict[str, Any]:
+def _record(future: Future, engine: str) -> dict[str, Any]:
     """The record a finished run returned, or an ``"error"`` record if it was lost."""
     try:
         record: dict[str, Any] = future.result()
     except Exception as err:     # the worker died or the task was lost
         record = {"status": "error", "error": f"{type(err).__name__}: {err}",
-                  "wall_time": math.nan}
+                  "wall_time": math.nan, "engine": engine}
     return record
 
 

@@ -3,8 +3,8 @@
 Workers are spawned (``spawn`` start method, safe in a process that already runs threads) and
 bound to the main process in the pool's initializer:
 
-* they ignore SIGINT, so a Ctrl-C in the terminal (sent to the whole process group) reaches only
-  the main process, which then stops the pool (:func:`owned_pool`);
+* they ignore SIGINT and SIGTERM, so a Ctrl-C in the terminal or a SIGTERM to the whole process
+  group reaches only the main process, which then stops the pool (:func:`owned_pool`);
 * on Linux, ``prctl(PR_SET_PDEATHSIG, SIGKILL)`` has the kernel kill a worker as soon as the
   main process dies, even by SIGKILL;
 * everywhere, a watchdog thread exits the worker once its parent process id changes (the main
@@ -59,13 +59,14 @@ def _watch(parent: int) -> None:
 
 
 def _bind_to_parent(parent: int) -> None:
-    """Pool initializer: ignore SIGINT and exit when the process ``parent`` dies.
+    """Pool initializer: ignore SIGINT and SIGTERM and exit when the process ``parent`` dies.
 
     Parameters
     ----------
     parent : process id of the main process (the one that started the pool).
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
     _die_with_parent()
     if os.getppid() != parent:        # it died before the death signal was armed
         os._exit(1)

@@ -5,9 +5,11 @@ Runs a study file (format: :mod:`hybrid_impedance.sweep.study`) on a local proce
 Dask cluster, resuming from the runs already in DIR, and writes ``results.csv``,
 ``results.parquet``, ``runs.jsonl``, ``summary.csv`` and one PNG per swept parameter into DIR.
 A point that fails is recorded with its error; the exit status is 0 once the sweep is complete,
-130 after a Ctrl-C (the finished runs are kept: the same command resumes), 1 for an error (e.g.
-DIR in use by another sweep). Lines of ``runs.jsonl`` that are not valid records are reported as
-one warning and their points run again.
+130 after a Ctrl-C and 143 after a SIGTERM (the finished runs are kept: the same command
+resumes), 1 for an error (e.g. DIR in use by another sweep, a scheduler that cannot be
+reached). The tables and the report are written while DIR is still locked. Lines of
+``runs.jsonl`` that are not valid records are reported as one warning (once: they are moved to
+``runs.rejected.jsonl``) and their points run again.
 
 :func:`add_parser` adds the subcommand to the main parser; :func:`run` executes it.
 """
@@ -16,14 +18,16 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import signal
 import sys
+import threading
 import time
 import warnings
 from pathlib import Path
 from typing import Any, TextIO
 
 from ...experiments.sweep.study import MAX_POINTS
-from ...model.errors import ParameterError
+from ...model.errors import ParameterError, one_line
 
 __all__ = ["add_parser", "run"]
 
@@ -79,6 +83,10 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     return parser
 
 
+SCHEDULER_TIMEOUT = 10.0
+"""Seconds ``--scheduler`` waits for the Dask scheduler to answer."""
+
+
 def _client(address: str | None) -> contextlib.AbstractContextManager[Any]:
     if address is None:
         return contextlib.nullcontext()
@@ -87,7 +95,20 @@ def _client(address: str | None) -> contextlib.AbstractContextManager[Any]:
     except ImportError:
         raise ParameterError("--scheduler needs dask.distributed: "
                              "pip install 'dask[distributed]'") from None
-    return Client(address)
+    try:
+        return Client(address, timeout=SCHEDULER_TIMEOUT)
+    except (OSError, ValueError, TypeError) as err:     # no scheduler there, a bad address
+        raise ParameterError(f"--scheduler {address!r}: no Dask scheduler reached "
+                             f"({one_line(err)}); give its address as tcp://HOST:PORT and "
+                             "check that it is running") from None
+
+
+class _Terminated(KeyboardInterrupt):
+    """A SIGTERM, stopping the sweep as a Ctrl-C does."""
+
+
+def _terminate(signum: int, frame: Any) -> None:
+    raise _Terminated
 
 
 def _warning(message: Warning | str, category: type[Warning], filename: str, lineno: int,
@@ -102,6 +123,8 @@ def run(args: argparse.Namespace) -> int:
     from ...experiments.sweep.workers import available_cores
     from ..sweep_report import format_summary, summary, write_report
 
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _terminate) if main else None
     try:
         study = load_study(args.study, args.max_points)
         with _client(args.scheduler) as client, warnings.catch_warnings():
@@ -112,19 +135,24 @@ def run(args: argparse.Namespace) -> int:
                   file=sys.stderr)
             outcome = run_study(study, args.out, client, workers=args.workers,
                                 resume=not args.fresh, progress=_Progress(),
-                                engine=args.engine)
-    except KeyboardInterrupt:
-        print(f"\ninterrupted: the finished runs are in {args.out / 'runs.jsonl'}; run the same "
-              "command again to resume", file=sys.stderr)
-        return 130
+                                engine=args.engine,
+                                report=lambda table: write_report(study, table, args.out))
+    except KeyboardInterrupt as stop:
+        terminated = isinstance(stop, _Terminated)
+        print(f"\n{'terminated (SIGTERM)' if terminated else 'interrupted'}: the finished runs "
+              f"are in {args.out / 'runs.jsonl'}; run the same command again to resume",
+              file=sys.stderr)
+        return 143 if terminated else 130
+    finally:
+        if main:
+            signal.signal(signal.SIGTERM, previous)
     table = outcome.table
-    written = write_report(study, table, args.out)
     print(format_summary(summary(study, table)))
     bad = table[table["status"] != "ok"]
     for row in bad.head(5).itertuples():
         print(f"  {row.sweep}[{row.point}] {row.status}: {str(row.error)[:160]}", file=sys.stderr)
     print(f"{len(table)} points: {outcome.executed} runs now, {outcome.reused} from earlier, "
           f"{len(bad)} not ok")
-    for path in (*outcome.files, *written):
+    for path in outcome.files:
         print(f"wrote {path}")
     return 0
