@@ -1,0 +1,307 @@
+"""Hostile files: links and FIFOs planted in an output folder, a full disk, the umask, tampered
+checkpoint records, a sweep resumed on another engine, SIGTERM and a bad scheduler address."""
+
+from __future__ import annotations
+
+import errno
+import io
+import json
+import os
+import signal
+import stat
+import subprocess
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+from sweep_helpers import CountingExecutor
+
+from hybrid_impedance import scenarios
+from hybrid_impedance.experiments.sweep.lock import LOCK, hold_folder
+from hybrid_impedance.experiments.sweep.records import REJECTED, load_checkpoint, write_table
+from hybrid_impedance.experiments.sweep.runner import CHECKPOINT, CheckpointWarning
+from hybrid_impedance.model import files
+from hybrid_impedance.model.errors import FolderInUseError, UnsafeFileError
+from hybrid_impedance.model.files import atomic_write
+from hybrid_impedance.present.cli import main
+from hybrid_impedance.present.cli import sweep as sweep_cli
+from hybrid_impedance.sweep import Study, Sweep, run_study
+
+SRC = Path(__file__).resolve().parents[1] / "src"
+
+
+@pytest.fixture(scope="module")
+def study():
+    return Study(scenarios.thesis(duration=0.05), (Sweep("s", grid={"seed": [0, 1]}),))
+
+
+@pytest.fixture(scope="module")
+def good(study, tmp_path_factory):
+    """The two lines of the study's checkpoint."""
+    out = tmp_path_factory.mktemp("good")
+    with CountingExecutor() as pool:
+        run_study(study, out, executor=pool)
+    return (out / CHECKPOINT).read_bytes().splitlines(keepends=True)
+
+
+def _study_file(tmp_path: Path) -> Path:
+    path = tmp_path / "study.toml"
+    path.write_text('[base]\nscenario = "thesis"\nduration = 0.05\n[[sweep]]\nname = "s"\n'
+                    "[sweep.grid]\nseed = [0]\n")
+    return path
+
+
+def _leftovers(folder: Path) -> list[str]:
+    return sorted(p.name for p in folder.iterdir() if p.name.endswith(".part"))
+
+
+# ---------------------------------------------------------------------- links and FIFOs
+@pytest.mark.parametrize("name, what", [(LOCK, "the sweep's lock"),
+                                        (CHECKPOINT, "the sweep's checkpoint")])
+def test_a_symlink_in_the_output_folder_is_refused_and_its_target_untouched(
+        study, tmp_path, capsys, name, what):
+    target = tmp_path / "precious.txt"
+    target.write_text("keep me\n")
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / name).symlink_to(target)
+    with CountingExecutor() as pool, pytest.raises(UnsafeFileError) as caught:
+        run_study(study, out, executor=pool)
+    assert str(caught.value) == (f"{out / name} ({what}) is a symbolic link; remove it (the "
+                                 "toolkit creates this file itself and never follows a link "
+                                 "here)")
+    assert pool.submitted == 0 and target.read_text() == "keep me\n"
+    assert main(["sweep", str(_study_file(tmp_path)), "--out", str(out)]) == 1
+    err = capsys.readouterr().err.splitlines()
+    assert err[-1] == f"hybrid-impedance sweep: error: {caught.value}"
+    assert target.read_text() == "keep me\n"
+
+
+def test_a_fifo_or_a_folder_as_the_lock_is_refused_without_blocking(tmp_path):
+    fifo, folder = tmp_path / "fifo", tmp_path / "folder"
+    fifo.mkdir()
+    os.mkfifo(fifo / LOCK)
+    with pytest.raises(UnsafeFileError, match=r"\.lock \(the sweep's lock\) is not a regular "
+                                              r"file; remove it"):
+        with hold_folder(fifo):
+            pass
+    (folder / LOCK).mkdir(parents=True)
+    with pytest.raises(UnsafeFileError, match=r"\.lock \(the sweep's lock\) is a folder, not a "
+                                              "file; remove or rename it"):
+        with hold_folder(folder):
+            pass
+
+
+def test_the_report_is_written_while_the_folder_is_still_locked(study, tmp_path):
+    held = []
+
+    def report(table):
+        with pytest.raises(FolderInUseError):      # flock: another open file of this process
+            with hold_folder(tmp_path):
+                pass
+        held.append(len(table))
+        path = tmp_path / "summary.csv"
+        path.write_text("ok\n")
+        return [path]
+
+    with CountingExecutor() as pool:
+        outcome = run_study(study, tmp_path, executor=pool, report=report)
+    assert held == [2] and outcome.files[-1] == tmp_path / "summary.csv"
+    assert (tmp_path / LOCK).read_text() == ""                          # released after
+
+
+# ---------------------------------------------------------------------- umask
+@pytest.mark.parametrize("umask, mode", [(0o022, 0o644), (0o077, 0o600), (0o002, 0o664)])
+def test_files_are_created_with_the_users_umask(tmp_path, umask, mode):
+    old = os.umask(umask)
+    try:
+        with atomic_write(tmp_path / "a.bin") as handle:
+            handle.write(b"x")
+        table = __import__("pandas").DataFrame({"a": [1.0]})
+        csv, parquet = write_table(table, tmp_path)
+        with hold_folder(tmp_path):
+            pass
+    finally:
+        os.umask(old)
+    for path in (tmp_path / "a.bin", csv, parquet, tmp_path / LOCK):
+        assert stat.S_IMODE(path.stat().st_mode) == mode, path.name
+
+
+# ---------------------------------------------------------------------- a full disk
+class _FullDisk(io.FileIO):
+    """A file on a disk with ``room`` bytes left: a write beyond them fails with ENOSPC."""
+
+    room = 10
+
+    def write(self, data) -> int:
+        if len(data) > self.room:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        _FullDisk.room -= len(data)
+        return super().write(data)
+
+
+def _full_disk(monkeypatch, room: int = 10) -> None:
+    _FullDisk.room = room
+    monkeypatch.setattr(files.os, "fdopen", lambda fd, mode: _FullDisk(fd, "wb"))
+
+
+def _result():
+    simulator, q0 = scenarios.thesis(duration=0.02).build()
+    return simulator.run(q0)
+
+
+@pytest.mark.parametrize("writer", ["npz", "csv", "summary"])
+def test_a_full_disk_leaves_no_part_file_and_the_old_file_intact(study, tmp_path, monkeypatch,
+                                                                 writer):
+    from hybrid_impedance.present.sweep_report import write_report
+
+    result = _result()
+    table = __import__("pandas").DataFrame({"sweep": ["s"], "point": [0], "seed": [0],
+                                            "status": ["ok"], "peak_impact_force_z": [1.0]})
+    target = {"npz": tmp_path / "run.npz", "csv": tmp_path / "results.csv",
+              "summary": tmp_path / "summary.csv"}[writer]
+    target.write_bytes(b"the old file\n")
+    _full_disk(monkeypatch)
+    with pytest.raises(OSError) as caught:
+        if writer == "npz":
+            result.save(target)
+        elif writer == "csv":
+            write_table(table, tmp_path)
+        else:
+            write_report(study, table, tmp_path)
+    assert caught.value.errno == errno.ENOSPC
+    assert _leftovers(tmp_path) == [] and target.read_bytes() == b"the old file\n"
+
+
+@pytest.mark.parametrize("failing", ["fsync", "replace", "interrupt"])
+def test_every_failure_after_the_write_removes_the_part_file(tmp_path, monkeypatch, failing):
+    target = tmp_path / "out.bin"
+    target.write_bytes(b"old")
+
+    def fail(*args):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    if failing != "interrupt":
+        monkeypatch.setattr(files.os, failing, fail)
+    with pytest.raises(KeyboardInterrupt if failing == "interrupt" else OSError):
+        with atomic_write(target) as handle:
+            handle.write(b"new")
+            if failing == "interrupt":
+                raise KeyboardInterrupt
+    assert _leftovers(tmp_path) == [] and target.read_bytes() == b"old"
+
+
+# ---------------------------------------------------------------------- tampered records
+@pytest.mark.parametrize("change, reason", [
+    ({"peak_force_z": float("nan")}, "status 'ok' with peak_force_z = nan; it must be finite "
+                                     "and >= 0"),
+    ({"peak_impact_force_z": -3.0}, "status 'ok' with peak_impact_force_z = -3.0; it must be "
+                                    "finite and >= 0"),
+    ({"torque_rms_j1": float("inf")}, "status 'ok' with torque_rms_j1 = inf; it must be finite "
+                                      "and >= 0"),
+    ({"final_q_j1": float("-inf")}, "status 'ok' with final_q_j1 = -inf; it must be finite"),
+    ({"duration": 1e9}, "status 'ok' with duration = 1000000000.0 s, not in (0, 0.05] s, its "
+                        "scenario's simulation.duration"),
+    ({"duration": 0.0}, "status 'ok' with duration = 0.0 s, not in (0, 0.05] s, its "
+                        "scenario's simulation.duration"),
+    ({"status": "diverged", "diverged_at": float("nan")},
+     "status 'diverged' with diverged_at = nan; it must be finite and >= 0"),
+    ({"engine": None}, "engine must be an engine name, got None"),
+    ({"engine": "py thon"}, "engine must be an engine name, got 'py thon'"),
+])
+def test_a_hash_matching_record_with_bad_figures_is_refused_said_and_run_again(
+        study, good, tmp_path, change, reason):
+    tampered = (json.dumps({**json.loads(good[1]), **change}) + "\n").encode()
+    (tmp_path / CHECKPOINT).write_bytes(good[0] + tampered)
+    with CountingExecutor() as pool, pytest.warns(CheckpointWarning) as caught:
+        out = run_study(study, tmp_path, executor=pool)
+    assert [(r.line, r.reason) for r in out.rejected] == [(2, reason)]
+    assert f"line 2: {reason}" in str(caught[0].message)
+    assert pool.submitted == 1 and (out.executed, out.reused) == (1, 1)
+    assert np.isfinite(out.table["peak_force_z"]).all() and (out.table["status"] == "ok").all()
+    assert (tmp_path / REJECTED).read_bytes() == tampered
+
+
+def test_a_record_without_an_engine_is_not_trusted(good, tmp_path):
+    old = json.loads(good[0])
+    del old["engine"]
+    (tmp_path / CHECKPOINT).write_text(json.dumps(old) + "\n")
+    loaded = load_checkpoint(tmp_path / CHECKPOINT)
+    assert [r.reason for r in loaded.rejected] == ["not a record: no engine"]
+    assert loaded.runs == {} and (tmp_path / CHECKPOINT).read_bytes() == b""
+
+
+# ---------------------------------------------------------------------- engines
+def test_every_record_names_its_engine_and_a_resume_on_another_engine_runs_again(study,
+                                                                                 tmp_path):
+    pytest.importorskip("mujoco")
+    with CountingExecutor() as pool:
+        first = run_study(study, tmp_path, executor=pool)
+    assert list(first.table["engine"]) == ["python", "python"]
+    with CountingExecutor() as pool, pytest.warns(CheckpointWarning) as caught:
+        other = run_study(study, tmp_path, executor=pool, engine="mujoco")
+    assert str(caught[0].message) == (f"{tmp_path}: 2 point(s) finished on the python engine; "
+                                      "this sweep runs them again on mujoco (a run is reused "
+                                      "only on the engine that made it)")
+    assert pool.submitted == 2 and (other.executed, other.reused) == (2, 0)
+    assert list(other.table["engine"]) == ["mujoco", "mujoco"]
+    with CountingExecutor() as pool, warnings.catch_warnings():
+        warnings.simplefilter("error", CheckpointWarning)
+        again = run_study(study, tmp_path, executor=pool)         # python's runs are still there
+    assert pool.submitted == 0 and again.reused == 2
+    assert list(again.table["engine"]) == ["python", "python"]
+    assert set(load_checkpoint(tmp_path / CHECKPOINT).runs) == {
+        (key, name) for key in first.table["scenario_hash"] for name in ("python", "mujoco")}
+
+
+# ---------------------------------------------------------------------- the command line
+def test_a_scheduler_that_is_not_an_address_is_one_line(tmp_path, capsys):
+    pytest.importorskip("dask.distributed")
+    assert main(["sweep", str(_study_file(tmp_path)), "--out", str(tmp_path / "out"),
+                 "--scheduler", "not an address"]) == 1
+    err = capsys.readouterr().err.splitlines()
+    assert err[-1] == ("hybrid-impedance sweep: error: --scheduler 'not an address': no Dask "
+                       "scheduler reached (missing port number in address 'not an address'); "
+                       "give its address as tcp://HOST:PORT and check that it is running")
+
+
+def test_a_scheduler_nobody_listens_on_is_one_line(tmp_path, capsys, monkeypatch):
+    pytest.importorskip("dask.distributed")
+    monkeypatch.setattr(sweep_cli, "SCHEDULER_TIMEOUT", 0.5)
+    assert main(["sweep", str(_study_file(tmp_path)), "--out", str(tmp_path / "out"),
+                 "--scheduler", "tcp://127.0.0.1:1"]) == 1
+    err = capsys.readouterr().err.splitlines()
+    assert err[-1].startswith("hybrid-impedance sweep: error: --scheduler 'tcp://127.0.0.1:1': "
+                              "no Dask scheduler reached (Timed out trying to connect")
+
+
+@pytest.mark.corpus
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
+def test_sigterm_stops_a_sweep_with_a_message_and_no_process_left(tmp_path):
+    from test_sweep_hardening import _children, _kill, _survivors, _wait_for_runs
+
+    path = tmp_path / "study.toml"
+    path.write_text('[base]\nscenario = "thesis"\nduration = 0.05\n[[sweep]]\nname = "d"\n'
+                    "[sweep.grid]\nduration = [0.05, 60.0]\n")
+    log = tmp_path / "sweep.log"
+    with log.open("w") as stream:
+        sweep = subprocess.Popen([sys.executable, "-m", "hybrid_impedance", "sweep", str(path),
+                                  "--out", str(tmp_path / "out"), "--workers", "1"],
+                                 stdout=subprocess.DEVNULL, stderr=stream,
+                                 env={**os.environ, "PYTHONPATH": str(SRC)},
+                                 start_new_session=True)
+    children: list[int] = []
+    try:
+        _wait_for_runs(sweep, tmp_path / "out" / CHECKPOINT)
+        children = _children(sweep.pid)
+        os.killpg(sweep.pid, signal.SIGTERM)              # the whole group, as systemd does
+        assert sweep.wait(timeout=60) == 143
+        assert _survivors(children, timeout=30.0)[0] == []
+    finally:
+        sweep.kill()
+        _kill(children)
+    err = log.read_text()
+    assert "terminated (SIGTERM): the finished runs are in" in err and "Traceback" not in err
+    assert len((tmp_path / "out" / CHECKPOINT).read_bytes().splitlines()) == 1
