@@ -36,6 +36,9 @@ from .trajectory import BlendedTrajectory, CosineTrajectory
 
 __all__ = ["Scenario"]
 
+OPTIONAL_SECTIONS = frozenset({"mujoco"})
+"""Fields :meth:`Scenario.from_dict` fills with their default when absent."""
+
 
 @dataclass(frozen=True)
 class Scenario:
@@ -133,8 +136,21 @@ class Scenario:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> Scenario:
-        """The scenario :meth:`to_dict` described (e.g. ``result.metadata["scenario"]``)."""
-        scenario: Scenario = from_dict(cls, data)
+        """The scenario :meth:`to_dict` described (e.g. ``result.metadata["scenario"]``).
+
+        Every field :meth:`to_dict` writes must be there, except ``mujoco`` (read by the MuJoCo
+        engine only, absent from scenarios saved before it existed: then
+        ``MujocoSettings()``), and each of the type its field asks for.
+
+        Raises
+        ------
+        ParameterError
+            In one line naming the field: a missing section, an unknown field, a value of the
+            wrong type (a string for a table or a list, a list as a type tag), nesting deeper
+            than :data:`~hybrid_impedance.model.serialization.MAX_DEPTH`, or a value the
+            field's class refuses.
+        """
+        scenario: Scenario = from_dict(cls, data, required=_REQUIRED)
         return scenario
 
     # ------------------------------------------------------------------ running
@@ -183,3 +199,6 @@ class Scenario:
         from .engines import run_with
 
         return run_with(self, engine, progress, viewer, memory_limit)
+
+
+_REQUIRED = frozenset(f.name for f in dataclasses.fields(Scenario) if f.init) - OPTIONAL_SECTIONS

@@ -20,7 +20,7 @@ import numpy as np
 
 from .errors import ParameterError
 
-__all__ = ["Tagged", "to_jsonable", "from_dict", "registered"]
+__all__ = ["MAX_DEPTH", "Tagged", "to_jsonable", "from_dict", "registered"]
 
 _REGISTRY: dict[str, dict[str, type]] = {}
 
@@ -93,7 +93,10 @@ def resolve_tagged(hint: Any, value: Any) -> type | None:
         return None
     if not isinstance(value, dict) or "type" not in value:
         raise ParameterError(f"a {family} must be given as a table with a 'type' (one of "
-                             f"{sorted(_REGISTRY[family])}), got {value!r}")
+                             f"{sorted(_REGISTRY[family])}), got {value!r:.80}")
+    if not isinstance(value["type"], str):
+        raise ParameterError(f"the type of a {family} must be a name (one of "
+                             f"{sorted(_REGISTRY[family])}), got {value['type']!r:.80}")
     cls = _REGISTRY[family].get(value["type"])
     if cls is None:
         raise ParameterError(
@@ -102,44 +105,103 @@ def resolve_tagged(hint: Any, value: Any) -> type | None:
     return cls
 
 
-def _build(hint: Any, value: Any) -> Any:
+MAX_DEPTH = 32
+"""Deepest nesting of lists and tables :func:`from_dict` reads (a scenario needs about 6)."""
+
+
+def _depth_exceeds(data: Any, limit: int) -> bool:
+    """Whether lists and tables in ``data`` nest deeper than ``limit`` (without recursing)."""
+    stack = [(data, 1)]
+    while stack:
+        node, depth = stack.pop()
+        if isinstance(node, (dict, list, tuple)):
+            if depth > limit:
+                return True
+            stack.extend((v, depth + 1) for v in (node.values() if isinstance(node, dict)
+                                                  else node))
+    return False
+
+
+def _is_table(hint: Any) -> bool:
+    return isinstance(hint, type) and dataclasses.is_dataclass(hint)
+
+
+def _build(hint: Any, value: Any, where: str) -> Any:
+    """``value`` (JSON data) as the annotation ``hint`` of the field ``where`` asks for:
+    tables for dataclasses and tagged families, lists for tuples; other values are left to the
+    dataclass's own validation."""
     if value is None:
         return None
-    concrete = resolve_tagged(hint, value)
+    try:
+        concrete = resolve_tagged(hint, value)
+    except ParameterError as err:
+        raise ParameterError(f"{where}: {err}") from None
     if concrete is not None:
-        return from_dict(concrete, value)
+        return from_dict(concrete, value, where)
     origin = get_origin(hint)
     if origin in (typing.Union, types.UnionType):
-        for arg in get_args(hint):
-            if dataclasses.is_dataclass(arg) and isinstance(value, dict):
-                return from_dict(arg, value)  # type: ignore[arg-type]
+        options = [a for a in get_args(hint) if a is not type(None)]
+        tables = [a for a in options if _is_table(a) or _family_of(a)]
+        if isinstance(value, dict) and tables:
+            return _build(tables[0], value, where)
+        if tables and len(tables) == len(options):         # e.g. VariableC2 | None
+            raise ParameterError(f"{where} must be a table of {tables[0].__name__} fields or "
+                                 f"none, got {value!r:.80}")
         return value
-    if origin is tuple and isinstance(value, list):
+    if origin is tuple:
+        if not isinstance(value, (list, tuple)):
+            raise ParameterError(f"{where} must be a list, got {value!r:.80}")
         args = get_args(hint)
-        if args and (dataclasses.is_dataclass(args[0]) or _family_of(args[0])):
-            return tuple(_build(args[0], v) for v in value)
+        if args and (_is_table(args[0]) or _family_of(args[0])):
+            return tuple(_build(args[0], v, f"{where}[{i}]") for i, v in enumerate(value))
         return tuple(value)
-    if dataclasses.is_dataclass(hint) and isinstance(value, dict):
-        return from_dict(hint, value)  # type: ignore[arg-type]
+    if _is_table(hint):
+        if not isinstance(value, dict):
+            raise ParameterError(f"{where} must be a table of {hint.__name__} fields, got "
+                                 f"{value!r:.80}")
+        return from_dict(hint, value, where)
     return value
 
 
-def from_dict(cls: type, data: dict) -> Any:
-    """Rebuild dataclass ``cls`` from :func:`to_jsonable` output, validating on the way."""
+def from_dict(cls: type, data: dict, where: str | None = None,
+              required: frozenset[str] = frozenset()) -> Any:
+    """Rebuild dataclass ``cls`` from :func:`to_jsonable` output, validating on the way: a
+    field that holds a table or a list must be given one, and the fields ``required`` must
+    be given (the others take their defaults).
+
+    Parameters
+    ----------
+    cls : the dataclass.
+    data : its fields (JSON data, nested no deeper than :data:`MAX_DEPTH`).
+    where : the field's name in the messages (default the class's name).
+    required : fields that must be in ``data``.
+    """
+    where = where or cls.__name__
     if not isinstance(data, dict):
-        raise ParameterError(f"{cls.__name__} must be given as a table of its fields, "
-                             f"got {data!r}")
+        raise ParameterError(f"{where} must be given as a table of its fields, "
+                             f"got {data!r:.80}")
+    if _depth_exceeds(data, MAX_DEPTH):
+        raise ParameterError(f"{where} nests lists and tables deeper than {MAX_DEPTH} levels; "
+                             "give it as Scenario.to_dict() writes it")
     data = dict(data)
     tag = data.pop("type", None)
-    if isinstance(cls, type) and issubclass(cls, Tagged) and tag not in (None, cls.tag):
-        raise ParameterError(f"{cls.__name__} has type {cls.tag!r}, not {tag!r}")
+    if isinstance(cls, type) and issubclass(cls, Tagged) and tag is not None and (
+            not isinstance(tag, str) or tag != cls.tag):
+        raise ParameterError(f"{cls.__name__} has type {cls.tag!r}, not {tag!r:.80}")
     hints = get_type_hints(cls)
     names = {f.name for f in dataclasses.fields(cls) if f.init}
-    unknown = sorted(set(data) - names)
+    unknown = sorted(k for k in data if k not in names)
     if unknown:
-        raise ParameterError(f"{cls.__name__} has no parameter(s) {unknown}; "
+        raise ParameterError(f"{where} has no parameter(s) {unknown}; "
                              f"known: {sorted(names)}")
+    missing = sorted(required - set(data))
+    if missing:
+        optional = sorted(names - required)
+        raise ParameterError(f"{where} has no {', '.join(repr(m) for m in missing)} "
+                             f"section; give every field {cls.__name__}.to_dict() writes"
+                             + (f" (only {', '.join(map(repr, optional))} may be left out)"
+                                if optional else ""))
     try:
-        return cls(**{k: _build(hints[k], v) for k, v in data.items()})
+        return cls(**{k: _build(hints[k], v, f"{where}.{k}") for k, v in data.items()})
     except TypeError as err:
         raise ParameterError(f"{cls.__name__}: {err}") from None

@@ -4,6 +4,7 @@ and its NPZ file format."""
 from __future__ import annotations
 
 import json
+import math
 import tempfile
 import zipfile
 from dataclasses import dataclass, field, fields
@@ -16,6 +17,8 @@ from numpy.typing import NDArray
 from ..model.errors import ParameterError, ResultFileError
 from ..model.files import atomic_write
 from ..model.interfaces import FloatArray
+from ..model.serialization import from_dict
+from .contact import BoxObstacle
 
 __all__ = ["SimulationResult", "FORMAT", "FORMAT_VERSION", "atomic_write", "writable_folder"]
 
@@ -166,22 +169,137 @@ class SimulationResult:
         missing = [n for n in _SERIES if n not in arrays]
         if missing:
             raise ResultFileError(f"{path} is not a complete result: missing {missing}")
-        length = len(arrays["t"]) if np.ndim(arrays["t"]) == 1 else -1
-        for name, a in arrays.items():
-            kind = "i" if name == "contact_face" else "f"
-            if a.dtype.kind not in (kind, "i" if kind == "f" else kind) or (
-                    a.ndim != (1 if name == "t" else 2)) or len(a) != length:
-                raise ResultFileError(f"{path}: series {name!r} has dtype {a.dtype} and shape "
-                                      f"{a.shape}; expected {length} numeric samples")
+        _check_series(path, arrays)
+        metadata = {k: v for k, v in metadata.items() if k not in ("format", "format_version")}
+        _check_metadata(path, metadata, arrays)
         diagnostics = {n[len(_DIAGNOSTIC):]: a for n, a in arrays.items()
                        if n.startswith(_DIAGNOSTIC)}
-        metadata = {k: v for k, v in metadata.items() if k not in ("format", "format_version")}
         return cls(**{n: arrays[n] for n in _SERIES}, diagnostics=diagnostics,
                    metadata=metadata)
 
 
 _SERIES = tuple(f.name for f in fields(SimulationResult)
                 if f.name not in ("metadata", "diagnostics"))
+
+_WIDTHS = {"q": "nq", "q_measured": "nq", "v": "n", "v_measured": "n", "tau": "n",
+           "tau_applied": "n", "x": 3, "force": 3, "task_position": "p", "task_reference": "p",
+           "task_error": "p", "force_command": "p", "contact_face": "obstacles"}
+"""Columns of each series: a number, or the name of a size all series so named share."""
+
+_AGAIN = "write it again with 'run' (or re-run its scenario)"
+
+
+def _check_series(path: Path, arrays: dict[str, np.ndarray]) -> None:
+    """Every series real numbers, finite, of one length ≥ 1, with consistent widths, and t
+    strictly increasing; a :class:`ResultFileError` naming the series otherwise."""
+    t = arrays["t"]
+    if t.dtype.kind not in "fiu" or t.ndim != 1:
+        raise ResultFileError(f"{path}: series 't' has dtype {t.dtype} and shape {t.shape}; "
+                              f"expected one real time per sample; {_AGAIN}")
+    if len(t) == 0:
+        raise ResultFileError(f"{path} has zero samples: nothing to show or measure; {_AGAIN}")
+    sizes: dict[str, int] = {}
+    for name, a in arrays.items():
+        kind = "iu" if name == "contact_face" else "fiu"
+        if name == "t":
+            continue
+        if a.dtype.kind not in kind or a.ndim != 2 or len(a) != len(t):
+            raise ResultFileError(f"{path}: series {name!r} has dtype {a.dtype} and shape "
+                                  f"{a.shape}; expected {len(t)} rows of real numbers; "
+                                  f"{_AGAIN}")
+        width = _WIDTHS.get(name)
+        if isinstance(width, int) and a.shape[1] != width:
+            raise ResultFileError(f"{path}: series {name!r} has {a.shape[1]} columns, not "
+                                  f"{width}; {_AGAIN}")
+        if isinstance(width, str) and sizes.setdefault(width, a.shape[1]) != a.shape[1]:
+            others = [n for n, w in _WIDTHS.items() if w == width and n in arrays]
+            raise ResultFileError(f"{path}: series {name!r} has {a.shape[1]} columns but "
+                                  f"{others[0]!r} has {sizes[width]}; {_AGAIN}")
+    for name, a in arrays.items():
+        if a.dtype.kind == "f" and not np.all(np.isfinite(a)):
+            row = int(np.flatnonzero(~np.isfinite(a).reshape(len(a), -1).all(axis=1))[0])
+            raise ResultFileError(f"{path}: series {name!r} is not finite at sample {row} "
+                                  f"(t = {t[row]:g} s); {_AGAIN}")
+    steps = np.diff(t)
+    if np.any(steps <= 0):
+        k = int(np.flatnonzero(steps <= 0)[0])
+        raise ResultFileError(f"{path}: time t does not increase at sample {k + 1} ({t[k]:g} "
+                              f"s, then {t[k + 1]:g} s); {_AGAIN}")
+
+
+def _number(value: Any) -> bool:
+    return (isinstance(value, (int, float)) and not isinstance(value, bool)
+            and math.isfinite(value))
+
+
+def _numbers(value: Any) -> bool:
+    """A finite number, or a list (of lists) of them."""
+    if isinstance(value, list):
+        return all(_numbers(v) for v in value)
+    return _number(value)
+
+
+def _check_metadata(path: Path, metadata: dict[str, Any], arrays: dict[str, np.ndarray]
+                    ) -> None:
+    """What replay and metrics read of the metadata: the scenario's robot, frame, locked joints
+    and obstacles, the controller's gains that the metrics use, the control period (matching
+    the time series), the physics step, the obstacle names and the task axes."""
+    def bad(what: str) -> ResultFileError:
+        return ResultFileError(f"{path}: {what}; {_AGAIN}")
+
+    scenario = metadata.get("scenario")
+    if scenario is None:
+        raise bad("no scenario in its metadata (the robot and the obstacles)")
+    if not isinstance(scenario, dict):
+        raise bad(f"its scenario is a {type(scenario).__name__}, not a table")
+    robot = scenario.get("robot")
+    if not isinstance(robot, str) or not robot:
+        raise bad(f"its scenario has no robot (got {robot!r:.60})")
+    if not (scenario.get("ee_frame") is None or isinstance(scenario["ee_frame"], str)):
+        raise bad(f"its scenario's ee_frame is {scenario['ee_frame']!r:.60}, not a name")
+    locked = scenario.get("locked_joints", "auto")
+    if locked != "auto" and not (isinstance(locked, list)
+                                 and all(isinstance(j, str) for j in locked)):
+        raise bad(f"its scenario's locked_joints is {locked!r:.60}, not 'auto' or joint names")
+    described = scenario.get("obstacles", [])
+    if not isinstance(described, list):
+        raise bad(f"its scenario's obstacles is a {type(described).__name__}, not a list")
+    for i, data in enumerate(described):
+        try:
+            from_dict(BoxObstacle, data, f"obstacle {i}")
+        except ParameterError as err:
+            raise bad(f"its scenario's {err}") from None
+    controller = scenario.get("controller", {})
+    if not isinstance(controller, dict):
+        raise bad(f"its scenario's controller is a {type(controller).__name__}, not a table")
+    for name in ("c1", "impedance_inertia"):
+        if name in controller and not _numbers(controller[name]):
+            raise bad(f"its controller's {name} is {controller[name]!r:.60}, not finite "
+                      "numbers")
+    t = arrays["t"]
+    for name in ("control_dt", "physics_dt"):
+        value = metadata.get(name)
+        if name == "control_dt" and value is None:
+            raise bad("no control_dt (the sample period) in its metadata")
+        if value is not None and not (_number(value) and value > 0):
+            raise bad(f"{name} = {value!r:.60} in its metadata; it must be a number of "
+                      "seconds > 0")
+    period = metadata["control_dt"]
+    if len(t) > 1 and not math.isclose(t[1] - t[0], period, rel_tol=1e-6):
+        raise bad(f"control_dt = {period!r} s in its metadata but its samples are "
+                  f"{t[1] - t[0]:g} s apart")
+    faces = arrays["contact_face"].shape[1]
+    names = metadata.get("obstacles", [d.get("name") for d in described])
+    if not (isinstance(names, list) and all(isinstance(n, str) for n in names)):
+        raise bad(f"its obstacles are {names!r:.60}, not names")
+    for count, what in ((len(names), "obstacle names"), (len(described), "obstacles")):
+        if count != faces:
+            raise bad(f"{count} {what} in its metadata but contact_face has {faces} columns")
+    axes = metadata.get("task_axes")
+    p = arrays["task_position"].shape[1]
+    if axes is not None and not (isinstance(axes, list) and len(axes) == p
+                                 and all(isinstance(a, str) for a in axes)):
+        raise bad(f"task_axes = {axes!r:.60} in its metadata; expected {p} axis names")
 
 
 def writable_folder(folder: str | Path, flag: str = "--out") -> Path:

@@ -12,7 +12,7 @@ from ...model.errors import ParameterError
 from ...plant.result import SimulationResult
 from ..viz import Replay, serve_replay
 
-__all__ = ["add_parser", "run", "replay_runs"]
+__all__ = ["add_parser", "path_labels", "run", "replay_runs"]
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -30,10 +30,38 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     return parser
 
 
+def path_labels(paths: list[Path]) -> list[str]:
+    """A label per file: its name without the suffix, with as many of its folders as tell it
+    apart from the others of the same name (``a/run``, ``b/run``); a file given twice is
+    numbered (``run (2)``)."""
+    def label(path: Path, depth: int) -> str:
+        parts = path.with_suffix("").parts
+        return "/".join(parts[-depth:])
+
+    depths = [1] * len(paths)
+    while True:
+        labels = [label(p, d) for p, d in zip(paths, depths, strict=True)]
+        clash = [i for i, text in enumerate(labels)
+                 if depths[i] < len(paths[i].with_suffix("").parts)
+                 and any(other == text and paths[j] != paths[i]
+                         for j, other in enumerate(labels))]
+        if not clash:
+            break
+        for i in clash:
+            depths[i] += 1
+    seen: dict[str, int] = {}
+    out = []
+    for text in labels:
+        seen[text] = seen.get(text, 0) + 1
+        out.append(text if seen[text] == 1 else f"{text} ({seen[text]})")
+    return out
+
+
 def replay_runs(paths: list[Path], html: Path | None, serve: bool, fps: float,
                 memory_limit: int | str | None = None) -> None:
     """Write and/or serve a Meshcat replay of saved runs (side by side when several)."""
-    runs = {path.stem: SimulationResult.load(path) for path in paths}
+    runs = {label: SimulationResult.load(path)
+            for label, path in zip(path_labels(paths), paths, strict=True)}
     if html is None and not serve:
         html = paths[0].with_suffix(".html")
     if html is not None and html.is_dir():

@@ -145,7 +145,7 @@ class Replay:
         self.runs = []
         for i, (label, r) in enumerate(runs.items()):
             scenario = r.metadata["scenario"]
-            robot = Robot.load(scenario["robot"], scenario["ee_frame"],
+            robot = Robot.load(scenario["robot"], scenario.get("ee_frame"),
                                scenario.get("locked_joints", "auto"))
             offset = np.array([0.0, (i - 0.5 * (len(runs) - 1)) * spacing, 0.0])
             self.runs.append(_Run(label, r, robot, obstacles[label], offset,

@@ -1,0 +1,272 @@
+"""Hostile saved results and scenario data: tampered NPZ metadata and series are refused by the
+one loader (``SimulationResult.load``) in one line before replay or metrics use them;
+``Scenario.from_dict`` is strict on types and complete; same-named files replay side by side."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hybrid_impedance import ParameterError, Scenario, scenarios
+from hybrid_impedance.analysis import metrics
+from hybrid_impedance.model.errors import ResultFileError
+from hybrid_impedance.plant.result import SimulationResult
+from hybrid_impedance.present.cli import main
+from hybrid_impedance.present.cli.replay import path_labels
+from hybrid_impedance.present.viz import Replay
+
+AGAIN = "write it again with 'run' (or re-run its scenario)"
+
+
+@pytest.fixture(scope="module")
+def saved(tmp_path_factory) -> Path:
+    simulator, q0 = scenarios.thesis(duration=0.02).build()
+    return simulator.run(q0).save(tmp_path_factory.mktemp("saved") / "run.npz")
+
+
+def _tampered(saved: Path, tmp_path: Path, metadata=None, **series) -> Path:
+    """A copy of ``saved`` with its metadata changed by ``metadata(meta)`` and some series
+    replaced."""
+    with np.load(saved) as npz:
+        arrays = {name: npz[name] for name in npz.files}
+    meta = json.loads(str(arrays.pop("metadata")))
+    if metadata is not None:
+        metadata(meta)
+    arrays.update(series)
+    path = tmp_path / "tampered.npz"
+    np.savez(path, metadata=np.array(json.dumps(meta)), **arrays)
+    return path
+
+
+def _set(path: str, value):
+    """A metadata change: the entry at ``path`` (keys separated by '/') set, or removed when
+    ``value`` is ``...``."""
+    def change(meta):
+        *parents, last = path.split("/")
+        node = meta
+        for key in parents:
+            node = node[int(key) if key.isdigit() else key]
+        if value is ...:
+            del node[last]
+        else:
+            node[last] = value
+    return change
+
+
+METADATA = {
+    "no scenario": (_set("scenario", ...),
+                    "no scenario in its metadata (the robot and the obstacles)"),
+    "a scenario as a string": (_set("scenario", "thesis"),
+                               "its scenario is a str, not a table"),
+    "no robot": (_set("scenario/robot", ...), "its scenario has no robot (got None)"),
+    "a robot as a number": (_set("scenario/robot", 3), "its scenario has no robot (got 3)"),
+    "an ee_frame as a list": (_set("scenario/ee_frame", ["tool"]),
+                              "its scenario's ee_frame is ['tool'], not a name"),
+    "locked joints as a number": (_set("scenario/locked_joints", 1),
+                                  "its scenario's locked_joints is 1, not 'auto' or joint names"),
+    "obstacles as a string": (_set("scenario/obstacles", "abc"),
+                              "its scenario's obstacles is a str, not a list"),
+    "an unknown obstacle key": (_set("scenario/obstacles/0/colour", "red"),
+                                "its scenario's obstacle 0 has no parameter(s) ['colour']; "
+                                "known: ['center', 'damping', 'half_extents', 'intended_face', "
+                                "'name', 'stiffness']"),
+    "an obstacle without stiffness": (_set("scenario/obstacles/0/stiffness", ...),
+                                      "its scenario's BoxObstacle: BoxObstacle.__init__() "
+                                      "missing 1 required positional argument: 'stiffness'"),
+    "a NaN stiffness": (_set("scenario/obstacles/0/stiffness", float("nan")),
+                        "its scenario's obstacle 'surface' stiffness must be a finite number "
+                        "> 0, got nan"),
+    "a controller as a list": (_set("scenario/controller", [1]),
+                               "its scenario's controller is a list, not a table"),
+    "a string c1": (_set("scenario/controller/c1", "fast"),
+                    "its controller's c1 is 'fast', not finite numbers"),
+    "control_dt of 0": (_set("control_dt", 0),
+                        "control_dt = 0 in its metadata; it must be a number of seconds > 0"),
+    "control_dt 'fast'": (_set("control_dt", "fast"), "control_dt = 'fast' in its metadata; it "
+                                                      "must be a number of seconds > 0"),
+    "control_dt true": (_set("control_dt", True), "control_dt = True in its metadata; it must "
+                                                  "be a number of seconds > 0"),
+    "no control_dt": (_set("control_dt", ...),
+                      "no control_dt (the sample period) in its metadata"),
+    "control_dt not the sample spacing": (_set("control_dt", 0.01),
+                                          "control_dt = 0.01 s in its metadata but its samples "
+                                          "are 0.001 s apart"),
+    "physics_dt of -1": (_set("physics_dt", -1), "physics_dt = -1 in its metadata; it must be "
+                                                 "a number of seconds > 0"),
+    "an obstacle name too many": (_set("obstacles", ["surface", "wall", "ghost"]),
+                                  "3 obstacle names in its metadata but contact_face has 2 "
+                                  "columns"),
+    "obstacle names as numbers": (_set("obstacles", [1, 2]),
+                                  "its obstacles are [1, 2], not names"),
+    "task axes of another task": (_set("task_axes", ["q1", "q2"]),
+                                  "task_axes = ['q1', 'q2'] in its metadata; expected 3 axis "
+                                  "names"),
+}
+
+
+@pytest.mark.parametrize("case", METADATA)
+def test_tampered_metadata_is_one_line_naming_the_entry(saved, tmp_path, case):
+    change, problem = METADATA[case]
+    path = _tampered(saved, tmp_path, change)
+    with pytest.raises(ResultFileError) as caught:
+        SimulationResult.load(path)
+    assert str(caught.value) == f"{path}: {problem}; {AGAIN}"
+
+
+def _series(saved: Path, name: str) -> np.ndarray:
+    with np.load(saved) as npz:
+        return npz[name].copy()
+
+
+def _nan_at(a: np.ndarray, row: int) -> np.ndarray:
+    a = a.astype(float)
+    a[row, 0] = np.nan
+    return a
+
+
+SERIES = {
+    "NaN t": (lambda s: {"t": np.where(np.arange(20) == 3, np.nan, _series(s, "t"))},
+              "series 't' is not finite at sample 3 (t = nan s)"),
+    "decreasing t": (lambda s: {"t": _series(s, "t")[::-1].copy()},
+                     "time t does not increase at sample 1 (0.019 s, then 0.018 s)"),
+    "repeated t": (lambda s: {"t": np.where(np.arange(20) == 5, 0.004, _series(s, "t"))},
+                   "time t does not increase at sample 5 (0.004 s, then 0.004 s)"),
+    "NaN q": (lambda s: {"q": _nan_at(_series(s, "q"), 7)},
+              "series 'q' is not finite at sample 7 (t = 0.007 s)"),
+    "inf diagnostic": (lambda s: {"diagnostics.k_hat": np.full((20, 3), np.inf)},
+                       "series 'diagnostics.k_hat' is not finite at sample 0 (t = 0 s)"),
+    "zero samples": (lambda s: {name: _series(s, name)[:0] for name in np.load(s).files
+                                if name != "metadata"},
+                     "has zero samples: nothing to show or measure"),
+    "t as a table": (lambda s: {"t": _series(s, "t")[:, None]},
+                     "series 't' has dtype float64 and shape (20, 1); expected one real time "
+                     "per sample"),
+    "complex q": (lambda s: {"q": _series(s, "q").astype(complex)},
+                  "series 'q' has dtype complex128 and shape (20, 3); expected 20 rows of real "
+                  "numbers"),
+    "text force": (lambda s: {"force": np.full((20, 3), "x")},
+                   "series 'force' has dtype <U1 and shape (20, 3); expected 20 rows of real "
+                   "numbers"),
+    "a short tau": (lambda s: {"tau": _series(s, "tau")[:10]},
+                    "series 'tau' has dtype float64 and shape (10, 3); expected 20 rows of real "
+                    "numbers"),
+    "a fourth x column": (lambda s: {"x": np.zeros((20, 4))},
+                          "series 'x' has 4 columns, not 3"),
+    "q and q_measured of other robots": (lambda s: {"q_measured": np.zeros((20, 7))},
+                                         "series 'q_measured' has 7 columns but 'q' has 3"),
+    "float contact faces": (lambda s: {"contact_face": np.zeros((20, 2))},
+                            "series 'contact_face' has dtype float64 and shape (20, 2); "
+                            "expected 20 rows of real numbers"),
+}
+
+
+@pytest.mark.parametrize("case", SERIES)
+def test_tampered_series_are_one_line_naming_the_series(saved, tmp_path, case):
+    make, problem = SERIES[case]
+    path = _tampered(saved, tmp_path, **make(saved))
+    with pytest.raises(ResultFileError) as caught:
+        SimulationResult.load(path)
+    assert str(caught.value) == (f"{path} {problem}; {AGAIN}" if problem.startswith("has")
+                                 else f"{path}: {problem}; {AGAIN}")
+
+
+@pytest.mark.parametrize("case", ["no scenario", "control_dt 'fast'", "an unknown obstacle key"])
+def test_replay_and_metrics_of_a_tampered_file_are_one_line(saved, tmp_path, capsys, case):
+    change, problem = METADATA[case]
+    path = _tampered(saved, tmp_path, change)
+    assert main(["replay", str(path), "--html", str(tmp_path / "r.html")]) == 1
+    err = capsys.readouterr().err
+    assert err == f"hybrid-impedance replay: error: {path}: {problem}; {AGAIN}\n"
+    assert not (tmp_path / "r.html").exists()
+
+
+def test_an_untampered_file_loads_and_measures_as_saved(saved):
+    result = SimulationResult.load(saved)
+    figures = metrics.summary(result)
+    assert figures["samples"] == 20 and figures["duration"] == pytest.approx(0.02)
+
+
+def test_same_named_files_replay_side_by_side_labelled_by_their_folders(saved, tmp_path):
+    for folder in ("variable", "constant"):
+        (tmp_path / folder).mkdir()
+        (tmp_path / folder / "run.npz").write_bytes(saved.read_bytes())
+    paths = [tmp_path / "variable" / "run.npz", tmp_path / "constant" / "run.npz"]
+    assert path_labels(paths) == ["variable/run", "constant/run"]
+    assert path_labels([paths[0], paths[0]]) == ["run", "run (2)"]
+    assert main(["replay", *map(str, paths), "--html", str(tmp_path / "r.html")]) == 0
+    page = (tmp_path / "r.html").read_text()
+    assert "variable/run" in page and "constant/run" in page
+    replay = Replay({label: SimulationResult.load(p)
+                     for label, p in zip(path_labels(paths), paths, strict=True)})
+    assert [run.label for run in replay.runs] == ["variable/run", "constant/run"]
+
+
+# ---------------------------------------------------------------------- Scenario.from_dict
+BASE = scenarios.thesis(duration=0.05).to_dict()
+
+
+def _deep(levels: int):
+    value: object = 1.0
+    for _ in range(levels):
+        value = [value]
+    return value
+
+
+FROM_DICT = {
+    "obstacles as a string": ({"obstacles": "abc"}, "Scenario.obstacles must be a list, got "
+                                                    "'abc'"),
+    "simulation as a string": ({"simulation": "fast"}, "Scenario.simulation must be a table of "
+                                                       "SimulationParams fields, got 'fast'"),
+    "sensors as a list": ({"sensors": [1]}, "Scenario.sensors must be a table of SensorParams "
+                                            "fields, got [1]"),
+    "an obstacle as a number": ({"obstacles": [1]}, "Scenario.obstacles[0] must be a table of "
+                                                    "BoxObstacle fields, got 1"),
+    "a list as a type tag": ({"controller": {**BASE["controller"], "type": ["absmc-pid"]}},
+                             "Scenario.controller: the type of a controller must be a name (one "
+                             "of ['absmc-pid']), got ['absmc-pid']"),
+    "a task as a string": ({"task": "ee-position"},
+                           "Scenario.task: a task must be given as a table with a 'type' (one "
+                           "of ['ee-pose', 'ee-position', 'joints']), got 'ee-position'"),
+    "a schedule as a string": ({"controller": {**BASE["controller"], "variable_c2": "yes"}},
+                               "Scenario.controller.variable_c2 must be a table of VariableC2 "
+                               "fields or none, got 'yes'"),
+    "an unknown simulation key": ({"simulation": {**BASE["simulation"], "speed": 2}},
+                                  "Scenario.simulation has no parameter(s) ['speed']; known: "
+                                  "['control_dt', 'duration', 'integrator', 'max_joint_speed', "
+                                  "'physics_dt', 'seed']"),
+    "very deep nesting": ({"q0": _deep(10_000)}, "Scenario nests lists and tables deeper than "
+                                                  "32 levels; give it as Scenario.to_dict() "
+                                                  "writes it"),
+    "a reference as a number": ({"reference": 3}, "Scenario.reference must be a table of "
+                                                  "CosineTrajectory fields, got 3"),
+}
+
+
+@pytest.mark.parametrize("case", FROM_DICT)
+def test_from_dict_refuses_wrong_types_in_one_line_naming_the_field(case):
+    change, message = FROM_DICT[case]
+    with pytest.raises(ParameterError) as caught:
+        Scenario.from_dict({**BASE, **change})
+    if "one of ['absmc-pid']" in message:           # the baselines imported so far are listed
+        head, tail = message.split("['absmc-pid']", 1)
+        assert str(caught.value).startswith(head + "['absmc-pid'")
+        assert str(caught.value).endswith(tail)
+    else:
+        assert str(caught.value) == message
+
+
+@pytest.mark.parametrize("section", ["simulation", "sensors", "obstacles", "task", "robot"])
+def test_from_dict_of_an_incomplete_scenario_names_the_missing_section(section):
+    data = {k: v for k, v in BASE.items() if k != section}
+    with pytest.raises(ParameterError) as caught:
+        Scenario.from_dict(data)
+    assert str(caught.value) == (f"Scenario has no {section!r} section; give every field "
+                                 "Scenario.to_dict() writes (only 'mujoco' may be left out)")
+
+
+def test_from_dict_of_a_complete_scenario_rebuilds_it():
+    assert Scenario.from_dict(BASE).to_dict() == BASE
+    assert Scenario.from_dict({k: v for k, v in BASE.items() if k != "mujoco"}).to_dict() == BASE
