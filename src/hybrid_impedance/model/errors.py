@@ -9,7 +9,8 @@ from __future__ import annotations
 
 __all__ = ["HybridImpedanceError", "ParameterError", "RobotModelError", "UnknownFrameError",
            "URDFError", "ResultFileError", "ResourceLimitError", "UnsupportedError",
-           "FolderInUseError", "UnsafeFileError", "JointLimitWarning", "one_line"]
+           "FolderInUseError", "UnsafeFileError", "ControllerError", "JointLimitWarning",
+           "one_line"]
 
 
 def one_line(text: object) -> str:
@@ -61,3 +62,9 @@ class FolderInUseError(HybridImpedanceError):
 
 class UnsafeFileError(HybridImpedanceError):
     """A file the toolkit writes or keeps open is a symbolic link or not a regular file."""
+
+
+class ControllerError(ParameterError):
+    """A controller broke its contract at a control step (the shape, dtype or finiteness of
+    what it returned, its declared diagnostics, or its time budget); the message names the
+    step and the array."""

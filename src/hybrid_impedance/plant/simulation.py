@@ -29,6 +29,7 @@ from ..model.resources import check_memory
 from ..model.robot import Robot
 from ..model.validation import positive_scalar
 from .contact import ContactModel
+from .contract import checker, is_shipped, read_only, step_budget
 from .integrators import INTEGRATORS, stable_physics_dt
 from .result import SimulationResult
 from .sensors import Sensors
@@ -150,6 +151,9 @@ class Simulator:
                 raise ParameterError(f"torque_limit must be {plant.nv} positive numbers, got "
                                      f"{torque_limit.tolist()}; check the URDF effort limits")
         self.torque_limit = torque_limit
+        self.step_budget: float | None = None
+        """Wall-clock seconds a step of a user's controller may take (None: ``HI_STEP_BUDGET``
+        or none; :mod:`~hybrid_impedance.plant.contract`)."""
 
     def run(self, q0: FloatArray | tuple[float, ...], v0: FloatArray | None = None,
             progress: ProgressCallback | None = None, viewer: Viewer | None = None,
@@ -222,6 +226,10 @@ class Simulator:
         n, p = self.plant.nv, controller.dim
         t, ref_x, ref_v, ref_a, log, faces = (run.t, run.ref_x, run.ref_v, run.ref_a, run.series,
                                               run.faces)
+        step, guarded = checker(controller, n, p, step_budget(self.step_budget)), \
+            not is_shipped(controller)
+        for reference in (ref_x, ref_v, ref_a):     # the controller sees read-only rows
+            reference.setflags(write=False)
         diagnostic_logs = tuple(run.diagnostics.items())
         lq, lv, lqm, lvm, ltau, lapp, lx, lf, lfc = (log[k] for k in (
             "q", "v", "q_measured", "v_measured", "tau", "tau_applied", "x", "force",
@@ -230,11 +238,12 @@ class Simulator:
         def control(k: int, q: FloatArray, v: FloatArray, x: FloatArray, F: FloatArray,
                     faces_now: np.ndarray) -> FloatArray:
             meas = sensors.measure(t[k], q, F)
-            out = controller.step(meas, Reference(ref_x[k], ref_v[k], ref_a[k]))
-            if k == 0:
-                check_output(controller, out, n, p)
+            lqm[k], lvm[k] = meas.q, meas.v
+            if guarded:                            # logged first, then shown read-only
+                meas = read_only(meas)
+            out = step(k, meas, Reference(ref_x[k], ref_v[k], ref_a[k]))
             tau = out.tau if limit is None else np.clip(out.tau, -limit, limit)
-            lq[k], lv[k], lqm[k], lvm[k], ltau[k], lapp[k] = q, v, meas.q, meas.v, out.tau, tau
+            lq[k], lv[k], ltau[k], lapp[k] = q, v, out.tau, tau
             lx[k], lf[k], lfc[k] = x, F, out.force_command
             for name, series in diagnostic_logs:
                 series[k] = out.diagnostics[name]
@@ -358,19 +367,3 @@ def _bytes_per_step(nq: int, n: int, p: int, diagnostics: int, obstacles: int) -
     velocity and acceleration and force_command, task position and error (p each); the
     diagnostics; one contact face per obstacle."""
     return 8 * (1 + 2 * nq + 4 * n + 6 + 6 * p + diagnostics) + obstacles
-
-
-def check_output(controller: Controller, out: Any, n: int, p: int) -> None:
-    """The first output of a controller has the shapes and diagnostics it declared."""
-    name = type(controller).__name__
-    if np.shape(out.tau) != (n,) or np.shape(out.force_command) != (p,):
-        raise ParameterError(f"{name} returned tau of shape {np.shape(out.tau)} and "
-                             f"force_command of shape {np.shape(out.force_command)}; the plant "
-                             f"has {n} joints and the controller's task {p} axes")
-    declared, given = dict(controller.diagnostics), dict(out.diagnostics)
-    wrong = {k: np.shape(v) for k, v in given.items() if np.shape(v) != (declared.get(k),)}
-    if set(declared) != set(given) or wrong:
-        raise ParameterError(f"{name} declares the diagnostics {declared} but returned "
-                             f"{ {k: np.size(v) for k, v in given.items()} }; make "
-                             "controller.diagnostics name every array of ControlOutput."
-                             "diagnostics with its length")

@@ -1,0 +1,252 @@
+"""Hostile controllers: the contract is checked at every step (shape, dtype, finiteness, the
+declared diagnostics), a controller cannot change the log through its inputs, and a user's
+controller can be given a wall-clock budget per step."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+import hybrid_impedance as hi
+from hybrid_impedance import scenarios
+from hybrid_impedance.control.absmc_pid import ABSMCPID
+from hybrid_impedance.model.errors import ControllerError
+from hybrid_impedance.plant import contract
+
+AT = 5
+"""The step from which a hostile controller misbehaves (t = 5 ms): step 0 is always fine."""
+WHERE = f"HostileLaw at step {AT} (t = 0.005 s)"
+
+
+def _pd(law, measurement, reference) -> hi.ControlOutput:
+    task = law.task
+    task.update(measurement.q, measurement.v)
+    e, e_dot = task.errors(reference.position, reference.velocity)
+    force = -400.0 * e - 40.0 * e_dot
+    return hi.ControlOutput(task.joint_torque(force) + task.terms.G, force,
+                            {"error_norm": np.array([np.linalg.norm(e)])})
+
+
+def _with(out: hi.ControlOutput, **changes) -> hi.ControlOutput:
+    return out._replace(**changes)
+
+
+SPOILS = {
+    "none": lambda out, m, r: out,
+    "short tau": lambda out, m, r: _with(out, tau=out.tau[:2]),
+    "long tau": lambda out, m, r: _with(out, tau=np.r_[out.tau, 0.0]),
+    "scalar tau": lambda out, m, r: _with(out, tau=np.float64(1.0)),
+    "tuple tau": lambda out, m, r: _with(out, tau=tuple(out.tau)),
+    "list tau": lambda out, m, r: _with(out, tau=list(out.tau)),
+    "complex tau": lambda out, m, r: _with(out, tau=out.tau.astype(complex)),
+    "integer tau": lambda out, m, r: _with(out, tau=out.tau.astype(int)),
+    "text tau": lambda out, m, r: _with(out, tau=np.array(["a", "b", "c"])),
+    "2-D tau": lambda out, m, r: _with(out, tau=out.tau[None]),
+    "NaN tau": lambda out, m, r: _with(out, tau=np.array([0.0, np.nan, 1.0])),
+    "NaN force command": lambda out, m, r: _with(out, force_command=np.full(3, np.nan)),
+    "inf force command": lambda out, m, r: _with(out, force_command=np.array([np.inf, 0, 0.])),
+    "short force command": lambda out, m, r: _with(out, force_command=out.force_command[:1]),
+    "NaN diagnostic": lambda out, m, r: _with(out, diagnostics={"error_norm": np.array([np.nan])}),
+    "long diagnostic": lambda out, m, r: _with(out, diagnostics={"error_norm": np.zeros(2)}),
+    "undeclared diagnostic": lambda out, m, r: _with(out, diagnostics={**out.diagnostics,
+                                                                       "bonus": np.zeros(1)}),
+    "missing diagnostic": lambda out, m, r: _with(out, diagnostics={}),
+    "diagnostics as a list": lambda out, m, r: _with(out, diagnostics=[np.zeros(1)]),
+    "a plain tuple": lambda out, m, r: tuple(out),
+    "None": lambda out, m, r: None,
+}
+
+
+def _write_measurement(out, m, r):
+    m.q[0] = 0.0
+    return out
+
+
+def _write_reference(out, m, r):
+    r.position[2] -= 0.1
+    return out
+
+
+def _replace_measurement(out, m, r):
+    m.q = np.zeros(3)                 # the attribute of its own copy: the log is untouched
+    return out
+
+
+def _sleep(out, m, r):
+    time.sleep(0.5)
+    return out
+
+
+def _stuck(out, m, r):
+    while True:
+        pass
+
+
+SPOILS.update({"writes its measurement": _write_measurement,
+               "writes its reference": _write_reference,
+               "replaces its measurement": _replace_measurement, "sleeps": _sleep,
+               "is stuck": _stuck})
+
+
+@dataclass(frozen=True)
+class Hostile(hi.ControllerParams, tag="test-hostile"):
+    """A PD law that misbehaves as ``spoil`` says from step ``at``."""
+
+    spoil: str = "none"
+    at: int = AT
+
+    def build(self, model, control_dt, task):
+        return HostileLaw(self, task)
+
+
+class HostileLaw:
+    diagnostics = {"error_norm": 1}
+
+    def __init__(self, params: Hostile, task) -> None:
+        self.params, self.task, self.dim, self.k = params, task, task.dim, 0
+
+    def reset(self) -> None:
+        self.k = 0
+
+    def step(self, measurement, reference):
+        out = _pd(self, measurement, reference)
+        self.k += 1
+        if self.k - 1 >= self.params.at:
+            return SPOILS[self.params.spoil](out, measurement, reference)
+        return out
+
+
+def _run(spoil: str, budget: float | None = None) -> hi.SimulationResult:
+    scenario = scenarios.thesis(duration=0.01).replace(controller=Hostile(spoil))
+    simulator, q0 = scenario.build()
+    simulator.step_budget = budget
+    return simulator.run(q0)
+
+
+BROKEN = {
+    "short tau": "tau has shape (2,), not (3,) (the plant has 3 joints)",
+    "long tau": "tau has shape (4,), not (3,) (the plant has 3 joints)",
+    "scalar tau": "tau is a float64, not a NumPy array of 3 real floats (the plant has 3 "
+                  "joints)",
+    "tuple tau": "tau is a tuple, not a NumPy array of 3 real floats (the plant has 3 joints)",
+    "list tau": "tau is a list, not a NumPy array of 3 real floats (the plant has 3 joints)",
+    "complex tau": "tau has dtype complex128, not real floats (the plant has 3 joints)",
+    "integer tau": "tau has dtype int64, not real floats (the plant has 3 joints)",
+    "text tau": "tau has dtype <U1, not real floats (the plant has 3 joints)",
+    "2-D tau": "tau has shape (1, 3), not (3,) (the plant has 3 joints)",
+    "NaN tau": "tau is not finite: [ 0. nan  1.] (the plant has 3 joints)",
+    "NaN force command": "force_command is not finite: [nan nan nan] (the task has 3 axes)",
+    "inf force command": "force_command is not finite: [inf  0.  0.] (the task has 3 axes)",
+    "short force command": "force_command has shape (1,), not (3,) (the task has 3 axes)",
+    "NaN diagnostic": "diagnostic 'error_norm' is not finite: [nan] (declared length 1)",
+    "long diagnostic": "diagnostic 'error_norm' has shape (2,), not (1,) (declared length 1)",
+    "diagnostics as a list": "diagnostics is a list, not a mapping of name to array",
+}
+
+WHOLE = {
+    "undeclared diagnostic": f"{WHERE} returned the diagnostic(s) ['bonus'] it does not declare "
+                             "(it declares {'error_norm': 1}); add them to "
+                             "controller.diagnostics with their lengths",
+    "missing diagnostic": f"{WHERE} did not return the declared diagnostic(s) ['error_norm']; "
+                          "return every name of controller.diagnostics at every step",
+    "a plain tuple": f"{WHERE} returned a tuple, not a ControlOutput(tau, force_command, "
+                     "diagnostics)",
+    "None": f"{WHERE} returned a NoneType, not a ControlOutput(tau, force_command, "
+            "diagnostics)",
+    "writes its measurement": f"{WHERE} wrote into its Measurement or Reference (assignment "
+                              "destination is read-only); copy an array before changing it",
+    "writes its reference": f"{WHERE} wrote into its Measurement or Reference (assignment "
+                            "destination is read-only); copy an array before changing it",
+}
+
+
+@pytest.mark.parametrize("spoil", BROKEN)
+def test_a_broken_output_after_step_0_is_one_line_naming_the_step_and_the_array(spoil):
+    with pytest.raises(ControllerError) as caught:
+        _run(spoil)
+    assert str(caught.value) == f"{WHERE}: {BROKEN[spoil]}"
+
+
+@pytest.mark.parametrize("spoil", WHOLE)
+def test_a_broken_contract_is_one_line(spoil):
+    with pytest.raises(ControllerError) as caught:
+        _run(spoil)
+    assert str(caught.value) == WHOLE[spoil]
+
+
+def test_a_controller_cannot_fake_its_log_through_its_inputs():
+    clean, replaced = _run("none"), _run("replaces its measurement")
+    np.testing.assert_array_equal(replaced.q_measured, clean.q_measured)
+    np.testing.assert_array_equal(replaced.task_reference, clean.task_reference)
+    assert not clean.task_reference.flags.writeable
+
+
+def test_a_broken_run_in_a_sweep_is_an_error_record_not_an_ok_one():
+    from hybrid_impedance.experiments.sweep import evaluate
+
+    record = evaluate(scenarios.thesis(duration=0.01).replace(controller=Hostile("NaN tau")))
+    assert record["status"] == "error"
+    assert record["error"] == f"ControllerError: {WHERE}: {BROKEN['NaN tau']}"
+
+
+def test_a_shipped_controller_is_checked_for_finite_outputs_after_step_0(monkeypatch):
+    real = ABSMCPID.step
+    calls = []
+
+    def spoiled(self, measurement, reference):
+        out = real(self, measurement, reference)
+        calls.append(1)
+        return out._replace(force_command=out.force_command * np.nan) if len(calls) > 3 else out
+
+    monkeypatch.setattr(ABSMCPID, "step", spoiled)
+    with pytest.raises(ControllerError, match=r"^ABSMCPID at step 3 \(t = 0\.003 s\): "
+                                              r"force_command is not finite: \[nan nan nan\]$"):
+        scenarios.thesis(duration=0.01).run()
+
+
+# ---------------------------------------------------------------------- the step budget
+def test_a_slow_step_over_the_budget_stops_the_run_in_one_line():
+    with pytest.raises(ControllerError) as caught:
+        _run("sleeps", budget=0.05)
+    message = str(caught.value)
+    assert message.startswith(f"{WHERE} took ")
+    assert message.endswith(" s, over its budget of 0.05 s per step; make the step faster, or "
+                            "raise the budget (HI_STEP_BUDGET=SECONDS or Simulator.step_budget)")
+
+
+def test_a_stuck_step_is_interrupted_at_its_budget():
+    with pytest.raises(ControllerError, match=r"^HostileLaw at step 5 \(t = 0\.005 s\) took "
+                                              r".* over its budget of 0\.2 s per step"):
+        _run("is stuck", budget=0.2)
+
+
+def test_the_budget_comes_from_the_environment_and_is_off_by_default(monkeypatch):
+    monkeypatch.delenv(contract.BUDGET_VARIABLE, raising=False)
+    assert contract.step_budget() is None
+    assert _run("none").t.shape == (10,)
+    monkeypatch.setenv(contract.BUDGET_VARIABLE, "0.05")
+    assert contract.step_budget() == 0.05
+    with pytest.raises(ControllerError, match="over its budget of 0.05 s per step"):
+        _run("sleeps")
+
+
+@pytest.mark.parametrize("value, message", [
+    ("abc", "HI_STEP_BUDGET='abc' is not a number of seconds; write e.g. HI_STEP_BUDGET=0.5"),
+    ("0", "HI_STEP_BUDGET must be a finite number of seconds > 0, got 0.0"),
+    ("nan", "HI_STEP_BUDGET must be a finite number of seconds > 0, got nan"),
+    ("-1", "HI_STEP_BUDGET must be a finite number of seconds > 0, got -1.0"),
+])
+def test_a_bad_budget_is_one_line(monkeypatch, value, message):
+    monkeypatch.setenv(contract.BUDGET_VARIABLE, value)
+    with pytest.raises(hi.ParameterError) as caught:
+        _run("none")
+    assert str(caught.value) == message
+
+
+def test_a_bad_budget_given_to_the_simulator_is_one_line():
+    with pytest.raises(hi.ParameterError) as caught:
+        _run("none", budget=float("inf"))
+    assert str(caught.value) == "step_budget must be a finite number of seconds > 0, got inf"
