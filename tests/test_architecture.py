@@ -174,7 +174,8 @@ def test_a_controller_whose_diagnostics_differ_from_its_declaration_is_refused()
         def build(self, model, control_dt, task):
             return Liar(TaskPD(), task)
 
-    with pytest.raises(hi.ParameterError, match="diagnostic .error_norm. has shape \\(1,\\), not \\(2,\\)"):
+    with pytest.raises(hi.ParameterError,
+                       match=r"diagnostic 'error_norm' has shape \(1,\), not \(2,\)"):
         scenarios.thesis(duration=0.01).replace(controller=LiarParams()).run()
 
 
