@@ -3,17 +3,25 @@
 The memory limit is, by default, half of the memory available when the check runs
 (``MemAvailable`` of ``/proc/meminfo``); the environment variable ``HI_MEMORY_LIMIT`` (bytes,
 or with a suffix: ``512M``, ``4G``) or an explicit ``limit=`` argument replaces it.
+
+Work is budgeted too (:func:`check_work`): the physics steps of one run, at most
+:data:`MAX_PHYSICS_STEPS` unless ``HI_MAX_PHYSICS_STEPS`` says otherwise, and the seconds a
+study may spend building its points before the first run, at most
+:data:`MAX_EXPANSION_SECONDS` unless ``HI_MAX_EXPANSION_SECONDS`` says otherwise.
 """
 
 from __future__ import annotations
 
+import math
 import os
 import re
+from dataclasses import dataclass
 
 from .errors import ResourceLimitError
 
-__all__ = ["DEFAULT_MEMORY_FRACTION", "available_memory", "memory_limit", "check_memory",
-           "parse_size", "format_size"]
+__all__ = ["DEFAULT_MEMORY_FRACTION", "EXPANSION", "MAX_EXPANSION_SECONDS", "MAX_PHYSICS_STEPS",
+           "PHYSICS_STEPS", "WorkLimit", "available_memory", "check_work", "memory_limit",
+           "check_memory", "parse_size", "format_size"]
 
 DEFAULT_MEMORY_FRACTION = 0.5
 """Share of the available memory one run (or replay) may plan to use by default."""
@@ -52,9 +60,22 @@ def available_memory() -> int:
 
 
 def memory_limit(limit: int | str | None = None) -> tuple[int, str]:
-    """The limit in force (bytes) and where it comes from, for messages."""
+    """The limit in force (bytes) and where it comes from, for messages.
+
+    Raises
+    ------
+    ResourceLimitError
+        If ``limit`` is not a size: a string that does not parse, a flag, or a number that is
+        not finite and > 0.
+    """
     if limit is not None:
-        return (parse_size(limit) if isinstance(limit, str) else int(limit)), "the given limit"
+        if isinstance(limit, str):
+            return parse_size(limit), "the given limit"
+        if isinstance(limit, bool) or not isinstance(limit, (int, float)) or not (
+                math.isfinite(limit) and limit > 0):
+            raise ResourceLimitError(f"memory limit {limit!r} is not a size; give a finite "
+                                     "number of bytes > 0 or a size such as 2G or 512M")
+        return int(limit), "the given limit"
     if os.environ.get("HI_MEMORY_LIMIT"):
         return parse_size(os.environ["HI_MEMORY_LIMIT"]), "HI_MEMORY_LIMIT"
     share = int(DEFAULT_MEMORY_FRACTION * available_memory())
@@ -82,3 +103,78 @@ def check_memory(what: str, needed: float, lower: str, limit: int | str | None =
             f"{what} needs about {format_size(needed)}, above the limit of "
             f"{format_size(allowed)} ({source}); {lower}, or raise the limit with "
             "HI_MEMORY_LIMIT (e.g. HI_MEMORY_LIMIT=8G) or --memory-limit")
+
+
+@dataclass(frozen=True)
+class WorkLimit:
+    """A budget of work: its default, the environment variable that replaces it, and its unit.
+
+    Attributes
+    ----------
+    default : the limit when the variable is not set.
+    variable : environment variable of the limit.
+    unit : what is counted, for messages ("physics steps", "s").
+    example : a value to suggest in messages.
+    """
+
+    default: float
+    variable: str
+    unit: str
+    example: str
+
+    def value(self) -> tuple[float, str]:
+        """The limit in force and where it comes from.
+
+        Raises
+        ------
+        ResourceLimitError
+            If the variable is set to something that is not a finite number > 0.
+        """
+        text = os.environ.get(self.variable, "").strip()
+        if not text:
+            return self.default, "the default"
+        try:
+            limit = float(text)
+        except ValueError:
+            limit = math.nan
+        if not (math.isfinite(limit) and limit > 0):
+            raise ResourceLimitError(f"{self.variable}={text!r} is not a finite number > 0; "
+                                     f"write e.g. {self.variable}={self.example}")
+        return limit, self.variable
+
+
+MAX_PHYSICS_STEPS = 100_000_000
+"""Default limit on the physics steps of one run (about an hour of the Python engine)."""
+
+MAX_EXPANSION_SECONDS = 120.0
+"""Default limit on the estimated seconds a study spends building its points."""
+
+PHYSICS_STEPS = WorkLimit(MAX_PHYSICS_STEPS, "HI_MAX_PHYSICS_STEPS", "physics steps", "1e9")
+"""The budget of the physics steps of one run."""
+
+EXPANSION = WorkLimit(MAX_EXPANSION_SECONDS, "HI_MAX_EXPANSION_SECONDS", "s", "3600")
+"""The budget of the time a study spends building its points before its first run, s."""
+
+
+def check_work(what: str, needed: float, lower: str, budget: WorkLimit) -> None:
+    """Refuse to start ``what`` if it needs more work than ``budget`` allows.
+
+    Parameters
+    ----------
+    what : what needs it, e.g. "a 10 s run at physics_dt = 1e-10 s".
+    needed : the estimated work, in the budget's unit.
+    lower : how to need less.
+    budget : :data:`PHYSICS_STEPS` or :data:`EXPANSION`.
+
+    Raises
+    ------
+    ResourceLimitError
+        With the work needed, the limit, where it comes from, and how to lower the need or
+        raise the limit.
+    """
+    allowed, source = budget.value()
+    if needed > allowed:
+        raise ResourceLimitError(
+            f"{what} needs about {needed:.3g} {budget.unit}, above the limit of {allowed:.3g} "
+            f"({source}); {lower}, or raise the limit with {budget.variable} (e.g. "
+            f"{budget.variable}={budget.example})")

@@ -12,6 +12,7 @@ Nothing is ever imported by name from a file.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import types
 import typing
 from typing import Any, ClassVar, get_args, get_origin, get_type_hints
@@ -20,7 +21,7 @@ import numpy as np
 
 from .errors import ParameterError
 
-__all__ = ["MAX_DEPTH", "Tagged", "to_jsonable", "from_dict", "registered"]
+__all__ = ["MAX_DEPTH", "Tagged", "field_hints", "to_jsonable", "from_dict", "registered"]
 
 _REGISTRY: dict[str, dict[str, type]] = {}
 
@@ -50,6 +51,13 @@ class Tagged:
                                  f"{cls.__qualname__} another tag=")
         known[tag] = cls                 # a redefinition (a re-run notebook cell) replaces
         cls.tag = tag
+
+
+@functools.cache
+def field_hints(cls: type) -> dict[str, Any]:
+    """``typing.get_type_hints(cls)``, evaluated once per class (it dominates the cost of
+    building a scenario from a table). Do not change the returned dict."""
+    return get_type_hints(cls)
 
 
 def registered(family: str) -> dict[str, type]:
@@ -188,7 +196,7 @@ def from_dict(cls: type, data: dict, where: str | None = None,
     if isinstance(cls, type) and issubclass(cls, Tagged) and tag is not None and (
             not isinstance(tag, str) or tag != cls.tag):
         raise ParameterError(f"{cls.__name__} has type {cls.tag!r}, not {tag!r:.80}")
-    hints = get_type_hints(cls)
+    hints = field_hints(cls)
     names = {f.name for f in dataclasses.fields(cls) if f.init}
     unknown = sorted(k for k in data if k not in names)
     if unknown:

@@ -25,7 +25,7 @@ import numpy as np
 
 from ..model.errors import HybridImpedanceError, ParameterError
 from ..model.interfaces import Controller, FloatArray, Reference, TaskCoordinates, Trajectory
-from ..model.resources import check_memory
+from ..model.resources import PHYSICS_STEPS, check_memory, check_work
 from ..model.robot import Robot
 from ..model.validation import positive_scalar
 from .contact import ContactModel
@@ -214,6 +214,11 @@ class Simulator:
                 progress(float(t[k] + prm.control_dt), prm.duration)
         return self.result(run, steps, started)
 
+    @property
+    def physics_step(self) -> float:
+        """The plant's integration step, s (``params.physics_dt``)."""
+        return self.params.physics_dt
+
     def control_step(self, run: RunLog, viewer: Viewer | None
                      ) -> Callable[[int, FloatArray, FloatArray, FloatArray, FloatArray,
                                     np.ndarray], FloatArray]:
@@ -284,6 +289,10 @@ class Simulator:
                 f"integration is unstable above {limit_dt:.3g} s at q0 (a light link with a "
                 "large URDF <dynamics damping>); use a physics_dt that divides control_dt and "
                 f"is below {limit_dt:.3g} s")
+        check_work(f"a {prm.duration:g} s run at a physics step of {self.physics_step:g} s",
+                   steps * round(prm.control_dt / self.physics_step),
+                   "raise the physics step (dividing control_dt) or shorten the duration",
+                   PHYSICS_STEPS)
         declared = dict(self.controller.diagnostics)
         check_memory(f"the log of a {prm.duration:g} s run ({steps} control steps)",
                      steps * (_bytes_per_step(nq, n, p, sum(declared.values()),

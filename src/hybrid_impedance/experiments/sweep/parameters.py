@@ -29,12 +29,12 @@ import types
 import typing
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any, Literal, get_args, get_origin, get_type_hints
+from typing import Any, Literal, get_args, get_origin
 
 import numpy as np
 
 from ...model.errors import ParameterError
-from ...model.serialization import resolve_tagged, to_jsonable
+from ...model.serialization import field_hints, resolve_tagged, to_jsonable
 from ..catalogue import thesis_controller
 from ..scenario import Scenario
 
@@ -186,7 +186,7 @@ def _assign(node: Any, hint: Any, path: tuple[str | int, ...], depth: int, value
             raise ParameterError(f"cannot set {name!r}: {here} is None in the base scenario; "
                                  f"set {here!r} as a whole")
         out = dict(node)
-        out[token] = _assign(node[token], get_type_hints(cls)[token], path, depth + 1, value,
+        out[token] = _assign(node[token], field_hints(cls)[token], path, depth + 1, value,
                              name)
         return out
     if not isinstance(node, list) or token >= len(node):

@@ -61,8 +61,9 @@ from .workers import available_cores, owned_pool, process_pool
 __all__ = ["CheckpointWarning", "SweepOutcome", "available_cores", "evaluate", "process_pool",
            "run_study", "table"]
 
-Progress = Callable[[int, int, dict], None]
-"""Called as ``progress(done, total, record)`` after each run of a sweep."""
+Progress = Callable[[int, int, "dict | None"], None]
+"""Called as ``progress(0, total, None)`` when the runs start, then as
+``progress(done, total, record)`` after each run of a sweep."""
 
 CHECKPOINT = "runs.jsonl"
 
@@ -145,7 +146,8 @@ returns their paths."""
 def run_study(study: Study, out: str | Path | None = None, executor: Executor | Any = None, *,
               workers: int | None = None, resume: bool = True,
               progress: Progress | None = None, engine: str = "python",
-              report: Report | None = None) -> SweepOutcome:
+              report: Report | None = None,
+              building: Callable[[int, int], None] | None = None) -> SweepOutcome:
     """Run every point of ``study``.
 
     Parameters
@@ -162,6 +164,8 @@ def run_study(study: Study, out: str | Path | None = None, executor: Executor | 
         :mod:`~hybrid_impedance.experiments.engines`); a run is reused only from a record of
         the same engine.
     report : see :data:`Report`; its files are added to :attr:`SweepOutcome.files`.
+    building : called as ``building(built, total)`` while the points are built
+        (:meth:`Study.points`), from the first point on.
 
     Raises
     ------
@@ -172,8 +176,11 @@ def run_study(study: Study, out: str | Path | None = None, executor: Executor | 
         Before anything runs, if the named engine cannot run a point ("auto" falls back).
     FolderInUseError
         Before anything runs, if another sweep holds ``out``.
+    ResourceLimitError
+        Within about a second, if building the points would take longer than the expansion
+        budget (:meth:`Study.points`).
     """
-    points = study.points()
+    points = study.points(building)
     scenarios = {p.key: p.scenario for p in points}
     folder = None if out is None else Path(out)
     engines = {key: choose(scenario, engine)[0].name for key, scenario in scenarios.items()}
@@ -247,6 +254,8 @@ def _execute(scenarios: dict[str, Scenario], engines: dict[str, str],
     runs: dict[str, dict] = {}
     with pool as executor:
         futures = {executor.submit(evaluate, s, engines[k]): k for k, s in scenarios.items()}
+        if progress is not None:
+            progress(0, len(futures), None)
         try:
             for count, future in enumerate(as_completed(futures), 1):
                 key = futures[future]

@@ -48,7 +48,10 @@ aliases (:mod:`hybrid_impedance.sweep.parameters`).
 A study counts its points before building them and refuses more than ``max_points``
 (:data:`MAX_POINTS` unless given), and a grid generator refuses more values than that before
 generating them: a typo such as ``linspace = [0, 1, 1e12]`` fails at once instead of filling the
-memory.
+memory. Building the points (each a validated scenario) takes time too: :meth:`Study.points`
+times the first ones and refuses, within about a second, a study whose points would take longer
+than ``HI_MAX_EXPANSION_SECONDS`` (default :data:`~hybrid_impedance.model.resources.
+MAX_EXPANSION_SECONDS`) to build, and reports its progress every second.
 """
 
 from __future__ import annotations
@@ -57,6 +60,7 @@ import itertools
 import json
 import math
 import sys
+import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -65,6 +69,7 @@ from typing import Any
 import numpy as np
 
 from ...model.errors import ParameterError
+from ...model.resources import EXPANSION, check_work
 from .. import catalogue
 from ..scenario import Scenario
 from .parameters import set_parameters
@@ -84,6 +89,9 @@ NAMED_SCENARIOS: dict[str, Callable[..., Scenario]] = {"thesis": catalogue.thesi
 
 MAX_POINTS = 100_000
 """Default limit on the number of points of a study (:attr:`Study.max_points`)."""
+
+_TIMED = 20
+"""Points timed before the cost of building the others is estimated (or one second)."""
 
 _RAISE = ("raise the limit (Study(max_points=...), max_points = N in the study file, "
           "--max-points N on the command line)")
@@ -278,21 +286,31 @@ class Study:
         """Number of points, counted without building them."""
         return sum(sweep.size for sweep in self.sweeps)
 
-    def points(self) -> list[Point]:
+    def points(self, progress: Callable[[int, int], None] | None = None) -> list[Point]:
         """Every point, validated.
+
+        Parameters
+        ----------
+        progress : called as ``progress(built, total)`` once the first point is built, then
+            about every second, and once all are.
 
         Raises
         ------
         ParameterError
             If the study has more than ``max_points`` points (before building any), or, naming
             the parameter, for the first point that cannot be built.
+        ResourceLimitError
+            Within about a second, if building every point would take longer than the
+            expansion budget (``HI_MAX_EXPANSION_SECONDS``), estimated from the first ones.
         """
         if self.size > self.max_points:
             sizes = ", ".join(f"{s.name!r} {s.size:,}" for s in self.sweeps)
             raise ParameterError(f"study {self.name!r} has {self.size:,} points ({sizes}), more "
                                  f"than max_points = {self.max_points:,}: use fewer values or "
                                  f"samples, or {_RAISE}")
-        out = []
+        out: list[Point] = []
+        total, started = self.size, time.perf_counter()
+        shown, estimated = -math.inf, False
         for sweep in self.sweeps:
             for index, values in enumerate(sweep.combinations()):
                 try:
@@ -300,6 +318,18 @@ class Study:
                 except ParameterError as err:
                     raise ParameterError(f"sweep {sweep.name!r}: {err}") from None
                 out.append(Point(sweep.name, index, values, scenario, scenario_hash(scenario)))
+                now = time.perf_counter()
+                if not estimated and (len(out) >= _TIMED or now - started >= 1.0):
+                    estimated = True
+                    each = (now - started) / len(out)
+                    check_work(f"building the {total:,} points of study {self.name!r} "
+                               f"({each * 1e3:.3g} ms each)", each * total,
+                               "use fewer values or samples", EXPANSION)
+                if progress is not None and now - shown >= 1.0:
+                    shown = now
+                    progress(len(out), total)
+        if progress is not None:
+            progress(len(out), total)
         return out
 
 

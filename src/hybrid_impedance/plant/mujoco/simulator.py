@@ -224,6 +224,11 @@ class MujocoSimulator(Simulator):
                          metadata, torque_limit)
         self.settings = settings
 
+    @property
+    def physics_step(self) -> float:
+        """MuJoCo's time step, s (``settings.physics_dt``)."""
+        return self.settings.physics_dt
+
     @classmethod
     def like(cls, simulator: Simulator, settings: MujocoSettings) -> MujocoSimulator:
         """The MuJoCo loop with every part of ``simulator`` but its physics."""

@@ -38,15 +38,26 @@ class _Progress:
     def __init__(self, width: int = 30) -> None:
         self.width, self.failed, self.started = width, 0, time.perf_counter()
 
-    def __call__(self, done: int, total: int, record: dict[str, Any]) -> None:
-        self.failed += record["status"] != "ok"
+    def __call__(self, done: int, total: int, record: dict[str, Any] | None) -> None:
+        if record is None:                    # the runs start
+            self.started = time.perf_counter()
+        else:
+            self.failed += record["status"] != "ok"
         elapsed = time.perf_counter() - self.started
-        left = int(elapsed / done * (total - done))
-        filled = self.width * done // total
+        left = "started"
+        if done:
+            seconds = int(elapsed / done * (total - done))
+            left = f"{seconds // 60}m{seconds % 60:02d}s left"
+        filled = self.width * done // max(total, 1)
         bar = "#" * filled + "-" * (self.width - filled)
-        print(f"\r[{bar}] {done:4d}/{total} runs  {self.failed} not ok  "
-              f"{left // 60}m{left % 60:02d}s left ", end="\n" if done == total else "",
-              file=sys.stderr, flush=True)
+        print(f"\r[{bar}] {done:4d}/{total} runs  {self.failed} not ok  {left} ",
+              end="\n" if done == total else "", file=sys.stderr, flush=True)
+
+
+def _building(built: int, total: int) -> None:
+    """``building points  1200/100000`` on stderr, redrawn in place."""
+    print(f"\rbuilding points {built:7d}/{total}", end="\n" if built == total else "",
+          file=sys.stderr, flush=True)
 
 
 def _positive(text: str) -> int:
@@ -135,7 +146,7 @@ def run(args: argparse.Namespace) -> int:
                   file=sys.stderr)
             outcome = run_study(study, args.out, client, workers=args.workers,
                                 resume=not args.fresh, progress=_Progress(),
-                                engine=args.engine,
+                                engine=args.engine, building=_building,
                                 report=lambda table: write_report(study, table, args.out))
     except KeyboardInterrupt as stop:
         terminated = isinstance(stop, _Terminated)

@@ -1,0 +1,146 @@
+"""Budgets for work, not only memory: the physics steps of a run and the time a study spends
+building its points are estimated before they start and refused in one line naming the limit;
+progress from the first point; absurd memory limits are one line too."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import pytest
+from sweep_helpers import CountingExecutor
+
+from hybrid_impedance import scenarios
+from hybrid_impedance.model.errors import ResourceLimitError
+from hybrid_impedance.model.resources import memory_limit
+from hybrid_impedance.plant.mujoco import MujocoSettings
+from hybrid_impedance.present.cli import main
+from hybrid_impedance.sweep import Study, Sweep, run_study
+
+STEPS = "HI_MAX_PHYSICS_STEPS"
+EXPANSION = "HI_MAX_EXPANSION_SECONDS"
+
+
+@pytest.fixture(autouse=True)
+def _defaults(monkeypatch):
+    for name in (STEPS, EXPANSION):
+        monkeypatch.delenv(name, raising=False)
+
+
+def _with_physics_dt(duration: float, physics_dt: float):
+    base = scenarios.thesis(duration=duration)
+    return base.replace(simulation=dataclasses.replace(base.simulation, physics_dt=physics_dt))
+
+
+def test_a_physics_step_of_1e_10_is_refused_before_the_run(monkeypatch):
+    with pytest.raises(ResourceLimitError) as caught:
+        _with_physics_dt(10.0, 1e-10).run()
+    assert str(caught.value) == (
+        "a 10 s run at a physics step of 1e-10 s needs about 1e+11 physics steps, above the "
+        "limit of 1e+08 (the default); raise the physics step (dividing control_dt) or shorten "
+        "the duration, or raise the limit with HI_MAX_PHYSICS_STEPS (e.g. "
+        "HI_MAX_PHYSICS_STEPS=1e9)")
+
+
+def test_a_mujoco_step_of_1e_9_is_refused_before_the_run():
+    pytest.importorskip("mujoco")
+    scenario = scenarios.thesis(duration=10.0).replace(mujoco=MujocoSettings(physics_dt=1e-9))
+    with pytest.raises(ResourceLimitError) as caught:
+        scenario.run(engine="mujoco")
+    assert str(caught.value).startswith(
+        "a 10 s run at a physics step of 1e-09 s needs about 1e+10 physics steps, above the "
+        "limit of 1e+08 (the default)")
+
+
+def test_the_physics_step_limit_is_set_by_its_variable(monkeypatch):
+    scenario = scenarios.thesis(duration=0.01)          # 10 control steps of 1 physics step
+    monkeypatch.setenv(STEPS, "9")
+    with pytest.raises(ResourceLimitError, match=r"needs about 10 physics steps, above the "
+                                                 r"limit of 9 \(HI_MAX_PHYSICS_STEPS\)"):
+        scenario.run()
+    monkeypatch.setenv(STEPS, "10")
+    assert len(scenario.run()) == 10
+
+
+@pytest.mark.parametrize("value", ["abc", "nan", "0", "-5", "inf"])
+def test_a_bad_physics_step_limit_is_one_line(monkeypatch, value):
+    monkeypatch.setenv(STEPS, value)
+    with pytest.raises(ResourceLimitError) as caught:
+        scenarios.thesis(duration=0.01).run()
+    assert str(caught.value) == (f"HI_MAX_PHYSICS_STEPS={value!r} is not a finite number > 0; "
+                                 "write e.g. HI_MAX_PHYSICS_STEPS=1e9")
+
+
+def test_a_sweep_point_with_an_absurd_step_is_an_error_record_at_once():
+    study = Study(scenarios.thesis(duration=0.05), (Sweep("s", grid={
+        "simulation.physics_dt": [5e-4, 1e-10]}),))
+    with CountingExecutor() as pool:
+        outcome = run_study(study, executor=pool)
+    assert list(outcome.table["status"]) == ["ok", "error"]
+    assert outcome.table["error"][1] == (
+        "ResourceLimitError: a 0.05 s run at a physics step of 1e-10 s needs about 5e+08 "
+        "physics steps, above the limit of 1e+08 (the default); raise the physics step "
+        "(dividing control_dt) or shorten the duration, or raise the limit with "
+        "HI_MAX_PHYSICS_STEPS (e.g. HI_MAX_PHYSICS_STEPS=1e9)")
+
+
+# ---------------------------------------------------------------------- building a study
+def test_a_study_too_slow_to_build_is_refused_within_its_first_points(monkeypatch):
+    monkeypatch.setenv(EXPANSION, "0.001")
+    study = Study(scenarios.thesis(duration=0.05), (Sweep("s", grid={"seed": range(5000)}),),
+                  name="big")
+    built = []
+    with pytest.raises(ResourceLimitError) as caught:
+        study.points(lambda done, total: built.append((done, total)))
+    message = str(caught.value)
+    assert message.startswith("building the 5,000 points of study 'big' (")
+    assert " ms each) needs about " in message
+    assert message.endswith(" s, above the limit of 0.001 (HI_MAX_EXPANSION_SECONDS); use "
+                            "fewer values or samples, or raise the limit with "
+                            "HI_MAX_EXPANSION_SECONDS (e.g. HI_MAX_EXPANSION_SECONDS=3600)")
+    assert built[0] == (1, 5000) and built[-1][0] <= 20        # refused within 20 points
+
+
+def test_building_reports_progress_from_the_first_point():
+    study = Study(scenarios.thesis(duration=0.05), (Sweep("s", grid={"seed": range(30)}),))
+    built = []
+    assert len(study.points(lambda done, total: built.append((done, total)))) == 30
+    assert built[0] == (1, 30) and built[-1] == (30, 30)
+
+
+def test_the_runs_report_progress_when_they_start(tmp_path):
+    study = Study(scenarios.thesis(duration=0.02), (Sweep("s", grid={"seed": [0, 1]}),))
+    seen = []
+    with CountingExecutor() as pool:
+        run_study(study, executor=pool, progress=lambda d, t, r: seen.append(
+            (d, t, None if r is None else r["status"])))
+    assert seen == [(0, 2, None), (1, 2, "ok"), (2, 2, "ok")]
+
+
+def test_the_command_line_shows_the_points_being_built(tmp_path, capsys):
+    path = tmp_path / "study.toml"
+    path.write_text('[base]\nscenario = "thesis"\nduration = 0.02\n[[sweep]]\nname = "s"\n'
+                    "[sweep.grid]\nseed = [0]\n")
+    assert main(["sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "1"]) == 0
+    err = capsys.readouterr().err
+    assert "building points       1/1\n" in err and "   0/1 runs  0 not ok  started" in err
+
+
+# ---------------------------------------------------------------------- memory limits
+@pytest.mark.parametrize("limit", [math.nan, math.inf, -1, 0, True])
+def test_an_absurd_memory_limit_is_one_line(limit):
+    with pytest.raises(ResourceLimitError) as caught:
+        memory_limit(limit)
+    assert str(caught.value) == (f"memory limit {limit!r} is not a size; give a finite number "
+                                 "of bytes > 0 or a size such as 2G or 512M")
+    with pytest.raises(ResourceLimitError, match="is not a size"):
+        scenarios.thesis(duration=0.01).run(memory_limit=limit)
+
+
+@pytest.mark.parametrize("text", ["nan", "inf", "-1G", "lots"])
+def test_an_absurd_memory_limit_on_the_command_line_is_one_line(tmp_path, capsys, text):
+    assert main(["run", "thesis", "--duration", "0.01", "--out", str(tmp_path),
+                 f"--memory-limit={text}"]) == 1
+    assert capsys.readouterr().err.splitlines()[-1] == (
+        f"hybrid-impedance run: error: memory limit {text!r} is not a size; write e.g. 2G, "
+        "512M or a number of bytes")
