@@ -35,7 +35,7 @@ import numpy as np
 from ..model.errors import ParameterError, UnsupportedError
 from ..model.interfaces import ControlOutput, FloatArray, Gain, Measurement, Reference
 from ..model.robot import Robot
-from ..model.validation import as_vector, diagonal, positive_scalar
+from ..model.validation import as_vector, diagonal, finite_vector, positive_scalar, real_numbers
 from .adaptive_gain import AdaptiveGain
 from .base import ControllerParams
 from .contact_aware import (
@@ -113,7 +113,7 @@ class ABSMCPIDParams(ControllerParams, tag="absmc-pid"):
     def __post_init__(self) -> None:
         super().__post_init__()
         if self.inertia_estimate is not None:
-            m = np.asarray(self.inertia_estimate, dtype=float)
+            m = real_numbers("inertia_estimate", self.inertia_estimate)
             if m.ndim < 2:
                 m = np.diag(np.atleast_1d(diagonal("inertia_estimate", m)))
             if m.shape[0] != m.shape[1] or not np.all(np.isfinite(m)):
@@ -124,7 +124,8 @@ class ABSMCPIDParams(ControllerParams, tag="absmc-pid"):
             m.setflags(write=False)
             object.__setattr__(self, "inertia_estimate", m)
         if self.posture is not None:
-            object.__setattr__(self, "posture", tuple(float(a) for a in self.posture))
+            object.__setattr__(self, "posture",
+                               tuple(finite_vector("posture", self.posture).tolist()))
         for name, kind in (("contact_selection", ContactSelection),
                            ("integral", IntegralManagement),
                            ("approach", ApproachShaping)):
@@ -218,6 +219,9 @@ class ABSMCPID:
                                              model.nv),
                                    as_vector("posture_damping", params.posture_damping, model.nv))
         self.posture: FloatArray | None = None
+        if params.posture is not None and len(params.posture) != model.nq:
+            raise ParameterError(f"posture has {len(params.posture)} entries; {model.name} has "
+                                 f"{model.nq} joint positions")
         integral = params.integral or IntegralManagement(None)
         self._windup_limit, self._at_touch = integral.windup_limit, integral.at_touch
         self._contact_axes = (np.ones(p, dtype=bool) if params.variable_c2 is None

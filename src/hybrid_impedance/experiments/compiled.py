@@ -94,6 +94,8 @@ class CompiledEngine:
     """
 
     name = "compiled"
+    ignored = ("mujoco",)
+    """The MuJoCo plant's settings: read by the ``"mujoco"`` engine only."""
 
     def __init__(self, module: ModuleType) -> None:
         self.module = module

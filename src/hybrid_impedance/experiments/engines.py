@@ -37,6 +37,10 @@ class Engine(Protocol):
     Attributes
     ----------
     name : the engine's name (``engine=`` on every run).
+
+    An engine may also have ``ignored``: the dotted scenario parameters (or their prefixes)
+    it does not read, so that a sweep of one of them on it is refused
+    (:func:`~hybrid_impedance.experiments.sweep.runner.run_study`).
     """
 
     name: str
@@ -55,6 +59,8 @@ class PythonEngine:
     """The reference engine: the scenario's :class:`Simulator`."""
 
     name = "python"
+    ignored = ("mujoco",)
+    """The MuJoCo plant's settings: read by the ``"mujoco"`` engine only."""
 
     def unsupported(self, scenario: Scenario) -> str | None:
         return None

@@ -29,6 +29,9 @@ class MujocoEngine:
     """Runs a scenario on MuJoCo (see the module docstring)."""
 
     name = "mujoco"
+    ignored = ("simulation.physics_dt", "simulation.integrator")
+    """The Python plant's step and integrator: MuJoCo steps by ``mujoco.physics_dt`` and
+    ``mujoco.integrator``."""
 
     def unsupported(self, scenario: Scenario) -> str | None:
         with warnings.catch_warnings():        # the run builds the scenario again, and warns

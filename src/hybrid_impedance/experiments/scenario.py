@@ -21,7 +21,7 @@ from ..model.errors import JointLimitWarning, ParameterError
 from ..model.interfaces import FloatArray, Trajectory
 from ..model.robot import Robot
 from ..model.serialization import from_dict, to_jsonable
-from ..model.validation import positive_scalar, validated_flag, validated_text
+from ..model.validation import positive_scalar, real_numbers, validated_flag, validated_text
 from ..plant.contact import BoxObstacle, ContactModel
 from ..plant.mujoco import MujocoSettings
 from ..plant.sensors import SensorParams, Sensors
@@ -113,7 +113,7 @@ class Scenario:
         object.__setattr__(self, "torque_limits", validated_flag("torque_limits",
                                                                  self.torque_limits))
         if self.q0 is not None:
-            q0 = np.asarray(self.q0, dtype=float)
+            q0 = real_numbers("q0", self.q0)
             if q0.ndim != 1 or not np.all(np.isfinite(q0)):
                 raise ParameterError(f"q0 must be a list of finite joint positions, got "
                                      f"{self.q0!r}")

@@ -9,13 +9,13 @@ import numpy as np
 
 from ..model.errors import ParameterError
 from ..model.interfaces import FloatArray, Trajectory
-from ..model.validation import positive_scalar
+from ..model.validation import positive_scalar, real_numbers
 
 __all__ = ["Trajectory", "CosineTrajectory", "BlendedTrajectory", "thesis_reference"]
 
 
 def _vector(name: str, value: Any) -> FloatArray:
-    arr = np.atleast_1d(np.asarray(value, dtype=float))
+    arr = np.atleast_1d(real_numbers(name, value))
     if arr.ndim != 1 or not np.all(np.isfinite(arr)):
         raise ParameterError(f"{name} must be a finite vector, got {value!r}")
     return arr

@@ -9,8 +9,8 @@ import numpy as np
 
 from .errors import ParameterError
 
-__all__ = ["ParameterError", "diagonal", "positive_scalar", "as_vector", "validated_flag",
-           "validate_diagonals", "validated_text"]
+__all__ = ["ParameterError", "diagonal", "finite_vector", "positive_scalar", "as_vector",
+           "real_numbers", "validated_flag", "validate_diagonals", "validated_text"]
 
 
 def diagonal(name: str, value: Any, *, allow_zero: bool = False) -> np.ndarray | float:
@@ -56,16 +56,65 @@ def diagonal(name: str, value: Any, *, allow_zero: bool = False) -> np.ndarray |
     return arr
 
 
-def _numbers(name: str, value: Any) -> np.ndarray:
-    """``value`` as a float array, refusing what only converts by accident: strings, flags
-    (True is not 1 N/m) and objects."""
+def _not_a_number(value: Any) -> Any:
+    """The first entry of ``value`` (a number, a NumPy array or nested lists and tuples of
+    them) that is not a real number, or None: strings, flags, None, complex numbers and other
+    objects are not, whatever NumPy would convert them to."""
+    stack = [value]
+    while stack:
+        item = stack.pop()
+        if isinstance(item, (list, tuple)):
+            stack.extend(reversed(item))                   # the first bad entry first
+        elif isinstance(item, np.ndarray):
+            if item.dtype.kind not in "iuf":
+                return item
+        elif isinstance(item, (bool, np.bool_)) or not isinstance(
+                item, (int, float, np.integer, np.floating)):
+            return item
+    return None
+
+
+def real_numbers(name: str, value: Any) -> np.ndarray:
+    """``value`` (a number, an array, or nested lists of numbers) as a float array, refusing
+    what only converts by accident: strings (``"1"``), flags (True is not 1 N/m), None,
+    complex numbers, objects and ragged lists.
+
+    Raises
+    ------
+    ParameterError
+        Naming ``name`` and the entry that is not a real number.
+    """
+    bad = _not_a_number(value)
+    if bad is not None:
+        raise ParameterError(f"{name} must be a number or numbers, got {bad!r:.60}"
+                             + ("" if bad is value else f" in {value!r:.80}"))
     try:
-        raw = np.asarray(value)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be numbers, got {value!r}") from None
-    if raw.dtype.kind not in "iuf":
-        raise ParameterError(f"{name} must be a number or numbers, got {value!r}")
-    return raw.astype(float)
+        return np.asarray(value, dtype=float)
+    except ValueError:                               # ragged lists
+        raise ParameterError(f"{name} must be a number, a vector or a matrix, got "
+                             f"{value!r:.80}") from None
+
+
+def finite_vector(name: str, value: Any, size: int | None = None) -> np.ndarray:
+    """``value`` as a 1-D float array of finite real numbers (of ``size`` entries if given).
+
+    Raises
+    ------
+    ParameterError
+        For anything else, naming ``name``.
+    """
+    arr = real_numbers(name, value)
+    if arr.ndim != 1 or (size is not None and arr.size != size):
+        raise ParameterError(f"{name} must be a list of {size or 'some'} numbers, got "
+                             f"{value!r:.80}")
+    if not np.all(np.isfinite(arr)):
+        raise ParameterError(f"{name} must be finite, got {arr.tolist()}")
+    return arr
+
+
+def _numbers(name: str, value: Any) -> np.ndarray:
+    """``value`` as a float array (:func:`real_numbers`)."""
+    return real_numbers(name, value)
 
 
 def positive_scalar(name: str, value: Any, *, allow_zero: bool = False) -> float:

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.validation import ParameterError, positive_scalar, validated_text
+from ..model.validation import ParameterError, positive_scalar, real_numbers, validated_text
 
 __all__ = ["BoxObstacle", "ContactModel", "FACE_NAMES"]
 
@@ -48,7 +48,8 @@ class BoxObstacle:
     def __post_init__(self) -> None:
         validated_text("obstacle name", self.name)
         for field_name in ("center", "half_extents"):
-            arr = np.asarray(getattr(self, field_name), dtype=float)
+            arr = real_numbers(f"obstacle {self.name!r}: {field_name}",
+                               getattr(self, field_name))
             if arr.shape != (3,) or not np.all(np.isfinite(arr)):
                 raise ParameterError(f"obstacle {self.name!r}: {field_name} must be 3 finite "
                                      f"numbers, got {getattr(self, field_name)!r}")

@@ -37,6 +37,7 @@ from typing import Any
 import pandas as pd
 
 from ...analysis import metrics
+from ...model.errors import ParameterError
 from ...model.files import atomic_write
 from ...plant.contact import FACE_NAMES
 from ...plant.result import SimulationResult
@@ -44,7 +45,7 @@ from ...plant.simulation import SimulationDiverged
 from ..engines import choose, execute
 from ..scenario import Scenario
 from .lock import hold_folder
-from .parameters import get_parameter
+from .parameters import ALIASES, get_parameter
 from .records import (
     FINISHED,
     REJECTED,
@@ -171,7 +172,9 @@ def run_study(study: Study, out: str | Path | None = None, executor: Executor | 
     ------
     ParameterError
         Before anything runs, if the study has too many points or a point cannot be built (the
-        message names the parameter), or if ``engine`` does not exist or is not installed.
+        message names the parameter), if ``engine`` does not exist or is not installed, or if
+        a swept parameter is one the engine does not read (``mujoco.physics_dt`` on the
+        Python engine).
     UnsupportedError
         Before anything runs, if the named engine cannot run a point ("auto" falls back).
     FolderInUseError
@@ -183,7 +186,9 @@ def run_study(study: Study, out: str | Path | None = None, executor: Executor | 
     points = study.points(building)
     scenarios = {p.key: p.scenario for p in points}
     folder = None if out is None else Path(out)
-    engines = {key: choose(scenario, engine)[0].name for key, scenario in scenarios.items()}
+    chosen = {key: choose(scenario, engine)[0] for key, scenario in scenarios.items()}
+    _refuse_ignored(study, {e.name: e for e in chosen.values()})
+    engines = {key: e.name for key, e in chosen.items()}
     with _holding(folder):
         earlier = _earlier(folder, resume)
         done = {key: earlier.runs[key, name] for key, name in engines.items()
@@ -198,6 +203,28 @@ def run_study(study: Study, out: str | Path | None = None, executor: Executor | 
             files = (*files, *report(result))
     return SweepOutcome(result, executed=len(todo), reused=len(done), files=files,
                         rejected=earlier.rejected)
+
+
+def _refuse_ignored(study: Study, engines: dict[str, Any]) -> None:
+    """A swept parameter an engine running the study does not read is an error: every point
+    would run the same.
+
+    Raises
+    ------
+    ParameterError
+        Naming the sweep, the parameter and the engine.
+    """
+    for sweep in study.sweeps:
+        for name in sweep.parameters:
+            alias = ALIASES.get(name)
+            path = alias.target if alias else name
+            for engine in engines.values():
+                for prefix in getattr(engine, "ignored", ()):
+                    if path == prefix or path.startswith((prefix + ".", prefix + "[")):
+                        raise ParameterError(
+                            f"sweep {sweep.name!r} varies {name!r}, which the {engine.name} "
+                            "engine does not read: every point would run the same; sweep it "
+                            "on an engine that reads it or remove it from the study")
 
 
 def _warn_other_engines(earlier: Checkpoint, engines: dict[str, str], done: dict[str, dict],

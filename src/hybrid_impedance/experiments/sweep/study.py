@@ -104,6 +104,10 @@ def _check_limit(max_points: Any) -> int:
 
 
 def _bounds(kind: str, low: float, high: float) -> None:
+    for bound in (low, high):
+        if isinstance(bound, (bool, np.bool_)) or not isinstance(
+                bound, (int, float, np.integer, np.floating)):
+            raise ParameterError(f"{kind} needs numbers [low, high], got [{low!r}, {high!r}]")
     if not (math.isfinite(low) and math.isfinite(high) and low < high):
         raise ParameterError(f"{kind} needs finite low < high, got [{low}, {high}]")
 
@@ -146,6 +150,10 @@ class Integers:
     high: int
 
     def __post_init__(self) -> None:
+        for bound in (self.low, self.high):
+            if isinstance(bound, bool) or not isinstance(bound, (int, np.integer)):
+                raise ParameterError(f"integers needs integer bounds [low, high), got "
+                                     f"[{self.low!r}, {self.high!r}]")
         _bounds("integers", self.low, self.high)
 
     def draw(self, rng: np.random.Generator, n: int) -> list[int]:
@@ -221,9 +229,16 @@ class Sweep:
         both = sorted(set(self.grid) & set(self.random))
         if both:
             raise ParameterError(f"sweep {self.name!r}: {both} both in grid and random")
-        if not isinstance(self.samples, int) or self.samples < 0:
+        if not isinstance(self.name, str) or not self.name:
+            raise ParameterError(f"a sweep's name must be a non-empty string, got {self.name!r}")
+        if isinstance(self.samples, bool) or not isinstance(self.samples, int) or \
+                self.samples < 0:
             raise ParameterError(f"sweep {self.name!r}: samples must be an integer >= 0, "
                                  f"got {self.samples!r}")
+        if isinstance(self.random_seed, bool) or not isinstance(self.random_seed, int) or \
+                self.random_seed < 0:
+            raise ParameterError(f"sweep {self.name!r}: random_seed must be an integer >= 0, "
+                                 f"got {self.random_seed!r}")
         if (self.samples > 0) != bool(self.random):
             raise ParameterError(f"sweep {self.name!r}: give samples > 0 exactly when there are "
                                  f"random parameters (samples = {self.samples})")
@@ -344,9 +359,21 @@ def _round(values: np.ndarray) -> list[float]:
     return [float(f"{v:.12g}") for v in values]
 
 
+def _count(a: Any, b: Any, n: Any) -> int:
+    """The number of values of a linspace or geomspace: an integer, never a truncated float,
+    between finite real bounds."""
+    if isinstance(n, bool) or not isinstance(n, int):
+        raise ValueError(f"the number of values must be an integer, got {n!r}")
+    for bound in (a, b):
+        if isinstance(bound, bool) or not isinstance(bound, (int, float)) or not math.isfinite(
+                bound):
+            raise ValueError(f"the bounds must be finite numbers, got {bound!r}")
+    return n
+
+
 _SPACES: dict[str, tuple[Callable[..., int], Callable[..., list[Any]]]] = {
-    "linspace": (lambda a, b, n: int(n), lambda a, b, n: _round(np.linspace(a, b, int(n)))),
-    "geomspace": (lambda a, b, n: int(n), lambda a, b, n: _round(np.geomspace(a, b, int(n)))),
+    "linspace": (_count, lambda a, b, n: _round(np.linspace(a, b, n))),
+    "geomspace": (_count, lambda a, b, n: _round(np.geomspace(a, b, n))),
     "range": (lambda *args: len(range(*args)), lambda *args: list(range(*args))),
 }
 """Grid generators: name → (number of values, values), both of the TOML arguments."""

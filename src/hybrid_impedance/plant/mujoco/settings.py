@@ -12,7 +12,7 @@ from typing import Literal
 import numpy as np
 
 from ...model.errors import ParameterError
-from ...model.validation import positive_scalar
+from ...model.validation import positive_scalar, real_numbers
 
 __all__ = ["MujocoSettings", "CONTACT_MODES", "MUJOCO_INTEGRATORS"]
 
@@ -78,6 +78,7 @@ class MujocoSettings:
         if not (np.all(solref > 0) or np.all(solref <= 0)):
             raise ParameterError(f"mujoco.solref must be (time constant, damping ratio) > 0 or "
                                  f"(-stiffness, -damping) <= 0, got {list(self.solref)}")
+        _check_solref(solref, self.physics_dt)
         solimp = _numbers("mujoco.solimp", self.solimp, 5)
         d0, dwidth, width, midpoint, power = solimp
         if not (0 < d0 < 1 and 0 < dwidth < 1 and width > 0 and 0 < midpoint < 1
@@ -88,11 +89,28 @@ class MujocoSettings:
         object.__setattr__(self, "solimp", tuple(solimp.tolist()))
 
 
+def _check_solref(solref: np.ndarray, dt: float) -> None:
+    """A contact MuJoCo can integrate at step ``dt`` (s): a time constant of at least two
+    steps (MuJoCo would silently raise a shorter one to that), and in the direct form a
+    stiffness and a damping no stiffer than that time constant (k ≤ 1/(2 dt)², b ≤ 1/dt),
+    so that an absurd magnitude is refused rather than run as a contact of 1e299 N."""
+    if solref[0] > 0:
+        if solref[0] < 2 * dt * (1 - 1e-9):
+            raise ParameterError(f"mujoco.solref time constant {solref[0]:g} s is shorter than "
+                                 f"two MuJoCo steps (2 x mujoco.physics_dt = {2 * dt:g} s), "
+                                 "which MuJoCo would silently use instead; give at least that, "
+                                 "or lower mujoco.physics_dt")
+        return
+    stiffness, damping = -solref
+    if stiffness > 1 / (2 * dt) ** 2 or damping > 1 / dt:
+        raise ParameterError(f"mujoco.solref (-stiffness, -damping) = {solref.tolist()} is "
+                             f"stiffer than MuJoCo can integrate at mujoco.physics_dt = {dt:g} "
+                             f"s (at most stiffness {1 / (2 * dt) ** 2:.3g}, damping "
+                             f"{1 / dt:.3g}); give a softer contact or lower mujoco.physics_dt")
+
+
 def _numbers(name: str, value: object, size: int) -> np.ndarray:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be {size} numbers, got {value!r}") from None
+    arr = real_numbers(name, value)
     if arr.shape != (size,) or not np.all(np.isfinite(arr)):
         raise ParameterError(f"{name} must be {size} finite numbers, got {value!r}")
     return arr

@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from ...model.errors import ParameterError
 from ..reports import Progress, run_thesis, run_wall
 
 __all__ = ["add_parser", "run"]
@@ -54,6 +55,10 @@ def run(args: argparse.Namespace) -> int:
     """Execute the ``run`` subcommand parsed by :func:`add_parser`; returns the exit status."""
     if args.scenario == "thesis":
         duration = 10.0 if args.duration is None else args.duration
+        if args.blend > duration:
+            raise ParameterError(f"--blend {args.blend:g} s is longer than the run ({duration:g} "
+                                 "s): the reference would still be blending in when it ends; "
+                                 "give a blend of at most --duration, or 0 for none")
         report, table = run_thesis(args.out, duration, args.blend, args.seed, Progress,
                                    args.memory_limit, args.engine, args.contact_aware)
     else:

@@ -1,0 +1,210 @@
+"""No silent coercion: strings, flags and floats where a field asks for something else are
+errors, grid counts are never truncated, a swept field the engine does not read is refused,
+the posture is validated, MuJoCo contacts MuJoCo cannot integrate are refused, and a blend
+longer than the run is refused."""
+
+from __future__ import annotations
+
+import copy
+
+import pytest
+from sweep_helpers import CountingExecutor
+
+from hybrid_impedance import ParameterError, Scenario, scenarios
+from hybrid_impedance.experiments.sweep.parameters import set_parameters
+from hybrid_impedance.plant.mujoco import MujocoSettings
+from hybrid_impedance.present.cli import main
+from hybrid_impedance.sweep import Study, Sweep, load_study, run_study
+
+BASE = scenarios.thesis(duration=0.05).to_dict()
+
+
+def _changed(path: tuple, value) -> dict:
+    data = copy.deepcopy(BASE)
+    node = data
+    for key in path[:-1]:
+        node = node[key]
+    node[path[-1]] = value
+    return data
+
+
+COERCIONS = {
+    "a flag among gains": (("controller", "c1", 0), True,
+                           "c1 must be a number or numbers, got True in [True, 40.0, 20.0]"),
+    "a string among gains": (("controller", "c2_bar", 1), "40",
+                             "c2_bar must be a number or numbers, got '40' in [20.0, '40', "
+                             "20.0]"),
+    "a string inertia": (("controller", "inertia_estimate", 0, 0), "2.5",
+                         "inertia_estimate must be a number or numbers, got '2.5' in [['2.5', "
+                         "0.0, 0.0], [0.0, 2.5, 0.0], [0.0, 0.0, 10.0]]"),
+    "a flag in the schedule": (("controller", "variable_c2", "eta", 0), False,
+                               "eta must be a number or numbers, got False in [False, 1.0, "
+                               "1.0]"),
+    "a string reference": (("reference", "offset", 0), "0.5",
+                           "offset must be a number or numbers, got '0.5' in ('0.5', "),
+    "a flag in q0": (("q0",), [True, 0.9, -1.2],
+                     "q0 must be a number or numbers, got True in [True, 0.9, -1.2]"),
+    "a string in an obstacle": (("obstacles", 0, "center", 2), "0.3",
+                                "obstacle 'surface': center must be a number or numbers, got "
+                                "'0.3' in "),
+    "a flag in solref": (("mujoco", "solref", 0), True,
+                         "mujoco.solref must be a number or numbers, got True in (True, 1.0)"),
+    "a string duration": (("simulation", "duration"), "10",
+                          "duration must be a number or numbers, got '10'"),
+    "a float seed": (("simulation", "seed"), 1.5,
+                     "seed must be a non-negative integer, got 1.5"),
+    "an integral float seed": (("simulation", "seed"), 2.0,
+                               "seed must be a non-negative integer, got 2.0"),
+    "a flag seed": (("simulation", "seed"), True, "seed must be a non-negative integer, got True"),
+    "a number as a flag": (("torque_limits",), 1, "torque_limits must be true or false, got 1"),
+    "a string noise": (("sensors", "force_noise"), "0",
+                       "force_noise must be a number or numbers, got '0'"),
+    "a string posture": (("controller", "posture"), ["a", "b", "c"],
+                         "posture must be a number or numbers, got 'a' in ['a', 'b', 'c']"),
+    "a NaN posture": (("controller", "posture"), [0.0, float("nan"), 0.0],
+                      "posture must be finite, got [0.0, nan, 0.0]"),
+    "a posture as a table": (("controller", "posture"), [[0.0, 1.0]],
+                             "posture must be a list of some numbers, got [[0.0, 1.0]]"),
+}
+
+
+@pytest.mark.parametrize("case", COERCIONS)
+def test_a_value_of_the_wrong_kind_is_an_error_not_converted(case):
+    path, value, message = COERCIONS[case]
+    with pytest.raises(ParameterError) as caught:
+        Scenario.from_dict(_changed(path, value))
+    assert str(caught.value).startswith(message)
+
+
+def test_a_posture_of_another_arm_is_refused_when_the_controller_is_built():
+    scenario = scenarios.thesis(duration=0.05)
+    wrong = scenario.replace(controller=scenario.controller.__class__(
+        **{**vars(scenario.controller), "posture": (0.0,) * 7}))
+    with pytest.raises(ParameterError) as caught:
+        wrong.build()
+    assert str(caught.value) == "posture has 7 entries; cool_arm_3dof has 3 joint positions"
+
+
+# ---------------------------------------------------------------------- grids and sweeps
+def _study_text(tmp_path, grid: str, extra: str = "") -> str:
+    path = tmp_path / "study.toml"
+    path.write_text('[base]\nscenario = "thesis"\nduration = 0.05\n[[sweep]]\nname = "a"\n'
+                    f"{extra}[sweep.grid]\n{grid}\n")
+    return str(path)
+
+
+GRIDS = {
+    "a float count": ('seed = { linspace = [0, 10, 2.5] }',
+                      "sweep 'a' grid 'seed': linspace = [0, 10, 2.5]: the number of values must "
+                      "be an integer, got 2.5"),
+    "an integral float count": ('duration = { geomspace = [0.01, 0.1, 3.0] }',
+                                "sweep 'a' grid 'duration': geomspace = [0.01, 0.1, 3.0]: the "
+                                "number of values must be an integer, got 3.0"),
+    "a flag count": ('duration = { linspace = [0.01, 0.1, true] }',
+                     "sweep 'a' grid 'duration': linspace = [0.01, 0.1, True]: the number of "
+                     "values must be an integer, got True"),
+    "a string bound": ('duration = { linspace = ["0", 0.1, 3] }',
+                       "sweep 'a' grid 'duration': linspace = ['0', 0.1, 3]: the bounds must be "
+                       "finite numbers, got '0'"),
+    "float seeds": ("seed = [1.0, 2.0]", "sweep 'a': parameter 'seed' must be an integer, got "
+                                         "1.0"),
+}
+
+
+@pytest.mark.parametrize("case", GRIDS)
+def test_a_grid_is_never_truncated_or_coerced(tmp_path, case):
+    grid, message = GRIDS[case]
+    with pytest.raises(ParameterError) as caught:
+        load_study(_study_text(tmp_path, grid)).points()
+    assert str(caught.value) == message
+
+
+@pytest.mark.parametrize("extra, message", [
+    ("samples = true\n[sweep.random]\nseed = { integers = [0, 5] }\n",
+     "sweep 'a': samples must be an integer >= 0, got True"),
+    ('samples = 2\nrandom_seed = "x"\n[sweep.random]\nseed = { integers = [0, 5] }\n',
+     "sweep 'a': random_seed must be an integer >= 0, got 'x'"),
+    ("samples = 2\n[sweep.random]\nseed = { integers = [0.5, 5] }\n",
+     "sweep 'a' random 'seed': integers = [0.5, 5]: integers needs integer bounds [low, high), "
+     "got [0.5, 5]"),
+    ('samples = 2\n[sweep.random]\nduration = { uniform = ["0.01", 0.1] }\n',
+     "sweep 'a' random 'duration': uniform = ['0.01', 0.1]: uniform needs numbers [low, high], "
+     "got ['0.01', 0.1]"),
+])
+def test_random_sweeps_refuse_coerced_values(tmp_path, extra, message):
+    path = tmp_path / "study.toml"
+    path.write_text('[base]\nscenario = "thesis"\nduration = 0.05\n[[sweep]]\nname = "a"\n'
+                    + extra)
+    with pytest.raises(ParameterError) as caught:
+        load_study(path)
+    assert str(caught.value) == message
+
+
+@pytest.mark.parametrize("engine, parameter", [("python", "mujoco.physics_dt"),
+                                               ("python", "mujoco.solref[0]"),
+                                               ("mujoco", "simulation.physics_dt"),
+                                               ("mujoco", "simulation.integrator")])
+def test_a_swept_field_the_engine_does_not_read_is_refused(engine, parameter):
+    if engine == "mujoco":
+        pytest.importorskip("mujoco")
+    values = {"mujoco.physics_dt": [5e-5, 1e-4], "mujoco.solref[0]": [0.01, 0.02],
+              "simulation.physics_dt": [5e-4, 1e-3],
+              "simulation.integrator": ["rk4", "semi-implicit-euler"]}[parameter]
+    study = Study(scenarios.thesis(duration=0.05), (Sweep("s", grid={parameter: values}),))
+    with CountingExecutor() as pool, pytest.raises(ParameterError) as caught:
+        run_study(study, executor=pool, engine=engine)
+    assert str(caught.value) == (f"sweep 's' varies {parameter!r}, which the {engine} engine "
+                                 "does not read: every point would run the same; sweep it on "
+                                 "an engine that reads it or remove it from the study")
+    assert pool.submitted == 0
+
+
+def test_the_command_line_refuses_a_sweep_the_engine_ignores_in_one_line(tmp_path, capsys):
+    path = _study_text(tmp_path, "\"mujoco.physics_dt\" = [5e-5, 1e-4]")
+    assert main(["sweep", path, "--out", str(tmp_path / "out")]) == 1
+    assert capsys.readouterr().err.splitlines()[-1] == (
+        "hybrid-impedance sweep: error: sweep 'a' varies 'mujoco.physics_dt', which the python "
+        "engine does not read: every point would run the same; sweep it on an engine that reads "
+        "it or remove it from the study")
+
+
+# ---------------------------------------------------------------------- MuJoCo and blends
+@pytest.mark.parametrize("settings, message", [
+    ({"solref": (1e-6, 1.0)}, "mujoco.solref time constant 1e-06 s is shorter than two MuJoCo "
+                              "steps (2 x mujoco.physics_dt = 0.0001 s), which MuJoCo would "
+                              "silently use instead; give at least that, or lower "
+                              "mujoco.physics_dt"),
+    ({"solref": (-1e300, -1.0)}, "mujoco.solref (-stiffness, -damping) = [-1e+300, -1.0] is "
+                                 "stiffer than MuJoCo can integrate at mujoco.physics_dt = 5e-05 "
+                                 "s (at most stiffness 1e+08, damping 2e+04); give a softer "
+                                 "contact or lower mujoco.physics_dt"),
+    ({"solref": (-1e4, -1e9)}, "mujoco.solref (-stiffness, -damping) = [-10000.0, -1000000000.0] "
+                               "is stiffer than MuJoCo"),
+])
+def test_a_contact_mujoco_cannot_integrate_is_refused(settings, message):
+    with pytest.raises(ParameterError) as caught:
+        MujocoSettings(**settings)
+    assert str(caught.value).startswith(message)
+    assert MujocoSettings(solref=(2e-4, 1.0)).solref == (2e-4, 1.0)       # two steps: fine
+
+
+def test_a_blend_longer_than_the_run_is_refused_in_one_line(tmp_path, capsys):
+    assert main(["run", "thesis", "--duration", "0.05", "--blend", "1e300", "--out",
+                 str(tmp_path)]) == 1
+    assert capsys.readouterr().err == (
+        "hybrid-impedance run: error: --blend 1e+300 s is longer than the run (0.05 s): the "
+        "reference would still be blending in when it ends; give a blend of at most "
+        "--duration, or 0 for none\n")
+    assert not any(tmp_path.iterdir())
+
+
+def test_set_parameters_refuses_the_same_kinds_by_dotted_name():
+    base = scenarios.thesis(duration=0.05)
+    for name, value, message in (("seed", 1.0, "parameter 'seed' must be an integer, got 1.0"),
+                                 ("duration", "1", "parameter 'duration' must be a number, got "
+                                                   "'1'"),
+                                 ("controller.c1[0]", True, "parameter 'controller.c1[0]' must "
+                                                            "be a number or a list, got True")):
+        with pytest.raises(ParameterError) as caught:
+            set_parameters(base, {name: value})
+        assert str(caught.value) == message
