@@ -164,6 +164,7 @@ def test_every_bad_result_file_is_a_result_file_error(saved, tmp_path):
         assert zipfile.is_zipfile(saved), name
 
 
+@pytest.mark.corpus
 def test_replay_of_bad_files_is_one_line_each(saved, tmp_path):
     for name, (path, fragment) in _bad_results(tmp_path, saved).items():
         run = _cli("replay", str(path), "--html", str(tmp_path / f"{name}.html"))
@@ -172,6 +173,7 @@ def test_replay_of_bad_files_is_one_line_each(saved, tmp_path):
 
 
 # ---------------------------------------------------------------------- the command line
+@pytest.mark.corpus
 def test_command_line_input_classes_end_in_one_line(tmp_path, saved):
     file = tmp_path / "a_file"
     file.write_text("x")

@@ -111,6 +111,7 @@ FREE_MOTION = {"cool_arm_3dof": lambda: thesis(duration=1.0).replace(q0=(0.3, 0.
                "kinova": lambda: wall("kinova", duration=1.0)}     # continuous joints
 
 
+@pytest.mark.slow
 @pytest.mark.filterwarnings("ignore::hybrid_impedance.model.errors.JointLimitWarning")  # Kinova
 @pytest.mark.parametrize("controller", [ZeroTorque(), TaskPDGravity()], ids=["free", "pd"])
 @pytest.mark.parametrize("robot", FREE_MOTION)

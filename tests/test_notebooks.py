@@ -28,13 +28,15 @@ def test_notebook_is_stored_without_outputs(path):
     assert 'os.environ.get("HI_DURATION"' in code[0].source     # every run lasts DURATION
 
 
+@pytest.mark.notebook
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
-def test_notebook_runs_top_to_bottom(path, monkeypatch):
+def test_notebook_runs_top_to_bottom(path, monkeypatch, tmp_path):
+    """Run in a folder of its own: the notebooks write replay.html and out/ where they run."""
     monkeypatch.setenv("HI_DURATION", "0.5")
     monkeypatch.setenv("MPLBACKEND", "module://matplotlib_inline.backend_inline")
     notebook = nbformat.read(path, as_version=4)
     NotebookClient(notebook, timeout=300, kernel_name="python3",
-                   resources={"metadata": {"path": str(path.parent)}}).execute()
+                   resources={"metadata": {"path": str(tmp_path)}}).execute()
     outputs = [out for cell in notebook.cells if cell.cell_type == "code" for out in cell.outputs]
     assert not [out for out in outputs if out.output_type == "error"]
     # the last cell shows the Meshcat replay inline, as a self-contained page in an iframe

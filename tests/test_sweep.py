@@ -81,6 +81,7 @@ def test_unknown_names_and_bad_values_are_refused_before_any_run(base, parameter
     assert pool.submitted == 0
 
 
+@pytest.mark.slow
 def test_process_pool_gives_the_serial_rows(small, serial_table):
     assert len(serial_table) == 4 and (serial_table["status"] == "ok").all()
     assert serial_table["peak_impact_force_z"].gt(0).all()
@@ -89,6 +90,7 @@ def test_process_pool_gives_the_serial_rows(small, serial_table):
     _same_rows(run_study(small, workers=2).table, serial_table)
 
 
+@pytest.mark.slow
 def test_dask_local_cluster_gives_the_serial_rows(small, serial_table):
     distributed = pytest.importorskip("dask.distributed")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,

@@ -16,6 +16,7 @@ def runs():
             for kind, blend in VARIANTS}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind, blend", VARIANTS)
 def test_runs_ten_seconds_in_bounded_contact(runs, kind, blend):
     r = runs[kind, blend]
@@ -25,6 +26,7 @@ def test_runs_ten_seconds_in_bounded_contact(runs, kind, blend):
     assert 5 < peak[2] < 100 and 5 < peak[0] < 60 and peak[1] == 0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind, blend", VARIANTS)
 def test_every_contact_is_made_from_the_intended_side(runs, kind, blend):
     faces = runs[kind, blend].contact_face
@@ -38,6 +40,7 @@ def test_every_contact_is_made_from_the_intended_side(runs, kind, blend):
                                                                        runs[kind, blend].force)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind, blend", VARIANTS)
 def test_the_physics_step_is_converged(runs, kind, blend):
     base = scenarios.thesis(kind == "variable", blend=blend, duration=2.0)
@@ -59,6 +62,7 @@ def test_seeded_runs_are_bit_for_bit_reproducible():
     assert not np.array_equal(a.q, c.q)
 
 
+@pytest.mark.slow
 def test_result_round_trips_through_npz(tmp_path, runs):
     r = runs["variable", 1.0]
     path = r.save(tmp_path / "run.npz")
@@ -75,6 +79,7 @@ def test_result_round_trips_through_npz(tmp_path, runs):
     assert rebuilt.to_dict() == scenarios.thesis(True, blend=1.0).to_dict()
 
 
+@pytest.mark.slow
 def test_realised_impedance_follows_3_85_and_3_86(runs):
     d = runs["variable", 0.0].diagnostics
     r = runs["variable", 0.0]

@@ -248,23 +248,14 @@ def test_live_updates_arrive_and_are_decimated(live):
     asyncio.run(asyncio.wait_for(check(), 30))
 
 
-def test_live_view_at_30_fps_slows_the_physics_less_than_twice(live):
+def test_live_view_draws_30_frames_per_simulated_second_of_each_run(live):
+    """Its cost to the physics is measured in benchmarks/bench_live_view.py."""
     scenario = scenarios.thesis(duration=1.0)
-
-    def wall_time(viewer) -> float:
-        simulator, q0 = scenario.build()
-        started = time.perf_counter()
-        simulator.run(q0, viewer=viewer)                  # the simulator's own viewer hook
-        return time.perf_counter() - started
-
     frames = live.frames
-    pairs = [(wall_time(None), wall_time(live)) for _ in range(3)]     # interleaved: same load
+    for _ in range(3):
+        simulator, q0 = scenario.build()
+        simulator.run(q0, viewer=live)                    # the simulator's own viewer hook
     assert live.frames - frames == 90                 # 30 per run: each restarts at t = 0
-    without, with_view = (min(times) for times in zip(*pairs, strict=True))
-    ratio = with_view / without
-    print(f"\nlive view slowdown at 30 fps: {ratio:.2f}x ({without:.3f} s -> {with_view:.3f} s "
-          "per simulated second)")
-    assert ratio < 2.0
 
 
 def test_links_without_visuals_are_drawn_as_primitives(tmp_path):

@@ -6,6 +6,7 @@ The package is layered (ARCHITECTURE.md): ``model`` < ``control``, ``plant`` < `
 entry points.
 """
 
+from .control import baselines as _baselines  # noqa: F401 (their type tags: files load them)
 from .control.absmc_pid import ABSMCPID, ABSMCPIDParams
 from .control.base import ControllerParams
 from .control.contact_aware import (
@@ -27,6 +28,7 @@ from .control.taskspace import SingularityRobustDamping, TaskSpace
 from .experiments.scenario import Scenario
 from .experiments.trajectory import BlendedTrajectory, CosineTrajectory, thesis_reference
 from .model.errors import (
+    ControllerError,
     FolderInUseError,
     HybridImpedanceError,
     JointLimitWarning,
@@ -35,6 +37,7 @@ from .model.errors import (
     ResultFileError,
     RobotModelError,
     UnknownFrameError,
+    UnsafeFileError,
     UnsupportedError,
     URDFError,
 )
@@ -49,13 +52,13 @@ from .plant.simulation import SimulationDiverged, SimulationParams, Simulator
 __all__ = [
     "ABSMCPID", "ABSMCPIDParams", "ApproachShaping", "ApproachSurface", "BacksteppingGains",
     "BlendedTrajectory", "BoxObstacle", "ContactModel", "ContactSelection", "ControlOutput",
-    "ControllerParams", "CosineTrajectory", "EndEffectorPose", "EndEffectorPosition",
-    "EndEffectorTask", "FolderInUseError", "HybridImpedanceError", "Impedance",
-    "IntegralManagement", "JointLimitWarning", "JointPositions", "JointTask", "Measurement",
-    "ParameterError", "PseudoDifferentiator", "Reference", "ResourceLimitError",
+    "ControllerError", "ControllerParams", "CosineTrajectory", "EndEffectorPose",
+    "EndEffectorPosition", "EndEffectorTask", "FolderInUseError", "HybridImpedanceError",
+    "Impedance", "IntegralManagement", "JointLimitWarning", "JointPositions", "JointTask",
+    "Measurement", "ParameterError", "PseudoDifferentiator", "Reference", "ResourceLimitError",
     "ResultFileError", "Robot", "RobotModelError", "RobotTerms", "Scenario", "SensorParams",
     "Sensors", "SimulationDiverged", "SimulationParams", "SimulationResult", "Simulator",
     "SingularityRobustDamping", "TaskSpace", "TaskSpec", "theorem6_margins", "thesis_reference",
-    "UnknownFrameError", "UnsupportedError", "URDFError", "VariableC2",
+    "UnknownFrameError", "UnsafeFileError", "UnsupportedError", "URDFError", "VariableC2",
 ]
 __version__ = "0.2.0"
