@@ -205,9 +205,9 @@ def test_command_line_input_classes_end_in_one_line(tmp_path, saved):
     assert not (tmp_path / "o").exists() or not any((tmp_path / "o").iterdir())
 
 
-def test_runs_too_short_to_touch_blending_throughout_finish_with_a_table(tmp_path):
-    run = _cli("run", "thesis", "--out", str(tmp_path / "short"), "--duration", "0.05",
-               "--blend", "0.05")           # a blend longer than the run: test_hostile_values
+def test_runs_too_short_to_touch_finish_with_a_table(tmp_path):
+    """(A blend longer than the run is refused: tests/test_hostile_values.py.)"""
+    run = _cli("run", "thesis", "--out", str(tmp_path / "short"), "--duration", "0.05")
     assert run.returncode == 0, run.stderr
     assert "no contact" in run.stdout
     figures = json.loads((tmp_path / "short" / "metrics.json").read_text())

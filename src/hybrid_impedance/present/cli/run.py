@@ -55,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     """Execute the ``run`` subcommand parsed by :func:`add_parser`; returns the exit status."""
     if args.scenario == "thesis":
         duration = 10.0 if args.duration is None else args.duration
-        if args.blend > duration:
+        if 0 < duration < args.blend:              # a bad duration: the scenario says so
             raise ParameterError(f"--blend {args.blend:g} s is longer than the run ({duration:g} "
                                  "s): the reference would still be blending in when it ends; "
                                  "give a blend of at most --duration, or 0 for none")
