@@ -20,6 +20,8 @@ from hybrid_impedance.plant.simulation import _bytes_per_step
 
 try:
     import hybrid_impedance_engine
+
+    compiled.load()                    # an extension older than this toolkit is refused
 except ImportError as err:
     if os.environ.get("CI"):
         pytest.fail(f"CI must build the compiled engine (pip install ./engine): {err}",

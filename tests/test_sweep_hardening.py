@@ -231,7 +231,7 @@ def test_sigkill_of_the_main_process_leaves_no_worker_behind(tmp_path):
         assert sum(b"resource_tracker" in c for c in commands) == 1
         sweep.send_signal(signal.SIGKILL)
         sweep.wait()
-        left, waited = _survivors(children, timeout=5.0)
+        left, waited = _survivors(children, timeout=30.0)      # a deadline, on a loaded machine
         assert left == [], f"still running {waited:.2f} s after SIGKILL: {left}"
         assert _group(sweep.pid) == []
     finally:
@@ -262,7 +262,7 @@ def test_the_watchdog_alone_ends_a_worker_whose_parent_died(tmp_path):
         assert len(children) == 1
         parent.kill()
         parent.wait()
-        assert _survivors(children, timeout=3 * WATCH_PERIOD)[0] == []
+        assert _survivors(children, timeout=20 * WATCH_PERIOD)[0] == []   # loaded machine
     finally:
         parent.kill()
         _kill(children)

@@ -70,6 +70,11 @@ int Arm::nq() const { return impl_->model.nq; }
 int Arm::nv() const { return impl_->model.nv; }
 int Arm::p() const { return impl_->p; }
 
+std::vector<std::string> Arm::joint_names() const {
+  const auto& names = impl_->model.names;
+  return std::vector<std::string>(names.begin() + 1, names.end());
+}
+
 void Arm::evaluate(const Vec& q, const Vec& v, Terms& out) {
   Impl& a = *impl_;
   pin::Model& m = a.model;

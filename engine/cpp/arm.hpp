@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace hi {
 
@@ -37,6 +38,8 @@ class Arm {
   int nq() const;
   int nv() const;
   int p() const;
+  // The names of the model's joints (the universe excluded), in Pinocchio's order.
+  std::vector<std::string> joint_names() const;
 
   // Robot.evaluate: one Coriolis pass (placements, J, J̇), the frame placement, J and J̇, one
   // CRBA (made symmetric) and one gravity pass.

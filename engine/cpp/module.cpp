@@ -1,7 +1,10 @@
 // Python bindings (nanobind): the closed loop writing into NumPy arrays that Python allocated,
 // and the C++ floor of the Pinocchio calls of one step. Marshalling and every check of a
-// scenario live in hybrid_impedance/experiments/compiled.py; this file only checks the shapes
-// of what it is given.
+// scenario live in hybrid_impedance/experiments/compiled.py; this file checks every argument
+// against the models it loads (their joint counts and names, the sizes of the vectors, gains
+// and arrays, the time stepping), so that no call from Python can make the loop read or write
+// outside an array: a wrong argument is a ValueError naming it. `advance` holds the loop's mutex
+// (with the GIL released), so two threads advancing one loop take turns.
 #include <nanobind/eigen/dense.h>
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
@@ -13,8 +16,10 @@
 
 #include <array>
 #include <cstdint>
+#include <cmath>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -54,10 +59,62 @@ hi::Vec gain(const std::map<std::string, hi::Vec>& gains, const std::string& nam
   return found->second;
 }
 
+std::string size_text(long value) { return std::to_string(value); }
+
+std::string names_text(const std::vector<std::string>& names) {
+  std::string out = "[";
+  for (std::size_t i = 0; i < names.size(); ++i) out += (i ? ", " : "") + names[i];
+  return out + "]";
+}
+
+void require(bool ok, const std::string& message) {
+  if (!ok) throw std::invalid_argument(message);
+}
+
+bool positive(double value) { return std::isfinite(value) && value > 0.0; }
+
+// The models against the sizes given: the plant and the controller's model must be the same
+// arm (same joints, in the same order; the plant may carry a payload), of nq positions and n
+// velocities.
+void check_models(const std::string& plant, const std::string& model, int frame, int p, int nq,
+                  int n) {
+  require(p == 3 || p == 6, "the task dimension p must be 3 or 6, got " + size_text(p));
+  const hi::Arm plant_arm(plant, frame, p), model_arm(model, frame, p);
+  for (const auto* arm : {&plant_arm, &model_arm}) {
+    const char* which = arm == &plant_arm ? "the plant model" : "the controller's model";
+    require(arm->nq() == nq && arm->nv() == n,
+            std::string(which) + " has nq = " + size_text(arm->nq()) + " and nv = " +
+                size_text(arm->nv()) + ", but nq = " + size_text(nq) + " and n = " +
+                size_text(n) + " were given");
+  }
+  require(plant_arm.joint_names() == model_arm.joint_names(),
+          "the plant model and the controller's model are different arms: joints " +
+              names_text(plant_arm.joint_names()) + " and " +
+              names_text(model_arm.joint_names()));
+}
+
+// The time stepping, the sensors' filter and the boxes.
+void check_stepping(int steps, int substeps, double physics_dt, double control_dt,
+                    double max_joint_speed, double time_constant,
+                    const std::vector<std::array<double, 8>>& boxes) {
+  require(steps >= 0, "steps must be >= 0, got " + size_text(steps));
+  require(substeps >= 1, "substeps must be >= 1, got " + size_text(substeps));
+  require(positive(physics_dt) && positive(control_dt) && positive(max_joint_speed) &&
+              positive(time_constant),
+          "physics_dt, control_dt, max_joint_speed and time_constant must be finite and > 0");
+  for (const auto& b : boxes) {
+    bool finite = true;
+    for (double value : b) finite = finite && std::isfinite(value);
+    require(finite && b[3] > 0 && b[4] > 0 && b[5] > 0 && b[6] > 0 && b[7] >= 0,
+            "a box must be (center, half extents > 0, stiffness > 0, damping >= 0), finite");
+  }
+}
+
 // The loop and the arrays it reads and writes (held, so that they outlive it).
 struct PyClosedLoop {
   std::map<std::string, Array> arrays;
   std::unique_ptr<hi::ClosedLoop> loop;
+  std::mutex mutex;  // held by advance() and the properties: one thread at a time
 
   PyClosedLoop(const std::string& plant, const std::string& model, int frame, int p, int nq,
                int n, const std::map<std::string, hi::Vec>& gains, bool exact_c2_rate,
@@ -68,8 +125,12 @@ struct PyClosedLoop {
                double control_dt, bool rk4, double max_joint_speed, const hi::Vec& q0,
                const hi::Vec& v0)
       : arrays(std::move(arrays_)) {
-    if (p != 3 && p != 6) throw std::invalid_argument("the task dimension must be 3 or 6");
-    if (q0.size() != nq || v0.size() != n) throw std::invalid_argument("q0 or v0 has the wrong size");
+    check_models(plant, model, frame, p, nq, n);
+    check_stepping(steps, substeps, physics_dt, control_dt, max_joint_speed, time_constant,
+                   boxes);
+    require(q0.size() == nq && v0.size() == n,
+            "q0 must have nq = " + size_text(nq) + " entries and v0 n = " + size_text(n) +
+                ", got " + size_text(q0.size()) + " and " + size_text(v0.size()));
     hi::ABSMCPIDGains g;
     g.c1 = gain(gains, "c1", p);
     g.c2_bar = gain(gains, "c2_bar", p);
@@ -139,6 +200,8 @@ struct PyClosedLoop {
 NB_MODULE(_engine, m) {
   m.doc() = "The compiled closed-loop engine of hybrid-impedance (ABSMC-PID on Pinocchio)";
   m.attr("PINOCCHIO_VERSION") = hi::pinocchio_version();
+  // 2: every argument checked against the models, advance() safe from several threads
+  m.attr("API_VERSION") = 2;
 
   nb::class_<PyClosedLoop>(m, "ClosedLoop",
                            "The closed loop of one scenario, writing into the given arrays")
@@ -153,13 +216,30 @@ NB_MODULE(_engine, m) {
            "time_constant"_a, "arrays"_a, "torque_limit"_a.none(), "steps"_a, "substeps"_a,
            "physics_dt"_a, "control_dt"_a, "rk4"_a, "max_joint_speed"_a, "q0"_a, "v0"_a)
       .def(
-          "advance", [](PyClosedLoop& self, int until) { return self.loop->advance(until); },
+          "advance",
+          [](PyClosedLoop& self, int until) {
+            const std::lock_guard<std::mutex> hold(self.mutex);
+            return self.loop->advance(until);
+          },
           "until"_a, nb::call_guard<nb::gil_scoped_release>(),
-          "Run the control steps up to `until`; False if the last one diverged.")
-      .def_prop_ro("done", [](const PyClosedLoop& self) { return self.loop->done; },
-                   "Control steps taken.")
-      .def_prop_ro("speed", [](const PyClosedLoop& self) { return self.loop->speed; },
-                   "max |q̇| after the last step, rad/s (NaN if non-finite).");
+          "Run the control steps up to `until`; False if the last one diverged. Safe from "
+          "several threads: they take turns.")
+      .def_prop_ro(
+          "done",
+          [](PyClosedLoop& self) {
+            nb::gil_scoped_release release;  // an advance() in another thread may hold it
+            const std::lock_guard<std::mutex> hold(self.mutex);
+            return self.loop->done;
+          },
+          "Control steps taken.")
+      .def_prop_ro(
+          "speed",
+          [](PyClosedLoop& self) {
+            nb::gil_scoped_release release;
+            const std::lock_guard<std::mutex> hold(self.mutex);
+            return self.loop->speed;
+          },
+          "max |q̇| after the last step, rad/s (NaN if non-finite).");
 
   m.def(
       "pinocchio_floor",

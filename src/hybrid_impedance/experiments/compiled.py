@@ -217,8 +217,18 @@ def _noise(simulator: Simulator, steps: int) -> dict[str, FloatArray]:
     return {"position_noise": position, "force_noise": force} if a else {"force_noise": force}
 
 
+API_VERSION = 2
+"""The extension's interface this module speaks: 2 checks every argument against the models it
+loads and lets two threads advance one loop (an extension of 1 trusted them)."""
+
+
 def load() -> CompiledEngine:
-    """The compiled engine; ImportError if the extension is not installed."""
+    """The compiled engine; ImportError if the extension is not installed, or is older than
+    :data:`API_VERSION`."""
     import hybrid_impedance_engine
 
+    found = getattr(hybrid_impedance_engine, "API_VERSION", 1)
+    if found < API_VERSION:
+        raise ImportError(f"the installed extension has interface {found}, this toolkit needs "
+                          f"{API_VERSION} (it checks its arguments); rebuild it")
     return CompiledEngine(hybrid_impedance_engine)

@@ -1,0 +1,192 @@
+"""The compiled engine's extension called directly with every wrong argument: each is a Python
+error naming it, never a write past an array or a crash of the interpreter; two threads
+advancing one loop take turns and write the log a single thread writes."""
+
+from __future__ import annotations
+
+import threading
+from typing import Any
+
+import numpy as np
+import pytest
+
+from hybrid_impedance import scenarios
+from hybrid_impedance.experiments import compiled
+
+engine = pytest.importorskip("hybrid_impedance_engine")
+if getattr(engine, "API_VERSION", 1) < compiled.API_VERSION:      # it would trust the arguments
+    pytest.skip("the installed extension predates its argument checks: pip install ./engine",
+                allow_module_level=True)
+
+
+def _arguments(scenario) -> dict[str, Any]:
+    """The keyword arguments experiments/compiled.py gives ClosedLoop for ``scenario``, with
+    the log's arrays."""
+    simulator, q0 = scenario.build()
+    controller = simulator.controller
+    prm, sensors = simulator.params, simulator.sensors.params
+    q, v, run = simulator.prepare(q0, None)
+    arrays = {**run.series, **run.diagnostics, "contact_face": run.faces}
+    for name, series in (("ref_x", run.ref_x), ("ref_v", run.ref_v), ("ref_a", run.ref_a)):
+        arrays[name] = np.ascontiguousarray(series, dtype=float)
+    arrays.update(compiled._noise(simulator, prm.steps))
+    return dict(**compiled._controller(simulator, controller, controller.task), arrays=arrays,
+                boxes=[(*ob.center, *ob.half_extents, ob.stiffness, ob.damping)
+                       for ob in simulator.contact.obstacles],
+                time_constant=sensors.velocity_time_constant,
+                torque_limit=simulator.torque_limit, steps=prm.steps, substeps=prm.substeps,
+                physics_dt=prm.physics_dt, control_dt=prm.control_dt,
+                rk4=prm.integrator == "rk4", max_joint_speed=prm.max_joint_speed, q0=q, v0=v)
+
+
+@pytest.fixture(scope="module")
+def thesis() -> dict[str, Any]:
+    return _arguments(scenarios.thesis(duration=0.05))
+
+
+@pytest.fixture(scope="module")
+def panda() -> dict[str, Any]:
+    return _arguments(scenarios.wall("panda", duration=0.02))
+
+
+def _with(arguments: dict[str, Any], **changes: Any) -> dict[str, Any]:
+    out = {**arguments, "arrays": {k: a.copy() for k, a in arguments["arrays"].items()}}
+    out.update(changes)
+    return out
+
+
+def _array(arguments: dict[str, Any], name: str, value: np.ndarray) -> dict[str, Any]:
+    out = _with(arguments)
+    out["arrays"][name] = value
+    return out
+
+
+WRONG = {
+    "n one too many": (lambda a, b: _with(a, n=4),
+                       "the plant model has nq = 3 and nv = 3, but nq = 3 and n = 4 were given"),
+    "n of zero": (lambda a, b: _with(a, n=0),
+                  "the plant model has nq = 3 and nv = 3, but nq = 3 and n = 0 were given"),
+    "nq of another arm": (lambda a, b: _with(a, nq=7, n=7),
+                          "the plant model has nq = 3 and nv = 3, but nq = 7 and n = 7 were "
+                          "given"),
+    "a plant of another robot": (lambda a, b: _with(a, plant=b["plant"]),
+                                 "the plant model has nq = 7 and nv = 7, but nq = 3 and n = 3 "
+                                 "were given"),
+    "a controller model of another robot": (lambda a, b: _with(a, model=b["model"]),
+                                            "the controller's model has nq = 7 and nv = 7, but "
+                                            "nq = 3 and n = 3 were given"),
+    "both models of another robot": (lambda a, b: _with(a, plant=b["plant"], model=b["model"]),
+                                     "the plant model has nq = 7 and nv = 7, but nq = 3 and n "
+                                     "= 3 were given"),
+    "a frame past the end": (lambda a, b: _with(a, frame=10_000),
+                             "end-effector frame index out of range"),
+    "a negative frame": (lambda a, b: _with(a, frame=-1), "end-effector frame index out of "
+                                                          "range"),
+    "p of 4": (lambda a, b: _with(a, p=4), "the task dimension p must be 3 or 6, got 4"),
+    "a short q0": (lambda a, b: _with(a, q0=np.zeros(2)),
+                   "q0 must have nq = 3 entries and v0 n = 3, got 2 and 3"),
+    "a long v0": (lambda a, b: _with(a, v0=np.zeros(9)),
+                  "q0 must have nq = 3 entries and v0 n = 3, got 3 and 9"),
+    "a short gain": (lambda a, b: _with(a, gains={**a["gains"], "c1": np.ones(2)}),
+                     "gain 'c1' must have 3 entries"),
+    "a missing gain": (lambda a, b: _with(a, gains={k: g for k, g in a["gains"].items()
+                                                    if k != "leakage"}), "no gain 'leakage'"),
+    "a short torque limit": (lambda a, b: _with(a, torque_limit=np.ones(2)),
+                             "torque_limit must have n entries"),
+    "a 2x2 inertia estimate": (lambda a, b: _with(a, inertia_estimate=np.eye(2)),
+                               "inertia_estimate must be p×p"),
+    "a posture of another arm": (lambda a, b: _with(a, posture=np.zeros(7)),
+                                 "posture must have nq entries"),
+    "more steps than the log": (lambda a, b: _with(a, steps=a["steps"] + 1),
+                                "array 'q' must be C-contiguous, of shape (51, 3) and of the "
+                                "log's dtype"),
+    "negative steps": (lambda a, b: _with(a, steps=-1), "steps must be >= 0, got -1"),
+    "no substeps": (lambda a, b: _with(a, substeps=0), "substeps must be >= 1, got 0"),
+    "a NaN physics step": (lambda a, b: _with(a, physics_dt=float("nan")),
+                           "physics_dt, control_dt, max_joint_speed and time_constant must be "
+                           "finite and > 0"),
+    "a zero time constant": (lambda a, b: _with(a, time_constant=0.0),
+                             "physics_dt, control_dt, max_joint_speed and time_constant must be "
+                             "finite and > 0"),
+    "a box of negative size": (lambda a, b: _with(a, boxes=[(0, 0, 0, -1, 1, 1, 1e4, 0)]),
+                               "a box must be (center, half extents > 0, stiffness > 0, damping "
+                               ">= 0), finite"),
+    "a box more than the faces log": (lambda a, b: _with(a, boxes=[*a["boxes"], a["boxes"][0]]),
+                                      "array 'contact_face' must be C-contiguous, of shape (50, "
+                                      "3) and of the log's dtype"),
+    "a missing log array": (lambda a, b: _with(a, arrays={k: x for k, x in a["arrays"].items()
+                                                          if k != "tau"}), "no array 'tau'"),
+    "a log of floats32": (lambda a, b: _array(a, "v", a["arrays"]["v"].astype(np.float32)),
+                          "array 'v' must be C-contiguous, of shape (50, 3) and of the log's "
+                          "dtype"),
+    "a log array too short": (lambda a, b: _array(a, "force", np.zeros((10, 3))),
+                              "array 'force' must be C-contiguous, of shape (50, 3) and of the "
+                              "log's dtype"),
+    "a Fortran-ordered log array": (lambda a, b: _array(a, "q", np.asfortranarray(
+                                        a["arrays"]["q"])),
+                                    "array 'q' must be C-contiguous, of shape (50, 3) and of the "
+                                    "log's dtype"),
+    "a strided reference": (lambda a, b: _array(a, "ref_x", np.zeros((50, 6))[:, ::2]),
+                            "array 'ref_x' must be C-contiguous, of shape (50, 3) and of the "
+                            "log's dtype"),
+    "short position noise": (lambda a, b: _array(a, "position_noise", np.zeros((50, 3))),
+                             "array 'position_noise' must be C-contiguous, of shape (51, 3) and "
+                             "of the log's dtype"),
+}
+
+
+@pytest.mark.parametrize("case", WRONG)
+def test_every_wrong_argument_is_a_python_error_naming_it(thesis, panda, case):
+    make, message = WRONG[case]
+    with pytest.raises(ValueError) as caught:
+        engine.ClosedLoop(**make(thesis, panda))
+    assert str(caught.value) == message
+
+
+def _renamed(text: str) -> tuple[str, list[str]]:
+    """The model ``text`` with its first joint renamed (same sizes), and its joint names."""
+    import pinocchio as pin
+
+    model = pin.Model()
+    model.loadFromString(text)
+    names = list(model.names)[1:]
+    model.names[1] = "another_joint"
+    return model.saveToString(), names
+
+
+def test_models_of_the_same_size_with_other_joints_are_refused(thesis):
+    plant, names = _renamed(thesis["plant"])
+    with pytest.raises(ValueError) as caught:
+        engine.ClosedLoop(**_with(thesis, plant=plant))
+    assert str(caught.value) == (
+        "the plant model and the controller's model are different arms: joints "
+        f"[another_joint, {', '.join(names[1:])}] and [{', '.join(names)}]")
+
+
+def test_a_plant_that_is_not_a_model_is_a_python_error(thesis):
+    with pytest.raises(RuntimeError):
+        engine.ClosedLoop(**_with(thesis, plant="not a pinocchio model"))
+
+
+def _advance_in(loop, threads: int, steps: int) -> None:
+    def work():
+        while loop.done < steps:
+            loop.advance(min(loop.done + 3, steps))
+
+    pool = [threading.Thread(target=work) for _ in range(threads)]
+    for thread in pool:
+        thread.start()
+    for thread in pool:
+        thread.join()
+
+
+def test_two_threads_advancing_one_loop_write_the_log_of_one(thesis):
+    alone, shared = _with(thesis), _with(thesis)
+    single = engine.ClosedLoop(**alone)
+    _advance_in(single, 1, thesis["steps"])
+    loop = engine.ClosedLoop(**shared)
+    _advance_in(loop, 2, thesis["steps"])
+    assert loop.done == single.done == thesis["steps"]
+    for name in ("q", "v", "tau", "force", "s", "k_hat"):
+        np.testing.assert_array_equal(shared["arrays"][name], alone["arrays"][name])
+    assert np.isfinite(shared["arrays"]["q"]).all()
