@@ -169,6 +169,7 @@ def test_every_bad_result_file_is_a_result_file_error(saved, tmp_path):
         assert zipfile.is_zipfile(saved), name
 
 
+@pytest.mark.corpus
 def test_replay_of_bad_files_is_one_line_each(saved, tmp_path):
     for name, (path, fragment) in _bad_results(tmp_path, saved).items():
         run = _cli("replay", str(path), "--html", str(tmp_path / f"{name}.html"))
@@ -177,6 +178,7 @@ def test_replay_of_bad_files_is_one_line_each(saved, tmp_path):
 
 
 # ---------------------------------------------------------------------- the command line
+@pytest.mark.corpus
 def test_command_line_input_classes_end_in_one_line(tmp_path, saved):
     file = tmp_path / "a_file"
     file.write_text("x")
@@ -208,9 +210,9 @@ def test_command_line_input_classes_end_in_one_line(tmp_path, saved):
     assert not (tmp_path / "o").exists() or not any((tmp_path / "o").iterdir())
 
 
-def test_runs_too_short_to_touch_or_with_a_huge_blend_finish_with_a_table(tmp_path):
-    run = _cli("run", "thesis", "--out", str(tmp_path / "short"), "--duration", "0.05",
-               "--blend", "1e300")
+def test_runs_too_short_to_touch_finish_with_a_table(tmp_path):
+    """(A blend longer than the run is refused: tests/test_hostile_values.py.)"""
+    run = _cli("run", "thesis", "--out", str(tmp_path / "short"), "--duration", "0.05")
     assert run.returncode == 0, run.stderr
     assert "no contact" in run.stdout
     figures = json.loads((tmp_path / "short" / "metrics.json").read_text())

@@ -116,6 +116,7 @@ FREE_MOTION = {"cool_arm_3dof": lambda: thesis(duration=1.0).replace(q0=(0.3, 0.
                "kinova": lambda: wall("kinova", duration=1.0)}     # continuous joints
 
 
+@pytest.mark.slow
 @pytest.mark.filterwarnings("ignore::hybrid_impedance.model.errors.JointLimitWarning")  # Kinova
 @pytest.mark.parametrize("controller", [ZeroTorque(), TaskPDGravity()], ids=["free", "pd"])
 @pytest.mark.parametrize("robot", FREE_MOTION)
@@ -249,7 +250,7 @@ def test_settings_serialise_sweep_by_dotted_name_and_refuse_bad_values():
         0.01, "native", (0.01, 1.0))
     saved = scenario.to_dict()
     old = {**saved, "mujoco": {**saved["mujoco"], "physics_dt": 5e-5}}   # before one step
-    with pytest.raises(hi.ParameterError, match=r"MujocoSettings has no parameter\(s\) "
+    with pytest.raises(hi.ParameterError, match=r"Scenario.mujoco has no parameter\(s\) "
                                                 r"\['physics_dt'\]"):
         hi.Scenario.from_dict(old)
     for bad, message in (({"contact": "soft"}, "mujoco.contact"),

@@ -48,6 +48,7 @@ from .experiments.trajectory import (
     thesis_reference,
 )
 from .model.errors import (
+    ControllerError,
     FolderInUseError,
     HybridImpedanceError,
     JointLimitWarning,
@@ -57,6 +58,7 @@ from .model.errors import (
     ResultFileError,
     RobotModelError,
     UnknownFrameError,
+    UnsafeFileError,
     UnsupportedError,
     URDFError,
 )
@@ -72,7 +74,7 @@ __all__ = [
     "ABSMCPID", "ABSMCPIDParams", "ApproachShaping", "ApproachSurface", "BacksteppingGains",
     "BlendedTrajectory", "BoxObstacle", "CartesianImpedance", "CartesianImpedanceParams",
     "ComputedTorque", "ComputedTorqueParams", "ContactModel", "ContactSelection",
-    "ControllerParams", "ControlOutput", "CosineTrajectory", "EndEffectorPose",
+    "ControllerError", "ControllerParams", "ControlOutput", "CosineTrajectory", "EndEffectorPose",
     "EndEffectorPosition", "EndEffectorTask", "FolderInUseError", "HybridImpedanceError", "IADSC",
     "IADSCParams", "Impedance", "IntegralManagement", "JointLimitWarning", "JointPositions",
     "JointTask", "Measurement", "OperationalSpaceImpedance", "OperationalSpaceParams",
@@ -80,7 +82,7 @@ __all__ = [
     "ResourceLimitError", "ResultFileError", "Robot", "RobotModelError", "RobotTerms", "Scenario",
     "SensorParams", "Sensors", "SimulationDiverged", "SimulationParams", "SimulationResult",
     "Simulator", "SingularityRobustDamping", "TaskSpace", "TaskSpec", "theorem6_margins",
-    "thesis_reference", "TrajectorySpec", "UnknownFrameError", "UnsupportedError", "URDFError",
-    "VariableC2", "YangDOB", "YangParams",
+    "thesis_reference", "TrajectorySpec", "UnknownFrameError", "UnsafeFileError",
+    "UnsupportedError", "URDFError", "VariableC2", "YangDOB", "YangParams",
 ]
 __version__ = "0.2.0"

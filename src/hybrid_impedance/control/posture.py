@@ -52,8 +52,8 @@ class NullSpacePosture:
         self.stiffness = as_vector("posture_stiffness", stiffness, model.nv)
         self.damping = as_vector("posture_damping", damping, model.nv)
         if target is not None and len(target) != model.nq:
-            raise ParameterError(f"posture has {len(target)} entries but {model.name} has "
-                                 f"{model.nq} joint coordinates: give one angle per joint")
+            raise ParameterError(f"posture has {len(target)} entries; {model.name} has "
+                                 f"{model.nq} joint positions")
         self._target = None if target is None else np.array(target, dtype=float)
         self.target: FloatArray | None = None
         self.reset()

@@ -27,7 +27,7 @@ from ..model.errors import JointLimitWarning, ParameterError, ReferenceSpaceErro
 from ..model.interfaces import FloatArray, Trajectory
 from ..model.robot import Robot
 from ..model.serialization import from_dict, to_jsonable
-from ..model.validation import positive_scalar, validated_flag, validated_text
+from ..model.validation import positive_scalar, real_numbers, validated_flag, validated_text
 from ..plant.contact import BoxObstacle, ContactModel
 from ..plant.mujoco import MujocoSettings
 from ..plant.sensors import SensorParams, Sensors
@@ -59,6 +59,9 @@ _RUNNER: dict[str, ScenarioRunner] = {}
 def use_runner(runner: ScenarioRunner) -> None:
     """Make ``runner`` the one :meth:`Scenario.run` calls (done by the engines module)."""
     _RUNNER["run"] = runner
+
+OPTIONAL_SECTIONS = frozenset({"mujoco"})
+"""Fields :meth:`Scenario.from_dict` fills with their default when absent."""
 
 
 @dataclass(frozen=True)
@@ -145,7 +148,7 @@ class Scenario:
         object.__setattr__(self, "torque_limits", validated_flag("torque_limits",
                                                                  self.torque_limits))
         if self.q0 is not None:
-            q0 = np.asarray(self.q0, dtype=float)
+            q0 = real_numbers("q0", self.q0)
             if q0.ndim != 1 or not np.all(np.isfinite(q0)):
                 raise ParameterError(f"q0 must be a list of finite joint positions, got "
                                      f"{self.q0!r}")
@@ -170,12 +173,24 @@ class Scenario:
     def from_dict(cls, data: dict[str, Any]) -> Scenario:
         """The scenario :meth:`to_dict` described (e.g. ``result.metadata["scenario"]``).
 
-        A reference without a ``"type"`` (written before references had tags, when a cosine
-        was the only kind) is read as a ``CosineTrajectory``."""
+        Every field :meth:`to_dict` writes must be there, except ``mujoco`` (read by the MuJoCo
+        engine only, absent from scenarios saved before it existed: then
+        ``MujocoSettings()``), and each of the type its field asks for. A reference without a
+        ``"type"`` (written before references had tags, when a cosine was the only kind) is read
+        as a ``CosineTrajectory``.
+
+        Raises
+        ------
+        ParameterError
+            In one line naming the field: a missing section, an unknown field, a value of the
+            wrong type (a string for a table or a list, a list as a type tag), nesting deeper
+            than :data:`~hybrid_impedance.model.serialization.MAX_DEPTH`, or a value the
+            field's class refuses.
+        """
         reference = data.get("reference") if isinstance(data, dict) else None
         if isinstance(reference, dict) and "type" not in reference:
             data = {**data, "reference": {"type": CosineTrajectory.tag, **reference}}
-        scenario: Scenario = from_dict(cls, data)
+        scenario: Scenario = from_dict(cls, data, required=_REQUIRED)
         return scenario
 
     # ------------------------------------------------------------------ running
@@ -229,3 +244,6 @@ class Scenario:
         :mod:`~hybrid_impedance.experiments.engines`). ``viewer`` and ``memory_limit``: see
         :meth:`Simulator.run`."""
         return _RUNNER["run"](self, engine, progress, viewer, memory_limit)
+
+
+_REQUIRED = frozenset(f.name for f in dataclasses.fields(Scenario) if f.init) - OPTIONAL_SECTIONS

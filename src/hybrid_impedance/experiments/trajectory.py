@@ -30,14 +30,14 @@ import numpy as np
 from ..model.errors import ParameterError
 from ..model.interfaces import FloatArray, Trajectory
 from ..model.serialization import Tagged
-from ..model.validation import positive_scalar, validated_text
+from ..model.validation import positive_scalar, real_numbers, validated_text
 
 __all__ = ["Trajectory", "TrajectorySpec", "CosineTrajectory", "BlendedTrajectory",
            "thesis_reference"]
 
 
 def _vector(name: str, value: Any) -> FloatArray:
-    arr = np.atleast_1d(np.asarray(value, dtype=float))
+    arr = np.atleast_1d(real_numbers(name, value))
     if arr.ndim != 1 or not np.all(np.isfinite(arr)):
         raise ParameterError(f"{name} must be a finite vector, got {value!r}")
     return arr

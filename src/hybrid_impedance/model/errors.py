@@ -9,7 +9,8 @@ from __future__ import annotations
 
 __all__ = ["HybridImpedanceError", "ParameterError", "RobotModelError", "UnknownFrameError",
            "URDFError", "ReferenceSpaceError", "ResultFileError", "ResourceLimitError",
-           "UnsupportedError", "FolderInUseError", "JointLimitWarning", "one_line"]
+           "UnsupportedError", "FolderInUseError", "UnsafeFileError", "ControllerError",
+           "JointLimitWarning", "one_line"]
 
 
 def one_line(text: object) -> str:
@@ -62,3 +63,13 @@ class UnsupportedError(HybridImpedanceError):
 
 class FolderInUseError(HybridImpedanceError):
     """An output folder is held by another running sweep; the message names its process."""
+
+
+class UnsafeFileError(HybridImpedanceError):
+    """A file the toolkit writes or keeps open is a symbolic link or not a regular file."""
+
+
+class ControllerError(ParameterError):
+    """A controller broke its contract at a control step (the shape, dtype or finiteness of
+    what it returned, its declared diagnostics, or its time budget); the message names the
+    step and the array."""

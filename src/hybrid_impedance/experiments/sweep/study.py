@@ -48,7 +48,10 @@ aliases (:mod:`hybrid_impedance.sweep.parameters`).
 A study counts its points before building them and refuses more than ``max_points``
 (:data:`MAX_POINTS` unless given), and a grid generator refuses more values than that before
 generating them: a typo such as ``linspace = [0, 1, 1e12]`` fails at once instead of filling the
-memory.
+memory. Building the points (each a validated scenario) takes time too: :meth:`Study.points`
+times the first ones and refuses, within about a second, a study whose points would take longer
+than ``HI_MAX_EXPANSION_SECONDS`` (default :data:`~hybrid_impedance.model.resources.
+MAX_EXPANSION_SECONDS`) to build, and reports its progress every second.
 """
 
 from __future__ import annotations
@@ -57,6 +60,7 @@ import itertools
 import json
 import math
 import sys
+import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -65,6 +69,7 @@ from typing import Any
 import numpy as np
 
 from ...model.errors import ParameterError
+from ...model.resources import EXPANSION, check_work
 from .. import catalogue
 from ..scenario import Scenario
 from .parameters import set_parameters
@@ -85,6 +90,9 @@ NAMED_SCENARIOS: dict[str, Callable[..., Scenario]] = {"thesis": catalogue.thesi
 MAX_POINTS = 100_000
 """Default limit on the number of points of a study (:attr:`Study.max_points`)."""
 
+_TIMED = 20
+"""Points timed before the cost of building the others is estimated (or one second)."""
+
 _RAISE = ("raise the limit (Study(max_points=...), max_points = N in the study file, "
           "--max-points N on the command line)")
 
@@ -96,6 +104,10 @@ def _check_limit(max_points: Any) -> int:
 
 
 def _bounds(kind: str, low: float, high: float) -> None:
+    for bound in (low, high):
+        if isinstance(bound, (bool, np.bool_)) or not isinstance(
+                bound, (int, float, np.integer, np.floating)):
+            raise ParameterError(f"{kind} needs numbers [low, high], got [{low!r}, {high!r}]")
     if not (math.isfinite(low) and math.isfinite(high) and low < high):
         raise ParameterError(f"{kind} needs finite low < high, got [{low}, {high}]")
 
@@ -138,6 +150,10 @@ class Integers:
     high: int
 
     def __post_init__(self) -> None:
+        for bound in (self.low, self.high):
+            if isinstance(bound, bool) or not isinstance(bound, (int, np.integer)):
+                raise ParameterError(f"integers needs integer bounds [low, high), got "
+                                     f"[{self.low!r}, {self.high!r}]")
         _bounds("integers", self.low, self.high)
 
     def draw(self, rng: np.random.Generator, n: int) -> list[int]:
@@ -213,9 +229,16 @@ class Sweep:
         both = sorted(set(self.grid) & set(self.random))
         if both:
             raise ParameterError(f"sweep {self.name!r}: {both} both in grid and random")
-        if not isinstance(self.samples, int) or self.samples < 0:
+        if not isinstance(self.name, str) or not self.name:
+            raise ParameterError(f"a sweep's name must be a non-empty string, got {self.name!r}")
+        if isinstance(self.samples, bool) or not isinstance(self.samples, int) or \
+                self.samples < 0:
             raise ParameterError(f"sweep {self.name!r}: samples must be an integer >= 0, "
                                  f"got {self.samples!r}")
+        if isinstance(self.random_seed, bool) or not isinstance(self.random_seed, int) or \
+                self.random_seed < 0:
+            raise ParameterError(f"sweep {self.name!r}: random_seed must be an integer >= 0, "
+                                 f"got {self.random_seed!r}")
         if (self.samples > 0) != bool(self.random):
             raise ParameterError(f"sweep {self.name!r}: give samples > 0 exactly when there are "
                                  f"random parameters (samples = {self.samples})")
@@ -278,21 +301,31 @@ class Study:
         """Number of points, counted without building them."""
         return sum(sweep.size for sweep in self.sweeps)
 
-    def points(self) -> list[Point]:
+    def points(self, progress: Callable[[int, int], None] | None = None) -> list[Point]:
         """Every point, validated.
+
+        Parameters
+        ----------
+        progress : called as ``progress(built, total)`` once the first point is built, then
+            about every second, and once all are.
 
         Raises
         ------
         ParameterError
             If the study has more than ``max_points`` points (before building any), or, naming
             the parameter, for the first point that cannot be built.
+        ResourceLimitError
+            Within about a second, if building every point would take longer than the
+            expansion budget (``HI_MAX_EXPANSION_SECONDS``), estimated from the first ones.
         """
         if self.size > self.max_points:
             sizes = ", ".join(f"{s.name!r} {s.size:,}" for s in self.sweeps)
             raise ParameterError(f"study {self.name!r} has {self.size:,} points ({sizes}), more "
                                  f"than max_points = {self.max_points:,}: use fewer values or "
                                  f"samples, or {_RAISE}")
-        out = []
+        out: list[Point] = []
+        total, started = self.size, time.perf_counter()
+        shown, estimated = -math.inf, False
         for sweep in self.sweeps:
             for index, values in enumerate(sweep.combinations()):
                 try:
@@ -300,6 +333,18 @@ class Study:
                 except ParameterError as err:
                     raise ParameterError(f"sweep {sweep.name!r}: {err}") from None
                 out.append(Point(sweep.name, index, values, scenario, scenario_hash(scenario)))
+                now = time.perf_counter()
+                if not estimated and (len(out) >= _TIMED or now - started >= 1.0):
+                    estimated = True
+                    each = (now - started) / len(out)
+                    check_work(f"building the {total:,} points of study {self.name!r} "
+                               f"({each * 1e3:.3g} ms each)", each * total,
+                               "use fewer values or samples", EXPANSION)
+                if progress is not None and now - shown >= 1.0:
+                    shown = now
+                    progress(len(out), total)
+        if progress is not None:
+            progress(len(out), total)
         return out
 
 
@@ -314,9 +359,21 @@ def _round(values: np.ndarray) -> list[float]:
     return [float(f"{v:.12g}") for v in values]
 
 
+def _count(a: Any, b: Any, n: Any) -> int:
+    """The number of values of a linspace or geomspace: an integer, never a truncated float,
+    between finite real bounds."""
+    if isinstance(n, bool) or not isinstance(n, int):
+        raise ValueError(f"the number of values must be an integer, got {n!r}")
+    for bound in (a, b):
+        if isinstance(bound, bool) or not isinstance(bound, (int, float)) or not math.isfinite(
+                bound):
+            raise ValueError(f"the bounds must be finite numbers, got {bound!r}")
+    return n
+
+
 _SPACES: dict[str, tuple[Callable[..., int], Callable[..., list[Any]]]] = {
-    "linspace": (lambda a, b, n: int(n), lambda a, b, n: _round(np.linspace(a, b, int(n)))),
-    "geomspace": (lambda a, b, n: int(n), lambda a, b, n: _round(np.geomspace(a, b, int(n)))),
+    "linspace": (_count, lambda a, b, n: _round(np.linspace(a, b, n))),
+    "geomspace": (_count, lambda a, b, n: _round(np.geomspace(a, b, n))),
     "range": (lambda *args: len(range(*args)), lambda *args: list(range(*args))),
 }
 """Grid generators: name → (number of values, values), both of the TOML arguments."""

@@ -13,7 +13,7 @@ from typing import Literal
 import numpy as np
 
 from ...model.errors import ParameterError
-from ...model.validation import positive_scalar
+from ...model.validation import positive_scalar, real_numbers
 
 __all__ = ["MujocoSettings", "CONTACT_MODES"]
 
@@ -82,11 +82,29 @@ class MujocoSettings:
         object.__setattr__(self, "solimp", tuple(solimp.tolist()))
 
 
+def solref_problem(solref: tuple[float, float], dt: float) -> str | None:
+    """Why MuJoCo cannot integrate the contact ``solref`` at the step ``dt`` (s), or None: a
+    time constant of at least two steps (MuJoCo would silently raise a shorter one to that),
+    and in the direct form a stiffness and a damping no stiffer than that time constant
+    (k ≤ 1/(2 dt)², b ≤ 1/dt), so that an absurd magnitude is refused rather than run as a
+    contact of 1e299 N."""
+    if solref[0] > 0:
+        if solref[0] < 2 * dt * (1 - 1e-9):
+            return (f"mujoco.solref time constant {solref[0]:g} s is shorter than two MuJoCo "
+                    f"steps (2 x simulation.physics_dt = {2 * dt:g} s), which MuJoCo would "
+                    "silently use instead; give at least that, or lower simulation.physics_dt")
+        return None
+    stiffness, damping = -solref[0], -solref[1]
+    if stiffness > 1 / (2 * dt) ** 2 or damping > 1 / dt:
+        return (f"mujoco.solref (-stiffness, -damping) = {list(solref)} is stiffer than MuJoCo "
+                f"can integrate at simulation.physics_dt = {dt:g} s (at most stiffness "
+                f"{1 / (2 * dt) ** 2:.3g}, damping {1 / dt:.3g}); give a softer contact or "
+                "lower simulation.physics_dt")
+    return None
+
+
 def _numbers(name: str, value: object, size: int) -> np.ndarray:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be {size} numbers, got {value!r}") from None
+    arr = real_numbers(name, value)
     if arr.shape != (size,) or not np.all(np.isfinite(arr)):
         raise ParameterError(f"{name} must be {size} finite numbers, got {value!r}")
     return arr

@@ -42,7 +42,7 @@ from ..result import SimulationResult
 from ..sensors import Sensors
 from ..simulation import ProgressCallback, SimulationDiverged, SimulationParams, Simulator, Viewer
 from .mjcf import EE, mjcf, obstacle_geom
-from .settings import MujocoSettings
+from .settings import MujocoSettings, solref_problem
 
 __all__ = ["MujocoPlant", "MujocoSimulator", "problem"]
 
@@ -70,6 +70,9 @@ def problem(plant: Robot, contact: ContactModel, params: SimulationParams,
                     f"(mujoco.ee_radius = {settings.ee_radius:g} m on every side); lower "
                     "mujoco.ee_radius or thicken them")
     h = params.physics_dt
+    reason = solref_problem(settings.solref, h)
+    if reason is not None:
+        return reason
     if params.integrator == "rk4":
         limit = stable_physics_dt(plant, q0)
         if h > limit:
