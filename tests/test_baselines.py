@@ -25,10 +25,12 @@ from hybrid_impedance.control.tasks import EndEffectorTask
 from hybrid_impedance.controllers import (
     IADSC,
     CartesianImpedance,
+    CartesianImpedanceParams,
     ComputedTorque,
     ComputedTorqueParams,
     IADSCParams,
     OperationalSpaceImpedance,
+    OperationalSpaceParams,
     YangDOB,
     YangParams,
 )
@@ -82,7 +84,7 @@ def _nominal_inertia(model: Robot, q) -> np.ndarray:
 
 def test_computed_torque_gives_the_critically_damped_pd_response():
     model = Robot.load("two_link_arm")
-    r = _run(ComputedTorque(model, ComputedTorqueParams(100.0, 20.0)),
+    r = _run(ComputedTorque(model, ComputedTorqueParams(100.0, 20.0), 1e-3),
              _exact_plant("two_link_arm"), HOLD, Q0, 1.0)
     # ë + 20 ė + 100 e = 0 from (e0, 0): e = e0 (1 + 10 t) exp(−10 t)
     expected = E0 * ((1 + 10 * r.t) * np.exp(-10 * r.t))[:, None]
@@ -92,7 +94,7 @@ def test_computed_torque_gives_the_critically_damped_pd_response():
 def test_yang_dob_gives_the_designed_response_and_estimates_the_disturbance():
     model = Robot.load("two_link_arm")
     m_bar = _nominal_inertia(model, HOLD.offset)
-    ctrl = YangDOB(2, YangParams(nominal_inertia=m_bar, surface_gain=10.0,
+    ctrl = YangDOB(model, YangParams(nominal_inertia=m_bar, surface_gain=10.0,
                                  feedback_gain=20.0 * m_bar, observer_time_constant=0.005,
                                  adaptation_gain=1e-9), 1e-3)
     r = _run(ctrl, _exact_plant("two_link_arm"), HOLD, Q0, 1.5)
@@ -159,7 +161,7 @@ def _cool_arm_hold():
 def test_cartesian_impedance_is_a_spring_damper_on_gravity_compensation():
     model, q, hold = _cool_arm_hold()
     impedance = scenarios.THESIS_IMPEDANCE
-    ctrl = CartesianImpedance(model, impedance)
+    ctrl = CartesianImpedance(model, CartesianImpedanceParams(impedance), 1e-3)
     v = np.array([0.2, -0.1, 0.3])
     x_d = model.ee_position(q) + np.array([0.01, -0.02, 0.005])
     out = ctrl.step(Measurement(0.0, q, v, np.array([0.0, 0.0, 40.0])),
@@ -171,8 +173,8 @@ def test_cartesian_impedance_is_a_spring_damper_on_gravity_compensation():
     np.testing.assert_allclose(out.force_command, force, rtol=1e-12)
     np.testing.assert_allclose(out.tau, terms.J.T @ force + terms.C @ v + terms.G, rtol=1e-10)
     # closed loop on the exact plant: it settles on the held reference
-    r = _run(CartesianImpedance(model, impedance), _exact_plant("cool_arm_3dof"), hold,
-             q + 0.05, 3.0, task=EndEffectorPosition())
+    r = _run(CartesianImpedance(model, CartesianImpedanceParams(impedance), 1e-3),
+             _exact_plant("cool_arm_3dof"), hold, q + 0.05, 3.0, task=EndEffectorPosition())
     error = np.linalg.norm(r.task_error, axis=1)
     assert error[0] > 0.03 and error[-1] < 2e-4
 
@@ -180,7 +182,8 @@ def test_cartesian_impedance_is_a_spring_damper_on_gravity_compensation():
 def test_operational_space_impedance_realises_the_desired_impedance():
     model, q, hold = _cool_arm_hold()
     impedance = scenarios.THESIS_IMPEDANCE
-    r = _run(OperationalSpaceImpedance(model, impedance), _exact_plant("cool_arm_3dof"), hold,
+    r = _run(OperationalSpaceImpedance(model, OperationalSpaceParams(impedance), 1e-3),
+             _exact_plant("cool_arm_3dof"), hold,
              q + 0.05, 0.5, task=EndEffectorPosition())
     error = r.task_error
     m = np.broadcast_to(impedance.inertia, 3)
@@ -196,7 +199,8 @@ def test_operational_space_impedance_is_the_model_inverse_at_the_target_accelera
     v, force = np.array([0.2, -0.1, 0.3]), np.array([3.0, 0.0, -10.0])
     x_d = model.ee_position(q) + np.array([0.01, -0.02, 0.005])
     ref = Reference(x_d, np.array([0.05, 0.0, -0.02]), np.array([1.0, -2.0, 0.5]))
-    out = OperationalSpaceImpedance(model, scenarios.THESIS_IMPEDANCE).step(
+    out = OperationalSpaceImpedance(
+        model, OperationalSpaceParams(scenarios.THESIS_IMPEDANCE), 1e-3).step(
         Measurement(0.0, q, v, force), ref)
     probe = EndEffectorTask(Robot.load("cool_arm_3dof"))
     probe.update(q, v)

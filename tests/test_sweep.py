@@ -57,7 +57,10 @@ def test_dotted_names_and_aliases_rebuild_the_frozen_scenario(base):
     off = set_parameters(base, {"variable_c2": False})
     assert off.controller.variable_c2 is None
     assert get_parameter(off.to_dict(), "variable_c2") is False
-    assert set_parameters(off, {"variable_c2": True}).to_dict() == base.to_dict()
+    assert set_parameters(base, {"variable_c2": True}).to_dict() == base.to_dict()
+    with pytest.raises(ParameterError, match="^variable_c2 = true keeps the scenario's own "
+                                             "schedule of c_2, and its controller has none"):
+        set_parameters(off, {"variable_c2": True})
     assert scenario_hash(set_parameters(base, {"payload_mass": 1})) == \
         scenario_hash(set_parameters(base, {"payload_mass": 1.0}))
 

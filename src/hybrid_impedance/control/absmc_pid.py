@@ -37,7 +37,7 @@ from ..model.interfaces import ControlOutput, FloatArray, Gain, Measurement, Ref
 from ..model.robot import Robot
 from ..model.validation import as_vector, diagonal, positive_scalar
 from .adaptive_gain import AdaptiveGain
-from .base import ControllerParams
+from .base import ControllerParams, NonNegativeGain
 from .contact_aware import (
     ApproachGovernor,
     ApproachShaping,
@@ -92,23 +92,18 @@ class ABSMCPIDParams(ControllerParams, tag="absmc-pid"):
     impedance_inertia: Gain
     force_gain: Gain = 1.0
     adaptation_gain: Gain = 100.0
-    leakage: Gain = 0.1
+    leakage: NonNegativeGain = 0.1
     reaching_gain: Gain = 10.0
     inertia_estimate: FloatArray | Sequence[Sequence[float]] | None = None
     variable_c2: VariableC2 | None = None
     exact_c2_rate: bool = False
-    k_hat0: Gain = 0.0
-    posture_stiffness: Gain = 25.0
-    posture_damping: Gain = 10.0
+    k_hat0: NonNegativeGain = 0.0
+    posture_stiffness: NonNegativeGain = 25.0
+    posture_damping: NonNegativeGain = 10.0
     posture: tuple[float, ...] | None = None
     contact_selection: ContactSelection | None = None
     integral: IntegralManagement | None = None
     approach: ApproachShaping | None = None
-
-    DIAGONALS = {"c1": False, "c2_bar": False, "impedance_inertia": False, "force_gain": False,
-                 "adaptation_gain": False, "leakage": True, "reaching_gain": False,
-                 "k_hat0": True, "posture_stiffness": True, "posture_damping": True}
-    FLAGS = ("exact_c2_rate",)
 
     def __post_init__(self) -> None:
         super().__post_init__()

@@ -4,53 +4,135 @@ Every controller's parameters subclass :class:`ControllerParams` with a tag, e.g
 
     @dataclass(frozen=True)
     class JointPD(ControllerParams, tag="joint-pd"):
-        stiffness: float = 100.0
+        stiffness: Gain = 100.0                 # 1/s², > 0, a scalar or one per joint
+        damping: NonNegativeGain = 20.0         # 1/s, ≥ 0
+        filter_time: PositiveFloat = 0.005      # s, > 0
+        gravity: bool = True                    # true or false, never "yes"
 
         def build(self, model, control_dt, task):
-            return JointPDLaw(self, task)
+            return JointPDLaw(model, self, control_dt, task)
 
 and a :class:`~hybrid_impedance.experiments.scenario.Scenario` holds them in its
 ``controller`` field, serialised with that tag, so every saved run rebuilds from its metadata.
+
+Validation is declared once, by the field's annotation, for the toolkit's classes and a user's
+alike, and done at construction (:meth:`ControllerParams.__post_init__`):
+
+============================  =========================================================
+annotation                    the value must be (and is stored as)
+============================  =========================================================
+``Gain``                      a diagonal gain > 0: a scalar (float) or one entry per axis
+                              (a read-only float array), or a diagonal matrix
+``NonNegativeGain``           the same, ≥ 0
+``PositiveFloat``             one finite number > 0 (float)
+``float``                     one finite number (float)
+``bool``                      true or false (a truthy string is refused)
+============================  =========================================================
+
+Other fields (nested dataclasses, tuples, options) validate themselves or in the subclass's own
+``__post_init__``, which calls ``super().__post_init__()`` first. Every controller is built the
+same way, by ``params.build(model, control_dt, task)``, and every shipped law's constructor is
+``Law(model, params, control_period, task=None)`` (None: the law's natural task).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, ClassVar
+from dataclasses import dataclass, fields
+from typing import TYPE_CHECKING, Annotated, Any, Literal, get_args, get_origin, get_type_hints
 
-from ..model.errors import UnsupportedError
-from ..model.interfaces import Controller, FloatArray
+import numpy as np
+
+from ..model.errors import ParameterError, UnsupportedError
+from ..model.interfaces import Controller, FloatArray, Gain
 from ..model.serialization import Tagged
-from ..model.validation import positive_scalar, validate_diagonals, validated_flag
+from ..model.validation import diagonal, positive_scalar, validated_flag
 
 if TYPE_CHECKING:
     from ..model.robot import Robot
     from .tasks import Task
 
-__all__ = ["ControllerParams", "require_joint_task"]
+__all__ = ["Check", "ControllerParams", "Gain", "NonNegativeGain", "PositiveFloat",
+           "require_joint_task"]
+
+
+@dataclass(frozen=True)
+class Check:
+    """How a :class:`ControllerParams` field is validated, declared in its annotation
+    (``Annotated[Gain, Check("diagonal", allow_zero=True)]`` is :data:`NonNegativeGain`).
+
+    Parameters
+    ----------
+    kind : ``"diagonal"`` (a diagonal gain), ``"positive"`` (one number > 0), ``"number"`` (one
+        finite number) or ``"flag"`` (true or false).
+    allow_zero : for a diagonal gain, accept entries equal to 0.
+    """
+
+    kind: Literal["diagonal", "positive", "number", "flag"]
+    allow_zero: bool = False
+
+    def apply(self, name: str, value: Any) -> Any:
+        """``value`` of the field ``name`` validated and converted (see the module table).
+
+        Raises
+        ------
+        ParameterError
+            If it is not what the declaration asks for; the message names the field.
+        """
+        if self.kind == "diagonal":
+            return diagonal(name, value, allow_zero=self.allow_zero)
+        if self.kind == "positive":
+            return positive_scalar(name, value)
+        if self.kind == "flag":
+            return validated_flag(name, value)
+        if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float,
+                                                                        np.integer, np.floating)):
+            raise ParameterError(f"{name} must be a number, got {value!r}")
+        if not math.isfinite(value):
+            raise ParameterError(f"{name} must be finite, got {value!r}")
+        return float(value)
+
+
+NonNegativeGain = Annotated[Gain, Check("diagonal", allow_zero=True)]
+"""A diagonal gain whose entries may be 0 (a leakage, an initial value), validated ≥ 0."""
+
+PositiveFloat = Annotated[float, Check("positive")]
+"""One finite number > 0 (a time constant in s, ...)."""
+
+_IMPLIED = ((Gain, Check("diagonal")), (float, Check("number")), (bool, Check("flag")))
+"""The check an annotation without a :class:`Check` implies."""
+
+
+def _check_of(hint: Any) -> Check | None:
+    """The declared or implied check of a field annotated ``hint``, or None."""
+    if get_origin(hint) is Annotated:
+        declared = [a for a in get_args(hint)[1:] if isinstance(a, Check)]
+        if declared:
+            return declared[0]
+        hint = get_args(hint)[0]
+    return next((check for kind, check in _IMPLIED if hint == kind), None)
 
 
 @dataclass(frozen=True)
 class ControllerParams(Tagged, family="controller"):
     """Base of every controller's parameters (a frozen dataclass with a type tag).
 
-    A subclass declares which of its fields are validated (and converted) at construction:
-    ``DIAGONALS`` (diagonal gains: a scalar or one entry per axis, > 0, or ≥ 0 where the value
-    is True), ``POSITIVE`` (finite scalars > 0, e.g. time constants in s) and ``FLAGS`` (true
-    or false, never a truthy string).
+    Each field is validated (and converted) at construction as its annotation declares (see
+    the module docstring), in a user's subclass as in the toolkit's.
     """
 
-    DIAGONALS: ClassVar[Mapping[str, bool]] = {}
-    POSITIVE: ClassVar[tuple[str, ...]] = ()
-    FLAGS: ClassVar[tuple[str, ...]] = ()
-
     def __post_init__(self) -> None:
-        validate_diagonals(self, self.DIAGONALS)
-        for name in self.POSITIVE:
-            object.__setattr__(self, name, positive_scalar(name, getattr(self, name)))
-        for name in self.FLAGS:
-            object.__setattr__(self, name, validated_flag(name, getattr(self, name)))
+        try:
+            hints = get_type_hints(type(self), include_extras=True)
+        except NameError as err:
+            raise ParameterError(f"the field annotations of {type(self).__name__} cannot be "
+                                 f"resolved ({err}); define the types they name at module "
+                                 "level") from None
+        for f in fields(self):
+            check = _check_of(hints.get(f.name)) if f.init else None
+            if check is not None:
+                object.__setattr__(self, f.name, check.apply(f.name, getattr(self, f.name)))
 
     def theorem6_margins(self, diagnostics: Mapping[str, FloatArray]
                          ) -> tuple[FloatArray, FloatArray] | None:
@@ -63,8 +145,8 @@ class ControllerParams(Tagged, family="controller"):
     def build(self, model: Robot, control_dt: float, task: Task) -> Controller:
         """The controller, on the controller's own robot ``model`` (nominal: no payload) and
         ``task`` (built on that model), stepped every ``control_dt`` seconds."""
-        raise NotImplementedError(f"{type(self).__name__} must define build(model, "
-                                  "control_dt, task)")
+        raise UnsupportedError(f"{type(self).__name__} defines no build(model, control_dt, "
+                               "task); give it one that returns its controller")
 
 
 def require_joint_task(task: Task, law: str) -> None:

@@ -14,6 +14,7 @@ Two halves:
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -85,19 +86,21 @@ class Task(Protocol):
 
 # ---------------------------------------------------------------------- specifications
 @dataclass(frozen=True)
-class TaskSpec(Tagged, family="task"):
-    """Base of the task specifications (a scenario field)."""
+class TaskSpec(Tagged, ABC, family="task"):
+    """Base of the task specifications (a scenario field); a subclass defines the three
+    abstract methods."""
 
+    @abstractmethod
     def build(self, robot: Robot) -> Task:
         """The runtime task on ``robot`` (the controller's model)."""
-        raise NotImplementedError
 
+    @abstractmethod
     def axis_names(self, robot: Robot) -> tuple[str, ...]:
-        raise NotImplementedError
+        """One label per task axis, e.g. ("x", "y", "z")."""
 
+    @abstractmethod
     def position(self, robot: Robot, q: FloatArray) -> FloatArray:
         """Task coordinates at one configuration q."""
-        raise NotImplementedError
 
     def positions(self, robot: Robot, q: FloatArray, x: FloatArray) -> FloatArray:
         """(T, p) task coordinates along a run (see

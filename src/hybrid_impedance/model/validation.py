@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -10,7 +9,7 @@ import numpy as np
 from .errors import ParameterError
 
 __all__ = ["ParameterError", "diagonal", "positive_scalar", "as_vector", "validated_flag",
-           "validate_diagonals", "validated_text"]
+           "validated_text"]
 
 
 def diagonal(name: str, value: Any, *, allow_zero: bool = False) -> np.ndarray | float:
@@ -96,13 +95,6 @@ def validated_flag(name: str, value: object) -> bool:
     if isinstance(value, (bool, np.bool_)):
         return bool(value)
     raise ParameterError(f"{name} must be true or false, got {value!r}")
-
-
-def validate_diagonals(obj: object, fields: Mapping[str, bool]) -> None:
-    """Validate the diagonal-gain fields of a frozen dataclass in place: ``fields`` maps each
-    field name to whether zero entries are allowed (see :func:`diagonal`)."""
-    for name, allow_zero in fields.items():
-        object.__setattr__(obj, name, diagonal(name, getattr(obj, name), allow_zero=allow_zero))
 
 
 def validated_text(name: str, value: object, *, optional: bool = False) -> str | None:

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from ...model.errors import ParameterError
 from ...model.interfaces import ControlOutput, FloatArray
 from ...model.robot import Robot
-from ...model.validation import as_vector
+from ...model.validation import as_vector, positive_scalar
 from ..base import ControllerParams
 from ..impedance import Impedance
 from ..tasks import EndEffectorTask, Task
@@ -37,18 +37,23 @@ class ImpedanceLaw:
     ----------
     model
         The controller's robot model (nominal: no payload).
-    impedance
-        Desired impedance M_d (kg), B_d (N·s/m), K_d (N/m) of (3.48).
+    params
+        The desired impedance M_d (kg), B_d (N·s/m), K_d (N/m) of (3.48).
+    control_period
+        Δt between calls to :meth:`step`, s (the law is static: only checked).
     task
-        What is controlled (default: the end-effector position).
+        What is controlled, on ``model`` (default: the end-effector position).
 
     Attributes
     ----------
     diagnostics : ``damping_d`` (B_d, N·s/m) and ``stiffness_d`` (K_d, N/m), constant.
     """
 
-    def __init__(self, model: Robot, impedance: Impedance, task: Task | None = None) -> None:
-        self.impedance = impedance
+    def __init__(self, model: Robot, params: ImpedanceLawParams, control_period: float,
+                 task: Task | None = None) -> None:
+        self.params = params
+        impedance = self.impedance = params.impedance
+        positive_scalar("control_period", control_period)
         self.task: Task = task if task is not None else EndEffectorTask(model)
         p = self.dim = self.task.dim
         self.diagnostics = dict.fromkeys(("damping_d", "stiffness_d"), p)

@@ -29,7 +29,7 @@ class CartesianImpedanceParams(ImpedanceLawParams, tag="cartesian-impedance"):
     """The desired impedance of :class:`CartesianImpedance` (only B_d and K_d are used)."""
 
     def build(self, model: Robot, control_dt: float, task: Task) -> CartesianImpedance:
-        return CartesianImpedance(model, self.impedance, task)
+        return CartesianImpedance(model, self, control_dt, task)
 
 
 class CartesianImpedance(ImpedanceLaw):

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 from ...model.interfaces import ControlOutput, Gain, Measurement, Reference
 from ...model.robot import Robot
-from ...model.validation import as_vector
+from ...model.validation import as_vector, positive_scalar
 from ..base import ControllerParams, require_joint_task
 from ..tasks import JointTask, Task
 
@@ -32,12 +32,9 @@ class ComputedTorqueParams(ControllerParams, tag="computed-torque"):
     proportional_gain: Gain = 100.0
     derivative_gain: Gain = 20.0
 
-    DIAGONALS = {"proportional_gain": False, "derivative_gain": False}
-
     def build(self, model: Robot, control_dt: float, task: Task) -> ComputedTorque:
         """The controller on the joints (``task`` must be the joint task)."""
-        require_joint_task(task, "computed torque")
-        return ComputedTorque(model, self)
+        return ComputedTorque(model, self, control_dt, task)
 
 
 class ComputedTorque:
@@ -50,14 +47,25 @@ class ComputedTorque:
         The controller's robot model (nominal: no payload, no friction).
     params
         Gains, see :class:`ComputedTorqueParams`.
+    control_period
+        Δt between calls to :meth:`step`, s (the law is static: only checked).
+    task
+        The joint task on ``model`` (default: built here).
+
+    Attributes
+    ----------
+    diagnostics : none (an empty mapping).
     """
 
-    diagnostics: dict[str, int] = {}
-
-    def __init__(self, model: Robot, params: ComputedTorqueParams) -> None:
+    def __init__(self, model: Robot, params: ComputedTorqueParams, control_period: float,
+                 task: Task | None = None) -> None:
         self.params = params
-        self.task = JointTask(model)
-        n = self.dim = self.task.dim
+        positive_scalar("control_period", control_period)
+        task = JointTask(model) if task is None else task
+        require_joint_task(task, "computed torque")
+        self.task = task
+        self.diagnostics: dict[str, int] = {}
+        n = self.dim = task.dim
         self._kp = as_vector("proportional_gain", params.proportional_gain, n)
         self._kd = as_vector("derivative_gain", params.derivative_gain, n)
 

@@ -39,7 +39,7 @@ from ...model.interfaces import ControlOutput, FloatArray, Gain, Measurement, Re
 from ...model.robot import Robot
 from ...model.validation import as_vector, positive_scalar
 from ..adaptive_gain import AdaptiveGain
-from ..base import ControllerParams, require_joint_task
+from ..base import ControllerParams, NonNegativeGain, PositiveFloat, require_joint_task
 from ..tasks import JointTask, Task
 
 __all__ = ["IADSCParams", "IADSC"]
@@ -64,18 +64,13 @@ class IADSCParams(ControllerParams, tag="iadsc"):
     dynamic_surface_gain: Gain = 10.0
     reaching_gain: Gain = 20.0
     adaptation_gain: Gain = 100.0
-    leakage: Gain = 0.1
-    k_hat0: Gain = 0.0
-    surface_filter_time_constant: float = 0.005
-
-    DIAGONALS = {"surface_gain": False, "dynamic_surface_gain": False, "reaching_gain": False,
-                 "adaptation_gain": False, "leakage": True, "k_hat0": True}
-    POSITIVE = ("surface_filter_time_constant",)
+    leakage: NonNegativeGain = 0.1
+    k_hat0: NonNegativeGain = 0.0
+    surface_filter_time_constant: PositiveFloat = 0.005
 
     def build(self, model: Robot, control_dt: float, task: Task) -> IADSC:
         """The controller on the joints (``task`` must be the joint task)."""
-        require_joint_task(task, "IADSC")
-        return IADSC(model, self, control_dt)
+        return IADSC(model, self, control_dt, task)
 
 
 class IADSC:
@@ -89,6 +84,8 @@ class IADSC:
         Gains, see :class:`IADSCParams`.
     control_period
         Δt between calls to :meth:`step`, s; integrates ν and k̂.
+    task
+        The joint task on ``model`` (default: built here).
 
     Attributes
     ----------
@@ -97,11 +94,14 @@ class IADSC:
     diagnostics : ``sigma`` (σ, rad/s²), ``k_hat`` (rad/s³) and ``nu`` (ν, rad/s²), per joint.
     """
 
-    def __init__(self, model: Robot, params: IADSCParams, control_period: float) -> None:
+    def __init__(self, model: Robot, params: IADSCParams, control_period: float,
+                 task: Task | None = None) -> None:
         self.params = params
         self.dt = positive_scalar("control_period", control_period)
-        self.task = JointTask(model)
-        n = self.dim = self.task.dim
+        task = JointTask(model) if task is None else task
+        require_joint_task(task, "IADSC")
+        self.task = task
+        n = self.dim = task.dim
         self.diagnostics = dict.fromkeys(("sigma", "k_hat", "nu"), n)
         vec = {name: as_vector(name, getattr(params, name), n) for name in (
             "surface_gain", "dynamic_surface_gain", "reaching_gain", "adaptation_gain",

@@ -31,7 +31,7 @@ class OperationalSpaceParams(ImpedanceLawParams, tag="operational-space"):
     """The desired impedance of :class:`OperationalSpaceImpedance`."""
 
     def build(self, model: Robot, control_dt: float, task: Task) -> OperationalSpaceImpedance:
-        return OperationalSpaceImpedance(model, self.impedance, task)
+        return OperationalSpaceImpedance(model, self, control_dt, task)
 
 
 class OperationalSpaceImpedance(ImpedanceLaw):

@@ -43,8 +43,8 @@ from ...model.interfaces import ControlOutput, Gain, Measurement, Reference
 from ...model.robot import Robot
 from ...model.validation import as_vector, positive_scalar
 from ..adaptive_gain import AdaptiveGain
-from ..base import ControllerParams, require_joint_task
-from ..tasks import Task
+from ..base import ControllerParams, NonNegativeGain, PositiveFloat, require_joint_task
+from ..tasks import JointTask, Task
 
 __all__ = ["YangParams", "YangDOB"]
 
@@ -68,21 +68,15 @@ class YangParams(ControllerParams, tag="yang"):
     nominal_inertia: Gain
     surface_gain: Gain = 10.0
     feedback_gain: Gain = 100.0
-    nonlinear_damping: Gain = 0.0
-    observer_time_constant: float = 0.02
+    nonlinear_damping: NonNegativeGain = 0.0
+    observer_time_constant: PositiveFloat = 0.02
     adaptation_gain: Gain = 100.0
-    leakage: Gain = 0.0
-    k_hat0: Gain = 0.0
-
-    DIAGONALS = {"nominal_inertia": False, "surface_gain": False, "feedback_gain": False,
-                 "nonlinear_damping": True, "adaptation_gain": False, "leakage": True,
-                 "k_hat0": True}
-    POSITIVE = ("observer_time_constant",)
+    leakage: NonNegativeGain = 0.0
+    k_hat0: NonNegativeGain = 0.0
 
     def build(self, model: Robot, control_dt: float, task: Task) -> YangDOB:
         """The controller on the joints (``task`` must be the joint task)."""
-        require_joint_task(task, "Yang et al.'s controller")
-        return YangDOB(model.nv, self, control_dt)
+        return YangDOB(model, self, control_dt, task)
 
 
 class YangDOB:
@@ -90,12 +84,15 @@ class YangDOB:
 
     Parameters
     ----------
-    n
-        Number of joints (each gets its own local controller).
+    model
+        The controller's robot model; only its joints are used (each gets its own local
+        controller, which knows no model).
     params
         Gains, see :class:`YangParams`.
     control_period
         Δt between calls to :meth:`step`, s.
+    task
+        The joint task on ``model`` (default: built here); it gives the joints' number.
 
     Attributes
     ----------
@@ -104,10 +101,14 @@ class YangDOB:
         joint.
     """
 
-    def __init__(self, n: int, params: YangParams, control_period: float) -> None:
+    def __init__(self, model: Robot, params: YangParams, control_period: float,
+                 task: Task | None = None) -> None:
         self.params = params
         self.dt = positive_scalar("control_period", control_period)
-        self.dim = n
+        task = JointTask(model) if task is None else task
+        require_joint_task(task, "Yang et al.'s controller")
+        self.task = task
+        n = self.dim = task.dim
         self.diagnostics = dict.fromkeys(("s", "k_hat", "disturbance_estimate"), n)
         vec = {name: as_vector(name, getattr(params, name), n) for name in (
             "nominal_inertia", "surface_gain", "feedback_gain", "nonlinear_damping",

@@ -15,9 +15,11 @@ Aliases
 ``duration``
     ``simulation.duration``, simulated time (s).
 ``variable_c2``
-    true or false: ``true`` sets ``controller.variable_c2`` to the thesis schedule (3.96),
-    Σ = diag(0, 1, 0), η = diag(100, 1, 1) 1/m²; ``false`` sets it to ``None`` (constant
-    c_2 = c̄_2).
+    true or false: ``true`` keeps the schedule of c_2 (3.77) of the scenario it modifies (the
+    thesis's (3.96) on the thesis, η = (100, 100, 1) on ``wall``, the 6-D one on a pose task);
+    ``false`` sets ``controller.variable_c2`` to ``None`` (constant c_2 = c̄_2). On a scenario
+    whose controller has no schedule, ``true`` is refused: set ``controller.variable_c2``
+    itself.
 """
 
 from __future__ import annotations
@@ -35,7 +37,6 @@ import numpy as np
 
 from ...model.errors import ParameterError
 from ...model.serialization import resolve_tagged, to_jsonable
-from ..catalogue import thesis_controller
 from ..scenario import Scenario
 
 __all__ = ["ALIASES", "Alias", "get_parameter", "parse", "set_parameters"]
@@ -53,25 +54,31 @@ class Alias:
     Parameters
     ----------
     target : dotted name of the field.
-    to_field : alias value → field value (raises ParameterError on a bad value).
+    to_field : (alias value, the field's value in the scenario being modified) → the field's
+        new value (raises ParameterError on a bad value).
     from_field : field value → alias value.
     """
 
     target: str
-    to_field: Callable[[Any], Any] = lambda value: value
+    to_field: Callable[[Any, Any], Any] = lambda value, current: value
     from_field: Callable[[Any], Any] = lambda value: value
 
 
-def _thesis_schedule(on: Any) -> dict | None:
+def _own_schedule(on: Any, schedule: Any) -> Any:
+    """``variable_c2``: the scenario's own schedule for true, None for false."""
     if not isinstance(on, (bool, np.bool_)):
         raise ParameterError(f"variable_c2 must be true or false, got {on!r}")
-    return to_jsonable(thesis_controller(True).variable_c2) if on else None
+    if on and schedule is None:
+        raise ParameterError("variable_c2 = true keeps the scenario's own schedule of c_2, and "
+                             "its controller has none; set controller.variable_c2 = {selection "
+                             "= [...], eta = [...]} instead")
+    return schedule if on else None
 
 
 ALIASES: dict[str, Alias] = {
     "seed": Alias("simulation.seed"),
     "duration": Alias("simulation.duration"),
-    "variable_c2": Alias("controller.variable_c2", _thesis_schedule,
+    "variable_c2": Alias("controller.variable_c2", _own_schedule,
                          lambda schedule: schedule is not None),
 }
 """Short names accepted wherever a dotted name is (see the module docstring)."""
@@ -209,7 +216,19 @@ def _plain(value: Any) -> Any:
 def _set(data: dict, name: str, value: Any) -> dict:
     alias = ALIASES.get(name)
     path = parse(alias.target if alias else name)
-    return _assign(data, Scenario, path, 0, alias.to_field(value) if alias else value, name)
+    if alias is not None:
+        value = alias.to_field(value, _current(data, path))
+    return _assign(data, Scenario, path, 0, value, name)
+
+
+def _current(data: Any, path: tuple[str | int, ...]) -> Any:
+    """The value at ``path`` in scenario data, or None where the path does not exist."""
+    for token in path:
+        try:
+            data = data[token]
+        except (KeyError, IndexError, TypeError):
+            return None
+    return data
 
 
 def set_parameters(base: Scenario, parameters: Mapping[str, Any]) -> Scenario:
