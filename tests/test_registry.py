@@ -96,3 +96,28 @@ def test_every_shipped_controller_and_task_rebuilds_bit_for_bit_in_a_fresh_inter
     for stem, samples, equal, diagnostics in rows:
         assert int(samples) == 300, stem                          # 0.3 s at 1 kHz
         assert int(equal) == 14 + int(diagnostics), stem          # every series, bit for bit
+
+
+def test_one_version_and_the_module_paths_from_before_the_layers_still_import() -> None:
+    try:
+        import tomllib
+    except ModuleNotFoundError:                         # Python 3.10
+        import tomli as tomllib
+
+    import hybrid_impedance as hi
+
+    project = tomllib.loads((Path(hi.__file__).parents[2] / "pyproject.toml").read_text())
+    assert project["project"]["version"] == hi.__version__ == "0.2.0"
+    out = _python("import hybrid_impedance.simulation as s, hybrid_impedance.trajectory as t\n"
+                  "import hybrid_impedance as hi\n"
+                  "print(s.Simulator is hi.Simulator, t.CosineTrajectory is hi.CosineTrajectory)")
+    assert out.split() == ["True", "True"]
+
+
+def test_the_method_document_has_the_nine_sections_the_code_cites() -> None:
+    import hybrid_impedance as hi
+
+    text = (Path(hi.__file__).parents[2] / "docs" / "method.md").read_text()
+    sections = [line.split()[1] for line in text.splitlines() if line.startswith("## §")]
+    assert sections == [f"§{k}" for k in range(1, 10)]
+    assert "### Redundant arms (n > p)" in text.split("## §2")[0]

@@ -84,3 +84,4 @@ __all__ = [
     "VariableC2", "YangDOB", "YangParams",
 ]
 __version__ = "0.2.0"
+"""The package version, the same as ``pyproject.toml``'s (a test holds them equal)."""

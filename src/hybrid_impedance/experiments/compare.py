@@ -10,7 +10,7 @@
 * The engine study (one controller, three plants): the thesis pair on the Python plant and on
   MuJoCo with penalty and with native contact, :func:`engine_study`.
 
-The tables of both are in :mod:`hybrid_impedance.analysis.tables`.
+The tables of both are in :mod:`hybrid_impedance.experiments.tables`.
 """
 
 from __future__ import annotations

@@ -1,12 +1,12 @@
 """Run records: scenario hashes, flattened metrics, the checkpoint file and the tidy table.
 
-A *record* is what one run returns (:func:`~hybrid_impedance.sweep.runner.evaluate`):
+A *record* is what one run returns (:func:`~hybrid_impedance.experiments.sweep.runner.evaluate`):
 ``status`` (``"ok"``, ``"diverged"`` or ``"error"``), ``error`` (the message, or None),
 ``diverged_at`` (s, diverged runs only), ``wall_time`` (s) and, for ``"ok"`` runs, the SPEC §8
 figures of :func:`hybrid_impedance.metrics.summary` flattened into scalars (``peak_force_z``,
 ``torque_rms_j2``, ...), the final joint positions ``final_q_j1...`` (rad) and, per obstacle,
 the faces touched (``contact_faces_surface = "+z"``, names of
-:data:`~hybrid_impedance.contact.FACE_NAMES`).
+:data:`~hybrid_impedance.plant.contact.FACE_NAMES`).
 
 The checkpoint ``runs.jsonl`` has one JSON line per run: its record with the ``scenario_hash``
 and the full ``scenario``. Each line is appended whole (:func:`append_run`); on reading

@@ -76,7 +76,7 @@ def _faces(scenario: Scenario, result: SimulationResult) -> dict[str, str]:
 
 def evaluate(scenario: Scenario, engine: str = "python") -> dict[str, Any]:
     """Run one scenario on ``engine`` (:mod:`~hybrid_impedance.experiments.engines`) and return
-    its record (see :mod:`~hybrid_impedance.sweep.records`).
+    its record (see :mod:`~hybrid_impedance.experiments.sweep.records`).
 
     Never raises for a failing run: a :class:`~hybrid_impedance.SimulationDiverged` gives
     status ``"diverged"``, any other exception status ``"error"``, each with its message.

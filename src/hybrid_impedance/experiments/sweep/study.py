@@ -43,7 +43,7 @@ Grid values are a list, ``{ linspace = [start, stop, n] }``, ``{ geomspace = [st
 exactly 1e4) or ``{ range = [start, stop] }`` / ``[start, stop, step]`` (integers, stop
 excluded). Distributions are ``uniform``, ``loguniform`` (``[low, high]``), ``integers``
 (``[low, high]``, high excluded) and ``choice`` (a list). Parameter names are dotted names or
-aliases (:mod:`hybrid_impedance.sweep.parameters`).
+aliases (:mod:`hybrid_impedance.experiments.sweep.parameters`).
 
 A study counts its points before building them and refuses more than ``max_points``
 (:data:`MAX_POINTS` unless given), and a grid generator refuses more values than that before
@@ -170,7 +170,7 @@ class Point:
     ----------
     sweep : name of its sweep. index : its position in the sweep.
     parameters : name → value as given. scenario : the base with them set.
-    key : :func:`~hybrid_impedance.sweep.records.scenario_hash` of the scenario.
+    key : :func:`~hybrid_impedance.experiments.sweep.records.scenario_hash` of the scenario.
     """
 
     sweep: str

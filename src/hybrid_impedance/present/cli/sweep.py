@@ -1,8 +1,8 @@
 """``hybrid-impedance sweep STUDY.toml --out DIR [--workers N | --scheduler ADDRESS]
 [--max-points N] [--fresh]``.
 
-Runs a study file (format: :mod:`hybrid_impedance.sweep.study`) on a local process pool or a
-Dask cluster, resuming from the runs already in DIR, and writes ``results.csv``,
+Runs a study file (format: :mod:`hybrid_impedance.experiments.sweep.study`) on a local process
+pool or a Dask cluster, resuming from the runs already in DIR, and writes ``results.csv``,
 ``results.parquet``, ``runs.jsonl``, ``summary.csv`` and one PNG per swept parameter into DIR.
 A point that fails is recorded with its error; the exit status is 0 once the sweep is complete,
 130 after a Ctrl-C (the finished runs are kept: the same command resumes), 1 for an error (e.g.

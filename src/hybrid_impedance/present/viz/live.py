@@ -22,11 +22,11 @@ __all__ = ["LiveViewer"]
 class LiveViewer:
     """A robot, its obstacles, desired path, end-effector trail and contact force, drawn live.
 
-    Starts its own :class:`~hybrid_impedance.viz._server.MeshcatServer`; open :attr:`url` in a
-    browser. The simulator calls :meth:`update` at every control step and the viewer draws only
-    once per ``1 / fps`` of *simulated* time, so the cost per simulated second is fixed. Frames
-    are drawn by a background thread, in order: the simulation waits for none of Meshcat's
-    round trips (a frame is about ten of them), only for copying the state.
+    Starts its own :class:`~hybrid_impedance.present.viz._server.MeshcatServer`; open
+    :attr:`url` in a browser. The simulator calls :meth:`update` at every control step and the
+    viewer draws only once per ``1 / fps`` of *simulated* time, so the cost per simulated second
+    is fixed. Frames are drawn by a background thread, in order: the simulation waits for none
+    of Meshcat's round trips (a frame is about ten of them), only for copying the state.
 
     Parameters
     ----------

@@ -43,7 +43,7 @@ def visual_model(robot: Robot) -> pin.GeometryModel:
 
     A robot from example-robot-data takes that package's URDF and mesh folder; one from a URDF
     file resolves ``package://`` URIs in ``robot.package_dirs`` and then in the folders above the
-    URDF file, as :func:`~hybrid_impedance.urdf_check.check_urdf` did (Pinocchio falls back on
+    URDF file, as :func:`~hybrid_impedance.model.urdf_check.check_urdf` did (Pinocchio falls back on
     ``ROS_PACKAGE_PATH``).
     """
     urdf, package_dirs = robot.source, list(robot.package_dirs)
