@@ -232,31 +232,120 @@ LAYERS = {"model": 0, "control": 1, "plant": 1, "analysis": 2, "experiments": 3,
 PACKAGE = Path(hi.__file__).parent
 
 
-def test_imports_point_down_the_layers():
-    """Each module of a layer imports only its own layer and those below (control and plant,
-    siblings, never each other)."""
-    checked = 0
-    for path in PACKAGE.rglob("*.py"):
-        parts = path.relative_to(PACKAGE).parts
-        if parts[0] not in LAYERS:
-            continue                                 # the public aliases at the top level
-        for node in ast.walk(ast.parse(path.read_text())):
-            if not isinstance(node, ast.ImportFrom):
-                continue
-            if node.level:                           # relative: resolve against the package
-                package = list(parts[:-1])
+def _module_of(path: Path) -> tuple[str, ...]:
+    """The dotted module of a file of the package, without "hybrid_impedance"."""
+    parts = path.relative_to(PACKAGE).with_suffix("").parts
+    return parts[:-1] if parts[-1] == "__init__" else parts
+
+
+MODULES = {_module_of(path): path for path in PACKAGE.rglob("*.py")}
+
+
+def _runtime_nodes(tree: ast.AST):
+    """Every node of ``tree`` except those under ``if TYPE_CHECKING:`` (annotations only)."""
+    stack = [tree]
+    while stack:
+        node = stack.pop()
+        yield node
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, ast.If) and "TYPE_CHECKING" in ast.unparse(child.test):
+                stack.extend(child.orelse)
+            else:
+                stack.append(child)
+
+
+def _imports(path: Path, source: str | None = None) -> list[tuple[str, ...]]:
+    """The package modules the file ``path`` of the package (with ``source``, default its
+    text) imports at run time, at module level or inside a function (``from a import b`` of a
+    submodule b counts as importing a.b), as dotted parts without "hybrid_impedance"."""
+    relative = path.relative_to(PACKAGE).parts
+    found: list[tuple[str, ...]] = []
+    text = path.read_text() if source is None else source
+    for node in _runtime_nodes(ast.parse(text)):
+        if isinstance(node, ast.Import):
+            found += [tuple(a.name.split(".")[1:]) for a in node.names
+                      if a.name.split(".")[0] == "hybrid_impedance"]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:                               # relative: resolve against the package
+                package = list(relative[:-1])
                 base = package[:len(package) - (node.level - 1)]
-                target = [*base, *(node.module or "").split(".")]
-                target = [t for t in target if t] or [node.names[0].name]
-            elif (node.module or "").startswith("hybrid_impedance"):
-                target = node.module.split(".")[1:]
+            elif (node.module or "").split(".")[0] == "hybrid_impedance":
+                base = []
             else:
                 continue
-            assert target[0] in LAYERS, (path, node.module)
-            assert LAYERS[target[0]] < LAYERS[parts[0]] or target[0] == parts[0], \
-                f"{'/'.join(parts)} imports {'.'.join(target)}"
+            module = [m for m in (node.module or "").split(".") if m]
+            target = tuple(base + (module[1:] if not node.level else module))
+            for alias in node.names:
+                child = (*target, alias.name)
+                found.append(child if child in MODULES else target)
+    return [t for t in found if t]
+
+
+def test_imports_point_down_the_layers():
+    """Each module of a layer imports only its own layer and those below (control and plant,
+    siblings, never each other): ``from a import b`` and ``import a.b`` alike."""
+    checked = 0
+    for module, path in MODULES.items():
+        if not module or module[0] not in LAYERS:
+            continue                                 # the public aliases at the top level
+        for target in _imports(path):
+            assert target[0] in LAYERS, (path, target)
+            assert LAYERS[target[0]] < LAYERS[module[0]] or target[0] == module[0], \
+                f"{'.'.join(module)} imports {'.'.join(target)}"
             checked += 1
     assert checked > 150                             # the walk did see the package's imports
+
+
+def test_the_walk_sees_import_a_b_function_level_and_skips_type_checking_imports():
+    source = ("from typing import TYPE_CHECKING\nimport hybrid_impedance.present.cli\n"
+              "if TYPE_CHECKING:\n    from ..plant import result\n"
+              "def f():\n    from . import robot\n    from .errors import ParameterError\n")
+    assert sorted(_imports(PACKAGE / "model" / "probe.py", source)) == [
+        ("model", "errors"), ("model", "robot"), ("present", "cli")]
+
+
+def _cycles(graph: dict[tuple[str, ...], set[tuple[str, ...]]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (or a module importing
+    itself), by Tarjan's algorithm."""
+    index: dict[tuple[str, ...], int] = {}
+    low: dict[tuple[str, ...], int] = {}
+    stack: list[tuple[str, ...]] = []
+    found: list[list[str]] = []
+
+    def visit(v: tuple[str, ...]) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in graph.get(v, ()):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                component.append(".".join(w))
+                if w == v:
+                    break
+            if len(component) > 1 or v in graph.get(v, ()):
+                found.append(sorted(component))
+
+    for v in graph:
+        if v not in index:
+            visit(v)
+    return found
+
+
+def test_no_import_cycle_inside_a_layer():
+    """No module of a layer imports, directly or through others of its layer, a module that
+    imports it back (function-level imports count: the scenario does not import the engines
+    that run it)."""
+    graph = {module: {t for t in _imports(path) if t[0] == module[0] and t != module}
+             for module, path in MODULES.items() if module and module[0] in LAYERS}
+    assert sum(len(edges) for edges in graph.values()) > 50
+    assert _cycles(graph) == []
+    assert _cycles({("a",): {("b",)}, ("b",): {("c",)}, ("c",): {("a",)}}) == [["a", "b", "c"]]
 
 
 def test_engines_are_chosen_by_name_and_auto_records_its_choice():
