@@ -11,6 +11,11 @@ Per control period Δt_c (zero-order hold of τ), the simulator
 
 Time series are logged at the control instants, so metrics computed from them have the control
 period as sample period.
+
+The loop (:meth:`Simulator.run`) is written once, over a small :class:`Physics` interface:
+steps 1 and 4 are the plant's (:class:`PinocchioPhysics` here; MuJoCo's in
+:mod:`~hybrid_impedance.plant.mujoco.simulator`), and sensing, control, logging, the
+divergence check, progress and the result are the loop's, whichever plant runs.
 """
 
 from __future__ import annotations
@@ -33,8 +38,8 @@ from .integrators import INTEGRATORS, stable_physics_dt
 from .result import SimulationResult
 from .sensors import Sensors
 
-__all__ = ["RunLog", "SimulationParams", "SimulationResult", "SimulationDiverged", "Simulator",
-           "Viewer", "stable_physics_dt"]
+__all__ = ["Physics", "PinocchioPhysics", "RunLog", "SimulationParams", "SimulationResult",
+           "SimulationDiverged", "Simulator", "Viewer", "stable_physics_dt"]
 
 Integrator = Literal["semi-implicit-euler", "rk4", "implicit", "implicitfast"]
 INTEGRATOR_NAMES = ("semi-implicit-euler", "rk4", "implicit", "implicitfast")
@@ -124,6 +129,86 @@ class Viewer(Protocol):
     def update(self, t: float, q: FloatArray, x: FloatArray, force: FloatArray) -> None: ...
 
 
+class Physics(Protocol):
+    """What the closed loop needs of a plant: its true state at the control instants and its
+    motion over one control period under a held torque.
+
+    Attributes
+    ----------
+    nonfinite : how a non-finite state is reported, e.g. "the joint state became non-finite
+        (NaN or inf)".
+    """
+
+    nonfinite: str
+
+    def reset(self, q: FloatArray, v: FloatArray) -> None:
+        """Start from joint positions q (rad) and velocities v (rad/s)."""
+        ...
+
+    def sense(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, np.ndarray]:
+        """At the current instant: the true q and v, the end-effector point x (m, world), the
+        contact force F_e on the environment (N, world) and each obstacle's contact face (−1 for
+        none). The arrays may be the plant's own buffers, valid until :meth:`advance`."""
+        ...
+
+    def advance(self, tau: FloatArray) -> float:
+        """Move the plant over one control period under the torque τ (N·m, held); returns
+        max |q̇| after it (rad/s; NaN for a non-finite state)."""
+        ...
+
+
+class PinocchioPhysics:
+    """Our plant: ``M q̈ + C q̇ + G + f(q̇) = τ − Jᵀ F_e`` (Pinocchio's ABA), integrated over each
+    control period in ``params.substeps`` steps of ``params.physics_dt`` by the scenario's
+    integrator, with the contact force evaluated again at every step (every RK4 stage).
+
+    Parameters
+    ----------
+    plant : the simulated robot.
+    contact : the obstacles.
+    params : time stepping (the integrator must be one of ours, see :meth:`Simulator.prepare`).
+    """
+
+    nonfinite = "the joint state became non-finite (NaN or inf)"
+
+    def __init__(self, plant: Robot, contact: ContactModel, params: SimulationParams) -> None:
+        self.plant, self.contact = plant, contact
+        self._step = INTEGRATORS[params.integrator]
+        self._substeps, self._h = params.substeps, params.physics_dt
+        self._F = np.zeros(3)
+        self.q: FloatArray = np.zeros(plant.nq)
+        self.v: FloatArray = np.zeros(plant.nv)
+        self._J: FloatArray = np.zeros((3, plant.nv))
+
+    def reset(self, q: FloatArray, v: FloatArray) -> None:
+        self.q, self.v = q, v
+
+    def _acceleration(self, qs: FloatArray, vs: FloatArray, tau: FloatArray) -> FloatArray:
+        """q̈ of the plant under τ and the contact force at (qs, vs)."""
+        plant, F = self.plant, self._F
+        xs, Js = plant.point_kinematics(qs)
+        self.contact.force(xs, Js @ vs, F)
+        return plant.forward_dynamics(qs, vs, tau - Js.T @ F)
+
+    def sense(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, np.ndarray]:
+        q, v, F = self.q, self.v, self._F
+        x, J = self.plant.point_kinematics(q)
+        self.contact.force(x, J @ v, F)
+        self._J = J
+        return q, v, x, F, self.contact.faces
+
+    def advance(self, tau: FloatArray) -> float:
+        q, v, plant, step = self.q, self.v, self.plant, self._step
+        acceleration, integrate, h = self._acceleration, plant.integrate, self._h
+        a = plant.forward_dynamics(q, v, tau - self._J.T @ self._F)   # the sensed state's
+        for j in range(self._substeps):
+            if j:
+                a = acceleration(q, v, tau)
+            q, v = step(acceleration, integrate, q, v, tau, h, a)
+        self.q, self.v = q, v
+        return float(np.max(np.abs(v)))
+
+
 class Simulator:
     """Closed loop of a plant, sensors, contact model and controller.
 
@@ -181,40 +266,34 @@ class Simulator:
             On a non-finite state or |q̇| > ``params.max_joint_speed``; its ``.result`` holds
             the samples computed until then.
         """
-        prm, plant, controller = self.params, self.plant, self.controller
-        q, v, run = self.prepare(q0, v0, memory_limit)
-        steps, sub, h, t = prm.steps, prm.substeps, prm.physics_dt, run.t
-
-        F = np.zeros(3)
-        contact = self.contact
-        step_plant, integrate = INTEGRATORS[prm.integrator], plant.integrate
-
-        def acceleration(qs: FloatArray, vs: FloatArray, tau: FloatArray) -> FloatArray:
-            """q̈ of the plant under τ and the contact force at (qs, vs)."""
-            xs, Js = plant.point_kinematics(qs)
-            contact.force(xs, Js @ vs, F)
-            return plant.forward_dynamics(qs, vs, tau - Js.T @ F)
-
+        prm = self.params
+        q, v, run = self.prepare(q0, v0, memory_limit, python_plant=self.python_plant)
+        physics = self.physics(q)
+        steps, t, bound = prm.steps, run.t, prm.max_joint_speed
+        physics.reset(q, v)
         self.sensors.reset(q)
-        controller.reset()
+        self.controller.reset()
         report_every = max(steps // 100, 1)
         control = self.control_step(run, viewer)
+        sense, advance = physics.sense, physics.advance
         started = time.perf_counter()
         for k in range(steps):
-            x, J = plant.point_kinematics(q)
-            contact.force(x, J @ v, F)
-            tau = control(k, q, v, x, F, contact.faces)
-            a = plant.forward_dynamics(q, v, tau - J.T @ F)    # first stage: the sensed state
-            for j in range(sub):
-                if j:
-                    a = acceleration(q, v, tau)
-                q, v = step_plant(acceleration, integrate, q, v, tau, h, a)
-            speed = float(np.max(np.abs(v)))
-            if not (speed <= prm.max_joint_speed):      # also catches NaN
-                raise self.diverged(run, k + 1, started, speed)
+            q, v, x, F, faces = sense()
+            speed = advance(control(k, q, v, x, F, faces))
+            if not (speed <= bound):                    # also catches NaN
+                raise self.diverged(run, k + 1, started, speed, physics.nonfinite)
             if progress is not None and (k + 1) % report_every == 0:
                 progress(float(t[k] + prm.control_dt), prm.duration)
         return self.result(run, steps, started)
+
+    python_plant = True
+    """Whether :meth:`physics` integrates our plant (see :meth:`prepare`)."""
+
+    def physics(self, q0: FloatArray) -> Physics:
+        """The plant's physics for a run from q0 (rad): our :class:`PinocchioPhysics`; another
+        plant's simulator returns its own (and refuses a start it cannot run, with a
+        ParameterError)."""
+        return PinocchioPhysics(self.plant, self.contact, self.params)
 
     def control_step(self, run: RunLog, viewer: Viewer | None
                      ) -> Callable[[int, FloatArray, FloatArray, FloatArray, FloatArray,
@@ -329,14 +408,14 @@ class Simulator:
             diagnostics={name: a[:length] for name, a in run.diagnostics.items()},
             metadata=meta, **arrays)
 
-    def diverged(self, run: RunLog, length: int, started: float,
-                 speed: float) -> SimulationDiverged:
+    def diverged(self, run: RunLog, length: int, started: float, speed: float,
+                 nonfinite: str = PinocchioPhysics.nonfinite) -> SimulationDiverged:
         """The error for a run whose ``length``-th control step ended with max |q̇| =
-        ``speed`` (rad/s; NaN for a non-finite state), with the samples until then."""
+        ``speed`` (rad/s; NaN for a non-finite state, reported as ``nonfinite``), with the
+        samples until then."""
         prm = self.params
         reason = (f"joint speed {speed:.3g} rad/s exceeds max_joint_speed "
-                  f"{prm.max_joint_speed:g} rad/s" if np.isfinite(speed)
-                  else "the joint state became non-finite (NaN or inf)")
+                  f"{prm.max_joint_speed:g} rad/s" if np.isfinite(speed) else nonfinite)
         return SimulationDiverged(float(run.t[length - 1] + prm.control_dt), reason,
                                   self.result(run, length, started))
 

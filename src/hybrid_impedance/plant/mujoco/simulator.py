@@ -27,7 +27,6 @@ Contact, by ``settings.contact``:
 
 from __future__ import annotations
 
-import time
 from typing import Any
 
 import mujoco
@@ -38,9 +37,8 @@ from ...model.interfaces import Controller, FloatArray, TaskCoordinates, Traject
 from ...model.robot import Robot
 from ..contact import ContactModel
 from ..integrators import stable_physics_dt
-from ..result import SimulationResult
 from ..sensors import Sensors
-from ..simulation import ProgressCallback, SimulationDiverged, SimulationParams, Simulator, Viewer
+from ..simulation import SimulationParams, Simulator
 from .mjcf import EE, mjcf, obstacle_geom
 from .settings import MujocoSettings
 
@@ -221,62 +219,73 @@ class MujocoSimulator(Simulator):
         return cls(s.plant, s.controller, s.sensors, s.contact, s.trajectory, s.params, s.task,
                    settings, s.metadata, s.torque_limit)
 
-    def run(self, q0: FloatArray | tuple[float, ...], v0: FloatArray | None = None,
-            progress: ProgressCallback | None = None, viewer: Viewer | None = None,
-            memory_limit: int | str | None = None) -> SimulationResult:
-        """Simulate from (q0, v0) for ``params.duration`` seconds; the arguments, the result
-        and the errors are those of :meth:`Simulator.run`. A state MuJoCo finds non-finite
-        (and would reset) is a divergence too."""
-        prm, settings, controller = self.params, self.settings, self.controller
-        q, v, run = self.prepare(q0, v0, memory_limit, python_plant=False)
-        reason = problem(self.plant, self.contact, prm, settings, q)
+    python_plant = False                 # MuJoCo integrates; problem() checks its step
+
+    def physics(self, q0: FloatArray) -> MujocoPhysics:
+        """MuJoCo as the plant of a run from q0 (rad).
+
+        Raises
+        ------
+        ParameterError
+            If MuJoCo cannot run this plant, its obstacles and steps (:func:`problem`).
+        """
+        reason = problem(self.plant, self.contact, self.params, self.settings, q0)
         if reason is not None:
             raise ParameterError(reason)
-        steps, sub = prm.steps, prm.substeps
-        mj = MujocoPlant(self.plant, self.contact, settings, prm)
-        t = run.t
+        return MujocoPhysics(MujocoPlant(self.plant, self.contact, self.settings, self.params),
+                             self.contact, self.settings, self.params.substeps)
 
-        F = np.zeros(3)
-        contact, native = self.contact, settings.contact == "native"
-        contact_faces = contact.faces if not native else np.full(len(contact.obstacles), -1,
-                                                                 dtype=np.int8)
+
+class MujocoPhysics:
+    """MuJoCo as the :class:`~hybrid_impedance.plant.simulation.Physics` of the closed loop
+    (contact as the module docstring says).
+
+    Parameters
+    ----------
+    mj : the plant's MuJoCo model and data.
+    contact : the obstacles (their penalty force in penalty mode).
+    settings : the MuJoCo settings (the contact mode).
+    substeps : MuJoCo steps per control period.
+    """
+
+    nonfinite = "the joint state became non-finite (NaN, inf or too large for MuJoCo)"
+
+    def __init__(self, mj: MujocoPlant, contact: ContactModel, settings: MujocoSettings,
+                 substeps: int) -> None:
+        self.mj, self.contact, self.substeps = mj, contact, substeps
+        self.native = settings.contact == "native"
+        self._F = np.zeros(3)
+        self._faces = (np.full(len(contact.obstacles), -1, dtype=np.int8) if self.native
+                       else contact.faces)
+
+    def reset(self, q: FloatArray, v: FloatArray) -> None:
+        self.mj.set_state(q, v)
+
+    def _penalty_force(self) -> FloatArray:
+        """F_e at the current state, and −F_e applied at the end effector; returns x."""
+        x, xdot = self.mj.ee_point()
+        self.contact.force(x, xdot, self._F)
+        self.mj.apply_ee_force(-self._F)
+        return x
+
+    def sense(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, np.ndarray]:
+        mj = self.mj
+        q, v = mj.state()
+        if self.native:
+            mj.native_contact(self._F, self._faces)
+            x = mj.data.site_xpos[mj.ee_site].copy()
+        else:
+            x = self._penalty_force()
+        return q, v, x, self._F, self._faces
+
+    def advance(self, tau: FloatArray) -> float:
+        mj, native = self.mj, self.native
         m, d = mj.model, mj.data
-        step = mujoco.mj_step
-
-        def penalty_force() -> FloatArray:
-            """F_e at the current state, and −F_e applied at the end effector; returns x."""
-            x_now, xdot = mj.ee_point()
-            contact.force(x_now, xdot, F)
-            mj.apply_ee_force(-F)
-            return x_now
-
-        control = self.control_step(run, viewer)
-        mj.set_state(q, v)
-        self.sensors.reset(q)
-        controller.reset()
-        report_every = max(steps // 100, 1)
-        started = time.perf_counter()
-        for k in range(steps):
-            q, v = mj.state()
-            if native:
-                mj.native_contact(F, contact_faces)
-                x = d.site_xpos[mj.ee_site].copy()
-            else:
-                x = penalty_force()
-            mj.set_torque(control(k, q, v, x, F, contact_faces))
-            for j in range(sub):
-                if j and not native:
-                    penalty_force()
-                step(m, d)
-            speed = float(np.max(np.abs(d.qvel)))
-            bad = any(d.warning[w].number for w in _BAD_STATE)
-            if bad or not (speed <= prm.max_joint_speed):      # also catches NaN
-                reason = (f"joint speed {speed:.3g} rad/s exceeds max_joint_speed "
-                          f"{prm.max_joint_speed:g} rad/s" if np.isfinite(speed) and not bad
-                          else "the joint state became non-finite (NaN, inf or too large "
-                               "for MuJoCo)")
-                raise SimulationDiverged(float(t[k] + prm.control_dt), reason,
-                                         self.result(run, k + 1, started))
-            if progress is not None and (k + 1) % report_every == 0:
-                progress(float(t[k] + prm.control_dt), prm.duration)
-        return self.result(run, steps, started)
+        mj.set_torque(tau)
+        for j in range(self.substeps):
+            if j and not native:
+                self._penalty_force()
+            mujoco.mj_step(m, d)
+        if any(d.warning[w].number for w in _BAD_STATE):
+            return float("nan")
+        return float(np.max(np.abs(d.qvel)))
