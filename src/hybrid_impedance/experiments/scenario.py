@@ -89,8 +89,9 @@ class Scenario:
         applies it as is.
     obstacles : boxes the end effector can touch.
     sensors : sensor models.
-    simulation : time stepping and seed.
-    mujoco : the MuJoCo plant's step, integrator and contact mode, read by ``engine="mujoco"``
+    simulation : time stepping and seed: the physics step and integrator of whichever plant
+        runs the scenario.
+    mujoco : the MuJoCo plant's contact mode and its parameters, read by ``engine="mujoco"``
         only (:class:`~hybrid_impedance.plant.mujoco.MujocoSettings`; the Python plant ignores
         them).
     """
