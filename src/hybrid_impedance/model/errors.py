@@ -9,7 +9,7 @@ from __future__ import annotations
 
 __all__ = ["HybridImpedanceError", "ParameterError", "RobotModelError", "UnknownFrameError",
            "URDFError", "ResultFileError", "ResourceLimitError", "UnsupportedError",
-           "FolderInUseError", "JointLimitWarning", "one_line"]
+           "FolderInUseError", "TuningError", "JointLimitWarning", "one_line"]
 
 
 def one_line(text: object) -> str:
@@ -57,3 +57,8 @@ class UnsupportedError(HybridImpedanceError):
 
 class FolderInUseError(HybridImpedanceError):
     """An output folder is held by another running sweep; the message names its process."""
+
+
+class TuningError(ParameterError):
+    """A tuning file, its search space, objectives or constraints cannot be used, or a tuning
+    study cannot continue; the message names the file or the key and the fix."""

@@ -8,7 +8,9 @@ end-effector frame in the world frame (SPEC §1, p = 3), with Jacobians in Pinoc
 
 from __future__ import annotations
 
-from collections.abc import Collection
+import contextlib
+import threading
+from collections.abc import Collection, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -19,7 +21,8 @@ from .errors import ParameterError, RobotModelError, UnknownFrameError, one_line
 from .urdf_check import check_model, check_urdf
 from .validation import positive_scalar
 
-__all__ = ["Robot", "RobotTerms", "RobotModelError", "UnknownFrameError", "bundled_urdf"]
+__all__ = ["Robot", "RobotTerms", "RobotModelError", "UnknownFrameError", "bundled_urdf",
+           "cached_loads"]
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _URDF_DIR = Path(__file__).resolve().parent.parent / "urdf"
@@ -32,6 +35,45 @@ def bundled_urdf(name: str) -> Path:
         available = sorted(p.stem for p in _URDF_DIR.glob("*.urdf"))
         raise RobotModelError(f"no bundled URDF named {name!r}; bundled: {available}")
     return path
+
+
+_LOADED: dict[tuple[object, ...], Robot] = {}
+_CACHING = [0]
+_CACHE_LOCK = threading.Lock()
+
+
+@contextlib.contextmanager
+def cached_loads() -> Iterator[None]:
+    """Within the block, :meth:`Robot.load` builds each robot once per process.
+
+    Parsing and checking an example-robot-data arm takes 0.5–0.8 s, more than a short run: a
+    tuner or a sweep running many scenarios of one arm in one process pays it once. The first
+    load of a (source, ee_frame, locked_joints) keeps the built robot; later loads return a new
+    :class:`Robot` around a copy of its Pinocchio model (under 1 ms), with its own data, so no
+    two callers share mutable state. A URDF file is keyed by its path, modification time and
+    size too, so an edited file is loaded again. Outside every such block (the default) each
+    load reads the description afresh. Thread-safe; blocks may nest.
+    """
+    with _CACHE_LOCK:
+        _CACHING[0] += 1
+    try:
+        yield
+    finally:
+        with _CACHE_LOCK:
+            _CACHING[0] -= 1
+
+
+def _cache_key(source: str, ee_frame: str | None,
+               locked_joints: Collection[str] | str) -> tuple[object, ...]:
+    """What identifies a loaded robot: the arguments, and a file's path, mtime and size."""
+    locked = locked_joints if isinstance(locked_joints, str) else tuple(locked_joints)
+    path = Path(source) if source.endswith(".urdf") or Path(source).is_file() else \
+        _URDF_DIR / f"{source}.urdf"
+    stamp = None
+    if path.is_file():
+        stat = path.stat()
+        stamp = (str(path.resolve()), stat.st_mtime_ns, stat.st_size)
+    return (source, ee_frame, locked, stamp)
 
 
 @dataclass(slots=True)
@@ -266,9 +308,27 @@ class Robot:
 
         ``"cool_arm_3dof"`` names the bundled COOL-arm reconstruction; ``"example-robot-data:ur5"``
         or ``"ur5"`` an example-robot-data robot; anything ending in ``.urdf`` is a file path.
-        ``ee_frame=None`` picks the end-effector frame by name (see :class:`Robot`).
+        ``ee_frame=None`` picks the end-effector frame by name (see :class:`Robot`). Within
+        :func:`cached_loads` a robot is built once per process.
         """
         text = str(source)
+        if not _CACHING[0]:
+            return cls._load(text, ee_frame, locked_joints)
+        key = _cache_key(text, ee_frame, locked_joints)
+        with _CACHE_LOCK:
+            cached = _LOADED.get(key)
+        if cached is None:
+            cached = cls._load(text, ee_frame, locked_joints)
+            with _CACHE_LOCK:
+                _LOADED[key] = cached
+        return cls(pin.Model(cached.model), cached.ee_frame, name=cached.name,
+                   source=cached.source, package_dirs=cached.package_dirs,
+                   reference_q=cached.reference_q)
+
+    @classmethod
+    def _load(cls, text: str, ee_frame: str | None,
+              locked_joints: Collection[str] | str) -> Robot:
+        """:meth:`load` without the cache."""
         if text.endswith(".urdf") or Path(text).is_file():
             return cls.from_urdf(text, ee_frame, locked_joints=locked_joints)
         if (_URDF_DIR / f"{text}.urdf").exists():

@@ -11,11 +11,11 @@ import argparse
 import sys
 
 from ...model.errors import HybridImpedanceError
-from . import compare, replay, run, sweep
+from . import compare, replay, run, sweep, tune
 
 __all__ = ["main"]
 
-_COMMANDS = {"run": run, "replay": replay, "compare": compare, "sweep": sweep}
+_COMMANDS = {"run": run, "replay": replay, "compare": compare, "sweep": sweep, "tune": tune}
 
 
 def _parser() -> argparse.ArgumentParser:

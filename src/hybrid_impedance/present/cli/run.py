@@ -1,6 +1,12 @@
 """``hybrid-impedance run {thesis,wall} --out DIR ...``: a named scenario, variable (or, with
 ``--contact-aware``, contact-aware) and constant c_2, with its files
-(:mod:`hybrid_impedance.present.reports`)."""
+(:mod:`hybrid_impedance.present.reports`).
+
+``hybrid-impedance run FILE.toml --out DIR``: a scenario file
+(:mod:`hybrid_impedance.experiments.tune.scenario_file`, e.g. the tuner's ``best.toml``) as the
+"variable" run, against its catalogue's constant c_2 with the thesis gains on the same scenario
+(same arm, seed, payload and duration), with the same files as ``run wall``; the other options
+are unused but ``--engine`` and ``--memory-limit``."""
 
 from __future__ import annotations
 
@@ -9,7 +15,10 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from ..reports import Progress, run_thesis, run_wall
+from ...experiments.sweep.study import NAMED_SCENARIOS
+from ...experiments.tune.scenario_file import load_scenario_file
+from ...model.errors import ParameterError
+from ..reports import Progress, run_pair, run_thesis, run_wall, wall_table
 
 __all__ = ["add_parser", "run"]
 
@@ -17,9 +26,9 @@ __all__ = ["add_parser", "run"]
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Add the ``run`` subcommand to ``subparsers`` (from ``add_subparsers``)."""
     parser = subparsers.add_parser("run", help="run a named scenario")
-    parser.add_argument("scenario", choices=["thesis", "wall"],
+    parser.add_argument("scenario", metavar="{thesis,wall,FILE.toml}",
                         help="thesis: SPEC §7 on the COOL arm; wall: push against a wall, any "
-                             "arm")
+                             "arm; FILE.toml: a scenario file (e.g. the tuner's best.toml)")
     parser.add_argument("--out", type=Path, default=Path("out"), help="output folder")
     parser.add_argument("--duration", type=float, default=None,
                         help="simulated time, s (default 10 for thesis, 5 for wall)")
@@ -52,6 +61,11 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     """Execute the ``run`` subcommand parsed by :func:`add_parser`; returns the exit status."""
+    if args.scenario.endswith(".toml"):
+        return _run_file(args)
+    if args.scenario not in ("thesis", "wall"):
+        raise ParameterError(f"unknown scenario {args.scenario!r}: give thesis, wall or a "
+                             "scenario file FILE.toml")
     if args.scenario == "thesis":
         duration = 10.0 if args.duration is None else args.duration
         report, table = run_thesis(args.out, duration, args.blend, args.seed, Progress,
@@ -69,4 +83,20 @@ def run(args: argparse.Namespace) -> int:
     kind = "contact-aware" if args.contact_aware else "variable"
     print(f"wrote {args.out}/metrics.json, variable.npz ({kind}), constant.npz, replay.html and "
           "plots")
+    return 0
+
+
+def _run_file(args: argparse.Namespace) -> int:
+    """``run FILE.toml``: the file's scenario against its catalogue's constant c_2."""
+    spec, scenario = load_scenario_file(args.scenario)
+    constant = NAMED_SCENARIOS[spec.catalogue](
+        **{**spec.arguments, "variable_c2": False, "contact_aware": False}).controller
+    pair = {"variable": scenario, "constant": scenario.replace(controller=constant)}
+    report = run_pair(pair, args.out, Progress, memory_limit=args.memory_limit,
+                      engine=args.engine)
+    print(wall_table(report.figures))
+    for note in report.notes:
+        print(note, file=sys.stderr)
+    print(f"wrote {args.out}/metrics.json, variable.npz ({args.scenario}), constant.npz "
+          "(constant c2), replay.html and plots")
     return 0

@@ -1,0 +1,195 @@
+"""Objectives and constraints of a tuning study, from the figures of each run.
+
+Objectives are figures of :func:`~hybrid_impedance.metrics.summary`, minimised or maximised::
+
+    [[objective]]
+    figure = "peak_impact_force_z"      # N, the first impact on the intended face
+    [[objective]]
+    figure = "tracking_rms_free"        # m per task axis ...
+    reduce = "max"                      # ... reduced to one number: max | mean | norm | sum
+    [[objective]]
+    figure = "torque_rms[0]"            # an entry of a vector figure
+    direction = "maximize"              # default "minimize"
+
+Constraints (every one optional; a trial is feasible when all hold in every run)::
+
+    [constraints]
+    effort_limits = true            # commanded |τ_i| ≤ the URDF effort limit of every joint
+    theorem6_negative_time = 0.5    # s: each Theorem 6 margin negative for at most this long
+    intended_faces = true           # every contact on its obstacle's intended face
+
+Each constraint is a number, feasible when ≤ 0, as Optuna's constrained samplers take them
+(``constraints_func``): ``max_i max_t |τ_i| / τ_max,i − 1`` over the joints with a limit (the
+commanded torque, before any clipping: a figure the metrics do not give, computed here from the
+result's ``tau``); ``max_axis max(T_i, T_ii) − bound`` with ``T`` the times the two margins of
+Theorem 6 were negative (``theorem6_time_negative_i`` / ``_ii``); 0 or 1 for the faces. No
+divergence is not a number: a run that diverges prunes its trial
+(:mod:`~hybrid_impedance.experiments.tune.trial`).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+
+from ...model.errors import TuningError
+from ...plant.result import SimulationResult
+
+__all__ = ["Constraints", "Objective", "REDUCTIONS"]
+
+_FIGURE = re.compile(r"([a-z_][a-z0-9_]*)(?:\[(\d+)\])?")
+
+REDUCTIONS: dict[str, Callable[[np.ndarray], Any]] = {
+    "max": np.max, "mean": np.mean, "norm": np.linalg.norm, "sum": np.sum}
+"""How a vector figure (one value per axis or joint) becomes one objective value."""
+
+
+@dataclass(frozen=True)
+class Objective:
+    """One objective: a figure of ``metrics.summary`` and its direction.
+
+    Parameters
+    ----------
+    figure : the figure's name, or ``name[i]`` for entry i of a vector figure.
+    direction : ``"minimize"`` or ``"maximize"``.
+    reduce : for a vector figure, how its entries become one number (:data:`REDUCTIONS`).
+    """
+
+    figure: str
+    direction: Literal["minimize", "maximize"] = "minimize"
+    reduce: str = "max"
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.figure, str) or _FIGURE.fullmatch(self.figure) is None:
+            raise TuningError(f"[[objective]] figure must be the name of a metrics.summary "
+                              f"figure (e.g. 'peak_impact_force_z', 'tracking_rms_free[1]'), "
+                              f"got {self.figure!r}")
+        if self.direction not in ("minimize", "maximize"):
+            raise TuningError(f"[[objective]] {self.figure!r}: direction must be 'minimize' or "
+                              f"'maximize', got {self.direction!r}")
+        if self.reduce not in REDUCTIONS:
+            raise TuningError(f"[[objective]] {self.figure!r}: reduce must be one of "
+                              f"{sorted(REDUCTIONS)}, got {self.reduce!r}")
+
+    @classmethod
+    def from_table(cls, table: Any) -> Objective:
+        if not isinstance(table, Mapping) or "figure" not in table \
+                or set(table) - {"figure", "direction", "reduce"}:
+            raise TuningError(f"[[objective]] must be {{ figure = ...[, direction = "
+                              f"'minimize'][, reduce = 'max'] }}, got {table!r}")
+        return cls(**table)
+
+    def value(self, figures: Mapping[str, Any]) -> float:
+        """This objective's value in one run's figures; a figure that is None (e.g. no
+        contact) counts as the worst value (inf).
+
+        Raises
+        ------
+        TuningError
+            If the figures have no such figure or entry.
+        """
+        match = _FIGURE.fullmatch(self.figure)
+        assert match is not None
+        name, index = match[1], match[2]
+        if name not in figures:
+            known = sorted(k for k, v in figures.items()
+                           if isinstance(v, (int, float, list)) and not isinstance(v, bool))
+            raise TuningError(f"objective {self.figure!r} is not a figure of metrics.summary "
+                              f"for this scenario; figures: {', '.join(known)}")
+        value = figures[name]
+        if value is None:
+            return math.inf if self.direction == "minimize" else -math.inf
+        if isinstance(value, bool) or not isinstance(value, (int, float, list)):
+            raise TuningError(f"objective {self.figure!r} is not a number or a vector of numbers")
+        if index is not None:
+            if not isinstance(value, list) or int(index) >= len(value):
+                raise TuningError(f"objective {self.figure!r}: {name} has no entry {index}")
+            return float(value[int(index)])
+        if isinstance(value, list):
+            return float(REDUCTIONS[self.reduce](np.asarray(value, dtype=float)))
+        return float(value)
+
+    def aggregate(self, values: Sequence[float], quantile: float) -> float:
+        """The trial's value from its runs' ``values``: their ``quantile`` towards the bad side
+        (1: the worst run)."""
+        q = quantile if self.direction == "minimize" else 1.0 - quantile
+        return float(np.quantile(np.asarray(values, dtype=float), q, method="higher"
+                                 if self.direction == "minimize" else "lower"))
+
+
+@dataclass(frozen=True)
+class Constraints:
+    """The constraints of a study (see the module docstring).
+
+    Parameters
+    ----------
+    effort_limits : commanded torques within the effort limits.
+    theorem6_negative_time : longest time, s, either Theorem 6 margin may be negative on any
+        axis (None: not constrained).
+    intended_faces : every contact on its obstacle's intended face.
+    """
+
+    effort_limits: bool = False
+    theorem6_negative_time: float | None = None
+    intended_faces: bool = False
+
+    def __post_init__(self) -> None:
+        for flag in ("effort_limits", "intended_faces"):
+            if not isinstance(getattr(self, flag), bool):
+                raise TuningError(f"[constraints] {flag} must be true or false, got "
+                                  f"{getattr(self, flag)!r}")
+        bound = self.theorem6_negative_time
+        if bound is not None and (isinstance(bound, bool) or not isinstance(bound, (int, float))
+                                  or not math.isfinite(bound) or bound < 0):
+            raise TuningError(f"[constraints] theorem6_negative_time = {bound!r} can never hold: "
+                              "give a time >= 0 s (0: margins never negative)")
+
+    @classmethod
+    def from_table(cls, table: Any) -> Constraints:
+        known = {"effort_limits", "theorem6_negative_time", "intended_faces"}
+        if not isinstance(table, Mapping) or set(table) - known:
+            unknown = sorted(set(table) - known) if isinstance(table, Mapping) else table
+            raise TuningError(f"[constraints]: unknown constraint(s) {unknown}; known: "
+                              f"{sorted(known)}")
+        return cls(**table)
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """The constraints in force, in the order of their values."""
+        return tuple(name for name, on in (
+            ("effort_limits", self.effort_limits),
+            ("theorem6_negative_time", self.theorem6_negative_time is not None),
+            ("intended_faces", self.intended_faces)) if on)
+
+    def values(self, result: SimulationResult, figures: Mapping[str, Any],
+               effort_limit: np.ndarray) -> list[float]:
+        """The constraint values of one run (feasible when ≤ 0), in the order of :attr:`names`.
+
+        Raises
+        ------
+        TuningError
+            If the run has no Theorem 6 margins (a controller without c_1, M_d and a logged
+            c_2) and they are constrained.
+        """
+        out = []
+        if self.effort_limits:
+            limited = effort_limit > 0
+            peak = np.max(np.abs(result.tau), axis=0) if len(result) else np.zeros_like(
+                effort_limit)
+            out.append(float(np.max(peak[limited] / effort_limit[limited])) - 1.0)
+        if self.theorem6_negative_time is not None:
+            if "theorem6_time_negative_i" not in figures:
+                raise TuningError("constraint theorem6_negative_time is impossible here: this "
+                                  "controller has no Theorem 6 margins (it needs ABSMC-PID's "
+                                  "c_1, M_d and c_2); remove it from [constraints]")
+            negative = np.maximum(figures["theorem6_time_negative_i"],
+                                  figures["theorem6_time_negative_ii"])
+            out.append(float(np.max(negative)) - float(self.theorem6_negative_time))
+        if self.intended_faces:
+            out.append(0.0 if figures["contacts_on_intended_faces"] else 1.0)
+        return out

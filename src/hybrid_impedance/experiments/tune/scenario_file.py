@@ -1,0 +1,176 @@
+"""Scenario files: a scenario as a catalogue call and dotted settings, in TOML.
+
+The tuner writes the scenario it chose as one (``best.toml``), ``hybrid-impedance run
+FILE.toml`` runs one, and the ``[base]`` table of a tuning file has the same form::
+
+    [scenario]
+    catalogue = "wall"          # a named scenario (thesis, wall) ...
+    robot = "panda"             # ... and its keyword arguments
+    contact_aware = true
+    duration = 5.0              # s
+    [scenario.set]              # then parameters set by dotted name (hybrid_impedance.sweep)
+    seed = 3
+    payload_mass = 0.25         # kg
+    "controller.c1[0]" = 35.5   # 1/s
+
+Every value is checked as the sweeps check it (:func:`~hybrid_impedance.sweep.set_parameters`):
+a wrong name or type is a one-line :class:`~hybrid_impedance.TuningError` naming the file.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import sys
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ...model.errors import ParameterError, TuningError
+from ..scenario import Scenario
+from ..sweep.parameters import set_parameters
+from ..sweep.study import NAMED_SCENARIOS
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:
+    import tomli as tomllib
+
+__all__ = ["ScenarioSpec", "load_scenario_file", "read_toml", "toml_value", "write_scenario_file"]
+
+_BARE = re.compile(r"[A-Za-z0-9_-]+")
+
+
+@dataclass(frozen=True)
+class ScenarioSpec:
+    """A scenario as a catalogue call and dotted settings.
+
+    Parameters
+    ----------
+    catalogue : a named scenario (``"thesis"``, ``"wall"``).
+    arguments : its keyword arguments (e.g. ``robot``, ``contact_aware``, ``duration``).
+    settings : dotted parameter name → value, applied in order to the catalogue's scenario.
+    """
+
+    catalogue: str
+    arguments: Mapping[str, Any] = field(default_factory=dict)
+    settings: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.catalogue not in NAMED_SCENARIOS:
+            raise TuningError(f"unknown catalogue scenario {self.catalogue!r}; known: "
+                              f"{sorted(NAMED_SCENARIOS)}")
+        object.__setattr__(self, "arguments", dict(self.arguments))
+        object.__setattr__(self, "settings", dict(self.settings))
+
+    @classmethod
+    def from_table(cls, table: Any, where: str) -> ScenarioSpec:
+        """The spec of a TOML table ``{catalogue = ..., <arguments>, set = {...}}``."""
+        if not isinstance(table, Mapping):
+            raise TuningError(f"{where} must be a table with catalogue = \"wall\" (or "
+                              f"\"thesis\") and its arguments, got {table!r}")
+        options = dict(table)
+        settings = options.pop("set", {})
+        if "catalogue" not in options:
+            raise TuningError(f"{where} needs catalogue = one of {sorted(NAMED_SCENARIOS)}")
+        if not isinstance(settings, Mapping):
+            raise TuningError(f"{where}.set must be a table of dotted names, got {settings!r}")
+        try:
+            return cls(options.pop("catalogue"), options, settings)
+        except TuningError as err:
+            raise TuningError(f"{where}: {err}") from None
+
+    def scenario(self, extra: Mapping[str, Any] | None = None) -> Scenario:
+        """The scenario: the catalogue call, then :attr:`settings`, then ``extra``.
+
+        Raises
+        ------
+        TuningError
+            For arguments the catalogue refuses, an unknown dotted name or a refused value.
+        """
+        try:
+            base = NAMED_SCENARIOS[self.catalogue](**self.arguments)
+        except TypeError as err:
+            raise TuningError(f"catalogue scenario {self.catalogue!r}: {err}") from None
+        except ParameterError as err:
+            raise TuningError(f"catalogue scenario {self.catalogue!r}: {err}") from None
+        try:
+            return set_parameters(base, {**self.settings, **(extra or {})})
+        except ParameterError as err:
+            raise TuningError(str(err)) from None
+
+    def to_table(self) -> dict[str, Any]:
+        """The TOML table of this spec (:meth:`from_table` reads it back)."""
+        return {"catalogue": self.catalogue, **self.arguments, "set": dict(self.settings)}
+
+
+def read_toml(path: str | Path) -> dict[str, Any]:
+    """The TOML document at ``path``; a malformed one is a one-line TuningError."""
+    path = Path(path)
+    try:
+        return tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as err:
+        raise TuningError(f"{path} is not TOML: {err}") from None
+    except UnicodeDecodeError:
+        raise TuningError(f"{path} is not TOML text (not UTF-8)") from None
+
+
+def load_scenario_file(path: str | Path) -> tuple[ScenarioSpec, Scenario]:
+    """The spec and the scenario of a scenario file (format in the module docstring).
+
+    Raises
+    ------
+    FileNotFoundError
+        If there is no such file.
+    TuningError
+        For a malformed file, unknown keys or parameters, or refused values.
+    """
+    data = read_toml(path)
+    unknown = sorted(set(data) - {"scenario"})
+    if unknown or "scenario" not in data:
+        raise TuningError(f"{path}: a scenario file has one [scenario] table (catalogue, its "
+                          f"arguments, and [scenario.set]); found {sorted(data)}")
+    spec = ScenarioSpec.from_table(data["scenario"], f"{path} [scenario]")
+    try:
+        return spec, spec.scenario()
+    except TuningError as err:
+        raise TuningError(f"{path}: {err}") from None
+
+
+def toml_key(key: str) -> str:
+    """``key`` bare where TOML allows it, else quoted."""
+    return key if _BARE.fullmatch(key) else json.dumps(key)
+
+
+def toml_value(value: Any) -> str:
+    """``value`` (a bool, number, string, list or table) written as a TOML value."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        if math.isnan(value):
+            return "nan"
+        return repr(value) if math.isfinite(value) else ("inf" if value > 0 else "-inf")
+    if isinstance(value, str):
+        return json.dumps(value, ensure_ascii=False)
+    if isinstance(value, Mapping):
+        return "{ " + ", ".join(f"{toml_key(k)} = {toml_value(v)}" for k, v in value.items()) \
+            + " }"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
+    raise TypeError(f"cannot write {value!r} as TOML")
+
+
+def write_scenario_file(path: str | Path, spec: ScenarioSpec, header: str = "") -> Path:
+    """Write ``spec`` as a scenario file, ``header`` as its leading comment lines."""
+    lines = [f"# {line}".rstrip() for line in header.splitlines()]
+    lines += ["[scenario]", f"catalogue = {toml_value(spec.catalogue)}"]
+    lines += [f"{toml_key(k)} = {toml_value(v)}" for k, v in spec.arguments.items()]
+    lines += ["", "[scenario.set]"]
+    lines += [f"{toml_key(k)} = {toml_value(v)}" for k, v in spec.settings.items()]
+    path = Path(path)
+    path.write_text("\n".join(lines) + "\n")
+    return path

@@ -1,0 +1,148 @@
+"""The search space: scenario parameters by dotted name, each with bounds and a scale.
+
+In a tuning file::
+
+    [space]
+    "controller.c1[2]" = { low = 5.0, high = 80.0, log = true }    # 1/s, log scale
+    "controller.approach.contact_speed" = { low = 0.01, high = 0.2 } # m/s, linear
+    "controller.contact_selection.dwell" = { low = 0.05, high = 0.5 }
+    "controller.integral.at_touch" = { choices = ["keep", "reset"] }
+    "some.count" = { low = 1, high = 5, integer = true }
+
+Names are those of :mod:`hybrid_impedance.sweep.parameters` (fields separated by dots, list
+entries as ``[i]``). Each trial draws one value per parameter (Optuna's ``suggest_float``,
+``suggest_int`` or ``suggest_categorical``) and sets it in the base scenario.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ...model.errors import TuningError
+
+__all__ = ["Parameter", "SearchSpace"]
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One searched parameter.
+
+    Parameters
+    ----------
+    name : dotted name in the scenario.
+    low, high : bounds (inclusive), in the parameter's unit; unused for ``choices``.
+    log : sample on a log scale (needs 0 < low).
+    integer : an integer parameter.
+    choices : the values of a categorical parameter (then no bounds).
+    """
+
+    name: str
+    low: float = math.nan
+    high: float = math.nan
+    log: bool = False
+    integer: bool = False
+    choices: tuple[Any, ...] = ()
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "choices", tuple(self.choices))
+        where = f"[space] {self.name!r}"
+        if self.choices:
+            if self.log or self.integer:
+                raise TuningError(f"{where}: give either choices or bounds, not both")
+            return
+        if not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                   for v in (self.low, self.high)) or not (
+                math.isfinite(self.low) and math.isfinite(self.high) and self.low < self.high):
+            raise TuningError(f"{where} needs finite bounds low < high, got "
+                              f"[{self.low}, {self.high}]")
+        if self.log and self.low <= 0:
+            raise TuningError(f"{where}: a log scale needs low > 0, got low = {self.low}")
+        if self.integer and not (float(self.low).is_integer() and float(self.high).is_integer()):
+            raise TuningError(f"{where}: an integer parameter needs integer bounds, got "
+                              f"[{self.low}, {self.high}]")
+
+    @classmethod
+    def from_table(cls, name: str, spec: Any) -> Parameter:
+        """The parameter of a ``[space]`` entry ``name = { low, high[, log, integer] }`` or
+        ``{ choices = [...] }``."""
+        keys = {"low", "high", "log", "integer", "choices"}
+        if not isinstance(spec, Mapping) or not spec or set(spec) - keys:
+            raise TuningError(f"[space] {name!r} must be {{ low = ..., high = ...[, log = true]"
+                              f"[, integer = true] }} or {{ choices = [...] }}, got {spec!r}")
+        if "choices" in spec:
+            if set(spec) != {"choices"} or not isinstance(spec["choices"], list) \
+                    or not spec["choices"]:
+                raise TuningError(f"[space] {name!r}: choices must be a non-empty list, alone")
+            return cls(name, choices=tuple(spec["choices"]))
+        if not {"low", "high"} <= set(spec):
+            raise TuningError(f"[space] {name!r} needs low and high")
+        for flag in ("log", "integer"):
+            if not isinstance(spec.get(flag, False), bool):
+                raise TuningError(f"[space] {name!r}: {flag} must be true or false")
+        return cls(name, spec["low"], spec["high"], spec.get("log", False),
+                   spec.get("integer", False))
+
+    def suggest(self, trial: Any) -> Any:
+        """This parameter's value for the Optuna ``trial``."""
+        if self.choices:
+            return trial.suggest_categorical(self.name, list(self.choices))
+        if self.integer:
+            return trial.suggest_int(self.name, int(self.low), int(self.high), log=self.log)
+        return trial.suggest_float(self.name, float(self.low), float(self.high), log=self.log)
+
+    def base_value(self, value: Any) -> Any:
+        """The base scenario's ``value`` of this parameter as the one number (or choice) a
+        trial gives it.
+
+        Raises
+        ------
+        TuningError
+            If it is a list whose entries differ (search its entries ``name[i]`` instead), or
+            not a value this parameter can take.
+        """
+        if isinstance(value, (list, tuple)):
+            if not value or any(v != value[0] for v in value):
+                raise TuningError(f"[space] {self.name!r}: the base value is {list(value)}, not "
+                                  f"one number; search its entries ({self.name}[0], ...)")
+            value = value[0]
+        if self.choices:
+            if value not in self.choices:
+                raise TuningError(f"[space] {self.name!r}: the base value {value!r} is not one of "
+                                  f"the choices {list(self.choices)}; add it")
+            return value
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
+            raise TuningError(f"[space] {self.name!r}: the base value is {value!r}, not a number; "
+                              "search a numeric field")
+        return int(value) if self.integer else float(value)
+
+
+@dataclass(frozen=True)
+class SearchSpace:
+    """The searched parameters, in file order."""
+
+    parameters: tuple[Parameter, ...]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "parameters", tuple(self.parameters))
+        if not self.parameters:
+            raise TuningError("[space] is empty: give at least one parameter to tune")
+
+    @classmethod
+    def from_table(cls, table: Any) -> SearchSpace:
+        """The space of the ``[space]`` table."""
+        if not isinstance(table, Mapping):
+            raise TuningError(f"[space] must be a table of dotted names, got {table!r}")
+        return cls(tuple(Parameter.from_table(k, v) for k, v in table.items()))
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(p.name for p in self.parameters)
+
+    def suggest(self, trial: Any) -> dict[str, Any]:
+        """One value per parameter for the Optuna ``trial``."""
+        return {p.name: p.suggest(trial) for p in self.parameters}

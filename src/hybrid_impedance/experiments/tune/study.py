@@ -1,0 +1,389 @@
+"""The study runner: Optuna's ask-and-tell over a pool of workers, resumable.
+
+The tuner process holds the Optuna study; it asks the sampler for a trial, sends the trial's
+parameters to a worker (:func:`~hybrid_impedance.experiments.tune.trial.evaluate_trial`), and
+tells the study the outcome when it comes back, keeping as many trials in flight as there are
+workers. Only the tuner writes the storage, so the workers need no access to it: a local process
+pool (``workers`` processes; one runs in the tuner's own process) or a Dask cluster (a
+``dask.distributed.Client``, as the sweeps use it) run them alike.
+
+* **Sampler**: Optuna's TPE (``sampler = "tpe"``, multivariate, with the constant liar for the
+  trials in flight) or NSGA-II (``"nsga2"``), both multi-objective and constrained: each
+  constraint is stored with its trial (``Trial.set_constraint``, which replaced the samplers'
+  ``constraints_func`` in Optuna 5; feasible when every value is ≤ 0) and the samplers use them
+  as Optuna does (constrained domination, feasibility-weighted TPE); they are not a penalty on
+  the objectives. A pruned trial (a run diverged) has no objective values; it is
+  never on the Pareto front.
+* **First trial**: the base scenario's values of the searched parameters
+  (``study.enqueue_trial``), so the tuned result can be compared with, and is never worse
+  than, the base.
+* **Storage**: SQLite ``DIR/tune.db`` by default, or any database URL Optuna accepts (for many
+  machines sharing one study). ``trials`` is the number of finished trials (complete, pruned,
+  or failed by an error of their own) the study reaches: running the same command again
+  continues the study up to it, and no finished trial runs again. A trial that was running when
+  its tuner was killed is failed and run afresh: at once on the default storage (the tuner holds
+  ``DIR``'s lock, so no other tuner can be running it), else once its heartbeat (recorded every
+  ``heartbeat`` s) is older than three heartbeats. A resumed study must come from the same
+  tuning file (the file's content is stored with the study; ``trials`` and ``engine`` may
+  change).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import time
+import warnings
+from collections.abc import Callable, Iterator
+from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ...model.errors import ParameterError, TuningError
+from ...model.robot import Robot, cached_loads
+from ..engines import choose
+from ..scenario import Scenario
+from ..sweep.lock import hold_folder
+from ..sweep.parameters import get_parameter, set_parameters
+from ..sweep.workers import available_cores, owned_pool
+from .trial import TrialJob, evaluate_trial, run_settings
+from .tuning_file import TuningFile
+
+__all__ = ["STORAGE", "TuneOutcome", "TuneProgress", "tune"]
+
+STORAGE = "tune.db"
+"""The default storage's file name in the output folder."""
+
+HEARTBEAT = 10
+"""Seconds between two heartbeats of a running trial (the default of :func:`tune`)."""
+
+
+@dataclass(frozen=True)
+class TuneProgress:
+    """The state of a study after a trial finished.
+
+    Attributes
+    ----------
+    done : finished trials in the study (complete, pruned, failed by an error).
+    target : finished trials the study is run to.
+    pruned : trials pruned (a run diverged). failed : trials whose runs failed otherwise.
+    feasible : complete trials meeting every constraint.
+    best : objective → its best value over the feasible trials so far.
+    seconds_left : estimate of the wall time left, s (None before the first trial of this call).
+    """
+
+    done: int
+    target: int
+    pruned: int
+    failed: int
+    feasible: int
+    best: dict[str, float]
+    seconds_left: float | None
+
+
+Progress = Callable[[TuneProgress], None]
+
+
+@dataclass(frozen=True)
+class TuneOutcome:
+    """What :func:`tune` did.
+
+    Attributes
+    ----------
+    study : the Optuna study.
+    executed : trials finished by this call. reused : trials finished before it.
+    seconds : wall time of this call, s.
+    files : the outputs written (:mod:`~hybrid_impedance.experiments.tune.outputs`).
+    chosen : number of the trial written as ``best.toml`` (None if no trial is feasible).
+    engine : the engine the runs asked for.
+    """
+
+    study: Any
+    executed: int
+    reused: int
+    seconds: float
+    files: tuple[Path, ...] = ()
+    chosen: int | None = None
+    engine: str = "python"
+    storage: str = field(default="")
+
+
+class _InlineExecutor(Executor):
+    """Runs each submitted call at once, in this process (one worker: no process to start)."""
+
+    def submit(self, fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> Future:
+        future: Future = Future()
+        try:
+            future.set_result(fn(*args, **kwargs))
+        except BaseException as err:
+            future.set_exception(err)
+        return future
+
+
+def _pool(executor: Any, workers: int | None) -> tuple[
+        contextlib.AbstractContextManager[Executor], int]:
+    """The executor to run trials on and how many trials to keep in flight."""
+    if executor is None:
+        count = workers or available_cores()
+        if count == 1:
+            return contextlib.nullcontext(_InlineExecutor()), 1
+        return owned_pool(count), count
+    if hasattr(executor, "get_executor"):              # a dask.distributed.Client
+        threads = sum(executor.nthreads().values()) or 1
+        return contextlib.nullcontext(executor.get_executor()), workers or threads
+    return contextlib.nullcontext(executor), workers or available_cores()
+
+
+def _base_values(file: TuningFile, base: Scenario) -> dict[str, Any]:
+    """The base scenario's value of every searched parameter, each name checked."""
+    data = base.to_dict()
+    values = {}
+    for p in file.space.parameters:
+        try:
+            value = get_parameter(data, p.name)
+        except (KeyError, IndexError, TypeError):
+            probe = p.choices[0] if p.choices else p.low
+            try:
+                set_parameters(base, {p.name: probe})
+            except ParameterError as err:
+                raise TuningError(f"[space]: {err}") from None
+            raise TuningError(f"[space]: cannot read {p.name!r} in the base scenario") from None
+        values[p.name] = p.base_value(value)
+    try:
+        set_parameters(base, values)
+    except ParameterError as err:
+        raise TuningError(f"[space]: {err}") from None
+    return values
+
+
+def _effort_limit(file: TuningFile, base: Scenario) -> tuple[float, ...]:
+    with cached_loads():
+        robot = Robot.load(base.robot, base.ee_frame, base.locked_joints)
+    limit = robot.effort_limit
+    if file.constraints.effort_limits and not np.any(limit > 0):
+        raise TuningError(f"constraint effort_limits is impossible: {robot.name} has no effort "
+                          "limits in its URDF; remove it from [constraints] or give the joints "
+                          "<limit effort>")
+    return tuple(float(v) for v in limit)
+
+
+def _storage(url: str, heartbeat: int) -> Any:
+    import optuna
+
+    kwargs = {"connect_args": {"timeout": 60}} if url.startswith("sqlite") else {}
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+            return optuna.storages.RDBStorage(url, engine_kwargs=kwargs,
+                                              heartbeat_interval=heartbeat,
+                                              grace_period=3 * heartbeat)
+    except Exception as err:    # SQLAlchemy's errors for a bad URL or an unreachable database
+        raise TuningError(f"--storage {url!r}: {type(err).__name__}: "
+                          f"{' '.join(str(err).split())[:200]}; give an Optuna database URL, "
+                          "e.g. sqlite:///tune.db or postgresql://user@host/db") from None
+
+
+def _sampler(file: TuningFile, offset: int) -> Any:
+    import optuna
+
+    seed = file.seed + offset
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        if file.sampler == "nsga2":
+            return optuna.samplers.NSGAIISampler(seed=seed)
+        return optuna.samplers.TPESampler(seed=seed, multivariate=True, constant_liar=True)
+
+
+def _finished(trial: Any) -> bool:
+    """Whether a trial counts towards the target: complete, pruned, or failed by its runs
+    (not by a killed tuner)."""
+    from optuna.trial import TrialState
+
+    return trial.state in (TrialState.COMPLETE, TrialState.PRUNED) or (
+        trial.state == TrialState.FAIL and "message" in trial.user_attrs)
+
+
+def _open_study(file: TuningFile, storage: Any, own_storage: bool) -> Any:
+    """The study of ``file`` in ``storage``, created or resumed, its stale trials failed."""
+    import optuna
+    from optuna.trial import TrialState
+
+    directions = [o.direction for o in file.objectives]
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    study = optuna.create_study(storage=storage, study_name=file.name, directions=directions,
+                                load_if_exists=True)
+    stored = study.user_attrs.get("config")
+    if stored is None:
+        study.set_user_attr("config", file.config)
+    elif stored != file.config:
+        raise TuningError(f"the storage holds a study {file.name!r} tuned with another tuning "
+                          "file (or other --set values); give another --out (or --storage), or "
+                          "the same file and settings to continue it")
+    if [d.name.lower() for d in study.directions] != directions:
+        raise TuningError(f"the stored study {file.name!r} has other objectives; give another "
+                          "--out")
+    if own_storage:
+        for trial in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+            storage.set_trial_state_values(trial._trial_id, state=TrialState.FAIL)
+    else:
+        optuna.storages.fail_stale_trials(study)
+    return study
+
+
+@contextlib.contextmanager
+def _folder(out: Path) -> Iterator[None]:
+    out.mkdir(parents=True, exist_ok=True)
+    with hold_folder(out):
+        yield
+
+
+def tune(file: TuningFile, out: str | Path, *, trials: int | None = None,
+         workers: int | None = None, executor: Any = None, storage: str | None = None,
+         engine: str | None = None, progress: Progress | None = None,
+         heartbeat: int = HEARTBEAT) -> TuneOutcome:
+    """Run (or continue) the study of ``file`` and write its outputs into ``out``.
+
+    Parameters
+    ----------
+    file : the tuning file (:func:`~hybrid_impedance.experiments.tune.load_tuning_file`).
+    out : output folder: the default storage, ``best.toml``, ``pareto.png``,
+        ``importance.png``, ``trials.csv``.
+    trials : finished trials to reach (default: the file's ``trials``).
+    workers : trials run at once (default one per core; 1 runs them in this process).
+    executor : a ``dask.distributed.Client`` (or any ``concurrent.futures.Executor``) to run
+        trials on instead of local processes.
+    storage : an Optuna database URL (default ``sqlite:///OUT/tune.db``).
+    engine : what runs each scenario (default: the file's ``engine``).
+    progress : called after each finished trial with a :class:`TuneProgress`.
+    heartbeat : seconds between two heartbeats of a running trial.
+
+    Raises
+    ------
+    TuningError
+        Before anything runs, for an unknown parameter, a base value that is not one number, an
+        impossible constraint, a storage that cannot be opened or holds another study; during
+        the study, for an objective the figures do not have.
+    ParameterError, UnsupportedError
+        Before anything runs, for an engine that does not exist or cannot run the scenario.
+    FolderInUseError
+        If another tuner (or sweep) holds ``out``.
+    """
+    import optuna
+    from optuna.trial import TrialState
+
+    from .outputs import write_outputs
+
+    started = time.perf_counter()
+    folder = Path(out)
+    target = file.trials if trials is None else trials
+    if isinstance(target, bool) or not isinstance(target, int) or target < 1:
+        raise TuningError(f"trials must be an integer >= 1, got {target!r}")
+    engine = file.engine if engine is None else engine
+    base = file.base.scenario()
+    base_values = _base_values(file, base)
+    effort_limit = _effort_limit(file, base)
+    runs = file.robust.runs
+    choose(set_parameters(base, run_settings(base_values, runs[0])), engine)
+    with _folder(folder):
+        url = storage or f"sqlite:///{(folder / STORAGE).resolve()}"
+        rdb = _storage(url, heartbeat)
+        study = _open_study(file, rdb, storage is None)
+        if not any(t.user_attrs.get("base") and (t.state != TrialState.FAIL or _finished(t))
+                   for t in study.get_trials(deepcopy=False)):
+            study.enqueue_trial(base_values, user_attrs={"base": True})
+        earlier = sum(map(_finished, study.get_trials(deepcopy=False)))
+        study.sampler = _sampler(file, len(study.get_trials(deepcopy=False)))
+        pool, capacity = _pool(executor, workers)
+        executed = 0
+        running: dict[Future, Any] = {}
+
+        def job(params: dict[str, Any]) -> TrialJob:
+            return TrialJob(base, params, runs, file.objectives, file.constraints,
+                            file.robust.quantile, effort_limit, engine)
+
+        def wanted() -> int:
+            trials_now = study.get_trials(deepcopy=False)
+            busy = sum(t.state == TrialState.RUNNING for t in trials_now)
+            return target - sum(map(_finished, trials_now)) - busy
+
+        with pool as pool_executor:
+            try:
+                while True:
+                    while len(running) < capacity and wanted() > 0:
+                        with warnings.catch_warnings():   # heartbeats are recorded here
+                            warnings.filterwarnings("ignore", "Heartbeat of storage")
+                            trial = study.ask()
+                        rdb.record_heartbeat(trial._trial_id)
+                        running[pool_executor.submit(evaluate_trial,
+                                                     job(file.space.suggest(trial)))] = trial
+                    if not running:
+                        break
+                    done, _ = wait(running, timeout=heartbeat, return_when=FIRST_COMPLETED)
+                    for future in done:
+                        _tell(study, running.pop(future), future, file)
+                        executed += 1
+                        if progress is not None:
+                            progress(_progress(study, file, target, executed,
+                                               time.perf_counter() - started))
+                    for trial in running.values():
+                        rdb.record_heartbeat(trial._trial_id)
+                    if storage is not None:
+                        optuna.storages.fail_stale_trials(study)
+            except BaseException:
+                for trial in running.values():
+                    with contextlib.suppress(Exception):
+                        study.tell(trial, state=TrialState.FAIL)
+                raise
+        files, chosen = write_outputs(study, file, folder)
+    return TuneOutcome(study, executed, earlier, time.perf_counter() - started, files, chosen,
+                       engine, url)
+
+
+def _tell(study: Any, trial: Any, future: Future, file: TuningFile) -> None:
+    """Store a finished trial's outcome and tell the study."""
+    from optuna.trial import TrialState
+
+    try:
+        outcome = future.result()
+    except Exception as err:         # the worker died or the task was lost
+        outcome = {"status": "error", "message": f"{type(err).__name__}: {err}", "runs": []}
+    trial.set_user_attr("runs", outcome["runs"])
+    trial.set_user_attr("wall_time", round(outcome.get("wall_time", math.nan), 3))
+    status = outcome["status"]
+    if status == "ok":
+        for name, value in zip(file.constraints.names, outcome["constraints"], strict=True):
+            trial.set_constraint(name, value)
+        study.tell(trial, outcome["values"])
+        return
+    trial.set_user_attr("message", outcome["message"])
+    if status == "pruned":                # infeasible for the samplers, never on the front
+        for name in file.constraints.names:
+            trial.set_constraint(name, 1.0)
+        study.tell(trial, state=TrialState.PRUNED)
+        return
+    study.tell(trial, state=TrialState.FAIL)
+    if status == "config":
+        raise TuningError(outcome["message"])
+
+
+def _progress(study: Any, file: TuningFile, target: int, executed: int,
+              elapsed: float) -> TuneProgress:
+    from optuna.trial import TrialState
+
+    trials = study.get_trials(deepcopy=False)
+    done = sum(map(_finished, trials))
+    feasible = [t for t in trials if t.state == TrialState.COMPLETE
+                and all(c <= 0 for c in t.constraints.values())]
+    best = {}
+    for i, o in enumerate(file.objectives):
+        if feasible:
+            pick = min if o.direction == "minimize" else max
+            best[o.figure] = pick(t.values[i] for t in feasible)
+    left = max(target - done, 0)
+    return TuneProgress(done, target, sum(t.state == TrialState.PRUNED for t in trials),
+                        sum(t.state == TrialState.FAIL and "message" in t.user_attrs
+                            for t in trials),
+                        len(feasible), best, elapsed / executed * left if executed else None)

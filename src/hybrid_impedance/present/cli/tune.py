@@ -1,0 +1,130 @@
+"""``hybrid-impedance tune FILE.toml --out DIR [--trials N] [--workers K | --scheduler ADDRESS]
+[--storage URL] [--engine NAME] [--set KEY=VALUE ...]``.
+
+Runs (or continues) the tuning study of a tuning file (format:
+:mod:`hybrid_impedance.experiments.tune.tuning_file`) and writes ``best.toml``, ``pareto.png``,
+``importance.png``, ``trials.csv`` and, by default, the storage ``tune.db`` into DIR. Running
+the same command again continues the study up to N finished trials; no finished trial runs
+again. Progress (trials done, best so far, time left) goes to stderr. The exit status is 0 once
+the study has its trials, 130 after a Ctrl-C (the finished trials are kept: the same command
+continues), 1 for an error (one line).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import sys
+from pathlib import Path
+from typing import Any
+
+from ...experiments.tune.study import TuneProgress
+from ...model.errors import ParameterError
+
+__all__ = ["add_parser", "run"]
+
+
+class _Progress:
+    """``[####------]  12/40 trials  1 pruned  9 feasible  best peak_impact_force_z 21.3 ...
+    2m10s left`` on stderr, one line per trial."""
+
+    def __init__(self, width: int = 20) -> None:
+        self.width = width
+
+    def __call__(self, p: TuneProgress) -> None:
+        filled = self.width * min(p.done, p.target) // p.target
+        bar = "#" * filled + "-" * (self.width - filled)
+        best = "  ".join(f"{k} {v:.4g}" for k, v in p.best.items()) or "none feasible yet"
+        left = "" if p.seconds_left is None else \
+            f"  {int(p.seconds_left) // 60}m{int(p.seconds_left) % 60:02d}s left"
+        print(f"[{bar}] {p.done:4d}/{p.target} trials  {p.pruned} pruned  {p.failed} failed  "
+              f"{p.feasible} feasible  best: {best}{left}", file=sys.stderr, flush=True)
+
+
+def _positive(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
+def add_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Add the ``tune`` subcommand to ``subparsers`` (from ``add_subparsers``)."""
+    parser = subparsers.add_parser(
+        "tune", help="tune a controller with Optuna (robust, multi-objective, resumable)",
+        description="Run or continue the tuning study of FILE.toml; write best.toml, "
+                    "pareto.png, importance.png, trials.csv and the storage into DIR.")
+    parser.add_argument("file", type=Path, help="tuning file (TOML), see studies/tune_*.toml")
+    parser.add_argument("--out", type=Path, required=True, metavar="DIR",
+                        help="output folder (and the default SQLite storage DIR/tune.db)")
+    parser.add_argument("--trials", type=_positive, metavar="N",
+                        help="finished trials the study reaches (default: the file's trials)")
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=_positive, metavar="K",
+                       help="trials run at once in local processes (default: one per core; "
+                            "1 runs them in this process)")
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="address of a Dask scheduler, e.g. tcp://10.0.0.5:8786 (needs "
+                            "dask.distributed; workers need hybrid_impedance)")
+    parser.add_argument("--storage", metavar="URL",
+                        help="an Optuna database URL shared by many tuners, e.g. "
+                             "postgresql://user@host/db (default: sqlite:///DIR/tune.db)")
+    parser.add_argument("--engine", metavar="NAME", default=None,
+                        help="python, compiled where installed, or auto (default: the "
+                             "file's engine, else python)")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        dest="overrides",
+                        help="override a key of the file by its dotted name, e.g. "
+                             "base.robot=kinova or robust.seeds=[0,1] (repeatable)")
+    return parser
+
+
+def _client(address: str | None) -> contextlib.AbstractContextManager[Any]:
+    if address is None:
+        return contextlib.nullcontext()
+    try:
+        from dask.distributed import Client
+    except ImportError:
+        raise ParameterError("--scheduler needs dask.distributed: "
+                             "pip install 'dask[distributed]'") from None
+    return Client(address)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Execute the ``tune`` subcommand parsed by :func:`add_parser`; returns the exit status."""
+    try:
+        import optuna  # noqa: F401
+    except ImportError:
+        raise ParameterError("tune needs Optuna: pip install 'hybrid-impedance[tune]' (or pip "
+                             "install optuna)") from None
+    from ...experiments.sweep.workers import available_cores
+    from ...experiments.tune import RULE, load_tuning_file, tune
+
+    file = load_tuning_file(args.file, args.overrides)
+    trials = args.trials or file.trials
+    try:
+        with _client(args.scheduler) as client:
+            where = (f"Dask scheduler {args.scheduler}" if client is not None
+                     else f"{args.workers or available_cores()} local process(es)")
+            print(f"tuning {file.name!r} from {args.file}: {trials} trials x "
+                  f"{len(file.robust.runs)} runs on {where} -> {args.out}", file=sys.stderr)
+            outcome = tune(file, args.out, trials=args.trials, workers=args.workers,
+                           executor=client, storage=args.storage, engine=args.engine,
+                           progress=_Progress())
+    except KeyboardInterrupt:
+        print("\ninterrupted: the finished trials are in the storage; run the same command "
+              "again to continue", file=sys.stderr)
+        return 130
+    runs = outcome.executed * len(file.robust.runs)
+    rate = outcome.executed / outcome.seconds if outcome.seconds > 0 else 0.0
+    print(f"{outcome.executed} trials now ({runs} runs at most, {rate:.2f} trials/s, "
+          f"{outcome.seconds:.1f} s on engine {outcome.engine}), {outcome.reused} from earlier; "
+          f"storage {outcome.storage}")
+    if outcome.chosen is None:
+        print("no feasible trial: best.toml not written; see trials.csv (constraint_* > 0 "
+              "is violated)")
+    else:
+        print(f"best.toml: trial {outcome.chosen}, chosen {RULE}")
+    for path in outcome.files:
+        print(f"wrote {path}")
+    return 0
