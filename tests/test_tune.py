@@ -1,0 +1,199 @@
+"""Tuning with Optuna: a small study on the thesis arm writes its storage, best.toml and plots;
+best.toml reproduces its trial's run; rerunning continues; a killed tuner resumes; bad files
+get one-line errors."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+optuna = pytest.importorskip("optuna")
+
+from hybrid_impedance import tune  # noqa: E402
+from hybrid_impedance.present.cli import main  # noqa: E402
+
+SMALL = """\
+name = "small"
+seed = 1
+[base]
+catalogue = "thesis"
+contact_aware = true
+duration = 0.3
+blend = 0.2
+[space]
+"controller.c1[2]" = { low = 10.0, high = 40.0, log = true }
+"controller.approach.contact_speed" = { low = 0.02, high = 0.2 }
+[robust]
+seeds = [0, 1]
+payloads = [0.0, 0.5]
+[[objective]]
+figure = "peak_impact_force_z"
+[[objective]]
+figure = "torque_rms"
+reduce = "norm"
+[constraints]
+theorem6_negative_time = 1.0
+intended_faces = true
+"""
+
+
+@pytest.fixture
+def small(tmp_path: Path) -> Path:
+    path = tmp_path / "small.toml"
+    path.write_text(SMALL)
+    return path
+
+
+def _tune(file: Path, out: Path, trials: int, *extra: str) -> int:
+    return main(["tune", str(file), "--out", str(out), "--trials", str(trials), "--workers",
+                 "1", *extra])
+
+
+def _study(out: Path):
+    return optuna.load_study(study_name="small", storage=f"sqlite:///{out / 'tune.db'}")
+
+
+def test_a_small_study_writes_its_storage_best_toml_and_plots(small, tmp_path):
+    out = tmp_path / "out"
+    assert _tune(small, out, 3) == 0
+    assert {p.name for p in out.iterdir()} >= {"tune.db", "best.toml", "pareto.png",
+                                              "importance.png", "trials.csv"}
+    trials = _study(out).trials
+    assert [t.state.name for t in trials] == ["COMPLETE"] * 3
+    assert trials[0].user_attrs["base"] and trials[0].params == {
+        "controller.c1[2]": 20.0, "controller.approach.contact_speed": 0.05}  # the thesis's
+    assert [(r["seed"], r["payload"]) for r in trials[0].user_attrs["runs"]] == [(0, 0.0),
+                                                                                (1, 0.5)]
+    worst = max(r["values"][1] for r in trials[0].user_attrs["runs"])
+    assert trials[0].values[1] == worst                           # the worst case of the runs
+    table = pd.read_csv(out / "trials.csv")
+    assert list(table["trial"]) == [0, 1, 2] and table["chosen"].sum() == 1
+    assert "chosen among the feasible Pareto-optimal trials" in (out / "best.toml").read_text()
+
+
+def test_run_best_toml_reproduces_its_trial(small, tmp_path):
+    out = tmp_path / "out"
+    assert _tune(small, out, 3) == 0
+    spec, scenario = tune.load_scenario_file(out / "best.toml")
+    chosen = pd.read_csv(out / "trials.csv").query("chosen")["trial"].item()
+    trial = _study(out).trials[chosen]
+    run = next(r for r in trial.user_attrs["runs"]
+               if r["seed"] == scenario.simulation.seed and r["payload"] == scenario.payload_mass)
+    assert main(["run", str(out / "best.toml"), "--out", str(tmp_path / "run")]) == 0
+    figures = json.loads((tmp_path / "run" / "metrics.json").read_text())["variable"]
+    assert figures["peak_impact_force_z"] == run["values"][0]
+    assert np.linalg.norm(figures["torque_rms"]) == pytest.approx(run["values"][1], rel=1e-12)
+
+
+def test_rerunning_continues_the_study(small, tmp_path):
+    out = tmp_path / "out"
+    assert _tune(small, out, 2) == 0
+    before = [(t.params, t.values, t.datetime_complete) for t in _study(out).trials]
+    assert _tune(small, out, 2) == 0                       # complete: nothing runs again
+    assert len(_study(out).trials) == 2
+    assert _tune(small, out, 4) == 0
+    after = _study(out).trials
+    assert len(after) == 4 and [(t.params, t.values, t.datetime_complete)
+                                for t in after[:2]] == before
+
+
+def test_a_killed_tuner_resumes(small, tmp_path):
+    out = tmp_path / "out"
+    command = [sys.executable, "-m", "hybrid_impedance", "tune", str(small), "--out", str(out),
+               "--trials", "6", "--workers", "1"]
+    tuner = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                             env=os.environ.copy())
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline:
+            time.sleep(0.2)
+            try:
+                states = [t.state.name for t in _study(out).trials]
+            except (KeyError, optuna.exceptions.StorageInternalError, Exception):
+                continue                                      # no storage or study yet
+            if "COMPLETE" in states and states[-1] == "RUNNING":
+                break
+        tuner.send_signal(signal.SIGKILL)
+    finally:
+        tuner.wait()
+    killed = _study(out).trials
+    finished = [(t.number, t.params, t.values) for t in killed if t.state.name == "COMPLETE"]
+    lost = [t.number for t in killed if t.state.name == "RUNNING"]
+    assert finished and len(lost) <= 1 and len(finished) + len(lost) == len(killed)
+    assert _tune(small, out, 6) == 0
+    resumed = _study(out).trials
+    assert [resumed[n].state.name for n in lost] == ["FAIL"] * len(lost)  # lost, run afresh
+    assert sum(t.state.name == "COMPLETE" for t in resumed) == 6 == len(resumed) - len(lost)
+    assert [(t.number, t.params, t.values) for t in resumed[:len(killed)]
+            if t.state.name == "COMPLETE"] == finished
+
+
+@pytest.mark.parametrize(("edit", "message"), [
+    ({"space": '"controller.cx" = { low = 1.0, high = 2.0 }'},
+     "[space]: unknown parameter 'controller.cx': controller has no field 'cx'"),
+    ({"space": '"controller.c1[2]" = { low = 40.0, high = 10.0 }'},
+     "small.toml: [space] 'controller.c1[2]' needs finite bounds low < high, got [40.0, 10.0]"),
+    ({"space": '"controller.c1" = { low = 10.0, high = 40.0 }'},
+     "[space] 'controller.c1': the base value is [30.0, 40.0, 20.0], not one "
+     "number; search its entries (controller.c1[0], ...)"),
+    ({"constraints": "theorem6_negative_time = -1.0"},
+     "small.toml: [constraints] theorem6_negative_time = -1.0 can never hold: give a time >= 0 "
+     "s (0: margins never negative)"),
+    ({"constraints": "torque = true"},
+     "small.toml: [constraints]: unknown constraint(s) ['torque']; known: ['effort_limits', "
+     "'intended_faces', 'theorem6_negative_time']"),
+    ({"top": "trails = 5"}, "small.toml: unknown key(s) ['trails']"),
+    ({"top": "name = [1"}, "small.toml is not TOML"),
+])
+def test_bad_files_get_one_line_errors(small, tmp_path, capsys, edit, message):
+    text = SMALL
+    if "top" in edit:
+        text = edit["top"] + "\n" + text
+    if "constraints" in edit:
+        text = text.replace("theorem6_negative_time = 1.0", edit["constraints"])
+    if "space" in edit:
+        text = text.replace("[space]\n", f"[space]\n{edit['space']}\n", 1)
+        if "cx" not in edit["space"]:
+            text = text.replace('"controller.c1[2]" = { low = 10.0, high = 40.0, log = true }\n',
+                                "", 1)
+    small.write_text(text)
+    assert _tune(small, tmp_path / "out", 2) == 1
+    last = capsys.readouterr().err.strip().splitlines()[-1]      # after the "tuning ..." line
+    assert last.startswith("hybrid-impedance tune: error: ") and message in last, last
+
+
+def test_set_overrides_keys_by_dotted_name_and_refuses_unknown_ones(small, tmp_path, capsys):
+    file = tune.load_tuning_file(small, ["base.duration=0.2", 'space."controller.c1[2]".high=30',
+                                         "robust.seeds=[3]"])
+    assert file.base.arguments["duration"] == 0.2 and file.space.parameters[0].high == 30
+    assert [(r.seed, r.payload) for r in file.robust.runs] == [(3, 0.0), (3, 0.5)]
+    assert _tune(small, tmp_path / "out", 2, "--set", "bogus.robot=ur5") == 1
+    assert capsys.readouterr().err.strip().splitlines()[-1] == (
+        "hybrid-impedance tune: error: --set bogus.robot: there is no table 'bogus' in the "
+        "file; its keys there are ['base', 'constraints', 'name', 'objective', 'robust', "
+        "'seed', 'space']")
+
+
+def test_an_impossible_constraint_stops_the_study_with_one_line(small, tmp_path, capsys):
+    cartesian = ('controller = { type = "cartesian-impedance", impedance = { inertia = 0.2, '
+                 'damping = [10.0, 16.0, 8.0], stiffness = [120.0, 320.0, 80.0] } }')
+    small.write_text(SMALL.replace("contact_aware = true", "contact_aware = false")
+                     .replace("[space]\n", f"[base.set]\n{cartesian}\n[space]\n")
+                     .replace('"controller.c1[2]" = { low = 10.0, high = 40.0, log = true }',
+                              '"controller.impedance.stiffness[2]" = { low = 40.0, high = 160.0 }')
+                     .replace('"controller.approach.contact_speed" = { low = 0.02, high = 0.2 }',
+                              ""))
+    assert _tune(small, tmp_path / "out", 2) == 1
+    assert capsys.readouterr().err.strip().splitlines()[-1] == (
+        "hybrid-impedance tune: error: constraint theorem6_negative_time is impossible here: "
+        "this controller has no Theorem 6 margins (it needs ABSMC-PID's c_1, M_d and c_2); "
+        "remove it from [constraints]")
