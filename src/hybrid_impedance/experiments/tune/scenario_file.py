@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ...control import baselines  # noqa: F401  (registers the baselines' type tags)
 from ...model.errors import ParameterError, TuningError
 from ..scenario import Scenario
 from ..sweep.parameters import set_parameters
