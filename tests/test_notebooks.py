@@ -16,7 +16,8 @@ def test_the_notebooks_are_there():
                                            "02_variable_vs_constant_impedance.ipynb",
                                            "03_your_own_robot.ipynb",
                                            "04_your_own_controller.ipynb",
-                                           "05_why_the_impact_halves.ipynb"]
+                                           "05_why_the_impact_halves.ipynb",
+                                           "06_tuning.ipynb"]
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)

@@ -44,9 +44,16 @@ __all__ = ["Constraints", "Objective", "REDUCTIONS"]
 
 _FIGURE = re.compile(r"([a-z_][a-z0-9_]*)(?:\[(\d+)\])?")
 
+def _norm(values: np.ndarray) -> float:
+    finite = values[~np.isnan(values)]
+    return float(np.linalg.norm(finite)) if finite.size else math.nan
+
+
 REDUCTIONS: dict[str, Callable[[np.ndarray], Any]] = {
-    "max": np.max, "mean": np.mean, "norm": np.linalg.norm, "sum": np.sum}
-"""How a vector figure (one value per axis or joint) becomes one objective value."""
+    "max": np.nanmax, "mean": np.nanmean, "norm": _norm, "sum": np.nansum}
+"""How a vector figure (one value per axis or joint) becomes one objective value. Entries that
+are NaN (e.g. the free tracking of an axis that is never free of contact) are left out; a
+vector of NaN only gives NaN, which fails the trial."""
 
 
 @dataclass(frozen=True)
@@ -111,7 +118,10 @@ class Objective:
                 raise TuningError(f"objective {self.figure!r}: {name} has no entry {index}")
             return float(value[int(index)])
         if isinstance(value, list):
-            return float(REDUCTIONS[self.reduce](np.asarray(value, dtype=float)))
+            entries = np.array([math.nan if v is None else v for v in value], dtype=float)
+            if np.all(np.isnan(entries)):
+                return math.nan
+            return float(REDUCTIONS[self.reduce](entries))
         return float(value)
 
     def aggregate(self, values: Sequence[float], quantile: float) -> float:

@@ -42,7 +42,6 @@ further).
 from __future__ import annotations
 
 import copy
-import json
 import math
 import sys
 from collections.abc import Mapping, Sequence
@@ -175,8 +174,6 @@ class TuningFile:
     sampler : ``"tpe"`` or ``"nsga2"``.
     seed : the sampler's seed.
     engine : what runs each scenario (:mod:`~hybrid_impedance.experiments.engines`).
-    data : the file's content after the overrides (stored with the study, which a resumed
-        study must match).
     """
 
     name: str
@@ -189,7 +186,6 @@ class TuningFile:
     sampler: Literal["tpe", "nsga2"] = "tpe"
     seed: int = 0
     engine: str = "python"
-    data: Mapping[str, Any] = field(default_factory=dict, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "objectives", tuple(self.objectives))
@@ -209,10 +205,9 @@ class TuningFile:
 
     @property
     def config(self) -> str:
-        """What a resumed study must match: the file's content without ``trials`` and
-        ``engine`` (canonical JSON)."""
-        data = {k: v for k, v in self.data.items() if k not in ("trials", "engine")}
-        return json.dumps(data, sort_keys=True)
+        """What a resumed study must match: everything but ``trials`` and ``engine``."""
+        return repr((self.name, self.base, self.space, self.objectives, self.constraints,
+                     self.robust, self.sampler, self.seed))
 
 
 def _value(text: str) -> Any:
@@ -310,4 +305,4 @@ def _parse(data: dict[str, Any], path: Path) -> TuningFile:
         constraints=Constraints.from_table(data.get("constraints", {})),
         robust=Robust.from_table(data.get("robust", {})), trials=data.get("trials", 100),
         sampler=data.get("sampler", "tpe"), seed=data.get("seed", 0),
-        engine=data.get("engine", "python"), data=data)
+        engine=data.get("engine", "python"))
