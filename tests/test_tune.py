@@ -197,3 +197,30 @@ def test_an_impossible_constraint_stops_the_study_with_one_line(small, tmp_path,
         "hybrid-impedance tune: error: constraint theorem6_negative_time is impossible here: "
         "this controller has no Theorem 6 margins (it needs ABSMC-PID's c_1, M_d and c_2); "
         "remove it from [constraints]")
+
+
+def test_a_diverging_trial_is_pruned_at_its_first_run(small, tmp_path):
+    speed = '"controller.approach.contact_speed" = { low = 0.02, high = 0.2 }'
+    small.write_text(SMALL.replace(speed, '"simulation.max_joint_speed" = { low = 1e-4, '
+                                          'high = 2e-4 }'))           # rad/s: diverges at once
+    assert _tune(small, tmp_path / "out", 2) == 0
+    base, slow = _study(tmp_path / "out").trials
+    assert base.state.name == "COMPLETE" and len(base.user_attrs["runs"]) == 2
+    assert slow.state.name == "PRUNED" and slow.user_attrs["runs"] == []   # nothing averaged
+    assert slow.user_attrs["message"].startswith("seed 0, payload 0 kg: ")
+    assert "max_joint_speed" in slow.user_attrs["message"]
+    assert pd.read_csv(tmp_path / "out" / "trials.csv")["chosen"].tolist() == [True, False]
+
+
+def test_trials_on_a_dask_cluster_are_those_of_local_processes(small, tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    file = tune.load_tuning_file(small)
+    local = tune.tune(file, tmp_path / "local", trials=2, workers=1)
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        dask = tune.tune(file, tmp_path / "dask", trials=2, executor=client)
+    assert [(t.params, t.values) for t in dask.study.trials] == \
+        [(t.params, t.values) for t in local.study.trials]
+    assert (tmp_path / "dask" / "best.toml").read_text() == \
+        (tmp_path / "local" / "best.toml").read_text()

@@ -35,7 +35,7 @@ import math
 import time
 import warnings
 from collections.abc import Callable, Iterator
-from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
+from concurrent.futures import FIRST_COMPLETED, Executor, Future, ThreadPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -111,16 +111,17 @@ class TuneOutcome:
     storage: str = field(default="")
 
 
-class _InlineExecutor(Executor):
-    """Runs each submitted call at once, in this process (one worker: no process to start)."""
-
-    def submit(self, fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> Future:
-        future: Future = Future()
-        try:
-            future.set_result(fn(*args, **kwargs))
-        except BaseException as err:
-            future.set_exception(err)
-        return future
+@contextlib.contextmanager
+def _thread() -> Iterator[Executor]:
+    """One worker thread: the trial runs in this process while the tuner's thread keeps its
+    heartbeat; an exception (a Ctrl-C) cancels what has not started and does not wait."""
+    pool = ThreadPoolExecutor(1, thread_name_prefix="trial")
+    try:
+        yield pool
+    except BaseException:
+        pool.shutdown(wait=False, cancel_futures=True)
+        raise
+    pool.shutdown(wait=True)
 
 
 def _pool(executor: Any, workers: int | None) -> tuple[
@@ -129,7 +130,7 @@ def _pool(executor: Any, workers: int | None) -> tuple[
     if executor is None:
         count = workers or available_cores()
         if count == 1:
-            return contextlib.nullcontext(_InlineExecutor()), 1
+            return _thread(), 1
         return owned_pool(count), count
     if hasattr(executor, "get_executor"):              # a dask.distributed.Client
         threads = sum(executor.nthreads().values()) or 1
@@ -252,7 +253,8 @@ def tune(file: TuningFile, out: str | Path, *, trials: int | None = None,
     out : output folder: the default storage, ``best.toml``, ``pareto.png``,
         ``importance.png``, ``trials.csv``.
     trials : finished trials to reach (default: the file's ``trials``).
-    workers : trials run at once (default one per core; 1 runs them in this process).
+    workers : trials run at once (default one per core; 1 runs them in a thread of this
+        process).
     executor : a ``dask.distributed.Client`` (or any ``concurrent.futures.Executor``) to run
         trials on instead of local processes.
     storage : an Optuna database URL (default ``sqlite:///OUT/tune.db``).
