@@ -224,3 +224,18 @@ def test_trials_on_a_dask_cluster_are_those_of_local_processes(small, tmp_path):
         [(t.params, t.values) for t in local.study.trials]
     assert (tmp_path / "dask" / "best.toml").read_text() == \
         (tmp_path / "local" / "best.toml").read_text()
+
+
+def test_robots_are_built_once_per_process_inside_cached_loads(tmp_path):
+    from hybrid_impedance.model.robot import Robot, bundled_urdf, cached_loads
+
+    urdf = tmp_path / "arm.urdf"
+    urdf.write_text(bundled_urdf("cool_arm_3dof").read_text())
+    with cached_loads():
+        first, second = Robot.load(str(urdf)), Robot.load(str(urdf))
+        assert first.model is not second.model and first.data is not second.data
+        assert first.model == second.model
+        urdf.write_text(urdf.read_text().replace('effort="60"', 'effort="60.5"', 1))
+        edited = Robot.load(str(urdf))                     # a changed file is read again
+    assert list(first.effort_limit) == [60.0, 60.0, 40.0]
+    assert list(edited.effort_limit) == [60.5, 60.0, 40.0]
