@@ -36,7 +36,7 @@ import time
 import warnings
 from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, ThreadPoolExecutor, wait
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -99,6 +99,7 @@ class TuneOutcome:
     files : the outputs written (:mod:`~hybrid_impedance.experiments.tune.outputs`).
     chosen : number of the trial written as ``best.toml`` (None if no trial is feasible).
     engine : the engine the runs asked for.
+    storage : the storage's database URL.
     """
 
     study: Any
@@ -108,7 +109,7 @@ class TuneOutcome:
     files: tuple[Path, ...] = ()
     chosen: int | None = None
     engine: str = "python"
-    storage: str = field(default="")
+    storage: str = ""
 
 
 @contextlib.contextmanager
@@ -318,7 +319,7 @@ def tune(file: TuningFile, out: str | Path, *, trials: int | None = None,
                         with warnings.catch_warnings():   # heartbeats are recorded here
                             warnings.filterwarnings("ignore", "Heartbeat of storage")
                             trial = study.ask()
-                        rdb.record_heartbeat(trial._trial_id)
+                        rdb.record_heartbeat(trial._trial_id)   # no public id in ask-and-tell
                         running[pool_executor.submit(evaluate_trial,
                                                      job(file.space.suggest(trial)))] = trial
                     if not running:
