@@ -239,3 +239,20 @@ def test_robots_are_built_once_per_process_inside_cached_loads(tmp_path):
         edited = Robot.load(str(urdf))                     # a changed file is read again
     assert list(first.effort_limit) == [60.0, 60.0, 40.0]
     assert list(edited.effort_limit) == [60.5, 60.0, 40.0]
+
+
+def test_the_shipped_tuning_files_share_their_budget_runs_and_objectives():
+    from hybrid_impedance.experiments.tune.study import _base_values
+
+    studies = Path(__file__).resolve().parents[1] / "studies"
+    aware, cartesian = (tune.load_tuning_file(studies / name, ["base.duration=0.2"])
+                        for name in ("tune_wall.toml", "tune_wall_cartesian.toml"))
+    assert aware.trials == cartesian.trials == 200
+    assert aware.robust == cartesian.robust and len(aware.robust.runs) == 5
+    assert all(0.0 <= r.payload <= 0.5 for r in aware.robust.runs)
+    assert aware.objectives == cartesian.objectives
+    assert _base_values(aware, aware.base.scenario())["controller.c1[1]"] == 40.0  # thesis c_1
+    assert _base_values(cartesian, cartesian.base.scenario()) == {
+        **{f"controller.impedance.damping[{i}]": b for i, b in enumerate((10.0, 16.0, 8.0))},
+        **{f"controller.impedance.stiffness[{i}]": k for i, k in enumerate((120.0, 320.0,
+                                                                           80.0))}}
