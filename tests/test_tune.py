@@ -256,3 +256,14 @@ def test_the_shipped_tuning_files_share_their_budget_runs_and_objectives():
         **{f"controller.impedance.damping[{i}]": b for i, b in enumerate((10.0, 16.0, 8.0))},
         **{f"controller.impedance.stiffness[{i}]": k for i, k in enumerate((120.0, 320.0,
                                                                            80.0))}}
+
+
+def test_objectives_take_the_stated_quantile_towards_the_bad_side():
+    runs = [1.0, 5.0, 2.0, 4.0, 3.0]
+    impact, gain = tune.Objective("peak_impact_force_z"), tune.Objective("x", "maximize")
+    assert (impact.aggregate(runs, 1.0), impact.aggregate(runs, 0.8)) == (5.0, 4.0)
+    assert (gain.aggregate(runs, 1.0), gain.aggregate(runs, 0.8)) == (1.0, 2.0)
+    figures = {"tracking_rms_free": [None, 0.002, 0.001], "torque_rms": [3.0, 4.0]}
+    assert tune.Objective("tracking_rms_free").value(figures) == 0.002   # axes without a value
+    assert tune.Objective("torque_rms", reduce="norm").value(figures) == 5.0
+    assert tune.Objective("torque_rms[1]").value(figures) == 4.0

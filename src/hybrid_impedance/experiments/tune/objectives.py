@@ -125,11 +125,12 @@ class Objective:
         return float(value)
 
     def aggregate(self, values: Sequence[float], quantile: float) -> float:
-        """The trial's value from its runs' ``values``: their ``quantile`` towards the bad side
-        (1: the worst run)."""
-        q = quantile if self.direction == "minimize" else 1.0 - quantile
-        return float(np.quantile(np.asarray(values, dtype=float), q, method="higher"
-                                 if self.direction == "minimize" else "lower"))
+        """The trial's value from its runs' ``values``: their ``quantile`` towards the bad side,
+        the value of a run (NumPy's ``inverted_cdf``): 1 is the worst run, 0.8 of 5 runs the
+        second worst."""
+        sign = 1.0 if self.direction == "minimize" else -1.0
+        badness = sign * np.asarray(values, dtype=float)
+        return float(sign * np.quantile(badness, quantile, method="inverted_cdf"))
 
 
 @dataclass(frozen=True)
