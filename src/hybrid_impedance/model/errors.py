@@ -10,7 +10,7 @@ from __future__ import annotations
 __all__ = ["HybridImpedanceError", "ParameterError", "RobotModelError", "UnknownFrameError",
            "URDFError", "ReferenceSpaceError", "ResultFileError", "ResourceLimitError",
            "UnsupportedError", "FolderInUseError", "UnsafeFileError", "ControllerError",
-           "JointLimitWarning", "one_line"]
+           "TuningError", "JointLimitWarning", "one_line"]
 
 
 def one_line(text: object) -> str:
@@ -73,3 +73,8 @@ class ControllerError(ParameterError):
     """A controller broke its contract at a control step (the shape, dtype or finiteness of
     what it returned, its declared diagnostics, or its time budget); the message names the
     step and the array."""
+
+
+class TuningError(ParameterError):
+    """A tuning file, its search space, objectives or constraints cannot be used, or a tuning
+    study cannot continue; the message names the file or the key and the fix."""
