@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import hybrid_impedance as hi
-from hybrid_impedance import metrics, scenarios
+from hybrid_impedance import ContactSelection, IntegralManagement, metrics, scenarios
 from hybrid_impedance.experiments import compare, compiled
 from hybrid_impedance.model.errors import ResourceLimitError
 from hybrid_impedance.plant.sensors import SensorParams
@@ -79,6 +79,59 @@ def test_without_noise_both_engines_run_the_same_loop(name):
     assert np.abs(reference.force).max() > 1.0              # the run did press on something
 
 
+def _thesis_with(blend: float | None = None, **options) -> hi.Scenario:
+    """The 1 s thesis scenario (variable c_2; blended start if ``blend``) with the given
+    contact-aware options."""
+    start = {} if blend is None else {"blend": blend}
+    return scenarios.thesis(True, duration=1.0, **start).replace(
+        controller=scenarios.thesis_controller(True, **options))
+
+
+_APPROACH = scenarios.contact_aware_options(scenarios.thesis_obstacles())["approach"]
+
+CONTACT_AWARE = {
+    "thesis contact-aware": lambda: scenarios.thesis(contact_aware=True, duration=1.0),
+    "panda-wall contact-aware (n = 7)":
+        lambda: scenarios.wall("panda", contact_aware=True, duration=1.0),
+    "ur5-wall contact-aware (n = 6, p = 3)":
+        lambda: scenarios.wall("ur5", contact_aware=True, duration=1.0),
+    "ur5-pose contact-aware (p = 6)":
+        lambda: scenarios.wall("ur5", pose=True, contact_aware=True, duration=1.0),
+    "selection alone": lambda: _thesis_with(contact_selection=ContactSelection()),
+    "integral alone": lambda: _thesis_with(integral=IntegralManagement(0.5)),
+    "approach alone (blended: it diverges from the literal start)":
+        lambda: _thesis_with(1.0, approach=_APPROACH),
+    "selection + integral reset": lambda: _thesis_with(
+        contact_selection=ContactSelection(), integral=IntegralManagement(None, "reset")),
+    "integral + approach (blended)": lambda: _thesis_with(
+        1.0, integral=IntegralManagement(0.5), approach=_APPROACH),
+    **{f"all three, at_touch = {mode}": lambda mode=mode: _thesis_with(
+        contact_selection=ContactSelection(), integral=IntegralManagement(0.5, mode),
+        approach=_APPROACH) for mode in ("keep", "reset", "sliding")},
+}
+
+
+@pytest.mark.parametrize("name", CONTACT_AWARE)
+def test_without_noise_the_contact_aware_options_run_the_same_loop(name):
+    """Each option and each combination, with their diagnostics (Σ(t), z_1, where the
+    governor held the reference back), on both engines; and each option did act in the run."""
+    scenario = CONTACT_AWARE[name]().replace(sensors=QUIET)
+    fast, reference = _both(scenario)
+    _assert_same_run(fast, reference)
+    params, sigma = scenario.controller, reference.diagnostics["sigma"]
+    if params.contact_selection is not None:                  # a touch switched Σ to 0
+        assert sigma.min() == 0.0
+    if params.approach is not None:                           # the governor held x_g back
+        assert reference.diagnostics["approach_bound"].max() == 1.0
+    integral = params.integral
+    if integral is not None and integral.windup_limit is not None:     # z_1 was held
+        axes = np.asarray(params.variable_c2.selection) == 0
+        assert (np.abs(reference.diagnostics["s"][:, axes]) > integral.windup_limit).any()
+    if integral is not None and integral.at_touch != "keep":  # z_1 = 0 at the first touch
+        k, axis = np.argwhere(np.diff(sigma, axis=0) < 0)[0]
+        assert reference.diagnostics["z1"][k + 1, axis] == 0.0
+
+
 def test_every_option_of_the_law_and_the_plant_with_noise_on_both_sensors():
     """M̂_T from the model, the exact ċ_2 term, k̂(0), a given posture on a redundant arm,
     semi-implicit Euler in two physics steps per control period, saturated torques, and noise
@@ -120,9 +173,9 @@ def _figures(summary: dict, prefix: str = "") -> dict[str, object]:
     return flat
 
 
-def test_with_noise_the_thesis_pair_gives_the_same_figures():
-    for variable in (True, False):
-        fast, reference = _both(scenarios.thesis(variable, duration=10.0))
+def test_with_noise_the_thesis_pair_and_the_contact_aware_run_give_the_same_figures():
+    for variable, aware in ((True, False), (False, False), (True, True)):
+        fast, reference = _both(scenarios.thesis(variable, duration=10.0, contact_aware=aware))
         got, want = _figures(metrics.summary(fast)), _figures(metrics.summary(reference))
         assert got.keys() == want.keys()
         for key, value in want.items():
@@ -133,18 +186,22 @@ def test_with_noise_the_thesis_pair_gives_the_same_figures():
 
 
 def test_a_divergence_is_the_same_error_with_the_same_partial_result():
+    """A too stiff surface, and the approach governor alone from the thesis's literal start
+    (the weak reaching law leaves the arm far behind x_g at the start)."""
     stiff = scenarios.thesis(False, duration=0.6)
     stiff = stiff.replace(obstacles=(dataclasses.replace(stiff.obstacles[0], stiffness=1e5),
                                      *stiff.obstacles[1:]))
-    errors = []
-    for engine in ("compiled", "python"):
-        with pytest.raises(hi.SimulationDiverged) as caught:
-            stiff.run(engine=engine)
-        errors.append(caught.value)
-    fast, reference = errors
-    assert (fast.time, fast.reason) == (reference.time, reference.reason)
-    assert fast.result.metadata["engine"] == "compiled"
-    _assert_same_run(fast.result, reference.result)
+    governed = _thesis_with(approach=_APPROACH).replace(sensors=QUIET)
+    for scenario in (stiff, governed):
+        errors = []
+        for engine in ("compiled", "python"):
+            with pytest.raises(hi.SimulationDiverged) as caught:
+                scenario.run(engine=engine)
+            errors.append(caught.value)
+        fast, reference = errors
+        assert (fast.time, fast.reason) == (reference.time, reference.reason)
+        assert fast.result.metadata["engine"] == "compiled"
+        _assert_same_run(fast.result, reference.result)
 
 
 class _Recorder:

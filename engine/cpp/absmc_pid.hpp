@@ -1,12 +1,13 @@
 // The ABSMC-PID law on an end-effector task (SPEC §3–§5), as control/absmc_pid.py with
-// control/tasks.py (EndEffectorTask), control/impedance.py (VariableC2) and
-// control/adaptive_gain.py, in the same order of operations.
+// control/tasks.py (EndEffectorTask), control/impedance.py (VariableC2),
+// control/adaptive_gain.py and control/contact_aware.py, in the same order of operations.
 #pragma once
 
 #include <Eigen/LU>
 #include <optional>
 
 #include "arm.hpp"
+#include "contact_aware.hpp"
 #include "taskspace.hpp"
 
 namespace hi {
@@ -21,11 +22,14 @@ struct ABSMCPIDGains {
   bool posture_term = false;        // n > p: μ_N and the null-space torque Nᵀ τ_0
   Vec posture_stiffness, posture_damping;
   std::optional<Vec> posture;       // q_0, or the first measured configuration
+  ContactAware contact_aware;       // the contact-aware options (control/contact_aware.py)
 };
 
-// The controller's output and diagnostics of one step (each diagnostic a p-vector).
+// The controller's output and diagnostics of one step (each diagnostic a p-vector; sigma, z1
+// and approach_bound only with a contact-aware option on).
 struct ControlOutput {
   Vec tau, force_command, s, k_hat, c2, c2_rate, damping_d, stiffness_d;
+  Vec sigma, z1, approach_bound;
 };
 
 class ABSMCPID {
@@ -35,7 +39,17 @@ class ABSMCPID {
         space_(n_, p_, damping), free_(1.0 - g_.selection.array()),
         md_c1_(g_.impedance_inertia.cwiseProduct(g_.c1)),
         dt_gamma_(dt * g_.adaptation_gain.array()),
-        decay_(1.0 - dt_gamma_.array() * g_.leakage.array()) {
+        decay_(1.0 - dt_gamma_.array() * g_.leakage.array()),
+        contact_axes_(g_.variable_c2 ? Mask(g_.selection.array() == 0.0)
+                                     : Mask::Constant(p_, true)),
+        held_(p_), aware_(g_.contact_aware.any()) {
+    const ContactAware& options = g_.contact_aware;
+    if (options.integral) {
+      windup_limit_ = options.integral->windup_limit;
+      at_touch_ = options.integral->at_touch;
+    }
+    if (options.selection) selection_.emplace(*options.selection, contact_axes_, g_.c1, dt);
+    if (options.approach) approach_.emplace(*options.approach, p_, dt);
     terms_.M.resize(n_, n_);
     terms_.C.resize(n_, n_);
     terms_.J.resize(p_, n_);
@@ -43,11 +57,16 @@ class ABSMCPID {
     terms_.G.resize(n_);
     terms_.xdot.resize(p_);
     for (Vec* v : {&e_, &e_dot_, &z1_, &force_integral_, &k_hat_, &force_, &z2_, &z2_dot_,
-                   &xt_dot_, &xt_ddot_, &soft_, &MT_xt_})
+                   &xt_dot_, &xt_ddot_, &soft_, &exponential_, &MT_xt_})
       v->resize(p_);
     for (Vec* v : {&out.tau, &out.force_command, &out.s, &out.k_hat, &out.c2, &out.c2_rate,
                    &out.damping_d, &out.stiffness_d})
       v->resize(p_);
+    if (aware_) {
+      out.sigma = Vec::Ones(p_);
+      out.z1.resize(p_);
+      out.approach_bound = Vec::Zero(p_);
+    }
     out.tau.resize(n_);
     for (Vec* v : {&offset_, &acceleration_, &tau0_}) v->resize(n_);
     reset();
@@ -60,6 +79,8 @@ class ABSMCPID {
     k_hat_ = g_.k_hat0;
     has_posture_ = g_.posture.has_value();
     if (has_posture_) posture_ = *g_.posture;
+    if (selection_) selection_->reset();
+    if (approach_) approach_->reset();
   }
 
   // One control step on the measured (q, v, F_e) and the reference (x_d, ẋ_d, ẍ_d), writing
@@ -69,6 +90,12 @@ class ABSMCPID {
     using Eigen::Map;
     model_.evaluate(q, v, terms_);  // task.update: the controller's model at the measurement
     space_.update(terms_, v);
+    if (approach_) {  // the governed reference x_g
+      approach_->govern(terms_.x, x_d, xd_dot, xd_ddot);
+      x_d = approach_->x_g.data();
+      xd_dot = approach_->xg_dot.data();
+      xd_ddot = approach_->xg_ddot.data();
+    }
     const Map<const Vec> xd(x_d, p_), vd(xd_dot, p_), ad(xd_ddot, p_);
     force_.head<3>() = measured_force;  // no moment about the end-effector origin (p = 6)
     if (p_ == 6) force_.tail<3>().setZero();
@@ -77,17 +104,32 @@ class ABSMCPID {
     e_dot_ = terms_.xdot - vd;
     const auto c1 = g_.c1.array();
     const auto kf = g_.force_gain.array();
+    const bool touched = selection_ && selection_->update(force_);  // Σ(t) from F_e
+    if (touched && at_touch_ != AtTouch::keep) {                  // both integrals start afresh
+      z1_.array() = selection_->touched.select(0.0, z1_.array());
+      force_integral_.array() = selection_->touched.select(0.0, force_integral_.array());
+    }
     z2_ = e_.array() + c1 * z1_.array();                          // (3.56)
     z2_dot_ = e_dot_.array() + c1 * e_.array();                   // (3.57), ż_1 = e_x
-    if (g_.variable_c2) {                                         // (3.77)
+    if (!g_.variable_c2) {
+      out.c2 = g_.c2_bar;
+      out.c2_rate.setZero();
+    } else if (!selection_) {                                     // (3.77)
       soft_ = free_.array() * g_.c2_bar.array() * (-g_.eta.array() * z2_.array() * z2_.array()).exp();
       out.c2 = g_.c2_bar - soft_;
       out.c2_rate = 2.0 * g_.eta.array() * z2_.array() * z2_dot_.array() * soft_.array();
-    } else {
-      out.c2 = g_.c2_bar;
-      out.c2_rate.setZero();
+    } else {                                                      // (3.77) with the sensed Σ(t)
+      exponential_ = g_.c2_bar.array() * (-g_.eta.array() * z2_.array() * z2_.array()).exp();
+      soft_ = (1.0 - selection_->sigma.array()) * exponential_.array();
+      out.c2 = g_.c2_bar - soft_;
+      out.c2_rate = 2.0 * g_.eta.array() * z2_.array() * z2_dot_.array() * soft_.array()
+                    + selection_->rate.array() * exponential_.array();
     }
     const auto c2 = out.c2.array();
+    if (touched && at_touch_ == AtTouch::sliding)                 // s = 0 at the touch (3.66)
+      force_integral_.array() = selection_->touched.select(
+          (vd.array() - c1 * e_.array() - c2 * z2_.array() - terms_.xdot.array()) / kf,
+          force_integral_.array());
     xt_dot_ = vd.array() - c1 * e_.array() - c2 * z2_.array()
               - kf * force_integral_.array();                      // (3.69)
     out.s = terms_.xdot - xt_dot_;                                 // (3.66)
@@ -106,8 +148,18 @@ class ABSMCPID {
     out.k_hat = k_hat_;
     out.damping_d = g_.impedance_inertia.array() * (c1 + c2);     // (3.85)
     out.stiffness_d = md_c1_.array() * c2;                         // (3.86)
+    if (aware_) {
+      if (selection_) out.sigma = selection_->sigma;
+      out.z1 = z1_;
+      if (approach_) out.approach_bound = approach_->bounded;
+    }
     // advance the integral states and the adaptive gain (3.74) over the control period
-    z1_ += dt_ * e_;
+    if (!windup_limit_) {
+      z1_ += dt_ * e_;
+    } else {                                                      // conditional integration
+      held_ = contact_axes_ && (out.s.array().abs() > *windup_limit_);  // far from s = 0
+      z1_.array() += dt_ * held_.select(0.0, e_.array());     // (3.52), ż_1 = e_x where not held
+    }
     force_integral_ += dt_ * force_;
     k_hat_ = (k_hat_.array() * decay_.array() + dt_gamma_.array() * out.s.array().abs())
                  .max(0.0).matrix();                               // (3.74)
@@ -139,8 +191,15 @@ class ABSMCPID {
   Terms terms_;
   TaskSpace space_;
   Vec free_, md_c1_, dt_gamma_, decay_;
+  Mask contact_axes_;  // the axes the fixed Σ marks 0 (every axis with constant c_2)
+  Mask held_;          // the contact axes whose z_1 conditional integration holds
+  bool aware_;         // a contact-aware option is on
+  std::optional<double> windup_limit_;
+  AtTouch at_touch_ = AtTouch::keep;
+  std::optional<ForceSelection> selection_;
+  std::optional<ApproachGovernor> approach_;
   Vec e_, e_dot_, z1_, force_integral_, k_hat_, force_, z2_, z2_dot_, xt_dot_, xt_ddot_, soft_,
-      MT_xt_;
+      exponential_, MT_xt_;
   bool has_posture_ = false;
   Vec posture_, offset_, acceleration_, tau0_;
 };

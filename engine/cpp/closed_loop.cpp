@@ -105,6 +105,11 @@ bool ClosedLoop::advance(int until) {
     put(log_.c2_rate, k, out.c2_rate);
     put(log_.damping_d, k, out.damping_d);
     put(log_.stiffness_d, k, out.stiffness_d);
+    if (log_.sigma) {
+      put(log_.sigma, k, out.sigma);
+      put(log_.z1, k, out.z1);
+      put(log_.approach_bound, k, out.approach_bound);
+    }
     std::copy(contact_.faces.begin(), contact_.faces.end(), log_.contact_face + k * faces);
     // the plant over the control period; the first stage is the sensed state
     tau_c_ = tau_;

@@ -18,6 +18,7 @@ namespace hi {
 struct Log {
   double *q, *v, *q_measured, *v_measured, *tau, *tau_applied, *x, *force, *force_command;
   double *s, *k_hat, *c2, *c2_rate, *damping_d, *stiffness_d;
+  double *sigma, *z1, *approach_bound;  // null unless a contact-aware option is on
   std::int8_t* contact_face;
   const double *ref_x, *ref_v, *ref_a;
 };

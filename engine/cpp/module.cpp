@@ -66,7 +66,7 @@ struct PyClosedLoop {
                double time_constant, std::map<std::string, Array> arrays_,
                std::optional<hi::Vec> torque_limit, int steps, int substeps, double physics_dt,
                double control_dt, bool rk4, double max_joint_speed, const hi::Vec& q0,
-               const hi::Vec& v0)
+               const hi::Vec& v0, const hi::ContactAware& contact_aware)
       : arrays(std::move(arrays_)) {
     if (p != 3 && p != 6) throw std::invalid_argument("the task dimension must be 3 or 6");
     if (q0.size() != nq || v0.size() != n) throw std::invalid_argument("q0 or v0 has the wrong size");
@@ -93,6 +93,7 @@ struct PyClosedLoop {
     }
     if (posture && posture->size() != nq) throw std::invalid_argument("posture must have nq entries");
     g.posture = std::move(posture);
+    g.contact_aware = contact_aware;
 
     std::vector<hi::Box> box_list;
     for (const auto& b : boxes) box_list.push_back({b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]});
@@ -115,6 +116,11 @@ struct PyClosedLoop {
     log.c2_rate = rows<double>(arrays, "c2_rate", S, P);
     log.damping_d = rows<double>(arrays, "damping_d", S, P);
     log.stiffness_d = rows<double>(arrays, "stiffness_d", S, P);
+    if (contact_aware.any()) {
+      log.sigma = rows<double>(arrays, "sigma", S, P);
+      log.z1 = rows<double>(arrays, "z1", S, P);
+      log.approach_bound = rows<double>(arrays, "approach_bound", S, P);
+    }
     log.contact_face = rows<std::int8_t>(arrays, "contact_face", S, box_list.size());
     log.ref_x = rows<double>(arrays, "ref_x", S, P);
     log.ref_v = rows<double>(arrays, "ref_v", S, P);
@@ -140,6 +146,26 @@ NB_MODULE(_engine, m) {
   m.doc() = "The compiled closed-loop engine of hybrid-impedance (ABSMC-PID on Pinocchio)";
   m.attr("PINOCCHIO_VERSION") = hi::pinocchio_version();
 
+  // the contact-aware options (control/contact_aware.py), validated by the Python classes
+  nb::class_<hi::ContactSelectionParams>(m, "ContactSelection")
+      .def(nb::init<double, double, double, double, double>(), "force_on"_a, "force_off"_a,
+           "dwell"_a, "stiffen_from"_a, "stiffen_rate"_a);
+  nb::enum_<hi::AtTouch>(m, "AtTouch")
+      .value("keep", hi::AtTouch::keep)
+      .value("reset", hi::AtTouch::reset)
+      .value("sliding", hi::AtTouch::sliding);
+  nb::class_<hi::IntegralParams>(m, "IntegralManagement")
+      .def(nb::init<std::optional<double>, hi::AtTouch>(), "windup_limit"_a.none(), "at_touch"_a);
+  nb::class_<hi::ApproachSurface>(m, "ApproachSurface")
+      .def(nb::init<int, double, double>(), "axis"_a, "normal"_a, "position"_a);
+  nb::class_<hi::ApproachParams>(m, "ApproachShaping")
+      .def(nb::init<std::vector<hi::ApproachSurface>, double, double>(), "surfaces"_a,
+           "contact_speed"_a, "time_constant"_a);
+  nb::class_<hi::ContactAware>(m, "ContactAware", "ABSMC-PID's contact-aware options (None: off)")
+      .def(nb::init<std::optional<hi::ContactSelectionParams>, std::optional<hi::IntegralParams>,
+                    std::optional<hi::ApproachParams>>(),
+           "selection"_a.none(), "integral"_a.none(), "approach"_a.none());
+
   nb::class_<PyClosedLoop>(m, "ClosedLoop",
                            "The closed loop of one scenario, writing into the given arrays")
       .def(nb::init<const std::string&, const std::string&, int, int, int, int,
@@ -147,11 +173,13 @@ NB_MODULE(_engine, m) {
                     std::optional<hi::Vec>, std::array<double, 2>,
                     const std::vector<std::array<double, 8>>&, double,
                     std::map<std::string, Array>, std::optional<hi::Vec>, int, int, double,
-                    double, bool, double, const hi::Vec&, const hi::Vec&>(),
+                    double, bool, double, const hi::Vec&, const hi::Vec&,
+                    const hi::ContactAware&>(),
            "plant"_a, "model"_a, "frame"_a, "p"_a, "nq"_a, "n"_a, "gains"_a, "exact_c2_rate"_a,
            "inertia_estimate"_a.none(), "posture"_a.none(), "damping"_a, "boxes"_a,
            "time_constant"_a, "arrays"_a, "torque_limit"_a.none(), "steps"_a, "substeps"_a,
-           "physics_dt"_a, "control_dt"_a, "rk4"_a, "max_joint_speed"_a, "q0"_a, "v0"_a)
+           "physics_dt"_a, "control_dt"_a, "rk4"_a, "max_joint_speed"_a, "q0"_a, "v0"_a,
+           "contact_aware"_a)
       .def(
           "advance", [](PyClosedLoop& self, int until) { return self.loop->advance(until); },
           "until"_a, nb::call_guard<nb::gil_scoped_release>(),

@@ -11,9 +11,20 @@ from __future__ import annotations
 
 import pinocchio
 
-from ._engine import PINOCCHIO_VERSION, ClosedLoop, pinocchio_floor
+from ._engine import (
+    PINOCCHIO_VERSION,
+    ApproachShaping,
+    ApproachSurface,
+    AtTouch,
+    ClosedLoop,
+    ContactAware,
+    ContactSelection,
+    IntegralManagement,
+    pinocchio_floor,
+)
 
-__all__ = ["PINOCCHIO_VERSION", "ClosedLoop", "pinocchio_floor"]
+__all__ = ["PINOCCHIO_VERSION", "ApproachShaping", "ApproachSurface", "AtTouch", "ClosedLoop",
+           "ContactAware", "ContactSelection", "IntegralManagement", "pinocchio_floor"]
 
 if pinocchio.__version__ != PINOCCHIO_VERSION:
     raise ImportError(f"the compiled engine was built against Pinocchio {PINOCCHIO_VERSION} but "

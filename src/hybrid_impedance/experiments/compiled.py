@@ -14,9 +14,11 @@ the force noise; one position sample before the first step), and handed over as 
 What it runs, and what :meth:`CompiledEngine.unsupported` refuses (``"auto"`` then falls back
 to Python): the :class:`~hybrid_impedance.control.absmc_pid.ABSMCPIDParams` controller itself
 (not a subclass) on an end-effector task (:class:`EndEffectorPosition`, p = 3, or
-:class:`EndEffectorPose`, p = 6), with every option it has; any robot, payload, reference, box
-obstacles, sensors, torque limits and either integrator. A field that the engine does not know
-(an option added to one of those classes after it was written) is refused by name.
+:class:`EndEffectorPose`, p = 6), with every option it has, the contact-aware ones
+(:mod:`~hybrid_impedance.control.contact_aware`) and their diagnostics included; any robot,
+payload, reference, box obstacles, sensors, torque limits and either integrator. A field that
+the engine does not know (an option added to one of those classes after it was written) is
+refused by name.
 """
 
 from __future__ import annotations
@@ -29,6 +31,12 @@ from typing import Any
 import numpy as np
 
 from ..control.absmc_pid import ABSMCPID, ABSMCPIDParams
+from ..control.contact_aware import (
+    ApproachShaping,
+    ApproachSurface,
+    ContactSelection,
+    IntegralManagement,
+)
 from ..control.impedance import VariableC2
 from ..control.tasks import EndEffectorPose, EndEffectorPosition, EndEffectorTask
 from ..control.taskspace import SingularityRobustDamping
@@ -40,11 +48,7 @@ from ..plant.sensors import SensorParams
 from ..plant.simulation import ProgressCallback, SimulationParams, Simulator, Viewer
 from .scenario import Scenario
 
-__all__ = ["CONTACT_AWARE", "CompiledEngine", "KNOWN_FIELDS", "load"]
-
-CONTACT_AWARE = ("contact_selection", "integral", "approach")
-"""ABSMC-PID's contact-aware options (:mod:`~hybrid_impedance.control.contact_aware`), which
-the compiled loop does not implement: a scenario with one of them on runs on Python."""
+__all__ = ["CompiledEngine", "KNOWN_FIELDS", "load"]
 
 KNOWN_FIELDS: dict[type, frozenset[str]] = {
     Scenario: frozenset({"name", "controller", "reference", "task", "robot", "ee_frame",
@@ -54,7 +58,12 @@ KNOWN_FIELDS: dict[type, frozenset[str]] = {
                                "adaptation_gain", "leakage", "reaching_gain",
                                "inertia_estimate", "variable_c2", "exact_c2_rate", "k_hat0",
                                "posture_stiffness", "posture_damping", "posture",
-                               *CONTACT_AWARE}),
+                               "contact_selection", "integral", "approach"}),
+    ContactSelection: frozenset({"force_on", "force_off", "dwell", "stiffen_from",
+                                 "stiffen_rate"}),
+    IntegralManagement: frozenset({"windup_limit", "at_touch"}),
+    ApproachShaping: frozenset({"surfaces", "contact_speed", "time_constant"}),
+    ApproachSurface: frozenset({"face", "position"}),
     VariableC2: frozenset({"selection", "eta", "_free", "_eta"}),
     EndEffectorPosition: frozenset({"damping"}),
     EndEffectorPose: frozenset({"damping"}),
@@ -68,8 +77,7 @@ KNOWN_FIELDS: dict[type, frozenset[str]] = {
 """The fields of each class the compiled engine knows: every field it had when it was written,
 and those it knows to have no part in its loop (``Scenario.mujoco``, the MuJoCo plant's
 settings; ``BoxObstacle.intended_face``, read by the metrics). A class that gains a field is
-refused until the engine learns it; the contact-aware options are known, and refused unless
-they are off (:data:`CONTACT_AWARE`)."""
+refused until the engine learns it."""
 
 
 def _not_known(part: str, value: Any, kinds: tuple[type, ...]) -> str | None:
@@ -114,15 +122,18 @@ class CompiledEngine:
         schedule = getattr(scenario.controller, "variable_c2", None)
         if schedule is not None:
             checks.append(("variable c_2 schedule", schedule, (VariableC2,)))
+        for part, kind in (("contact_selection", ContactSelection),
+                           ("integral", IntegralManagement), ("approach", ApproachShaping)):
+            option = getattr(scenario.controller, part, None)
+            if option is not None:
+                checks.append((part, option, (kind,)))
+                checks += [("approach surface", face, (ApproachSurface,))
+                           for face in getattr(option, "surfaces", ())]
         checks += [("obstacle", ob, (BoxObstacle,)) for ob in scenario.obstacles]
         for part, value, kinds in checks:
             reason = _not_known(part, value, kinds)
             if reason is not None:
                 return reason
-        on = [name for name in CONTACT_AWARE if getattr(scenario.controller, name) is not None]
-        if on:
-            return (f"the contact-aware option {on[0]} is on; the compiled engine runs the "
-                    "law without them (the Python engine runs every option)")
         return None
 
     def run(self, scenario: Scenario, progress: ProgressCallback | None,
@@ -150,7 +161,7 @@ class CompiledEngine:
             arrays[name] = np.ascontiguousarray(series, dtype=float)
         arrays.update(_noise(simulator, steps))
         loop = self.module.ClosedLoop(
-            **_controller(simulator, controller, task), arrays=arrays,
+            **_controller(self.module, simulator, controller, task), arrays=arrays,
             boxes=[(*ob.center, *ob.half_extents, ob.stiffness, ob.damping)
                    for ob in simulator.contact.obstacles],
             time_constant=sensors.velocity_time_constant, torque_limit=simulator.torque_limit,
@@ -173,7 +184,7 @@ class CompiledEngine:
         return simulator.result(run, steps, started)
 
 
-def _controller(simulator: Simulator, controller: ABSMCPID,
+def _controller(module: ModuleType, simulator: Simulator, controller: ABSMCPID,
                 task: EndEffectorTask) -> dict[str, Any]:
     """The ABSMC-PID's models, gains and options as the extension takes them."""
     params = controller.params
@@ -192,7 +203,23 @@ def _controller(simulator: Simulator, controller: ABSMCPID,
                 exact_c2_rate=params.exact_c2_rate,
                 inertia_estimate=None if estimate is None else np.asarray(estimate, dtype=float),
                 posture=None if params.posture is None else np.asarray(params.posture),
-                damping=(damping.threshold, damping.max_damping))
+                damping=(damping.threshold, damping.max_damping),
+                contact_aware=_contact_aware(module, params))
+
+
+def _contact_aware(module: ModuleType, params: ABSMCPIDParams) -> Any:
+    """The contact-aware options (validated by their classes) as the extension's
+    ``ContactAware``, each None where it is off."""
+    selection, integral, approach = params.contact_selection, params.integral, params.approach
+    return module.ContactAware(
+        selection=None if selection is None else module.ContactSelection(
+            selection.force_on, selection.force_off, selection.dwell, selection.stiffen_from,
+            selection.stiffen_rate),
+        integral=None if integral is None else module.IntegralManagement(
+            integral.windup_limit, getattr(module.AtTouch, integral.at_touch)),
+        approach=None if approach is None else module.ApproachShaping(
+            [module.ApproachSurface(face.axis, face.normal, face.position)
+             for face in approach.surfaces], approach.contact_speed, approach.time_constant))
 
 
 def _noise(simulator: Simulator, steps: int) -> dict[str, FloatArray]:
