@@ -2,20 +2,25 @@
 Pinocchio calls that step makes, for the thesis scenario and the Panda wall scenario.
 
 Run: python benchmarks/bench_step.py [--repeats N]
-Prints, per scenario, µs per control step (the loop alone, best of --repeats runs on Python and
-of 3 × --repeats on the compiled engine, from each result's ``wall_time_s``) and the real-time
-factor on each engine, and the floor: the Pinocchio calls of one step (the controller's model
-pass, the sensing pass and the RK4 stages) timed alone, from Python and from C++
-(``hybrid_impedance_engine.pinocchio_floor``), the best of 20 short blocks, with the ratios.
-Without the compiled engine (``pip install ./engine``) only the Python figures are printed.
-The figures are wall-clock: other work on the machine raises them, so the load average is
-printed too.
+Prints, per scenario, µs per control step and the real-time factor on each engine, the
+compiled step again with the contact-aware options on (the scenario's ``contact_aware=True``:
+the same Pinocchio calls, so the same floor), and the floor: the Pinocchio calls of one step
+(the controller's model pass, the sensing pass and the RK4 stages) timed alone, from Python and
+from C++ (``hybrid_impedance_engine.pinocchio_floor``), the best of many short blocks, with the
+ratios (``aware / plain``: what the options add). A loop's figure is the whole run's after its
+first 1 %, each 1 % of the run (the interval between two progress reports) taken at its best
+over --repeats runs on Python and 3 × --repeats on the compiled engine (whose runs with and
+without the options alternate): wall-clock time that other work on the machine raises, so
+short intervals, of which one run among several usually misses that work, and the load
+average printed too. Without the compiled engine (``pip install ./engine``) only the Python
+figures are printed.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import time
 import timeit
 
 import numpy as np
@@ -29,7 +34,7 @@ except ImportError:
     hybrid_impedance_engine = None
 
 
-def python_floor(scenario: Scenario, q, v, tau, repeats: int = 500, blocks: int = 20) -> float:
+def python_floor(scenario: Scenario, q, v, tau, repeats: int = 50, blocks: int = 200) -> float:
     """µs of the Pinocchio calls one control step makes, called from Python without any of the
     Python around them: the controller's model pass, the sensing pass and first RK4 stage, the
     other RK4 stages and the q ⊕ δ of RK4."""
@@ -64,8 +69,8 @@ def python_floor(scenario: Scenario, q, v, tau, repeats: int = 500, blocks: int 
     return min(timeit.repeat(step, number=repeats, repeat=blocks)) / repeats * 1e6
 
 
-def compiled_floor(scenario: Scenario, q, v, tau, repeats: int = 2_000,
-                   blocks: int = 20) -> float:
+def compiled_floor(scenario: Scenario, q, v, tau, repeats: int = 200,
+                   blocks: int = 500) -> float:
     """The same calls timed in C++ by the extension."""
     simulator, _ = scenario.build()
     plant, model = simulator.plant, simulator.controller.task.robot
@@ -74,15 +79,27 @@ def compiled_floor(scenario: Scenario, q, v, tau, repeats: int = 2_000,
         simulator.controller.dim, q, v, tau, scenario.simulation.substeps, repeats, blocks)
 
 
-def per_step(scenario: Scenario, engine: str, repeats: int) -> tuple[float, object]:
-    """Best µs per control step of the loop over ``repeats`` runs (after a warm-up), and the
-    last result."""
-    result = scenario.run(engine=engine)
-    best = float("inf")
+def intervals(scenario: Scenario, engine: str) -> tuple[np.ndarray, object]:
+    """The wall-clock s between the successive progress reports (every 1 %) of one run, and
+    its result."""
+    marks: list[float] = []
+    result = scenario.run(engine=engine, progress=lambda t, d: marks.append(time.perf_counter()))
+    return np.diff(marks), result
+
+
+def per_step(cases: list[Scenario], engine: str, repeats: int) -> tuple[list[float], object]:
+    """µs per control step of the loop of each scenario of ``cases`` after its first 1 %,
+    each 1 % at its best over ``repeats`` runs (after a warm-up; the scenarios alternate), and
+    the first scenario's last result."""
+    best = [intervals(scenario, engine)[0] for scenario in cases]
+    result = None
     for _ in range(repeats):
-        result = scenario.run(engine=engine)
-        best = min(best, result.metadata["wall_time_s"])
-    return best / len(result) * 1e6, result
+        for i, scenario in enumerate(cases):
+            times, last = intervals(scenario, engine)
+            best[i] = np.minimum(best[i], times)
+            result = last if i == 0 else result
+    steps = cases[0].simulation.steps * 0.99
+    return [float(b.sum()) / steps * 1e6 for b in best], result
 
 
 def main() -> None:
@@ -90,28 +107,33 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3, help="timed runs per engine")
     args = parser.parse_args()
     print(f"{os.cpu_count()} cores; load average before: {os.getloadavg()[0]:.2f}")
-    cases = {"thesis (COOL arm, n = 3, 10 s)": scenarios.thesis(),
-             "Panda wall (n = 7, 5 s)": scenarios.wall("panda")}
-    for label, scenario in cases.items():
+    cases = {"thesis (COOL arm, n = 3, 10 s)": (scenarios.thesis(),
+                                                 scenarios.thesis(contact_aware=True)),
+             "Panda wall (n = 7, 5 s)": (scenarios.wall("panda"),
+                                         scenarios.wall("panda", contact_aware=True))}
+    for label, (scenario, aware) in cases.items():
         sim = scenario.simulation
         print(f"\n{label}: {sim.steps} control steps of {sim.control_dt * 1e3:g} ms, RK4 "
               f"physics at {sim.physics_dt * 1e3:g} ms")
-        python, result = per_step(scenario, "python", args.repeats)
+        (python,), result = per_step([scenario], "python", args.repeats)
         k = len(result) // 2                             # a state in contact, mid-run
         state = (result.q[k], result.v[k], result.tau_applied[k])
         floor_py = python_floor(scenario, *state)
         rows = [("Python engine, closed-loop step", python),
                 ("Pinocchio calls alone, from Python", floor_py)]
         if hybrid_impedance_engine is not None:
-            fast, _ = per_step(scenario, "compiled", args.repeats * 3)
+            (fast, fast_aware), _ = per_step([scenario, aware], "compiled", args.repeats * 3)
             floor_cpp = compiled_floor(scenario, *(np.array(a) for a in state))
-            rows[1:1] = [("compiled engine, closed-loop step", fast)]
+            rows[1:1] = [("compiled engine, closed-loop step", fast),
+                         ("compiled, contact-aware options on", fast_aware)]
             rows.append(("Pinocchio calls alone, from C++", floor_cpp))
         for name, us in rows:
             print(f"  {name:<36} {us:8.2f} µs   {sim.control_dt * 1e6 / us:7.1f} x real time")
         if hybrid_impedance_engine is not None:
-            print(f"  compiled / C++ floor {fast / floor_cpp:6.2f}    Python / compiled "
-                  f"{python / fast:6.1f}    Python floor / C++ floor {floor_py / floor_cpp:5.2f}")
+            print(f"  compiled / C++ floor {fast / floor_cpp:6.2f}    contact-aware / C++ floor "
+                  f"{fast_aware / floor_cpp:6.2f}    aware / plain {fast_aware / fast:6.3f}")
+            print(f"  Python / compiled {python / fast:6.1f}    Python floor / C++ floor "
+                  f"{floor_py / floor_cpp:5.2f}")
     print(f"\nload average after: {os.getloadavg()[0]:.2f}")
 
 
