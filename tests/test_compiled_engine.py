@@ -13,6 +13,7 @@ import pytest
 
 import hybrid_impedance as hi
 from hybrid_impedance import ContactSelection, IntegralManagement, metrics, scenarios
+from hybrid_impedance.control.baselines import CartesianImpedanceParams, OperationalSpaceParams
 from hybrid_impedance.experiments import compare, compiled
 from hybrid_impedance.model.errors import ResourceLimitError
 from hybrid_impedance.plant.sensors import SensorParams
@@ -132,6 +133,38 @@ def test_without_noise_the_contact_aware_options_run_the_same_loop(name):
         assert reference.diagnostics["z1"][k + 1, axis] == 0.0
 
 
+_LAWS = {"cartesian-impedance": CartesianImpedanceParams,
+         "operational-space": OperationalSpaceParams}
+
+
+def _with(scenario: hi.Scenario, law: str) -> hi.Scenario:
+    """``scenario`` under an impedance baseline with its ABSMC-PID's impedance (3.65):
+    B_d = M_d (c_1 + c̄_2), K_d = M_d c_1 c̄_2."""
+    law_params = scenario.controller
+    m, c1, c2 = (np.asarray(a, dtype=float) for a in (
+        law_params.impedance_inertia, law_params.c1, law_params.c2_bar))
+    return scenario.replace(controller=_LAWS[law](hi.Impedance(m, m * (c1 + c2), m * c1 * c2)))
+
+
+BASELINES = {
+    f"{law} on {label}": lambda law=law, make=make: _with(make(), law)
+    for law in ("cartesian-impedance", "operational-space")
+    for label, make in (
+        ("the thesis arm", lambda: scenarios.thesis(True, duration=1.0)),
+        ("the Panda wall (n = 7)", lambda: scenarios.wall("panda", duration=1.0)),
+        ("the UR5 pose task (p = 6)", lambda: scenarios.wall("ur5", pose=True, duration=1.0)),
+        ("the Kinova wall (continuous joints)", lambda: scenarios.wall("kinova", duration=1.0)))}
+
+
+@pytest.mark.filterwarnings("ignore::hybrid_impedance.model.errors.JointLimitWarning")
+@pytest.mark.parametrize("name", BASELINES)
+def test_without_noise_the_impedance_baselines_run_the_same_loop(name):
+    fast, reference = _both(BASELINES[name]().replace(sensors=QUIET))
+    _assert_same_run(fast, reference)
+    assert set(reference.diagnostics) == {"damping_d", "stiffness_d"}
+    assert np.abs(reference.force).max() > 1.0              # the run did press on something
+
+
 def test_every_option_of_the_law_and_the_plant_with_noise_on_both_sensors():
     """M̂_T from the model, the exact ċ_2 term, k̂(0), a given posture on a redundant arm,
     semi-implicit Euler in two physics steps per control period, saturated torques, and noise
@@ -174,8 +207,20 @@ def _figures(summary: dict, prefix: str = "") -> dict[str, object]:
 
 
 def test_with_noise_the_thesis_pair_and_the_contact_aware_run_give_the_same_figures():
-    for variable, aware in ((True, False), (False, False), (True, True)):
-        fast, reference = _both(scenarios.thesis(variable, duration=10.0, contact_aware=aware))
+    runs = [scenarios.thesis(variable, duration=10.0, contact_aware=aware)
+            for variable, aware in ((True, False), (False, False), (True, True))]
+    _assert_same_figures(runs)
+
+
+def test_with_noise_the_impedance_baselines_give_the_same_figures():
+    study = compare.contact_study(duration=10.0)
+    _assert_same_figures([study["cartesian-impedance"], study["operational-space"]])
+
+
+def _assert_same_figures(runs: list[hi.Scenario]) -> None:
+    """Every figure of each run's metrics summary within 1e-6 relative on both engines."""
+    for scenario in runs:
+        fast, reference = _both(scenario)
         got, want = _figures(metrics.summary(fast)), _figures(metrics.summary(reference))
         assert got.keys() == want.keys()
         for key, value in want.items():
@@ -239,11 +284,10 @@ def test_the_memory_budget_counts_the_noise_too():
 
 
 # ---------------------------------------------------------------------- what it refuses
-def test_a_joint_task_and_a_baseline_are_refused_and_auto_falls_back_saying_why():
-    joint = compare.joint_space_study(duration=0.05)["absmc-pid"]
-    baseline = compare.contact_study(duration=0.05)["cartesian-impedance"]
-    for scenario, why in ((joint, "its task is JointPositions"),
-                          (baseline, "its controller is CartesianImpedanceParams")):
+def test_a_joint_task_and_a_joint_space_baseline_are_refused_and_auto_falls_back_saying_why():
+    study = compare.joint_space_study(duration=0.05)
+    for scenario, why in ((study["absmc-pid"], "its task is JointPositions"),
+                          (study["yang"], "its controller is YangParams")):
         with pytest.raises(hi.UnsupportedError, match=f"compiled engine cannot run .*{why}"):
             scenario.run(engine="compiled")
         result = scenario.run(engine="auto")

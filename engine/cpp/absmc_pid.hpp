@@ -8,6 +8,8 @@
 
 #include "arm.hpp"
 #include "contact_aware.hpp"
+#include "controller.hpp"
+#include "posture.hpp"
 #include "taskspace.hpp"
 
 namespace hi {
@@ -19,20 +21,11 @@ struct ABSMCPIDGains {
   Vec selection, eta;               // Σ and η of (3.77), with variable_c2
   bool exact_c2_rate = false;       // add −ċ_2 z_2 to ẍ_t
   std::optional<Mat> inertia_estimate;  // constant M̂_T (p×p), or the model's M_T
-  bool posture_term = false;        // n > p: μ_N and the null-space torque Nᵀ τ_0
-  Vec posture_stiffness, posture_damping;
-  std::optional<Vec> posture;       // q_0, or the first measured configuration
+  std::optional<PostureGains> posture;  // n > p: μ_N and the null-space torque Nᵀ τ_0
   ContactAware contact_aware;       // the contact-aware options (control/contact_aware.py)
 };
 
-// The controller's output and diagnostics of one step (each diagnostic a p-vector; sigma, z1
-// and approach_bound only with a contact-aware option on).
-struct ControlOutput {
-  Vec tau, force_command, s, k_hat, c2, c2_rate, damping_d, stiffness_d;
-  Vec sigma, z1, approach_bound;
-};
-
-class ABSMCPID {
+class ABSMCPID final : public Controller {
  public:
   ABSMCPID(Arm& model, ABSMCPIDGains gains, SingularityRobustDamping damping, double dt)
       : model_(model), g_(std::move(gains)), n_(model.nv()), p_(model.p()), dt_(dt),
@@ -50,6 +43,7 @@ class ABSMCPID {
     }
     if (options.selection) selection_.emplace(*options.selection, contact_axes_, g_.c1, dt);
     if (options.approach) approach_.emplace(*options.approach, p_, dt);
+    if (g_.posture) posture_.emplace(model, *g_.posture, true);
     terms_.M.resize(n_, n_);
     terms_.C.resize(n_, n_);
     terms_.J.resize(p_, n_);
@@ -68,17 +62,15 @@ class ABSMCPID {
       out.approach_bound = Vec::Zero(p_);
     }
     out.tau.resize(n_);
-    for (Vec* v : {&offset_, &acceleration_, &tau0_}) v->resize(n_);
     reset();
   }
 
   // Zero the integral states, k̂ = k̂(0), forget the held posture.
-  void reset() {
+  void reset() override {
     z1_.setZero();
     force_integral_.setZero();
     k_hat_ = g_.k_hat0;
-    has_posture_ = g_.posture.has_value();
-    if (has_posture_) posture_ = *g_.posture;
+    if (posture_) posture_->reset();
     if (selection_) selection_->reset();
     if (approach_) approach_->reset();
   }
@@ -86,7 +78,7 @@ class ABSMCPID {
   // One control step on the measured (q, v, F_e) and the reference (x_d, ẋ_d, ẍ_d), writing
   // `out`; then the integral states and k̂ advance over the control period.
   void step(const Vec& q, const Vec& v, const Vec3& measured_force, const double* x_d,
-            const double* xd_dot, const double* xd_ddot) {
+            const double* xd_dot, const double* xd_ddot) override {
     using Eigen::Map;
     model_.evaluate(q, v, terms_);  // task.update: the controller's model at the measurement
     space_.update(terms_, v);
@@ -96,12 +88,9 @@ class ABSMCPID {
       xd_dot = approach_->xg_dot.data();
       xd_ddot = approach_->xg_ddot.data();
     }
-    const Map<const Vec> xd(x_d, p_), vd(xd_dot, p_), ad(xd_ddot, p_);
-    force_.head<3>() = measured_force;  // no moment about the end-effector origin (p = 6)
-    if (p_ == 6) force_.tail<3>().setZero();
-    e_.head<3>() = terms_.x - xd.head<3>();
-    if (p_ == 6) e_.tail<3>() = log3(terms_.R * exp3(xd.tail<3>()).transpose());
-    e_dot_ = terms_.xdot - vd;
+    const Map<const Vec> vd(xd_dot, p_), ad(xd_ddot, p_);
+    task_force(measured_force, force_);
+    task_errors(terms_, x_d, xd_dot, e_, e_dot_);                 // e_x, ė_x
     const auto c1 = g_.c1.array();
     const auto kf = g_.force_gain.array();
     const bool touched = selection_ && selection_->update(force_);  // Σ(t) from F_e
@@ -142,9 +131,9 @@ class ABSMCPID {
     out.force_command = ((out.force_command + space_.G_T + force_ + MT_xt_).array()
                          - k_hat_.array() * out.s.array().sign()
                          - g_.reaching_gain.array() * out.s.array()).matrix();   // (3.76)
-    if (g_.posture_term) out.force_command += space_.coupling;    // + μ_N (n > p)
+    if (posture_) out.force_command += space_.coupling;           // + μ_N (n > p)
     out.tau.noalias() = space_.J.transpose().lazyProduct(out.force_command);  // τ = Jᵀ F_c
-    if (g_.posture_term) add_posture_torque(q, v);
+    if (posture_) posture_->add_torque(q, v, terms_, space_, out.tau);       // + Nᵀ τ_0
     out.k_hat = k_hat_;
     out.damping_d = g_.impedance_inertia.array() * (c1 + c2);     // (3.85)
     out.stiffness_d = md_c1_.array() * c2;                         // (3.86)
@@ -165,25 +154,7 @@ class ABSMCPID {
                  .max(0.0).matrix();                               // (3.74)
   }
 
-  ControlOutput out;
-
  private:
-  // τ += Nᵀ τ_0 = (I − Jᵀ J̄ᵀ) τ_0, τ_0 = M (−K_0 (q ⊖ q_0) − D_0 q̇) + G, with the task's
-  // dynamically consistent inverse J̄ = M⁻¹ Jᵀ Λ, Λ = (J M⁻¹ Jᵀ + λ I)⁻¹ (control/posture.py).
-  void add_posture_torque(const Vec& q, const Vec& v) {
-    if (!has_posture_) {
-      posture_ = q;
-      has_posture_ = true;
-    }
-    model_.difference(posture_, q, offset_);
-    acceleration_ = -g_.posture_stiffness.array() * offset_.array()
-                    - g_.posture_damping.array() * v.array();
-    tau0_.noalias() = terms_.M * acceleration_;
-    tau0_ += terms_.G;
-    space_.project_null_space(tau0_);
-    out.tau += tau0_;
-  }
-
   Arm& model_;
   ABSMCPIDGains g_;
   int n_, p_;
@@ -198,10 +169,9 @@ class ABSMCPID {
   AtTouch at_touch_ = AtTouch::keep;
   std::optional<ForceSelection> selection_;
   std::optional<ApproachGovernor> approach_;
+  std::optional<NullSpacePosture> posture_;
   Vec e_, e_dot_, z1_, force_integral_, k_hat_, force_, z2_, z2_dot_, xt_dot_, xt_ddot_, soft_,
       exponential_, MT_xt_;
-  bool has_posture_ = false;
-  Vec posture_, offset_, acceleration_, tau0_;
 };
 
 }  // namespace hi

@@ -13,23 +13,32 @@ void put(double* log, int k, const Row& row) {
   Eigen::Map<Vec>(log + static_cast<long>(k) * row.size(), row.size()) = row;
 }
 
+// The scenario's controller on the controller's model.
+std::unique_ptr<Controller> make_controller(Arm& model, ControllerGains gains,
+                                            SingularityRobustDamping damping, double dt) {
+  if (auto* g = std::get_if<ABSMCPIDGains>(&gains))
+    return std::make_unique<ABSMCPID>(model, std::move(*g), damping, dt);
+  return std::make_unique<ImpedanceLaw>(model, std::get<ImpedanceLawGains>(std::move(gains)),
+                                        damping);
+}
+
 }  // namespace
 
 ClosedLoop::ClosedLoop(const std::string& plant_text, const std::string& model_text, int frame,
-                       int p, ABSMCPIDGains gains, SingularityRobustDamping damping,
+                       int p, ControllerGains gains, SingularityRobustDamping damping,
                        std::vector<Box> boxes, SensorModel sensors, Stepping stepping, Log log,
                        const Vec& q0, const Vec& v0)
     : plant_(plant_text, frame, p), model_(model_text, frame, p), contact_(std::move(boxes)),
       sensors_(model_, sensors.time_constant, stepping.control_dt, sensors.position_noise,
                sensors.force_noise),
-      controller_(model_, std::move(gains), damping, stepping.control_dt),
+      controller_(make_controller(model_, std::move(gains), damping, stepping.control_dt)),
       st_(std::move(stepping)), log_(log), n_(plant_.nv()), nq_(plant_.nq()), p_(p), q_(q0),
       v_(v0), tau_(n_), J3_(3, n_) {
   for (Vec* v : {&tau_c_, &a1_, &a2_, &a3_, &a4_, &v2_, &v3_, &v4_, &dq_}) v->resize(n_);
   qs_.resize(nq_);
   q_next_.resize(nq_);
   sensors_.reset(q_);
-  controller_.reset();
+  controller_->reset();
 }
 
 void ClosedLoop::acceleration(const Vec& q, const Vec& v, Vec& a) {
@@ -73,7 +82,7 @@ void ClosedLoop::integrate_euler(const Vec& a1) {
 
 bool ClosedLoop::advance(int until) {
   const int k_end = std::min(until, st_.steps);
-  const ControlOutput& out = controller_.out;
+  const ControlOutput& out = controller_->out;
   const bool limited = st_.torque_limit.size() > 0;
   const long faces = static_cast<long>(contact_.size());
   for (int k = done; k < k_end; ++k) {
@@ -83,7 +92,7 @@ bool ClosedLoop::advance(int until) {
     contact_.force(x_, xdot_, F_);
     sensors_.measure(k, q_, F_);
     const long r = static_cast<long>(k) * p_;
-    controller_.step(sensors_.q, sensors_.v, sensors_.force, log_.ref_x + r, log_.ref_v + r,
+    controller_->step(sensors_.q, sensors_.v, sensors_.force, log_.ref_x + r, log_.ref_v + r,
                      log_.ref_a + r);
     if (limited)  // np.clip: NaN stays NaN
       tau_ = out.tau.cwiseMax<Eigen::PropagateNaN>(-st_.torque_limit)
@@ -99,10 +108,12 @@ bool ClosedLoop::advance(int until) {
     put(log_.x, k, x_);
     put(log_.force, k, F_);
     put(log_.force_command, k, out.force_command);
-    put(log_.s, k, out.s);
-    put(log_.k_hat, k, out.k_hat);
-    put(log_.c2, k, out.c2);
-    put(log_.c2_rate, k, out.c2_rate);
+    if (log_.s) {
+      put(log_.s, k, out.s);
+      put(log_.k_hat, k, out.k_hat);
+      put(log_.c2, k, out.c2);
+      put(log_.c2_rate, k, out.c2_rate);
+    }
     put(log_.damping_d, k, out.damping_d);
     put(log_.stiffness_d, k, out.stiffness_d);
     if (log_.sigma) {

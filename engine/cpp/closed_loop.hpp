@@ -4,11 +4,15 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
+#include <variant>
 #include <vector>
 
 #include "absmc_pid.hpp"
 #include "arm.hpp"
 #include "contact.hpp"
+#include "controller.hpp"
+#include "impedance_laws.hpp"
 #include "sensors.hpp"
 
 namespace hi {
@@ -17,7 +21,8 @@ namespace hi {
 // reads (the reference, sampled at the control instants).
 struct Log {
   double *q, *v, *q_measured, *v_measured, *tau, *tau_applied, *x, *force, *force_command;
-  double *s, *k_hat, *c2, *c2_rate, *damping_d, *stiffness_d;
+  double *damping_d, *stiffness_d;
+  double *s, *k_hat, *c2, *c2_rate;     // null unless the controller is ABSMC-PID
   double *sigma, *z1, *approach_bound;  // null unless a contact-aware option is on
   std::int8_t* contact_face;
   const double *ref_x, *ref_v, *ref_a;
@@ -39,10 +44,13 @@ struct SensorModel {
   const double* force_noise;      // steps×3 or null
 };
 
+// The controller of a scenario: ABSMC-PID or an impedance baseline.
+using ControllerGains = std::variant<ABSMCPIDGains, ImpedanceLawGains>;
+
 class ClosedLoop {
  public:
   ClosedLoop(const std::string& plant_text, const std::string& model_text, int frame, int p,
-             ABSMCPIDGains gains, SingularityRobustDamping damping, std::vector<Box> boxes,
+             ControllerGains gains, SingularityRobustDamping damping, std::vector<Box> boxes,
              SensorModel sensors, Stepping stepping, Log log, const Vec& q0, const Vec& v0);
 
   // Run the control steps up to (not including) `until`. Returns false if the run diverged
@@ -60,7 +68,7 @@ class ClosedLoop {
   Arm plant_, model_;
   ContactModel contact_;
   Sensors sensors_;
-  ABSMCPID controller_;
+  std::unique_ptr<Controller> controller_;
   Stepping st_;
   Log log_;
   int n_, nq_, p_;

@@ -66,34 +66,49 @@ struct PyClosedLoop {
                double time_constant, std::map<std::string, Array> arrays_,
                std::optional<hi::Vec> torque_limit, int steps, int substeps, double physics_dt,
                double control_dt, bool rk4, double max_joint_speed, const hi::Vec& q0,
-               const hi::Vec& v0, const hi::ContactAware& contact_aware)
+               const hi::Vec& v0, const hi::ContactAware& contact_aware,
+               const std::string& controller)
       : arrays(std::move(arrays_)) {
     if (p != 3 && p != 6) throw std::invalid_argument("the task dimension must be 3 or 6");
     if (q0.size() != nq || v0.size() != n) throw std::invalid_argument("q0 or v0 has the wrong size");
-    hi::ABSMCPIDGains g;
-    g.c1 = gain(gains, "c1", p);
-    g.c2_bar = gain(gains, "c2_bar", p);
-    g.impedance_inertia = gain(gains, "impedance_inertia", p);
-    g.force_gain = gain(gains, "force_gain", p);
-    g.adaptation_gain = gain(gains, "adaptation_gain", p);
-    g.leakage = gain(gains, "leakage", p);
-    g.reaching_gain = gain(gains, "reaching_gain", p);
-    g.k_hat0 = gain(gains, "k_hat0", p);
-    g.variable_c2 = gains.count("selection") > 0;
-    g.selection = g.variable_c2 ? gain(gains, "selection", p) : hi::Vec::Zero(p);
-    g.eta = g.variable_c2 ? gain(gains, "eta", p) : hi::Vec::Zero(p);
-    g.exact_c2_rate = exact_c2_rate;
-    if (inertia_estimate && (inertia_estimate->rows() != p || inertia_estimate->cols() != p))
-      throw std::invalid_argument("inertia_estimate must be p×p");
-    g.inertia_estimate = std::move(inertia_estimate);
-    g.posture_term = gains.count("posture_stiffness") > 0;
-    if (g.posture_term) {
-      g.posture_stiffness = gain(gains, "posture_stiffness", n);
-      g.posture_damping = gain(gains, "posture_damping", n);
-    }
     if (posture && posture->size() != nq) throw std::invalid_argument("posture must have nq entries");
-    g.posture = std::move(posture);
-    g.contact_aware = contact_aware;
+    std::optional<hi::PostureGains> posture_gains;   // n > p: the null-space posture torque
+    if (gains.count("posture_stiffness"))
+      posture_gains = hi::PostureGains{gain(gains, "posture_stiffness", n),
+                                       gain(gains, "posture_damping", n), std::move(posture)};
+    const bool absmc_pid = controller == "absmc-pid";
+    hi::ControllerGains config;
+    if (absmc_pid) {
+      hi::ABSMCPIDGains g;
+      g.c1 = gain(gains, "c1", p);
+      g.c2_bar = gain(gains, "c2_bar", p);
+      g.impedance_inertia = gain(gains, "impedance_inertia", p);
+      g.force_gain = gain(gains, "force_gain", p);
+      g.adaptation_gain = gain(gains, "adaptation_gain", p);
+      g.leakage = gain(gains, "leakage", p);
+      g.reaching_gain = gain(gains, "reaching_gain", p);
+      g.k_hat0 = gain(gains, "k_hat0", p);
+      g.variable_c2 = gains.count("selection") > 0;
+      g.selection = g.variable_c2 ? gain(gains, "selection", p) : hi::Vec::Zero(p);
+      g.eta = g.variable_c2 ? gain(gains, "eta", p) : hi::Vec::Zero(p);
+      g.exact_c2_rate = exact_c2_rate;
+      if (inertia_estimate && (inertia_estimate->rows() != p || inertia_estimate->cols() != p))
+        throw std::invalid_argument("inertia_estimate must be p×p");
+      g.inertia_estimate = std::move(inertia_estimate);
+      g.posture = std::move(posture_gains);
+      g.contact_aware = contact_aware;
+      config = std::move(g);
+    } else if (controller == "cartesian-impedance" || controller == "operational-space") {
+      config = hi::ImpedanceLawGains{controller == "cartesian-impedance"
+                                         ? hi::ImpedanceLawKind::cartesian
+                                         : hi::ImpedanceLawKind::operational_space,
+                                     gain(gains, "impedance_inertia", p),
+                                     gain(gains, "impedance_damping", p),
+                                     gain(gains, "impedance_stiffness", p),
+                                     std::move(posture_gains)};
+    } else {
+      throw std::invalid_argument("no compiled controller '" + controller + "'");
+    }
 
     std::vector<hi::Box> box_list;
     for (const auto& b : boxes) box_list.push_back({b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]});
@@ -110,10 +125,12 @@ struct PyClosedLoop {
     log.x = rows<double>(arrays, "x", S, 3);
     log.force = rows<double>(arrays, "force", S, 3);
     log.force_command = rows<double>(arrays, "force_command", S, P);
-    log.s = rows<double>(arrays, "s", S, P);
-    log.k_hat = rows<double>(arrays, "k_hat", S, P);
-    log.c2 = rows<double>(arrays, "c2", S, P);
-    log.c2_rate = rows<double>(arrays, "c2_rate", S, P);
+    if (absmc_pid) {
+      log.s = rows<double>(arrays, "s", S, P);
+      log.k_hat = rows<double>(arrays, "k_hat", S, P);
+      log.c2 = rows<double>(arrays, "c2", S, P);
+      log.c2_rate = rows<double>(arrays, "c2_rate", S, P);
+    }
     log.damping_d = rows<double>(arrays, "damping_d", S, P);
     log.stiffness_d = rows<double>(arrays, "stiffness_d", S, P);
     if (contact_aware.any()) {
@@ -133,7 +150,7 @@ struct PyClosedLoop {
                           torque_limit ? *torque_limit : hi::Vec()};
     if (stepping.torque_limit.size() != 0 && stepping.torque_limit.size() != n)
       throw std::invalid_argument("torque_limit must have n entries");
-    loop = std::make_unique<hi::ClosedLoop>(plant, model, frame, p, std::move(g),
+    loop = std::make_unique<hi::ClosedLoop>(plant, model, frame, p, std::move(config),
                                             hi::SingularityRobustDamping{damping[0], damping[1]},
                                             std::move(box_list), sensors, std::move(stepping),
                                             log, q0, v0);
@@ -174,12 +191,12 @@ NB_MODULE(_engine, m) {
                     const std::vector<std::array<double, 8>>&, double,
                     std::map<std::string, Array>, std::optional<hi::Vec>, int, int, double,
                     double, bool, double, const hi::Vec&, const hi::Vec&,
-                    const hi::ContactAware&>(),
+                    const hi::ContactAware&, const std::string&>(),
            "plant"_a, "model"_a, "frame"_a, "p"_a, "nq"_a, "n"_a, "gains"_a, "exact_c2_rate"_a,
            "inertia_estimate"_a.none(), "posture"_a.none(), "damping"_a, "boxes"_a,
            "time_constant"_a, "arrays"_a, "torque_limit"_a.none(), "steps"_a, "substeps"_a,
            "physics_dt"_a, "control_dt"_a, "rk4"_a, "max_joint_speed"_a, "q0"_a, "v0"_a,
-           "contact_aware"_a)
+           "contact_aware"_a, "controller"_a)
       .def(
           "advance", [](PyClosedLoop& self, int until) { return self.loop->advance(until); },
           "until"_a, nb::call_guard<nb::gil_scoped_release>(),

@@ -13,9 +13,11 @@ the force noise; one position sample before the first step), and handed over as 
 
 What it runs, and what :meth:`CompiledEngine.unsupported` refuses (``"auto"`` then falls back
 to Python): the :class:`~hybrid_impedance.control.absmc_pid.ABSMCPIDParams` controller itself
-(not a subclass) on an end-effector task (:class:`EndEffectorPosition`, p = 3, or
-:class:`EndEffectorPose`, p = 6), with every option it has, the contact-aware ones
-(:mod:`~hybrid_impedance.control.contact_aware`) and their diagnostics included; any robot,
+(not a subclass), with every option it has, the contact-aware ones
+(:mod:`~hybrid_impedance.control.contact_aware`) and their diagnostics included, and the two
+impedance baselines (:class:`~hybrid_impedance.control.baselines.CartesianImpedanceParams`,
+:class:`~hybrid_impedance.control.baselines.OperationalSpaceParams`), each on an end-effector
+task (:class:`EndEffectorPosition`, p = 3, or :class:`EndEffectorPose`, p = 6); any robot,
 payload, reference, box obstacles, sensors, torque limits and either integrator. A field that
 the engine does not know (an option added to one of those classes after it was written) is
 refused by name.
@@ -31,13 +33,16 @@ from typing import Any
 import numpy as np
 
 from ..control.absmc_pid import ABSMCPID, ABSMCPIDParams
+from ..control.base import ControllerParams
+from ..control.baselines import CartesianImpedanceParams, OperationalSpaceParams
+from ..control.baselines._impedance_law import ImpedanceLaw, ImpedanceLawParams
 from ..control.contact_aware import (
     ApproachShaping,
     ApproachSurface,
     ContactSelection,
     IntegralManagement,
 )
-from ..control.impedance import VariableC2
+from ..control.impedance import Impedance, VariableC2
 from ..control.tasks import EndEffectorPose, EndEffectorPosition, EndEffectorTask
 from ..control.taskspace import SingularityRobustDamping
 from ..model.interfaces import FloatArray
@@ -48,7 +53,13 @@ from ..plant.sensors import SensorParams
 from ..plant.simulation import ProgressCallback, SimulationParams, Simulator, Viewer
 from .scenario import Scenario
 
-__all__ = ["CompiledEngine", "KNOWN_FIELDS", "load"]
+__all__ = ["CONTROLLERS", "CompiledEngine", "KNOWN_FIELDS", "load"]
+
+CONTROLLERS: dict[type, str] = {ABSMCPIDParams: "absmc-pid",
+                                CartesianImpedanceParams: "cartesian-impedance",
+                                OperationalSpaceParams: "operational-space"}
+"""The controllers the compiled engine runs (the classes themselves, not subclasses), each with
+the name the extension knows it by."""
 
 KNOWN_FIELDS: dict[type, frozenset[str]] = {
     Scenario: frozenset({"name", "controller", "reference", "task", "robot", "ee_frame",
@@ -65,6 +76,11 @@ KNOWN_FIELDS: dict[type, frozenset[str]] = {
     ApproachShaping: frozenset({"surfaces", "contact_speed", "time_constant"}),
     ApproachSurface: frozenset({"face", "position"}),
     VariableC2: frozenset({"selection", "eta", "_free", "_eta"}),
+    CartesianImpedanceParams: frozenset({"impedance", "posture_stiffness", "posture_damping",
+                                         "posture"}),
+    OperationalSpaceParams: frozenset({"impedance", "posture_stiffness", "posture_damping",
+                                       "posture"}),
+    Impedance: frozenset({"inertia", "damping", "stiffness"}),
     EndEffectorPosition: frozenset({"damping"}),
     EndEffectorPose: frozenset({"damping"}),
     SingularityRobustDamping: frozenset({"threshold", "max_damping"}),
@@ -111,7 +127,7 @@ class CompiledEngine:
         line saying what it does not run."""
         checks: list[tuple[str, Any, tuple[type, ...]]] = [
             ("scenario", scenario, (Scenario,)),
-            ("controller", scenario.controller, (ABSMCPIDParams,)),
+            ("controller", scenario.controller, tuple(CONTROLLERS)),
             ("task", scenario.task, (EndEffectorPosition, EndEffectorPose)),
             ("sensors", scenario.sensors, (SensorParams,)),
             ("simulation", scenario.simulation, (SimulationParams,)),
@@ -119,6 +135,9 @@ class CompiledEngine:
         damping = getattr(scenario.task, "damping", None)
         if damping is not None:
             checks.append(("task damping", damping, (SingularityRobustDamping,)))
+        impedance = getattr(scenario.controller, "impedance", None)
+        if impedance is not None:
+            checks.append(("impedance", impedance, (Impedance,)))
         schedule = getattr(scenario.controller, "variable_c2", None)
         if schedule is not None:
             checks.append(("variable c_2 schedule", schedule, (VariableC2,)))
@@ -149,7 +168,8 @@ class CompiledEngine:
         """
         simulator, q0 = scenario.build()
         controller, task = simulator.controller, getattr(simulator.controller, "task", None)
-        assert isinstance(controller, ABSMCPID) and isinstance(task, EndEffectorTask)
+        assert isinstance(controller, (ABSMCPID, ImpedanceLaw))
+        assert isinstance(task, EndEffectorTask)
         prm, sensors = simulator.params, simulator.sensors.params
         n, steps = simulator.plant.nv, prm.steps
         noise_bytes = 8 * ((n if sensors.position_noise else 0)
@@ -161,7 +181,8 @@ class CompiledEngine:
             arrays[name] = np.ascontiguousarray(series, dtype=float)
         arrays.update(_noise(simulator, steps))
         loop = self.module.ClosedLoop(
-            **_controller(self.module, simulator, controller, task), arrays=arrays,
+            **_controller(self.module, simulator, scenario.controller, controller, task),
+            arrays=arrays,
             boxes=[(*ob.center, *ob.half_extents, ob.stiffness, ob.damping)
                    for ob in simulator.contact.obstacles],
             time_constant=sensors.velocity_time_constant, torque_limit=simulator.torque_limit,
@@ -184,33 +205,43 @@ class CompiledEngine:
         return simulator.result(run, steps, started)
 
 
-def _controller(module: ModuleType, simulator: Simulator, controller: ABSMCPID,
-                task: EndEffectorTask) -> dict[str, Any]:
-    """The ABSMC-PID's models, gains and options as the extension takes them."""
-    params = controller.params
-    model, plant = controller.model, simulator.plant
+def _controller(module: ModuleType, simulator: Simulator, params: ControllerParams,
+                controller: ABSMCPID | ImpedanceLaw, task: EndEffectorTask) -> dict[str, Any]:
+    """The models, gains and options of the controller ``params`` built as the extension
+    takes them."""
+    assert isinstance(params, (ABSMCPIDParams, ImpedanceLawParams))
+    model, plant = task.robot, simulator.plant
     p = controller.dim
-    gains = params.vectors(p)
+    gains: dict[str, Any]
+    estimate, exact_c2_rate = None, False
+    if isinstance(params, ABSMCPIDParams):
+        gains = params.vectors(p)
+        estimate, exact_c2_rate = params.inertia_estimate, params.exact_c2_rate
+    else:                                                 # M_d, B_d, K_d of (3.48)
+        gains = {f"impedance_{name}": as_vector(f"impedance {name}",
+                                                getattr(params.impedance, name), p)
+                 for name in ("inertia", "damping", "stiffness")}
     if model.nv > p:                                      # μ_N and Nᵀ τ_0 (control/posture.py)
         gains["posture_stiffness"] = as_vector("posture_stiffness", params.posture_stiffness,
                                                model.nv)
         gains["posture_damping"] = as_vector("posture_damping", params.posture_damping, model.nv)
     damping = task.space.damping_law
-    estimate = params.inertia_estimate
     return dict(plant=plant.model.saveToString(), model=model.model.saveToString(),
                 frame=model.ee_id, p=p, nq=model.nq, n=model.nv,
                 gains={k: np.asarray(g, dtype=float) for k, g in gains.items()},
-                exact_c2_rate=params.exact_c2_rate,
+                exact_c2_rate=exact_c2_rate,
                 inertia_estimate=None if estimate is None else np.asarray(estimate, dtype=float),
                 posture=None if params.posture is None else np.asarray(params.posture),
                 damping=(damping.threshold, damping.max_damping),
-                contact_aware=_contact_aware(module, params))
+                contact_aware=_contact_aware(module, params),
+                controller=CONTROLLERS[type(params)])
 
 
-def _contact_aware(module: ModuleType, params: ABSMCPIDParams) -> Any:
-    """The contact-aware options (validated by their classes) as the extension's
-    ``ContactAware``, each None where it is off."""
-    selection, integral, approach = params.contact_selection, params.integral, params.approach
+def _contact_aware(module: ModuleType, params: ControllerParams) -> Any:
+    """ABSMC-PID's contact-aware options (validated by their classes) as the extension's
+    ``ContactAware``, each None where it is off (all of them for another controller)."""
+    selection, integral, approach = (getattr(params, name, None) for name in
+                                     ("contact_selection", "integral", "approach"))
     return module.ContactAware(
         selection=None if selection is None else module.ContactSelection(
             selection.force_on, selection.force_off, selection.dwell, selection.stiffen_from,
