@@ -3,8 +3,9 @@ Pinocchio calls that step makes, for the thesis scenario and the Panda wall scen
 
 Run: python benchmarks/bench_step.py [--repeats N]
 Prints, per scenario, µs per control step and the real-time factor on each engine, the
-compiled step again with the contact-aware options on (the scenario's ``contact_aware=True``:
-the same Pinocchio calls, so the same floor), and the floor: the Pinocchio calls of one step
+compiled step again with the contact-aware options on (the scenario's ``contact_aware=True``)
+and under the two impedance baselines (with the ABSMC-PID's impedance; all make the same
+Pinocchio calls, so they share the floor), and the floor: the Pinocchio calls of one step
 (the controller's model pass, the sensing pass and the RK4 stages) timed alone, from Python and
 from C++ (``hybrid_impedance_engine.pinocchio_floor``), the best of many short blocks, with the
 ratios (``aware / plain``: what the options add). A loop's figure is the whole run's after its
@@ -26,7 +27,8 @@ import timeit
 import numpy as np
 import pinocchio as pin
 
-from hybrid_impedance import Scenario, scenarios
+from hybrid_impedance import Impedance, Scenario, scenarios
+from hybrid_impedance.control.baselines import CartesianImpedanceParams, OperationalSpaceParams
 
 try:
     import hybrid_impedance_engine
@@ -102,6 +104,17 @@ def per_step(cases: list[Scenario], engine: str, repeats: int) -> tuple[list[flo
     return [float(b.sum()) / steps * 1e6 for b in best], result
 
 
+def baselines(scenario: Scenario) -> list[Scenario]:
+    """``scenario`` under the Cartesian and the operational-space impedance, with its
+    ABSMC-PID's impedance (3.65): B_d = M_d (c_1 + c̄_2), K_d = M_d c_1 c̄_2."""
+    law = scenario.controller
+    m, c1, c2 = (np.asarray(a, dtype=float) for a in (law.impedance_inertia, law.c1,
+                                                         law.c2_bar))
+    impedance = Impedance(m, m * (c1 + c2), m * c1 * c2)
+    return [scenario.replace(controller=kind(impedance))
+            for kind in (CartesianImpedanceParams, OperationalSpaceParams)]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--repeats", type=int, default=3, help="timed runs per engine")
@@ -122,16 +135,21 @@ def main() -> None:
         rows = [("Python engine, closed-loop step", python),
                 ("Pinocchio calls alone, from Python", floor_py)]
         if hybrid_impedance_engine is not None:
-            (fast, fast_aware), _ = per_step([scenario, aware], "compiled", args.repeats * 3)
+            (fast, fast_aware, cartesian, operational), _ = per_step(
+                [scenario, aware, *baselines(scenario)], "compiled", args.repeats * 3)
             floor_cpp = compiled_floor(scenario, *(np.array(a) for a in state))
             rows[1:1] = [("compiled engine, closed-loop step", fast),
-                         ("compiled, contact-aware options on", fast_aware)]
+                         ("compiled, contact-aware options on", fast_aware),
+                         ("compiled, Cartesian impedance", cartesian),
+                         ("compiled, operational-space impedance", operational)]
             rows.append(("Pinocchio calls alone, from C++", floor_cpp))
         for name, us in rows:
-            print(f"  {name:<36} {us:8.2f} µs   {sim.control_dt * 1e6 / us:7.1f} x real time")
+            print(f"  {name:<40} {us:8.2f} µs   {sim.control_dt * 1e6 / us:7.1f} x real time")
         if hybrid_impedance_engine is not None:
             print(f"  compiled / C++ floor {fast / floor_cpp:6.2f}    contact-aware / C++ floor "
                   f"{fast_aware / floor_cpp:6.2f}    aware / plain {fast_aware / fast:6.3f}")
+            print(f"  Cartesian / C++ floor {cartesian / floor_cpp:6.2f}    operational-space / "
+                  f"C++ floor {operational / floor_cpp:6.2f}")
             print(f"  Python / compiled {python / fast:6.1f}    Python floor / C++ floor "
                   f"{floor_py / floor_cpp:5.2f}")
     print(f"\nload average after: {os.getloadavg()[0]:.2f}")

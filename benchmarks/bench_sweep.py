@@ -1,13 +1,14 @@
-"""Sweeps: the example study on each engine, and runs per second against the number of workers.
+"""Sweeps: the shipped studies on each engine, and runs per second against the number of workers.
 
 Run: python benchmarks/bench_sweep.py [--python-seeds N] [--scaling]
-Times ``studies/impact_force.toml`` (90 distinct runs of 10 s) as ``hybrid-impedance sweep``
-runs it, on a fresh local process pool with one worker per core: in full on the compiled engine
+Times ``studies/impact_force.toml`` (90 distinct runs of 10 s) and ``studies/contact_aware.toml``
+(120 distinct runs of 10 s, the contact-aware options) as ``hybrid-impedance sweep`` runs them,
+on a fresh local process pool with one worker per core: in full on the compiled engine
 (``pip install ./engine``), and on the Python engine with the seeds cut to the first
-``--python-seeds`` (default 1 of 5: 18 runs), extrapolated to the 90 runs and labelled so (pass
-``--python-seeds 5`` for the whole study). Process start-up is timed apart (a warm-up run per
-worker) and counted once. ``--scaling`` also prints runs per second of 2 s thesis runs with one
-worker and with every core, on a process pool and on a Dask LocalCluster.
+``--python-seeds`` (default 1 of 5: 18 and 24 runs), extrapolated to the whole study and
+labelled so (pass ``--python-seeds 5`` for the whole studies). Process start-up is timed apart
+(a warm-up run per worker) and counted once. ``--scaling`` also prints runs per second of 2 s
+thesis runs with one worker and with every core, on a process pool and on a Dask LocalCluster.
 The figures are wall-clock: other work on the machine lowers them, so the load average is
 printed too.
 """
@@ -27,7 +28,8 @@ from hybrid_impedance import ParameterError, scenarios
 from hybrid_impedance.experiments.sweep.runner import available_cores
 from hybrid_impedance.sweep import Study, Sweep, load_study, process_pool, run_study
 
-STUDY = Path(__file__).resolve().parent.parent / "studies" / "impact_force.toml"
+STUDIES = tuple(Path(__file__).resolve().parent.parent / "studies" / name
+                for name in ("impact_force.toml", "contact_aware.toml"))
 
 
 def _distinct(study: Study) -> int:
@@ -48,16 +50,16 @@ def time_study(study: Study, engine: str, workers: int) -> tuple[float, float]:
     return ready - start, done - ready
 
 
-def study_on_both(seeds: int) -> None:
-    study, cores = load_study(STUDY), available_cores()
+def study_on_both(path: Path, seeds: int) -> None:
+    study, cores = load_study(path), available_cores()
     total = _distinct(study)
     subset = dataclasses.replace(study, sweeps=tuple(
         dataclasses.replace(s, grid={**s.grid, "seed": tuple(range(seeds))})
         for s in study.sweeps))
     runs = _distinct(subset)
-    print(f"{STUDY.name}: {total} distinct runs of {study.base.simulation.duration:g} s on "
+    print(f"{path.name}: {total} distinct runs of {study.base.simulation.duration:g} s on "
           f"{cores} worker processes")
-    print(f"{'engine':<10} {'runs':>5} {'start-up':>9} {'study':>8} {'runs/s':>7}  90 runs")
+    print(f"{'engine':<10} {'runs':>5} {'start-up':>9} {'study':>8} {'runs/s':>7}  {total} runs")
     try:
         start, took = time_study(study, "compiled", cores)
         print(f"{'compiled':<10} {total:>5} {start:>8.1f}s {took:>7.1f}s {total / took:>7.1f}  "
@@ -118,7 +120,8 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=2.0, help="--scaling: simulated s")
     args = parser.parse_args()
     print(f"load average before: {os.getloadavg()[0]:.2f}")
-    study_on_both(args.python_seeds)
+    for path in STUDIES:
+        study_on_both(path, args.python_seeds)
     if args.scaling:
         scaling(args.runs, args.duration)
     print(f"load average after: {os.getloadavg()[0]:.2f}")
