@@ -93,7 +93,7 @@ bool ClosedLoop::advance(int until) {
     sensors_.measure(k, q_, F_);
     const long r = static_cast<long>(k) * p_;
     controller_->step(sensors_.q, sensors_.v, sensors_.force, log_.ref_x + r, log_.ref_v + r,
-                     log_.ref_a + r);
+                      log_.ref_a + r);
     if (limited)  // np.clip: NaN stays NaN
       tau_ = out.tau.cwiseMax<Eigen::PropagateNaN>(-st_.torque_limit)
                  .cwiseMin<Eigen::PropagateNaN>(st_.torque_limit);
