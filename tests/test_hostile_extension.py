@@ -30,7 +30,8 @@ def _arguments(scenario) -> dict[str, Any]:
     for name, series in (("ref_x", run.ref_x), ("ref_v", run.ref_v), ("ref_a", run.ref_a)):
         arrays[name] = np.ascontiguousarray(series, dtype=float)
     arrays.update(compiled._noise(simulator, prm.steps))
-    return dict(**compiled._controller(simulator, controller, controller.task), arrays=arrays,
+    return dict(**compiled._controller(engine, simulator, scenario.controller, controller,
+                                       controller.task), arrays=arrays,
                 boxes=[(*ob.center, *ob.half_extents, ob.stiffness, ob.damping)
                        for ob in simulator.contact.obstacles],
                 time_constant=sensors.velocity_time_constant,

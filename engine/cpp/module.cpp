@@ -123,7 +123,8 @@ struct PyClosedLoop {
                double time_constant, std::map<std::string, Array> arrays_,
                std::optional<hi::Vec> torque_limit, int steps, int substeps, double physics_dt,
                double control_dt, bool rk4, double max_joint_speed, const hi::Vec& q0,
-               const hi::Vec& v0)
+               const hi::Vec& v0, const hi::ContactAware& contact_aware,
+               const std::string& controller)
       : arrays(std::move(arrays_)) {
     check_models(plant, model, frame, p, nq, n);
     check_stepping(steps, substeps, physics_dt, control_dt, max_joint_speed, time_constant,
@@ -131,29 +132,44 @@ struct PyClosedLoop {
     require(q0.size() == nq && v0.size() == n,
             "q0 must have nq = " + size_text(nq) + " entries and v0 n = " + size_text(n) +
                 ", got " + size_text(q0.size()) + " and " + size_text(v0.size()));
-    hi::ABSMCPIDGains g;
-    g.c1 = gain(gains, "c1", p);
-    g.c2_bar = gain(gains, "c2_bar", p);
-    g.impedance_inertia = gain(gains, "impedance_inertia", p);
-    g.force_gain = gain(gains, "force_gain", p);
-    g.adaptation_gain = gain(gains, "adaptation_gain", p);
-    g.leakage = gain(gains, "leakage", p);
-    g.reaching_gain = gain(gains, "reaching_gain", p);
-    g.k_hat0 = gain(gains, "k_hat0", p);
-    g.variable_c2 = gains.count("selection") > 0;
-    g.selection = g.variable_c2 ? gain(gains, "selection", p) : hi::Vec::Zero(p);
-    g.eta = g.variable_c2 ? gain(gains, "eta", p) : hi::Vec::Zero(p);
-    g.exact_c2_rate = exact_c2_rate;
-    if (inertia_estimate && (inertia_estimate->rows() != p || inertia_estimate->cols() != p))
-      throw std::invalid_argument("inertia_estimate must be p×p");
-    g.inertia_estimate = std::move(inertia_estimate);
-    g.posture_term = gains.count("posture_stiffness") > 0;
-    if (g.posture_term) {
-      g.posture_stiffness = gain(gains, "posture_stiffness", n);
-      g.posture_damping = gain(gains, "posture_damping", n);
-    }
     if (posture && posture->size() != nq) throw std::invalid_argument("posture must have nq entries");
-    g.posture = std::move(posture);
+    std::optional<hi::PostureGains> posture_gains;   // n > p: the null-space posture torque
+    if (gains.count("posture_stiffness"))
+      posture_gains = hi::PostureGains{gain(gains, "posture_stiffness", n),
+                                       gain(gains, "posture_damping", n), std::move(posture)};
+    const bool absmc_pid = controller == "absmc-pid";
+    hi::ControllerGains config;
+    if (absmc_pid) {
+      hi::ABSMCPIDGains g;
+      g.c1 = gain(gains, "c1", p);
+      g.c2_bar = gain(gains, "c2_bar", p);
+      g.impedance_inertia = gain(gains, "impedance_inertia", p);
+      g.force_gain = gain(gains, "force_gain", p);
+      g.adaptation_gain = gain(gains, "adaptation_gain", p);
+      g.leakage = gain(gains, "leakage", p);
+      g.reaching_gain = gain(gains, "reaching_gain", p);
+      g.k_hat0 = gain(gains, "k_hat0", p);
+      g.variable_c2 = gains.count("selection") > 0;
+      g.selection = g.variable_c2 ? gain(gains, "selection", p) : hi::Vec::Zero(p);
+      g.eta = g.variable_c2 ? gain(gains, "eta", p) : hi::Vec::Zero(p);
+      g.exact_c2_rate = exact_c2_rate;
+      if (inertia_estimate && (inertia_estimate->rows() != p || inertia_estimate->cols() != p))
+        throw std::invalid_argument("inertia_estimate must be p×p");
+      g.inertia_estimate = std::move(inertia_estimate);
+      g.posture = std::move(posture_gains);
+      g.contact_aware = contact_aware;
+      config = std::move(g);
+    } else if (controller == "cartesian-impedance" || controller == "operational-space") {
+      config = hi::ImpedanceLawGains{controller == "cartesian-impedance"
+                                         ? hi::ImpedanceLawKind::cartesian
+                                         : hi::ImpedanceLawKind::operational_space,
+                                     gain(gains, "impedance_inertia", p),
+                                     gain(gains, "impedance_damping", p),
+                                     gain(gains, "impedance_stiffness", p),
+                                     std::move(posture_gains)};
+    } else {
+      throw std::invalid_argument("no compiled controller '" + controller + "'");
+    }
 
     std::vector<hi::Box> box_list;
     for (const auto& b : boxes) box_list.push_back({b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]});
@@ -170,12 +186,19 @@ struct PyClosedLoop {
     log.x = rows<double>(arrays, "x", S, 3);
     log.force = rows<double>(arrays, "force", S, 3);
     log.force_command = rows<double>(arrays, "force_command", S, P);
-    log.s = rows<double>(arrays, "s", S, P);
-    log.k_hat = rows<double>(arrays, "k_hat", S, P);
-    log.c2 = rows<double>(arrays, "c2", S, P);
-    log.c2_rate = rows<double>(arrays, "c2_rate", S, P);
+    if (absmc_pid) {
+      log.s = rows<double>(arrays, "s", S, P);
+      log.k_hat = rows<double>(arrays, "k_hat", S, P);
+      log.c2 = rows<double>(arrays, "c2", S, P);
+      log.c2_rate = rows<double>(arrays, "c2_rate", S, P);
+    }
     log.damping_d = rows<double>(arrays, "damping_d", S, P);
     log.stiffness_d = rows<double>(arrays, "stiffness_d", S, P);
+    if (contact_aware.any()) {
+      log.sigma = rows<double>(arrays, "sigma", S, P);
+      log.z1 = rows<double>(arrays, "z1", S, P);
+      log.approach_bound = rows<double>(arrays, "approach_bound", S, P);
+    }
     log.contact_face = rows<std::int8_t>(arrays, "contact_face", S, box_list.size());
     log.ref_x = rows<double>(arrays, "ref_x", S, P);
     log.ref_v = rows<double>(arrays, "ref_v", S, P);
@@ -188,7 +211,7 @@ struct PyClosedLoop {
                           torque_limit ? *torque_limit : hi::Vec()};
     if (stepping.torque_limit.size() != 0 && stepping.torque_limit.size() != n)
       throw std::invalid_argument("torque_limit must have n entries");
-    loop = std::make_unique<hi::ClosedLoop>(plant, model, frame, p, std::move(g),
+    loop = std::make_unique<hi::ClosedLoop>(plant, model, frame, p, std::move(config),
                                             hi::SingularityRobustDamping{damping[0], damping[1]},
                                             std::move(box_list), sensors, std::move(stepping),
                                             log, q0, v0);
@@ -200,8 +223,29 @@ struct PyClosedLoop {
 NB_MODULE(_engine, m) {
   m.doc() = "The compiled closed-loop engine of hybrid-impedance (ABSMC-PID on Pinocchio)";
   m.attr("PINOCCHIO_VERSION") = hi::pinocchio_version();
-  // 2: every argument checked against the models, advance() safe from several threads
-  m.attr("API_VERSION") = 2;
+  // 2: every argument checked against the models, advance() safe from several threads;
+  // 3: the contact-aware options and the two impedance baselines
+  m.attr("API_VERSION") = 3;
+
+  // the contact-aware options (control/contact_aware.py), validated by the Python classes
+  nb::class_<hi::ContactSelectionParams>(m, "ContactSelection")
+      .def(nb::init<double, double, double, double, double>(), "force_on"_a, "force_off"_a,
+           "dwell"_a, "stiffen_from"_a, "stiffen_rate"_a);
+  nb::enum_<hi::AtTouch>(m, "AtTouch")
+      .value("keep", hi::AtTouch::keep)
+      .value("reset", hi::AtTouch::reset)
+      .value("sliding", hi::AtTouch::sliding);
+  nb::class_<hi::IntegralParams>(m, "IntegralManagement")
+      .def(nb::init<std::optional<double>, hi::AtTouch>(), "windup_limit"_a.none(), "at_touch"_a);
+  nb::class_<hi::ApproachSurface>(m, "ApproachSurface")
+      .def(nb::init<int, double, double>(), "axis"_a, "normal"_a, "position"_a);
+  nb::class_<hi::ApproachParams>(m, "ApproachShaping")
+      .def(nb::init<std::vector<hi::ApproachSurface>, double, double>(), "surfaces"_a,
+           "contact_speed"_a, "time_constant"_a);
+  nb::class_<hi::ContactAware>(m, "ContactAware", "ABSMC-PID's contact-aware options (None: off)")
+      .def(nb::init<std::optional<hi::ContactSelectionParams>, std::optional<hi::IntegralParams>,
+                    std::optional<hi::ApproachParams>>(),
+           "selection"_a.none(), "integral"_a.none(), "approach"_a.none());
 
   nb::class_<PyClosedLoop>(m, "ClosedLoop",
                            "The closed loop of one scenario, writing into the given arrays")
@@ -210,11 +254,13 @@ NB_MODULE(_engine, m) {
                     std::optional<hi::Vec>, std::array<double, 2>,
                     const std::vector<std::array<double, 8>>&, double,
                     std::map<std::string, Array>, std::optional<hi::Vec>, int, int, double,
-                    double, bool, double, const hi::Vec&, const hi::Vec&>(),
+                    double, bool, double, const hi::Vec&, const hi::Vec&,
+                    const hi::ContactAware&, const std::string&>(),
            "plant"_a, "model"_a, "frame"_a, "p"_a, "nq"_a, "n"_a, "gains"_a, "exact_c2_rate"_a,
            "inertia_estimate"_a.none(), "posture"_a.none(), "damping"_a, "boxes"_a,
            "time_constant"_a, "arrays"_a, "torque_limit"_a.none(), "steps"_a, "substeps"_a,
-           "physics_dt"_a, "control_dt"_a, "rk4"_a, "max_joint_speed"_a, "q0"_a, "v0"_a)
+           "physics_dt"_a, "control_dt"_a, "rk4"_a, "max_joint_speed"_a, "q0"_a, "v0"_a,
+           "contact_aware"_a, "controller"_a)
       .def(
           "advance",
           [](PyClosedLoop& self, int until) {

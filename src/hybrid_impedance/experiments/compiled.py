@@ -13,10 +13,14 @@ the force noise; one position sample before the first step), and handed over as 
 
 What it runs, and what :meth:`CompiledEngine.unsupported` refuses (``"auto"`` then falls back
 to Python): the :class:`~hybrid_impedance.control.absmc_pid.ABSMCPIDParams` controller itself
-(not a subclass) on an end-effector task (:class:`EndEffectorPosition`, p = 3, or
-:class:`EndEffectorPose`, p = 6), with every option it has; any robot, payload, reference, box
-obstacles, sensors, torque limits and either integrator. A field that the engine does not know
-(an option added to one of those classes after it was written) is refused by name.
+(not a subclass), with every option it has, the contact-aware ones
+(:mod:`~hybrid_impedance.control.contact_aware`) and their diagnostics included, and the two
+impedance baselines (:class:`~hybrid_impedance.control.baselines.CartesianImpedanceParams`,
+:class:`~hybrid_impedance.control.baselines.OperationalSpaceParams`), each on an end-effector
+task (:class:`EndEffectorPosition`, p = 3, or :class:`EndEffectorPose`, p = 6); any robot,
+payload, reference, box obstacles, sensors, torque limits and either integrator. A field that
+the engine does not know (an option added to one of those classes after it was written) is
+refused by name.
 """
 
 from __future__ import annotations
@@ -29,7 +33,16 @@ from typing import Any
 import numpy as np
 
 from ..control.absmc_pid import ABSMCPID, ABSMCPIDParams
-from ..control.impedance import VariableC2
+from ..control.base import ControllerParams
+from ..control.baselines import CartesianImpedanceParams, OperationalSpaceParams
+from ..control.baselines._impedance_law import ImpedanceLaw, ImpedanceLawParams
+from ..control.contact_aware import (
+    ApproachShaping,
+    ApproachSurface,
+    ContactSelection,
+    IntegralManagement,
+)
+from ..control.impedance import Impedance, VariableC2
 from ..control.tasks import EndEffectorPose, EndEffectorPosition, EndEffectorTask
 from ..control.taskspace import SingularityRobustDamping
 from ..model.interfaces import FloatArray
@@ -40,11 +53,13 @@ from ..plant.sensors import SensorParams
 from ..plant.simulation import ProgressCallback, SimulationParams, Simulator, Viewer
 from .scenario import Scenario
 
-__all__ = ["CONTACT_AWARE", "CompiledEngine", "KNOWN_FIELDS", "load"]
+__all__ = ["CONTROLLERS", "CompiledEngine", "KNOWN_FIELDS", "load"]
 
-CONTACT_AWARE = ("contact_selection", "integral", "approach")
-"""ABSMC-PID's contact-aware options (:mod:`~hybrid_impedance.control.contact_aware`), which
-the compiled loop does not implement: a scenario with one of them on runs on Python."""
+CONTROLLERS: dict[type, str] = {ABSMCPIDParams: "absmc-pid",
+                                CartesianImpedanceParams: "cartesian-impedance",
+                                OperationalSpaceParams: "operational-space"}
+"""The controllers the compiled engine runs (the classes themselves, not subclasses), each with
+the name the extension knows it by."""
 
 KNOWN_FIELDS: dict[type, frozenset[str]] = {
     Scenario: frozenset({"name", "controller", "reference", "task", "robot", "ee_frame",
@@ -54,8 +69,18 @@ KNOWN_FIELDS: dict[type, frozenset[str]] = {
                                "adaptation_gain", "leakage", "reaching_gain",
                                "inertia_estimate", "variable_c2", "exact_c2_rate", "k_hat0",
                                "posture_stiffness", "posture_damping", "posture",
-                               *CONTACT_AWARE}),
+                               "contact_selection", "integral", "approach"}),
+    ContactSelection: frozenset({"force_on", "force_off", "dwell", "stiffen_from",
+                                 "stiffen_rate"}),
+    IntegralManagement: frozenset({"windup_limit", "at_touch"}),
+    ApproachShaping: frozenset({"surfaces", "contact_speed", "time_constant"}),
+    ApproachSurface: frozenset({"face", "position"}),
     VariableC2: frozenset({"selection", "eta", "_free", "_eta"}),
+    CartesianImpedanceParams: frozenset({"impedance", "posture_stiffness", "posture_damping",
+                                         "posture"}),
+    OperationalSpaceParams: frozenset({"impedance", "posture_stiffness", "posture_damping",
+                                       "posture"}),
+    Impedance: frozenset({"inertia", "damping", "stiffness"}),
     EndEffectorPosition: frozenset({"damping"}),
     EndEffectorPose: frozenset({"damping"}),
     SingularityRobustDamping: frozenset({"threshold", "max_damping"}),
@@ -68,8 +93,7 @@ KNOWN_FIELDS: dict[type, frozenset[str]] = {
 """The fields of each class the compiled engine knows: every field it had when it was written,
 and those it knows to have no part in its loop (``Scenario.mujoco``, the MuJoCo plant's
 settings; ``BoxObstacle.intended_face``, read by the metrics). A class that gains a field is
-refused until the engine learns it; the contact-aware options are known, and refused unless
-they are off (:data:`CONTACT_AWARE`)."""
+refused until the engine learns it."""
 
 
 def _not_known(part: str, value: Any, kinds: tuple[type, ...]) -> str | None:
@@ -105,7 +129,7 @@ class CompiledEngine:
         line saying what it does not run."""
         checks: list[tuple[str, Any, tuple[type, ...]]] = [
             ("scenario", scenario, (Scenario,)),
-            ("controller", scenario.controller, (ABSMCPIDParams,)),
+            ("controller", scenario.controller, tuple(CONTROLLERS)),
             ("task", scenario.task, (EndEffectorPosition, EndEffectorPose)),
             ("sensors", scenario.sensors, (SensorParams,)),
             ("simulation", scenario.simulation, (SimulationParams,)),
@@ -113,18 +137,24 @@ class CompiledEngine:
         damping = getattr(scenario.task, "damping", None)
         if damping is not None:
             checks.append(("task damping", damping, (SingularityRobustDamping,)))
+        impedance = getattr(scenario.controller, "impedance", None)
+        if impedance is not None:
+            checks.append(("impedance", impedance, (Impedance,)))
         schedule = getattr(scenario.controller, "variable_c2", None)
         if schedule is not None:
             checks.append(("variable c_2 schedule", schedule, (VariableC2,)))
+        for part, kind in (("contact_selection", ContactSelection),
+                           ("integral", IntegralManagement), ("approach", ApproachShaping)):
+            option = getattr(scenario.controller, part, None)
+            if option is not None:
+                checks.append((part, option, (kind,)))
+                checks += [("approach surface", face, (ApproachSurface,))
+                           for face in getattr(option, "surfaces", ())]
         checks += [("obstacle", ob, (BoxObstacle,)) for ob in scenario.obstacles]
         for part, value, kinds in checks:
             reason = _not_known(part, value, kinds)
             if reason is not None:
                 return reason
-        on = [name for name in CONTACT_AWARE if getattr(scenario.controller, name) is not None]
-        if on:
-            return (f"the contact-aware option {on[0]} is on; the compiled engine runs the "
-                    "law without them (the Python engine runs every option)")
         return None
 
     def run(self, scenario: Scenario, progress: ProgressCallback | None,
@@ -142,7 +172,8 @@ class CompiledEngine:
         """
         simulator, q0 = scenario.build(self.name, note)
         controller, task = simulator.controller, getattr(simulator.controller, "task", None)
-        assert isinstance(controller, ABSMCPID) and isinstance(task, EndEffectorTask)
+        assert isinstance(controller, (ABSMCPID, ImpedanceLaw))
+        assert isinstance(task, EndEffectorTask)
         prm, sensors = simulator.params, simulator.sensors.params
         n, steps = simulator.plant.nv, prm.steps
         noise_bytes = 8 * ((n if sensors.position_noise else 0)
@@ -154,7 +185,8 @@ class CompiledEngine:
             arrays[name] = np.ascontiguousarray(series, dtype=float)
         arrays.update(_noise(simulator, steps))
         loop = self.module.ClosedLoop(
-            **_controller(simulator, controller, task), arrays=arrays,
+            **_controller(self.module, simulator, scenario.controller, controller, task),
+            arrays=arrays,
             boxes=[(*ob.center, *ob.half_extents, ob.stiffness, ob.damping)
                    for ob in simulator.contact.obstacles],
             time_constant=sensors.velocity_time_constant, torque_limit=simulator.torque_limit,
@@ -177,26 +209,52 @@ class CompiledEngine:
         return simulator.result(run, steps, started)
 
 
-def _controller(simulator: Simulator, controller: ABSMCPID,
-                task: EndEffectorTask) -> dict[str, Any]:
-    """The ABSMC-PID's models, gains and options as the extension takes them."""
-    params = controller.params
-    model, plant = controller.model, simulator.plant
+def _controller(module: ModuleType, simulator: Simulator, params: ControllerParams,
+                controller: ABSMCPID | ImpedanceLaw, task: EndEffectorTask) -> dict[str, Any]:
+    """The models, gains and options of the controller ``params`` built as the extension
+    takes them."""
+    assert isinstance(params, (ABSMCPIDParams, ImpedanceLawParams))
+    model, plant = task.robot, simulator.plant
     p = controller.dim
-    gains = params.vectors(p)
+    gains: dict[str, Any]
+    estimate, exact_c2_rate = None, False
+    if isinstance(params, ABSMCPIDParams):
+        gains = params.vectors(p)
+        estimate, exact_c2_rate = params.inertia_estimate, params.exact_c2_rate
+    else:                                                 # M_d, B_d, K_d of (3.48)
+        gains = {f"impedance_{name}": as_vector(f"impedance {name}",
+                                                getattr(params.impedance, name), p)
+                 for name in ("inertia", "damping", "stiffness")}
     if model.nv > p:                                      # μ_N and Nᵀ τ_0 (control/posture.py)
         gains["posture_stiffness"] = as_vector("posture_stiffness", params.posture_stiffness,
                                                model.nv)
         gains["posture_damping"] = as_vector("posture_damping", params.posture_damping, model.nv)
     damping = task.space.damping_law
-    estimate = params.inertia_estimate
     return dict(plant=plant.model.saveToString(), model=model.model.saveToString(),
                 frame=model.ee_id, p=p, nq=model.nq, n=model.nv,
                 gains={k: np.asarray(g, dtype=float) for k, g in gains.items()},
-                exact_c2_rate=params.exact_c2_rate,
+                exact_c2_rate=exact_c2_rate,
                 inertia_estimate=None if estimate is None else np.asarray(estimate, dtype=float),
                 posture=None if params.posture is None else np.asarray(params.posture),
-                damping=(damping.threshold, damping.max_damping))
+                damping=(damping.threshold, damping.max_damping),
+                contact_aware=_contact_aware(module, params),
+                controller=CONTROLLERS[type(params)])
+
+
+def _contact_aware(module: ModuleType, params: ControllerParams) -> Any:
+    """ABSMC-PID's contact-aware options (validated by their classes) as the extension's
+    ``ContactAware``, each None where it is off (all of them for another controller)."""
+    selection, integral, approach = (getattr(params, name, None) for name in
+                                     ("contact_selection", "integral", "approach"))
+    return module.ContactAware(
+        selection=None if selection is None else module.ContactSelection(
+            selection.force_on, selection.force_off, selection.dwell, selection.stiffen_from,
+            selection.stiffen_rate),
+        integral=None if integral is None else module.IntegralManagement(
+            integral.windup_limit, getattr(module.AtTouch, integral.at_touch)),
+        approach=None if approach is None else module.ApproachShaping(
+            [module.ApproachSurface(face.axis, face.normal, face.position)
+             for face in approach.surfaces], approach.contact_speed, approach.time_constant))
 
 
 def _noise(simulator: Simulator, steps: int) -> dict[str, FloatArray]:
@@ -219,9 +277,10 @@ def _noise(simulator: Simulator, steps: int) -> dict[str, FloatArray]:
     return {"position_noise": position, "force_noise": force} if a else {"force_noise": force}
 
 
-API_VERSION = 2
+API_VERSION = 3
 """The extension's interface this module speaks: 2 checks every argument against the models it
-loads and lets two threads advance one loop (an extension of 1 trusted them)."""
+loads and lets two threads advance one loop (an extension of 1 trusted them); 3 runs the
+contact-aware options and the two impedance baselines."""
 
 
 def load() -> CompiledEngine:
@@ -232,5 +291,5 @@ def load() -> CompiledEngine:
     found = getattr(hybrid_impedance_engine, "API_VERSION", 1)
     if found < API_VERSION:
         raise ImportError(f"the installed extension has interface {found}, this toolkit needs "
-                          f"{API_VERSION} (it checks its arguments); rebuild it")
+                          f"{API_VERSION}; rebuild it (pip install ./engine)")
     return CompiledEngine(hybrid_impedance_engine)
