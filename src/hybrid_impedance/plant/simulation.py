@@ -231,8 +231,8 @@ class Simulator:
         n, p = self.plant.nv, controller.dim
         t, ref_x, ref_v, ref_a, log, faces = (run.t, run.ref_x, run.ref_v, run.ref_a, run.series,
                                               run.faces)
-        step, guarded = checker(controller, n, p, step_budget(self.step_budget)), \
-            not is_shipped(controller)
+        step = checker(controller, n, p, step_budget(self.step_budget))    # the contract
+        guarded = not is_shipped(controller)
         for reference in (ref_x, ref_v, ref_a):     # the controller sees read-only rows
             reference.setflags(write=False)
         diagnostic_logs = tuple(run.diagnostics.items())
