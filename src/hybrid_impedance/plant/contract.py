@@ -194,6 +194,7 @@ def checker(controller: Controller, n: int, p: int, budget: float | None = None)
             return out
 
         return shipped
+
     def call(k: int, meas: Measurement, ref: Reference) -> ControlOutput:
         try:
             return step(meas, ref)
