@@ -24,7 +24,7 @@ fi
 # with it on, so without the define the two free each other's matrices differently (a false
 # heap-buffer-overflow in Eigen's handmade_aligned_free as soon as a pinocchio::Data is replaced)
 flags="-fsanitize=address -fno-omit-frame-pointer -g -DEIGEN_MALLOC_ALREADY_ALIGNED=1"
-pip install --quiet --no-deps --target "$build" \
+pip install --quiet --no-deps --upgrade --target "$build" \
   -C cmake.build-type=RelWithDebInfo \
   -C "cmake.define.CMAKE_CXX_FLAGS=$flags" \
   -C "cmake.define.CMAKE_MODULE_LINKER_FLAGS=-fsanitize=address" \
