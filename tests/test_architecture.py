@@ -225,7 +225,7 @@ def test_the_command_line_turns_errors_into_one_line(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "is not a hybrid-impedance result" in err
     assert main(["run", "wall", "--robot", "nosuchbot", "--out", str(tmp_path)]) == 1
-    assert "is not an example-robot-data robot" in capsys.readouterr().err
+    assert "--robot nosuchbot: no such URDF file" in capsys.readouterr().err
 
 
 LAYERS = {"model": 0, "control": 1, "plant": 1, "analysis": 2, "experiments": 3, "present": 4}

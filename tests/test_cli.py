@@ -1,6 +1,10 @@
 """The command line: files written, metrics.json contract, clear errors."""
 
 import json
+import os
+import stat
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -30,7 +34,9 @@ def test_run_thesis_writes_results_metrics_and_plots(tmp_path, capsys):
 
 def test_bad_duration_is_a_clear_error(tmp_path, capsys):
     assert main(["run", "thesis", "--out", str(tmp_path), "--duration", "-1"]) == 1
-    assert "duration must be a finite number > 0" in capsys.readouterr().err
+    assert capsys.readouterr().err == (
+        "hybrid-impedance run: error: argument --duration: must be a finite number > 0, got -1; "
+        "see 'hybrid-impedance run --help'\n")
 
 
 def test_run_thesis_contact_aware_writes_the_same_files_and_keys_against_the_constant_law(
@@ -45,10 +51,14 @@ def test_run_thesis_contact_aware_writes_the_same_files_and_keys_against_the_con
     assert set(reference) <= set(m) and {"literal_variable", "impact_ratio_z_literal"} <= set(m)
     for kind in ("variable", "constant"):
         assert set(m[kind]) == set(reference[kind])
-    assert {p.name for p in plain.iterdir()} < {p.name for p in aware.iterdir()}
+    plain_files = {p.name for p in plain.iterdir()} - {"variable.npz", "variable.json"}
+    assert plain_files | {"first_contact.png", "contact-aware.npz", "contact-aware.json"} == \
+        {p.name for p in aware.iterdir()}
     assert (aware / "first_contact.png").stat().st_size > 10_000
-    # "variable" is the contact-aware law; the ratio is contact-aware / constant
-    controller = SimulationResult.load(aware / "variable.npz").metadata["scenario"]["controller"]
+    # the "variable" key of metrics.json is the contact-aware law, saved under its own name;
+    # the ratio is contact-aware / constant
+    controller = SimulationResult.load(aware / "contact-aware.npz").metadata["scenario"][
+        "controller"]
     assert controller["contact_selection"] is not None and controller["approach"] is not None
     assert m["constant"] == reference["constant"]
     assert m["impact_ratio_z"] == m["variable"]["peak_impact_force_z"] / \
@@ -64,3 +74,156 @@ def test_run_wall_contact_aware_on_any_arm(tmp_path):
     assert m["scenario"]["contact_aware"] is True and (tmp_path / "first_contact.png").exists()
     assert m["variable"]["impacts"]["table"]["intended_face"] == "+z"
     assert m["variable"]["first_contact_time_z"] is not None
+
+
+# ---------------------------------------------------------------------- at the boundary
+HEAVY = ("numpy", "pinocchio", "matplotlib", "meshcat", "pandas", "trimesh", "scipy")
+
+
+def _cli(*argv: str) -> subprocess.CompletedProcess:
+    """The command line in a fresh interpreter, reporting which heavy modules it loaded."""
+    code = ("import sys\nfrom hybrid_impedance.present.cli import main\nrc = main(sys.argv[1:])\n"
+            f"print('loaded:', sorted(m for m in {HEAVY!r} if m in sys.modules))\n"
+            "sys.exit(rc)")
+    return subprocess.run([sys.executable, "-c", code, *argv], capture_output=True, text=True,
+                          timeout=120)
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["run", "thesis", "--robot", "ur5", "--pose", "--ee-frame", "foo"],
+     "hybrid-impedance run: error: --robot, --ee-frame, --pose apply to 'run wall' only, not to "
+     "'run thesis' (the COOL arm); drop them"),
+    (["run", "wall", "--blend", "1"],
+     "hybrid-impedance run: error: --blend applies to 'run thesis' only, not to 'run wall' (it "
+     "always blends in over 1 s); drop it"),
+    (["compare", "engines", "--engine", "compiled", "--out", "x"],
+     "hybrid-impedance compare: error: --engine applies to 'compare joint-space' and 'compare "
+     "contact' only, not to 'compare engines' (it runs each plant on its own engine); drop it"),
+    (["compare", "joint-space", "--blend", "1", "--out", "x"],
+     "hybrid-impedance compare: error: --blend applies to 'compare contact' and 'compare "
+     "engines' only, not to 'compare joint-space'; drop it"),
+    (["run", "wall", "--robot", "pamda"],
+     "hybrid-impedance run: error: --robot pamda: no such URDF file, bundled arm or fixed-base "
+     "example-robot-data arm; did you mean panda? 'hybrid-impedance robots' lists the arms that "
+     "run the wall scenario"),
+    (["run", "thesis", "--tpyo"],
+     "hybrid-impedance: error: unrecognized arguments: --tpyo; see 'hybrid-impedance --help'"),
+    (["run", "thesis", "--payload", "-1"],
+     "hybrid-impedance run: error: argument --payload: must be a finite number >= 0, got -1; "
+     "see 'hybrid-impedance run --help'"),
+])
+def test_bad_arguments_are_one_line_with_status_1_before_any_heavy_import(argv, message):
+    run = _cli(*argv)
+    assert run.returncode == 1
+    assert run.stderr == message + "\n"
+    assert run.stdout == "loaded: []\n"
+
+
+def test_help_states_the_defaults_without_markup_and_loads_nothing_heavy():
+    for argv in (["--help"], ["run", "--help"], ["compare", "--help"], ["sweep", "--help"]):
+        run = _cli(*argv)
+        assert run.returncode == 0 and run.stdout.endswith("loaded: []\n"), run.stderr
+        assert ":func:" not in run.stdout and "``" not in run.stdout
+    text = " ".join(_cli("run", "--help").stdout.split())
+    assert "(default: panda;" in text and "(default: ./out)" in text
+    assert "(default: 10 for thesis, 5 for wall)" in text
+
+
+def test_the_sweep_help_states_the_studys_default_bound():
+    from hybrid_impedance.experiments.sweep.study import MAX_POINTS
+    from hybrid_impedance.present.cli import sweep
+
+    assert sweep.MAX_POINTS == MAX_POINTS
+
+
+def test_messages_speak_flags_at_the_command_line():
+    from hybrid_impedance.present.cli._common import cli_words
+
+    assert cli_words("the compiled engine cannot run 'x': y; use engine='python' (or 'auto', "
+                     "which falls back to it)") == (
+        "the compiled engine cannot run 'x': y; use --engine python (or --engine auto, which "
+        "falls back to it)")
+    assert cli_words("a run of 9 s needs about 3 GB; shorten the duration or raise control_dt, "
+                     "or raise the limit with memory_limit") == (
+        "a run of 9 s needs about 3 GB; shorten --duration, or raise the limit with "
+        "--memory-limit")
+
+
+def test_robots_lists_the_arms_that_run_the_wall_scenario(capsys):
+    assert main(["robots"]) == 0
+    rows = {line.split()[0]: line.split()[1:] for line in capsys.readouterr().out.splitlines()
+            if line.strip() and not line.startswith(("arm", "-", "bundled"))}
+    assert rows["panda"] == ["yes", "yes"] and rows["kinova"] == ["yes", "no"]
+    assert "double_pendulum" not in rows and "talos" not in rows     # 2 joints; free-floating
+    assert main(["robots", "--pose"]) == 0
+    listed = capsys.readouterr().out
+    assert "\nur5 " in listed and "\nkinova " not in listed
+
+
+def test_the_shipped_list_of_wall_arms_matches_a_sample_run():
+    from hybrid_impedance.experiments.arms import wall_verdict
+    from hybrid_impedance.present.cli._common import wall_arms
+
+    arms = wall_arms()
+    assert wall_verdict("ur5", pose=True, duration=0.05) is None is arms["ur5"]["pose"]
+    assert wall_verdict("double_pendulum", pose=False) == arms["double_pendulum"]["position"]
+    from hybrid_impedance.experiments.arms import fixed_base_names
+
+    assert sorted(arms) == fixed_base_names()
+
+
+def test_a_refused_run_leaves_no_folder_behind(tmp_path, capsys):
+    out = tmp_path / "new"
+    assert main(["run", "thesis", "--engine", "warp", "--out", str(out)]) == 1
+    assert "there is no engine 'warp'" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_a_diverged_run_writes_what_it_has_and_says_so(tmp_path, capsys):
+    # the Kinova's 6-D wall task diverges at t ≈ 0.023 s (data/wall_arms.json)
+    out = tmp_path / "kinova"
+    assert main(["run", "wall", "--robot", "kinova", "--pose", "--duration", "0.2", "--out",
+                 str(out), "--no-plots"]) == 1
+    err = capsys.readouterr().err
+    line = next(x for x in err.splitlines() if x.startswith("hybrid-impedance run: error:"))
+    assert "run diverged at t = " in line and f"are in {out} (open {out / 'index.html'})" in line
+    assert "\nhybrid-impedance run: error:" in "\n" + err.split("\r")[-1]   # progress ended
+    figures = json.loads((out / "metrics.json").read_text())
+    kind = next(iter(figures["diverged"]))
+    partial = SimulationResult.load(out / f"{kind}.npz")
+    assert 0 < len(partial) < 200 and np.isfinite(partial.q).all()
+    page = (out / "replay.html").read_text()
+    assert "diverged at t = " in page
+    assert 'iframe src="replay.html"' in (out / "index.html").read_text()
+
+
+def test_outputs_follow_the_umask_and_the_index_ties_them_together(tmp_path, capsys):
+    old = os.umask(0o022)
+    try:
+        assert main(["run", "thesis", "--out", str(tmp_path), "--duration", "0.2"]) == 0
+    finally:
+        os.umask(old)
+    for name in ("variable.npz", "variable.json", "metrics.json", "replay.html", "index.html",
+                 "forces.png"):
+        assert stat.S_IMODE((tmp_path / name).stat().st_mode) == 0o644, name
+    page = (tmp_path / "index.html").read_text()
+    assert all(f'src="{p.name}"' in page for p in tmp_path.glob("*.png"))
+    assert "peak z impact force (N)" in page and 'iframe src="replay.html"' in page
+
+
+def test_no_plots_and_no_replay_skip_those_files(tmp_path, capsys):
+    assert main(["run", "thesis", "--out", str(tmp_path), "--duration", "0.1", "--no-plots",
+                 "--no-replay"]) == 0
+    assert {p.name for p in tmp_path.iterdir()} == {
+        "variable.npz", "variable.json", "constant.npz", "constant.json", "metrics.json",
+        "index.html"}
+
+
+def test_the_first_sweep_estimate_waits_for_a_pace(capsys):
+    from hybrid_impedance.present.cli.sweep import _Progress
+
+    progress = _Progress(width=10)
+    progress(1, 4, {"status": "ok"})
+    assert capsys.readouterr().err.endswith("1/4 runs  0 not ok  estimating the time left ")
+    progress(2, 4, {"status": "error"})
+    assert "2/4 runs  1 not ok  0m00s left" in capsys.readouterr().err

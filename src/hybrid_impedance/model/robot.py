@@ -11,6 +11,7 @@ from __future__ import annotations
 from collections.abc import Collection
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -19,10 +20,69 @@ from .errors import ParameterError, RobotModelError, UnknownFrameError, one_line
 from .urdf_check import check_model, check_urdf
 from .validation import positive_scalar
 
-__all__ = ["Robot", "RobotTerms", "RobotModelError", "UnknownFrameError", "bundled_urdf"]
+__all__ = ["Robot", "RobotTerms", "RobotModelError", "UnknownFrameError", "bundled_urdf",
+           "example_robot_data_files"]
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _URDF_DIR = Path(__file__).resolve().parent.parent / "urdf"
+
+
+def example_robot_data_files(name: str) -> tuple[Path, Path]:
+    """The URDF file of example-robot-data's robot ``name`` and the folder its ``package://``
+    URIs resolve against, found without loading the robot (its loader would build the mesh
+    geometry too)."""
+    loader = _loader(name)
+    model_path = _model_path(loader)
+    return ((model_path / loader.path / loader.urdf_subpath / loader.urdf_filename).resolve(),
+            (model_path / ".." / "..").resolve())
+
+
+def _model_path(loader: Any) -> Path:
+    """The folder example-robot-data's ``loader`` finds its robot's files under."""
+    from example_robot_data.utils import getModelPath
+
+    relative = Path(loader.path) / loader.urdf_subpath / loader.urdf_filename
+    return Path(loader.model_path or getModelPath(str(relative)))
+
+
+def _loader(name: str) -> Any:
+    """The example-robot-data loader class of ``name`` (a fixed-base robot), or a
+    :class:`RobotModelError` naming the nearest fixed-base names."""
+    import difflib
+
+    from example_robot_data.robots_loader import ROBOTS
+
+    loader = ROBOTS.get(name)
+    arms = sorted(n for n, c in ROBOTS.items() if not c.free_flyer)
+    if loader is None:
+        near = difflib.get_close_matches(name, arms, n=3, cutoff=0.5)
+        hint = f"did you mean {' or '.join(near)}? " if near else ""
+        raise RobotModelError(f"{name!r} is not an example-robot-data robot; {hint}its "
+                              f"fixed-base arms are {', '.join(arms)}")
+    return loader
+
+
+def _example_robot_data_model(name: str) -> tuple[pin.Model, np.ndarray]:
+    """Pinocchio's model of example-robot-data's robot ``name`` and its reference posture, as
+    the package's loader builds them (same URDF, same SRDF posture and rotor parameters) but
+    without the visual and collision geometry, which a run never uses (a viewer builds it from
+    the URDF: :func:`~hybrid_impedance.present.viz.scene.visual_model`). A loader with its own
+    construction, or one of an SDF file, is run as it is."""
+    from example_robot_data.utils import RobotLoader, readParamsFromSrdf
+
+    loader = _loader(name)
+    own = any("__init__" in vars(k) for k in loader.__mro__ if k not in (RobotLoader, object))
+    if own or not loader.urdf_filename:
+        wrapper = loader().robot
+        return wrapper.model, np.asarray(wrapper.q0, dtype=float)
+    urdf, _ = example_robot_data_files(name)
+    model = pin.buildModelFromUrdf(str(urdf))
+    if not loader.srdf_filename:
+        return model, pin.neutral(model)
+    srdf = _model_path(loader) / loader.path / loader.srdf_subpath / loader.srdf_filename
+    q0 = readParamsFromSrdf(model, str(srdf), False, loader.has_rotor_parameters,
+                            loader.ref_posture)
+    return model, np.asarray(q0, dtype=float)
 
 
 def bundled_urdf(name: str) -> Path:
@@ -238,24 +298,21 @@ class Robot:
                                 locked_joints: Collection[str] | str = "auto") -> Robot:
         """Load a robot of ``example-robot-data`` by name (e.g. ``"ur5"``), at its reference
         posture, with its gripper fingers locked by default. Its URDF file and the model
-        example-robot-data builds from it are validated as for :meth:`from_urdf`."""
-        from example_robot_data.robots_loader import ROBOTS
-
-        if name not in ROBOTS:
-            raise RobotModelError(f"{name!r} is not an example-robot-data robot; "
-                                  f"known names: {', '.join(sorted(ROBOTS))}")
-        loader = ROBOTS[name]()
-        wrapper = loader.robot
-        urdf = Path(loader.df_path).resolve()
-        if ROBOTS[name].free_flyer:
+        example-robot-data builds from it are validated as for :meth:`from_urdf`. Only the
+        kinematic and inertial model is built: the meshes load when a viewer draws the
+        robot."""
+        if _loader(name).free_flyer:
+            urdf, _ = example_robot_data_files(name)
             raise RobotModelError(
                 f"example-robot-data loads {name!r} with a free-floating base; this toolkit is "
                 "for fixed-base arms. If it is an arm on a fixed base, load its URDF by path "
                 f"(Robot.from_urdf({str(urdf)!r})); otherwise try "
                 "panda, ur5, kinova, z1, xarm7, ...")
-        locked = _locked_names(wrapper.model, locked_joints, name)
-        check_model(wrapper.model, check_urdf(urdf), locked)
-        model, q_ref = _lock_joints(wrapper.model, np.asarray(wrapper.q0, dtype=float), locked)
+        full, q0 = _example_robot_data_model(name)
+        urdf, _ = example_robot_data_files(name)   # validated as example-robot-data read it
+        locked = _locked_names(full, locked_joints, name)
+        check_model(full, check_urdf(urdf), locked)
+        model, q_ref = _lock_joints(full, q0, locked)
         return cls(model, ee_frame, name=name, source=f"example-robot-data:{name}",
                    reference_q=q_ref)
 

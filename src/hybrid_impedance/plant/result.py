@@ -201,9 +201,18 @@ def writable_folder(folder: str | Path, flag: str = "--out") -> Path:
     return folder
 
 
+def _umask() -> int:
+    """The process's file-mode creation mask (read by setting it and setting it back)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
 class atomic_write:  # noqa: N801 (used like open())
     """``with atomic_write(path) as handle:`` writes a binary file under a temporary name in
-    the same folder and moves it onto ``path`` only when the block succeeds."""
+    the same folder and moves it onto ``path`` only when the block succeeds. The file gets the
+    mode ``open()`` would give it (0666 less the umask: 0644 under the usual 022), not the
+    0600 of a temporary file."""
 
     def __init__(self, path: Path) -> None:
         self.path = Path(path)
@@ -218,6 +227,7 @@ class atomic_write:  # noqa: N801 (used like open())
     def __exit__(self, kind, value, traceback) -> None:
         self._handle.close()
         if kind is None:
+            os.chmod(self._name, 0o666 & ~_umask())
             os.replace(self._name, self.path)
         else:
             os.unlink(self._name)

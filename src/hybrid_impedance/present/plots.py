@@ -4,6 +4,13 @@ Every function takes ``{label: SimulationResult}`` (one or more runs drawn on th
 returns a :class:`matplotlib.figure.Figure`. They work for any task (p = 3, p = 6, joints) and
 any controller; :func:`save_all` skips, with a note, a figure whose data a run lacks (the
 sliding variable of a controller that has none, a Cartesian path of a joint task).
+
+So that they read at a glance: each run has its colour and its line style (a run drawn over
+another stays visible), the axes are fitted to the data, a run named in ``diverged`` is
+labelled so and never sets the scale, a short spike (the torque at the start) is drawn off a
+robust range with its value written in the panel instead of flattening the rest, and a line
+is thinned to at most :data:`MAX_POINTS` points keeping each stretch's extremes (the figures
+do not change at print resolution).
 """
 
 from __future__ import annotations
@@ -11,6 +18,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -24,11 +32,75 @@ from ..plant.result import SimulationResult, atomic_write
 
 __all__ = ["tracking", "forces", "torques", "paths", "sliding", "impedance", "first_contact",
            "save_all", "save_figure", "SavedFigures", "stacked_figure", "series_panels",
-           "torque_panels", "joint_errors"]
+           "torque_panels", "joint_errors", "thin", "STYLES", "MAX_POINTS"]
 
 AXIS = "xyz"
 Runs = Mapping[str, SimulationResult]
 _UNITS = {"x": "m", "y": "m", "z": "m"}
+STYLES = ("-", "--", "-.", ":")
+"""Line style of the i-th run (with the i-th colour of the cycle)."""
+MAX_POINTS = 2000
+"""Points drawn per line at most (min and max of each stretch: spikes kept)."""
+
+
+def thin(t: np.ndarray, y: np.ndarray, max_points: int = MAX_POINTS) -> tuple[np.ndarray,
+                                                                              np.ndarray]:
+    """``(t, y)`` with at most about ``max_points`` samples: the first and the largest and
+    smallest sample of each of ``max_points / 2`` equal stretches, in time order, so that the
+    envelope (and every peak) of a 1 kHz log survives."""
+    n = len(t)
+    if n <= max_points:
+        return t, y
+    edges = np.linspace(0, n, max_points // 2 + 1).astype(int)
+    keep = [0, n - 1]
+    for lo, hi in zip(edges[:-1], edges[1:], strict=True):
+        part = y[lo:hi]
+        keep += [lo + int(np.argmin(part)), lo + int(np.argmax(part))]
+    index = np.unique(keep)
+    return t[index], y[index]
+
+
+def _style(i: int) -> dict[str, Any]:
+    return {"color": f"C{i % 10}", "ls": STYLES[i % len(STYLES)]}
+
+
+def _label(name: str, diverged: Mapping[str, str]) -> str:
+    return f"{name} ({diverged[name]})" if name in diverged else name
+
+
+def _fit(ax: Axes, values: list[np.ndarray], robust: bool, unit: str,
+         times: list[np.ndarray] | None = None) -> None:
+    """Set the y range of ``ax`` from ``values`` (the runs that set the scale). With
+    ``robust``, a spike above 3 times the 1st–99th percentile span is drawn off the range and
+    its extreme (and time, from ``times``) written in the panel."""
+    finite = [v[np.isfinite(v)] for v in values]
+    data = np.concatenate(finite) if finite else np.zeros(0)
+    if data.size == 0:
+        return
+    low, high = float(data.min()), float(data.max())
+    if robust:
+        p_low, p_high = (float(v) for v in np.percentile(data, [1.0, 99.0]))
+        span = max(p_high - p_low, 1e-12)
+        if high - low > 3.0 * span:
+            notes = []
+            for extreme, inside in ((high, high <= p_high + 0.5 * span),
+                                    (low, low >= p_low - 0.5 * span)):
+                if inside:
+                    continue
+                when = ""
+                if times is not None:
+                    for v, t in zip(values, times, strict=True):
+                        hits = np.flatnonzero(v == extreme)
+                        if hits.size:
+                            when = f" at t = {t[hits[0]]:.3g} s"
+                            break
+                notes.append(f"{extreme:.4g} {unit}{when}")
+            low, high = max(low, p_low - 0.5 * span), min(high, p_high + 0.5 * span)
+            ax.text(0.99, 0.96, "off scale: " + ", ".join(notes), transform=ax.transAxes,
+                    ha="right", va="top", fontsize=7,
+                    bbox={"facecolor": "white", "alpha": 0.8, "lw": 0})
+    pad = 0.05 * max(high - low, 1e-9)
+    ax.set_ylim(low - pad, high + pad)
 
 
 def stacked_figure(rows: int, title: str, height: float = 2.4) -> tuple[Figure, list[Axes]]:
@@ -43,16 +115,30 @@ def stacked_figure(rows: int, title: str, height: float = 2.4) -> tuple[Figure, 
 
 def series_panels(runs: Runs, title: str, series: Callable[[SimulationResult], np.ndarray],
                   columns: Sequence[int], labels: Sequence[str], lw: float = 1.0,
-                  reference: Callable[[SimulationResult], np.ndarray] | None = None) -> Figure:
-    """One panel per column of ``series(run)``, every run on each panel (and, dashed, the
-    first run's ``reference``)."""
+                  reference: Callable[[SimulationResult], np.ndarray] | None = None,
+                  diverged: Mapping[str, str] | None = None, robust: bool = False,
+                  unit: str = "") -> Figure:
+    """One panel per column of ``series(run)``, every run on each panel (and, black dotted,
+    the first run's ``reference``). The runs named in ``diverged`` (name: when) are labelled
+    so and do not set the y range (unless every run diverged); ``robust`` draws a spike off
+    the range (in ``unit``), noted in the panel."""
+    diverged = dict(diverged or {})
     fig, panels = stacked_figure(len(columns), title)
     first = next(iter(runs.values()))
+    scale = [name for name in runs if name not in diverged] or list(runs)
     for ax, i, label in zip(panels, columns, labels, strict=True):
+        values, times = [], []
         if reference is not None:
-            ax.plot(first.t, reference(first)[:, i], "k--", lw=1.2, label="desired")
-        for name, r in runs.items():
-            ax.plot(r.t, series(r)[:, i], lw=lw, label=name)
+            ax.plot(*thin(first.t, reference(first)[:, i]), "k:", lw=1.4, label="desired")
+            values.append(reference(first)[:, i])
+            times.append(first.t)
+        for k, (name, r) in enumerate(runs.items()):
+            column = series(r)[:, i]
+            ax.plot(*thin(r.t, column), lw=lw, label=_label(name, diverged), **_style(k))
+            if name in scale:
+                values.append(column)
+                times.append(r.t)
+        _fit(ax, values, robust, unit, times)
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
     panels[0].legend(loc="best", fontsize=8)
@@ -63,45 +149,63 @@ def _axis_label(axis: str) -> str:
     return f"{axis} ({_UNITS.get(axis, 'rad')})"
 
 
-def tracking(runs: Runs, axes: Sequence[int] | None = None) -> Figure:
+def tracking(runs: Runs, axes: Sequence[int] | None = None,
+             diverged: Mapping[str, str] | None = None) -> Figure:
     """Task position against the reference along the given task axes (default the first two;
     seed Figure 3.3)."""
     names = next(iter(runs.values())).task_axes
     axes = range(min(2, len(names))) if axes is None else axes
     return series_panels(runs, "Trajectory tracking", lambda r: r.task_position, axes,
                          [_axis_label(names[i]) for i in axes],
-                         reference=lambda r: r.task_reference)
+                         reference=lambda r: r.task_reference, diverged=diverged)
 
 
-def forces(runs: Runs, axes: Sequence[int] = (0, 2)) -> Figure:
-    """Interaction force F_e on the environment along the given axes (seed Figure 3.4)."""
+def forces(runs: Runs, axes: Sequence[int] = (0, 2),
+           diverged: Mapping[str, str] | None = None) -> Figure:
+    """Interaction force F_e on the environment along the given axes (seed Figure 3.4); the
+    runs in ``diverged`` (name: when) are marked and do not set the scale."""
     return series_panels(runs, "Interaction force F_e (force on the environment)",
-                         lambda r: r.force, axes, [f"F_{AXIS[i]} (N)" for i in axes])
+                         lambda r: r.force, axes, [f"F_{AXIS[i]} (N)" for i in axes],
+                         diverged=diverged)
 
 
-def torques(runs: Runs) -> Figure:
-    """Joint torque commands (seed Figure 3.5)."""
+def torques(runs: Runs, diverged: Mapping[str, str] | None = None) -> Figure:
+    """Joint torque commands (seed Figure 3.5), on a robust range: the start spike's extreme
+    is written in the panel; the runs in ``diverged`` do not set the scale."""
     n = next(iter(runs.values())).tau.shape[1]
     return series_panels(runs, "Joint torque commands", lambda r: r.tau, range(n),
-                         [f"τ_{j + 1} (N·m)" for j in range(n)], lw=0.8)
+                         [f"τ_{j + 1} (N·m)" for j in range(n)], lw=0.8, diverged=diverged,
+                         robust=True, unit="N·m")
 
 
-def paths(runs: Runs, obstacles: Sequence[BoxObstacle] = ()) -> Figure:
+def paths(runs: Runs, obstacles: Sequence[BoxObstacle] = (),
+          diverged: Mapping[str, str] | None = None) -> Figure:
     """End-effector paths in the x–y and y–z planes with the obstacles' sections (seed
     Figure 3.6); the desired path where the task has one (:attr:`SimulationResult.
-    ee_reference`)."""
+    ee_reference`). The axes are fitted to the paths (equal scale on both, 15 % margin, at
+    least 5 cm), not to the obstacles; the runs in ``diverged`` do not set them."""
+    diverged = dict(diverged or {})
     fig, (ax_xy, ax_yz) = plt.subplots(1, 2, figsize=(11, 4.6), constrained_layout=True)
     fig.suptitle("End-effector paths")
     desired = next(iter(runs.values())).ee_reference
+    scale = [r.x for name, r in runs.items() if name not in diverged] or \
+        [r.x for r in runs.values()]
+    points = np.concatenate([*scale, *([] if desired is None else [desired])])
+    points = points[np.isfinite(points).all(axis=1)]
     for ax, (i, j) in ((ax_xy, (0, 1)), (ax_yz, (1, 2))):
         if desired is not None:
-            ax.plot(desired[:, i], desired[:, j], "k--", lw=1.2, label="desired")
-        for label, r in runs.items():
-            ax.plot(r.x[:, i], r.x[:, j], lw=0.9, label=label)
+            ax.plot(desired[:, i], desired[:, j], "k:", lw=1.4, label="desired")
+        for k, (label, r) in enumerate(runs.items()):
+            ax.plot(r.x[:, i], r.x[:, j], lw=0.9, label=_label(label, diverged), **_style(k))
         ax.set_xlabel(f"{AXIS[i]} (m)")
         ax.set_ylabel(f"{AXIS[j]} (m)")
         ax.grid(alpha=0.3)
-        ax.autoscale(False)
+        low, high = points[:, [i, j]].min(axis=0), points[:, [i, j]].max(axis=0)
+        half = max(0.575 * float(np.max(high - low)), 0.025)
+        middle = 0.5 * (low + high)
+        ax.set_xlim(middle[0] - half, middle[0] + half)
+        ax.set_ylim(middle[1] - half, middle[1] + half)
+        ax.set_aspect("equal", adjustable="box")
         for k, ob in enumerate(obstacles):
             lo, hi = ob.lower, ob.upper
             ax.add_patch(Rectangle((lo[i], lo[j]), hi[i] - lo[i], hi[j] - lo[j],
@@ -112,14 +216,17 @@ def paths(runs: Runs, obstacles: Sequence[BoxObstacle] = ()) -> Figure:
 
 def _per_axis(runs: Runs, title: str, names: Sequence[str], labels: Sequence[str],
               ncol: int) -> Figure:
-    """One panel per diagnostic in ``names``, one line per run and task axis."""
+    """One panel per diagnostic in ``names``, one line per run and task axis: the colour
+    says the axis and the line style the run, so that equal lines of two runs both show."""
     fig, panels = stacked_figure(len(names), title)
-    for label, r in runs.items():
+    for k, (label, r) in enumerate(runs.items()):
         axes = r.task_axes
         for ax, name in zip(panels, names, strict=True):
             series = r.diagnostics[name]
-            for i in range(series.shape[1]):
-                ax.plot(r.t, series[:, i], lw=0.8, label=f"{label} {axes[i]}")
+            for i in range(series.shape[1]):     # colour: the axis; line style: the run
+                ax.plot(*thin(r.t, series[:, i]), lw=1.1 if k == 0 else 0.9,
+                        color=f"C{i % 10}", ls=STYLES[k % len(STYLES)],
+                        label=f"{label} {axes[i]}")
     for ax, name in zip(panels, labels, strict=True):
         ax.set_ylabel(name)
         ax.grid(alpha=0.3)
@@ -216,14 +323,17 @@ class SavedFigures:
     skipped: dict[str, str] = field(default_factory=dict)
 
 
-def save_all(runs: Runs, folder: str | Path,
-             obstacles: Sequence[BoxObstacle] = ()) -> SavedFigures:
-    """Write every figure the runs have the data for as PNG into ``folder``."""
+def save_all(runs: Runs, folder: str | Path, obstacles: Sequence[BoxObstacle] = (),
+             diverged: Mapping[str, str] | None = None) -> SavedFigures:
+    """Write every figure the runs have the data for as PNG into ``folder``; the runs in
+    ``diverged`` (name: when) are marked and do not set the scales."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     makers: dict[str, Callable[[], Figure]] = {
-        "tracking": lambda: tracking(runs), "forces": lambda: forces(runs),
-        "torques": lambda: torques(runs), "paths": lambda: paths(runs, obstacles),
+        "tracking": lambda: tracking(runs, diverged=diverged),
+        "forces": lambda: forces(runs, diverged=diverged),
+        "torques": lambda: torques(runs, diverged=diverged),
+        "paths": lambda: paths(runs, obstacles, diverged),
         "sliding": lambda: sliding(runs), "impedance": lambda: impedance(runs)}
     saved = SavedFigures()
     for name, make in makers.items():

@@ -18,7 +18,7 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -28,13 +28,15 @@ from ..analysis import metrics
 from ..experiments import catalogue
 from ..experiments.scenario import Scenario
 from ..experiments.seed_figures import SEED_FIGURES
+from ..model.errors import HybridImpedanceError
 from ..plant.result import SimulationResult, atomic_write, writable_folder
-from ..plant.simulation import ProgressCallback
+from ..plant.simulation import ProgressCallback, SimulationDiverged
 from . import plots
-from .text import columns, fmt
-from .viz import Replay
+from .index_page import write_index
+from .text import columns, end_progress_line, fmt, progress_line
 
-__all__ = ["PairReport", "run_pair", "run_thesis", "run_wall", "thesis_table", "wall_table"]
+__all__ = ["PairDiverged", "PairReport", "run_pair", "run_thesis", "run_wall", "thesis_table",
+           "wall_table"]
 
 PAIR = ("variable", "constant")
 LITERAL = "literal_variable"
@@ -47,40 +49,83 @@ class PairReport:
 
     Attributes
     ----------
-    results : the two runs by kind ("variable", "constant").
+    results : the two runs by kind ("variable", "constant"); a diverged run up to its last
+        finite sample.
     figures : the content of ``metrics.json``: :func:`~hybrid_impedance.analysis.metrics.
-        summary` of each run, ``impact_ratio_z`` (variable / constant, None without contact)
-        and what the caller added.
+        summary` of each run, ``impact_ratio_z`` (variable / constant, None without contact),
+        ``diverged`` (kind: when and why) if a run diverged, and what the caller added.
     files : every file written.
     notes : figures skipped, and why.
+    labels : the name of each kind's run in the files, plots and replay ("contact-aware" for
+        the variable kind of a contact-aware pair).
     """
 
     results: dict[str, SimulationResult]
     figures: dict[str, Any]
     files: list[Path]
     notes: list[str]
+    labels: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def diverged(self) -> dict[str, str]:
+        """``{kind: "at t = ... s: reason"}`` of the runs that diverged."""
+        return dict(self.figures.get("diverged", {}))
+
+
+class PairDiverged(HybridImpedanceError, RuntimeError):
+    """A run of the pair diverged; everything up to then was written (``.report``)."""
+
+    def __init__(self, report: PairReport, out: Path) -> None:
+        runs = "; ".join(f"the {report.labels.get(kind, kind)} run diverged {why}"
+                         for kind, why in report.diverged.items())
+        super().__init__(f"{runs}. Its samples up to then, the plots and the replay are in "
+                         f"{out} (open {out / 'index.html'}); check the gains, the velocity "
+                         "filter time constant (SPEC §9) and the physics step")
+        self.report = report
 
 
 def run_pair(scenarios: Mapping[str, Scenario], out: str | Path,
              progress: Callable[[str], ProgressCallback] | None = None,
              extra: Callable[[dict[str, SimulationResult], dict[str, Any]], None] | None = None,
-             memory_limit: int | str | None = None, engine: str = "python") -> PairReport:
+             memory_limit: int | str | None = None, engine: str = "python",
+             labels: Mapping[str, str] | None = None, write_plots: bool = True,
+             write_replay: bool = True, title: str = "",
+             table: Callable[[dict[str, Any]], str] | None = None,
+             more_plots: Callable[[Path], list[Path]] | None = None) -> PairReport:
     """Run ``{"variable": ..., "constant": ...}`` and write both runs, ``metrics.json``, the
-    plots and ``replay.html`` into ``out``.
+    plots, ``replay.html`` and ``index.html`` (the table, the plots and the replay on one page)
+    into ``out``.
 
     ``progress(kind)`` makes the progress callback of each run; ``extra(results, figures)``
     may add figures to ``metrics.json`` before it is written. The folder is checked to be
     writable before the runs start, and every file is written under a temporary name and moved
     into place, so a failure leaves no half-written file; ``memory_limit`` bounds each run's log
     and the replay (:mod:`hybrid_impedance.model.resources`); ``engine`` runs them
-    (:mod:`hybrid_impedance.experiments.engines`).
+    (:mod:`hybrid_impedance.experiments.engines`). ``labels`` names each kind's run in the
+    files (``<label>.npz``), plots and replay (default: the kind). ``write_plots`` and
+    ``write_replay`` False skip the PNGs and ``replay.html``. ``table(figures)`` is the text
+    table of ``index.html`` (titled ``title``); ``more_plots(out)`` writes figures of the
+    caller's and returns their paths (with the plots).
+
+    Raises
+    ------
+    PairDiverged
+        If a run diverged: the other run still ran, and everything was written first (the
+        diverged run up to its last finite sample; marked in the plots, the replay and
+        ``metrics.json``).
     """
     out = writable_folder(out)
+    names = {kind: kind for kind in scenarios} | dict(labels or {})
     results: dict[str, SimulationResult] = {}
     figures: dict[str, Any] = {}
+    diverged: dict[str, str] = {}
     for kind, scenario in scenarios.items():
-        result = scenario.run(progress=None if progress is None else progress(kind),
-                              memory_limit=memory_limit, engine=engine)
+        try:
+            result = scenario.run(progress=None if progress is None else progress(names[kind]),
+                                  memory_limit=memory_limit, engine=engine)
+        except SimulationDiverged as err:
+            end_progress_line()
+            result, diverged[kind] = err.result, f"at t = {err.time:.4f} s: {err.reason}"
         results[kind] = result
         figures[kind] = metrics.summary(result)
         figures[kind]["torque_saturated_fraction"] = np.mean(
@@ -88,17 +133,36 @@ def run_pair(scenarios: Mapping[str, Scenario], out: str | Path,
     const_peak = figures["constant"]["peak_impact_force_z"]
     figures["impact_ratio_z"] = (figures["variable"]["peak_impact_force_z"] / const_peak
                                  if const_peak else None)
+    if diverged:
+        figures["diverged"] = diverged
     if extra is not None:
         extra(results, figures)
-    files = [r.save(out / f"{kind}.npz") for kind, r in results.items()]
-    saved = plots.save_all(results, out, next(iter(scenarios.values())).obstacles)
-    files += saved.written
-    files.append(Replay(results, memory_limit=memory_limit).save_html(out / "replay.html"))
+    files = [r.save(out / f"{names[kind]}.npz") for kind, r in results.items()]
+    named = {names[kind]: r for kind, r in results.items()}
+    marks = {names[kind]: f"diverged {why}" for kind, why in diverged.items()}
+    notes: list[str] = []
+    if write_plots:
+        saved = plots.save_all(named, out, next(iter(scenarios.values())).obstacles,
+                               diverged=marks)
+        files += saved.written
+        notes += [f"skipped {name}.png: {why}" for name, why in saved.skipped.items()]
+        if more_plots is not None:
+            files += more_plots(out)
+    if write_replay:
+        from .viz import Replay
+
+        files.append(Replay(named, memory_limit=memory_limit, marks=marks).save_html(
+            out / "replay.html"))
     with atomic_write(out / "metrics.json") as handle:
         handle.write((json.dumps(figures, indent=2) + "\n").encode())
     files.append(out / "metrics.json")
-    notes = [f"skipped {name}.png: {why}" for name, why in saved.skipped.items()]
-    return PairReport(results, figures, files, notes)
+    text = "" if table is None else table(figures)
+    files.append(write_index(out, title or ", ".join(named), text, files,
+                             [f"the {label} run {why}" for label, why in marks.items()]))
+    report = PairReport(results, figures, files, notes, names)
+    if diverged:
+        raise PairDiverged(report, out)
+    return report
 
 
 def _impact(figures: dict[str, Any], kind: str) -> str:
@@ -202,24 +266,34 @@ def _with_literal(literal: Scenario | None, out: str | Path,
     return runs, add
 
 
-def _first_contact_figure(report: PairReport, literal: dict[str, SimulationResult],
-                          out: str | Path) -> None:
-    """Write ``first_contact.png`` of the three laws of a contact-aware pair."""
-    if literal:
-        runs = {"constant c2": report.results["constant"],
-                "literal variable c2": literal[LITERAL],
-                "contact-aware": report.results["variable"]}
-        report.files.append(plots.save_figure(plots.first_contact(runs),
-                                              Path(out) / "first_contact.png"))
+def _first_contact_plot(literal: dict[str, SimulationResult],
+                        results: dict[str, SimulationResult]) -> Callable[[Path], list[Path]]:
+    """The ``more_plots`` step of :func:`run_pair` for a pair: ``first_contact.png`` of the
+    three laws when ``literal`` holds the literal law's run (a contact-aware pair), else
+    nothing. ``results`` is filled with the pair's runs before the step runs."""
+    def write(out: Path) -> list[Path]:
+        if not literal:
+            return []
+        runs = {"constant c2": results["constant"], "literal variable c2": literal[LITERAL],
+                "contact-aware": results["variable"]}
+        return [plots.save_figure(plots.first_contact(runs), out / "first_contact.png")]
+    return write
+
+
+def _labels(contact_aware: bool) -> dict[str, str]:
+    """The run names of a pair: the contact-aware law is "contact-aware", not "variable"."""
+    return {"variable": "contact-aware" if contact_aware else "variable", "constant": "constant"}
 
 
 def run_thesis(out: str | Path, duration: float = 10.0, blend: float = 0.0, seed: int = 0,
                progress: Callable[[str], ProgressCallback] | None = None,
                memory_limit: int | str | None = None,
                engine: str = "python",
-               contact_aware: bool = False) -> tuple[PairReport, str]:
+               contact_aware: bool = False, write_plots: bool = True,
+               write_replay: bool = True) -> tuple[PairReport, str]:
     """The thesis scenario (SPEC §7), variable (or, with ``contact_aware``, contact-aware)
-    and constant c_2; returns the report and the table with the seed's figures alongside."""
+    and constant c_2; returns the report and the table with the seed's figures alongside.
+    ``write_plots``, ``write_replay``: see :func:`run_pair`."""
     def scenario(kind: str, aware: bool = False) -> Scenario:
         return catalogue.thesis(kind == "variable", blend=blend, duration=duration, seed=seed,
                                 contact_aware=aware)
@@ -228,17 +302,21 @@ def run_thesis(out: str | Path, duration: float = 10.0, blend: float = 0.0, seed
     literal, add_literal = _with_literal(scenario("variable") if contact_aware else None, out,
                                          progress, memory_limit, engine)
     branches: dict[str, str] = {}
+    results: dict[str, SimulationResult] = {}
 
-    def extra(results: dict[str, SimulationResult], figures: dict[str, Any]) -> None:
-        for kind, r in results.items():
+    def extra(runs: dict[str, SimulationResult], figures: dict[str, Any]) -> None:
+        results.update(runs)
+        for kind, r in runs.items():
             branches[kind] = figures[kind]["elbow_branch"] = catalogue.elbow_branch(r.q[-1])
         figures["scenario"] = {"duration": duration, "blend": blend, "seed": seed}
         if contact_aware:
             figures["scenario"]["contact_aware"] = True
-        add_literal(results, figures)
+        add_literal(runs, figures)
 
-    report = run_pair(pair, out, progress, extra, memory_limit, engine)
-    _first_contact_figure(report, literal, out)
+    report = run_pair(pair, out, progress, extra, memory_limit, engine, _labels(contact_aware),
+                      write_plots, write_replay, f"thesis ({pair['variable'].name})",
+                      lambda figures: thesis_table(figures, branches),
+                      _first_contact_plot(literal, results))
     return report, thesis_table(report.figures, branches)
 
 
@@ -248,10 +326,12 @@ def run_wall(out: str | Path, robot: str = "panda", duration: float = 5.0, seed:
              progress: Callable[[str], ProgressCallback] | None = None,
              memory_limit: int | str | None = None,
              engine: str = "python",
-             contact_aware: bool = False) -> tuple[PairReport, str]:
+             contact_aware: bool = False, write_plots: bool = True,
+             write_replay: bool = True) -> tuple[PairReport, str]:
     """"Push against a wall" (:func:`~hybrid_impedance.experiments.catalogue.wall`) on any
     fixed-base arm, variable (or, with ``contact_aware``, contact-aware) and constant c_2;
-    returns the report and its table."""
+    returns the report and its table. ``write_plots``, ``write_replay``: see
+    :func:`run_pair`."""
     def scenario(kind: str, aware: bool = False) -> Scenario:
         return catalogue.wall(robot, ee_frame=ee_frame, locked_joints=locked_joints,
                               variable_c2=kind == "variable", duration=duration, seed=seed,
@@ -260,18 +340,21 @@ def run_wall(out: str | Path, robot: str = "panda", duration: float = 5.0, seed:
     pair = {kind: scenario(kind, contact_aware and kind == "variable") for kind in PAIR}
     literal, add_literal = _with_literal(scenario("variable") if contact_aware else None, out,
                                          progress, memory_limit, engine)
+    results: dict[str, SimulationResult] = {}
 
-    def extra(results: dict[str, SimulationResult], figures: dict[str, Any]) -> None:
+    def extra(runs: dict[str, SimulationResult], figures: dict[str, Any]) -> None:
+        results.update(runs)
         figures["scenario"] = {"robot": robot, "duration": duration, "seed": seed,
                                "payload": payload, "pose": pose}
         if contact_aware:
             figures["scenario"]["contact_aware"] = True
-        for kind, r in results.items():
+        for kind, r in runs.items():
             figures[kind]["task_axes"] = list(r.task_axes)
-        add_literal(results, figures)
+        add_literal(runs, figures)
 
-    report = run_pair(pair, out, progress, extra, memory_limit, engine)
-    _first_contact_figure(report, literal, out)
+    report = run_pair(pair, out, progress, extra, memory_limit, engine, _labels(contact_aware),
+                      write_plots, write_replay, f"wall ({pair['variable'].name})", wall_table,
+                      _first_contact_plot(literal, results))
     return report, wall_table(report.figures)
 
 
@@ -279,16 +362,13 @@ class Progress:
     """One-line progress on stderr: label, percent of simulated time, wall time."""
 
     def __init__(self, label: str, stream: Any = None) -> None:
-        import sys
-
         self.label, self.started, self.last = label, time.perf_counter(), -1
-        self.stream = sys.stderr if stream is None else stream
+        self.stream = stream
 
     def __call__(self, t: float, duration: float) -> None:
         percent = int(100 * t / duration)
         if percent // 5 != self.last // 5 or percent == 100:
             self.last = percent
             wall = time.perf_counter() - self.started
-            end = "\n" if percent >= 100 else ""
-            print(f"\r  {self.label:<10} {percent:3d} %  t = {t:5.2f} s  ({wall:4.1f} s wall)",
-                  end=end, file=self.stream, flush=True)
+            progress_line(f"  {self.label:<13} {percent:3d} %  t = {t:5.2f} s  "
+                          f"({wall:4.1f} s wall)", percent >= 100, self.stream)

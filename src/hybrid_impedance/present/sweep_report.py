@@ -20,9 +20,10 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from ..experiments.sweep.study import Study
+from ..plant.result import atomic_write
 
-__all__ = ["SEEDS", "Panel", "aggregate", "format_summary", "panels", "plot", "summary",
-           "write_report"]
+__all__ = ["SEEDS", "Panel", "aggregate", "axis_label", "format_summary", "panels", "plot",
+           "summary", "unit", "write_report"]
 
 SEEDS = frozenset({"seed", "simulation.seed"})
 """Parameters averaged over rather than plotted against."""
@@ -106,7 +107,8 @@ def plot(panel: Panel, data: pd.DataFrame, title: str = "") -> Figure:
     if (values > 0).all() and values.max() >= 50 * values.min():
         ax.set_xscale("log")
     runs = int(data["n"].max()) if len(data) else 0
-    ax.set(xlabel=panel.parameter, ylabel=f"{panel.metric} (mean ± std, ≤ {runs} runs)",
+    ax.set(xlabel=axis_label(panel.parameter),
+           ylabel=f"{axis_label(panel.metric)}, mean ± std of ≤ {runs} runs",
            title=title or f"{panel.sweep}: {panel.metric} vs {panel.parameter}")
     ax.grid(True, alpha=0.3)
     if data["group"].nunique() > 1:
@@ -114,23 +116,53 @@ def plot(panel: Panel, data: pd.DataFrame, title: str = "") -> Figure:
     return fig
 
 
+_UNITS = (  # (words of a name, unit): the first rule with a word in the name wins
+    ({"ratio", "fraction", "faces", "branch", "offs", "count", "seed"}, "1"),
+    ({"torque", "tau"}, "N·m"),
+    ({"stiffness"}, "N/m"),
+    ({"damping"}, "N·s/m"),
+    ({"force", "hat"}, "N"),
+    ({"speed", "velocity"}, "m/s"),
+    ({"mass", "payload", "inertia"}, "kg"),
+    ({"duration", "time", "dt", "blend", "period", "settle"}, "s"),
+    ({"tracking", "error", "rms", "radius", "position", "depth"}, "m"),
+    ({"c1", "c2", "eta"}, "1/s"),
+)
+
+
+def unit(name: str) -> str:
+    """The SI unit of a swept parameter or metric, from the words of its name (``"1"``: a
+    pure number): ``obstacles[0].stiffness`` is N/m, ``peak_impact_force_z`` N,
+    ``payload_mass`` kg."""
+    words = set(re.sub(r"\[\d+\]", "", name.rsplit(".", 1)[-1]).lower().split("_"))
+    return next((u for keys, u in _UNITS if keys & words), "1")
+
+
+def axis_label(name: str) -> str:
+    """``name (unit)`` for a plot axis."""
+    return f"{name} ({unit(name)})"
+
+
 def _slug(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9]+", "_", text).strip("_")
 
 
-def write_report(study: Study, table: pd.DataFrame, folder: str | Path) -> list[Path]:
-    """Write ``summary.csv`` and one PNG per panel into ``folder``; returns the paths."""
+def write_report(study: Study, table: pd.DataFrame, folder: str | Path,
+                 plots: bool = True) -> list[Path]:
+    """Write ``summary.csv`` and (with ``plots``) one PNG per panel into ``folder``; returns
+    the paths."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / "summary.csv"
     summary(study, table).to_csv(path, index=False)
     written = [path]
-    for panel in panels(study, table):
+    for panel in panels(study, table) if plots else []:
         png = folder / (f"{_slug(panel.sweep)}__{_slug(panel.metric)}_vs_"
                         f"{_slug(panel.parameter)}.png")
-        plot(panel, aggregate(table, panel),
-             f"{study.name} / {panel.sweep}: {panel.metric} vs {panel.parameter}").savefig(
-                 png, dpi=120)
+        figure = plot(panel, aggregate(table, panel),
+                      f"{study.name} / {panel.sweep}: {panel.metric} vs {panel.parameter}")
+        with atomic_write(png) as handle:
+            figure.savefig(handle, format="png", dpi=120)
         written.append(png)
     return written
 

@@ -1,5 +1,5 @@
 """``hybrid-impedance compare {joint-space,contact,engines} --out DIR [--duration S] [--seed N]
-[--blend S]``.
+[--blend S] [--engine NAME]``.
 
 ``joint-space`` runs Yang et al.'s controller, IADSC, the joint-space ABSMC-PID and computed
 torque on the 2-DoF arm (:func:`~hybrid_impedance.experiments.compare.joint_space_study`) and
@@ -13,237 +13,78 @@ native contact (:func:`~hybrid_impedance.experiments.compare.engine_study`; need
 -e ".[mujoco]"``) and writes ``table.csv``, ``table.json`` (the figures of ``metrics.json`` per
 run), ``forces_variable.png``, ``forces_constant.png`` (the three plants overlaid),
 ``replay.html`` (the three variable-c_2 runs side by side) and the runs. Every run's NPZ rebuilds
-its own scenario.
+its own scenario; ``index.html`` shows the table, the plots and the replay on one page.
 
-:func:`add_parser` adds the subcommand to the main parser; :func:`run` executes it.
+:func:`add_parser` adds the subcommand to the main parser; :func:`run` executes it (the studies
+themselves are in :mod:`._compare_studies`).
 """
 
 from __future__ import annotations
 
 import argparse
-import csv
-import json
-import sys
-from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from matplotlib.figure import Figure
-
-from ...experiments import compare, tables
-from ...experiments.seed_figures import SEED_FIGURES, SEED_TABLE_3_2
-from ...model.errors import ParameterError
-from ...model.serialization import to_jsonable
-from .. import plots
-from ..text import columns
-from ..viz import write_replay_html
+from ._common import non_negative, positive_number, reject_options
 
 __all__ = ["add_parser", "run"]
+
+_DESCRIPTION = """Compare controllers, or plants, on one plant, noise seed and payload, print
+the table next to the seed's and write table.csv, table.json, the plots, the runs (NPZ) and
+index.html into --out. joint-space: Yang et al., IADSC, the joint-space ABSMC-PID and computed
+torque on the 2-DoF arm (seed Table 3.2, Figure 3.2). contact: the ABSMC-PID (variable and
+constant c_2), Cartesian and operational-space impedance on the thesis scenario (seed Table
+3.3). engines: the thesis pair on the Python plant, on MuJoCo with the same penalty contact and
+on MuJoCo with its native contact (needs pip install -e ".[mujoco]"), with replay.html of the
+three variable-c_2 runs."""
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Add the ``compare`` subcommand to ``subparsers`` (from ``add_subparsers``)."""
     parser = subparsers.add_parser(
         "compare", help="compare controllers on one plant, noise seed and payload",
-        description=(__doc__ or "").split("\n\n")[1])
+        description=" ".join(_DESCRIPTION.split()))
     parser.add_argument("study", choices=["joint-space", "contact", "engines"],
                         help="joint-space: 2-DoF arm (seed Table 3.2); contact: the thesis "
                              "scenario (seed Table 3.3); engines: the thesis pair on the "
                              "Python plant and on MuJoCo (penalty and native contact)")
     parser.add_argument("--out", type=Path, required=True, metavar="DIR", help="output folder")
-    parser.add_argument("--duration", type=float, default=None, metavar="SECONDS",
-                        help="simulated time (default 20 s joint-space, 10 s contact and "
+    parser.add_argument("--duration", type=positive_number, default=None, metavar="SECONDS",
+                        help="simulated time (default: 20 s joint-space, 10 s contact and "
                              "engines)")
-    parser.add_argument("--seed", type=int, default=0, help="sensor-noise seed")
-    parser.add_argument("--blend", type=float, default=0.0, metavar="SECONDS",
-                        help="contact and engines: blend the reference in from the start "
-                             "pose over SECONDS (0: the literal scenario; 1 s is the documented "
-                             "variant)")
-    parser.add_argument("--engine", default="python", metavar="NAME",
-                        help="contact and joint-space: python (the reference), compiled where "
-                             "installed, or auto (the fastest that can run each controller; "
-                             "the baselines run on python)")
+    parser.add_argument("--seed", type=int, default=0, help="sensor-noise seed (default: 0)")
+    parser.add_argument("--blend", type=non_negative, default=None, metavar="SECONDS",
+                        help="contact and engines only: blend the reference in from the start "
+                             "pose over SECONDS (default: 0, the literal scenario; 1 s is the "
+                             "documented variant)")
+    parser.add_argument("--engine", default=None, metavar="NAME",
+                        help="contact and joint-space only: python (the reference; default), "
+                             "compiled where installed, or auto (the fastest that can run each "
+                             "controller; the baselines run on python)")
+    parser.add_argument("--no-replay", action="store_true",
+                        help="engines only: do not write replay.html")
     return parser
-
-
-def _report(outcome: compare.Outcome) -> None:
-    wall = outcome.result.metadata.get("wall_time_s", float("nan"))
-    engine = outcome.result.metadata.get("engine", "python")
-    print(f"  {outcome.name:<20} {outcome.status}  ({wall:.1f} s wall, {engine})",
-          file=sys.stderr)
-
-
-def _cell(value: Any, scale: float = 1.0, digits: int = 3) -> str:
-    if value is None:
-        return "—"
-    if isinstance(value, (bool, str)):
-        return str(value)
-    return f"{value * scale:.{digits}g}"
-
-
-def _write_table(rows: list[dict[str, Any]], out: Path, about: dict[str, Any]) -> list[Path]:
-    """``table.csv`` (one line per row) and ``table.json`` (``about`` and the rows)."""
-    names = list(dict.fromkeys(key for row in rows for key in row))
-    csv_path, json_path = out / "table.csv", out / "table.json"
-    with csv_path.open("w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=names)
-        writer.writeheader()
-        writer.writerows(rows)
-    json_path.write_text(json.dumps({**about, "rows": rows}, indent=2) + "\n")
-    return [csv_path, json_path]
-
-
-def _save_runs(outcomes: Mapping[str, compare.Outcome], out: Path) -> list[Path]:
-    return [o.result.save(out / f"{name}.npz") for name, o in outcomes.items()]
-
-
-def _save(fig: Figure, path: Path) -> Path:
-    fig.savefig(path, dpi=110)
-    plots.plt.close(fig)
-    return path
-
-
-def _joint_space_figures(outcomes: Mapping[str, compare.Outcome], out: Path) -> list[Path]:
-    """Torques per joint, one panel per controller (the seed's Figure 3.2), and |q − q_d|."""
-    results = {name: o.result for name, o in outcomes.items()}
-    n = next(iter(results.values())).tau.shape[1]
-    written = [_save(plots.torque_panels(results, j), out / f"torques_joint{j + 1}.png")
-               for j in range(n)]
-    written.append(_save(plots.joint_errors(results), out / "errors.png"))
-    return written
-
-
-def _joint_space_text(rows: list[dict[str, Any]]) -> str:
-    seed = SEED_TABLE_3_2
-    header = ["controller", "joint", "RMS e (mrad)", "max e (mrad)", "‖u‖", "TV", "RMS τ",
-              "peak τ", "‖u‖ @10ms", "TV @10ms", "seed ‖u‖", "seed TV", "status"]
-    body = []
-    for r in rows:
-        ref = seed.get(r["controller"])
-        j = r["joint"] - 1
-        body.append([r["controller"], str(r["joint"]), _cell(r["tracking_rms"], 1e3),
-                     _cell(r["max_error"], 1e3), _cell(r["torque_norm"]), _cell(r["torque_tv"]),
-                     _cell(r["torque_rms"]), _cell(r["torque_peak"]),
-                     _cell(r["torque_norm_decimated"]), _cell(r["torque_tv_decimated"]),
-                     _cell(ref and ref["torque_norm"][j]), _cell(ref and ref["torque_tv"][j]),
-                     r["status"]])
-    r0 = rows[0]
-    return (columns(header, body) + f"\n(torques in N·m at a sample period of "
-            f"{r0['sample_period'] * 1e3:g} ms, '@10ms' on every "
-            f"{round(r0['decimated_period'] / r0['sample_period'])}th sample; errors after "
-            f"t = {r0['settle']:g} s; the seed's sample period is not stated)")
-
-
-def _contact_text(rows: list[dict[str, Any]]) -> str:
-    seed = SEED_FIGURES
-    lines = [("status", "status", 1.0), ("peak impact F x (N)", "peak_impact_force_x", 1.0),
-             ("peak impact F z (N)", "peak_impact_force_z", 1.0),
-             ("steady F_x, last 2 s (N)", "steady_force_x", 1.0),
-             ("steady F_z, last 2 s (N)", "steady_force_z", 1.0),
-             *((f"free tracking RMS {a} (mm)", f"tracking_rms_free_{a}", 1e3) for a in "xyz"),
-             *((f"{label} joint {j} (N·m)", f"{key}_j{j}", 1.0)
-               for label, key in (("‖u‖", "torque_norm"), ("TV", "torque_tv"),
-                                  ("RMS τ", "torque_rms"), ("peak |τ|", "torque_peak"))
-               for j in (1, 2, 3)),
-             ("elbow branch at the end", "elbow_branch", 1.0),
-             ("contacts on intended faces", "contact_faces_ok", 1.0)]
-    seeds = {"peak_impact_force_z": "26 / 52", "peak_impact_force_x": "≤ 30",
-             **{f"torque_norm_j{j + 1}": f"{seed['torque_norm']['variable'][j]:g} / "
-                f"{seed['torque_norm']['constant'][j]:g}" for j in range(3)},
-             **{f"torque_tv_j{j + 1}": f"{seed['torque_tv']['variable'][j]:g} / "
-                f"{seed['torque_tv']['constant'][j]:g}" for j in range(3)}}
-    header = ["figure", *(r["controller"] for r in rows), "seed (var / const)"]
-    body = [[label, *(_cell(r[key], scale) for r in rows), seeds.get(key, "")]
-            for label, key, scale in lines]
-    return (columns(header, body) + f"\n(sample period {rows[0]['sample_period'] * 1e3:g} "
-            "ms; F_e is the force on the environment: pressing on the surface is F_z < 0; the "
-            "seed's sample period is not stated)")
-
-
-def _run_joint_space(args: argparse.Namespace) -> list[Path]:
-    if args.blend:
-        raise ParameterError("--blend applies to the contact and engines studies only; drop "
-                             "it")
-    duration = 20.0 if args.duration is None else args.duration
-    outcomes = compare.run_comparison(compare.joint_space_study(duration, args.seed), _report,
-                                      args.engine)
-    rows = tables.joint_space_table(outcomes, compare.JOINT_SPACE_SETTLE)
-    about = {"study": "joint-space", "duration": duration, "seed": args.seed,
-             "seed_table_3_2": SEED_TABLE_3_2}
-    print(_joint_space_text(rows))
-    return [*_write_table(rows, args.out, about), *_joint_space_figures(outcomes, args.out),
-            *_save_runs(outcomes, args.out)]
-
-
-def _run_contact(args: argparse.Namespace) -> list[Path]:
-    duration = 10.0 if args.duration is None else args.duration
-    outcomes = compare.run_comparison(compare.contact_study(args.blend, duration, args.seed),
-                                      _report, args.engine)
-    rows = tables.contact_table(outcomes)
-    about = {"study": "contact", "duration": duration, "blend": args.blend, "seed": args.seed,
-             "seed_figures": SEED_FIGURES}
-    print(_contact_text(rows))
-    runs = {name: o.result for name, o in outcomes.items()}
-    return [*_write_table(rows, args.out, about),
-            _save(plots.forces(runs), args.out / "forces.png"),
-            _save(plots.torques(runs), args.out / "torques.png"), *_save_runs(outcomes, args.out)]
-
-
-_ENGINE_LINES = (
-    ("status", "status", 1.0, 3), ("peak impact F_z (N)", "peak_impact_force_z", 1.0, 3),
-    ("impact ratio z (var/const)", "impact_ratio_z", 1.0, 2),
-    *((f"peak |F_e| {a} (N)", f"peak_force_{a}", 1.0, 3) for a in "xyz"),
-    *((f"steady F_{a}, last 2 s (N)", f"steady_force_{a}", 1.0, 3) for a in "xyz"),
-    ("surface lift-offs", "surface_lift_offs", 1.0, 3),
-    *((f"{label} joint {j} (N·m)", f"{key}_j{j}", 1.0, 4)
-      for label, key in (("‖u‖", "torque_norm"), ("TV", "torque_tv"), ("peak |τ|", "torque_peak"))
-      for j in (1, 2, 3)),
-    *((f"free tracking RMS {a} (mm)", f"tracking_rms_free_{a}", 1e3, 3) for a in "xyz"),
-    ("elbow branch at the end", "elbow_branch", 1.0, 3),
-    ("contacts on intended faces", "contact_faces_ok", 1.0, 3),
-    ("wall time (s)", "wall_time_s", 1.0, 3))
-
-
-def _engine_text(rows: list[dict[str, Any]]) -> str:
-    plants = list(dict.fromkeys(r["engine"] for r in rows))
-    blocks = []
-    for kind in ("variable", "constant"):
-        by_plant = {r["engine"]: r for r in rows if r["c2"] == kind}
-        body = [[label, *(_cell(by_plant[p].get(key), scale, digits) if p in by_plant else "—"
-                          for p in plants)] for label, key, scale, digits in _ENGINE_LINES]
-        body[0][1:] = [status.split(":")[0] for status in body[0][1:]]   # the reason: in the log
-        blocks.append(columns([f"{kind} c2", *plants], body))
-    return ("\n\n".join(blocks) + f"\n(sample period {rows[0]['sample_period'] * 1e3:g} ms; F_e is "
-            "the force on the environment: pressing on the surface is F_z < 0)")
-
-
-def _run_engines(args: argparse.Namespace) -> list[Path]:
-    duration = 10.0 if args.duration is None else args.duration
-    scenarios, engines = compare.engine_study(args.blend, duration, args.seed)
-    outcomes = compare.run_comparison(scenarios, _report, engines=engines)
-    rows = tables.engine_table(outcomes)
-    about = {"study": "engines", "duration": duration, "blend": args.blend, "seed": args.seed,
-             "plants": {label: {"engine": engine, "mujoco": to_jsonable(settings)}
-                        for label, (engine, settings) in compare.ENGINE_PLANTS.items()}}
-    print(_engine_text(rows))
-    written = _write_table(rows, args.out, about)
-    for kind in ("variable", "constant"):
-        runs = {name.rsplit("-", 1)[0]: o.result for name, o in outcomes.items()
-                if name.endswith(kind)}
-        written.append(_save(plots.forces(runs, axes=(0, 1, 2)),
-                             args.out / f"forces_{kind}.png"))
-        if kind == "variable":
-            written.append(write_replay_html(runs, args.out / "replay.html"))
-    return [*written, *_save_runs(outcomes, args.out)]
-
-
-_STUDIES = {"joint-space": _run_joint_space, "contact": _run_contact, "engines": _run_engines}
 
 
 def run(args: argparse.Namespace) -> int:
     """Execute the ``compare`` subcommand parsed by :func:`add_parser`; returns the exit status."""
-    args.out.mkdir(parents=True, exist_ok=True)
-    written = _STUDIES[args.study](args)
+    if args.study == "joint-space":
+        reject_options(args, {"blend": "--blend", "no_replay": "--no-replay"},
+                       "'compare joint-space'", "'compare contact' and 'compare engines'")
+    elif args.study == "contact":
+        reject_options(args, {"no_replay": "--no-replay"}, "'compare contact'",
+                       "'compare engines'")
+    else:
+        reject_options(args, {"engine": "--engine"},
+                       "'compare engines' (it runs each plant on its own engine)",
+                       "'compare joint-space' and 'compare contact'")
+    from ...plant.result import writable_folder
+    from ..index_page import write_index
+    from ._compare_studies import STUDIES
+
+    writable_folder(args.out)
+    table, written = STUDIES[args.study](args)
+    written.append(write_index(args.out, f"compare {args.study}", table, written))
     for path in written:
         print(f"wrote {path}")
     return 0

@@ -9,21 +9,26 @@ from pathlib import Path
 from typing import Any
 
 from ...model.errors import ParameterError
-from ...plant.result import SimulationResult
-from ..viz import Replay, serve_replay
+from ._common import positive_number
 
 __all__ = ["add_parser", "run", "replay_runs"]
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Add the ``replay`` subcommand to ``subparsers`` (from ``add_subparsers``)."""
-    parser = subparsers.add_parser("replay", help="replay saved runs in Meshcat")
+    parser = subparsers.add_parser(
+        "replay", help="replay saved runs in Meshcat",
+        description="Replay saved runs side by side as a self-contained HTML page (default: "
+                    "next to the first run, RUN.html) or in a live local Meshcat server.")
     parser.add_argument("runs", nargs="+", type=Path, help="NPZ files written by 'run'")
-    parser.add_argument("--html", type=Path, help="write a self-contained HTML replay here")
+    parser.add_argument("--html", type=Path, metavar="FILE",
+                        help="write the HTML replay here (default: the first run's name with "
+                             ".html, unless --open)")
     parser.add_argument("--open", action="store_true",
                         help="serve the replay in a local Meshcat server until Ctrl-C")
-    parser.add_argument("--fps", type=float, default=30.0,
-                        help="frames per simulated second (at most the runs' sample rate)")
+    parser.add_argument("--fps", type=positive_number, default=30.0,
+                        help="frames per simulated second (default: 30; at most the runs' "
+                             "sample rate)")
     parser.add_argument("--memory-limit", metavar="SIZE", default=None,
                         help="memory the replay may plan to use, e.g. 2G (default: half of the "
                              "available memory, or HI_MEMORY_LIMIT)")
@@ -33,6 +38,9 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 def replay_runs(paths: list[Path], html: Path | None, serve: bool, fps: float,
                 memory_limit: int | str | None = None) -> None:
     """Write and/or serve a Meshcat replay of saved runs (side by side when several)."""
+    from ...plant.result import SimulationResult
+    from ..viz import Replay, serve_replay
+
     runs = {path.stem: SimulationResult.load(path) for path in paths}
     if html is None and not serve:
         html = paths[0].with_suffix(".html")

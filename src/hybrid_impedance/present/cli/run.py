@@ -1,6 +1,10 @@
-"""``hybrid-impedance run {thesis,wall} --out DIR ...``: a named scenario, variable (or, with
+"""``hybrid-impedance run {thesis,wall} [--out DIR] ...``: a named scenario, variable (or, with
 ``--contact-aware``, contact-aware) and constant c_2, with its files
-(:mod:`hybrid_impedance.present.reports`)."""
+(:mod:`hybrid_impedance.present.reports`).
+
+A run that diverges still writes what it has (its samples up to then, the plots and the replay,
+marked) and exits with status 1; options of the other scenario are refused.
+"""
 
 from __future__ import annotations
 
@@ -9,64 +13,106 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from ..reports import Progress, run_thesis, run_wall
+from ._common import check_robot, non_negative, positive_number, reject_options
 
 __all__ = ["add_parser", "run"]
+
+_WALL_ONLY = {"robot": "--robot", "payload": "--payload", "ee_frame": "--ee-frame",
+              "lock": "--lock", "pose": "--pose"}
+_THESIS_ONLY = {"blend": "--blend"}
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Add the ``run`` subcommand to ``subparsers`` (from ``add_subparsers``)."""
-    parser = subparsers.add_parser("run", help="run a named scenario")
+    parser = subparsers.add_parser(
+        "run", help="run a named scenario (variable and constant c_2) and write its files",
+        description="Run a named scenario twice (the variable c_2, or with --contact-aware the "
+                    "contact-aware law, and the constant c_2) and write the runs (NPZ), "
+                    "metrics.json, the plots, replay.html and index.html (all of it on one "
+                    "page) into --out.")
     parser.add_argument("scenario", choices=["thesis", "wall"],
-                        help="thesis: SPEC §7 on the COOL arm; wall: push against a wall, any "
-                             "arm")
-    parser.add_argument("--out", type=Path, default=Path("out"), help="output folder")
-    parser.add_argument("--duration", type=float, default=None,
-                        help="simulated time, s (default 10 for thesis, 5 for wall)")
-    parser.add_argument("--blend", type=float, default=0.0, metavar="SECONDS",
-                        help="thesis: blend the reference in from the start pose over SECONDS "
-                             "(0: the literal scenario)")
-    parser.add_argument("--robot", default="panda",
-                        help="wall: a URDF path or an example-robot-data name (panda, ur5, ...)")
-    parser.add_argument("--payload", type=float, default=0.5, help="wall: payload mass, kg")
-    parser.add_argument("--ee-frame", default=None,
-                        help="wall: end-effector frame (default: picked by name)")
-    parser.add_argument("--lock", default="auto", metavar="JOINTS",
-                        help="wall: comma-separated joints to lock, 'auto' (those named "
-                             "*finger* or *gripper*) or 'none'")
-    parser.add_argument("--pose", action="store_true",
-                        help="wall: control the tool's orientation too (a 6-D task)")
+                        help="thesis: SPEC §7 on the COOL arm; wall: push against a table and "
+                             "a wall, any fixed-base arm (--robot)")
+    parser.add_argument("--out", type=Path, default=Path("out"), metavar="DIR",
+                        help="output folder (default: ./out)")
+    parser.add_argument("--duration", type=positive_number, default=None, metavar="SECONDS",
+                        help="simulated time, s (default: 10 for thesis, 5 for wall)")
+    parser.add_argument("--seed", type=int, default=0, help="sensor-noise seed (default: 0)")
     parser.add_argument("--contact-aware", action="store_true",
                         help="run the contact-aware ABSMC-PID (sensed selection and approach "
                              "shaping) against the constant c_2, and the literal variable c_2 "
                              "for first_contact.png")
-    parser.add_argument("--seed", type=int, default=0, help="sensor-noise seed")
     parser.add_argument("--engine", default="python", metavar="NAME",
-                        help="python (the reference), a compiled or MuJoCo engine where "
+                        help="python (the reference; default), compiled or mujoco where "
                              "installed, or auto (the fastest that can run the scenario)")
     parser.add_argument("--memory-limit", metavar="SIZE", default=None,
                         help="memory a run may plan to use, e.g. 2G (default: half of the "
                              "available memory, or HI_MEMORY_LIMIT)")
+    parser.add_argument("--no-plots", action="store_true", help="do not write the PNG plots")
+    parser.add_argument("--no-replay", action="store_true", help="do not write replay.html")
+    thesis = parser.add_argument_group("thesis only")
+    thesis.add_argument("--blend", type=non_negative, default=None, metavar="SECONDS",
+                        help="blend the reference in from the start pose over SECONDS "
+                             "(default: 0, the literal scenario)")
+    wall = parser.add_argument_group("wall only")
+    wall.add_argument("--robot", default=None, metavar="NAME",
+                      help="a URDF path, a bundled arm or an example-robot-data arm "
+                           "(default: panda; 'hybrid-impedance robots' lists them)")
+    wall.add_argument("--payload", type=non_negative, default=None, metavar="KG",
+                      help="payload mass, kg (default: 0.5)")
+    wall.add_argument("--ee-frame", default=None, metavar="FRAME",
+                      help="end-effector frame (default: picked by name)")
+    wall.add_argument("--lock", default=None, metavar="JOINTS",
+                      help="comma-separated joints to lock, 'auto' (those named *finger* or "
+                           "*gripper*; default) or 'none'")
+    wall.add_argument("--pose", action="store_true",
+                      help="control the tool's orientation too (a 6-D task)")
     return parser
 
 
 def run(args: argparse.Namespace) -> int:
     """Execute the ``run`` subcommand parsed by :func:`add_parser`; returns the exit status."""
     if args.scenario == "thesis":
-        duration = 10.0 if args.duration is None else args.duration
-        report, table = run_thesis(args.out, duration, args.blend, args.seed, Progress,
-                                   args.memory_limit, args.engine, args.contact_aware)
+        reject_options(args, _WALL_ONLY, "'run thesis' (the COOL arm)", "'run wall'")
     else:
-        lock = ("auto" if args.lock == "auto" else () if args.lock == "none"
-                else tuple(args.lock.split(",")))
-        duration = 5.0 if args.duration is None else args.duration
-        report, table = run_wall(args.out, args.robot, duration, args.seed, args.payload,
-                                 args.ee_frame, lock, args.pose, Progress, args.memory_limit,
-                                 args.engine, args.contact_aware)
+        reject_options(args, _THESIS_ONLY, "'run wall' (it always blends in over 1 s)",
+                       "'run thesis'")
+        check_robot(args.robot or "panda")
+    from ..reports import PairDiverged, Progress, run_thesis, run_wall
+
+    try:
+        if args.scenario == "thesis":
+            report, table = run_thesis(args.out, args.duration or 10.0, args.blend or 0.0,
+                                       args.seed, Progress, args.memory_limit, args.engine,
+                                       args.contact_aware, not args.no_plots,
+                                       not args.no_replay)
+        else:
+            lock = ("auto" if args.lock in (None, "auto") else () if args.lock == "none"
+                    else tuple(args.lock.split(",")))
+            report, table = run_wall(args.out, args.robot or "panda", args.duration or 5.0,
+                                     args.seed, 0.5 if args.payload is None else args.payload,
+                                     args.ee_frame, lock, args.pose, Progress,
+                                     args.memory_limit, args.engine, args.contact_aware,
+                                     not args.no_plots, not args.no_replay)
+    except PairDiverged as err:
+        print(_table(args.scenario, err.report))
+        raise
     print(table)
     for note in report.notes:
         print(note, file=sys.stderr)
-    kind = "contact-aware" if args.contact_aware else "variable"
-    print(f"wrote {args.out}/metrics.json, variable.npz ({kind}), constant.npz, replay.html and "
-          "plots")
+    runs = ", ".join(f"{label}.npz" for label in report.labels.values())
+    extras = [name for name, skip in (("plots", args.no_plots), ("replay.html", args.no_replay))
+              if not skip]
+    print(f"wrote {args.out}/index.html, metrics.json, {runs}"
+          + "".join(f", {name}" for name in extras))
     return 0
+
+
+def _table(scenario: str, report: Any) -> str:
+    """The table of a pair that diverged (the elbow branch of the thesis from its figures)."""
+    from ..reports import thesis_table, wall_table
+
+    if scenario == "thesis":
+        return thesis_table(report.figures, {kind: report.figures[kind]["elbow_branch"]
+                                             for kind in ("variable", "constant")})
+    return wall_table(report.figures)

@@ -22,27 +22,42 @@ import warnings
 from pathlib import Path
 from typing import Any, TextIO
 
-from ...experiments.sweep.study import MAX_POINTS
 from ...model.errors import ParameterError
+from ..text import end_progress_line, progress_line
+from ._common import cli_words
 
 __all__ = ["add_parser", "run"]
 
+MAX_POINTS = 100_000
+"""The default bound on a study's points (``experiments.sweep.study.MAX_POINTS``, kept here
+so that ``--help`` does not import the sweep machinery; a test holds them equal)."""
+
 
 class _Progress:
-    """``[######------]  45/90 runs  2 not ok  1m20s left`` on stderr, redrawn in place."""
+    """``[######------]  45/90 runs  2 not ok  1m20s left`` on stderr, redrawn in place.
+
+    The time left is the pace since the first finished run times the runs left: the first run
+    also paid for starting the workers, and the workers finish their first runs together.
+    """
 
     def __init__(self, width: int = 30) -> None:
-        self.width, self.failed, self.started = width, 0, time.perf_counter()
+        self.width, self.failed, self.first = width, 0, (0, 0.0)
 
     def __call__(self, done: int, total: int, record: dict[str, Any]) -> None:
         self.failed += record["status"] != "ok"
-        elapsed = time.perf_counter() - self.started
-        left = int(elapsed / done * (total - done))
+        now = time.perf_counter()
+        if self.first == (0, 0.0):
+            self.first = (done, now)
+        start, then = self.first
+        if done > start:
+            left = int((now - then) / (done - start) * (total - done))
+            eta = f"{left // 60}m{left % 60:02d}s left"
+        else:
+            eta = "estimating the time left"
         filled = self.width * done // total
         bar = "#" * filled + "-" * (self.width - filled)
-        print(f"\r[{bar}] {done:4d}/{total} runs  {self.failed} not ok  "
-              f"{left // 60}m{left % 60:02d}s left ", end="\n" if done == total else "",
-              file=sys.stderr, flush=True)
+        progress_line(f"[{bar}] {done:4d}/{total} runs  {self.failed} not ok  {eta} ",
+                      done == total)
 
 
 def _positive(text: str) -> int:
@@ -73,6 +88,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser.add_argument("--max-points", type=_positive, metavar="N",
                         help="refuse a study of more than N points (default: the study file's "
                              f"max_points, else {MAX_POINTS})")
+    parser.add_argument("--no-plots", action="store_true",
+                        help="do not write the PNG per swept parameter")
     parser.add_argument("--engine", default="python", metavar="NAME",
                         help="python (the reference), compiled where installed, or auto (the "
                              "fastest that can run each point)")
@@ -100,6 +117,7 @@ def run(args: argparse.Namespace) -> int:
     """Execute the ``sweep`` subcommand parsed by :func:`add_parser`; returns the exit status."""
     from ...experiments.sweep import load_study, run_study
     from ...experiments.sweep.workers import available_cores
+    from ..index_page import write_index
     from ..sweep_report import format_summary, summary, write_report
 
     try:
@@ -114,15 +132,20 @@ def run(args: argparse.Namespace) -> int:
                                 resume=not args.fresh, progress=_Progress(),
                                 engine=args.engine)
     except KeyboardInterrupt:
-        print(f"\ninterrupted: the finished runs are in {args.out / 'runs.jsonl'}; run the same "
+        end_progress_line()
+        print(f"interrupted: the finished runs are in {args.out / 'runs.jsonl'}; run the same "
               "command again to resume", file=sys.stderr)
         return 130
     table = outcome.table
-    written = write_report(study, table, args.out)
-    print(format_summary(summary(study, table)))
+    written = write_report(study, table, args.out, plots=not args.no_plots)
+    text = format_summary(summary(study, table))
+    print(text)
     bad = table[table["status"] != "ok"]
     for row in bad.head(5).itertuples():
-        print(f"  {row.sweep}[{row.point}] {row.status}: {str(row.error)[:160]}", file=sys.stderr)
+        print(f"  {row.sweep}[{row.point}] {row.status}: {cli_words(str(row.error))}",
+              file=sys.stderr)
+    written.append(write_index(args.out, f"sweep {study.name}", text,
+                               [*outcome.files, *written]))
     print(f"{len(table)} points: {outcome.executed} runs now, {outcome.reused} from earlier, "
           f"{len(bad)} not ok")
     for path in (*outcome.files, *written):

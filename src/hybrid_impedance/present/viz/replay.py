@@ -43,6 +43,9 @@ Results = SimulationResult | str | Path | Mapping[str, SimulationResult | str | 
 ROOT = "replay"
 """Node under ``/meshcat`` holding every run."""
 
+MAX_ARROW = 0.5
+"""Longest force arrow drawn, m (a larger force is drawn this long; its run is marked)."""
+
 
 @dataclass
 class _Run:
@@ -108,6 +111,10 @@ class Replay:
     memory_limit
         Bytes (or a size such as "2G") the replay may plan to use; default: half of the
         available memory, or ``HI_MEMORY_LIMIT`` (:mod:`hybrid_impedance.model.resources`).
+    marks
+        ``{label: note}`` written after a run's label in the legend ("diverged at t = ...").
+        The force arrow of every run is at most :data:`MAX_ARROW` long, so a diverged run's
+        force stays on the screen.
 
     Raises
     ------
@@ -124,7 +131,8 @@ class Replay:
     def __init__(self, results: Results, fps: float = 30.0, force_scale: float = 0.01,
                  spacing: float | None = None, trail_step: float = 0.1,
                  view: tuple[float, float, float] = (1.0, -0.45, 0.55),
-                 memory_limit: int | str | None = None) -> None:
+                 memory_limit: int | str | None = None,
+                 marks: Mapping[str, str] | None = None) -> None:
         for name, value in (("fps", fps), ("force_scale", force_scale),
                             ("trail_step", trail_step)):
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
@@ -134,6 +142,7 @@ class Replay:
         self.fps = float(min(fps, rate))
         """Frames per second of simulated time: the one asked for, at most the sample rate."""
         self.force_scale, self.trail_step = float(force_scale), trail_step
+        self.marks = dict(marks or {})
         self.view = np.asarray(view, dtype=float) / np.linalg.norm(view)
         obstacles = {label: tuple(BoxObstacle(**d) for d in r.metadata["scenario"]["obstacles"])
                      for label, r in runs.items()}
@@ -217,6 +226,7 @@ class Replay:
             for name, pose in zip(robot.nodes, robot.poses(r.q[j]), strict=True):
                 frame[name].set_transform(pose)
             pose, length, visible = arrow.geometry(r.x[j], -r.force[j])   # force on the robot
+            length = min(length, MAX_ARROW)
             frame["force"].set_transform(pose)
             frame["force"].set_property("visible", "boolean", visible)
             frame["force/shaft"].set_property("scale", "vector3", [1.0, max(length, 1e-6), 1.0])
@@ -241,10 +251,12 @@ class Replay:
     def legend_html(self) -> str:
         """The page's legend: run colours, force scale and where the player controls are."""
         rows = "".join(f'<div><span style="color:#{run.color:06x}">&#9632;</span> '
-                       f"{html.escape(run.label)}</div>" for run in self.runs)
+                       f"{html.escape(run.label)}"
+                       + (f' <b style="color:#b00">{html.escape(self.marks[run.label])}</b>'
+                          if run.label in self.marks else "") + "</div>" for run in self.runs)
         return (f"{rows}<div>dark line: desired path; arrow: force on the robot, "
-                f"{self.force_scale:g} m/N</div><div>Open Controls &rarr; Animations: "
-                "play, pause, time</div>")
+                f"{self.force_scale:g} m/N (at most {MAX_ARROW:g} m)</div><div>Open Controls "
+                "&rarr; Animations: play, pause, time</div>")
 
     def page(self, tree) -> str:
         """A self-contained page of a recorded scene tree, with this replay's camera target and

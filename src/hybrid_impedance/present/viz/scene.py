@@ -6,7 +6,6 @@ under it, in the world frame of the simulation (z up, metres). Colours are ``0xR
 
 from __future__ import annotations
 
-import os
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -16,7 +15,7 @@ import numpy as np
 import pinocchio as pin
 from pinocchio.visualize import MeshcatVisualizer
 
-from ...model.robot import Robot
+from ...model.robot import Robot, example_robot_data_files
 from ...plant.contact import BoxObstacle
 
 __all__ = ["PALETTE", "visual_model", "RobotDrawing", "draw_obstacles", "draw_path",
@@ -48,10 +47,8 @@ def visual_model(robot: Robot) -> pin.GeometryModel:
     """
     urdf, package_dirs = robot.source, list(robot.package_dirs)
     if urdf.startswith("example-robot-data:"):
-        from example_robot_data.robots_loader import ROBOTS
-
-        loader = ROBOTS[urdf.split(":", 1)[1]]()
-        urdf, package_dirs = loader.df_path, [os.path.join(loader.model_path, "..", "..")]
+        path, root = example_robot_data_files(urdf.split(":", 1)[1])
+        urdf, package_dirs = str(path), [str(root)]
     else:
         package_dirs += [str(folder) for folder in Path(urdf).resolve().parents]
     geometry = pin.buildGeomFromUrdf(robot.model, urdf, pin.GeometryType.VISUAL,

@@ -1,0 +1,112 @@
+"""What the subcommands share at the command-line boundary, all of it light to import: argument
+types, the check of options that do not apply, the robot-name check against the shipped list of
+arms, and the translation of the toolkit's keyword-argument wording into flags.
+
+Nothing here imports NumPy, Pinocchio or the layers below ``present``: ``--help`` and every
+error caught here answer before any of them loads.
+"""
+
+from __future__ import annotations
+
+import argparse
+import difflib
+import json
+import math
+import re
+from functools import cache
+from pathlib import Path
+
+from ...model.errors import ParameterError, RobotModelError
+
+__all__ = ["positive_number", "non_negative", "reject_options", "check_robot", "wall_arms",
+           "bundled_arms", "cli_words"]
+
+_PACKAGE = Path(__file__).resolve().parents[2]
+WALL_ARMS_FILE = _PACKAGE / "data" / "wall_arms.json"
+"""Which example-robot-data arms run the wall scenario (``scripts/wall_arms.py`` writes it)."""
+
+
+def _number(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be finite, got {text}")
+    return value
+
+
+def positive_number(text: str) -> float:
+    """An argparse type: a finite number > 0."""
+    value = _number(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text}")
+    return value
+
+
+def non_negative(text: str) -> float:
+    """An argparse type: a finite number >= 0."""
+    value = _number(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {text}")
+    return value
+
+
+def reject_options(args: argparse.Namespace, flags: dict[str, str], where: str,
+                   instead: str) -> None:
+    """Refuse every option of ``flags`` (``{dest: flag}``) given on the command line (not None
+    and not False) with one line: the flags, that they apply to ``instead`` only, and to drop
+    them."""
+    given = [flag for dest, flag in flags.items() if getattr(args, dest) not in (None, False)]
+    if given:
+        raise ParameterError(f"{', '.join(given)} {'applies' if len(given) == 1 else 'apply'} "
+                             f"to {instead} only, not to {where}; drop "
+                             f"{'it' if len(given) == 1 else 'them'}")
+
+
+@cache
+def wall_arms() -> dict[str, dict[str, str | None]]:
+    """``{name: {"position": None or why not, "pose": ...}}``: every fixed-base
+    example-robot-data arm and whether it runs the wall scenario (None: it does)."""
+    arms: dict[str, dict[str, str | None]] = json.loads(WALL_ARMS_FILE.read_text())["arms"]
+    return arms
+
+
+def bundled_arms() -> list[str]:
+    """Names of the URDF arms shipped with the package."""
+    return sorted(path.stem for path in (_PACKAGE / "urdf").glob("*.urdf"))
+
+
+def check_robot(name: str) -> None:
+    """Refuse a ``--robot`` that is neither a URDF file, a bundled arm nor a fixed-base
+    example-robot-data arm, naming the nearest arm and ``hybrid-impedance robots``."""
+    bare = name.split(":", 1)[1] if name.startswith("example-robot-data:") else name
+    if name.endswith(".urdf") or Path(name).is_file() or bare in wall_arms() \
+            or name in bundled_arms():
+        return
+    known = [*bundled_arms(), *wall_arms()]
+    near = difflib.get_close_matches(bare, known, n=1, cutoff=0.5)
+    hint = f"did you mean {near[0]}? " if near else ""
+    raise RobotModelError(f"--robot {name}: no such URDF file, bundled arm or fixed-base "
+                          f"example-robot-data arm; {hint}'hybrid-impedance robots' lists the "
+                          "arms that run the wall scenario")
+
+
+_WORDS = (
+    (re.compile(r"engine='(\w+)'"), r"--engine \1"),
+    (re.compile(r"\(or '(\w+)', which"), r"(or --engine \1, which"),
+    (re.compile(r"\bmemory_limit\b"), "--memory-limit"),
+    (re.compile(r"\bshorten the duration\b"), "shorten --duration"),
+    (re.compile(r" or raise control_dt\b"), ""),
+    (re.compile(r"\blower fps\b"), "lower --fps"),
+    (re.compile(r"\bvariable_c2=True with contact_aware=True\b"), "--contact-aware"),
+)
+
+
+def cli_words(message: str) -> str:
+    """A message of the toolkit in the command line's words: flags (``--engine python``) where
+    the library speaks of keyword arguments (``engine='python'``)."""
+    for pattern, replacement in _WORDS:
+        message = pattern.sub(replacement, message)
+    return message
+

@@ -1,0 +1,53 @@
+"""``hybrid-impedance robots [--pose | --position] [--why]``: the example-robot-data arms that
+run the wall scenario (``run wall --robot NAME``), with and without ``--pose``.
+
+The list is data shipped with the package (``data/wall_arms.json``, written by
+``scripts/wall_arms.py``, which builds and runs the scenario on every fixed-base arm of
+example-robot-data), so it answers without loading a robot. The bundled arms and any URDF file
+of a fixed-base arm are accepted by ``--robot`` too.
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from ..text import columns
+from ._common import bundled_arms, wall_arms
+
+__all__ = ["add_parser", "run"]
+
+
+def add_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Add the ``robots`` subcommand to ``subparsers`` (from ``add_subparsers``)."""
+    parser = subparsers.add_parser(
+        "robots", help="list the arms that run the wall scenario",
+        description="List the example-robot-data arms that run 'run wall --robot NAME' (and "
+                    "with --pose), and the arms bundled with the package.")
+    task = parser.add_mutually_exclusive_group()
+    task.add_argument("--pose", action="store_true",
+                      help="only the arms that run the 6-D task (run wall --pose)")
+    task.add_argument("--position", action="store_true",
+                      help="only the arms that run the 3-D task (run wall without --pose)")
+    parser.add_argument("--why", action="store_true",
+                        help="also list the fixed-base arms that do not run it, and why")
+    return parser
+
+
+def run(args: argparse.Namespace) -> int:
+    """Execute the ``robots`` subcommand parsed by :func:`add_parser`; returns the exit status."""
+    keys = ("pose",) if args.pose else ("position",) if args.position else ("position", "pose")
+    rows, refused = [], []
+    for name, verdict in sorted(wall_arms().items()):
+        if any(verdict[key] is None for key in keys):
+            rows.append((name, "yes" if verdict["position"] is None else "no",
+                         "yes" if verdict["pose"] is None else "no"))
+        else:
+            refused.append((name, next(str(verdict[key]) for key in keys)))
+    print(columns(("arm", "run wall", "run wall --pose"), rows))
+    print(f"\nbundled: {', '.join(bundled_arms())} (run wall --robot NAME, or a URDF path)")
+    if args.why and refused:
+        print("\ndo not run it:")
+        for name, why in refused:
+            print(f"  {name}: {why}")
+    return 0
