@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import asyncio
 import base64
+import json
 import os
 import re
 import shutil
@@ -108,15 +109,16 @@ def test_html_references_no_external_url(replay_html):
 
 
 # ---------------------------------------------------------------------- real browser
-def _screenshot(page: Path, png: Path) -> list[str]:
-    """Open ``page`` in headless Chromium, write a screenshot, return the JS error lines."""
+def _screenshot(page: Path, png: Path, size: str = "1000,700") -> list[str]:
+    """Open ``page`` in headless Chromium, write a screenshot (``size``: width,height in
+    pixels), return the JS error lines."""
     profile = tempfile.mkdtemp(prefix="chromium-")
     try:
         done = subprocess.run(
             [str(CHROMIUM), "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
              "--no-first-run", "--disable-background-networking", "--disable-component-update",
              "--disable-sync", "--enable-unsafe-swiftshader", "--enable-logging=stderr", "--v=0",
-             f"--user-data-dir={profile}", f"--screenshot={png}", "--window-size=1000,700",
+             f"--user-data-dir={profile}", f"--screenshot={png}", f"--window-size={size}",
              "--virtual-time-budget=3000", page.resolve().as_uri()],
             capture_output=True, text=True, timeout=90, start_new_session=True)
     finally:
@@ -162,6 +164,105 @@ def test_js_errors_are_detected(tmp_path):
     page.write_text("<html><body><script>undefined_function_xyz();</script></body></html>")
     errors = _screenshot(page, tmp_path / "broken.png")
     assert any("undefined_function_xyz" in line for line in errors)
+
+
+@pytest.fixture(scope="module")
+def wall_replays(tmp_path_factory) -> dict[str, Path]:
+    """The wall pair's replay page (0.3 s) of the Panda and of the UR5, and an empty page
+    (the same camera, background and legend, no runs) for each."""
+    folder = tmp_path_factory.mktemp("wall")
+    pages = {}
+    for arm in ("panda", "ur5"):
+        runs = {kind: scenarios.wall(arm, variable_c2=kind == "variable", duration=0.3).run()
+                for kind in ("variable", "constant")}
+        replay = Replay(runs, fps=FPS)
+        pages[arm] = replay.save_html(folder / f"{arm}.html")
+        window = OfflineWindow()
+        vis = meshcat.Visualizer(window=window)
+        replay.draw(vis)
+        vis[ROOT].delete()
+        pages[f"{arm}-empty"] = folder / f"{arm}-empty.html"
+        pages[f"{arm}-empty"].write_text(replay.page(window.tree), encoding="utf-8")
+    return pages
+
+
+def test_each_ur5_visual_is_placed_where_pinocchio_places_it():
+    """Every vertex of every UR5 mesh, as the page stores it and at the pose it is drawn,
+    lands where Pinocchio's own visual model (example-robot-data's loader) puts it."""
+    from example_robot_data.robots_loader import ROBOTS
+    from meshcat.servers.tree import find_node
+
+    from hybrid_impedance.present.viz.scene import RobotDrawing, mesh_arrays
+
+    reference = ROBOTS["ur5"]().robot
+    q = np.array([0.3, -1.1, 1.4, -0.7, 0.9, 0.2])
+    pin_data = reference.model.createData()
+    import pinocchio as pin
+
+    pin.forwardKinematics(reference.model, pin_data, q)
+    pin.updateGeometryPlacements(reference.model, pin_data, reference.visual_model,
+                                 reference.visual_data)
+    window = OfflineWindow()
+    RobotDrawing(Robot.load("ur5"), meshcat.Visualizer(window=window), 0x1F77B4).draw(q)
+    checked = 0
+    for g, placement in zip(reference.visual_model.geometryObjects,
+                            reference.visual_data.oMg, strict=True):
+        vertices, _ = mesh_arrays(g.geometry)
+        expected = vertices @ placement.rotation.T + placement.translation
+        node = find_node(window.tree, ["meshcat", "robot", "visuals", g.name])
+        geometry = umsgpack.unpackb(node.object)["object"]["geometries"][0]
+        key = geometry["data"]["attributes"]["position"]["array"].split(":", 1)[1]
+        stored = np.frombuffer(window.buffers[key].data, dtype=np.float32).reshape(-1, 3)
+        matrix = np.array(umsgpack.unpackb(node.transform)["matrix"]).reshape(4, 4).T
+        drawn = stored @ matrix[:3, :3].T + matrix[:3, 3]
+        np.testing.assert_allclose(drawn, expected, atol=2e-5, err_msg=g.name)
+        checked += 1
+    assert checked == 7                      # base, shoulder, upper arm, forearm, 3 wrists
+
+
+def test_a_mesh_is_stored_once_per_page_however_many_arms_use_it(wall_replays):
+    page = wall_replays["panda"].read_text(encoding="utf-8")
+    table = json.loads(re.search(r"var buffers = (\{.*?\});\n", page, re.S).group(1))
+    used = {label: set() for label in ("variable", "constant")}
+    for command in _page_commands(page):
+        for label in used:
+            if command.get("path", "").startswith(f"/meshcat/{ROOT}/{label}/"):
+                used[label] |= set(re.findall(r"@buffer:([0-9a-f]{24})", str(command)))
+    assert used["variable"] == used["constant"] == set(table)          # two arms, one copy
+    assert wall_replays["panda"].stat().st_size <= 8_000_000
+
+
+def _scene_pixels(page: Path, empty: Path, folder: Path) -> tuple[np.ndarray, np.ndarray]:
+    """Screenshots of a replay and of its empty page in a 16:10 window; returns (image, pixels
+    that differ)."""
+    assert _screenshot(page, folder / "page.png", "1280,800") == []
+    assert _screenshot(empty, folder / "empty.png", "1280,800") == []
+    drawn = mpimg.imread(folder / "page.png")[..., :3]
+    blank = mpimg.imread(folder / "empty.png")[..., :3]
+    return drawn, np.abs(drawn - blank).sum(axis=-1) > 0.1
+
+
+def _hue_share(image: np.ndarray, mask: np.ndarray, color: int) -> float:
+    """Share of the masked pixels whose hue is within 12° of ``color``'s (a shaded surface
+    of that colour keeps its hue)."""
+    import matplotlib.colors as mcolors
+
+    hsv = mcolors.rgb_to_hsv(image[mask])
+    target = mcolors.rgb_to_hsv(np.array([(color >> s & 255) / 255 for s in (16, 8, 0)]))
+    near = np.abs((hsv[:, 0] - target[0] + 0.5) % 1.0 - 0.5) < 12 / 360
+    return float((near & (hsv[:, 1] > 0.4)).mean())
+
+
+@pytest.mark.skipif(not CHROMIUM.exists() and not os.environ.get("CI"),
+                    reason="the browser test needs /usr/bin/chromium (apt-get install chromium); "
+                    "in CI (CI set) it fails instead of skipping")
+@pytest.mark.parametrize("arm", ["panda", "ur5"])
+def test_mesh_arms_are_tinted_and_framed(wall_replays, arm, tmp_path):
+    image, scene = _scene_pixels(wall_replays[arm], wall_replays[f"{arm}-empty"], tmp_path)
+    rows = np.flatnonzero(scene.mean(axis=1) > 0.01)
+    assert rows[-1] - rows[0] >= 0.5 * scene.shape[0], "the scene fills under half the height"
+    for color in (0x1F77B4, 0xFF7F0E):        # the legend's colours: variable, constant
+        assert _hue_share(image, scene, color) > 0.03, f"no arm drawn in #{color:06x}"
 
 
 # ---------------------------------------------------------------------- live viewer

@@ -43,6 +43,12 @@ Results = SimulationResult | str | Path | Mapping[str, SimulationResult | str | 
 ROOT = "replay"
 """Node under ``/meshcat`` holding every run."""
 
+FIELD_OF_VIEW = 75.0
+"""meshcat's default camera: vertical field of view, degrees."""
+
+FILL = 0.9
+"""Share of the view's height (from the centre to the edges) the framed scene may take."""
+
 MAX_ARROW = 0.5
 """Longest force arrow drawn, m (a larger force is drawn this long; its run is marked)."""
 
@@ -167,32 +173,56 @@ class Replay:
                      "lower --fps or replay a shorter run", memory_limit)
 
     # ------------------------------------------------------------------ layout
-    def _path_points(self) -> np.ndarray:
-        return np.concatenate([np.concatenate([_desired(run.result), run.result.x]) + run.offset
-                               for run in self.runs])
-
-    def _robot_points(self) -> np.ndarray:
-        """Origins of every robot frame at the first sample, m."""
+    def _scene_points(self) -> np.ndarray:
+        """What the camera frames, m: every robot frame's origin at the first, middle and
+        last sample, the desired and travelled paths, and the obstacles' corners."""
         points = []
         for run in self.runs:
-            model, data = run.robot.model, run.robot.data
-            pin.framesForwardKinematics(model, data, run.result.q[0])
-            points += [frame.translation + run.offset for frame in data.oMf]
-        return np.array(points)
+            model, data, r = run.robot.model, run.robot.data, run.result
+            for k in (0, len(r) // 2, len(r) - 1):
+                pin.framesForwardKinematics(model, data, r.q[k])
+                points += [frame.translation + run.offset for frame in data.oMf]
+            points += list(np.concatenate([_desired(r), r.x]) + run.offset)
+            for ob in run.obstacles:
+                points += [np.array([x, y, z]) + run.offset for x in (ob.lower[0], ob.upper[0])
+                           for y in (ob.lower[1], ob.upper[1])
+                           for z in (ob.lower[2], ob.upper[2])]
+        cloud = np.array(points)
+        return cloud[np.isfinite(cloud).all(axis=1)]
 
     @property
     def camera_target(self) -> np.ndarray:
-        """Centre of the end-effector paths of all runs, m (where the camera looks)."""
-        points = self._path_points()
+        """Centre of the box around the robots, paths and obstacles of all runs, m (where the
+        camera looks)."""
+        points = self._scene_points()
         return 0.5 * (points.min(axis=0) + points.max(axis=0))
 
     @property
     def camera_position(self) -> np.ndarray:
-        """Camera position, m: along ``view`` from :attr:`camera_target`, far enough to see
-        the robots and paths of every run."""
-        points = np.concatenate([self._path_points(), self._robot_points()])
-        size = float(np.linalg.norm(np.ptp(points, axis=0)))
-        return self.camera_target + (0.5 + 0.9 * size) * self.view
+        """Camera position, m: along ``view`` from :attr:`camera_target`, at the nearest
+        distance from which every point of the scene (:meth:`_scene_points`) is in the view,
+        in perspective, within :data:`FILL` of its height and 95 % of its width in a 16:10
+        window (meshcat's 75° vertical field of view)."""
+        points = self._scene_points() - self.camera_target
+        back = self.view
+        up = np.array([0.0, 0.0, 1.0]) - back[2] * back
+        up /= np.linalg.norm(up)
+        across, high, along = points @ np.cross(back, up), points @ up, points @ back
+        tangent = math.tan(math.radians(FIELD_OF_VIEW / 2))
+
+        def fits(distance: float) -> bool:
+            depth = distance - along                       # > 0: in front of the camera
+            return bool((depth > 0.05).all()
+                        and (np.abs(high) <= FILL * tangent * depth).all()
+                        and (np.abs(across) <= 0.95 * 1.6 * tangent * depth).all())
+
+        near, far = 0.0, 1.0
+        while not fits(far):
+            near, far = far, 2.0 * far
+        for _ in range(40):
+            middle = 0.5 * (near + far)
+            near, far = (near, middle) if fits(middle) else (middle, far)
+        return self.camera_target + far * back
 
     # ------------------------------------------------------------------ drawing
     def _indices(self, result: SimulationResult) -> np.ndarray:
@@ -258,19 +288,19 @@ class Replay:
                 f"{self.force_scale:g} m/N (at most {MAX_ARROW:g} m)</div><div>Open Controls "
                 "&rarr; Animations: play, pause, time</div>")
 
-    def page(self, tree) -> str:
-        """A self-contained page of a recorded scene tree, with this replay's camera target and
-        legend."""
+    def page(self, tree, buffers: Mapping | None = None) -> str:
+        """A self-contained page of a recorded scene tree (and the geometry arrays it shares,
+        :attr:`OfflineWindow.buffers`), with this replay's camera target and legend."""
         return scene_html(tree, title="hybrid-impedance replay: " + ", ".join(
             run.label for run in self.runs), head_js=camera_target_js(self.camera_target),
-            overlay_html=self.legend_html())
+            overlay_html=self.legend_html(), buffers=buffers)
 
     def html(self) -> str:
         """The replay as one self-contained HTML page (meshcat's JavaScript inlined, no URL
         to fetch: it opens offline from a file)."""
         window = OfflineWindow()
         self.draw(meshcat.Visualizer(window=window))
-        return self.page(window.tree)
+        return self.page(window.tree, window.buffers)
 
     def _repr_html_(self) -> str:
         """Jupyter display: the page in an iframe (``srcdoc``, so it needs no server)."""

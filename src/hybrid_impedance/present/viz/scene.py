@@ -13,12 +13,13 @@ import meshcat.geometry as mg
 import meshcat.transformations as tf
 import numpy as np
 import pinocchio as pin
+import umsgpack
 from pinocchio.visualize import MeshcatVisualizer
 
 from ...model.robot import Robot, example_robot_data_files
 from ...plant.contact import BoxObstacle
 
-__all__ = ["PALETTE", "visual_model", "RobotDrawing", "draw_obstacles", "draw_path",
+__all__ = ["PALETTE", "visual_model", "mesh_arrays", "RobotDrawing", "draw_obstacles", "draw_path",
            "ForceArrow", "set_camera", "rgba"]
 
 PALETTE = (0x1F77B4, 0xFF7F0E, 0x2CA02C, 0xD62728, 0x9467BD, 0x8C564B)
@@ -80,8 +81,51 @@ def _add_sticks(model: pin.Model, geometry: pin.GeometryModel, radius: float = 0
                 coal.Cylinder(radius, length)))
 
 
+def mesh_arrays(geometry: object) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(vertices, faces)`` (N×3 float32 in m, M×3 uint32) of a mesh as Pinocchio loaded it
+    (coal, through assimp: the URDF scale applied and the Collada file read as for the
+    dynamics and collision models), or None for a primitive shape."""
+    import coal
+
+    if not isinstance(geometry, coal.BVHModelBase) or geometry.num_tris == 0:
+        return None
+    vertices = np.asarray(geometry.vertices(), dtype=np.float32)
+    triangles = map(geometry.tri_indices, range(geometry.num_tris))
+    faces = np.array([(t[0], t[1], t[2]) for t in triangles],
+                     dtype=np.uint32)
+    return vertices, faces
+
+
+class _ShadedMesh(mg.Geometry):
+    """A triangle mesh with per-vertex normals (meshcat's ``TriangularMeshGeometry`` has
+    none, so three.js would draw it unlit)."""
+
+    def __init__(self, vertices: np.ndarray, faces: np.ndarray) -> None:
+        super().__init__()
+        self.vertices, self.faces = vertices, faces
+        corners = vertices[faces]                                   # M×3×3
+        face_normals = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+        normals = np.zeros_like(vertices)
+        for k in range(3):
+            np.add.at(normals, faces[:, k], face_normals)
+        length = np.linalg.norm(normals, axis=1, keepdims=True)
+        self.normals = (normals / np.where(length > 0, length, 1.0)).astype(np.float32)
+
+    def lower(self, object_data: object) -> dict:
+        return {"uuid": self.uuid, "type": "BufferGeometry", "data": {
+            "attributes": {"position": mg.pack_numpy_array(self.vertices.T),
+                           "normal": mg.pack_numpy_array(self.normals.T)},
+            "index": {"itemSize": 3, "type": "Uint32Array",
+                      "array": umsgpack.Ext(0x16, self.faces.T.tobytes("F")),
+                      "normalized": False}}}
+
+
 class RobotDrawing:
-    """A robot drawn from its visual model under ``vis`` (Pinocchio's ``MeshcatVisualizer``).
+    """A robot drawn from its visual model under ``vis``.
+
+    Each mesh is the one Pinocchio loaded for the visual model (so it sits where
+    ``pin.updateGeometryPlacements`` puts it), sent as a binary triangle mesh in one colour;
+    primitives are drawn by Pinocchio's ``MeshcatVisualizer``.
 
     Parameters
     ----------
@@ -90,34 +134,60 @@ class RobotDrawing:
     vis
         The meshcat node to draw under (the geometry goes to ``vis/robot/visuals/<name>``).
     color
-        One colour for every primitive (``None`` keeps the URDF materials; meshes with their
-        own materials keep them).
+        One colour for the whole robot, meshes included (``None`` keeps the URDF's material
+        colours).
     """
 
     def __init__(self, robot: Robot, vis, color: int | None = None) -> None:
         self.vis = vis
         self._viz = MeshcatVisualizer(robot.model, None, visual_model(robot))
         self._viz.initViewer(viewer=vis)
-        self._viz.loadViewerModel("robot", visual_color=None if color is None else rgba(color))
+        self._viz.viewerRootNodeName = "robot"
+        self._viz.viewerVisualGroupName = "robot/visuals"
         gm = self._viz.visual_model
-        moving = [g for g in gm.geometryObjects if g.parentJoint != 0]
-        self._ids = [gm.getGeometryId(g.name) for g in moving]
-        self.nodes = [self._viz.getViewerNodeName(g, pin.GeometryType.VISUAL) for g in moving]
+        self._scales = []
+        for g in gm.geometryObjects:
+            arrays = mesh_arrays(g.geometry)
+            if arrays is None:
+                self._viz.loadViewerGeometryObject(g, pin.GeometryType.VISUAL,
+                                                   None if color is None else rgba(color))
+                self._scales.append(np.diag([*g.meshScale, 1.0]))
+                continue
+            tint = _hex(g.meshColor) if color is None else color
+            vis[self._viz.getViewerNodeName(g, pin.GeometryType.VISUAL)].set_object(
+                _ShadedMesh(*arrays), mg.MeshPhongMaterial(color=tint, shininess=30.0))
+            self._scales.append(np.eye(4))                 # the vertices are scaled already
+        moving = [i for i, g in enumerate(gm.geometryObjects) if g.parentJoint != 0]
+        self._ids = moving
+        self.nodes = [self._viz.getViewerNodeName(gm.geometryObjects[i],
+                                                  pin.GeometryType.VISUAL) for i in moving]
         """Paths (relative to ``vis``) of the geometries that move with the joints."""
-        self._scales = [np.diag([*g.meshScale, 1.0]) for g in moving]
 
     def poses(self, q: np.ndarray) -> list[np.ndarray]:
         """Rigid world poses (4×4) of the moving geometries at joint positions q (rad), in the
-        order of :attr:`nodes`."""
+        order of :attr:`nodes` (an animation sets these; the scale is set once by
+        :meth:`draw`)."""
         viz = self._viz
         pin.forwardKinematics(viz.model, viz.data, np.asarray(q, dtype=float))
         pin.updateGeometryPlacements(viz.model, viz.data, viz.visual_model, viz.visual_data)
         return [viz.visual_data.oMg[i].homogeneous for i in self._ids]
 
     def draw(self, q: np.ndarray) -> None:
-        """Place the robot at joint positions q (rad), mesh scales included."""
-        for node, pose, scale in zip(self.nodes, self.poses(q), self._scales, strict=True):
-            self.vis[node].set_transform(pose @ scale)
+        """Place the whole robot at joint positions q (rad), the fixed geometry included, with
+        the primitives' scales."""
+        viz = self._viz
+        pin.forwardKinematics(viz.model, viz.data, np.asarray(q, dtype=float))
+        pin.updateGeometryPlacements(viz.model, viz.data, viz.visual_model, viz.visual_data)
+        for g, placement, scale in zip(viz.visual_model.geometryObjects, viz.visual_data.oMg,
+                                       self._scales, strict=True):
+            node = self._viz.getViewerNodeName(g, pin.GeometryType.VISUAL)
+            self.vis[node].set_transform(placement.homogeneous @ scale)
+
+
+def _hex(color: np.ndarray) -> int:
+    """An [r, g, b, a] colour (each in [0, 1]) as ``0xRRGGBB``."""
+    r, g, b = (int(round(255 * float(np.clip(c, 0.0, 1.0)))) for c in color[:3])
+    return (r << 16) | (g << 8) | b
 
 
 def draw_obstacles(vis, obstacles: Iterable[BoxObstacle], color: int = OBSTACLE_COLOR,
