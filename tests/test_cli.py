@@ -227,3 +227,4 @@ def test_the_first_sweep_estimate_waits_for_a_pace(capsys):
     assert capsys.readouterr().err.endswith("1/4 runs  0 not ok  estimating the time left ")
     progress(2, 4, {"status": "error"})
     assert "2/4 runs  1 not ok  0m00s left" in capsys.readouterr().err
+

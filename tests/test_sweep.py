@@ -179,9 +179,24 @@ def test_cli_writes_tables_and_plots(tmp_path, capsys):
     captured = capsys.readouterr()
     assert "payload: peak_impact_force_z" in captured.out and "4/4 runs" in captured.err
     assert len(pd.read_parquet(out / "results.parquet")) == 4
-    assert len(list(out.glob("payload__*.png"))) == 1
+    (png,) = out.glob("payload__*.png")
+    assert f'src="{png.name}"' in (out / "index.html").read_text()
     assert sweep_cli.run(parser.parse_args(["sweep", str(study), "--out", str(out)])) == 0
     assert "0 runs now, 4 from earlier" in capsys.readouterr().out
     assert json.loads((out / "runs.jsonl").read_text().splitlines()[0])["scenario"]["name"]
     assert main(["sweep", str(tmp_path / "missing.toml"), "--out", str(out)]) == 1
     assert "missing.toml" in capsys.readouterr().err
+
+
+def test_sweep_axes_state_their_units():
+    from hybrid_impedance.present.sweep_report import Panel, axis_label, plot
+
+    data = pd.DataFrame({"group": ["all", "all"], "value": [0.0, 1.0], "n": [2, 2],
+                         "failed": [0, 0], "mean": [30.0, 40.0], "std": [1.0, 2.0]})
+    ax = plot(Panel("payload", "payload_mass", "peak_impact_force_z", ()), data).axes[0]
+    assert ax.get_xlabel() == "payload_mass (kg)"
+    assert ax.get_ylabel() == "peak_impact_force_z (N), mean ± std of ≤ 2 runs"
+    assert [axis_label(n) for n in ("obstacles[0].stiffness", "blend_duration",
+                                    "impact_ratio_z", "controller.impedance.damping")] == [
+        "obstacles[0].stiffness (N/m)", "blend_duration (s)", "impact_ratio_z (1)",
+        "controller.impedance.damping (N·s/m)"]

@@ -217,14 +217,16 @@ def paths(runs: Runs, obstacles: Sequence[BoxObstacle] = (),
 def _per_axis(runs: Runs, title: str, names: Sequence[str], labels: Sequence[str],
               ncol: int) -> Figure:
     """One panel per diagnostic in ``names``, one line per run and task axis: the colour
-    says the axis and the line style the run, so that equal lines of two runs both show."""
+    says the axis and the line style the run; the first run is a wide pale band under the
+    others, so that equal lines of two runs (a constant gain) both show."""
     fig, panels = stacked_figure(len(names), title)
     for k, (label, r) in enumerate(runs.items()):
         axes = r.task_axes
         for ax, name in zip(panels, names, strict=True):
             series = r.diagnostics[name]
             for i in range(series.shape[1]):     # colour: the axis; line style: the run
-                ax.plot(*thin(r.t, series[:, i]), lw=1.1 if k == 0 else 0.9,
+                width, alpha = (3.0, 0.4) if k == 0 else (1.0, 1.0)
+                ax.plot(*thin(r.t, series[:, i]), lw=width, alpha=alpha,
                         color=f"C{i % 10}", ls=STYLES[k % len(STYLES)],
                         label=f"{label} {axes[i]}")
     for ax, name in zip(panels, labels, strict=True):
