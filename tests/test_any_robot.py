@@ -204,3 +204,23 @@ def test_measurement_with_wrong_posture_size_is_not_silently_used():
     out = ctrl.step(Measurement(0.0, robot.reference_q + 0.3, np.zeros(6), np.zeros(3)),
                     Reference(np.zeros(3), np.zeros(3), np.zeros(3)))
     assert np.all(np.isfinite(out.tau))
+
+
+def test_a_reference_posture_outside_the_limits_is_turned_into_them_not_moved():
+    """example-robot-data's Kinova reference has joint 4 at −π/2 against limits of [0.33, 5.95]
+    rad: the start turns it by 2π (the same pose), so its wall scenario no longer warns."""
+    import warnings
+
+    from hybrid_impedance import Robot, scenarios
+    from hybrid_impedance.experiments.placement import within_turns
+
+    arm = Robot.load("kinova")
+    q = within_turns(arm, arm.reference_q)
+    model = arm.model
+    assert ((model.lowerPositionLimit <= q) & (q <= model.upperPositionLimit)).all()
+    np.testing.assert_allclose(q - arm.reference_q, [0, 0, 0, 2 * np.pi, 0, 0, 0, 0, 0],
+                               atol=1e-12)
+    np.testing.assert_allclose(arm.ee_position(q), arm.ee_position(arm.reference_q), atol=1e-12)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        scenarios.wall("kinova", duration=0.01).run()

@@ -97,7 +97,6 @@ def test_every_option_of_the_law_and_the_plant_with_noise_on_both_sensors():
     _assert_same_run(fast, reference)
 
 
-@pytest.mark.filterwarnings("ignore::hybrid_impedance.model.errors.JointLimitWarning")
 def test_continuous_joints_take_noise_and_differences_on_their_manifold():
     scenario = scenarios.wall("kinova", duration=0.5)              # nq = 9, n = 6
     fast, reference = _both(scenario)

@@ -7,14 +7,37 @@ import numpy as np
 from ..model.interfaces import FloatArray
 from ..model.robot import Robot, RobotTerms
 
-__all__ = ["working_configuration"]
+__all__ = ["working_configuration", "within_turns"]
+
+
+def within_turns(robot: Robot, q: FloatArray) -> FloatArray:
+    """``q`` with each revolute joint that is outside its URDF limits turned by whole turns
+    (2π rad) into them where a turn fits: the same pose, the same dynamics, a start the limits
+    accept (example-robot-data's Kinova reference puts a joint at −π/2 against limits of
+    [0.33, 5.95] rad)."""
+    q = np.array(q, dtype=float)
+    model = robot.model
+    for j in range(1, model.njoints):
+        joint = model.joints[j]
+        kind = joint.shortname()
+        if joint.nq != 1 or not kind.startswith("JointModelR") or kind.startswith("JointModelRUB"):
+            continue
+        i = joint.idx_q
+        lower, upper = model.lowerPositionLimit[i], model.upperPositionLimit[i]
+        if lower <= q[i] <= upper or not (np.isfinite(lower) and np.isfinite(upper)):
+            continue
+        turned = q[i] + 2.0 * np.pi * np.ceil((lower - q[i]) / (2.0 * np.pi))
+        if turned <= upper:
+            q[i] = turned
+    return q
 
 
 def working_configuration(robot: Robot, min_sigma: float = 0.1, steps: int = 300) -> FloatArray:
     """A configuration near the robot's reference one where the position Jacobian is well
     conditioned (σ_min(J) ≥ ``min_sigma`` m/rad).
 
-    Starts at ``robot.reference_q`` and, if that is near a singularity (UR arms' all-zero
+    Starts at ``robot.reference_q`` (its revolute joints turned into their limits by whole
+    turns, :func:`within_turns`) and, if that is near a singularity (UR arms' all-zero
     reference is stretched), climbs ``log det(J Jᵀ)`` by normalised finite-difference gradient
     steps of 0.02 rad, within the joint limits.
     """
@@ -28,7 +51,7 @@ def working_configuration(robot: Robot, min_sigma: float = 0.1, steps: int = 300
                 float(np.linalg.slogdet(JJt + 1e-9 * np.eye(3))[1]))
 
     lower, upper = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
-    q = robot.reference_q.copy()
+    q = within_turns(robot, robot.reference_q)
     for _ in range(steps):
         sigma, f = sigma_and_logdet(q)
         if sigma >= min_sigma:
