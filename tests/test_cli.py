@@ -55,6 +55,7 @@ def test_run_thesis_contact_aware_writes_the_same_files_and_keys_against_the_con
     assert plain_files | {"first_contact.png", "contact-aware.npz", "contact-aware.json"} == \
         {p.name for p in aware.iterdir()}
     assert (aware / "first_contact.png").stat().st_size > 10_000
+    assert "contact-aware</div>" in (aware / "replay.html").read_text()     # the legend
     # the "variable" key of metrics.json is the contact-aware law, saved under its own name;
     # the ratio is contact-aware / constant
     controller = SimulationResult.load(aware / "contact-aware.npz").metadata["scenario"][

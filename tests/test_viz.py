@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import asyncio
 import base64
+import dataclasses
 import json
 import os
 import re
@@ -263,6 +264,23 @@ def test_mesh_arms_are_tinted_and_framed(wall_replays, arm, tmp_path):
     assert rows[-1] - rows[0] >= 0.5 * scene.shape[0], "the scene fills under half the height"
     for color in (0x1F77B4, 0xFF7F0E):        # the legend's colours: variable, constant
         assert _hue_share(image, scene, color) > 0.03, f"no arm drawn in #{color:06x}"
+
+
+def test_a_diverged_runs_arrow_is_clipped_and_the_run_marked(runs):
+    from hybrid_impedance.present.viz.replay import MAX_ARROW
+
+    blown = dataclasses.replace(runs["constant"], force=runs["constant"].force * 1e4)
+    replay = Replay({"ok": runs["variable"], "blown": blown}, fps=FPS,
+                    marks={"blown": "diverged at t = 0.9 s"})
+    window = OfflineWindow()
+    replay.draw(meshcat.Visualizer(window=window))
+    commands = _page_commands(replay.page(window.tree, window.buffers))
+    (animation,) = [c for c in commands if c["type"] == "set_animation"]
+    clips = {a["path"]: a["clip"] for a in animation["animations"]}
+    lengths = [v[1] for v in _track(clips[f"/meshcat/{ROOT}/blown/force/shaft"], "scale")]
+    assert max(lengths) == pytest.approx(MAX_ARROW) and max(lengths) < 0.01 * np.abs(
+        blown.force).max()
+    assert "blown <b style=\"color:#b00\">diverged at t = 0.9 s</b>" in replay.legend_html()
 
 
 # ---------------------------------------------------------------------- live viewer

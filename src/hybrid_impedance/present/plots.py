@@ -104,10 +104,16 @@ def _fit(ax: Axes, values: list[np.ndarray], robust: bool, unit: str,
 
 
 def stacked_figure(rows: int, title: str, height: float = 2.4) -> tuple[Figure, list[Axes]]:
-    """A figure of ``rows`` panels stacked over a shared time axis; returns (figure, panels)."""
-    fig, axes = plt.subplots(rows, 1, figsize=(8, height * rows + 0.6), sharex=True,
-                             squeeze=False, constrained_layout=True)
-    fig.suptitle(title)
+    """A figure of ``rows`` panels stacked over a shared time axis; returns (figure, panels).
+
+    The margins are fixed (0.95 in left for the tick labels and the unit, 0.5 in below for
+    the time axis, 0.45 in above for the title) rather than computed by a layout engine,
+    which took a third of the time of writing each figure."""
+    total = height * rows + 0.6
+    fig, axes = plt.subplots(rows, 1, figsize=(8, total), sharex=True, squeeze=False)
+    fig.subplots_adjust(left=0.95 / 8, right=1 - 0.15 / 8, bottom=0.5 / total,
+                        top=1 - 0.45 / total, hspace=0.3 / height)
+    fig.suptitle(title, y=1 - 0.12 / total)
     panels = list(axes[:, 0])
     panels[-1].set_xlabel("time (s)")
     return fig, panels
