@@ -70,3 +70,26 @@ def test_unknown_robot_name_is_refused():
 def test_payload_must_be_positive(arm):
     with pytest.raises(ParameterError, match="payload mass must be a finite number > 0"):
         arm.with_payload(-0.5)
+
+
+@pytest.mark.parametrize("name", ["panda", "ur5", "talos_arm", "z1"])
+def test_example_robot_data_model_is_the_loaders_without_the_meshes(name):
+    """Robot.load builds the model example-robot-data's loader builds (same URDF, reference
+    posture and rotor parameters: talos_arm has them) without its geometry models, so a run
+    is the same."""
+    from example_robot_data.robots_loader import ROBOTS
+
+    from hybrid_impedance.model.robot import _example_robot_data_model
+
+    model, q0 = _example_robot_data_model(name)
+    wrapper = ROBOTS[name]().robot
+    reference = wrapper.model
+    np.testing.assert_array_equal(q0, wrapper.q0)
+    assert [f.name for f in model.frames] == [f.name for f in reference.frames]
+    for ours, theirs in zip(model.inertias, reference.inertias, strict=True):
+        np.testing.assert_array_equal(ours.toDynamicParameters(), theirs.toDynamicParameters())
+    for ours, theirs in zip(model.jointPlacements, reference.jointPlacements, strict=True):
+        np.testing.assert_array_equal(ours.homogeneous, theirs.homogeneous)
+    for field in ("rotorInertia", "rotorGearRatio", "effortLimit", "velocityLimit", "damping",
+                  "friction", "lowerPositionLimit", "upperPositionLimit"):
+        np.testing.assert_array_equal(getattr(model, field), getattr(reference, field), field)
