@@ -1,4 +1,5 @@
-"""``hybrid-impedance replay RUN.npz [RUN.npz ...] [--html FILE] [--open] [--fps F]``."""
+"""``hybrid-impedance replay RUN.npz [RUN.npz ...] [--html FILE] [--open] [--fps F]``: the runs
+side by side, each arm in its legend colour."""
 
 from __future__ import annotations
 

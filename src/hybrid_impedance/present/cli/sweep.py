@@ -73,7 +73,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         "sweep", help="run a parameter study (TOML) locally or on a Dask cluster",
         description="Run a study file on a local process pool or a Dask cluster, resuming "
                     "from the runs already in DIR; write results.csv, results.parquet, "
-                    "runs.jsonl, summary.csv and one PNG per swept parameter into DIR.")
+                    "runs.jsonl, summary.csv, one PNG per swept parameter and index.html (the "
+                    "summary and the plots on one page) into DIR.")
     parser.add_argument("study", type=Path, help="study file (TOML), see studies/")
     parser.add_argument("--out", type=Path, required=True, metavar="DIR",
                         help="output folder; runs already in it are not run again")
@@ -91,8 +92,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser.add_argument("--no-plots", action="store_true",
                         help="do not write the PNG per swept parameter")
     parser.add_argument("--engine", default="python", metavar="NAME",
-                        help="python (the reference), compiled where installed, or auto (the "
-                             "fastest that can run each point)")
+                        help="python (the reference; default), compiled where installed, or "
+                             "auto (the fastest that can run each point)")
     return parser
 
 
