@@ -171,6 +171,7 @@ def test_compare_errors_are_clear(tmp_path, capsys):
     from hybrid_impedance.present.cli import main
 
     assert main(["compare", "joint-space", "--out", str(tmp_path), "--blend", "1"]) == 1
-    assert "--blend applies to the contact and engines studies only" in capsys.readouterr().err
+    assert ("--blend applies to 'compare contact' and 'compare engines' only, not to 'compare "
+            "joint-space'; drop it") in capsys.readouterr().err
     assert main(["compare", "contact", "--out", str(tmp_path), "--duration", "-1"]) == 1
-    assert "duration must be a finite number > 0" in capsys.readouterr().err
+    assert "argument --duration: must be a finite number > 0, got -1" in capsys.readouterr().err
