@@ -45,18 +45,19 @@ MAX_POINTS = 2000
 
 def thin(t: np.ndarray, y: np.ndarray, max_points: int = MAX_POINTS) -> tuple[np.ndarray,
                                                                               np.ndarray]:
-    """``(t, y)`` with at most about ``max_points`` samples: the first and the largest and
-    smallest sample of each of ``max_points / 2`` equal stretches, in time order, so that the
-    envelope (and every peak) of a 1 kHz log survives."""
+    """``(t, y)`` with at most about ``max_points`` samples: the first and last sample and the
+    largest and smallest of each of ``max_points / 2`` equal stretches, in time order, so that
+    the envelope (and every peak) of a 1 kHz log survives."""
     n = len(t)
     if n <= max_points:
         return t, y
-    edges = np.linspace(0, n, max_points // 2 + 1).astype(int)
-    keep = [0, n - 1]
-    for lo, hi in zip(edges[:-1], edges[1:], strict=True):
-        part = y[lo:hi]
-        keep += [lo + int(np.argmin(part)), lo + int(np.argmax(part))]
-    index = np.unique(keep)
+    stretches = max_points // 2
+    size = -(-n // stretches)                              # ceil(n / stretches)
+    padded = np.concatenate([y, np.full(stretches * size - n, y[-1])]).reshape(stretches, size)
+    start = np.arange(stretches) * size
+    keep = np.concatenate([[0, n - 1], start + padded.argmin(axis=1),
+                           start + padded.argmax(axis=1)])
+    index = np.unique(np.minimum(keep, n - 1))
     return t[index], y[index]
 
 

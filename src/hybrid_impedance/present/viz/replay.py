@@ -86,6 +86,15 @@ def _desired(result: SimulationResult) -> np.ndarray:
     return np.zeros((0, 3)) if desired is None else desired
 
 
+def _set_pose(frame, pose: np.ndarray) -> None:
+    """``frame.set_transform(pose)`` for a rigid pose (4×4), with the quaternion from
+    Pinocchio: meshcat's own (an eigendecomposition per call) took a third of a replay's
+    time."""
+    x, y, z, w = pin.Quaternion(np.ascontiguousarray(pose[:3, :3])).coeffs()
+    frame.set_property("position", "vector3", [float(v) for v in pose[:3, 3]])
+    frame.set_property("quaternion", "quaternion", [float(x), float(y), float(z), float(w)])
+
+
 def _every_10ms(result: SimulationResult, first: int, last: int) -> np.ndarray:
     """Sample indices from ``first`` to ``last`` (both included), about 10 ms apart: enough for
     a smooth line at a tenth of the points of a 1 kHz run."""
@@ -254,10 +263,10 @@ class Replay:
         for k, j in enumerate(idx):
             frame = animation.at_frame(node, k)
             for name, pose in zip(robot.nodes, robot.poses(r.q[j]), strict=True):
-                frame[name].set_transform(pose)
+                _set_pose(frame[name], pose)
             pose, length, visible = arrow.geometry(r.x[j], -r.force[j])   # force on the robot
             length = min(length, MAX_ARROW)
-            frame["force"].set_transform(pose)
+            _set_pose(frame["force"], pose)
             frame["force"].set_property("visible", "boolean", visible)
             frame["force/shaft"].set_property("scale", "vector3", [1.0, max(length, 1e-6), 1.0])
             frame["force/shaft"].set_property("position", "vector3", [0.0, 0.5 * length, 0.0])
