@@ -2,12 +2,14 @@
 scenarios (variable and constant c_2) with their files.
 
 ``run_thesis(out)`` is ``hybrid-impedance run thesis --out OUT``; ``run_wall(out, "panda")`` is
-``hybrid-impedance run wall --robot panda --out OUT``. Each writes ``variable.npz``,
-``constant.npz`` (with ``.json`` metadata), ``metrics.json``, the PNG plots and ``replay.html``
-into the folder, and returns the figures and the text table.
+``hybrid-impedance run wall --robot panda --out OUT``. Each writes ``variable.npz`` (or
+``contact-aware.npz``), ``constant.npz`` (with ``.json`` metadata), ``metrics.json``, the PNG
+plots, ``replay.html`` and ``index.html`` into the folder, and returns the figures and the text
+table. A run that diverges is written up to its divergence before :class:`PairDiverged` says
+so.
 
-With ``contact_aware=True`` (``--contact-aware``) the "variable" run is the contact-aware
-configuration (:func:`~hybrid_impedance.experiments.catalogue.contact_aware_options`), so
+With ``contact_aware=True`` (``--contact-aware``) the "variable" run (saved, plotted and
+replayed as "contact-aware") is the contact-aware configuration (:func:`~hybrid_impedance.experiments.catalogue.contact_aware_options`), so
 ``impact_ratio_z`` is contact-aware / constant; the seed's literal variable law runs too, for
 ``first_contact.png`` (F_z, ż, s_z and K_d,z around the first contact of the three laws) and
 the ``literal_variable`` and ``impact_ratio_z_literal`` entries of ``metrics.json``.
@@ -78,7 +80,7 @@ class PairDiverged(HybridImpedanceError, RuntimeError):
     def __init__(self, report: PairReport, out: Path) -> None:
         runs = "; ".join(f"the {report.labels.get(kind, kind)} run diverged {why}"
                          for kind, why in report.diverged.items())
-        super().__init__(f"{runs}. Its samples up to then, the plots and the replay are in "
+        super().__init__(f"{runs}. The samples up to then, the plots and the replay are in "
                          f"{out} (open {out / 'index.html'}); check the gains, the velocity "
                          "filter time constant (SPEC §9) and the physics step")
         self.report = report
@@ -149,7 +151,7 @@ def run_pair(scenarios: Mapping[str, Scenario], out: str | Path,
         if more_plots is not None:
             files += more_plots(out)
     if write_replay:
-        from .viz import Replay
+        from .viz import Replay        # meshcat and Pinocchio's visualisers: only for a replay
 
         files.append(Replay(named, memory_limit=memory_limit, marks=marks).save_html(
             out / "replay.html"))
