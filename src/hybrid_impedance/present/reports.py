@@ -316,7 +316,8 @@ def run_thesis(out: str | Path, duration: float = 10.0, blend: float = 0.0, seed
         add_literal(runs, figures)
 
     report = run_pair(pair, out, progress, extra, memory_limit, engine, _labels(contact_aware),
-                      write_plots, write_replay, f"thesis ({pair['variable'].name})",
+                      write_plots, write_replay,
+                      f"{pair['variable'].name} and {pair['constant'].name}",
                       lambda figures: thesis_table(figures, branches),
                       _first_contact_plot(literal, results))
     return report, thesis_table(report.figures, branches)
@@ -355,7 +356,8 @@ def run_wall(out: str | Path, robot: str = "panda", duration: float = 5.0, seed:
         add_literal(runs, figures)
 
     report = run_pair(pair, out, progress, extra, memory_limit, engine, _labels(contact_aware),
-                      write_plots, write_replay, f"wall ({pair['variable'].name})", wall_table,
+                      write_plots, write_replay,
+                      f"{pair['variable'].name} and {pair['constant'].name}", wall_table,
                       _first_contact_plot(literal, results))
     return report, wall_table(report.figures)
 
