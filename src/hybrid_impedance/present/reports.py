@@ -9,8 +9,8 @@ table. A run that diverges is written up to its divergence before :class:`PairDi
 so.
 
 With ``contact_aware=True`` (``--contact-aware``) the "variable" run (saved, plotted and
-replayed as "contact-aware") is the contact-aware configuration (:func:`~hybrid_impedance.experiments.catalogue.contact_aware_options`), so
-``impact_ratio_z`` is contact-aware / constant; the seed's literal variable law runs too, for
+replayed as "contact-aware") is the contact-aware configuration
+(:func:`~hybrid_impedance.experiments.catalogue.contact_aware_options`), so ``impact_ratio_z`` is contact-aware / constant; the seed's literal variable law runs too, for
 ``first_contact.png`` (F_z, ż, s_z and K_d,z around the first contact of the three laws) and
 the ``literal_variable`` and ``impact_ratio_z_literal`` entries of ``metrics.json``.
 """
@@ -151,7 +151,7 @@ def run_pair(scenarios: Mapping[str, Scenario], out: str | Path,
         if more_plots is not None:
             files += more_plots(out)
     if write_replay:
-        from .viz import Replay        # meshcat and Pinocchio's visualisers: only for a replay
+        from .viz import Replay  # meshcat and Pinocchio's visualisers: only for a replay
 
         files.append(Replay(named, memory_limit=memory_limit, marks=marks).save_html(
             out / "replay.html"))
