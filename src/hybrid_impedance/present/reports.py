@@ -10,7 +10,8 @@ so.
 
 With ``contact_aware=True`` (``--contact-aware``) the "variable" run (saved, plotted and
 replayed as "contact-aware") is the contact-aware configuration
-(:func:`~hybrid_impedance.experiments.catalogue.contact_aware_options`), so ``impact_ratio_z`` is contact-aware / constant; the seed's literal variable law runs too, for
+(:func:`~hybrid_impedance.experiments.catalogue.contact_aware_options`), so
+``impact_ratio_z`` is contact-aware / constant; the seed's literal variable law runs too, for
 ``first_contact.png`` (F_z, ż, s_z and K_d,z around the first contact of the three laws) and
 the ``literal_variable`` and ``impact_ratio_z_literal`` entries of ``metrics.json``.
 """
