@@ -103,7 +103,7 @@ def test_every_shipped_controller_saves_reloads_and_rebuilds_bit_for_bit(tmp_pat
 
 def test_a_joint_space_law_on_a_cartesian_task_is_refused():
     scenario = _shipped()["yang"].replace(task=hi.EndEffectorPosition(), robot="cool_arm_3dof",
-                                          q0=(0.0, 0.5, -0.5))
+                                          q0=(0.0, 0.5, -0.5), reference=hi.thesis_reference())
     with pytest.raises(hi.UnsupportedError, match="joint-space law; give the scenario "
                                                   "task=JointPositions"):
         scenario.build()
@@ -174,7 +174,8 @@ def test_a_controller_whose_diagnostics_differ_from_its_declaration_is_refused()
         def build(self, model, control_dt, task):
             return Liar(TaskPD(), task)
 
-    with pytest.raises(hi.ParameterError, match="declares the diagnostics"):
+    with pytest.raises(hi.ParameterError,
+                       match=r"diagnostic 'error_norm' has shape \(1,\), not \(2,\)"):
         scenarios.thesis(duration=0.01).replace(controller=LiarParams()).run()
 
 

@@ -154,11 +154,11 @@ def test_robots_lists_the_arms_that_run_the_wall_scenario(capsys):
     assert main(["robots"]) == 0
     rows = {line.split()[0]: line.split()[1:] for line in capsys.readouterr().out.splitlines()
             if line.strip() and not line.startswith(("arm", "-", "bundled"))}
-    assert rows["panda"] == ["yes", "yes"] and rows["kinova"] == ["yes", "no"]
+    assert rows["panda"] == ["yes", "yes"] and rows["bravo7_gripper"] == ["yes", "no"]
     assert "double_pendulum" not in rows and "talos" not in rows     # 2 joints; free-floating
     assert main(["robots", "--pose"]) == 0
     listed = capsys.readouterr().out
-    assert "\nur5 " in listed and "\nkinova " not in listed
+    assert "\nur5 " in listed and "\nbravo7_gripper " not in listed
 
 
 def test_the_shipped_list_of_wall_arms_matches_a_sample_run():
@@ -180,21 +180,35 @@ def test_a_refused_run_leaves_no_folder_behind(tmp_path, capsys):
     assert not out.exists()
 
 
-def test_a_diverged_run_writes_what_it_has_and_says_so(tmp_path, capsys):
-    # the Kinova's 6-D wall task diverges at t ≈ 0.023 s (data/wall_arms.json)
-    out = tmp_path / "kinova"
-    assert main(["run", "wall", "--robot", "kinova", "--pose", "--duration", "0.2", "--out",
-                 str(out), "--no-plots"]) == 1
+def test_a_diverged_run_writes_what_it_has_and_says_so(tmp_path, capsys, monkeypatch):
+    import dataclasses
+
+    from hybrid_impedance.experiments import catalogue
+
+    thesis = catalogue.thesis
+
+    def fragile(variable_c2: bool = True, **options):
+        """The thesis scenario with a joint-speed bound its variable run exceeds at once."""
+        scenario = thesis(variable_c2, **options)
+        if not variable_c2:
+            return scenario
+        return scenario.replace(simulation=dataclasses.replace(scenario.simulation,
+                                                               max_joint_speed=0.5))
+
+    monkeypatch.setattr(catalogue, "thesis", fragile)
+    out = tmp_path / "fragile"
+    assert main(["run", "thesis", "--duration", "0.3", "--out", str(out), "--no-plots"]) == 1
     err = capsys.readouterr().err
     line = next(x for x in err.splitlines() if x.startswith("hybrid-impedance run: error:"))
-    assert "run diverged at t = " in line and f"are in {out} (open {out / 'index.html'})" in line
+    assert line.startswith("hybrid-impedance run: error: the variable run diverged at t = ")
+    assert f"are in {out} (open {out / 'index.html'})" in line
     assert "\nhybrid-impedance run: error:" in "\n" + err.split("\r")[-1]   # progress ended
     figures = json.loads((out / "metrics.json").read_text())
-    kind = next(iter(figures["diverged"]))
-    partial = SimulationResult.load(out / f"{kind}.npz")
-    assert 0 < len(partial) < 200 and np.isfinite(partial.q).all()
-    page = (out / "replay.html").read_text()
-    assert "diverged at t = " in page
+    assert list(figures["diverged"]) == ["variable"]
+    partial = SimulationResult.load(out / "variable.npz")
+    assert 0 < len(partial) < 300 and np.isfinite(partial.q).all()
+    assert len(SimulationResult.load(out / "constant.npz")) == 300
+    assert "diverged at t = " in (out / "replay.html").read_text()
     assert 'iframe src="replay.html"' in (out / "index.html").read_text()
 
 

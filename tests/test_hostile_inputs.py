@@ -97,8 +97,13 @@ BAD_PARAMETERS = {
                                         hi.Robot.load("cool_arm_3dof"))),
                              "must be < 1 for the adaptive law"),
     "wrong q0 length": (lambda: BASE.replace(q0=(0.0, 0.0)).build(), "q0 has 2 entries"),
-    "pose reference on a position task": (lambda: BASE.replace(
-        task=hi.EndEffectorPose()).build(), "has 3 joints but the end-effector task has 6"),
+    "pose task on a 3-joint arm": (lambda: BASE.replace(
+        task=hi.EndEffectorPose(), reference=hi.CosineTrajectory(
+            (0.2, 0.2, 0.3, 0.0, 0.0, 0.0), (0.0,) * 6, space="ee-pose")).build(),
+        "has 3 joints but the end-effector task has 6"),
+    "position reference on a pose task": (lambda: BASE.replace(task=hi.EndEffectorPose()),
+                                          "the reference is in 'ee-position' coordinates but "
+                                          "the task is 'ee-pose'"),
     "unknown controller type": (lambda: hi.Scenario.from_dict(
         {**BASE.to_dict(), "controller": {"type": "magic"}}), "unknown controller type"),
     "unknown field": (lambda: hi.Scenario.from_dict({**BASE.to_dict(), "speed": 1}),
@@ -164,6 +169,7 @@ def test_every_bad_result_file_is_a_result_file_error(saved, tmp_path):
         assert zipfile.is_zipfile(saved), name
 
 
+@pytest.mark.corpus
 def test_replay_of_bad_files_is_one_line_each(saved, tmp_path):
     for name, (path, fragment) in _bad_results(tmp_path, saved).items():
         run = _cli("replay", str(path), "--html", str(tmp_path / f"{name}.html"))
@@ -172,6 +178,7 @@ def test_replay_of_bad_files_is_one_line_each(saved, tmp_path):
 
 
 # ---------------------------------------------------------------------- the command line
+@pytest.mark.corpus
 def test_command_line_input_classes_end_in_one_line(tmp_path, saved):
     file = tmp_path / "a_file"
     file.write_text("x")
@@ -204,9 +211,9 @@ def test_command_line_input_classes_end_in_one_line(tmp_path, saved):
     assert not (tmp_path / "o").exists() or not any((tmp_path / "o").iterdir())
 
 
-def test_runs_too_short_to_touch_or_with_a_huge_blend_finish_with_a_table(tmp_path):
-    run = _cli("run", "thesis", "--out", str(tmp_path / "short"), "--duration", "0.05",
-               "--blend", "1e300")
+def test_runs_too_short_to_touch_finish_with_a_table(tmp_path):
+    """(A blend longer than the run is refused: tests/test_hostile_values.py.)"""
+    run = _cli("run", "thesis", "--out", str(tmp_path / "short"), "--duration", "0.05")
     assert run.returncode == 0, run.stderr
     assert "no contact" in run.stdout
     figures = json.loads((tmp_path / "short" / "metrics.json").read_text())

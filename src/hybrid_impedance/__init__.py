@@ -5,17 +5,36 @@ The package is layered (ARCHITECTURE.md): ``model`` < ``control``, ``plant`` < `
 ``scenarios``, ``metrics``, ``plots``, ``viz``, ``sweep`` and ``controllers``, are the public
 entry points.
 
-They are imported on first use (PEP 562), so that ``import hybrid_impedance.<module>``
-(the command line above all) loads only what that module needs.
+They are imported on first use (PEP 562), so that ``import hybrid_impedance.<module>`` (the
+command line above all) loads only what that module needs. Importing the package still makes
+every shipped controller, task and trajectory class known by its type tag: the first look-up
+of a tag (:func:`~hybrid_impedance.model.serialization.registered`, ``Scenario.from_dict``)
+imports the modules that define them (:data:`SHIPPED`), so any saved scenario rebuilds in a
+fresh interpreter, whatever was imported before.
 """
+
 from __future__ import annotations
 
 import importlib
 from typing import TYPE_CHECKING, Any
 
+from .model.lookup import on_first_lookup
+
 if TYPE_CHECKING:
     from .control.absmc_pid import ABSMCPID, ABSMCPIDParams
     from .control.base import ControllerParams
+    from .control.baselines import (
+        IADSC,
+        CartesianImpedance,
+        CartesianImpedanceParams,
+        ComputedTorque,
+        ComputedTorqueParams,
+        IADSCParams,
+        OperationalSpaceImpedance,
+        OperationalSpaceParams,
+        YangDOB,
+        YangParams,
+    )
     from .control.contact_aware import (
         ApproachShaping,
         ApproachSurface,
@@ -33,16 +52,24 @@ if TYPE_CHECKING:
     )
     from .control.taskspace import SingularityRobustDamping, TaskSpace
     from .experiments.scenario import Scenario
-    from .experiments.trajectory import BlendedTrajectory, CosineTrajectory, thesis_reference
+    from .experiments.trajectory import (
+        BlendedTrajectory,
+        CosineTrajectory,
+        TrajectorySpec,
+        thesis_reference,
+    )
     from .model.errors import (
+        ControllerError,
         FolderInUseError,
         HybridImpedanceError,
         JointLimitWarning,
         ParameterError,
+        ReferenceSpaceError,
         ResourceLimitError,
         ResultFileError,
         RobotModelError,
         UnknownFrameError,
+        UnsafeFileError,
         UnsupportedError,
         URDFError,
     )
@@ -56,23 +83,32 @@ if TYPE_CHECKING:
 
 __all__ = [
     "ABSMCPID", "ABSMCPIDParams", "ApproachShaping", "ApproachSurface", "BacksteppingGains",
-    "BlendedTrajectory", "BoxObstacle", "ContactModel", "ContactSelection", "ControlOutput",
-    "ControllerParams", "CosineTrajectory", "EndEffectorPose", "EndEffectorPosition",
-    "EndEffectorTask", "FolderInUseError", "HybridImpedanceError", "Impedance",
-    "IntegralManagement", "JointLimitWarning", "JointPositions", "JointTask", "Measurement",
-    "ParameterError", "PseudoDifferentiator", "Reference", "ResourceLimitError",
-    "ResultFileError", "Robot", "RobotModelError", "RobotTerms", "Scenario", "SensorParams",
-    "Sensors", "SimulationDiverged", "SimulationParams", "SimulationResult", "Simulator",
-    "SingularityRobustDamping", "TaskSpace", "TaskSpec", "theorem6_margins", "thesis_reference",
-    "UnknownFrameError", "UnsupportedError", "URDFError", "VariableC2",
+    "BlendedTrajectory", "BoxObstacle", "CartesianImpedance", "CartesianImpedanceParams",
+    "ComputedTorque", "ComputedTorqueParams", "ContactModel", "ContactSelection",
+    "ControllerError", "ControllerParams", "ControlOutput", "CosineTrajectory", "EndEffectorPose",
+    "EndEffectorPosition", "EndEffectorTask", "FolderInUseError", "HybridImpedanceError", "IADSC",
+    "IADSCParams", "Impedance", "IntegralManagement", "JointLimitWarning", "JointPositions",
+    "JointTask", "Measurement", "OperationalSpaceImpedance", "OperationalSpaceParams",
+    "ParameterError", "PseudoDifferentiator", "Reference", "ReferenceSpaceError",
+    "ResourceLimitError", "ResultFileError", "Robot", "RobotModelError", "RobotTerms", "Scenario",
+    "SensorParams", "Sensors", "SimulationDiverged", "SimulationParams", "SimulationResult",
+    "Simulator", "SingularityRobustDamping", "TaskSpace", "TaskSpec", "theorem6_margins",
+    "thesis_reference", "TrajectorySpec", "UnknownFrameError", "UnsafeFileError",
+    "UnsupportedError", "URDFError", "VariableC2", "YangDOB", "YangParams",
 ]
 __version__ = "0.2.0"
 
+SHIPPED = ("control.absmc_pid", "control.baselines", "control.tasks", "experiments.trajectory")
+"""The modules that define the package's own tagged classes (imported on the first look-up)."""
 
 # Where each public name lives: module (relative to the package) -> names.
 _EXPORTS: dict[str, tuple[str, ...]] = {
     "control.absmc_pid": ("ABSMCPID", "ABSMCPIDParams"),
     "control.base": ("ControllerParams",),
+    "control.baselines": ("IADSC", "CartesianImpedance", "CartesianImpedanceParams",
+                          "ComputedTorque", "ComputedTorqueParams", "IADSCParams",
+                          "OperationalSpaceImpedance", "OperationalSpaceParams", "YangDOB",
+                          "YangParams"),
     "control.contact_aware": ("ApproachShaping", "ApproachSurface", "ContactSelection",
                               "IntegralManagement"),
     "control.impedance": ("BacksteppingGains", "Impedance", "VariableC2", "theorem6_margins"),
@@ -80,10 +116,12 @@ _EXPORTS: dict[str, tuple[str, ...]] = {
                       "JointTask", "TaskSpec"),
     "control.taskspace": ("SingularityRobustDamping", "TaskSpace"),
     "experiments.scenario": ("Scenario",),
-    "experiments.trajectory": ("BlendedTrajectory", "CosineTrajectory", "thesis_reference"),
-    "model.errors": ("FolderInUseError", "HybridImpedanceError", "JointLimitWarning",
-                     "ParameterError", "ResourceLimitError", "ResultFileError", "RobotModelError",
-                     "UnknownFrameError", "UnsupportedError", "URDFError"),
+    "experiments.trajectory": ("BlendedTrajectory", "CosineTrajectory", "TrajectorySpec",
+                               "thesis_reference"),
+    "model.errors": ("ControllerError", "FolderInUseError", "HybridImpedanceError",
+                     "JointLimitWarning", "ParameterError", "ReferenceSpaceError",
+                     "ResourceLimitError", "ResultFileError", "RobotModelError",
+                     "UnknownFrameError", "UnsafeFileError", "UnsupportedError", "URDFError"),
     "model.filters": ("PseudoDifferentiator",),
     "model.interfaces": ("ControlOutput", "Measurement", "Reference"),
     "model.robot": ("Robot", "RobotTerms"),
@@ -93,6 +131,14 @@ _EXPORTS: dict[str, tuple[str, ...]] = {
     "plant.simulation": ("SimulationDiverged", "SimulationParams", "Simulator"),
 }
 _HOME = {name: module for module, names in _EXPORTS.items() for name in names}
+
+
+def _import_shipped() -> None:
+    for module in SHIPPED:
+        importlib.import_module(f".{module}", __name__)
+
+
+on_first_lookup(_import_shipped)
 
 
 def __getattr__(name: str) -> Any:

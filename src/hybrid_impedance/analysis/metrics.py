@@ -9,8 +9,20 @@ The seed does not define its torque norms; following SPEC §8:
 so every figure is reported with its sample period.
 
 Every figure works for any task (p = 3, p = 6, joints) and any controller: the tracking figures
-use the result's task error, and the Theorem 6 margins are given for a run whose controller logs
-``c2`` and ``c2_rate`` and whose parameters carry ``c1`` and ``impedance_inertia`` (ABSMC-PID).
+use the result's task error, and the Theorem 6 margins are those the run's controller
+parameters give (:meth:`~hybrid_impedance.control.base.ControllerParams.theorem6_margins`:
+ABSMC-PID's, from its logged c_2 and ċ_2; None for the other laws). The run's obstacles, time
+steps and axes come from its typed run information (``result.info``).
+
+Contact along an obstacle's intended face is told apart three ways (:func:`contact_phases`):
+*contact* (touching it), *lift-off* (not touching it although the reference asks to press
+into it, after the first touch: a bounce or a release) and *free motion* (neither). The free
+tracking figures count free motion only, so a lift-off is not scored as tracking; lift-offs
+are their own figures.
+
+Torques: the ``torque_*`` figures are those of the command ``tau``; the ``torque_applied_*``
+figures those of ``tau_applied``, what the plant received (the command clipped at the effort
+limits), with the fraction of samples where they differ per joint.
 
 Impacts are counted per obstacle and face: an obstacle with an ``intended_face`` (the scenario's
 :class:`~hybrid_impedance.plant.contact.BoxObstacle`) contributes only contacts on that face,
@@ -24,14 +36,18 @@ from typing import Any
 
 import numpy as np
 
+from ..control.base import ControllerParams
 from ..control.impedance import theorem6_margins
+from ..model.errors import ParameterError
 from ..model.interfaces import FloatArray
+from ..model.serialization import from_tagged
 from ..plant.contact import FACE_NAMES
 from ..plant.result import SimulationResult
 
 __all__ = ["torque_norm", "total_variation", "rms", "peak_force", "first_contact_index",
-           "peak_impact_force", "intended_contact", "impacts", "free_samples",
-           "tracking_rms_free", "theorem6_along_run", "summary"]
+           "peak_impact_force", "intended_contact", "impacts", "contact_phases",
+           "free_samples", "tracking_rms_free", "theorem6_along_run", "controller_params",
+           "saturated_fraction", "impact_ratio", "summary"]
 
 
 def torque_norm(u: FloatArray) -> FloatArray:
@@ -89,13 +105,36 @@ def peak_impact_force(t: FloatArray, force: FloatArray, axis: int = 2, window: f
     return 0.0 if hit is None else float(abs(force[hit[1], axis]))
 
 
-def _obstacles(result: SimulationResult) -> list[dict[str, Any]]:
-    """Name and intended face of each obstacle of the run (from its scenario; intended face
-    None where the scenario gives none)."""
-    described = result.metadata.get("scenario", {}).get("obstacles", [])
-    names = result.metadata.get("obstacles", [d.get("name") for d in described])
-    faces = [d.get("intended_face") for d in described] or [None] * len(names)
-    return [{"name": n, "intended_face": f} for n, f in zip(names, faces, strict=True)]
+def contact_phases(result: SimulationResult) -> dict[str, dict[str, np.ndarray]]:
+    """Per obstacle with an intended face (by name), three exclusive (T,) masks:
+
+    * ``contact``: the end effector touches the intended face;
+    * ``lift_off``: it does not, but the reference point lies inside the obstacle (the
+      controller is asked to press into it), after the first touch of that face;
+    * ``pressed``: the reference point lies inside the obstacle (contact or lift-off or the
+      approach before the first touch).
+
+    Empty for a run without an end-effector reference or obstacle boxes."""
+    reference = result.ee_reference
+    out: dict[str, dict[str, np.ndarray]] = {}
+    if reference is None:
+        return out
+    for i, ob in enumerate(result.info.obstacles):
+        if ob.intended_face is None or ob.center is None or ob.half_extents is None:
+            continue
+        face = FACE_NAMES.index(ob.intended_face)
+        offset = np.abs(reference - np.asarray(ob.center))
+        pressed = np.all(offset < np.asarray(ob.half_extents), axis=1)
+        contact = result.contact_face[:, i] == face
+        touched = np.cumsum(contact) > 0
+        out[ob.name] = {"contact": contact, "lift_off": pressed & ~contact & touched,
+                           "pressed": pressed}
+    return out
+
+
+def _lift_offs(mask: np.ndarray) -> int:
+    """The number of separate runs of True in a (T,) mask."""
+    return int(np.count_nonzero(np.diff(mask.astype(np.int8), prepend=0) == 1))
 
 
 def intended_contact(result: SimulationResult, axis: int) -> np.ndarray:
@@ -104,8 +143,8 @@ def intended_contact(result: SimulationResult, axis: int) -> np.ndarray:
     without one."""
     faces = result.contact_face
     mask = np.zeros(len(result), dtype=bool)
-    for i, ob in enumerate(_obstacles(result)):
-        wanted = ob["intended_face"]
+    for i, ob in enumerate(result.info.obstacles):
+        wanted = ob.intended_face
         if wanted is None:
             mask |= (faces[:, i] >= 0) & (faces[:, i] // 2 == axis)
         elif FACE_NAMES.index(wanted) // 2 == axis:
@@ -141,10 +180,10 @@ def impacts(result: SimulationResult, window: float = 0.5) -> dict[str, dict[str
     figures are None without a counted contact."""
     out: dict[str, dict[str, Any]] = {}
     t, force = result.t, result.force
-    for i, ob in enumerate(_obstacles(result)):
+    for i, ob in enumerate(result.info.obstacles):
         column = result.contact_face[:, i]
         touched = sorted(set(column.tolist()) - {-1})
-        wanted = ob["intended_face"]
+        wanted = ob.intended_face
         first = np.flatnonzero(column >= 0)
         face = (FACE_NAMES.index(wanted) if wanted is not None
                 else int(column[first[0]]) if first.size else None)
@@ -161,18 +200,26 @@ def impacts(result: SimulationResult, window: float = 0.5) -> dict[str, dict[str
                          impact_speed=_speed_at(result, k0, axis),
                          stiffness_d_at_contact=_stiffness_at(result, k0, axis),
                          stiffness_d_at_peak=_stiffness_at(result, k_peak, axis))
-        out[ob["name"]] = entry
+        out[ob.name] = entry
     return out
 
 
 def free_samples(result: SimulationResult) -> np.ndarray:
     """(T, p) mask of the samples in free motion along each task axis: for a Cartesian axis
-    (x, y, z) no contact force along it; for any other axis (orientation, joints) no contact
-    force at all."""
+    (x, y, z) no contact force along it and no lift-off from an intended face normal to it
+    (:func:`contact_phases`); for any other axis (orientation, joints) no contact force at all
+    and no lift-off."""
     axes = result.task_axes
+    lifted = np.zeros((len(result), 3), dtype=bool)
+    lifted_any = np.zeros(len(result), dtype=bool)
+    faces = {ob.name: ob.intended_face for ob in result.info.obstacles}
+    for name, phases in contact_phases(result).items():
+        lifted[:, FACE_NAMES.index(str(faces[name])) // 2] |= phases["lift_off"]
+        lifted_any |= phases["lift_off"]
     any_contact = np.any(result.force != 0.0, axis=1)
-    return np.column_stack([result.force[:, "xyz".index(a)] == 0.0 if a in ("x", "y", "z")
-                            else ~any_contact for a in axes])
+    return np.column_stack([
+        (result.force[:, "xyz".index(a)] == 0.0) & ~lifted[:, "xyz".index(a)]
+        if a in ("x", "y", "z") else ~any_contact & ~lifted_any for a in axes])
 
 
 def tracking_rms_free(result: SimulationResult, settle: float = 1.0) -> list[float | None]:
@@ -194,6 +241,31 @@ def theorem6_along_run(result: SimulationResult, c1: Any,
     return theorem6_margins(c1, d["c2"], d["c2_rate"], impedance_inertia)
 
 
+def controller_params(result: SimulationResult) -> ControllerParams | None:
+    """The run's controller parameters, rebuilt by their type tag from the saved scenario, or
+    None for a result without one, or whose controller class is not registered in this
+    interpreter (a user's class whose module is not imported)."""
+    data = result.info.scenario.get("controller")
+    try:
+        params = from_tagged(ControllerParams, data) if isinstance(data, dict) else None
+    except ParameterError:
+        return None
+    return params if isinstance(params, ControllerParams) else None
+
+
+def saturated_fraction(result: SimulationResult) -> list[float]:
+    """Per joint, the fraction of the control samples at which the actuator clipped the
+    command (applied τ ≠ commanded τ)."""
+    return np.mean(result.tau != result.tau_applied, axis=0).tolist()
+
+
+def impact_ratio(variable: dict[str, Any], constant: dict[str, Any],
+                 key: str = "peak_impact_force_z") -> float | None:
+    """The ratio of two runs' peak impact forces, ``variable[key] / constant[key]``, from
+    their :func:`summary`; None when the constant run has no impact (0 N)."""
+    return variable[key] / constant[key] if constant[key] else None
+
+
 def summary(result: SimulationResult, impact_window: float = 0.5,
             settle: float = 1.0) -> dict[str, Any]:
     """The SPEC §8 figures of one run as a JSON-ready dict (SI units).
@@ -204,13 +276,19 @@ def summary(result: SimulationResult, impact_window: float = 0.5,
     them; ``impacts`` has the same per obstacle (:func:`impacts`) and
     ``contacts_on_intended_faces`` says whether every contact was on its obstacle's intended
     face. ``tracking_free_samples`` counts the samples :func:`tracking_rms_free` averages per
-    axis; ``theorem6_time_negative_i`` / ``_ii`` are the time (s) each margin was negative, per
-    axis.
+    axis (free motion after the settling time); ``contact_time`` and ``lift_off_time`` (s) and
+    ``lift_offs`` (count) are per obstacle with an intended face (:func:`contact_phases`).
+    ``torque_*`` describe the command, ``torque_applied_*`` what the plant received, and
+    ``torque_saturated_fraction`` (:func:`saturated_fraction`) / ``torque_saturated_any`` the
+    fraction of samples clipped per joint / on any joint. The ``theorem6_*`` figures (for a
+    controller whose parameters give margins, :func:`controller_params`) are the smallest
+    margins, the fraction of samples with (ii) > 0, and ``theorem6_time_negative_i`` /
+    ``_ii``, the time (s) each margin was negative, per axis.
     """
-    ctrl = result.metadata.get("scenario", {}).get("controller", {})
     hit = _impact(result.t, result.force, 2, impact_window, intended_contact(result, 2))
     k0, k_peak = (None, None) if hit is None else hit
     per_obstacle = impacts(result, impact_window)
+    phases = contact_phases(result)
     free = free_samples(result) & (result.t >= settle)[:, None]
     out = {
         "sample_period": result.sample_period,
@@ -230,12 +308,24 @@ def summary(result: SimulationResult, impact_window: float = 0.5,
         "torque_tv": total_variation(result.tau).tolist(),
         "torque_rms": rms(result.tau).tolist(),
         "torque_peak": np.max(np.abs(result.tau), axis=0).tolist(),
+        "torque_applied_rms": rms(result.tau_applied).tolist(),
+        "torque_applied_peak": np.max(np.abs(result.tau_applied), axis=0).tolist(),
+        "torque_saturated_fraction": saturated_fraction(result),
+        "torque_saturated_any": float(np.mean(np.any(result.tau != result.tau_applied,
+                                                     axis=1))) if len(result) else 0.0,
+        "contact_time": {name: float(ph["contact"].sum() * result.sample_period)
+                         for name, ph in phases.items()},
+        "lift_off_time": {name: float(ph["lift_off"].sum() * result.sample_period)
+                          for name, ph in phases.items()},
+        "lift_offs": {name: _lift_offs(ph["lift_off"]) for name, ph in phases.items()},
         "tracking_rms_free": tracking_rms_free(result, settle),
         "tracking_free_samples": free.sum(axis=0).tolist(),
         "tracking_settle_time": settle,
     }
-    if {"c2", "c2_rate"} <= set(result.diagnostics) and {"c1", "impedance_inertia"} <= set(ctrl):
-        margin_i, margin_ii = theorem6_along_run(result, ctrl["c1"], ctrl["impedance_inertia"])
+    params = controller_params(result)
+    margins = None if params is None else params.theorem6_margins(result.diagnostics)
+    if margins is not None:
+        margin_i, margin_ii = margins
         out["theorem6_min_margin_i"] = margin_i.min(axis=0).tolist()
         out["theorem6_min_margin_ii"] = margin_ii.min(axis=0).tolist()
         out["theorem6_fraction_ii_positive"] = (margin_ii > 0).mean(axis=0).tolist()

@@ -2,9 +2,7 @@
 named scenarios, comparisons (sets of scenarios) and sweeps. Uses the model, control and plant
 layers.
 
-Importing it registers the toolkit's own controllers (the ABSMC-PID and the baselines), so that
-``Scenario.from_dict`` rebuilds any saved run's controller whatever was imported before
-(:mod:`hybrid_impedance.model.serialization`: only registered classes are built from a file).
-"""
+Importing the layer imports :mod:`.engines`, which installs the runner ``Scenario.run`` calls
+(the scenario module itself imports no engine)."""
 
-from ..control import absmc_pid, baselines  # noqa: F401  (registers their type tags)
+from . import engines as engines

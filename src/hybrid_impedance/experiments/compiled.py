@@ -94,6 +94,8 @@ class CompiledEngine:
     """
 
     name = "compiled"
+    ignored = ("mujoco",)
+    """The MuJoCo plant's settings: read by the ``"mujoco"`` engine only."""
 
     def __init__(self, module: ModuleType) -> None:
         self.module = module
@@ -126,8 +128,10 @@ class CompiledEngine:
         return None
 
     def run(self, scenario: Scenario, progress: ProgressCallback | None,
-            viewer: Viewer | None, memory_limit: int | str | None) -> SimulationResult:
-        """Run ``scenario`` (which :meth:`unsupported` accepts) from rest at its q0.
+            viewer: Viewer | None, memory_limit: int | str | None,
+            note: str | None = None) -> SimulationResult:
+        """Run ``scenario`` (which :meth:`unsupported` accepts) from rest at its q0 (``note``:
+        see :class:`~hybrid_impedance.experiments.engines.Engine`).
 
         Raises
         ------
@@ -136,7 +140,7 @@ class CompiledEngine:
         SimulationDiverged
             As the Python engine does, with the samples until then in ``.result``.
         """
-        simulator, q0 = scenario.build()
+        simulator, q0 = scenario.build(self.name, note)
         controller, task = simulator.controller, getattr(simulator.controller, "task", None)
         assert isinstance(controller, ABSMCPID) and isinstance(task, EndEffectorTask)
         prm, sensors = simulator.params, simulator.sensors.params
@@ -180,7 +184,7 @@ def _controller(simulator: Simulator, controller: ABSMCPID,
     model, plant = controller.model, simulator.plant
     p = controller.dim
     gains = params.vectors(p)
-    if model.nv > p and (np.any(params.posture_stiffness) or np.any(params.posture_damping)):
+    if model.nv > p:                                      # μ_N and Nᵀ τ_0 (control/posture.py)
         gains["posture_stiffness"] = as_vector("posture_stiffness", params.posture_stiffness,
                                                model.nv)
         gains["posture_damping"] = as_vector("posture_damping", params.posture_damping, model.nv)
@@ -215,8 +219,18 @@ def _noise(simulator: Simulator, steps: int) -> dict[str, FloatArray]:
     return {"position_noise": position, "force_noise": force} if a else {"force_noise": force}
 
 
+API_VERSION = 2
+"""The extension's interface this module speaks: 2 checks every argument against the models it
+loads and lets two threads advance one loop (an extension of 1 trusted them)."""
+
+
 def load() -> CompiledEngine:
-    """The compiled engine; ImportError if the extension is not installed."""
+    """The compiled engine; ImportError if the extension is not installed, or is older than
+    :data:`API_VERSION`."""
     import hybrid_impedance_engine
 
+    found = getattr(hybrid_impedance_engine, "API_VERSION", 1)
+    if found < API_VERSION:
+        raise ImportError(f"the installed extension has interface {found}, this toolkit needs "
+                          f"{API_VERSION} (it checks its arguments); rebuild it")
     return CompiledEngine(hybrid_impedance_engine)

@@ -4,8 +4,9 @@
 Simulator` loop, and the only home of user-written controllers); other engines register here
 (:func:`register_engine`) and say, for each scenario, whether they can run it. ``"auto"`` takes
 the fastest registered engine that can and falls back to Python otherwise; the engine that ran
-is written into ``result.metadata["engine"]``, with ``"engine_note"`` saying why when ``"auto"``
-fell back.
+is written into ``result.metadata["engine"]`` (read as ``result.info.engine``), with
+``"engine_note"`` saying why when ``"auto"`` fell back; each engine writes them when it builds
+the run, never into a result afterwards.
 
 ``"compiled"`` (:mod:`~hybrid_impedance.experiments.compiled`, the optional extension built from
 the repository's ``engine/``, ``pip install ./engine``) runs ABSMC-PID scenarios in C++.
@@ -18,14 +19,12 @@ never picks it.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Protocol
+from typing import Protocol
 
 from ..model.errors import ParameterError, UnsupportedError
 from ..plant.result import SimulationResult
-from ..plant.simulation import ProgressCallback, SimulationDiverged, Viewer
-
-if TYPE_CHECKING:
-    from .scenario import Scenario
+from ..plant.simulation import ProgressCallback, Viewer
+from .scenario import Scenario, use_runner
 
 __all__ = ["Engine", "PythonEngine", "choose", "engine_names", "execute", "register_engine",
            "run_with"]
@@ -37,6 +36,10 @@ class Engine(Protocol):
     Attributes
     ----------
     name : the engine's name (``engine=`` on every run).
+
+    An engine may also have ``ignored``: the dotted scenario parameters (or their prefixes)
+    it does not read, so that a sweep of one of them on it is refused
+    (:func:`~hybrid_impedance.experiments.sweep.runner.run_study`).
     """
 
     name: str
@@ -46,8 +49,10 @@ class Engine(Protocol):
         ...
 
     def run(self, scenario: Scenario, progress: ProgressCallback | None,
-            viewer: Viewer | None, memory_limit: int | str | None) -> SimulationResult:
-        """Run ``scenario`` from rest at its q0."""
+            viewer: Viewer | None, memory_limit: int | str | None,
+            note: str | None = None) -> SimulationResult:
+        """Run ``scenario`` from rest at its q0; the result's metadata names this engine and
+        ``note`` (why "auto" chose it), as ``scenario.build(self.name, note)`` writes them."""
         ...
 
 
@@ -55,13 +60,16 @@ class PythonEngine:
     """The reference engine: the scenario's :class:`Simulator`."""
 
     name = "python"
+    ignored = ("mujoco",)
+    """The MuJoCo plant's settings: read by the ``"mujoco"`` engine only."""
 
     def unsupported(self, scenario: Scenario) -> str | None:
         return None
 
     def run(self, scenario: Scenario, progress: ProgressCallback | None,
-            viewer: Viewer | None, memory_limit: int | str | None) -> SimulationResult:
-        simulator, q0 = scenario.build()
+            viewer: Viewer | None, memory_limit: int | str | None,
+            note: str | None = None) -> SimulationResult:
+        simulator, q0 = scenario.build(self.name, note)
         return simulator.run(q0, progress=progress, viewer=viewer, memory_limit=memory_limit)
 
 
@@ -153,20 +161,11 @@ def execute(scenario: Scenario, chosen: Engine, note: str | None,
             progress: ProgressCallback | None = None, viewer: Viewer | None = None,
             memory_limit: int | str | None = None) -> SimulationResult:
     """Run ``scenario`` on the engine :func:`choose` gave (with its note), without checking
-    it again; the result's metadata names the engine."""
-    try:
-        result = chosen.run(scenario, progress, viewer, memory_limit)
-    except SimulationDiverged as err:        # its partial result says who ran it too
-        _label(err.result, chosen, note)
-        raise
-    return _label(result, chosen, note)
+    it again; the result's metadata (and a divergence's partial result's) names the engine."""
+    return chosen.run(scenario, progress, viewer, memory_limit, note)
 
 
-def _label(result: SimulationResult, engine: Engine, note: str | None) -> SimulationResult:
-    result.metadata["engine"] = engine.name
-    if note is not None:
-        result.metadata["engine_note"] = note
-    return result
+use_runner(run_with)               # Scenario.run calls run_with; scenario.py imports no engine
 
 
 def _compiled() -> Engine:

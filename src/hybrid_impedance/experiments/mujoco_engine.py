@@ -39,13 +39,15 @@ class MujocoEngine:
         if reason is not None:
             return reason
         try:
-            MujocoPlant(simulator.plant, simulator.contact, scenario.mujoco)
+            MujocoPlant(simulator.plant, simulator.contact, scenario.mujoco,
+                        scenario.simulation)
         except RobotModelError as err:
             return str(err)
         return None
 
     def run(self, scenario: Scenario, progress: ProgressCallback | None,
-            viewer: Viewer | None, memory_limit: int | str | None) -> SimulationResult:
-        simulator, q0 = scenario.build()
+            viewer: Viewer | None, memory_limit: int | str | None,
+            note: str | None = None) -> SimulationResult:
+        simulator, q0 = scenario.build(self.name, note)
         return MujocoSimulator.like(simulator, scenario.mujoco).run(
             q0, progress=progress, viewer=viewer, memory_limit=memory_limit)

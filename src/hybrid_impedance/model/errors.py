@@ -8,8 +8,9 @@ the problem and the fix in one line. Types that were ``ValueError`` before the r
 from __future__ import annotations
 
 __all__ = ["HybridImpedanceError", "ParameterError", "RobotModelError", "UnknownFrameError",
-           "URDFError", "ResultFileError", "ResourceLimitError", "UnsupportedError",
-           "FolderInUseError", "JointLimitWarning", "one_line"]
+           "URDFError", "ReferenceSpaceError", "ResultFileError", "ResourceLimitError",
+           "UnsupportedError", "FolderInUseError", "UnsafeFileError", "ControllerError",
+           "JointLimitWarning", "one_line"]
 
 
 def one_line(text: object) -> str:
@@ -24,6 +25,11 @@ class HybridImpedanceError(Exception):
 
 class ParameterError(HybridImpedanceError, ValueError):
     """A parameter has the wrong type or shape, is not finite, or violates its constraint."""
+
+
+class ReferenceSpaceError(ParameterError):
+    """A scenario's reference is not in its task's coordinates (a Cartesian reference in m on a
+    joint task in rad, 3 coordinates on a 6-D pose task, a joint count that is not the arm's)."""
 
 
 class RobotModelError(HybridImpedanceError, ValueError):
@@ -57,3 +63,13 @@ class UnsupportedError(HybridImpedanceError):
 
 class FolderInUseError(HybridImpedanceError):
     """An output folder is held by another running sweep; the message names its process."""
+
+
+class UnsafeFileError(HybridImpedanceError):
+    """A file the toolkit writes or keeps open is a symbolic link or not a regular file."""
+
+
+class ControllerError(ParameterError):
+    """A controller broke its contract at a control step (the shape, dtype or finiteness of
+    what it returned, its declared diagnostics, or its time budget); the message names the
+    step and the array."""

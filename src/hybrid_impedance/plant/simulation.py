@@ -25,10 +25,11 @@ import numpy as np
 
 from ..model.errors import HybridImpedanceError, ParameterError
 from ..model.interfaces import Controller, FloatArray, Reference, TaskCoordinates, Trajectory
-from ..model.resources import check_memory
+from ..model.resources import PHYSICS_STEPS, check_memory, check_work
 from ..model.robot import Robot
 from ..model.validation import positive_scalar
 from .contact import ContactModel
+from .contract import checker, is_shipped, read_only, step_budget
 from .integrators import INTEGRATORS, stable_physics_dt
 from .result import SimulationResult
 from .sensors import Sensors
@@ -36,7 +37,9 @@ from .sensors import Sensors
 __all__ = ["RunLog", "SimulationParams", "SimulationResult", "SimulationDiverged", "Simulator",
            "Viewer", "stable_physics_dt"]
 
-Integrator = Literal["semi-implicit-euler", "rk4"]
+Integrator = Literal["semi-implicit-euler", "rk4", "implicit", "implicitfast"]
+INTEGRATOR_NAMES = ("semi-implicit-euler", "rk4", "implicit", "implicitfast")
+"""Every ``SimulationParams.integrator``; the last two are MuJoCo's only."""
 
 
 @dataclass(frozen=True)
@@ -46,9 +49,13 @@ class SimulationParams:
     Parameters
     ----------
     duration : simulated time, s.
-    physics_dt : plant integration step Δt, s (≤ control_dt, dividing it).
+    physics_dt : plant integration step Δt, s (≤ control_dt, dividing it), of whichever plant
+        runs the scenario (the Python plant, or MuJoCo with ``engine="mujoco"``).
     control_dt : control period Δt_c, s.
-    integrator : ``"semi-implicit-euler"`` (v += Δt q̈, then q += Δt v) or ``"rk4"``.
+    integrator : ``"semi-implicit-euler"`` (v += Δt q̈, then q += Δt v; MuJoCo's Euler, which
+        also treats the joint damping implicitly) or ``"rk4"`` (classical fourth order);
+        ``"implicit"`` and ``"implicitfast"`` are MuJoCo's integrators implicit in the
+        velocity-dependent forces, which only ``engine="mujoco"`` runs.
     max_joint_speed : |q̇| above which the run is declared diverged, rad/s.
     seed : seed of the random generator for all sensor noise.
     """
@@ -78,8 +85,8 @@ class SimulationParams:
         if self.duration < self.control_dt * (1 - 1e-9):
             raise ParameterError(f"duration = {self.duration:g} s is shorter than one control "
                                  f"period ({self.control_dt:g} s): nothing would be simulated")
-        if self.integrator not in ("semi-implicit-euler", "rk4"):
-            raise ParameterError(f"integrator must be 'semi-implicit-euler' or 'rk4', "
+        if self.integrator not in INTEGRATOR_NAMES:
+            raise ParameterError(f"integrator must be one of {', '.join(INTEGRATOR_NAMES)}, "
                                  f"got {self.integrator!r}")
 
     @property
@@ -150,6 +157,9 @@ class Simulator:
                 raise ParameterError(f"torque_limit must be {plant.nv} positive numbers, got "
                                      f"{torque_limit.tolist()}; check the URDF effort limits")
         self.torque_limit = torque_limit
+        self.step_budget: float | None = None
+        """Wall-clock seconds a step of a user's controller may take (None: ``HI_STEP_BUDGET``
+        or none; :mod:`~hybrid_impedance.plant.contract`)."""
 
     def run(self, q0: FloatArray | tuple[float, ...], v0: FloatArray | None = None,
             progress: ProgressCallback | None = None, viewer: Viewer | None = None,
@@ -210,6 +220,11 @@ class Simulator:
                 progress(float(t[k] + prm.control_dt), prm.duration)
         return self.result(run, steps, started)
 
+    @property
+    def physics_step(self) -> float:
+        """The plant's integration step, s (``params.physics_dt``)."""
+        return self.params.physics_dt
+
     def control_step(self, run: RunLog, viewer: Viewer | None
                      ) -> Callable[[int, FloatArray, FloatArray, FloatArray, FloatArray,
                                     np.ndarray], FloatArray]:
@@ -222,6 +237,10 @@ class Simulator:
         n, p = self.plant.nv, controller.dim
         t, ref_x, ref_v, ref_a, log, faces = (run.t, run.ref_x, run.ref_v, run.ref_a, run.series,
                                               run.faces)
+        step, guarded = checker(controller, n, p, step_budget(self.step_budget)), \
+            not is_shipped(controller)
+        for reference in (ref_x, ref_v, ref_a):     # the controller sees read-only rows
+            reference.setflags(write=False)
         diagnostic_logs = tuple(run.diagnostics.items())
         lq, lv, lqm, lvm, ltau, lapp, lx, lf, lfc = (log[k] for k in (
             "q", "v", "q_measured", "v_measured", "tau", "tau_applied", "x", "force",
@@ -230,11 +249,12 @@ class Simulator:
         def control(k: int, q: FloatArray, v: FloatArray, x: FloatArray, F: FloatArray,
                     faces_now: np.ndarray) -> FloatArray:
             meas = sensors.measure(t[k], q, F)
-            out = controller.step(meas, Reference(ref_x[k], ref_v[k], ref_a[k]))
-            if k == 0:
-                check_output(controller, out, n, p)
+            lqm[k], lvm[k] = meas.q, meas.v
+            if guarded:                            # logged first, then shown read-only
+                meas = read_only(meas)
+            out = step(k, meas, Reference(ref_x[k], ref_v[k], ref_a[k]))
             tau = out.tau if limit is None else np.clip(out.tau, -limit, limit)
-            lq[k], lv[k], lqm[k], lvm[k], ltau[k], lapp[k] = q, v, meas.q, meas.v, out.tau, tau
+            lq[k], lv[k], ltau[k], lapp[k] = q, v, out.tau, tau
             lx[k], lf[k], lfc[k] = x, F, out.force_command
             for name, series in diagnostic_logs:
                 series[k] = out.diagnostics[name]
@@ -246,8 +266,8 @@ class Simulator:
         return control
 
     def prepare(self, q0: FloatArray | tuple[float, ...], v0: FloatArray | None = None,
-                memory_limit: int | str | None = None,
-                extra_bytes_per_step: int = 0) -> tuple[FloatArray, FloatArray, RunLog]:
+                memory_limit: int | str | None = None, extra_bytes_per_step: int = 0,
+                python_plant: bool = True) -> tuple[FloatArray, FloatArray, RunLog]:
         """Check a start and allocate the log of a run: the first part of :meth:`run`, shared
         with the other engines (:mod:`~hybrid_impedance.experiments.engines`).
 
@@ -256,6 +276,9 @@ class Simulator:
         q0, v0, memory_limit : as for :meth:`run`.
         extra_bytes_per_step : what else the run holds per control step (bytes), counted in
             the memory budget (e.g. an engine's pre-drawn sensor noise).
+        python_plant : the run integrates our plant (Python or compiled): its integrator must
+            be one of ours, with a step the joint friction allows; False for MuJoCo, whose
+            plant checks its own.
 
         Returns
         -------
@@ -268,13 +291,21 @@ class Simulator:
         if q.shape != (nq,) or v.shape != (n,):
             raise ParameterError(f"q0 must have {nq} entries and v0 {n}")
         steps, h = prm.steps, prm.physics_dt
-        limit_dt = stable_physics_dt(plant, q)
+        if python_plant and prm.integrator not in INTEGRATORS:
+            raise ParameterError(f"integrator {prm.integrator!r} is MuJoCo's; our plant "
+                                 f"integrates with {' or '.join(map(repr, INTEGRATORS))}: run "
+                                 "with engine='mujoco' or choose one of those")
+        limit_dt = stable_physics_dt(plant, q) if python_plant else np.inf
         if h > limit_dt:
             raise ParameterError(
                 f"physics_dt = {h:g} s is too large for {plant.name}'s joint friction: explicit "
                 f"integration is unstable above {limit_dt:.3g} s at q0 (a light link with a "
                 "large URDF <dynamics damping>); use a physics_dt that divides control_dt and "
                 f"is below {limit_dt:.3g} s")
+        check_work(f"a {prm.duration:g} s run at a physics step of {self.physics_step:g} s",
+                   steps * round(prm.control_dt / self.physics_step),
+                   "raise the physics step (dividing control_dt) or shorten the duration",
+                   PHYSICS_STEPS)
         declared = dict(self.controller.diagnostics)
         check_memory(f"the log of a {prm.duration:g} s run ({steps} control steps)",
                      steps * (_bytes_per_step(nq, n, p, sum(declared.values()),
@@ -358,19 +389,3 @@ def _bytes_per_step(nq: int, n: int, p: int, diagnostics: int, obstacles: int) -
     velocity and acceleration and force_command, task position and error (p each); the
     diagnostics; one contact face per obstacle."""
     return 8 * (1 + 2 * nq + 4 * n + 6 + 6 * p + diagnostics) + obstacles
-
-
-def check_output(controller: Controller, out: Any, n: int, p: int) -> None:
-    """The first output of a controller has the shapes and diagnostics it declared."""
-    name = type(controller).__name__
-    if np.shape(out.tau) != (n,) or np.shape(out.force_command) != (p,):
-        raise ParameterError(f"{name} returned tau of shape {np.shape(out.tau)} and "
-                             f"force_command of shape {np.shape(out.force_command)}; the plant "
-                             f"has {n} joints and the controller's task {p} axes")
-    declared, given = dict(controller.diagnostics), dict(out.diagnostics)
-    wrong = {k: np.shape(v) for k, v in given.items() if np.shape(v) != (declared.get(k),)}
-    if set(declared) != set(given) or wrong:
-        raise ParameterError(f"{name} declares the diagnostics {declared} but returned "
-                             f"{ {k: np.size(v) for k, v in given.items()} }; make "
-                             "controller.diagnostics name every array of ControlOutput."
-                             "diagnostics with its length")

@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from ...model.errors import ParameterError
 from ._common import check_robot, non_negative, positive_number, reject_options
 
 __all__ = ["add_parser", "run"]
@@ -74,6 +75,11 @@ def run(args: argparse.Namespace) -> int:
     """Execute the ``run`` subcommand parsed by :func:`add_parser`; returns the exit status."""
     if args.scenario == "thesis":
         reject_options(args, _WALL_ONLY, "'run thesis' (the COOL arm)", "'run wall'")
+        duration, blend = args.duration or 10.0, args.blend or 0.0
+        if duration < blend:
+            raise ParameterError(f"--blend {blend:g} s is longer than the run ({duration:g} "
+                                 "s): the reference would still be blending in when it ends; "
+                                 "give a blend of at most --duration, or 0 for none")
     else:
         reject_options(args, _THESIS_ONLY, "'run wall' (it always blends in over 1 s)",
                        "'run thesis'")

@@ -5,9 +5,11 @@ Runs a study file (format: :mod:`hybrid_impedance.sweep.study`) on a local proce
 Dask cluster, resuming from the runs already in DIR, and writes ``results.csv``,
 ``results.parquet``, ``runs.jsonl``, ``summary.csv`` and one PNG per swept parameter into DIR.
 A point that fails is recorded with its error; the exit status is 0 once the sweep is complete,
-130 after a Ctrl-C (the finished runs are kept: the same command resumes), 1 for an error (e.g.
-DIR in use by another sweep). Lines of ``runs.jsonl`` that are not valid records are reported as
-one warning and their points run again.
+130 after a Ctrl-C and 143 after a SIGTERM (the finished runs are kept: the same command
+resumes), 1 for an error (e.g. DIR in use by another sweep, a scheduler that cannot be
+reached). The tables and the report are written while DIR is still locked. Lines of
+``runs.jsonl`` that are not valid records are reported as one warning (once: they are moved to
+``runs.rejected.jsonl``) and their points run again.
 
 :func:`add_parser` adds the subcommand to the main parser; :func:`run` executes it.
 """
@@ -16,13 +18,15 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import signal
 import sys
+import threading
 import time
 import warnings
 from pathlib import Path
 from typing import Any, TextIO
 
-from ...model.errors import ParameterError
+from ...model.errors import ParameterError, one_line
 from ..text import end_progress_line, progress_line
 from ._common import cli_words
 
@@ -41,23 +45,31 @@ class _Progress:
     """
 
     def __init__(self, width: int = 30) -> None:
-        self.width, self.failed, self.first = width, 0, (0, 0.0)
+        self.width, self.failed = width, 0
+        self.first: tuple[int, float] | None = None
 
-    def __call__(self, done: int, total: int, record: dict[str, Any]) -> None:
-        self.failed += record["status"] != "ok"
+    def __call__(self, done: int, total: int, record: dict[str, Any] | None) -> None:
         now = time.perf_counter()
-        if self.first == (0, 0.0):
-            self.first = (done, now)
-        start, then = self.first
-        if done > start:
-            left = int((now - then) / (done - start) * (total - done))
-            eta = f"{left // 60}m{left % 60:02d}s left"
+        if record is not None:
+            self.failed += record["status"] != "ok"
+            if self.first is None:
+                self.first = (done, now)
+        if self.first is None:
+            left = "started"
+        elif done > self.first[0]:
+            seconds = int((now - self.first[1]) / (done - self.first[0]) * (total - done))
+            left = f"{seconds // 60}m{seconds % 60:02d}s left"
         else:
-            eta = "estimating the time left"
-        filled = self.width * done // total
+            left = "estimating the time left"
+        filled = self.width * done // max(total, 1)
         bar = "#" * filled + "-" * (self.width - filled)
-        progress_line(f"[{bar}] {done:4d}/{total} runs  {self.failed} not ok  {eta} ",
+        progress_line(f"[{bar}] {done:4d}/{total} runs  {self.failed} not ok  {left} ",
                       done == total)
+
+
+def _building(built: int, total: int) -> None:
+    """``building points  1200/100000`` on stderr, redrawn in place."""
+    progress_line(f"building points {built:7d}/{total}", built == total)
 
 
 def _positive(text: str) -> int:
@@ -89,12 +101,16 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser.add_argument("--max-points", type=_positive, metavar="N",
                         help="refuse a study of more than N points (default: the study file's "
                              f"max_points, else {MAX_POINTS})")
-    parser.add_argument("--no-plots", action="store_true",
-                        help="do not write the PNG per swept parameter")
     parser.add_argument("--engine", default="python", metavar="NAME",
                         help="python (the reference; default), compiled where installed, or "
                              "auto (the fastest that can run each point)")
+    parser.add_argument("--no-plots", action="store_true",
+                        help="do not write the PNG per swept parameter")
     return parser
+
+
+SCHEDULER_TIMEOUT = 10.0
+"""Seconds ``--scheduler`` waits for the Dask scheduler to answer."""
 
 
 def _client(address: str | None) -> contextlib.AbstractContextManager[Any]:
@@ -105,7 +121,20 @@ def _client(address: str | None) -> contextlib.AbstractContextManager[Any]:
     except ImportError:
         raise ParameterError("--scheduler needs dask.distributed: "
                              "pip install 'dask[distributed]'") from None
-    return Client(address)
+    try:
+        return Client(address, timeout=SCHEDULER_TIMEOUT)
+    except (OSError, ValueError, TypeError) as err:     # no scheduler there, a bad address
+        raise ParameterError(f"--scheduler {address!r}: no Dask scheduler reached "
+                             f"({one_line(err)}); give its address as tcp://HOST:PORT and "
+                             "check that it is running") from None
+
+
+class _Terminated(KeyboardInterrupt):
+    """A SIGTERM, stopping the sweep as a Ctrl-C does."""
+
+
+def _terminate(signum: int, frame: Any) -> None:
+    raise _Terminated
 
 
 def _warning(message: Warning | str, category: type[Warning], filename: str, lineno: int,
@@ -121,6 +150,8 @@ def run(args: argparse.Namespace) -> int:
     from ..index_page import write_index
     from ..sweep_report import format_summary, summary, write_report
 
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _terminate) if main else None
     try:
         study = load_study(args.study, args.max_points)
         with _client(args.scheduler) as client, warnings.catch_warnings():
@@ -131,24 +162,29 @@ def run(args: argparse.Namespace) -> int:
                   file=sys.stderr)
             outcome = run_study(study, args.out, client, workers=args.workers,
                                 resume=not args.fresh, progress=_Progress(),
-                                engine=args.engine)
-    except KeyboardInterrupt:
+                                engine=args.engine, building=_building,
+                                report=lambda table: write_report(study, table, args.out,
+                                                                  plots=not args.no_plots))
+    except KeyboardInterrupt as stop:
         end_progress_line()
-        print(f"interrupted: the finished runs are in {args.out / 'runs.jsonl'}; run the same "
-              "command again to resume", file=sys.stderr)
-        return 130
+        terminated = isinstance(stop, _Terminated)
+        print(f"{'terminated (SIGTERM)' if terminated else 'interrupted'}: the finished runs "
+              f"are in {args.out / 'runs.jsonl'}; run the same command again to resume",
+              file=sys.stderr)
+        return 143 if terminated else 130
+    finally:
+        if main:
+            signal.signal(signal.SIGTERM, previous)
     table = outcome.table
-    written = write_report(study, table, args.out, plots=not args.no_plots)
     text = format_summary(summary(study, table))
     print(text)
     bad = table[table["status"] != "ok"]
     for row in bad.head(5).itertuples():
         print(f"  {row.sweep}[{row.point}] {row.status}: {cli_words(str(row.error))}",
               file=sys.stderr)
-    written.append(write_index(args.out, f"sweep {study.name}", text,
-                               [*outcome.files, *written]))
     print(f"{len(table)} points: {outcome.executed} runs now, {outcome.reused} from earlier, "
           f"{len(bad)} not ok")
-    for path in (*outcome.files, *written):
+    index = write_index(args.out, f"sweep {study.name}", text, outcome.files)
+    for path in (*outcome.files, index):
         print(f"wrote {path}")
     return 0
