@@ -97,6 +97,7 @@ __all__ = [
     "UnsupportedError", "URDFError", "VariableC2", "YangDOB", "YangParams",
 ]
 __version__ = "0.2.0"
+"""The package version, the same as ``pyproject.toml``'s (a test holds them equal)."""
 
 SHIPPED = ("control.absmc_pid", "control.baselines", "control.tasks", "experiments.trajectory")
 """The modules that define the package's own tagged classes (imported on the first look-up)."""

@@ -7,10 +7,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ...model.errors import ParameterError
-from ...model.interfaces import ControlOutput, FloatArray, Gain
+from ...model.interfaces import ControlOutput, FloatArray
 from ...model.robot import Robot
-from ...model.validation import as_vector
-from ..base import ControllerParams
+from ...model.validation import as_vector, finite_vector, positive_scalar
+from ..base import ControllerParams, NonNegativeGain
 from ..impedance import Impedance
 from ..posture import NullSpacePosture
 from ..tasks import EndEffectorTask, Task
@@ -34,11 +34,9 @@ class ImpedanceLawParams(ControllerParams, abstract=True):
     """
 
     impedance: Impedance
-    posture_stiffness: Gain = 25.0
-    posture_damping: Gain = 10.0
+    posture_stiffness: NonNegativeGain = 25.0
+    posture_damping: NonNegativeGain = 10.0
     posture: tuple[float, ...] | None = None
-
-    DIAGONALS = {"posture_stiffness": True, "posture_damping": True}
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -46,7 +44,8 @@ class ImpedanceLawParams(ControllerParams, abstract=True):
             raise ParameterError(f"impedance must be an Impedance(inertia, damping, stiffness), "
                                  f"got {self.impedance!r}")
         if self.posture is not None:
-            object.__setattr__(self, "posture", tuple(float(a) for a in self.posture))
+            object.__setattr__(self, "posture",
+                               tuple(finite_vector("posture", self.posture).tolist()))
 
 
 class ImpedanceLaw:
@@ -58,8 +57,10 @@ class ImpedanceLaw:
         The controller's robot model (nominal: no payload).
     params
         The desired impedance M_d (kg), B_d (N·s/m), K_d (N/m) of (3.48) and the posture.
+    control_period
+        Δt between calls to :meth:`step`, s (the law is static: only checked).
     task
-        What is controlled (default: the end-effector position).
+        What is controlled, on ``model`` (default: the end-effector position).
 
     Attributes
     ----------
@@ -69,9 +70,11 @@ class ImpedanceLaw:
     #: Whether the posture torque τ_0 carries G (the law's task force carries G_T = J̄ᵀ G).
     POSTURE_GRAVITY = True
 
-    def __init__(self, model: Robot, params: ImpedanceLawParams,
+    def __init__(self, model: Robot, params: ImpedanceLawParams, control_period: float,
                  task: Task | None = None) -> None:
+        self.params = params
         impedance = self.impedance = params.impedance
+        positive_scalar("control_period", control_period)
         self.task: Task = task if task is not None else EndEffectorTask(model)
         self.posture = NullSpacePosture(model, self.task, params.posture_stiffness,
                                         params.posture_damping, params.posture,
