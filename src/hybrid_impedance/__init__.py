@@ -1,74 +1,85 @@
 """hybrid-impedance: robust variable hybrid impedance control (ABSMC-PID) of robot arms.
 
-Importing the package registers every shipped controller, task and trajectory class by its type
-tag (the imports below name each module that defines one), so any saved scenario rebuilds with
-``Scenario.from_dict`` in a fresh interpreter, whatever was imported before.
-
 The package is layered (ARCHITECTURE.md): ``model`` < ``control``, ``plant`` < ``analysis`` <
 ``experiments`` < ``present``, imports pointing down only. The names below, and the modules
 ``scenarios``, ``metrics``, ``plots``, ``viz``, ``sweep`` and ``controllers``, are the public
 entry points.
+
+They are imported on first use (PEP 562), so that ``import hybrid_impedance.<module>`` (the
+command line above all) loads only what that module needs. Importing the package still makes
+every shipped controller, task and trajectory class known by its type tag: the first look-up
+of a tag (:func:`~hybrid_impedance.model.serialization.registered`, ``Scenario.from_dict``)
+imports the modules that define them (:data:`SHIPPED`), so any saved scenario rebuilds in a
+fresh interpreter, whatever was imported before.
 """
 
-from .control.absmc_pid import ABSMCPID, ABSMCPIDParams
-from .control.base import ControllerParams
-from .control.baselines import (
-    IADSC,
-    CartesianImpedance,
-    CartesianImpedanceParams,
-    ComputedTorque,
-    ComputedTorqueParams,
-    IADSCParams,
-    OperationalSpaceImpedance,
-    OperationalSpaceParams,
-    YangDOB,
-    YangParams,
-)
-from .control.contact_aware import (
-    ApproachShaping,
-    ApproachSurface,
-    ContactSelection,
-    IntegralManagement,
-)
-from .control.impedance import BacksteppingGains, Impedance, VariableC2, theorem6_margins
-from .control.tasks import (
-    EndEffectorPose,
-    EndEffectorPosition,
-    EndEffectorTask,
-    JointPositions,
-    JointTask,
-    TaskSpec,
-)
-from .control.taskspace import SingularityRobustDamping, TaskSpace
-from .experiments.scenario import Scenario
-from .experiments.trajectory import (
-    BlendedTrajectory,
-    CosineTrajectory,
-    TrajectorySpec,
-    thesis_reference,
-)
-from .model.errors import (
-    ControllerError,
-    FolderInUseError,
-    HybridImpedanceError,
-    JointLimitWarning,
-    ParameterError,
-    ReferenceSpaceError,
-    ResourceLimitError,
-    ResultFileError,
-    RobotModelError,
-    UnknownFrameError,
-    UnsafeFileError,
-    UnsupportedError,
-    URDFError,
-)
-from .model.filters import PseudoDifferentiator
-from .model.interfaces import ControlOutput, Measurement, Reference
-from .model.robot import Robot, RobotTerms
-from .plant.contact import BoxObstacle, ContactModel
-from .plant.result import SimulationResult
-from .plant.sensors import SensorParams, Sensors
-from .plant.simulation import SimulationDiverged, SimulationParams, Simulator
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+from .model.lookup import on_first_lookup
+
+if TYPE_CHECKING:
+    from .control.absmc_pid import ABSMCPID, ABSMCPIDParams
+    from .control.base import ControllerParams
+    from .control.baselines import (
+        IADSC,
+        CartesianImpedance,
+        CartesianImpedanceParams,
+        ComputedTorque,
+        ComputedTorqueParams,
+        IADSCParams,
+        OperationalSpaceImpedance,
+        OperationalSpaceParams,
+        YangDOB,
+        YangParams,
+    )
+    from .control.contact_aware import (
+        ApproachShaping,
+        ApproachSurface,
+        ContactSelection,
+        IntegralManagement,
+    )
+    from .control.impedance import BacksteppingGains, Impedance, VariableC2, theorem6_margins
+    from .control.tasks import (
+        EndEffectorPose,
+        EndEffectorPosition,
+        EndEffectorTask,
+        JointPositions,
+        JointTask,
+        TaskSpec,
+    )
+    from .control.taskspace import SingularityRobustDamping, TaskSpace
+    from .experiments.scenario import Scenario
+    from .experiments.trajectory import (
+        BlendedTrajectory,
+        CosineTrajectory,
+        TrajectorySpec,
+        thesis_reference,
+    )
+    from .model.errors import (
+        ControllerError,
+        FolderInUseError,
+        HybridImpedanceError,
+        JointLimitWarning,
+        ParameterError,
+        ReferenceSpaceError,
+        ResourceLimitError,
+        ResultFileError,
+        RobotModelError,
+        UnknownFrameError,
+        UnsafeFileError,
+        UnsupportedError,
+        URDFError,
+    )
+    from .model.filters import PseudoDifferentiator
+    from .model.interfaces import ControlOutput, Measurement, Reference
+    from .model.robot import Robot, RobotTerms
+    from .plant.contact import BoxObstacle, ContactModel
+    from .plant.result import SimulationResult
+    from .plant.sensors import SensorParams, Sensors
+    from .plant.simulation import SimulationDiverged, SimulationParams, Simulator
 
 __all__ = [
     "ABSMCPID", "ABSMCPIDParams", "ApproachShaping", "ApproachSurface", "BacksteppingGains",
@@ -87,3 +98,59 @@ __all__ = [
 ]
 __version__ = "0.2.0"
 """The package version, the same as ``pyproject.toml``'s (a test holds them equal)."""
+
+SHIPPED = ("control.absmc_pid", "control.baselines", "control.tasks", "experiments.trajectory")
+"""The modules that define the package's own tagged classes (imported on the first look-up)."""
+
+# Where each public name lives: module (relative to the package) -> names.
+_EXPORTS: dict[str, tuple[str, ...]] = {
+    "control.absmc_pid": ("ABSMCPID", "ABSMCPIDParams"),
+    "control.base": ("ControllerParams",),
+    "control.baselines": ("IADSC", "CartesianImpedance", "CartesianImpedanceParams",
+                          "ComputedTorque", "ComputedTorqueParams", "IADSCParams",
+                          "OperationalSpaceImpedance", "OperationalSpaceParams", "YangDOB",
+                          "YangParams"),
+    "control.contact_aware": ("ApproachShaping", "ApproachSurface", "ContactSelection",
+                              "IntegralManagement"),
+    "control.impedance": ("BacksteppingGains", "Impedance", "VariableC2", "theorem6_margins"),
+    "control.tasks": ("EndEffectorPose", "EndEffectorPosition", "EndEffectorTask", "JointPositions",
+                      "JointTask", "TaskSpec"),
+    "control.taskspace": ("SingularityRobustDamping", "TaskSpace"),
+    "experiments.scenario": ("Scenario",),
+    "experiments.trajectory": ("BlendedTrajectory", "CosineTrajectory", "TrajectorySpec",
+                               "thesis_reference"),
+    "model.errors": ("ControllerError", "FolderInUseError", "HybridImpedanceError",
+                     "JointLimitWarning", "ParameterError", "ReferenceSpaceError",
+                     "ResourceLimitError", "ResultFileError", "RobotModelError",
+                     "UnknownFrameError", "UnsafeFileError", "UnsupportedError", "URDFError"),
+    "model.filters": ("PseudoDifferentiator",),
+    "model.interfaces": ("ControlOutput", "Measurement", "Reference"),
+    "model.robot": ("Robot", "RobotTerms"),
+    "plant.contact": ("BoxObstacle", "ContactModel"),
+    "plant.result": ("SimulationResult",),
+    "plant.sensors": ("SensorParams", "Sensors"),
+    "plant.simulation": ("SimulationDiverged", "SimulationParams", "Simulator"),
+}
+_HOME = {name: module for module, names in _EXPORTS.items() for name in names}
+
+
+def _import_shipped() -> None:
+    for module in SHIPPED:
+        importlib.import_module(f".{module}", __name__)
+
+
+on_first_lookup(_import_shipped)
+
+
+def __getattr__(name: str) -> Any:
+    """Import a public name from its layer on first use and keep it in the package."""
+    module = _HOME.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

@@ -23,6 +23,7 @@ from typing import Any, ClassVar, get_args, get_origin, get_type_hints
 import numpy as np
 
 from .errors import ParameterError
+from .lookup import before_lookup
 
 __all__ = ["MAX_DEPTH", "Tagged", "field_hints", "to_jsonable", "from_dict", "from_tagged",
            "registered"]
@@ -70,7 +71,8 @@ def field_hints(cls: type) -> dict[str, Any]:
 
 
 def registered(family: str) -> dict[str, type]:
-    """Tag → class of every class of ``family`` defined so far."""
+    """Tag → class of every class of ``family`` defined so far (the package's own always)."""
+    before_lookup()
     return dict(_REGISTRY.get(family, {}))
 
 
@@ -108,6 +110,7 @@ def resolve_tagged(hint: Any, value: Any) -> type | None:
     ParameterError
         If the tag is missing or unknown.
     """
+    before_lookup()
     family = _family_of(hint)
     if family is None:
         return None

@@ -26,38 +26,50 @@ import warnings
 from pathlib import Path
 from typing import Any, TextIO
 
-from ...experiments.sweep.study import MAX_POINTS
 from ...model.errors import ParameterError, one_line
+from ..text import end_progress_line, progress_line
+from ._common import cli_words
 
 __all__ = ["add_parser", "run"]
 
+MAX_POINTS = 100_000
+"""The default bound on a study's points (``experiments.sweep.study.MAX_POINTS``, kept here
+so that ``--help`` does not import the sweep machinery; a test holds them equal)."""
+
 
 class _Progress:
-    """``[######------]  45/90 runs  2 not ok  1m20s left`` on stderr, redrawn in place."""
+    """``[######------]  45/90 runs  2 not ok  1m20s left`` on stderr, redrawn in place.
+
+    The time left is the pace since the first finished run times the runs left: the first run
+    also paid for starting the workers, and the workers finish their first runs together.
+    """
 
     def __init__(self, width: int = 30) -> None:
-        self.width, self.failed, self.started = width, 0, time.perf_counter()
+        self.width, self.failed = width, 0
+        self.first: tuple[int, float] | None = None
 
     def __call__(self, done: int, total: int, record: dict[str, Any] | None) -> None:
-        if record is None:                    # the runs start
-            self.started = time.perf_counter()
-        else:
+        now = time.perf_counter()
+        if record is not None:
             self.failed += record["status"] != "ok"
-        elapsed = time.perf_counter() - self.started
-        left = "started"
-        if done:
-            seconds = int(elapsed / done * (total - done))
+            if self.first is None:
+                self.first = (done, now)
+        if self.first is None:
+            left = "started"
+        elif done > self.first[0]:
+            seconds = int((now - self.first[1]) / (done - self.first[0]) * (total - done))
             left = f"{seconds // 60}m{seconds % 60:02d}s left"
+        else:
+            left = "estimating the time left"
         filled = self.width * done // max(total, 1)
         bar = "#" * filled + "-" * (self.width - filled)
-        print(f"\r[{bar}] {done:4d}/{total} runs  {self.failed} not ok  {left} ",
-              end="\n" if done == total else "", file=sys.stderr, flush=True)
+        progress_line(f"[{bar}] {done:4d}/{total} runs  {self.failed} not ok  {left} ",
+                      done == total)
 
 
 def _building(built: int, total: int) -> None:
     """``building points  1200/100000`` on stderr, redrawn in place."""
-    print(f"\rbuilding points {built:7d}/{total}", end="\n" if built == total else "",
-          file=sys.stderr, flush=True)
+    progress_line(f"building points {built:7d}/{total}", built == total)
 
 
 def _positive(text: str) -> int:
@@ -73,7 +85,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         "sweep", help="run a parameter study (TOML) locally or on a Dask cluster",
         description="Run a study file on a local process pool or a Dask cluster, resuming "
                     "from the runs already in DIR; write results.csv, results.parquet, "
-                    "runs.jsonl, summary.csv and one PNG per swept parameter into DIR.")
+                    "runs.jsonl, summary.csv, one PNG per swept parameter and index.html (the "
+                    "summary and the plots on one page) into DIR.")
     parser.add_argument("study", type=Path, help="study file (TOML), see studies/")
     parser.add_argument("--out", type=Path, required=True, metavar="DIR",
                         help="output folder; runs already in it are not run again")
@@ -89,8 +102,10 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                         help="refuse a study of more than N points (default: the study file's "
                              f"max_points, else {MAX_POINTS})")
     parser.add_argument("--engine", default="python", metavar="NAME",
-                        help="python (the reference), compiled where installed, or auto (the "
-                             "fastest that can run each point)")
+                        help="python (the reference; default), compiled where installed, or "
+                             "auto (the fastest that can run each point)")
+    parser.add_argument("--no-plots", action="store_true",
+                        help="do not write the PNG per swept parameter")
     return parser
 
 
@@ -132,6 +147,7 @@ def run(args: argparse.Namespace) -> int:
     """Execute the ``sweep`` subcommand parsed by :func:`add_parser`; returns the exit status."""
     from ...experiments.sweep import load_study, run_study
     from ...experiments.sweep.workers import available_cores
+    from ..index_page import write_index
     from ..sweep_report import format_summary, summary, write_report
 
     main = threading.current_thread() is threading.main_thread()
@@ -147,10 +163,12 @@ def run(args: argparse.Namespace) -> int:
             outcome = run_study(study, args.out, client, workers=args.workers,
                                 resume=not args.fresh, progress=_Progress(),
                                 engine=args.engine, building=_building,
-                                report=lambda table: write_report(study, table, args.out))
+                                report=lambda table: write_report(study, table, args.out,
+                                                                  plots=not args.no_plots))
     except KeyboardInterrupt as stop:
+        end_progress_line()
         terminated = isinstance(stop, _Terminated)
-        print(f"\n{'terminated (SIGTERM)' if terminated else 'interrupted'}: the finished runs "
+        print(f"{'terminated (SIGTERM)' if terminated else 'interrupted'}: the finished runs "
               f"are in {args.out / 'runs.jsonl'}; run the same command again to resume",
               file=sys.stderr)
         return 143 if terminated else 130
@@ -158,12 +176,15 @@ def run(args: argparse.Namespace) -> int:
         if main:
             signal.signal(signal.SIGTERM, previous)
     table = outcome.table
-    print(format_summary(summary(study, table)))
+    text = format_summary(summary(study, table))
+    print(text)
     bad = table[table["status"] != "ok"]
     for row in bad.head(5).itertuples():
-        print(f"  {row.sweep}[{row.point}] {row.status}: {str(row.error)[:160]}", file=sys.stderr)
+        print(f"  {row.sweep}[{row.point}] {row.status}: {cli_words(str(row.error))}",
+              file=sys.stderr)
     print(f"{len(table)} points: {outcome.executed} runs now, {outcome.reused} from earlier, "
           f"{len(bad)} not ok")
-    for path in outcome.files:
+    index = write_index(args.out, f"sweep {study.name}", text, outcome.files)
+    for path in (*outcome.files, index):
         print(f"wrote {path}")
     return 0

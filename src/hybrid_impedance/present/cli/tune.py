@@ -16,10 +16,12 @@ import argparse
 import contextlib
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from ...experiments.tune.study import TuneProgress
 from ...model.errors import ParameterError
+
+if TYPE_CHECKING:                 # the tuner loads in run(): --help stays light
+    from ...experiments.tune.study import TuneProgress
 
 __all__ = ["add_parser", "run"]
 
