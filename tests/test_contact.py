@@ -1,4 +1,4 @@
-"""Penalty contact (3.95): sign convention of SPEC §1."""
+"""Penalty contact (3.95): sign convention of docs/method.md §1."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""Task-space dynamics of SPEC §1."""
+"""Task-space dynamics of docs/method.md §1."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""The thesis scenario (SPEC §7), literal and blended."""
+"""The thesis scenario (docs/method.md §7), literal and blended."""
 
 import dataclasses
 

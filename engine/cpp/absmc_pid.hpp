@@ -1,4 +1,4 @@
-// The ABSMC-PID law on an end-effector task (SPEC §3–§5), as control/absmc_pid.py with
+// The ABSMC-PID law on an end-effector task (docs/method.md §3–§5), as control/absmc_pid.py with
 // control/tasks.py (EndEffectorTask), control/impedance.py (VariableC2),
 // control/adaptive_gain.py and control/contact_aware.py, in the same order of operations.
 #pragma once

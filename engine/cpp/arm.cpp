@@ -1,4 +1,4 @@
-// The Pinocchio-heavy unit: every rigid-body call of the engine (SPEC §1, (3.44)). The calls and
+// The Pinocchio-heavy unit: every rigid-body call of the engine (docs/method.md §1, (3.44)). The calls and
 // their order are those of model/robot.py and of the Python bindings it goes through (J and J̇
 // zeroed before they are filled, M made symmetric after CRBA), so that both engines run the
 // same instantiations of libpinocchio_default on the same inputs.

@@ -15,7 +15,7 @@ using Mat = Eigen::MatrixXd;
 using Vec3 = Eigen::Vector3d;
 using Mat3 = Eigen::Matrix3d;
 
-// Dynamics and task kinematics at one state (q, v), as model/robot.py's RobotTerms (SPEC §1):
+// Dynamics and task kinematics at one state (q, v), as model/robot.py's RobotTerms (docs/method.md §1):
 // M (n×n, symmetric), C (computeCoriolisMatrix), G, J and J̇ (p×n, LOCAL_WORLD_ALIGNED, linear
 // rows then angular rows), the frame origin x and rotation R, and the frame velocity J v.
 struct Terms {

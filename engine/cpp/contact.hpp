@@ -1,4 +1,4 @@
-// Penalty contact of the end-effector point with axis-aligned boxes (SPEC §7, (3.95)), as
+// Penalty contact of the end-effector point with axis-aligned boxes (docs/method.md §7, (3.95)), as
 // plant/contact.py: inside a box the point is pushed out through its nearest face with
 // f_n = max(0, K d − D ẋ·n); the force on the environment is F_e = −f_n n.
 #pragma once

@@ -1,4 +1,4 @@
-// Sensors (SPEC §7), as plant/sensors.py and model/filters.py: noisy joint positions q ⊕ n_k,
+// Sensors (docs/method.md §7), as plant/sensors.py and model/filters.py: noisy joint positions q ⊕ n_k,
 // velocities from the backward-Euler pseudo-differentiator s/(T_f s + 1),
 // v_k = (T_f v_{k−1} + q_k ⊖ q_{k−1}) / (T_f + Δt), and the force with optional noise. The noise
 // itself is drawn in Python from the scenario's generator, in the order the Python sensors draw

@@ -1,4 +1,4 @@
-// Task-space dynamics (SPEC §1) with the singularity-robust damping of SPEC §9, as
+// Task-space dynamics (docs/method.md §1) with the singularity-robust damping of docs/method.md §9, as
 // control/taskspace.py. A square task (n = p): J⁺ = Jᵀ (J Jᵀ + λ I)⁻¹,
 // J⁻ᵀ = (J Jᵀ + λ I)⁻¹ J, M_T = J⁻ᵀ M J⁺, C_T = J⁻ᵀ C J⁺ − M_T J̇ J⁺, G_T = J⁻ᵀ G.
 // A redundant task (n > p), with the dynamically consistent inverse (docs/method.md §1):
@@ -16,7 +16,7 @@
 
 namespace hi {
 
-// λ(σ_min) = 0 for σ_min ≥ threshold, max_damping (1 − (σ_min / threshold)²) below (SPEC §9).
+// λ(σ_min) = 0 for σ_min ≥ threshold, max_damping (1 − (σ_min / threshold)²) below (docs/method.md §9).
 struct SingularityRobustDamping {
   double threshold;    // m/rad
   double max_damping;  // m²

@@ -1,6 +1,7 @@
-"""Figures of merit of a run (SPEC §8). Each takes arrays sampled at one period, stated with it.
+"""Figures of merit of a run (docs/method.md §8). Each takes arrays sampled at one period, stated
+with it.
 
-The seed does not define its torque norms; following SPEC §8:
+The seed does not define its torque norms; following docs/method.md §8:
 
 * ``‖u‖ = sqrt(Σ_k u_k²)`` over the control samples (grows like √(number of samples)),
 * ``TV = Σ_k |u_{k+1} − u_k|`` (grows with the sample rate and the noise),
@@ -268,7 +269,7 @@ def impact_ratio(variable: dict[str, Any], constant: dict[str, Any],
 
 def summary(result: SimulationResult, impact_window: float = 0.5,
             settle: float = 1.0) -> dict[str, Any]:
-    """The SPEC §8 figures of one run as a JSON-ready dict (SI units).
+    """The docs/method.md §8 figures of one run as a JSON-ready dict (SI units).
 
     ``peak_impact_force_z`` and ``first_contact_time_z`` count the contacts of
     :func:`intended_contact` along z; ``impact_speed_z`` (m/s) and ``impact_stiffness_d_z`` /

@@ -1,5 +1,5 @@
 """ABSMC-PID: adaptive backstepping sliding-mode control with a PID sliding surface, for hybrid
-impedance control (SPEC §2–§5, seed equations (3.52)–(3.77)).
+impedance control (docs/method.md §2–§5, seed equations (3.52)–(3.77)).
 
 Per control step, with e_x = x − x_d and the integral states z_1 = ∫e_x dt, ∫F_e dt:
 
@@ -55,8 +55,8 @@ __all__ = ["ABSMCPIDParams", "ABSMCPID"]
 
 @dataclass(frozen=True)
 class ABSMCPIDParams(ControllerParams, tag="absmc-pid"):
-    """Gains of the ABSMC-PID controller (SPEC §3–§5). Diagonal gains accept a scalar or vector
-    (one entry per task axis).
+    """Gains of the ABSMC-PID controller (docs/method.md §3–§5). Diagonal gains accept a scalar or
+    vector (one entry per task axis).
 
     Parameters
     ----------

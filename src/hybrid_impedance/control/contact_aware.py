@@ -9,7 +9,7 @@ surface, and the fixed Σ = diag(0, 1, 0) makes x and z soft in free motion too.
 address one cause each; every one is a frozen dataclass of simple fields, a field of
 :class:`~hybrid_impedance.control.absmc_pid.ABSMCPIDParams` (``None`` = off):
 
-* :class:`ContactSelection` — Σ(t) from the sensed force (SPEC §5: "selecting Σ_i from the
+* :class:`ContactSelection` — Σ(t) from the sensed force (docs/method.md §5: "selecting Σ_i from the
   sensed force is an extension"), the time-varying selection matrix of hybrid position/force
   control (M. H. Raibert, J. J. Craig, "Hybrid position/force control of manipulators",
   ASME J. Dyn. Syst. Meas. Control 103(2), 1981), switched by a force threshold with
@@ -51,7 +51,7 @@ _AXES = "xyz"
 
 @dataclass(frozen=True)
 class ContactSelection:
-    """Force-sensed selection Σ(t) of the variable c_2 (3.77) (SPEC §5's extension).
+    """Force-sensed selection Σ(t) of the variable c_2 (3.77) (docs/method.md §5's extension).
 
     An axis i that the schedule's fixed selection marks as a contact axis (Σ_i = 0 in
     :class:`~hybrid_impedance.control.impedance.VariableC2`; an axis with Σ_i = 1 stays free)

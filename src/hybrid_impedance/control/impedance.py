@@ -1,4 +1,4 @@
-"""Desired impedance and the backstepping gains that realise it (SPEC §2, §3, §5, §6).
+"""Desired impedance and the backstepping gains that realise it (docs/method.md §2, §3, §5, §6).
 
 * (3.65): ``M_d⁻¹ B_d = c_1 + c_2`` and ``M_d⁻¹ K_d = c_1 c_2``, per axis.
 * (3.77)/(3.96): variable ``c_2,i = c̄_2,i − (1 − Σ_i) c̄_2,i exp(−η_i z_2,i²)``.
@@ -69,7 +69,7 @@ class Impedance:
 
 @dataclass(frozen=True)
 class BacksteppingGains:
-    """Backstepping design parameters c_1, c_2 (1/s, diagonal), SPEC §3."""
+    """Backstepping design parameters c_1, c_2 (1/s, diagonal), docs/method.md §3."""
 
     c1: Gain
     c2: Gain

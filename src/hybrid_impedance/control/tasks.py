@@ -8,8 +8,8 @@ Two halves:
   run at the true state (:class:`~hybrid_impedance.model.interfaces.TaskCoordinates`);
 * a *runtime task* (:class:`EndEffectorTask`, :class:`JointTask`) maps the measured state
   (q, v) to the task position x, its velocity ẋ and the task-space dynamics M_T, C_T, G_T
-  (SPEC §1), maps a task force to joint torques and back, and says which part of the measured
-  interaction force acts along its axes.
+  (docs/method.md §1), maps a task force to joint torques and back, and says which part of the
+  measured interaction force acts along its axes.
 """
 
 from __future__ import annotations
@@ -128,7 +128,7 @@ class EndEffectorPosition(TaskSpec, tag="ee-position"):
 
     Parameters
     ----------
-    damping : singularity-robust damping of the pseudo-inverse (SPEC §9).
+    damping : singularity-robust damping of the pseudo-inverse (docs/method.md §9).
     """
 
     damping: SingularityRobustDamping = field(default_factory=SingularityRobustDamping)
@@ -153,7 +153,7 @@ class EndEffectorPose(TaskSpec, tag="ee-pose"):
 
     Parameters
     ----------
-    damping : singularity-robust damping of the pseudo-inverse (SPEC §9).
+    damping : singularity-robust damping of the pseudo-inverse (docs/method.md §9).
     """
 
     damping: SingularityRobustDamping = field(default_factory=SingularityRobustDamping)

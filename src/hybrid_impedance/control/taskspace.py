@@ -1,4 +1,4 @@
-"""Task-space dynamics (SPEC §1): the generalised inverse, M_T, C_T, G_T and F_c ↔ τ.
+"""Task-space dynamics (docs/method.md §1): the generalised inverse, M_T, C_T, G_T and F_c ↔ τ.
 
 A square task (n = p, the thesis) uses the damped pseudo-inverse ``J⁺ = Jᵀ (J Jᵀ + λ I)⁻¹``
 and ``J⁻ᵀ = (J⁺)ᵀ = (J Jᵀ + λ I)⁻¹ J``:
@@ -18,8 +18,8 @@ that also defines the null-space projector (docs/method.md §1, "Redundant arms"
   once, and ``J M⁻¹ Nᵀ = λ Λ J M⁻¹`` is zero where λ = 0 (a null-space torque then causes no
   task acceleration; with λ > 0 it leaks that much).
 
-The damping λ is singularity-robust (SPEC §9): zero while the smallest singular value of J is
-above a threshold, so M_T is exact in the working region, and growing quadratically as σ_min
+The damping λ is singularity-robust (docs/method.md §9): zero while the smallest singular value of
+J is above a threshold, so M_T is exact in the working region, and growing quadratically as σ_min
 falls below it (Maciejewski & Klein's scheme), which bounds ‖J⁺‖ at singular poses such as the
 COOL arm's stretched start pose.
 """
@@ -39,7 +39,7 @@ __all__ = ["SingularityRobustDamping", "TaskSpace"]
 
 @dataclass(frozen=True)
 class SingularityRobustDamping:
-    """Damping λ(σ_min) of the pseudo-inverse, SPEC §1 and §9.
+    """Damping λ(σ_min) of the pseudo-inverse, docs/method.md §1 and §9.
 
     ``λ = 0`` for ``σ_min ≥ threshold`` and ``λ = max_damping · (1 − (σ_min / threshold)²)``
     below it, so λ is continuous and reaches ``max_damping`` at a singularity.
@@ -70,7 +70,8 @@ class SingularityRobustDamping:
 
 
 class TaskSpace:
-    """Task-space terms of SPEC §1 computed from :class:`RobotTerms`, in preallocated buffers.
+    """Task-space terms of docs/method.md §1 computed from :class:`RobotTerms`, in preallocated
+    buffers.
 
     Attributes after :meth:`update`: ``Jinv_T`` (p×n: J⁻ᵀ, or J̄ᵀ on a redundant task),
     ``M_T`` (p×p, kg), ``C_T`` (p×p, kg/s), ``G_T`` (p, N), ``coupling`` (μ_N, p, N),

@@ -1,6 +1,6 @@
-"""Named scenarios. ``thesis()`` is Section 3.3.3 of the seed (SPEC §7).
+"""Named scenarios. ``thesis()`` is Section 3.3.3 of the seed (docs/method.md §7).
 
-Defaults chosen where SPEC §7 leaves the choice open (each is a parameter):
+Defaults chosen where docs/method.md §7 leaves the choice open (each is a parameter):
 
 * integrator RK4 with a 1 ms step, control period 1 ms (ZOH): the peak z impact force is the
   same to 0.01 N at 0.5 ms and 0.25 ms (semi-implicit Euler needs 0.1 ms to come within 2 %);
@@ -50,7 +50,7 @@ __all__ = ["THESIS_IMPEDANCE", "SEED_FIGURES", "approach_surfaces", "contact_awa
 
 
 THESIS_IMPEDANCE = Impedance(inertia=0.2, damping=(10.0, 16.0, 8.0), stiffness=(120.0, 320.0, 80.0))
-"""SPEC §7: M_d = 0.2 I kg, B_d = diag(10, 16, 8) N·s/m, K_d = diag(120, 320, 80) N/m."""
+"""docs/method.md §7: M_d = 0.2 I kg, B_d = diag(10, 16, 8) N·s/m, K_d = diag(120, 320, 80) N/m."""
 
 THESIS_INERTIA_ESTIMATE = np.diag([2.5, 2.5, 10.0])
 """The seed's constant M̂_T = M̄_b = diag(2.5, 2.5, 10) kg."""
@@ -86,7 +86,8 @@ def contact_aware_options(obstacles: tuple[BoxObstacle, ...]) -> dict[str, Any]:
 
 
 def thesis_controller(variable_c2: bool = True, **overrides: Any) -> ABSMCPIDParams:
-    """SPEC §7 gains: c_1 = diag(30, 40, 20), c̄_2 = diag(20, 40, 20) from THESIS_IMPEDANCE via
+    """docs/method.md §7 gains: c_1 = diag(30, 40, 20), c̄_2 = diag(20, 40, 20) from
+    THESIS_IMPEDANCE via
     (3.65); k_f = 1, Γ = 100, ε = 0.1, W = 10, M̂_T = diag(2.5, 2.5, 10); with ``variable_c2``
     the schedule (3.96) Σ = diag(0, 1, 0), η = diag(100, 1, 1)."""
     params: dict[str, Any] = dict(
@@ -100,13 +101,13 @@ def thesis_controller(variable_c2: bool = True, **overrides: Any) -> ABSMCPIDPar
 
 def thesis(variable_c2: bool = True, blend: float = 0.0, duration: float = 10.0,
            seed: int = 0, contact_aware: bool = False) -> Scenario:
-    """The thesis experiment (SPEC §7).
+    """The thesis experiment (docs/method.md §7).
 
     Parameters
     ----------
     variable_c2 : variable (3.96) or constant c_2.
     blend : 0 for the literal scenario (reference applied from t = 0 at q = 0); otherwise the
-        reference is blended in from the start pose over this many seconds (SPEC §9).
+        reference is blended in from the start pose over this many seconds (docs/method.md §9).
     duration : simulated time, s.
     seed : sensor-noise seed.
     contact_aware : the variable c_2 with the options of :func:`contact_aware_options`

@@ -3,9 +3,9 @@
 * :func:`run_comparison` is the harness: each scenario runs on its own (same plant, payload,
   reference, contact and noise seed, since only the controller differs), a divergence is
   recorded instead of raised, and every result carries its own scenario in its metadata.
-* The joint-space study (SPEC §8, last item; the seed's Section 3.2, its Figure 3.2 and
+* The joint-space study (docs/method.md §8, last item; the seed's Section 3.2, its Figure 3.2 and
   Table 3.2): :func:`joint_space_study` on the 2-DoF arm.
-* The contact study (the thesis scenario, SPEC §7; the seed's Table 3.3):
+* The contact study (the thesis scenario, docs/method.md §7; the seed's Table 3.3):
   :func:`contact_study`.
 * The engine study (one controller, three plants): the thesis pair on the Python plant and on
   MuJoCo with penalty and with native contact, :func:`engine_study`.
@@ -147,14 +147,14 @@ def joint_space_controllers(robot: str = "two_link_arm", bandwidth: float = 10.0
 
 def joint_space_study(duration: float = 20.0, seed: int = 0,
                       bandwidth: float = 10.0) -> dict[str, Scenario]:
-    """The joint-space comparison on a 2-DoF arm in a vertical plane (SPEC §8, last item).
+    """The joint-space comparison on a 2-DoF arm in a vertical plane (docs/method.md §8, last item).
 
     The seed gives neither the arm nor the reference of its Section 3.2; each default below is a
     choice: the bundled ``urdf/two_link_arm.urdf`` (l = 1 m, m = 5 kg per link, 2 N·m·s/rad
     joint friction that only the plant knows); a 2 kg payload on the plant (40 % of link 2);
     start at rest 0.1 rad below q_d(0) on both joints; ``q_d = [0.6 cos t, 0.5 + 0.5 cos 2t]``
     rad (smooth, q̇_d(0) = 0); U(±1e-4 rad) position noise and a 5 ms pseudo-differentiator (as
-    SPEC §7); 20 s (the seed's Figure 3.2 spans 20 s) of RK4 at 1 ms, 1 ms control period;
+    docs/method.md §7); 20 s (the seed's Figure 3.2 spans 20 s) of RK4 at 1 ms, 1 ms control period;
     the gains of :func:`joint_space_controllers` at the reference's offset posture.
     """
     reference = CosineTrajectory(offset=(0.0, 0.5), amplitude=(0.6, 0.5),
@@ -183,8 +183,8 @@ def contact_controllers() -> dict[str, ControllerParams]:
 
 def contact_study(blend: float = 0.0, duration: float = 10.0,
                   seed: int = 0) -> dict[str, Scenario]:
-    """The thesis scenario (its task, with the singularity-robust damping of SPEC §9, and its
-    plant) under each of :func:`contact_controllers`."""
+    """The thesis scenario (its task, with the singularity-robust damping of docs/method.md §9, and
+    its plant) under each of :func:`contact_controllers`."""
     base = thesis(True, blend=blend, duration=duration, seed=seed).replace(
         name="contact" + (f"-blend{blend:g}s" if blend else ""))
     return vary_controller(base, contact_controllers())

@@ -1,5 +1,5 @@
-"""What the seed reports (SPEC §8), to compare against, not to tune to. Its sample period is not
-stated."""
+"""What the seed reports (docs/method.md §8), to compare against, not to tune to. Its sample period
+is not stated."""
 
 from __future__ import annotations
 
@@ -20,4 +20,4 @@ SEED_TABLE_3_2: dict[str, dict[str, tuple[float, float]]] = {
     "iadsc": {"torque_norm": (5e3, 2.1e3), "torque_tv": (0.47e5, 0.25e5)},
     "absmc-pid": {"torque_norm": (4.6e3, 3.04e3), "torque_tv": (4.04e5, 1.9e5)},
 }
-"""The seed's Table 3.2 (joint 1, joint 2), N·m, sample period not stated (SPEC §8)."""
+"""The seed's Table 3.2 (joint 1, joint 2), N·m, sample period not stated (docs/method.md §8)."""

@@ -1,7 +1,7 @@
 """Comparison tables over the outcomes of
 :func:`~hybrid_impedance.experiments.compare.run_comparison`.
 
-Every row states the sample period its torque figures were computed at (SPEC §9: ‖u‖ grows
+Every row states the sample period its torque figures were computed at (docs/method.md §9: ‖u‖ grows
 like √(number of samples), TV with the sample rate and the noise).
 """
 
@@ -28,7 +28,8 @@ COMPARISON_PERIOD = 0.01
 10th control sample), to set next to the seed's Table 3.2, whose sample period is not stated."""
 
 INTENDED_FACES = {"surface": FACE_NAMES.index("+z"), "wall": FACE_NAMES.index("+x")}
-"""The face of each thesis obstacle the arm must touch (SPEC §9: no contact from behind)."""
+"""The face of each thesis obstacle the arm must touch (docs/method.md §9: no contact from
+behind)."""
 
 
 def joint_space_table(outcomes: Mapping[str, Outcome], settle: float,

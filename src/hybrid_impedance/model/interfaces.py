@@ -1,9 +1,9 @@
-"""The data and protocols that cross layers (DESIGN.md, rule 2): what the sensors give a
+"""The data and protocols that cross layers (ARCHITECTURE.md, rule 2): what the sensors give a
 controller, what a controller returns, and what the simulator needs of a controller, a task and
 a reference. They live at the bottom so that plant and control both use them without using
 each other.
 
-A controller sees only a :class:`Measurement` (DESIGN.md, rule 1: the plant is not the
+A controller sees only a :class:`Measurement` (ARCHITECTURE.md, rule 1: the plant is not the
 controller) and a :class:`Reference`, and returns a :class:`ControlOutput`.
 """
 

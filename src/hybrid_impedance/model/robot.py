@@ -2,8 +2,8 @@
 
 All rigid-body quantities (M, C, G, J, J̇, forward kinematics, forward dynamics) come from
 Pinocchio; nothing here is hand-written for a particular robot. The task is the position of the
-end-effector frame in the world frame (SPEC §1, p = 3), with Jacobians in Pinocchio's
-``LOCAL_WORLD_ALIGNED`` convention for both J and J̇ (SPEC §9).
+end-effector frame in the world frame (docs/method.md §1, p = 3), with Jacobians in Pinocchio's
+``LOCAL_WORLD_ALIGNED`` convention for both J and J̇ (docs/method.md §9).
 """
 
 from __future__ import annotations

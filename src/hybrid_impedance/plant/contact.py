@@ -1,9 +1,10 @@
-"""Penalty contact of the end-effector point with box obstacles (SPEC §7, (3.95)).
+"""Penalty contact of the end-effector point with box obstacles (docs/method.md §7, (3.95)).
 
 Inside a box, the point is pushed out through the face it is nearest to, with a force along that
 face's outward normal n of magnitude ``f_n = max(0, K d − D ẋ·n)`` (d the depth below that
-face, K the stiffness, D an optional damping that never pulls). Following SPEC §1, the force on
-the *environment* is ``F_e = −f_n n``; the plant receives ``−Jᵀ F_e``. For the thesis surface
+face, K the stiffness, D an optional damping that never pulls). Following docs/method.md §1, the
+force on the *environment* is ``F_e = −f_n n``; the plant receives ``−Jᵀ F_e``. For the thesis
+surface
 (top face, n = +z) this is ``F_e,z = K (z − z_e)`` for z < z_e, exactly (3.95).
 """
 
@@ -35,7 +36,7 @@ class BoxObstacle:
     intended_face : the face the end effector is meant to touch, one of :data:`FACE_NAMES`
         (e.g. ``"+z"``, the top of a table), or ``None`` for any; the impact metrics count
         only contacts on it (a landing on a wall's top is not the wall's impact), and report
-        whether every contact was made there (SPEC §9).
+        whether every contact was made there (docs/method.md §9).
     """
 
     name: str

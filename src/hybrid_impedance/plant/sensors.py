@@ -1,4 +1,5 @@
-"""Sensors (SPEC §7): noisy joint positions, pseudo-differentiated velocities, a force sensor.
+"""Sensors (docs/method.md §7): noisy joint positions, pseudo-differentiated velocities, a force
+sensor.
 
 All randomness comes from the ``numpy.random.Generator`` passed in, so seeded runs repeat bit for
 bit.

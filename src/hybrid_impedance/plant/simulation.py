@@ -117,7 +117,7 @@ class SimulationDiverged(HybridImpedanceError, RuntimeError):
     def __init__(self, time: float, reason: str, result: SimulationResult) -> None:
         super().__init__(f"simulation diverged at t = {time:.4f} s: {reason}. The run up to "
                          "then is in this exception's .result; check the gains, the velocity "
-                         "filter time constant (SPEC §9) and physics_dt")
+                         "filter time constant (docs/method.md §9) and physics_dt")
         self.time, self.reason, self.result = time, reason, result
 
 

@@ -81,7 +81,7 @@ class PairDiverged(HybridImpedanceError, RuntimeError):
                          for kind, why in report.diverged.items())
         super().__init__(f"{runs}. The samples up to then, the plots and the replay are in "
                          f"{out} (open {out / 'index.html'}); check the gains, the velocity "
-                         "filter time constant (SPEC §9) and the physics step")
+                         "filter time constant (docs/method.md §9) and the physics step")
         self.report = report
 
 
@@ -189,7 +189,7 @@ def _label(figures: dict[str, Any]) -> str:
 
 
 def thesis_table(figures: dict[str, Any], branches: dict[str, str]) -> str:
-    """The thesis pair's figures next to the seed's (SPEC §8)."""
+    """The thesis pair's figures next to the seed's (docs/method.md §8)."""
     seed = SEED_FIGURES
     v, c = figures["variable"], figures["constant"]
     ratio = figures["impact_ratio_z"]
@@ -287,7 +287,7 @@ def run_thesis(out: str | Path, duration: float = 10.0, blend: float = 0.0, seed
                engine: str = "python",
                contact_aware: bool = False, write_plots: bool = True,
                write_replay: bool = True) -> tuple[PairReport, str]:
-    """The thesis scenario (SPEC §7), variable (or, with ``contact_aware``, contact-aware)
+    """The thesis scenario (docs/method.md §7), variable (or, with ``contact_aware``, contact-aware)
     and constant c_2; returns the report and the table with the seed's figures alongside.
     ``write_plots``, ``write_replay``: see :func:`run_pair`."""
     def scenario(kind: str, aware: bool = False) -> Scenario:

@@ -9,8 +9,8 @@ arm's own task-space inertia M_T in place of M_d: no reference acceleration, no 
 force, no inertia shaping. The same M_d, B_d, K_d as the ABSMC-PID are passed in (M_d is not
 used by this law). J comes from the scenario's task (the end-effector position by default, or
 any other task: on the joint task this is PD control with gravity compensation), so the
-singularity-robust damping of SPEC §9 applies to it as well. On a redundant arm (n > p) the
-null-space posture torque ``Nᵀ M (−K_0 (q ⊖ q_0) − D_0 q̇)``
+singularity-robust damping of docs/method.md §9 applies to it as well. On a redundant arm (n > p)
+the null-space posture torque ``Nᵀ M (−K_0 (q ⊖ q_0) − D_0 q̇)``
 (:mod:`~hybrid_impedance.control.posture`, without G: the law compensates gravity in joint
 space) holds the self-motion, as franka_ros's null-space stiffness does, with the task's
 dynamically consistent projector.

@@ -2,8 +2,8 @@
 
 ``τ = M(q) (q̈_d − K_D ė − K_P e) + C(q, q̇) q̇ + G(q)``, with e = q − q_d and M, C, G from the
 controller's (nominal) model at the measured state (the same terms the joint-space ABSMC-PID
-uses, SPEC §1 with J = I). On the nominal plant the error obeys ``ë + K_D ė + K_P e = 0``; the
-payload, the joint friction and the noise are left to the PD feedback.
+uses, docs/method.md §1 with J = I). On the nominal plant the error obeys ``ë + K_D ė + K_P e =
+0``; the payload, the joint friction and the noise are left to the PD feedback.
 """
 
 from __future__ import annotations

@@ -1,7 +1,8 @@
 """Adaptive dynamic sliding-mode control (ADSMC) in joint space: the seed's "IADSC" baseline.
 
-The seed compares against "IADSC" (its Figure 3.2 and Table 3.2; SPEC §8) without expanding the
-acronym. This module implements the standard adaptive *dynamic* sliding-mode scheme: the
+The seed compares against "IADSC" (its Figure 3.2 and Table 3.2; docs/method.md §8) without
+expanding the acronym. This module implements the standard adaptive *dynamic* sliding-mode scheme:
+the
 switching acts on the derivative of the control, and the control is its integral, so the applied
 torque is continuous (no chattering in τ); the switching gain is adapted online. Choices made
 here (each an assumption, since the seed gives no formula):

@@ -2,7 +2,7 @@
 impedance of (3.48) as its target.
 
 ``τ = Jᵀ (Λ ẍ_t + μ + p) [+ Nᵀ τ_0]`` with Λ = M_T, μ = C_T ẋ [+ μ_N] and p = G_T from the
-controller's nominal model at the measured state (SPEC §1), and the Cartesian target
+controller's nominal model at the measured state (docs/method.md §1), and the Cartesian target
 acceleration (3.49)
 
 ``ẍ_t = ẍ_d − M_d⁻¹ (B_d (ẋ − ẋ_d) + K_d (x − x_d) + F_e)``
@@ -11,8 +11,8 @@ using the measured interaction force F_e. Unlike the ABSMC-PID's (3.76), the law
 feed-through, as in robosuite's OSC: on the model, ``Λ ẍ + μ + p + F_e = Λ ẍ_t + μ + p`` gives
 ``M_d ë + B_d ė + K_d e = −(1 + M_d Λ⁻¹) F_e``, a contact a little softer than (3.48).
 J, M_T, C_T and G_T come from the scenario's task (the end-effector position by default), so M_T
-is exact away from singularities and the singularity-robust damping of SPEC §9 bounds J⁺ near
-them. On a redundant arm (n > p) they come from the dynamically consistent inverse, μ includes
+is exact away from singularities and the singularity-robust damping of docs/method.md §9 bounds J⁺
+near them. On a redundant arm (n > p) they come from the dynamically consistent inverse, μ includes
 the null-space coupling μ_N, and the posture torque ``Nᵀ τ_0``
 (:mod:`~hybrid_impedance.control.posture`, with G: the task force carries only J̄ᵀ G) holds the
 self-motion, as robosuite's OSC does with its null-space torques.

@@ -1,7 +1,7 @@
 """Decentralized adaptive robust joint control with disturbance observers, after Z.-J. Yang,
 Y. Fukushima and P. Qin, "Decentralized adaptive robust control of robot manipulators using
 disturbance observers", IEEE Trans. Control Syst. Technol. 20(5):1357–1365, 2012 (the seed's
-reference [2], its Figure 3.2 and Table 3.2; SPEC §8).
+reference [2], its Figure 3.2 and Table 3.2; docs/method.md §8).
 
 The published method, as its abstract states it: each joint has its own local controller built on
 a nominal model of that joint alone; a disturbance observer (DOB) compensates the low-passed

@@ -74,8 +74,8 @@ class CheckpointWarning(UserWarning):
 
 
 def _faces(scenario: Scenario, result: SimulationResult) -> dict[str, str]:
-    """Faces of each obstacle touched during the run (SPEC §9: was every contact made from the
-    intended side?), e.g. ``{"contact_faces_surface": "+z"}``; "" for none."""
+    """Faces of each obstacle touched during the run (docs/method.md §9: was every contact made
+    from the intended side?), e.g. ``{"contact_faces_surface": "+z"}``; "" for none."""
     return {f"contact_faces_{ob.name}": ",".join(
                 FACE_NAMES[f] for f in sorted(set(result.contact_face[:, i].tolist()) - {-1}))
             for i, ob in enumerate(scenario.obstacles)}

@@ -32,9 +32,10 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                     "metrics.json, the plots, replay.html and index.html (all of it on one "
                     "page) into --out.")
     parser.add_argument("scenario", metavar="{thesis,wall,FILE.toml}",
-                        help="thesis: SPEC §7 on the COOL arm; wall: push against a table and "
-                             "a wall, any fixed-base arm (--robot); FILE.toml: a scenario file "
-                             "(e.g. the tuner's best.toml) against its catalogue's constant c_2")
+                        help="thesis: docs/method.md §7 on the COOL arm; wall: push against a "
+                             "table and a wall, any fixed-base arm (--robot); FILE.toml: a "
+                             "scenario file (e.g. the tuner's best.toml) against its "
+                             "catalogue's constant c_2")
     parser.add_argument("--out", type=Path, default=Path("out"), metavar="DIR",
                         help="output folder (default: ./out)")
     parser.add_argument("--duration", type=positive_number, default=None, metavar="SECONDS",
