@@ -32,7 +32,8 @@ set_target_properties(hi_arm PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(hi_arm PUBLIC pinocchio::pinocchio_default)
 
 # NOMINSIZE: nanobind would build the module with -Os, which costs the loop a third of its speed
-nanobind_add_module(_engine NB_STATIC NOMINSIZE cpp/module.cpp cpp/closed_loop.cpp)
+nanobind_add_module(_engine NB_STATIC NOMINSIZE cpp/module.cpp cpp/closed_loop.cpp
+                    cpp/pieces.cpp)
 target_link_libraries(_engine PRIVATE hi_arm pinocchio::pinocchio_default Eigen3::Eigen)
 # libpinocchio_default.so lives in the cmeel prefix of the site-packages the engine is
 # installed in; importing pinocchio first (the package's __init__) also loads it.

@@ -20,10 +20,12 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "bindings.hpp"
 #include "closed_loop.hpp"
 
 namespace nb = nanobind;
@@ -33,12 +35,25 @@ namespace {
 
 using Array = nb::ndarray<nb::device::cpu>;
 
+// The arrays a loop is given, with the names rows() took from them: every array given must be
+// one the loop reads or writes, so that a series the engine does not know is refused instead
+// of staying at zero, and the loop reports the series it writes (`ClosedLoop.writes`).
+struct Arrays : std::map<std::string, Array> {
+  Arrays(std::map<std::string, Array>&& given) : std::map<std::string, Array>(std::move(given)) {}
+  mutable std::set<std::string> taken;
+};
+
+// What the loop reads (the reference, the sensor noise); every other array it takes it writes.
+const std::set<std::string> kReads = {"ref_x", "ref_v", "ref_a", "position_noise",
+                                      "force_noise"};
+
 // A C-contiguous (rows × cols) array of T, checked before the loop ever writes into it.
 template <typename T>
-T* rows(const std::map<std::string, Array>& arrays, const std::string& name, std::size_t n_rows,
+T* rows(const Arrays& arrays, const std::string& name, std::size_t n_rows,
         std::size_t n_cols) {
   const auto found = arrays.find(name);
   if (found == arrays.end()) throw std::invalid_argument("no array '" + name + "'");
+  arrays.taken.insert(name);
   const Array& a = found->second;
   const bool ok = a.dtype() == nb::dtype<T>() && a.ndim() == 2 && a.shape(0) == n_rows &&
                   a.shape(1) == n_cols && (n_rows < 2 || a.stride(0) == (int64_t)n_cols) &&
@@ -110,9 +125,46 @@ void check_stepping(int steps, int substeps, double physics_dt, double control_d
   }
 }
 
+}  // namespace
+
+namespace hi {
+
+ABSMCPIDGains absmc_gains(const std::map<std::string, Vec>& gains, bool exact_c2_rate,
+                          std::optional<Mat> inertia_estimate, std::optional<Vec> posture, int p,
+                          int n, int nq) {
+  ABSMCPIDGains g;
+  g.c1 = gain(gains, "c1", p);
+  g.c2_bar = gain(gains, "c2_bar", p);
+  g.impedance_inertia = gain(gains, "impedance_inertia", p);
+  g.force_gain = gain(gains, "force_gain", p);
+  g.adaptation_gain = gain(gains, "adaptation_gain", p);
+  g.leakage = gain(gains, "leakage", p);
+  g.reaching_gain = gain(gains, "reaching_gain", p);
+  g.k_hat0 = gain(gains, "k_hat0", p);
+  g.variable_c2 = gains.count("selection") > 0;
+  g.selection = g.variable_c2 ? gain(gains, "selection", p) : Vec::Zero(p);
+  g.eta = g.variable_c2 ? gain(gains, "eta", p) : Vec::Zero(p);
+  g.exact_c2_rate = exact_c2_rate;
+  if (inertia_estimate && (inertia_estimate->rows() != p || inertia_estimate->cols() != p))
+    throw std::invalid_argument("inertia_estimate must be p×p");
+  g.inertia_estimate = std::move(inertia_estimate);
+  g.posture_term = gains.count("posture_stiffness") > 0;
+  if (g.posture_term) {
+    g.posture_stiffness = gain(gains, "posture_stiffness", n);
+    g.posture_damping = gain(gains, "posture_damping", n);
+  }
+  if (posture && posture->size() != nq) throw std::invalid_argument("posture must have nq entries");
+  g.posture = std::move(posture);
+  return g;
+}
+
+}  // namespace hi
+
+namespace {
+
 // The loop and the arrays it reads and writes (held, so that they outlive it).
 struct PyClosedLoop {
-  std::map<std::string, Array> arrays;
+  Arrays arrays;
   std::unique_ptr<hi::ClosedLoop> loop;
   std::mutex mutex;  // held by advance() and the properties: one thread at a time
 
@@ -131,29 +183,8 @@ struct PyClosedLoop {
     require(q0.size() == nq && v0.size() == n,
             "q0 must have nq = " + size_text(nq) + " entries and v0 n = " + size_text(n) +
                 ", got " + size_text(q0.size()) + " and " + size_text(v0.size()));
-    hi::ABSMCPIDGains g;
-    g.c1 = gain(gains, "c1", p);
-    g.c2_bar = gain(gains, "c2_bar", p);
-    g.impedance_inertia = gain(gains, "impedance_inertia", p);
-    g.force_gain = gain(gains, "force_gain", p);
-    g.adaptation_gain = gain(gains, "adaptation_gain", p);
-    g.leakage = gain(gains, "leakage", p);
-    g.reaching_gain = gain(gains, "reaching_gain", p);
-    g.k_hat0 = gain(gains, "k_hat0", p);
-    g.variable_c2 = gains.count("selection") > 0;
-    g.selection = g.variable_c2 ? gain(gains, "selection", p) : hi::Vec::Zero(p);
-    g.eta = g.variable_c2 ? gain(gains, "eta", p) : hi::Vec::Zero(p);
-    g.exact_c2_rate = exact_c2_rate;
-    if (inertia_estimate && (inertia_estimate->rows() != p || inertia_estimate->cols() != p))
-      throw std::invalid_argument("inertia_estimate must be p×p");
-    g.inertia_estimate = std::move(inertia_estimate);
-    g.posture_term = gains.count("posture_stiffness") > 0;
-    if (g.posture_term) {
-      g.posture_stiffness = gain(gains, "posture_stiffness", n);
-      g.posture_damping = gain(gains, "posture_damping", n);
-    }
-    if (posture && posture->size() != nq) throw std::invalid_argument("posture must have nq entries");
-    g.posture = std::move(posture);
+    hi::ABSMCPIDGains g = hi::absmc_gains(gains, exact_c2_rate, std::move(inertia_estimate),
+                                           std::move(posture), p, n, nq);
 
     std::vector<hi::Box> box_list;
     for (const auto& b : boxes) box_list.push_back({b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]});
@@ -184,6 +215,10 @@ struct PyClosedLoop {
     if (arrays.count("position_noise"))
       sensors.position_noise = rows<double>(arrays, "position_noise", S + 1, N);
     if (arrays.count("force_noise")) sensors.force_noise = rows<double>(arrays, "force_noise", S, 3);
+    for (const auto& given : arrays)
+      require(arrays.taken.count(given.first) > 0,
+              "array '" + given.first + "' is not one the engine reads or writes (it writes " +
+                  names_text(writes()) + ")");
     hi::Stepping stepping{steps, substeps, physics_dt, control_dt, rk4, max_joint_speed,
                           torque_limit ? *torque_limit : hi::Vec()};
     if (stepping.torque_limit.size() != 0 && stepping.torque_limit.size() != n)
@@ -193,6 +228,14 @@ struct PyClosedLoop {
                                             std::move(box_list), sensors, std::move(stepping),
                                             log, q0, v0);
   }
+
+  // The arrays the loop writes: the result's series and the controller's diagnostics.
+  std::vector<std::string> writes() const {
+    std::vector<std::string> out;
+    for (const auto& name : arrays.taken)
+      if (kReads.count(name) == 0) out.push_back(name);
+    return out;
+  }
 };
 
 }  // namespace
@@ -200,8 +243,10 @@ struct PyClosedLoop {
 NB_MODULE(_engine, m) {
   m.doc() = "The compiled closed-loop engine of hybrid-impedance (ABSMC-PID on Pinocchio)";
   m.attr("PINOCCHIO_VERSION") = hi::pinocchio_version();
-  // 2: every argument checked against the models, advance() safe from several threads
-  m.attr("API_VERSION") = 2;
+  // 2: every argument checked against the models, advance() safe from several threads;
+  // 3: the pieces bound on their own, ClosedLoop.writes, an array it does not know refused
+  m.attr("API_VERSION") = 3;
+  hi::bind_pieces(m);  // TaskSpace, ContactModel, Sensors, ABSMCPID on their own
 
   nb::class_<PyClosedLoop>(m, "ClosedLoop",
                            "The closed loop of one scenario, writing into the given arrays")
@@ -239,7 +284,10 @@ NB_MODULE(_engine, m) {
             const std::lock_guard<std::mutex> hold(self.mutex);
             return self.loop->speed;
           },
-          "max |q̇| after the last step, rad/s (NaN if non-finite).");
+          "max |q̇| after the last step, rad/s (NaN if non-finite).")
+      .def_prop_ro("writes", &PyClosedLoop::writes,
+                   "The names of the arrays the loop writes (the result's series and the "
+                   "controller's diagnostics), sorted.");
 
   m.def(
       "pinocchio_floor",

@@ -2,7 +2,9 @@
 
 Not used directly: ``Scenario.run(engine="compiled")`` (or ``"auto"``) runs a scenario on it
 through :mod:`hybrid_impedance.experiments.compiled`, which holds every check and the
-marshalling. This package only loads the extension, after Pinocchio (whose
+marshalling. The pieces of its loop are bound on their own too (:class:`TaskSpace`,
+:class:`ContactModel`, :class:`Sensors`, :class:`ABSMCPID`), for the tests that hold each
+against its Python counterpart. This package only loads the extension, after Pinocchio (whose
 ``libpinocchio_default.so`` the extension links), and refuses to load against another
 Pinocchio than the one it was built with.
 """
@@ -11,9 +13,19 @@ from __future__ import annotations
 
 import pinocchio
 
-from ._engine import API_VERSION, PINOCCHIO_VERSION, ClosedLoop, pinocchio_floor
+from ._engine import (
+    ABSMCPID,
+    API_VERSION,
+    PINOCCHIO_VERSION,
+    ClosedLoop,
+    ContactModel,
+    Sensors,
+    TaskSpace,
+    pinocchio_floor,
+)
 
-__all__ = ["API_VERSION", "PINOCCHIO_VERSION", "ClosedLoop", "pinocchio_floor"]
+__all__ = ["ABSMCPID", "API_VERSION", "PINOCCHIO_VERSION", "ClosedLoop", "ContactModel",
+           "Sensors", "TaskSpace", "pinocchio_floor"]
 
 if pinocchio.__version__ != PINOCCHIO_VERSION:
     raise ImportError(f"the compiled engine was built against Pinocchio {PINOCCHIO_VERSION} but "

@@ -219,9 +219,11 @@ def _noise(simulator: Simulator, steps: int) -> dict[str, FloatArray]:
     return {"position_noise": position, "force_noise": force} if a else {"force_noise": force}
 
 
-API_VERSION = 2
+API_VERSION = 3
 """The extension's interface this module speaks: 2 checks every argument against the models it
-loads and lets two threads advance one loop (an extension of 1 trusted them)."""
+loads and lets two threads advance one loop (an extension of 1 trusted them); 3 binds the
+loop's pieces on their own, reports the series a loop writes (``ClosedLoop.writes``) and
+refuses an array it does not know."""
 
 
 def load() -> CompiledEngine:
@@ -232,5 +234,5 @@ def load() -> CompiledEngine:
     found = getattr(hybrid_impedance_engine, "API_VERSION", 1)
     if found < API_VERSION:
         raise ImportError(f"the installed extension has interface {found}, this toolkit needs "
-                          f"{API_VERSION} (it checks its arguments); rebuild it")
+                          f"{API_VERSION}; rebuild it: pip install ./engine")
     return CompiledEngine(hybrid_impedance_engine)
