@@ -33,5 +33,5 @@ export LD_PRELOAD="$(g++ -print-file-name=libasan.so)"
 export ASAN_OPTIONS="detect_leaks=0:abort_on_error=1:halt_on_error=1"
 python -c "import hybrid_impedance_engine, sys; print('ASan engine:', hybrid_impedance_engine.__file__, file=sys.stderr)"
 cd "$root"
-python -m pytest -q -p no:cacheprovider tests/test_hostile_extension.py \
+python -m pytest -q -p no:cacheprovider tests/test_hostile_extension.py tests/test_engine_pieces.py \
   tests/test_compiled_engine.py "$@"

@@ -228,9 +228,8 @@ def test_one_step_of_the_law_is_control_absmc_pid_on_random_states(built):
     params = dataclasses.replace(controller.params, **_options(name, simulator))
     dt = simulator.params.control_dt
     python = params.build(controller.model, dt, controller.task)
-    arguments = compiled._controller(simulator, python, python.task)
-    del arguments["plant"]
-    fast = engine.ABSMCPID(**arguments, control_dt=dt)
+    fast = engine.ABSMCPID(compiled.loop_config(
+        engine, **compiled._controller(simulator, python, python.task), control_dt=dt))
     model, task, p = python.model, python.task, python.dim
     rng = np.random.default_rng(2718)
     damped = 0
@@ -274,12 +273,12 @@ def test_the_loop_writes_the_series_the_python_engine_logs(scenario):
     experiments/compiled.py builds) equal the series and diagnostics a Python run logs."""
     made: list[Any] = []
 
-    def closed_loop(**arguments: Any) -> Any:
-        made.append(engine.ClosedLoop(**arguments))
+    def closed_loop(config: Any) -> Any:
+        made.append(engine.ClosedLoop(config))
         return made[-1]
 
-    compiled.CompiledEngine(SimpleNamespace(ClosedLoop=closed_loop)).run(  # type: ignore[arg-type]
-        scenario(), None, None, None)
+    compiled.CompiledEngine(SimpleNamespace(  # type: ignore[arg-type]
+        LoopConfig=engine.LoopConfig, ClosedLoop=closed_loop)).run(scenario(), None, None, None)
     reference = scenario().run(engine="python")
     logged = ({f.name for f in dataclasses.fields(SimulationResult)} - RESULT_OF_THE_RUN
               | set(reference.diagnostics))
@@ -288,16 +287,29 @@ def test_the_loop_writes_the_series_the_python_engine_logs(scenario):
 
 
 def test_an_array_the_loop_does_not_know_is_refused_naming_it():
-    made: list[dict[str, Any]] = []
+    made: list[Any] = []
 
-    def closed_loop(**arguments: Any) -> Any:
-        made.append(arguments)
-        return engine.ClosedLoop(**arguments)
+    def closed_loop(config: Any) -> Any:
+        made.append(config)
+        return engine.ClosedLoop(config)
 
-    compiled.CompiledEngine(SimpleNamespace(ClosedLoop=closed_loop)).run(  # type: ignore[arg-type]
+    compiled.CompiledEngine(SimpleNamespace(  # type: ignore[arg-type]
+        LoopConfig=engine.LoopConfig, ClosedLoop=closed_loop)).run(
         scenarios.thesis(duration=0.02), None, None, None)
-    arguments = dict(made[0])
-    arrays = dict(arguments["arrays"])
+    config = made[0]
+    arrays = dict(config.arrays)
     arrays["sigma"] = np.zeros((arrays["s"].shape[0], 3))        # a contact-aware diagnostic
+    config.arrays = arrays
     with pytest.raises(ValueError, match="array 'sigma' is not one the engine reads or writes"):
-        engine.ClosedLoop(**{**arguments, "arrays": arrays})
+        engine.ClosedLoop(config)
+
+
+def test_the_configuration_is_by_name_and_an_unset_field_is_refused():
+    """LoopConfig takes its fields by name (a name it does not have is an AttributeError) and
+    a field left unset keeps a value the loop refuses."""
+    with pytest.raises(AttributeError):
+        compiled.loop_config(engine, time_constnat=0.005)
+    unset = compiled.loop_config(engine)
+    assert unset.steps == -1 and unset.frame == -1 and np.isnan(unset.physics_dt)
+    with pytest.raises(ValueError, match="plant and model must be set"):
+        engine.ClosedLoop(compiled.loop_config(engine))

@@ -20,7 +20,7 @@ if getattr(engine, "API_VERSION", 1) < compiled.API_VERSION:      # it would tru
 
 
 def _arguments(scenario) -> dict[str, Any]:
-    """The keyword arguments experiments/compiled.py gives ClosedLoop for ``scenario``, with
+    """The fields experiments/compiled.py gives ClosedLoop's LoopConfig for ``scenario``, with
     the log's arrays."""
     simulator, q0 = scenario.build()
     controller = simulator.controller
@@ -139,7 +139,7 @@ WRONG = {
 def test_every_wrong_argument_is_a_python_error_naming_it(thesis, panda, case):
     make, message = WRONG[case]
     with pytest.raises(ValueError) as caught:
-        engine.ClosedLoop(**make(thesis, panda))
+        engine.ClosedLoop(compiled.loop_config(engine, **make(thesis, panda)))
     assert str(caught.value) == message
 
 
@@ -157,7 +157,7 @@ def _renamed(text: str) -> tuple[str, list[str]]:
 def test_models_of_the_same_size_with_other_joints_are_refused(thesis):
     plant, names = _renamed(thesis["plant"])
     with pytest.raises(ValueError) as caught:
-        engine.ClosedLoop(**_with(thesis, plant=plant))
+        engine.ClosedLoop(compiled.loop_config(engine, **_with(thesis, plant=plant)))
     assert str(caught.value) == (
         "the plant model and the controller's model are different arms: joints "
         f"[another_joint, {', '.join(names[1:])}] and [{', '.join(names)}]")
@@ -165,7 +165,8 @@ def test_models_of_the_same_size_with_other_joints_are_refused(thesis):
 
 def test_a_plant_that_is_not_a_model_is_a_python_error(thesis):
     with pytest.raises(RuntimeError):
-        engine.ClosedLoop(**_with(thesis, plant="not a pinocchio model"))
+        engine.ClosedLoop(compiled.loop_config(
+            engine, **_with(thesis, plant="not a pinocchio model")))
 
 
 def _advance_in(loop, threads: int, steps: int) -> None:
@@ -182,9 +183,9 @@ def _advance_in(loop, threads: int, steps: int) -> None:
 
 def test_two_threads_advancing_one_loop_write_the_log_of_one(thesis):
     alone, shared = _with(thesis), _with(thesis)
-    single = engine.ClosedLoop(**alone)
+    single = engine.ClosedLoop(compiled.loop_config(engine, **alone))
     _advance_in(single, 1, thesis["steps"])
-    loop = engine.ClosedLoop(**shared)
+    loop = engine.ClosedLoop(compiled.loop_config(engine, **shared))
     _advance_in(loop, 2, thesis["steps"])
     assert loop.done == single.done == thesis["steps"]
     for name in ("q", "v", "tau", "force", "s", "k_hat"):

@@ -17,6 +17,7 @@
 #include <array>
 #include <cstdint>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -129,9 +130,11 @@ void check_stepping(int steps, int substeps, double physics_dt, double control_d
 
 namespace hi {
 
-ABSMCPIDGains absmc_gains(const std::map<std::string, Vec>& gains, bool exact_c2_rate,
-                          std::optional<Mat> inertia_estimate, std::optional<Vec> posture, int p,
-                          int n, int nq) {
+ABSMCPIDGains absmc_gains(const LoopConfig& c) {
+  const auto& gains = c.gains;
+  const int p = c.p, n = c.n, nq = c.nq;
+  std::optional<Mat> inertia_estimate = c.inertia_estimate;
+  std::optional<Vec> posture = c.posture;
   ABSMCPIDGains g;
   g.c1 = gain(gains, "c1", p);
   g.c2_bar = gain(gains, "c2_bar", p);
@@ -144,7 +147,7 @@ ABSMCPIDGains absmc_gains(const std::map<std::string, Vec>& gains, bool exact_c2
   g.variable_c2 = gains.count("selection") > 0;
   g.selection = g.variable_c2 ? gain(gains, "selection", p) : Vec::Zero(p);
   g.eta = g.variable_c2 ? gain(gains, "eta", p) : Vec::Zero(p);
-  g.exact_c2_rate = exact_c2_rate;
+  g.exact_c2_rate = c.exact_c2_rate;
   if (inertia_estimate && (inertia_estimate->rows() != p || inertia_estimate->cols() != p))
     throw std::invalid_argument("inertia_estimate must be p×p");
   g.inertia_estimate = std::move(inertia_estimate);
@@ -168,23 +171,31 @@ struct PyClosedLoop {
   std::unique_ptr<hi::ClosedLoop> loop;
   std::mutex mutex;  // held by advance() and the properties: one thread at a time
 
-  PyClosedLoop(const std::string& plant, const std::string& model, int frame, int p, int nq,
-               int n, const std::map<std::string, hi::Vec>& gains, bool exact_c2_rate,
-               std::optional<hi::Mat> inertia_estimate, std::optional<hi::Vec> posture,
-               std::array<double, 2> damping, const std::vector<std::array<double, 8>>& boxes,
-               double time_constant, std::map<std::string, Array> arrays_,
-               std::optional<hi::Vec> torque_limit, int steps, int substeps, double physics_dt,
-               double control_dt, bool rk4, double max_joint_speed, const hi::Vec& q0,
-               const hi::Vec& v0)
-      : arrays(std::move(arrays_)) {
+  explicit PyClosedLoop(const hi::LoopConfig& c)
+      : arrays(std::map<std::string, Array>(c.arrays)) {
+    // the fields by the names the checks below use
+    const std::string &plant = c.plant, &model = c.model;
+    const int frame = c.frame, p = c.p, nq = c.nq, n = c.n, steps = c.steps,
+              substeps = c.substeps;
+    const auto& damping = c.damping;
+    const auto& boxes = c.boxes;
+    const auto& torque_limit = c.torque_limit;
+    const double time_constant = c.time_constant, physics_dt = c.physics_dt,
+                 control_dt = c.control_dt, max_joint_speed = c.max_joint_speed;
+    const bool rk4 = c.rk4;
+    const hi::Vec &q0 = c.q0, &v0 = c.v0;
+    require(!plant.empty() && !model.empty(),
+            "plant and model must be set (each a Model.saveToString())");
+    require(std::isfinite(damping[0]) && damping[0] > 0.0 && std::isfinite(damping[1]) &&
+                damping[1] >= 0.0,
+            "damping must be (threshold > 0, max_damping >= 0), finite");
     check_models(plant, model, frame, p, nq, n);
     check_stepping(steps, substeps, physics_dt, control_dt, max_joint_speed, time_constant,
                    boxes);
     require(q0.size() == nq && v0.size() == n,
             "q0 must have nq = " + size_text(nq) + " entries and v0 n = " + size_text(n) +
                 ", got " + size_text(q0.size()) + " and " + size_text(v0.size()));
-    hi::ABSMCPIDGains g = hi::absmc_gains(gains, exact_c2_rate, std::move(inertia_estimate),
-                                           std::move(posture), p, n, nq);
+    hi::ABSMCPIDGains g = hi::absmc_gains(c);
 
     std::vector<hi::Box> box_list;
     for (const auto& b : boxes) box_list.push_back({b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]});
@@ -244,22 +255,42 @@ NB_MODULE(_engine, m) {
   m.doc() = "The compiled closed-loop engine of hybrid-impedance (ABSMC-PID on Pinocchio)";
   m.attr("PINOCCHIO_VERSION") = hi::pinocchio_version();
   // 2: every argument checked against the models, advance() safe from several threads;
-  // 3: the pieces bound on their own, ClosedLoop.writes, an array it does not know refused
+  // 3: the pieces bound on their own, ClosedLoop.writes, an array it does not know refused,
+  //    ClosedLoop(LoopConfig) with named fields instead of 23 positional arguments
   m.attr("API_VERSION") = 3;
   hi::bind_pieces(m);  // TaskSpace, ContactModel, Sensors, ABSMCPID on their own
 
+  // one line per field: an option of the loop is a field of LoopConfig and its line here
+  nb::class_<hi::LoopConfig>(m, "LoopConfig",
+                         "The configuration of one ClosedLoop, by name (fields in SI units)")
+      .def(nb::init<>())
+      .def_rw("plant", &hi::LoopConfig::plant)
+      .def_rw("model", &hi::LoopConfig::model)
+      .def_rw("frame", &hi::LoopConfig::frame)
+      .def_rw("p", &hi::LoopConfig::p)
+      .def_rw("nq", &hi::LoopConfig::nq)
+      .def_rw("n", &hi::LoopConfig::n)
+      .def_rw("gains", &hi::LoopConfig::gains)
+      .def_rw("exact_c2_rate", &hi::LoopConfig::exact_c2_rate)
+      .def_rw("inertia_estimate", &hi::LoopConfig::inertia_estimate, nb::arg().none())
+      .def_rw("posture", &hi::LoopConfig::posture, nb::arg().none())
+      .def_rw("damping", &hi::LoopConfig::damping)
+      .def_rw("boxes", &hi::LoopConfig::boxes)
+      .def_rw("time_constant", &hi::LoopConfig::time_constant)
+      .def_rw("arrays", &hi::LoopConfig::arrays)
+      .def_rw("torque_limit", &hi::LoopConfig::torque_limit, nb::arg().none())
+      .def_rw("steps", &hi::LoopConfig::steps)
+      .def_rw("substeps", &hi::LoopConfig::substeps)
+      .def_rw("physics_dt", &hi::LoopConfig::physics_dt)
+      .def_rw("control_dt", &hi::LoopConfig::control_dt)
+      .def_rw("rk4", &hi::LoopConfig::rk4)
+      .def_rw("max_joint_speed", &hi::LoopConfig::max_joint_speed)
+      .def_rw("q0", &hi::LoopConfig::q0)
+      .def_rw("v0", &hi::LoopConfig::v0);
+
   nb::class_<PyClosedLoop>(m, "ClosedLoop",
                            "The closed loop of one scenario, writing into the given arrays")
-      .def(nb::init<const std::string&, const std::string&, int, int, int, int,
-                    const std::map<std::string, hi::Vec>&, bool, std::optional<hi::Mat>,
-                    std::optional<hi::Vec>, std::array<double, 2>,
-                    const std::vector<std::array<double, 8>>&, double,
-                    std::map<std::string, Array>, std::optional<hi::Vec>, int, int, double,
-                    double, bool, double, const hi::Vec&, const hi::Vec&>(),
-           "plant"_a, "model"_a, "frame"_a, "p"_a, "nq"_a, "n"_a, "gains"_a, "exact_c2_rate"_a,
-           "inertia_estimate"_a.none(), "posture"_a.none(), "damping"_a, "boxes"_a,
-           "time_constant"_a, "arrays"_a, "torque_limit"_a.none(), "steps"_a, "substeps"_a,
-           "physics_dt"_a, "control_dt"_a, "rk4"_a, "max_joint_speed"_a, "q0"_a, "v0"_a)
+      .def(nb::init<const hi::LoopConfig&>(), "config"_a)
       .def(
           "advance",
           [](PyClosedLoop& self, int until) {

@@ -15,6 +15,7 @@
 #include <nanobind/stl/vector.h>
 
 #include <array>
+#include <cmath>
 #include <map>
 #include <memory>
 #include <optional>
@@ -160,23 +161,22 @@ struct PyABSMCPID {
   std::unique_ptr<hi::ABSMCPID> law;
   int p;
 
-  PyABSMCPID(const std::string& model, int frame, int p_, int nq, int n,
-             const std::map<std::string, hi::Vec>& gains, bool exact_c2_rate,
-             std::optional<hi::Mat> inertia_estimate, std::optional<hi::Vec> posture,
-             std::array<double, 2> damping, double control_dt)
-      : p(p_) {
+  // The law of `config` (its model, frame, sizes, gains, options, damping and control_dt;
+  // the rest of a loop's configuration is not read).
+  explicit PyABSMCPID(const hi::LoopConfig& c) : p(c.p) {
     require(p == 3 || p == 6, "the task dimension p must be 3 or 6, got " + std::to_string(p));
-    require(control_dt > 0.0, "control_dt must be > 0");
-    arm = std::make_unique<hi::Arm>(model, frame, p);
-    require(arm->nq() == nq && arm->nv() == n, "the model has nq = " +
-                                                   std::to_string(arm->nq()) + " and nv = " +
-                                                   std::to_string(arm->nv()) +
-                                                   ", not the nq and n given");
-    law = std::make_unique<hi::ABSMCPID>(
-        *arm,
-        hi::absmc_gains(gains, exact_c2_rate, std::move(inertia_estimate), std::move(posture),
-                        p, n, nq),
-        hi::SingularityRobustDamping{damping[0], damping[1]}, control_dt);
+    require(std::isfinite(c.control_dt) && c.control_dt > 0.0,
+            "control_dt must be finite and > 0");
+    require(std::isfinite(c.damping[0]) && c.damping[0] > 0.0 && std::isfinite(c.damping[1]) &&
+                c.damping[1] >= 0.0,
+            "damping must be (threshold > 0, max_damping >= 0), finite");
+    arm = std::make_unique<hi::Arm>(c.model, c.frame, p);
+    require(arm->nq() == c.nq && arm->nv() == c.n,
+            "the model has nq = " + std::to_string(arm->nq()) + " and nv = " +
+                std::to_string(arm->nv()) + ", not the nq and n given");
+    law = std::make_unique<hi::ABSMCPID>(*arm, hi::absmc_gains(c),
+                                         hi::SingularityRobustDamping{c.damping[0], c.damping[1]},
+                                         c.control_dt);
   }
 
   nb::dict step(const hi::Vec& q, const hi::Vec& v, const hi::Vec3& force, const hi::Vec& x_d,
@@ -243,12 +243,8 @@ void bind_pieces(nb::module_& m) {
 
   nb::class_<PyABSMCPID>(m, "ABSMCPID",
                          "absmc_pid.hpp's ABSMCPID (control/absmc_pid.py) on the controller's "
-                         "model, with the gains the closed loop takes")
-      .def(nb::init<const std::string&, int, int, int, int,
-                    const std::map<std::string, Vec>&, bool, std::optional<Mat>,
-                    std::optional<Vec>, std::array<double, 2>, double>(),
-           "model"_a, "frame"_a, "p"_a, "nq"_a, "n"_a, "gains"_a, "exact_c2_rate"_a,
-           "inertia_estimate"_a.none(), "posture"_a.none(), "damping"_a, "control_dt"_a)
+                         "model, from a LoopConfig as the closed loop builds it")
+      .def(nb::init<const LoopConfig&>(), "config"_a)
       .def("reset", [](PyABSMCPID& self) { self.law->reset(); })
       .def("step", &PyABSMCPID::step, "q"_a, "v"_a, "force"_a, "x_d"_a, "xd_dot"_a,
            "xd_ddot"_a,

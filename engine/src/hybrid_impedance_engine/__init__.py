@@ -19,13 +19,14 @@ from ._engine import (
     PINOCCHIO_VERSION,
     ClosedLoop,
     ContactModel,
+    LoopConfig,
     Sensors,
     TaskSpace,
     pinocchio_floor,
 )
 
 __all__ = ["ABSMCPID", "API_VERSION", "PINOCCHIO_VERSION", "ClosedLoop", "ContactModel",
-           "Sensors", "TaskSpace", "pinocchio_floor"]
+           "LoopConfig", "Sensors", "TaskSpace", "pinocchio_floor"]
 
 if pinocchio.__version__ != PINOCCHIO_VERSION:
     raise ImportError(f"the compiled engine was built against Pinocchio {PINOCCHIO_VERSION} but "

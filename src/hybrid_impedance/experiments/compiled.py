@@ -40,7 +40,7 @@ from ..plant.sensors import SensorParams
 from ..plant.simulation import ProgressCallback, SimulationParams, Simulator, Viewer
 from .scenario import Scenario
 
-__all__ = ["CONTACT_AWARE", "CompiledEngine", "KNOWN_FIELDS", "load"]
+__all__ = ["CONTACT_AWARE", "CompiledEngine", "KNOWN_FIELDS", "load", "loop_config"]
 
 CONTACT_AWARE = ("contact_selection", "integral", "approach")
 """ABSMC-PID's contact-aware options (:mod:`~hybrid_impedance.control.contact_aware`), which
@@ -153,14 +153,14 @@ class CompiledEngine:
         for name, series in (("ref_x", run.ref_x), ("ref_v", run.ref_v), ("ref_a", run.ref_a)):
             arrays[name] = np.ascontiguousarray(series, dtype=float)
         arrays.update(_noise(simulator, steps))
-        loop = self.module.ClosedLoop(
-            **_controller(simulator, controller, task), arrays=arrays,
+        loop = self.module.ClosedLoop(loop_config(
+            self.module, **_controller(simulator, controller, task), arrays=arrays,
             boxes=[(*ob.center, *ob.half_extents, ob.stiffness, ob.damping)
                    for ob in simulator.contact.obstacles],
             time_constant=sensors.velocity_time_constant, torque_limit=simulator.torque_limit,
             steps=steps, substeps=prm.substeps, physics_dt=prm.physics_dt,
             control_dt=prm.control_dt, rk4=prm.integrator == "rk4",
-            max_joint_speed=prm.max_joint_speed, q0=q, v0=v)
+            max_joint_speed=prm.max_joint_speed, q0=q, v0=v))
         report_every = max(steps // 100, 1)
         chunk = 1 if viewer is not None else report_every
         started = time.perf_counter()
@@ -199,6 +199,21 @@ def _controller(simulator: Simulator, controller: ABSMCPID,
                 damping=(damping.threshold, damping.max_damping))
 
 
+def loop_config(module: ModuleType, **fields: Any) -> Any:
+    """The extension's ``LoopConfig`` with ``fields`` set by name: a name it does not have is an
+    AttributeError, a field left out keeps a value the extension refuses (but for the law's
+    own defaults). The fields, in SI units: the serialised ``plant`` and ``model``, ``frame``,
+    ``p``, ``nq``, ``n``, ``gains``, ``exact_c2_rate``, ``inertia_estimate`` (kg),
+    ``posture`` (rad), ``damping`` (threshold m/rad, max_damping m²), ``boxes``,
+    ``time_constant`` (s), ``arrays``, ``torque_limit`` (N·m), ``steps``, ``substeps``,
+    ``physics_dt`` and ``control_dt`` (s), ``rk4``, ``max_joint_speed`` (rad/s), ``q0`` (rad)
+    and ``v0`` (rad/s)."""
+    config = module.LoopConfig()
+    for name, value in fields.items():
+        setattr(config, name, value)
+    return config
+
+
 def _noise(simulator: Simulator, steps: int) -> dict[str, FloatArray]:
     """The sensor noise of a whole run, drawn from the scenario's generator in the order the
     Python sensors draw it: a position sample at reset, then per control step a position
@@ -222,8 +237,8 @@ def _noise(simulator: Simulator, steps: int) -> dict[str, FloatArray]:
 API_VERSION = 3
 """The extension's interface this module speaks: 2 checks every argument against the models it
 loads and lets two threads advance one loop (an extension of 1 trusted them); 3 binds the
-loop's pieces on their own, reports the series a loop writes (``ClosedLoop.writes``) and
-refuses an array it does not know."""
+loop's pieces on their own, reports the series a loop writes (``ClosedLoop.writes``), refuses
+an array it does not know and takes one :func:`loop_config` instead of 23 arguments."""
 
 
 def load() -> CompiledEngine:
