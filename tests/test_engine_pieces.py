@@ -26,7 +26,7 @@ import pytest
 
 from hybrid_impedance import scenarios
 from hybrid_impedance.control.taskspace import TaskSpace
-from hybrid_impedance.experiments import compiled
+from hybrid_impedance.experiments import compare, compiled
 from hybrid_impedance.model.interfaces import Measurement, Reference
 from hybrid_impedance.model.robot import RobotTerms
 from hybrid_impedance.plant.contact import BoxObstacle, ContactModel
@@ -229,7 +229,8 @@ def test_one_step_of_the_law_is_control_absmc_pid_on_random_states(built):
     dt = simulator.params.control_dt
     python = params.build(controller.model, dt, controller.task)
     fast = engine.ABSMCPID(compiled.loop_config(
-        engine, **compiled._controller(simulator, python, python.task), control_dt=dt))
+        engine, **compiled._controller(engine, simulator, params, python, python.task),
+        control_dt=dt))
     model, task, p = python.model, python.task, python.dim
     rng = np.random.default_rng(2718)
     damped = 0
@@ -265,20 +266,30 @@ RESULT_OF_THE_RUN = {"t", "task_position", "task_reference", "task_error", "diag
 """SimulationResult fields made after the loop by Simulator.result, by every engine alike."""
 
 
-@pytest.mark.parametrize("scenario", [lambda: scenarios.thesis(True, duration=0.05),
-                                      lambda: scenarios.wall("panda", duration=0.05)],
-                         ids=["thesis", "panda-wall"])
+def _engine_with(closed_loop: Any) -> Any:
+    """The extension with its ``ClosedLoop`` replaced by ``closed_loop``."""
+    return SimpleNamespace(**{**{name: getattr(engine, name) for name in engine.__all__},
+                              "ClosedLoop": closed_loop})
+
+
+@pytest.mark.parametrize("scenario", [
+    lambda: scenarios.thesis(True, duration=0.05),
+    lambda: scenarios.wall("panda", duration=0.05),
+    lambda: scenarios.thesis(contact_aware=True, duration=0.05),
+    lambda: compare.contact_study(duration=0.05)["cartesian-impedance"],
+], ids=["thesis", "panda-wall", "thesis-contact-aware", "cartesian-impedance"])
 def test_the_loop_writes_the_series_the_python_engine_logs(scenario):
     """The names the C++ loop reports writing (``ClosedLoop.writes``, for the loop
-    experiments/compiled.py builds) equal the series and diagnostics a Python run logs."""
+    experiments/compiled.py builds) equal the series and diagnostics a Python run logs: the
+    rows of s, k̂, c_2 and ċ_2 with ABSMC-PID only, those of Σ, z_1 and the approach bound with
+    a contact-aware option only."""
     made: list[Any] = []
 
     def closed_loop(config: Any) -> Any:
         made.append(engine.ClosedLoop(config))
         return made[-1]
 
-    compiled.CompiledEngine(SimpleNamespace(  # type: ignore[arg-type]
-        LoopConfig=engine.LoopConfig, ClosedLoop=closed_loop)).run(scenario(), None, None, None)
+    compiled.CompiledEngine(_engine_with(closed_loop)).run(scenario(), None, None, None)
     reference = scenario().run(engine="python")
     logged = ({f.name for f in dataclasses.fields(SimulationResult)} - RESULT_OF_THE_RUN
               | set(reference.diagnostics))
@@ -293,8 +304,7 @@ def test_an_array_the_loop_does_not_know_is_refused_naming_it():
         made.append(config)
         return engine.ClosedLoop(config)
 
-    compiled.CompiledEngine(SimpleNamespace(  # type: ignore[arg-type]
-        LoopConfig=engine.LoopConfig, ClosedLoop=closed_loop)).run(
+    compiled.CompiledEngine(_engine_with(closed_loop)).run(
         scenarios.thesis(duration=0.02), None, None, None)
     config = made[0]
     arrays = dict(config.arrays)

@@ -30,7 +30,8 @@ def _arguments(scenario) -> dict[str, Any]:
     for name, series in (("ref_x", run.ref_x), ("ref_v", run.ref_v), ("ref_a", run.ref_a)):
         arrays[name] = np.ascontiguousarray(series, dtype=float)
     arrays.update(compiled._noise(simulator, prm.steps))
-    return dict(**compiled._controller(simulator, controller, controller.task), arrays=arrays,
+    return dict(**compiled._controller(engine, simulator, scenario.controller, controller,
+                                       controller.task), arrays=arrays,
                 boxes=[(*ob.center, *ob.half_extents, ob.stiffness, ob.damping)
                        for ob in simulator.contact.obstacles],
                 time_constant=sensors.velocity_time_constant,
@@ -97,6 +98,11 @@ WRONG = {
                                "inertia_estimate must be p×p"),
     "a posture of another arm": (lambda a, b: _with(a, posture=np.zeros(7)),
                                  "posture must have nq entries"),
+    "a controller it does not run": (lambda a, b: _with(a, controller="pid"),
+                                     "no compiled controller 'pid'"),
+    "no controller": (lambda a, b: _with(a, controller=""),
+                      "controller must be set (absmc-pid, cartesian-impedance or "
+                      "operational-space)"),
     "more steps than the log": (lambda a, b: _with(a, steps=a["steps"] + 1),
                                 "array 'q' must be C-contiguous, of shape (51, 3) and of the "
                                 "log's dtype"),

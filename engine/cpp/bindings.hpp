@@ -1,6 +1,6 @@
 // What the binding units share: the configuration of a loop by name (LoopConfig, bound in
-// module.cpp), the ABSMC-PID's gains read from it (absmc_gains, once, for the closed loop and
-// for the law's piece binding alike) and the piece bindings (pieces.cpp).
+// module.cpp), the controller's gains read from it (controller_gains, once, for the closed
+// loop and for the law's piece binding alike) and the piece bindings (pieces.cpp).
 #pragma once
 
 #include <nanobind/nanobind.h>
@@ -14,6 +14,8 @@
 #include <vector>
 
 #include "absmc_pid.hpp"
+#include "closed_loop.hpp"
+#include "contact_aware.hpp"
 
 namespace hi {
 
@@ -22,10 +24,10 @@ using Array = nanobind::ndarray<nanobind::device::cpu>;
 constexpr double kUnset = std::numeric_limits<double>::quiet_NaN();
 
 // The configuration of one closed loop, field by field by name (experiments/compiled.py fills
-// it): what were 23 positional arguments, of which two neighbours of one type could be swapped
+// it): what were 25 positional arguments, of which two neighbours of one type could be swapped
 // silently. A field left unset keeps a value the checks refuse, but for the options whose
-// default is the law's own (exact_c2_rate, inertia_estimate, posture, torque_limit, boxes) and
-// the default integrator (rk4).
+// default is the law's own (exact_c2_rate, inertia_estimate, posture, torque_limit, boxes,
+// contact_aware: all off) and the default integrator (rk4).
 struct LoopConfig {
   std::string plant, model;  // Model.saveToString() of the plant and of the controller's model
   int frame = -1;            // the end-effector frame's index
@@ -44,12 +46,15 @@ struct LoopConfig {
   bool rk4 = true;                                  // else semi-implicit Euler
   double max_joint_speed = kUnset;                  // rad/s
   Vec q0, v0;                                       // rad, rad/s
+  ContactAware contact_aware;  // ABSMC-PID's contact-aware options (each empty = off)
+  std::string controller;      // "absmc-pid", "cartesian-impedance" or "operational-space"
 };
 
-// The law's gains and options of a configuration (the gains p-vectors by name, the posture
-// gains n-vectors), checked against p, n and nq: a wrong size is a std::invalid_argument
-// naming it.
-ABSMCPIDGains absmc_gains(const LoopConfig& c);
+// The gains and options of the configuration's controller (ABSMC-PID or an impedance
+// baseline; the gains p-vectors by name, the posture gains n-vectors), checked against p, n
+// and nq: a wrong size, an unknown controller or a contact-aware option on a baseline is a
+// std::invalid_argument naming it.
+ControllerGains controller_gains(const LoopConfig& c);
 
 // TaskSpace, ContactModel, Sensors and ABSMCPID bound on their own (tests/test_engine_pieces.py
 // holds each against its Python counterpart).

@@ -24,6 +24,7 @@
 #include <set>
 #include <stdexcept>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "bindings.hpp"
@@ -130,35 +131,51 @@ void check_stepping(int steps, int substeps, double physics_dt, double control_d
 
 namespace hi {
 
-ABSMCPIDGains absmc_gains(const LoopConfig& c) {
+ControllerGains controller_gains(const LoopConfig& c) {
   const auto& gains = c.gains;
   const int p = c.p, n = c.n, nq = c.nq;
+  const std::string& controller = c.controller;
   std::optional<Mat> inertia_estimate = c.inertia_estimate;
   std::optional<Vec> posture = c.posture;
-  ABSMCPIDGains g;
-  g.c1 = gain(gains, "c1", p);
-  g.c2_bar = gain(gains, "c2_bar", p);
-  g.impedance_inertia = gain(gains, "impedance_inertia", p);
-  g.force_gain = gain(gains, "force_gain", p);
-  g.adaptation_gain = gain(gains, "adaptation_gain", p);
-  g.leakage = gain(gains, "leakage", p);
-  g.reaching_gain = gain(gains, "reaching_gain", p);
-  g.k_hat0 = gain(gains, "k_hat0", p);
-  g.variable_c2 = gains.count("selection") > 0;
-  g.selection = g.variable_c2 ? gain(gains, "selection", p) : Vec::Zero(p);
-  g.eta = g.variable_c2 ? gain(gains, "eta", p) : Vec::Zero(p);
-  g.exact_c2_rate = c.exact_c2_rate;
-  if (inertia_estimate && (inertia_estimate->rows() != p || inertia_estimate->cols() != p))
-    throw std::invalid_argument("inertia_estimate must be p×p");
-  g.inertia_estimate = std::move(inertia_estimate);
-  g.posture_term = gains.count("posture_stiffness") > 0;
-  if (g.posture_term) {
-    g.posture_stiffness = gain(gains, "posture_stiffness", n);
-    g.posture_damping = gain(gains, "posture_damping", n);
-  }
   if (posture && posture->size() != nq) throw std::invalid_argument("posture must have nq entries");
-  g.posture = std::move(posture);
-  return g;
+  std::optional<PostureGains> posture_gains;   // n > p: the null-space posture torque
+  if (gains.count("posture_stiffness"))
+    posture_gains = PostureGains{gain(gains, "posture_stiffness", n),
+                                 gain(gains, "posture_damping", n), std::move(posture)};
+  require(!controller.empty(),
+          "controller must be set (absmc-pid, cartesian-impedance or operational-space)");
+  if (controller == "absmc-pid") {
+    ABSMCPIDGains g;
+    g.c1 = gain(gains, "c1", p);
+    g.c2_bar = gain(gains, "c2_bar", p);
+    g.impedance_inertia = gain(gains, "impedance_inertia", p);
+    g.force_gain = gain(gains, "force_gain", p);
+    g.adaptation_gain = gain(gains, "adaptation_gain", p);
+    g.leakage = gain(gains, "leakage", p);
+    g.reaching_gain = gain(gains, "reaching_gain", p);
+    g.k_hat0 = gain(gains, "k_hat0", p);
+    g.variable_c2 = gains.count("selection") > 0;
+    g.selection = g.variable_c2 ? gain(gains, "selection", p) : Vec::Zero(p);
+    g.eta = g.variable_c2 ? gain(gains, "eta", p) : Vec::Zero(p);
+    g.exact_c2_rate = c.exact_c2_rate;
+    if (inertia_estimate && (inertia_estimate->rows() != p || inertia_estimate->cols() != p))
+      throw std::invalid_argument("inertia_estimate must be p×p");
+    g.inertia_estimate = std::move(inertia_estimate);
+    g.posture = std::move(posture_gains);
+    g.contact_aware = c.contact_aware;
+    return g;
+  }
+  if (controller == "cartesian-impedance" || controller == "operational-space") {
+    require(!c.contact_aware.any(), "the contact-aware options are ABSMC-PID's; controller '" +
+                                        controller + "' has none");
+    return ImpedanceLawGains{controller == "cartesian-impedance"
+                                 ? ImpedanceLawKind::cartesian
+                                 : ImpedanceLawKind::operational_space,
+                             gain(gains, "impedance_inertia", p),
+                             gain(gains, "impedance_damping", p),
+                             gain(gains, "impedance_stiffness", p), std::move(posture_gains)};
+  }
+  throw std::invalid_argument("no compiled controller '" + controller + "'");
 }
 
 }  // namespace hi
@@ -184,6 +201,7 @@ struct PyClosedLoop {
                  control_dt = c.control_dt, max_joint_speed = c.max_joint_speed;
     const bool rk4 = c.rk4;
     const hi::Vec &q0 = c.q0, &v0 = c.v0;
+    const hi::ContactAware& contact_aware = c.contact_aware;
     require(!plant.empty() && !model.empty(),
             "plant and model must be set (each a Model.saveToString())");
     require(std::isfinite(damping[0]) && damping[0] > 0.0 && std::isfinite(damping[1]) &&
@@ -195,7 +213,8 @@ struct PyClosedLoop {
     require(q0.size() == nq && v0.size() == n,
             "q0 must have nq = " + size_text(nq) + " entries and v0 n = " + size_text(n) +
                 ", got " + size_text(q0.size()) + " and " + size_text(v0.size()));
-    hi::ABSMCPIDGains g = hi::absmc_gains(c);
+    hi::ControllerGains config = hi::controller_gains(c);
+    const bool absmc_pid = std::holds_alternative<hi::ABSMCPIDGains>(config);
 
     std::vector<hi::Box> box_list;
     for (const auto& b : boxes) box_list.push_back({b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]});
@@ -212,12 +231,19 @@ struct PyClosedLoop {
     log.x = rows<double>(arrays, "x", S, 3);
     log.force = rows<double>(arrays, "force", S, 3);
     log.force_command = rows<double>(arrays, "force_command", S, P);
-    log.s = rows<double>(arrays, "s", S, P);
-    log.k_hat = rows<double>(arrays, "k_hat", S, P);
-    log.c2 = rows<double>(arrays, "c2", S, P);
-    log.c2_rate = rows<double>(arrays, "c2_rate", S, P);
+    if (absmc_pid) {
+      log.s = rows<double>(arrays, "s", S, P);
+      log.k_hat = rows<double>(arrays, "k_hat", S, P);
+      log.c2 = rows<double>(arrays, "c2", S, P);
+      log.c2_rate = rows<double>(arrays, "c2_rate", S, P);
+    }
     log.damping_d = rows<double>(arrays, "damping_d", S, P);
     log.stiffness_d = rows<double>(arrays, "stiffness_d", S, P);
+    if (contact_aware.any()) {
+      log.sigma = rows<double>(arrays, "sigma", S, P);
+      log.z1 = rows<double>(arrays, "z1", S, P);
+      log.approach_bound = rows<double>(arrays, "approach_bound", S, P);
+    }
     log.contact_face = rows<std::int8_t>(arrays, "contact_face", S, box_list.size());
     log.ref_x = rows<double>(arrays, "ref_x", S, P);
     log.ref_v = rows<double>(arrays, "ref_v", S, P);
@@ -234,7 +260,7 @@ struct PyClosedLoop {
                           torque_limit ? *torque_limit : hi::Vec()};
     if (stepping.torque_limit.size() != 0 && stepping.torque_limit.size() != n)
       throw std::invalid_argument("torque_limit must have n entries");
-    loop = std::make_unique<hi::ClosedLoop>(plant, model, frame, p, std::move(g),
+    loop = std::make_unique<hi::ClosedLoop>(plant, model, frame, p, std::move(config),
                                             hi::SingularityRobustDamping{damping[0], damping[1]},
                                             std::move(box_list), sensors, std::move(stepping),
                                             log, q0, v0);
@@ -255,10 +281,30 @@ NB_MODULE(_engine, m) {
   m.doc() = "The compiled closed-loop engine of hybrid-impedance (ABSMC-PID on Pinocchio)";
   m.attr("PINOCCHIO_VERSION") = hi::pinocchio_version();
   // 2: every argument checked against the models, advance() safe from several threads;
-  // 3: the pieces bound on their own, ClosedLoop.writes, an array it does not know refused,
-  //    ClosedLoop(LoopConfig) with named fields instead of 23 positional arguments
-  m.attr("API_VERSION") = 3;
+  // 3: the contact-aware options and the two impedance baselines;
+  // 4: one LoopConfig struct, the pieces bound on their own, ClosedLoop.writes
+  m.attr("API_VERSION") = 4;
   hi::bind_pieces(m);  // TaskSpace, ContactModel, Sensors, ABSMCPID on their own
+
+  // the contact-aware options (control/contact_aware.py), validated by the Python classes
+  nb::class_<hi::ContactSelectionParams>(m, "ContactSelection")
+      .def(nb::init<double, double, double, double, double>(), "force_on"_a, "force_off"_a,
+           "dwell"_a, "stiffen_from"_a, "stiffen_rate"_a);
+  nb::enum_<hi::AtTouch>(m, "AtTouch")
+      .value("keep", hi::AtTouch::keep)
+      .value("reset", hi::AtTouch::reset)
+      .value("sliding", hi::AtTouch::sliding);
+  nb::class_<hi::IntegralParams>(m, "IntegralManagement")
+      .def(nb::init<std::optional<double>, hi::AtTouch>(), "windup_limit"_a.none(), "at_touch"_a);
+  nb::class_<hi::ApproachSurface>(m, "ApproachSurface")
+      .def(nb::init<int, double, double>(), "axis"_a, "normal"_a, "position"_a);
+  nb::class_<hi::ApproachParams>(m, "ApproachShaping")
+      .def(nb::init<std::vector<hi::ApproachSurface>, double, double>(), "surfaces"_a,
+           "contact_speed"_a, "time_constant"_a);
+  nb::class_<hi::ContactAware>(m, "ContactAware", "ABSMC-PID's contact-aware options (None: off)")
+      .def(nb::init<std::optional<hi::ContactSelectionParams>, std::optional<hi::IntegralParams>,
+                    std::optional<hi::ApproachParams>>(),
+           "selection"_a.none(), "integral"_a.none(), "approach"_a.none());
 
   // one line per field: an option of the loop is a field of LoopConfig and its line here
   nb::class_<hi::LoopConfig>(m, "LoopConfig",
@@ -286,7 +332,9 @@ NB_MODULE(_engine, m) {
       .def_rw("rk4", &hi::LoopConfig::rk4)
       .def_rw("max_joint_speed", &hi::LoopConfig::max_joint_speed)
       .def_rw("q0", &hi::LoopConfig::q0)
-      .def_rw("v0", &hi::LoopConfig::v0);
+      .def_rw("v0", &hi::LoopConfig::v0)
+      .def_rw("contact_aware", &hi::LoopConfig::contact_aware)
+      .def_rw("controller", &hi::LoopConfig::controller);
 
   nb::class_<PyClosedLoop>(m, "ClosedLoop",
                            "The closed loop of one scenario, writing into the given arrays")

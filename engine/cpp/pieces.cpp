@@ -21,6 +21,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "absmc_pid.hpp"
@@ -161,9 +162,11 @@ struct PyABSMCPID {
   std::unique_ptr<hi::ABSMCPID> law;
   int p;
 
-  // The law of `config` (its model, frame, sizes, gains, options, damping and control_dt;
-  // the rest of a loop's configuration is not read).
+  // The law of `config` (its model, frame, sizes, gains, options with the contact-aware ones,
+  // damping and control_dt; the rest of a loop's configuration is not read).
   explicit PyABSMCPID(const hi::LoopConfig& c) : p(c.p) {
+    require(c.controller == "absmc-pid",
+            "the ABSMCPID piece is controller 'absmc-pid', not '" + c.controller + "'");
     require(p == 3 || p == 6, "the task dimension p must be 3 or 6, got " + std::to_string(p));
     require(std::isfinite(c.control_dt) && c.control_dt > 0.0,
             "control_dt must be finite and > 0");
@@ -174,9 +177,9 @@ struct PyABSMCPID {
     require(arm->nq() == c.nq && arm->nv() == c.n,
             "the model has nq = " + std::to_string(arm->nq()) + " and nv = " +
                 std::to_string(arm->nv()) + ", not the nq and n given");
-    law = std::make_unique<hi::ABSMCPID>(*arm, hi::absmc_gains(c),
-                                         hi::SingularityRobustDamping{c.damping[0], c.damping[1]},
-                                         c.control_dt);
+    law = std::make_unique<hi::ABSMCPID>(
+        *arm, std::get<hi::ABSMCPIDGains>(hi::controller_gains(c)),
+        hi::SingularityRobustDamping{c.damping[0], c.damping[1]}, c.control_dt);
   }
 
   nb::dict step(const hi::Vec& q, const hi::Vec& v, const hi::Vec3& force, const hi::Vec& x_d,
@@ -197,6 +200,11 @@ struct PyABSMCPID {
     out["c2_rate"] = o.c2_rate;
     out["damping_d"] = o.damping_d;
     out["stiffness_d"] = o.stiffness_d;
+    if (o.z1.size() != 0) {  // a contact-aware option is on
+      out["sigma"] = o.sigma;
+      out["z1"] = o.z1;
+      out["approach_bound"] = o.approach_bound;
+    }
     return out;
   }
 };

@@ -17,16 +17,23 @@ from ._engine import (
     ABSMCPID,
     API_VERSION,
     PINOCCHIO_VERSION,
+    ApproachShaping,
+    ApproachSurface,
+    AtTouch,
     ClosedLoop,
+    ContactAware,
     ContactModel,
+    ContactSelection,
+    IntegralManagement,
     LoopConfig,
     Sensors,
     TaskSpace,
     pinocchio_floor,
 )
 
-__all__ = ["ABSMCPID", "API_VERSION", "PINOCCHIO_VERSION", "ClosedLoop", "ContactModel",
-           "LoopConfig", "Sensors", "TaskSpace", "pinocchio_floor"]
+__all__ = ["ABSMCPID", "API_VERSION", "PINOCCHIO_VERSION", "ApproachShaping", "ApproachSurface",
+           "AtTouch", "ClosedLoop", "ContactAware", "ContactModel", "ContactSelection",
+           "IntegralManagement", "LoopConfig", "Sensors", "TaskSpace", "pinocchio_floor"]
 
 if pinocchio.__version__ != PINOCCHIO_VERSION:
     raise ImportError(f"the compiled engine was built against Pinocchio {PINOCCHIO_VERSION} but "
