@@ -17,13 +17,17 @@
 #include <array>
 #include <cstdint>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <stdexcept>
 #include <string>
+#include <variant>
 #include <vector>
 
+#include "bindings.hpp"
 #include "closed_loop.hpp"
 
 namespace nb = nanobind;
@@ -33,12 +37,25 @@ namespace {
 
 using Array = nb::ndarray<nb::device::cpu>;
 
+// The arrays a loop is given, with the names rows() took from them: every array given must be
+// one the loop reads or writes, so that a series the engine does not know is refused instead
+// of staying at zero, and the loop reports the series it writes (`ClosedLoop.writes`).
+struct Arrays : std::map<std::string, Array> {
+  Arrays(std::map<std::string, Array>&& given) : std::map<std::string, Array>(std::move(given)) {}
+  mutable std::set<std::string> taken;
+};
+
+// What the loop reads (the reference, the sensor noise); every other array it takes it writes.
+const std::set<std::string> kReads = {"ref_x", "ref_v", "ref_a", "position_noise",
+                                      "force_noise"};
+
 // A C-contiguous (rows × cols) array of T, checked before the loop ever writes into it.
 template <typename T>
-T* rows(const std::map<std::string, Array>& arrays, const std::string& name, std::size_t n_rows,
+T* rows(const Arrays& arrays, const std::string& name, std::size_t n_rows,
         std::size_t n_cols) {
   const auto found = arrays.find(name);
   if (found == arrays.end()) throw std::invalid_argument("no array '" + name + "'");
+  arrays.taken.insert(name);
   const Array& a = found->second;
   const bool ok = a.dtype() == nb::dtype<T>() && a.ndim() == 2 && a.shape(0) == n_rows &&
                   a.shape(1) == n_cols && (n_rows < 2 || a.stride(0) == (int64_t)n_cols) &&
@@ -110,66 +127,94 @@ void check_stepping(int steps, int substeps, double physics_dt, double control_d
   }
 }
 
+}  // namespace
+
+namespace hi {
+
+ControllerGains controller_gains(const LoopConfig& c) {
+  const auto& gains = c.gains;
+  const int p = c.p, n = c.n, nq = c.nq;
+  const std::string& controller = c.controller;
+  std::optional<Mat> inertia_estimate = c.inertia_estimate;
+  std::optional<Vec> posture = c.posture;
+  if (posture && posture->size() != nq) throw std::invalid_argument("posture must have nq entries");
+  std::optional<PostureGains> posture_gains;   // n > p: the null-space posture torque
+  if (gains.count("posture_stiffness"))
+    posture_gains = PostureGains{gain(gains, "posture_stiffness", n),
+                                 gain(gains, "posture_damping", n), std::move(posture)};
+  require(!controller.empty(),
+          "controller must be set (absmc-pid, cartesian-impedance or operational-space)");
+  if (controller == "absmc-pid") {
+    ABSMCPIDGains g;
+    g.c1 = gain(gains, "c1", p);
+    g.c2_bar = gain(gains, "c2_bar", p);
+    g.impedance_inertia = gain(gains, "impedance_inertia", p);
+    g.force_gain = gain(gains, "force_gain", p);
+    g.adaptation_gain = gain(gains, "adaptation_gain", p);
+    g.leakage = gain(gains, "leakage", p);
+    g.reaching_gain = gain(gains, "reaching_gain", p);
+    g.k_hat0 = gain(gains, "k_hat0", p);
+    g.variable_c2 = gains.count("selection") > 0;
+    g.selection = g.variable_c2 ? gain(gains, "selection", p) : Vec::Zero(p);
+    g.eta = g.variable_c2 ? gain(gains, "eta", p) : Vec::Zero(p);
+    g.exact_c2_rate = c.exact_c2_rate;
+    if (inertia_estimate && (inertia_estimate->rows() != p || inertia_estimate->cols() != p))
+      throw std::invalid_argument("inertia_estimate must be p×p");
+    g.inertia_estimate = std::move(inertia_estimate);
+    g.posture = std::move(posture_gains);
+    g.contact_aware = c.contact_aware;
+    return g;
+  }
+  if (controller == "cartesian-impedance" || controller == "operational-space") {
+    require(!c.contact_aware.any(), "the contact-aware options are ABSMC-PID's; controller '" +
+                                        controller + "' has none");
+    return ImpedanceLawGains{controller == "cartesian-impedance"
+                                 ? ImpedanceLawKind::cartesian
+                                 : ImpedanceLawKind::operational_space,
+                             gain(gains, "impedance_inertia", p),
+                             gain(gains, "impedance_damping", p),
+                             gain(gains, "impedance_stiffness", p), std::move(posture_gains)};
+  }
+  throw std::invalid_argument("no compiled controller '" + controller + "'");
+}
+
+}  // namespace hi
+
+namespace {
+
 // The loop and the arrays it reads and writes (held, so that they outlive it).
 struct PyClosedLoop {
-  std::map<std::string, Array> arrays;
+  Arrays arrays;
   std::unique_ptr<hi::ClosedLoop> loop;
   std::mutex mutex;  // held by advance() and the properties: one thread at a time
 
-  PyClosedLoop(const std::string& plant, const std::string& model, int frame, int p, int nq,
-               int n, const std::map<std::string, hi::Vec>& gains, bool exact_c2_rate,
-               std::optional<hi::Mat> inertia_estimate, std::optional<hi::Vec> posture,
-               std::array<double, 2> damping, const std::vector<std::array<double, 8>>& boxes,
-               double time_constant, std::map<std::string, Array> arrays_,
-               std::optional<hi::Vec> torque_limit, int steps, int substeps, double physics_dt,
-               double control_dt, bool rk4, double max_joint_speed, const hi::Vec& q0,
-               const hi::Vec& v0, const hi::ContactAware& contact_aware,
-               const std::string& controller)
-      : arrays(std::move(arrays_)) {
+  explicit PyClosedLoop(const hi::LoopConfig& c)
+      : arrays(std::map<std::string, Array>(c.arrays)) {
+    // the fields by the names the checks below use
+    const std::string &plant = c.plant, &model = c.model;
+    const int frame = c.frame, p = c.p, nq = c.nq, n = c.n, steps = c.steps,
+              substeps = c.substeps;
+    const auto& damping = c.damping;
+    const auto& boxes = c.boxes;
+    const auto& torque_limit = c.torque_limit;
+    const double time_constant = c.time_constant, physics_dt = c.physics_dt,
+                 control_dt = c.control_dt, max_joint_speed = c.max_joint_speed;
+    const bool rk4 = c.rk4;
+    const hi::Vec &q0 = c.q0, &v0 = c.v0;
+    const hi::ContactAware& contact_aware = c.contact_aware;
+    require(!plant.empty() && !model.empty(),
+            "plant and model must be set (each a Model.saveToString())");
+    require(std::isfinite(damping[0]) && damping[0] > 0.0 && std::isfinite(damping[1]) &&
+                damping[1] >= 0.0,
+            "damping must be (threshold > 0, max_damping >= 0), finite");
     check_models(plant, model, frame, p, nq, n);
     check_stepping(steps, substeps, physics_dt, control_dt, max_joint_speed, time_constant,
                    boxes);
     require(q0.size() == nq && v0.size() == n,
             "q0 must have nq = " + size_text(nq) + " entries and v0 n = " + size_text(n) +
                 ", got " + size_text(q0.size()) + " and " + size_text(v0.size()));
-    if (posture && posture->size() != nq) throw std::invalid_argument("posture must have nq entries");
-    std::optional<hi::PostureGains> posture_gains;   // n > p: the null-space posture torque
-    if (gains.count("posture_stiffness"))
-      posture_gains = hi::PostureGains{gain(gains, "posture_stiffness", n),
-                                       gain(gains, "posture_damping", n), std::move(posture)};
-    const bool absmc_pid = controller == "absmc-pid";
-    hi::ControllerGains config;
-    if (absmc_pid) {
-      hi::ABSMCPIDGains g;
-      g.c1 = gain(gains, "c1", p);
-      g.c2_bar = gain(gains, "c2_bar", p);
-      g.impedance_inertia = gain(gains, "impedance_inertia", p);
-      g.force_gain = gain(gains, "force_gain", p);
-      g.adaptation_gain = gain(gains, "adaptation_gain", p);
-      g.leakage = gain(gains, "leakage", p);
-      g.reaching_gain = gain(gains, "reaching_gain", p);
-      g.k_hat0 = gain(gains, "k_hat0", p);
-      g.variable_c2 = gains.count("selection") > 0;
-      g.selection = g.variable_c2 ? gain(gains, "selection", p) : hi::Vec::Zero(p);
-      g.eta = g.variable_c2 ? gain(gains, "eta", p) : hi::Vec::Zero(p);
-      g.exact_c2_rate = exact_c2_rate;
-      if (inertia_estimate && (inertia_estimate->rows() != p || inertia_estimate->cols() != p))
-        throw std::invalid_argument("inertia_estimate must be p×p");
-      g.inertia_estimate = std::move(inertia_estimate);
-      g.posture = std::move(posture_gains);
-      g.contact_aware = contact_aware;
-      config = std::move(g);
-    } else if (controller == "cartesian-impedance" || controller == "operational-space") {
-      config = hi::ImpedanceLawGains{controller == "cartesian-impedance"
-                                         ? hi::ImpedanceLawKind::cartesian
-                                         : hi::ImpedanceLawKind::operational_space,
-                                     gain(gains, "impedance_inertia", p),
-                                     gain(gains, "impedance_damping", p),
-                                     gain(gains, "impedance_stiffness", p),
-                                     std::move(posture_gains)};
-    } else {
-      throw std::invalid_argument("no compiled controller '" + controller + "'");
-    }
+    hi::ControllerGains config = hi::controller_gains(c);
+    const bool absmc_pid = std::holds_alternative<hi::ABSMCPIDGains>(config);
 
     std::vector<hi::Box> box_list;
     for (const auto& b : boxes) box_list.push_back({b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]});
@@ -207,6 +252,10 @@ struct PyClosedLoop {
     if (arrays.count("position_noise"))
       sensors.position_noise = rows<double>(arrays, "position_noise", S + 1, N);
     if (arrays.count("force_noise")) sensors.force_noise = rows<double>(arrays, "force_noise", S, 3);
+    for (const auto& given : arrays)
+      require(arrays.taken.count(given.first) > 0,
+              "array '" + given.first + "' is not one the engine reads or writes (it writes " +
+                  names_text(writes()) + ")");
     hi::Stepping stepping{steps, substeps, physics_dt, control_dt, rk4, max_joint_speed,
                           torque_limit ? *torque_limit : hi::Vec()};
     if (stepping.torque_limit.size() != 0 && stepping.torque_limit.size() != n)
@@ -216,6 +265,14 @@ struct PyClosedLoop {
                                             std::move(box_list), sensors, std::move(stepping),
                                             log, q0, v0);
   }
+
+  // The arrays the loop writes: the result's series and the controller's diagnostics.
+  std::vector<std::string> writes() const {
+    std::vector<std::string> out;
+    for (const auto& name : arrays.taken)
+      if (kReads.count(name) == 0) out.push_back(name);
+    return out;
+  }
 };
 
 }  // namespace
@@ -224,8 +281,10 @@ NB_MODULE(_engine, m) {
   m.doc() = "The compiled closed-loop engine of hybrid-impedance (ABSMC-PID on Pinocchio)";
   m.attr("PINOCCHIO_VERSION") = hi::pinocchio_version();
   // 2: every argument checked against the models, advance() safe from several threads;
-  // 3: the contact-aware options and the two impedance baselines
-  m.attr("API_VERSION") = 3;
+  // 3: the contact-aware options and the two impedance baselines;
+  // 4: one LoopConfig struct, the pieces bound on their own, ClosedLoop.writes
+  m.attr("API_VERSION") = 4;
+  hi::bind_pieces(m);  // TaskSpace, ContactModel, Sensors, ABSMCPID on their own
 
   // the contact-aware options (control/contact_aware.py), validated by the Python classes
   nb::class_<hi::ContactSelectionParams>(m, "ContactSelection")
@@ -247,20 +306,39 @@ NB_MODULE(_engine, m) {
                     std::optional<hi::ApproachParams>>(),
            "selection"_a.none(), "integral"_a.none(), "approach"_a.none());
 
+  // one line per field: an option of the loop is a field of LoopConfig and its line here
+  nb::class_<hi::LoopConfig>(m, "LoopConfig",
+                         "The configuration of one ClosedLoop, by name (fields in SI units)")
+      .def(nb::init<>())
+      .def_rw("plant", &hi::LoopConfig::plant)
+      .def_rw("model", &hi::LoopConfig::model)
+      .def_rw("frame", &hi::LoopConfig::frame)
+      .def_rw("p", &hi::LoopConfig::p)
+      .def_rw("nq", &hi::LoopConfig::nq)
+      .def_rw("n", &hi::LoopConfig::n)
+      .def_rw("gains", &hi::LoopConfig::gains)
+      .def_rw("exact_c2_rate", &hi::LoopConfig::exact_c2_rate)
+      .def_rw("inertia_estimate", &hi::LoopConfig::inertia_estimate, nb::arg().none())
+      .def_rw("posture", &hi::LoopConfig::posture, nb::arg().none())
+      .def_rw("damping", &hi::LoopConfig::damping)
+      .def_rw("boxes", &hi::LoopConfig::boxes)
+      .def_rw("time_constant", &hi::LoopConfig::time_constant)
+      .def_rw("arrays", &hi::LoopConfig::arrays)
+      .def_rw("torque_limit", &hi::LoopConfig::torque_limit, nb::arg().none())
+      .def_rw("steps", &hi::LoopConfig::steps)
+      .def_rw("substeps", &hi::LoopConfig::substeps)
+      .def_rw("physics_dt", &hi::LoopConfig::physics_dt)
+      .def_rw("control_dt", &hi::LoopConfig::control_dt)
+      .def_rw("rk4", &hi::LoopConfig::rk4)
+      .def_rw("max_joint_speed", &hi::LoopConfig::max_joint_speed)
+      .def_rw("q0", &hi::LoopConfig::q0)
+      .def_rw("v0", &hi::LoopConfig::v0)
+      .def_rw("contact_aware", &hi::LoopConfig::contact_aware)
+      .def_rw("controller", &hi::LoopConfig::controller);
+
   nb::class_<PyClosedLoop>(m, "ClosedLoop",
                            "The closed loop of one scenario, writing into the given arrays")
-      .def(nb::init<const std::string&, const std::string&, int, int, int, int,
-                    const std::map<std::string, hi::Vec>&, bool, std::optional<hi::Mat>,
-                    std::optional<hi::Vec>, std::array<double, 2>,
-                    const std::vector<std::array<double, 8>>&, double,
-                    std::map<std::string, Array>, std::optional<hi::Vec>, int, int, double,
-                    double, bool, double, const hi::Vec&, const hi::Vec&,
-                    const hi::ContactAware&, const std::string&>(),
-           "plant"_a, "model"_a, "frame"_a, "p"_a, "nq"_a, "n"_a, "gains"_a, "exact_c2_rate"_a,
-           "inertia_estimate"_a.none(), "posture"_a.none(), "damping"_a, "boxes"_a,
-           "time_constant"_a, "arrays"_a, "torque_limit"_a.none(), "steps"_a, "substeps"_a,
-           "physics_dt"_a, "control_dt"_a, "rk4"_a, "max_joint_speed"_a, "q0"_a, "v0"_a,
-           "contact_aware"_a, "controller"_a)
+      .def(nb::init<const hi::LoopConfig&>(), "config"_a)
       .def(
           "advance",
           [](PyClosedLoop& self, int until) {
@@ -285,7 +363,10 @@ NB_MODULE(_engine, m) {
             const std::lock_guard<std::mutex> hold(self.mutex);
             return self.loop->speed;
           },
-          "max |q̇| after the last step, rad/s (NaN if non-finite).");
+          "max |q̇| after the last step, rad/s (NaN if non-finite).")
+      .def_prop_ro("writes", &PyClosedLoop::writes,
+                   "The names of the arrays the loop writes (the result's series and the "
+                   "controller's diagnostics), sorted.");
 
   m.def(
       "pinocchio_floor",
