@@ -18,8 +18,8 @@ from pathlib import Path
 
 from ...model.errors import ParameterError, RobotModelError
 
-__all__ = ["positive_number", "non_negative", "reject_options", "check_robot", "wall_arms",
-           "bundled_arms", "cli_words"]
+__all__ = ["positive_count", "positive_number", "non_negative", "reject_options", "check_robot",
+           "wall_arms", "bundled_arms", "cli_words"]
 
 _PACKAGE = Path(__file__).resolve().parents[2]
 WALL_ARMS_FILE = _PACKAGE / "data" / "wall_arms.json"
@@ -49,6 +49,17 @@ def non_negative(text: str) -> float:
     value = _number(text)
     if value < 0:
         raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {text}")
+    return value
+
+
+def positive_count(text: str) -> int:
+    """An argparse type: a whole number ≥ 1 (a count of workers, trials, points)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
     return value
 
 

@@ -28,7 +28,7 @@ from typing import Any, TextIO
 
 from ...model.errors import ParameterError, one_line
 from ..text import end_progress_line, progress_line
-from ._common import cli_words
+from ._common import cli_words, positive_count
 
 __all__ = ["add_parser", "run"]
 
@@ -72,13 +72,6 @@ def _building(built: int, total: int) -> None:
     progress_line(f"building points {built:7d}/{total}", built == total)
 
 
-def _positive(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
-    return value
-
-
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Add the ``sweep`` subcommand to ``subparsers`` (from ``add_subparsers``)."""
     parser = subparsers.add_parser(
@@ -91,14 +84,14 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser.add_argument("--out", type=Path, required=True, metavar="DIR",
                         help="output folder; runs already in it are not run again")
     where = parser.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=_positive, metavar="N",
+    where.add_argument("--workers", type=positive_count, metavar="N",
                        help="local worker processes (default: one per core)")
     where.add_argument("--scheduler", metavar="ADDRESS",
                        help="address of a Dask scheduler, e.g. tcp://10.0.0.5:8786 "
                             "(needs dask.distributed; workers need hybrid_impedance)")
     parser.add_argument("--fresh", action="store_true",
                         help="discard the runs already in DIR instead of resuming")
-    parser.add_argument("--max-points", type=_positive, metavar="N",
+    parser.add_argument("--max-points", type=positive_count, metavar="N",
                         help="refuse a study of more than N points (default: the study file's "
                              f"max_points, else {MAX_POINTS})")
     parser.add_argument("--engine", default="python", metavar="NAME",

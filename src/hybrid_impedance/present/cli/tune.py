@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ...model.errors import ParameterError
+from ._common import positive_count
 
 if TYPE_CHECKING:                 # the tuner loads in run(): --help stays light
     from ...experiments.tune.study import TuneProgress
@@ -43,13 +44,6 @@ class _Progress:
               f"{p.feasible} feasible  best: {best}{left}", file=sys.stderr, flush=True)
 
 
-def _positive(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
-    return value
-
-
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Add the ``tune`` subcommand to ``subparsers`` (from ``add_subparsers``)."""
     parser = subparsers.add_parser(
@@ -59,10 +53,10 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser.add_argument("file", type=Path, help="tuning file (TOML), see studies/tune_*.toml")
     parser.add_argument("--out", type=Path, required=True, metavar="DIR",
                         help="output folder (and the default SQLite storage DIR/tune.db)")
-    parser.add_argument("--trials", type=_positive, metavar="N",
+    parser.add_argument("--trials", type=positive_count, metavar="N",
                         help="finished trials the study reaches (default: the file's trials)")
     where = parser.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=_positive, metavar="K",
+    where.add_argument("--workers", type=positive_count, metavar="K",
                        help="trials run at once in local processes (default: one per core; "
                             "1 runs them in this process)")
     where.add_argument("--scheduler", metavar="ADDRESS",
