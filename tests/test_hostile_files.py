@@ -25,8 +25,8 @@ from hybrid_impedance.experiments.sweep.runner import CHECKPOINT, CheckpointWarn
 from hybrid_impedance.model import files
 from hybrid_impedance.model.errors import FolderInUseError, UnsafeFileError
 from hybrid_impedance.model.files import atomic_write
+from hybrid_impedance.present.cli import _common as cli_common
 from hybrid_impedance.present.cli import main
-from hybrid_impedance.present.cli import sweep as sweep_cli
 from hybrid_impedance.sweep import Study, Sweep, run_study
 
 SRC = Path(__file__).resolve().parents[1] / "src"
@@ -269,7 +269,7 @@ def test_a_scheduler_that_is_not_an_address_is_one_line(tmp_path, capsys):
 
 def test_a_scheduler_nobody_listens_on_is_one_line(tmp_path, capsys, monkeypatch):
     pytest.importorskip("dask.distributed")
-    monkeypatch.setattr(sweep_cli, "SCHEDULER_TIMEOUT", 0.5)
+    monkeypatch.setattr(cli_common, "SCHEDULER_TIMEOUT", 0.5)
     assert main(["sweep", str(_study_file(tmp_path)), "--out", str(tmp_path / "out"),
                  "--scheduler", "tcp://127.0.0.1:1"]) == 1
     err = capsys.readouterr().err.splitlines()

@@ -9,17 +9,20 @@ error caught here answer before any of them loads.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import difflib
 import json
 import math
 import re
 from functools import cache
 from pathlib import Path
+from typing import Any
 
-from ...model.errors import ParameterError, RobotModelError
+from ...model.errors import ParameterError, RobotModelError, one_line
 
-__all__ = ["positive_count", "positive_number", "non_negative", "reject_options", "check_robot",
-           "wall_arms", "bundled_arms", "cli_words"]
+__all__ = ["scheduler_client", "SCHEDULER_TIMEOUT", "positive_count", "positive_number",
+           "non_negative", "reject_options", "check_robot", "wall_arms", "bundled_arms",
+           "cli_words"]
 
 _PACKAGE = Path(__file__).resolve().parents[2]
 WALL_ARMS_FILE = _PACKAGE / "data" / "wall_arms.json"
@@ -121,3 +124,24 @@ def cli_words(message: str) -> str:
         message = pattern.sub(replacement, message)
     return message
 
+
+SCHEDULER_TIMEOUT = 10.0
+"""Seconds ``--scheduler`` waits for the Dask scheduler to answer."""
+
+
+def scheduler_client(address: str | None) -> contextlib.AbstractContextManager[Any]:
+    """The Dask client of ``--scheduler ADDRESS`` (``sweep``, ``tune``), or a null context
+    without one; a missing dask.distributed or an unreachable address is a one-line error."""
+    if address is None:
+        return contextlib.nullcontext()
+    try:
+        from dask.distributed import Client
+    except ImportError:
+        raise ParameterError("--scheduler needs dask.distributed: "
+                             "pip install 'dask[distributed]'") from None
+    try:
+        return Client(address, timeout=SCHEDULER_TIMEOUT)
+    except (OSError, ValueError, TypeError) as err:     # no scheduler there, a bad address
+        raise ParameterError(f"--scheduler {address!r}: no Dask scheduler reached "
+                             f"({one_line(err)}); give its address as tcp://HOST:PORT and "
+                             "check that it is running") from None

@@ -17,7 +17,6 @@ reached). The tables and the report are written while DIR is still locked. Lines
 from __future__ import annotations
 
 import argparse
-import contextlib
 import signal
 import sys
 import threading
@@ -26,9 +25,8 @@ import warnings
 from pathlib import Path
 from typing import Any, TextIO
 
-from ...model.errors import ParameterError, one_line
 from ..text import end_progress_line, progress_line
-from ._common import cli_words, positive_count
+from ._common import cli_words, positive_count, scheduler_client
 
 __all__ = ["add_parser", "run"]
 
@@ -102,26 +100,6 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     return parser
 
 
-SCHEDULER_TIMEOUT = 10.0
-"""Seconds ``--scheduler`` waits for the Dask scheduler to answer."""
-
-
-def _client(address: str | None) -> contextlib.AbstractContextManager[Any]:
-    if address is None:
-        return contextlib.nullcontext()
-    try:
-        from dask.distributed import Client
-    except ImportError:
-        raise ParameterError("--scheduler needs dask.distributed: "
-                             "pip install 'dask[distributed]'") from None
-    try:
-        return Client(address, timeout=SCHEDULER_TIMEOUT)
-    except (OSError, ValueError, TypeError) as err:     # no scheduler there, a bad address
-        raise ParameterError(f"--scheduler {address!r}: no Dask scheduler reached "
-                             f"({one_line(err)}); give its address as tcp://HOST:PORT and "
-                             "check that it is running") from None
-
-
 class _Terminated(KeyboardInterrupt):
     """A SIGTERM, stopping the sweep as a Ctrl-C does."""
 
@@ -147,7 +125,7 @@ def run(args: argparse.Namespace) -> int:
     previous = signal.signal(signal.SIGTERM, _terminate) if main else None
     try:
         study = load_study(args.study, args.max_points)
-        with _client(args.scheduler) as client, warnings.catch_warnings():
+        with scheduler_client(args.scheduler) as client, warnings.catch_warnings():
             warnings.showwarning = _warning
             where = (f"Dask scheduler {args.scheduler}" if client is not None
                      else f"{args.workers or available_cores()} local processes")

@@ -13,13 +13,12 @@ continues), 1 for an error (one line).
 from __future__ import annotations
 
 import argparse
-import contextlib
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ...model.errors import ParameterError
-from ._common import positive_count
+from ._common import positive_count, scheduler_client
 
 if TYPE_CHECKING:                 # the tuner loads in run(): --help stays light
     from ...experiments.tune.study import TuneProgress
@@ -75,17 +74,6 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     return parser
 
 
-def _client(address: str | None) -> contextlib.AbstractContextManager[Any]:
-    if address is None:
-        return contextlib.nullcontext()
-    try:
-        from dask.distributed import Client
-    except ImportError:
-        raise ParameterError("--scheduler needs dask.distributed: "
-                             "pip install 'dask[distributed]'") from None
-    return Client(address)
-
-
 def run(args: argparse.Namespace) -> int:
     """Execute the ``tune`` subcommand parsed by :func:`add_parser`; returns the exit status."""
     try:
@@ -99,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
     file = load_tuning_file(args.file, args.overrides)
     trials = args.trials or file.trials
     try:
-        with _client(args.scheduler) as client:
+        with scheduler_client(args.scheduler) as client:
             where = (f"Dask scheduler {args.scheduler}" if client is not None
                      else f"{args.workers or available_cores()} local process(es)")
             print(f"tuning {file.name!r} from {args.file}: {trials} trials x "
