@@ -50,21 +50,25 @@ class TaskSpace {
       const double det = root * root;
       bound = p_ == 1 ? det : det / std::pow(JJt_.trace() / (p_ - 1), p_ - 1);
     }
-    if (bound >= certified_) {
+    const bool certified = bound >= certified_;
+    if (certified) {
       sigma_min = std::sqrt(bound);
       damping = 0.0;
-      Jinv_T = llt_.solve(Jt);  // (J Jᵀ)⁻¹ J
     } else {
       eig_.compute(JJt_, Eigen::EigenvaluesOnly);
       sigma_min = std::sqrt(std::max(eig_.eigenvalues()(0), 0.0));
       damping = law_(sigma_min);
+    }
+    if (redundant) {  // J̄ follows from M; the factor only certified σ_min
+      consistent(terms, v);
+      return;
+    }
+    if (certified) {
+      Jinv_T = llt_.solve(Jt);  // (J Jᵀ)⁻¹ J
+    } else {
       JJt_.diagonal().array() += damping;
       lu_.compute(JJt_);
       Jinv_T = lu_.solve(Jt);  // J⁻ᵀ = (J Jᵀ + λ I)⁻¹ J
-    }
-    if (redundant) {
-      consistent(terms, v);
-      return;
     }
     J = Jt;
     Jp_ = Jinv_T.transpose();                         // J⁺

@@ -104,7 +104,10 @@ class TaskSpace:
         None)."""
         J, p = terms.J, self.p
         JJt = J @ J.T
-        factor, Jinv_T, info = lapack.dposv(JJt, J)              # (J Jᵀ)⁻¹ J by Cholesky
+        if self.redundant:                                       # the factor alone: J̄ follows
+            factor, info = lapack.dpotrf(JJt)
+        else:
+            factor, Jinv_T, info = lapack.dposv(JJt, J)          # (J Jᵀ)⁻¹ J by Cholesky
         bound = 0.0
         if info == 0:
             det = factor.diagonal().prod() ** 2
@@ -114,8 +117,9 @@ class TaskSpace:
         else:
             self.sigma_min = float(np.sqrt(max(np.linalg.eigvalsh(JJt)[0], 0.0)))
             self.damping = lam = self.damping_law(self.sigma_min)
-            JJt.flat[:: p + 1] += lam
-            Jinv_T = np.linalg.solve(JJt, J)                     # J⁻ᵀ = (J Jᵀ + λI)⁻¹ J
+            if not self.redundant:
+                JJt.flat[:: p + 1] += lam
+                Jinv_T = np.linalg.solve(JJt, J)                 # J⁻ᵀ = (J Jᵀ + λI)⁻¹ J
         if self.redundant:
             return self._consistent(terms, v)
         Jp = Jinv_T.T                                            # J⁺
