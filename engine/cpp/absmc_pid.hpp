@@ -44,12 +44,7 @@ class ABSMCPID final : public Controller {
     if (options.selection) selection_.emplace(*options.selection, contact_axes_, g_.c1, dt);
     if (options.approach) approach_.emplace(*options.approach, p_, dt);
     if (g_.posture) posture_.emplace(model, *g_.posture, true);
-    terms_.M.resize(n_, n_);
-    terms_.C.resize(n_, n_);
-    terms_.J.resize(p_, n_);
-    terms_.dJ.resize(p_, n_);
-    terms_.G.resize(n_);
-    terms_.xdot.resize(p_);
+    terms_.resize(n_, p_);
     for (Vec* v : {&e_, &e_dot_, &z1_, &force_integral_, &k_hat_, &force_, &z2_, &z2_dot_,
                    &xt_dot_, &xt_ddot_, &soft_, &exponential_, &MT_xt_})
       v->resize(p_);

@@ -23,6 +23,16 @@ struct Terms {
   Vec G, xdot;
   Vec3 x;
   Mat3 R;
+
+  // Sized for an n-joint robot and a p-dimensional task (RobotTerms.zeros in Python).
+  void resize(int n, int p) {
+    M.resize(n, n);
+    C.resize(n, n);
+    J.resize(p, n);
+    dJ.resize(p, n);
+    G.resize(n);
+    xdot.resize(p);
+  }
 };
 
 // One Pinocchio model and its data, with its end-effector frame.

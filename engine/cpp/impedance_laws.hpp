@@ -33,12 +33,7 @@ class ImpedanceLaw final : public Controller {
     if (g_.posture)
       posture_.emplace(model, *g_.posture, g_.law == ImpedanceLawKind::operational_space);
     const int n = model.nv();
-    terms_.M.resize(n, n);
-    terms_.C.resize(n, n);
-    terms_.J.resize(p_, n);
-    terms_.dJ.resize(p_, n);
-    terms_.G.resize(n);
-    terms_.xdot.resize(p_);
+    terms_.resize(n, p_);
     out.tau.resize(n);
     out.force_command.resize(p_);
     out.damping_d = g_.damping;      // the constant impedance as diagnostics
