@@ -205,18 +205,19 @@ def impacts(result: SimulationResult, window: float = 0.5) -> dict[str, dict[str
     return out
 
 
-def free_samples(result: SimulationResult) -> np.ndarray:
+def free_samples(result: SimulationResult,
+                 phases: dict[str, dict[str, np.ndarray]] | None = None) -> np.ndarray:
     """(T, p) mask of the samples in free motion along each task axis: for a Cartesian axis
     (x, y, z) no contact force along it and no lift-off from an intended face normal to it
-    (:func:`contact_phases`); for any other axis (orientation, joints) no contact force at all
-    and no lift-off."""
+    (:func:`contact_phases`, computed unless given as ``phases``); for any other axis
+    (orientation, joints) no contact force at all and no lift-off."""
     axes = result.task_axes
     lifted = np.zeros((len(result), 3), dtype=bool)
     lifted_any = np.zeros(len(result), dtype=bool)
     faces = {ob.name: ob.intended_face for ob in result.info.obstacles}
-    for name, phases in contact_phases(result).items():
-        lifted[:, FACE_NAMES.index(str(faces[name])) // 2] |= phases["lift_off"]
-        lifted_any |= phases["lift_off"]
+    for name, masks in (contact_phases(result) if phases is None else phases).items():
+        lifted[:, FACE_NAMES.index(str(faces[name])) // 2] |= masks["lift_off"]
+        lifted_any |= masks["lift_off"]
     any_contact = np.any(result.force != 0.0, axis=1)
     return np.column_stack([
         (result.force[:, "xyz".index(a)] == 0.0) & ~lifted[:, "xyz".index(a)]
@@ -227,9 +228,12 @@ def tracking_rms_free(result: SimulationResult, settle: float = 1.0) -> list[flo
     """RMS of the task error per axis over the samples after ``settle`` seconds in free motion
     along that axis (:func:`free_samples`), in the task's units (m, rad); None where there is
     no such sample."""
-    error = result.task_error
-    free = free_samples(result) & (result.t >= settle)[:, None]
-    return [float(np.sqrt(np.mean(error[free[:, i], i] ** 2))) if free[:, i].any() else None
+    return _rms_where(result.task_error, free_samples(result) & (result.t >= settle)[:, None])
+
+
+def _rms_where(error: FloatArray, mask: np.ndarray) -> list[float | None]:
+    """Per column, the RMS of ``error`` over the samples where ``mask`` is True, or None."""
+    return [float(np.sqrt(np.mean(error[mask[:, i], i] ** 2))) if mask[:, i].any() else None
             for i in range(error.shape[1])]
 
 
@@ -290,7 +294,7 @@ def summary(result: SimulationResult, impact_window: float = 0.5,
     k0, k_peak = (None, None) if hit is None else hit
     per_obstacle = impacts(result, impact_window)
     phases = contact_phases(result)
-    free = free_samples(result) & (result.t >= settle)[:, None]
+    free = free_samples(result, phases) & (result.t >= settle)[:, None]
     out = {
         "sample_period": result.sample_period,
         "samples": len(result),
@@ -319,7 +323,7 @@ def summary(result: SimulationResult, impact_window: float = 0.5,
         "lift_off_time": {name: float(ph["lift_off"].sum() * result.sample_period)
                           for name, ph in phases.items()},
         "lift_offs": {name: _lift_offs(ph["lift_off"]) for name, ph in phases.items()},
-        "tracking_rms_free": tracking_rms_free(result, settle),
+        "tracking_rms_free": _rms_where(result.task_error, free),
         "tracking_free_samples": free.sum(axis=0).tolist(),
         "tracking_settle_time": settle,
     }
