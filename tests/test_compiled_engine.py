@@ -6,10 +6,10 @@ fallback it records) for everything else."""
 from __future__ import annotations
 
 import dataclasses
-import os
 
 import numpy as np
 import pytest
+from engine_helpers import require_engine
 
 import hybrid_impedance as hi
 from hybrid_impedance import ContactSelection, IntegralManagement, metrics, scenarios
@@ -19,16 +19,7 @@ from hybrid_impedance.model.errors import ResourceLimitError
 from hybrid_impedance.plant.sensors import SensorParams
 from hybrid_impedance.plant.simulation import _bytes_per_step
 
-try:
-    import hybrid_impedance_engine
-
-    compiled.load()                    # an extension older than this toolkit is refused
-except ImportError as err:
-    if os.environ.get("CI"):
-        pytest.fail(f"CI must build the compiled engine (pip install ./engine): {err}",
-                    pytrace=False)
-    pytest.skip(f"the compiled engine is not installed ({err}); pip install ./engine",
-                allow_module_level=True)
+hybrid_impedance_engine = require_engine()
 
 QUIET = SensorParams(position_noise=0.0, velocity_time_constant=0.005)
 

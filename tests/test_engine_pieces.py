@@ -17,12 +17,12 @@ so that a series the C++ loop does not fill can no longer stay silently zero.
 from __future__ import annotations
 
 import dataclasses
-import os
 from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
 import pytest
+from engine_helpers import require_engine
 
 from hybrid_impedance import scenarios
 from hybrid_impedance.control.taskspace import TaskSpace
@@ -33,16 +33,7 @@ from hybrid_impedance.plant.contact import BoxObstacle, ContactModel
 from hybrid_impedance.plant.result import SimulationResult
 from hybrid_impedance.plant.sensors import SensorParams, Sensors
 
-try:
-    import hybrid_impedance_engine as engine
-
-    compiled.load()                    # an extension older than this toolkit is refused
-except ImportError as err:
-    if os.environ.get("CI"):
-        pytest.fail(f"CI must build the compiled engine (pip install ./engine): {err}",
-                    pytrace=False)
-    pytest.skip(f"the compiled engine is not installed ({err}); pip install ./engine",
-                allow_module_level=True)
+engine = require_engine()
 
 RTOL = 1e-12
 DRAWS = 300

@@ -27,23 +27,9 @@ from hybrid_impedance.model.errors import FolderInUseError, UnsafeFileError
 from hybrid_impedance.model.files import atomic_write
 from hybrid_impedance.present.cli import _common as cli_common
 from hybrid_impedance.present.cli import main
-from hybrid_impedance.sweep import Study, Sweep, run_study
+from hybrid_impedance.sweep import run_study
 
 SRC = Path(__file__).resolve().parents[1] / "src"
-
-
-@pytest.fixture(scope="module")
-def study():
-    return Study(scenarios.thesis(duration=0.05), (Sweep("s", grid={"seed": [0, 1]}),))
-
-
-@pytest.fixture(scope="module")
-def good(study, tmp_path_factory):
-    """The two lines of the study's checkpoint."""
-    out = tmp_path_factory.mktemp("good")
-    with CountingExecutor() as pool:
-        run_study(study, out, executor=pool)
-    return (out / CHECKPOINT).read_bytes().splitlines(keepends=True)
 
 
 def _study_file(tmp_path: Path) -> Path:
@@ -212,9 +198,9 @@ def test_every_failure_after_the_write_removes_the_part_file(tmp_path, monkeypat
     ({"engine": "py thon"}, "engine must be an engine name, got 'py thon'"),
 ])
 def test_a_hash_matching_record_with_bad_figures_is_refused_said_and_run_again(
-        study, good, tmp_path, change, reason):
-    tampered = (json.dumps({**json.loads(good[1]), **change}) + "\n").encode()
-    (tmp_path / CHECKPOINT).write_bytes(good[0] + tampered)
+        study, checkpoint_lines, tmp_path, change, reason):
+    tampered = (json.dumps({**json.loads(checkpoint_lines[1]), **change}) + "\n").encode()
+    (tmp_path / CHECKPOINT).write_bytes(checkpoint_lines[0] + tampered)
     with CountingExecutor() as pool, pytest.warns(CheckpointWarning) as caught:
         out = run_study(study, tmp_path, executor=pool)
     assert [(r.line, r.reason) for r in out.rejected] == [(2, reason)]
@@ -224,8 +210,8 @@ def test_a_hash_matching_record_with_bad_figures_is_refused_said_and_run_again(
     assert (tmp_path / REJECTED).read_bytes() == tampered
 
 
-def test_a_record_without_an_engine_is_not_trusted(good, tmp_path):
-    old = json.loads(good[0])
+def test_a_record_without_an_engine_is_not_trusted(checkpoint_lines, tmp_path):
+    old = json.loads(checkpoint_lines[0])
     del old["engine"]
     (tmp_path / CHECKPOINT).write_text(json.dumps(old) + "\n")
     loaded = load_checkpoint(tmp_path / CHECKPOINT)

@@ -35,20 +35,6 @@ LONG = 60.0
 needs_proc = pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
 
 
-@pytest.fixture(scope="module")
-def study():
-    return Study(scenarios.thesis(duration=0.05), (Sweep("s", grid={"seed": [0, 1]}),))
-
-
-@pytest.fixture(scope="module")
-def good(study, tmp_path_factory):
-    """The two lines of the study's checkpoint."""
-    out = tmp_path_factory.mktemp("good")
-    with CountingExecutor() as pool:
-        run_study(study, out, executor=pool)
-    return _lines(out / CHECKPOINT)
-
-
 def _lines(path: Path) -> list[bytes]:
     return path.read_bytes().splitlines(keepends=True)
 
@@ -114,11 +100,11 @@ def test_lines_that_are_not_records_are_reported_by_number_and_run_again(study, 
     ({"peak_force_z": None}, "status 'ok' without the figure(s) peak_force_z"),
     ({"wall_time": True}, "wall_time must be a number"),
 ])
-def test_every_kind_of_bad_line_is_named(good, tmp_path, line, reason):
+def test_every_kind_of_bad_line_is_named(checkpoint_lines, tmp_path, line, reason):
     checkpoint = tmp_path / CHECKPOINT
     if isinstance(line, dict):                      # a real record with one field spoiled
-        line = (json.dumps({**json.loads(good[1]), **line}) + "\n").encode()
-    checkpoint.write_bytes(good[0] + line + good[1])
+        line = (json.dumps({**json.loads(checkpoint_lines[1]), **line}) + "\n").encode()
+    checkpoint.write_bytes(checkpoint_lines[0] + line + checkpoint_lines[1])
     loaded = load_checkpoint(checkpoint)
     assert [(r.line, r.reason[:len(reason)]) for r in loaded.rejected] == [(2, reason)]
     assert len(loaded.runs) == 2
