@@ -224,14 +224,13 @@ class EndEffectorTask:
                 f"task=JointPositions() or an arm with at least {self.dim} joints")
         self.terms = RobotTerms.zeros(robot.nv, self.dim)
         self.space = TaskSpace(robot.nv, self.dim, damping)
-        self.redundant = robot.nv > self.dim
         self._force = np.zeros(self.dim)
 
     def update(self, q: FloatArray, v: FloatArray) -> None:
         """Evaluate x, ẋ, M_T, C_T, G_T (and μ_N on a redundant task) at the (measured)
         state."""
         self.robot.evaluate(q, v, self.terms)
-        self.space.update(self.terms, v if self.redundant else None)
+        self.space.update(self.terms, v if self.space.redundant else None)
 
     @property
     def x(self) -> FloatArray:
@@ -254,6 +253,11 @@ class EndEffectorTask:
     def dynamics(self) -> tuple[FloatArray, FloatArray, FloatArray]:
         space = self.space
         return space.M_T, space.C_T, space.G_T
+
+    @property
+    def redundant(self) -> bool:
+        """More joints than task coordinates (n > p): the task space's own flag."""
+        return self.space.redundant
 
     @property
     def coupling(self) -> FloatArray:
