@@ -172,20 +172,43 @@ def _effort_limit(file: TuningFile, base: Scenario) -> tuple[float, ...]:
     return tuple(float(v) for v in limit)
 
 
-def _storage(url: str, heartbeat: int) -> Any:
+def _storage(url: str, heartbeat: int, own: bool) -> Any:
+    """The Optuna storage at ``url``; ``own``: the default SQLite file in the output folder,
+    which only this tuner opens (it holds the folder's lock)."""
     import optuna
 
     kwargs = {"connect_args": {"timeout": 60}} if url.startswith("sqlite") else {}
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-            return optuna.storages.RDBStorage(url, engine_kwargs=kwargs,
-                                              heartbeat_interval=heartbeat,
-                                              grace_period=3 * heartbeat)
+            rdb = optuna.storages.RDBStorage(url, engine_kwargs=kwargs,
+                                             heartbeat_interval=heartbeat,
+                                             grace_period=3 * heartbeat)
     except Exception as err:    # SQLAlchemy's errors for a bad URL or an unreachable database
         raise TuningError(f"--storage {url!r}: {type(err).__name__}: "
                           f"{' '.join(str(err).split())[:200]}; give an Optuna database URL, "
                           "e.g. sqlite:///tune.db or postgresql://user@host/db") from None
+    if own:
+        _write_ahead(rdb.engine)
+    return rdb
+
+
+def _write_ahead(engine: Any) -> None:
+    """Make the default SQLite storage commit without waiting for the disk: a write-ahead log
+    and ``synchronous = NORMAL`` on every connection. Optuna commits about 30 times a trial,
+    and each commit waiting for the disk took 12 ms here (7.7 s of a 34 s, 20-trial study). A
+    killed tuner still loses no committed trial (its writes are the operating system's); a
+    power cut may lose the last commits, never the file."""
+    from sqlalchemy import event
+
+    def pragmas(connection: Any, _record: Any) -> None:
+        cursor = connection.cursor()
+        cursor.execute("PRAGMA journal_mode=WAL")
+        cursor.execute("PRAGMA synchronous=NORMAL")
+        cursor.close()
+
+    event.listen(engine, "connect", pragmas)
+    engine.dispose()                      # the connections opened so far reconnect with them
 
 
 def _sampler(file: TuningFile, offset: int) -> Any:
@@ -292,7 +315,7 @@ def tune(file: TuningFile, out: str | Path, *, trials: int | None = None,
     choose(set_parameters(base, run_settings(base_values, runs[0])), engine)
     with _folder(folder):
         url = storage or f"sqlite:///{(folder / STORAGE).resolve()}"
-        rdb = _storage(url, heartbeat)
+        rdb = _storage(url, heartbeat, storage is None)
         study = _open_study(file, rdb, storage is None)
         if not any(t.user_attrs.get("base") and (t.state != TrialState.FAIL or _finished(t))
                    for t in study.get_trials(deepcopy=False)):
@@ -315,7 +338,8 @@ def tune(file: TuningFile, out: str | Path, *, trials: int | None = None,
         with pool as pool_executor:
             try:
                 while True:
-                    while len(running) < capacity and wanted() > 0:
+                    room = min(capacity - len(running), wanted())
+                    for _ in range(room):
                         with warnings.catch_warnings():   # heartbeats are recorded here
                             warnings.filterwarnings("ignore", "Heartbeat of storage")
                             trial = study.ask()
