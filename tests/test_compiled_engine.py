@@ -15,6 +15,7 @@ import hybrid_impedance as hi
 from hybrid_impedance import ContactSelection, IntegralManagement, metrics, scenarios
 from hybrid_impedance.control.baselines import CartesianImpedanceParams, OperationalSpaceParams
 from hybrid_impedance.experiments import compare, compiled
+from hybrid_impedance.model import engine_support
 from hybrid_impedance.model.errors import ResourceLimitError
 from hybrid_impedance.plant.sensors import SensorParams
 from hybrid_impedance.plant.simulation import _bytes_per_step
@@ -278,8 +279,8 @@ def test_the_memory_budget_counts_the_noise_too():
 # ---------------------------------------------------------------------- what it refuses
 def test_a_joint_task_and_a_joint_space_baseline_are_refused_and_auto_falls_back_saying_why():
     study = compare.joint_space_study(duration=0.05)
-    for scenario, why in ((study["absmc-pid"], "its task is JointPositions"),
-                          (study["yang"], "its controller is YangParams")):
+    for scenario, why in ((study["absmc-pid"], "scenario.task is a JointPositions"),
+                          (study["yang"], "scenario.controller is a YangParams")):
         with pytest.raises(hi.UnsupportedError, match=f"compiled engine cannot run .*{why}"):
             scenario.run(engine="compiled")
         result = scenario.run(engine="auto")
@@ -295,18 +296,24 @@ class _MyABSMCPID(hi.ABSMCPIDParams, tag="test-my-absmc-pid"):
     """A user's variant of the law: only the Python engine runs user classes."""
 
 
-def test_a_users_subclass_and_an_option_the_engine_does_not_know_are_refused(monkeypatch):
+def test_a_users_subclass_and_an_option_the_engine_does_not_run_are_refused(monkeypatch):
     base = scenarios.thesis(duration=0.05)
     mine = base.replace(controller=_MyABSMCPID(**{
         f.name: getattr(base.controller, f.name) for f in dataclasses.fields(base.controller)}))
     engine = compiled.load()
-    assert "its controller is _MyABSMCPID" in (engine.unsupported(mine) or "")
+    assert "scenario.controller is a _MyABSMCPID" in (engine.unsupported(mine) or "")
     assert engine.unsupported(base) is None
-    known = dict(compiled.KNOWN_FIELDS)
-    known[hi.ABSMCPIDParams] = known[hi.ABSMCPIDParams] - {"k_hat0"}
-    monkeypatch.setattr(compiled, "KNOWN_FIELDS", known)
-    assert "ABSMCPIDParams.k_hat0 is newer than the compiled engine" in (
-        engine.unsupported(base) or "")
+    # k_hat0 as if it had been added after the engine was written: no COMPILED declaration
+    declared = engine_support._declared
+    monkeypatch.setattr(engine_support, "_declared", lambda cls: {
+        name: runs for name, runs in declared(cls).items()
+        if cls is not hi.ABSMCPIDParams or name != "k_hat0"})
+    assert engine.unsupported(base) is None                # at its default 0 it runs
+    changed = base.replace(controller=dataclasses.replace(base.controller, k_hat0=0.5))
+    reason = engine.unsupported(changed) or ""
+    assert reason.startswith("scenario.controller.k_hat0 = 0.5: the compiled engine runs this "
+                             "field at its default only (0.0)")
+    assert changed.run(engine="auto").metadata["engine"] == "python"
 
 
 def test_the_floor_times_the_pinocchio_calls_of_a_step():

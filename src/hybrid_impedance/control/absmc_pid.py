@@ -29,10 +29,11 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
 
+from ..model.engine_support import COMPILED
 from ..model.errors import ParameterError, UnsupportedError
 from ..model.interfaces import ControlOutput, FloatArray, Gain, Measurement, Reference
 from ..model.robot import Robot
@@ -90,23 +91,23 @@ class ABSMCPIDParams(ControllerParams, tag="absmc-pid"):
         ApproachShaping`; end-effector tasks), or ``None``.
     """
 
-    c1: Gain
-    c2_bar: Gain
-    impedance_inertia: Gain
-    force_gain: Gain = 1.0
-    adaptation_gain: Gain = 100.0
-    leakage: NonNegativeGain = 0.1
-    reaching_gain: Gain = 10.0
-    inertia_estimate: FloatArray | Sequence[Sequence[float]] | None = None
-    variable_c2: VariableC2 | None = None
-    exact_c2_rate: bool = False
-    k_hat0: NonNegativeGain = 0.0
-    posture_stiffness: NonNegativeGain = 25.0
-    posture_damping: NonNegativeGain = 10.0
-    posture: tuple[float, ...] | None = None
-    contact_selection: ContactSelection | None = None
-    integral: IntegralManagement | None = None
-    approach: ApproachShaping | None = None
+    c1: Annotated[Gain, COMPILED]
+    c2_bar: Annotated[Gain, COMPILED]
+    impedance_inertia: Annotated[Gain, COMPILED]
+    force_gain: Annotated[Gain, COMPILED] = 1.0
+    adaptation_gain: Annotated[Gain, COMPILED] = 100.0
+    leakage: Annotated[NonNegativeGain, COMPILED] = 0.1
+    reaching_gain: Annotated[Gain, COMPILED] = 10.0
+    inertia_estimate: Annotated[FloatArray | Sequence[Sequence[float]] | None, COMPILED] = None
+    variable_c2: Annotated[VariableC2 | None, COMPILED] = None
+    exact_c2_rate: Annotated[bool, COMPILED] = False
+    k_hat0: Annotated[NonNegativeGain, COMPILED] = 0.0
+    posture_stiffness: Annotated[NonNegativeGain, COMPILED] = 25.0
+    posture_damping: Annotated[NonNegativeGain, COMPILED] = 10.0
+    posture: Annotated[tuple[float, ...] | None, COMPILED] = None
+    contact_selection: Annotated[ContactSelection | None, COMPILED] = None
+    integral: Annotated[IntegralManagement | None, COMPILED] = None
+    approach: Annotated[ApproachShaping | None, COMPILED] = None
 
     def __post_init__(self) -> None:
         super().__post_init__()

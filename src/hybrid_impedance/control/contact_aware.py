@@ -35,10 +35,11 @@ axis on vectors.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Annotated, Literal
 
 import numpy as np
 
+from ..model.engine_support import COMPILED
 from ..model.errors import ParameterError
 from ..model.interfaces import FloatArray, Reference
 from ..model.validation import positive_scalar, validated_text
@@ -84,11 +85,11 @@ class ContactSelection:
     stiffen_rate : ρ, the rate of Σ's growth as a fraction of c_1, in (0, 1).
     """
 
-    force_on: float = 1.0
-    force_off: float = 0.1
-    dwell: float = 0.2
-    stiffen_from: float = 0.05
-    stiffen_rate: float = 0.5
+    force_on: Annotated[float, COMPILED] = 1.0
+    force_off: Annotated[float, COMPILED] = 0.1
+    dwell: Annotated[float, COMPILED] = 0.2
+    stiffen_from: Annotated[float, COMPILED] = 0.05
+    stiffen_rate: Annotated[float, COMPILED] = 0.5
 
     def __post_init__(self) -> None:
         for name, zero in (("force_on", False), ("force_off", True), ("dwell", True),
@@ -135,8 +136,8 @@ class IntegralManagement:
     at_touch : ``"keep"``, ``"reset"`` or ``"sliding"``, as above.
     """
 
-    windup_limit: float | None = 0.5
-    at_touch: Literal["keep", "reset", "sliding"] = "keep"
+    windup_limit: Annotated[float | None, COMPILED] = 0.5
+    at_touch: Annotated[Literal["keep", "reset", "sliding"], COMPILED] = "keep"
 
     def __post_init__(self) -> None:
         if self.windup_limit is not None:
@@ -160,8 +161,8 @@ class ApproachSurface:
     position : the face's coordinate along its axis, world frame, m.
     """
 
-    face: str
-    position: float
+    face: Annotated[str, COMPILED]
+    position: Annotated[float, COMPILED]
 
     def __post_init__(self) -> None:
         face = self.face
@@ -214,9 +215,9 @@ class ApproachShaping:
     time_constant : T of the damper and of x_g's return to x_d, s (> 0).
     """
 
-    surfaces: tuple[ApproachSurface, ...]
-    contact_speed: float = 0.05
-    time_constant: float = 0.2
+    surfaces: Annotated[tuple[ApproachSurface, ...], COMPILED]
+    contact_speed: Annotated[float, COMPILED] = 0.05
+    time_constant: Annotated[float, COMPILED] = 0.2
 
     def __post_init__(self) -> None:
         surfaces = tuple(self.surfaces)

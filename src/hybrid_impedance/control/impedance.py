@@ -10,10 +10,11 @@ All matrices are diagonal and handled as vectors of their diagonals.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
 
+from ..model.engine_support import COMPILED
 from ..model.errors import ParameterError
 from ..model.interfaces import FloatArray, Gain
 from ..model.validation import diagonal
@@ -32,9 +33,9 @@ class Impedance:
     stiffness : K_d, N/m.
     """
 
-    inertia: Gain
-    damping: Gain
-    stiffness: Gain
+    inertia: Annotated[Gain, COMPILED]
+    damping: Annotated[Gain, COMPILED]
+    stiffness: Annotated[Gain, COMPILED]
 
     def __post_init__(self) -> None:
         for name in ("inertia", "damping", "stiffness"):
@@ -95,8 +96,8 @@ class VariableC2:
     eta : η, 1/m² (> 0).
     """
 
-    selection: Gain
-    eta: Gain
+    selection: Annotated[Gain, COMPILED]
+    eta: Annotated[Gain, COMPILED]
     _free: FloatArray = field(init=False, repr=False, compare=False)
     _eta: FloatArray = field(init=False, repr=False, compare=False)
 

@@ -16,11 +16,12 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Annotated, Protocol
 
 import numpy as np
 import pinocchio as pin
 
+from ..model.engine_support import COMPILED
 from ..model.errors import UnsupportedError
 from ..model.interfaces import FloatArray
 from ..model.robot import Robot, RobotTerms
@@ -131,7 +132,8 @@ class EndEffectorPosition(TaskSpec, tag="ee-position"):
     damping : singularity-robust damping of the pseudo-inverse (docs/method.md §9).
     """
 
-    damping: SingularityRobustDamping = field(default_factory=SingularityRobustDamping)
+    damping: Annotated[SingularityRobustDamping, COMPILED] = field(
+        default_factory=SingularityRobustDamping)
 
     def build(self, robot: Robot) -> EndEffectorTask:
         return EndEffectorTask(robot, self.damping)
@@ -156,7 +158,8 @@ class EndEffectorPose(TaskSpec, tag="ee-pose"):
     damping : singularity-robust damping of the pseudo-inverse (docs/method.md §9).
     """
 
-    damping: SingularityRobustDamping = field(default_factory=SingularityRobustDamping)
+    damping: Annotated[SingularityRobustDamping, COMPILED] = field(
+        default_factory=SingularityRobustDamping)
 
     def build(self, robot: Robot) -> EndEffectorTask:
         return EndEffectorTask(robot, self.damping, orientation=True)

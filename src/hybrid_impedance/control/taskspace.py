@@ -27,10 +27,12 @@ COOL arm's stretched start pose.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Annotated
 
 import numpy as np
 from scipy.linalg import lapack
 
+from ..model.engine_support import COMPILED
 from ..model.robot import RobotTerms
 from ..model.validation import positive_scalar
 
@@ -53,8 +55,8 @@ class SingularityRobustDamping:
         λ at σ_min = 0, m². Default 1e-3 m², which bounds ‖J⁺‖ by 1/(2√λ) ≈ 16 rad/m.
     """
 
-    threshold: float = 0.04
-    max_damping: float = 1e-3
+    threshold: Annotated[float, COMPILED] = 0.04
+    max_damping: Annotated[float, COMPILED] = 1e-3
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "threshold", positive_scalar("damping threshold",

@@ -18,14 +18,15 @@ to Python): the :class:`~hybrid_impedance.control.absmc_pid.ABSMCPIDParams` cont
 impedance baselines (:class:`~hybrid_impedance.control.baselines.CartesianImpedanceParams`,
 :class:`~hybrid_impedance.control.baselines.OperationalSpaceParams`), each on an end-effector
 task (:class:`EndEffectorPosition`, p = 3, or :class:`EndEffectorPose`, p = 6); any robot,
-payload, reference, box obstacles, sensors, torque limits and either integrator. A field that
-the engine does not know (an option added to one of those classes after it was written) is
-refused by name.
+payload, reference, box obstacles, sensors, torque limits and either integrator. Which fields
+of those classes it runs is declared next to each field (``Annotated[..., COMPILED]``,
+:mod:`~hybrid_impedance.model.engine_support`) and checked on the scenario's values: a field
+without the declaration (an option added to one of those classes after the engine was
+written) runs at its default and is refused by name at any other value.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from types import ModuleType
 from typing import Any
@@ -45,6 +46,7 @@ from ..control.contact_aware import (
 from ..control.impedance import Impedance, VariableC2
 from ..control.tasks import EndEffectorPose, EndEffectorPosition, EndEffectorTask
 from ..control.taskspace import SingularityRobustDamping
+from ..model.engine_support import unsupported_value
 from ..model.interfaces import FloatArray
 from ..model.validation import as_vector
 from ..plant.contact import BoxObstacle
@@ -53,7 +55,7 @@ from ..plant.sensors import SensorParams
 from ..plant.simulation import ProgressCallback, SimulationParams, Simulator, Viewer
 from .scenario import Scenario
 
-__all__ = ["CONTROLLERS", "CompiledEngine", "KNOWN_FIELDS", "load", "loop_config"]
+__all__ = ["CLASSES", "CONTROLLERS", "CompiledEngine", "load", "loop_config"]
 
 CONTROLLERS: dict[type, str] = {ABSMCPIDParams: "absmc-pid",
                                 CartesianImpedanceParams: "cartesian-impedance",
@@ -61,52 +63,14 @@ CONTROLLERS: dict[type, str] = {ABSMCPIDParams: "absmc-pid",
 """The controllers the compiled engine runs (the classes themselves, not subclasses), each with
 the name the extension knows it by."""
 
-KNOWN_FIELDS: dict[type, frozenset[str]] = {
-    Scenario: frozenset({"name", "controller", "reference", "task", "robot", "ee_frame",
-                         "locked_joints", "torque_limits", "payload_mass", "q0",
-                         "blend_duration", "obstacles", "sensors", "simulation", "mujoco"}),
-    ABSMCPIDParams: frozenset({"c1", "c2_bar", "impedance_inertia", "force_gain",
-                               "adaptation_gain", "leakage", "reaching_gain",
-                               "inertia_estimate", "variable_c2", "exact_c2_rate", "k_hat0",
-                               "posture_stiffness", "posture_damping", "posture",
-                               "contact_selection", "integral", "approach"}),
-    ContactSelection: frozenset({"force_on", "force_off", "dwell", "stiffen_from",
-                                 "stiffen_rate"}),
-    IntegralManagement: frozenset({"windup_limit", "at_touch"}),
-    ApproachShaping: frozenset({"surfaces", "contact_speed", "time_constant"}),
-    ApproachSurface: frozenset({"face", "position"}),
-    VariableC2: frozenset({"selection", "eta", "_free", "_eta"}),
-    CartesianImpedanceParams: frozenset({"impedance", "posture_stiffness", "posture_damping",
-                                         "posture"}),
-    OperationalSpaceParams: frozenset({"impedance", "posture_stiffness", "posture_damping",
-                                       "posture"}),
-    Impedance: frozenset({"inertia", "damping", "stiffness"}),
-    EndEffectorPosition: frozenset({"damping"}),
-    EndEffectorPose: frozenset({"damping"}),
-    SingularityRobustDamping: frozenset({"threshold", "max_damping"}),
-    BoxObstacle: frozenset({"name", "center", "half_extents", "stiffness", "damping",
-                            "intended_face"}),
-    SensorParams: frozenset({"position_noise", "velocity_time_constant", "force_noise"}),
-    SimulationParams: frozenset({"duration", "physics_dt", "control_dt", "integrator",
-                                 "max_joint_speed", "seed"}),
-}
-"""The fields of each class the compiled engine knows: every field it had when it was written,
-and those it knows to have no part in its loop (``Scenario.mujoco``, the MuJoCo plant's
-settings; ``BoxObstacle.intended_face``, read by the metrics). A class that gains a field is
-refused until the engine learns it."""
-
-
-def _not_known(part: str, value: Any, kinds: tuple[type, ...]) -> str | None:
-    """Why ``value`` (the scenario's ``part``) is not something the engine runs, or None."""
-    if type(value) not in kinds:
-        names = " or ".join(k.__name__ for k in kinds)
-        return (f"its {part} is {type(value).__name__}; the compiled engine runs {names} only "
-                "(the Python engine runs any)")
-    new = sorted({f.name for f in dataclasses.fields(value)} - KNOWN_FIELDS[type(value)])
-    if new:
-        return (f"{type(value).__name__}.{new[0]} is newer than the compiled engine (it knows "
-                "that class's fields as they were when it was written); run it on Python")
-    return None
+CLASSES: frozenset[type] = frozenset({
+    Scenario, *CONTROLLERS, Impedance, VariableC2, ContactSelection, IntegralManagement,
+    ApproachShaping, ApproachSurface, EndEffectorPosition, EndEffectorPose,
+    SingularityRobustDamping, BoxObstacle, SensorParams, SimulationParams})
+"""The parameter classes the compiled engine runs, exactly (a user's subclass may change what
+a method does). Which of their fields it runs is declared next to each field
+(:mod:`~hybrid_impedance.model.engine_support`): a field not declared ``COMPILED`` must hold
+its default."""
 
 
 class CompiledEngine:
@@ -126,36 +90,8 @@ class CompiledEngine:
 
     def unsupported(self, scenario: Scenario) -> str | None:
         """None if the compiled engine runs ``scenario`` as the Python engine would, else one
-        line saying what it does not run."""
-        checks: list[tuple[str, Any, tuple[type, ...]]] = [
-            ("scenario", scenario, (Scenario,)),
-            ("controller", scenario.controller, tuple(CONTROLLERS)),
-            ("task", scenario.task, (EndEffectorPosition, EndEffectorPose)),
-            ("sensors", scenario.sensors, (SensorParams,)),
-            ("simulation", scenario.simulation, (SimulationParams,)),
-        ]
-        damping = getattr(scenario.task, "damping", None)
-        if damping is not None:
-            checks.append(("task damping", damping, (SingularityRobustDamping,)))
-        impedance = getattr(scenario.controller, "impedance", None)
-        if impedance is not None:
-            checks.append(("impedance", impedance, (Impedance,)))
-        schedule = getattr(scenario.controller, "variable_c2", None)
-        if schedule is not None:
-            checks.append(("variable c_2 schedule", schedule, (VariableC2,)))
-        for part, kind in (("contact_selection", ContactSelection),
-                           ("integral", IntegralManagement), ("approach", ApproachShaping)):
-            option = getattr(scenario.controller, part, None)
-            if option is not None:
-                checks.append((part, option, (kind,)))
-                checks += [("approach surface", face, (ApproachSurface,))
-                           for face in getattr(option, "surfaces", ())]
-        checks += [("obstacle", ob, (BoxObstacle,)) for ob in scenario.obstacles]
-        for part, value, kinds in checks:
-            reason = _not_known(part, value, kinds)
-            if reason is not None:
-                return reason
-        return None
+        line saying what it does not run (a class, or a field's value; see :data:`CLASSES`)."""
+        return unsupported_value(scenario, self.name, CLASSES)
 
     def run(self, scenario: Scenario, progress: ProgressCallback | None,
             viewer: Viewer | None, memory_limit: int | str | None,

@@ -17,12 +17,13 @@ from __future__ import annotations
 import dataclasses
 import warnings
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Annotated, Any, Protocol
 
 import numpy as np
 
 from ..control.base import ControllerParams
 from ..control.tasks import EndEffectorPosition, TaskSpec
+from ..model.engine_support import COMPILED, COMPILED_WHOLE
 from ..model.errors import JointLimitWarning, ParameterError, ReferenceSpaceError
 from ..model.interfaces import FloatArray, Trajectory
 from ..model.robot import Robot
@@ -99,21 +100,22 @@ class Scenario:
         them).
     """
 
-    name: str
-    controller: ControllerParams
-    reference: Trajectory
-    task: TaskSpec = field(default_factory=EndEffectorPosition)
-    robot: str = "cool_arm_3dof"
-    ee_frame: str | None = None
-    locked_joints: tuple[str, ...] | str = "auto"
-    torque_limits: bool = True
-    payload_mass: float = 0.0
-    q0: tuple[float, ...] | None = None
-    blend_duration: float = 0.0
-    obstacles: tuple[BoxObstacle, ...] = ()
-    sensors: SensorParams = field(default_factory=SensorParams)
-    simulation: SimulationParams = field(default_factory=SimulationParams)
-    mujoco: MujocoSettings = field(default_factory=MujocoSettings)
+    name: Annotated[str, COMPILED]
+    controller: Annotated[ControllerParams, COMPILED]
+    reference: Annotated[Trajectory, COMPILED_WHOLE]          # sampled before the loop
+    task: Annotated[TaskSpec, COMPILED] = field(default_factory=EndEffectorPosition)
+    robot: Annotated[str, COMPILED] = "cool_arm_3dof"
+    ee_frame: Annotated[str | None, COMPILED] = None
+    locked_joints: Annotated[tuple[str, ...] | str, COMPILED] = "auto"
+    torque_limits: Annotated[bool, COMPILED] = True
+    payload_mass: Annotated[float, COMPILED] = 0.0
+    q0: Annotated[tuple[float, ...] | None, COMPILED] = None
+    blend_duration: Annotated[float, COMPILED] = 0.0
+    obstacles: Annotated[tuple[BoxObstacle, ...], COMPILED] = ()
+    sensors: Annotated[SensorParams, COMPILED] = field(default_factory=SensorParams)
+    simulation: Annotated[SimulationParams, COMPILED] = field(default_factory=SimulationParams)
+    mujoco: Annotated[MujocoSettings, COMPILED_WHOLE] = field(   # ignored, as by our plant
+        default_factory=MujocoSettings)
 
     def __post_init__(self) -> None:
         if not isinstance(self.controller, ControllerParams):

@@ -11,9 +11,11 @@ surface
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Annotated
 
 import numpy as np
 
+from ..model.engine_support import COMPILED
 from ..model.validation import ParameterError, positive_scalar, real_numbers, validated_text
 
 __all__ = ["BoxObstacle", "ContactModel", "FACE_NAMES"]
@@ -39,12 +41,12 @@ class BoxObstacle:
         whether every contact was made there (docs/method.md §9).
     """
 
-    name: str
-    center: tuple[float, float, float]
-    half_extents: tuple[float, float, float]
-    stiffness: float
-    damping: float = 0.0
-    intended_face: str | None = None
+    name: Annotated[str, COMPILED]
+    center: Annotated[tuple[float, float, float], COMPILED]
+    half_extents: Annotated[tuple[float, float, float], COMPILED]
+    stiffness: Annotated[float, COMPILED]
+    damping: Annotated[float, COMPILED] = 0.0
+    intended_face: Annotated[str | None, COMPILED] = None
 
     def __post_init__(self) -> None:
         validated_text("obstacle name", self.name)

@@ -8,10 +8,11 @@ bit.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Annotated
 
 import numpy as np
 
+from ..model.engine_support import COMPILED
 from ..model.filters import PseudoDifferentiator
 from ..model.interfaces import FloatArray, Measurement
 from ..model.validation import positive_scalar
@@ -34,9 +35,9 @@ class SensorParams:
     force_noise : standard deviation of Gaussian noise on each measured force axis, N.
     """
 
-    position_noise: float = 1e-4
-    velocity_time_constant: float = 0.005
-    force_noise: float = 0.0
+    position_noise: Annotated[float, COMPILED] = 1e-4
+    velocity_time_constant: Annotated[float, COMPILED] = 0.005
+    force_noise: Annotated[float, COMPILED] = 0.0
 
     def __post_init__(self) -> None:
         for name in ("position_noise", "velocity_time_constant", "force_noise"):

@@ -24,10 +24,11 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Literal, Protocol
+from typing import Annotated, Any, Literal, Protocol
 
 import numpy as np
 
+from ..model.engine_support import COMPILED
 from ..model.errors import HybridImpedanceError, ParameterError
 from ..model.interfaces import Controller, FloatArray, Reference, TaskCoordinates, Trajectory
 from ..model.resources import PHYSICS_STEPS, check_memory, check_work
@@ -65,12 +66,12 @@ class SimulationParams:
     seed : seed of the random generator for all sensor noise.
     """
 
-    duration: float = 10.0
-    physics_dt: float = 0.0005
-    control_dt: float = 0.001
-    integrator: Integrator = "semi-implicit-euler"
-    max_joint_speed: float = 50.0
-    seed: int = 0
+    duration: Annotated[float, COMPILED] = 10.0
+    physics_dt: Annotated[float, COMPILED] = 0.0005
+    control_dt: Annotated[float, COMPILED] = 0.001
+    integrator: Annotated[Integrator, COMPILED] = "semi-implicit-euler"
+    max_joint_speed: Annotated[float, COMPILED] = 50.0
+    seed: Annotated[int, COMPILED] = 0
 
     def __post_init__(self) -> None:
         for name in ("duration", "physics_dt", "control_dt", "max_joint_speed"):

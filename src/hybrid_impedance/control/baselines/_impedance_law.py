@@ -5,7 +5,9 @@ arm, a static law and the constant impedance they report."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Annotated
 
+from ...model.engine_support import COMPILED
 from ...model.errors import ParameterError
 from ...model.interfaces import ControlOutput, FloatArray
 from ...model.robot import Robot
@@ -33,10 +35,10 @@ class ImpedanceLawParams(ControllerParams, abstract=True):
         configuration.
     """
 
-    impedance: Impedance
-    posture_stiffness: NonNegativeGain = 25.0
-    posture_damping: NonNegativeGain = 10.0
-    posture: tuple[float, ...] | None = None
+    impedance: Annotated[Impedance, COMPILED]
+    posture_stiffness: Annotated[NonNegativeGain, COMPILED] = 25.0
+    posture_damping: Annotated[NonNegativeGain, COMPILED] = 10.0
+    posture: Annotated[tuple[float, ...] | None, COMPILED] = None
 
     def __post_init__(self) -> None:
         super().__post_init__()
