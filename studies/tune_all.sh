@@ -12,7 +12,7 @@ set -euo pipefail
 out=${1:-out/tune-all}
 shift || true
 here=$(cd "$(dirname "$0")" && pwd)
-arms=(cool_arm_3dof panda ur5 kinova z1 xarm7)
+arms=(cool_arm_3dof panda ur5 kinova z1 xarm7 ur10)
 for arm in "${arms[@]}"; do
   for kind in aware cartesian; do
     file=$here/tune_wall.toml
