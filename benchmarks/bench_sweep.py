@@ -6,8 +6,9 @@ Times ``studies/impact_force.toml`` (90 distinct runs of 10 s) and ``studies/con
 on a fresh local process pool with one worker per core: in full on the compiled engine
 (``pip install ./engine``), and on the Python engine with the seeds cut to the first
 ``--python-seeds`` (default 1 of 5: 18 and 24 runs), extrapolated to the whole study and
-labelled so (pass ``--python-seeds 5`` for the whole studies). Process start-up is timed apart
-(a warm-up run per worker) and counted once. ``--scaling`` also prints runs per second of 2 s
+labelled so (pass ``--python-seeds 5`` for the whole studies); then the shipped comparisons
+(``compare contact``, ``compare joint-space``) in one process on each engine. Process start-up
+is timed apart (a warm-up run per worker) and counted once. ``--scaling`` also prints runs per second of 2 s
 thesis runs with one worker and with every core, on a process pool and on a Dask LocalCluster.
 The figures are wall-clock: other work on the machine lowers them, so the load average is
 printed too.
@@ -72,6 +73,25 @@ def study_on_both(path: Path, seeds: int) -> None:
           f"{start + took * total / runs:.1f} s, {label}")
 
 
+def comparisons_on_both() -> None:
+    """The shipped comparisons as ``hybrid-impedance compare contact`` and ``compare
+    joint-space`` run them (one process, one scenario after another), on each engine."""
+    from hybrid_impedance.experiments import compare
+
+    print(f"\n{'comparison':<20} {'runs':>5} {'compiled':>9} {'python':>8} {'speed-up':>9}")
+    for name, study in (("contact", compare.contact_study()),
+                        ("joint-space", compare.joint_space_study())):
+        took = {}
+        for engine in ("compiled", "python"):
+            start = time.perf_counter()
+            outcomes = compare.run_comparison(study, engine=engine)
+            took[engine] = time.perf_counter() - start
+            ran = {o.result.metadata["engine"] for o in outcomes.values()}
+            assert ran == {engine}, f"{name} on {engine} ran on {ran}"
+        print(f"{name:<20} {len(study):>5} {took['compiled']:>8.1f}s {took['python']:>7.1f}s "
+              f"{took['python'] / took['compiled']:>8.1f}x")
+
+
 def _study(duration: float, seeds: range) -> Study:
     return Study(scenarios.thesis(duration=duration), (Sweep("bench", grid={"seed": seeds}),))
 
@@ -122,6 +142,7 @@ def main() -> None:
     print(f"load average before: {os.getloadavg()[0]:.2f}")
     for path in STUDIES:
         study_on_both(path, args.python_seeds)
+    comparisons_on_both()
     if args.scaling:
         scaling(args.runs, args.duration)
     print(f"load average after: {os.getloadavg()[0]:.2f}")

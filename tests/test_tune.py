@@ -77,6 +77,7 @@ def test_a_small_study_writes_its_storage_best_toml_and_plots(small, tmp_path):
     assert trials[0].values[1] == worst                           # the worst case of the runs
     table = pd.read_csv(out / "trials.csv")
     assert list(table["trial"]) == [0, 1, 2] and table["chosen"].sum() == 1
+    assert list(table["engines"]) == ["python"] * 3             # what ran each trial's runs
     assert "chosen among the feasible Pareto-optimal trials" in (out / "best.toml").read_text()
 
 

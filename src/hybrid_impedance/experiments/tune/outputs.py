@@ -208,6 +208,7 @@ def _trials_csv(study: Any, file: TuningFile, chosen: Any | None, folder: Path) 
         row.update(feasible=_feasible(t), pareto=t.number in front,
                    chosen=chosen is not None and t.number == chosen.number,
                    runs=len(t.user_attrs.get("runs", [])),
+                   engines=" ".join(sorted({r["engine"] for r in t.user_attrs.get("runs", [])})),
                    wall_time=t.user_attrs.get("wall_time", math.nan),
                    message=t.user_attrs.get("message", ""))
         rows.append(row)
