@@ -276,31 +276,44 @@ def test_the_memory_budget_counts_the_noise_too():
 
 
 # ---------------------------------------------------------------------- what it refuses
-def test_a_joint_task_and_a_joint_space_baseline_are_refused_and_auto_falls_back_saying_why():
-    study = compare.joint_space_study(duration=0.05)
-    for scenario, why in ((study["absmc-pid"], "its task is JointPositions"),
-                          (study["yang"], "its controller is YangParams")):
+@dataclasses.dataclass(frozen=True)
+class _MyABSMCPID(hi.ABSMCPIDParams, tag="test-my-absmc-pid"):
+    """A user's variant of the law: only the Python engine runs user classes."""
+
+
+@dataclasses.dataclass(frozen=True)
+class _MyComputedTorque(hi.ComputedTorqueParams, tag="test-my-computed-torque"):
+    """A user's variant of a joint-space baseline."""
+
+
+def _mine(scenario: hi.Scenario) -> hi.Scenario:
+    """``scenario`` under the user's copy of its ABSMC-PID."""
+    return scenario.replace(controller=_MyABSMCPID(**{
+        f.name: getattr(scenario.controller, f.name)
+        for f in dataclasses.fields(scenario.controller)}))
+
+
+def test_a_users_controller_class_is_refused_and_auto_falls_back_saying_why():
+    joints = compare.joint_space_study(duration=0.05)["computed-torque"]
+    for scenario, why in ((_mine(scenarios.thesis(duration=0.05)),
+                           "its controller is _MyABSMCPID"),
+                          (joints.replace(controller=_MyComputedTorque(100.0, 20.0)),
+                           "its controller is _MyComputedTorque")):
         with pytest.raises(hi.UnsupportedError, match=f"compiled engine cannot run .*{why}"):
             scenario.run(engine="compiled")
         result = scenario.run(engine="auto")
         assert result.metadata["engine"] == "python"
         assert why in result.metadata["engine_note"]
         assert result.metadata["engine_note"].count("\n") == 0
-    supported = scenarios.thesis(duration=0.05).run(engine="auto")
-    assert supported.metadata["engine"] == "compiled" and "engine_note" not in supported.metadata
-
-
-@dataclasses.dataclass(frozen=True)
-class _MyABSMCPID(hi.ABSMCPIDParams, tag="test-my-absmc-pid"):
-    """A user's variant of the law: only the Python engine runs user classes."""
+    for supported in (scenarios.thesis(duration=0.05), joints):
+        result = supported.run(engine="auto")
+        assert result.metadata["engine"] == "compiled" and "engine_note" not in result.metadata
 
 
 def test_a_users_subclass_and_an_option_the_engine_does_not_know_are_refused(monkeypatch):
     base = scenarios.thesis(duration=0.05)
-    mine = base.replace(controller=_MyABSMCPID(**{
-        f.name: getattr(base.controller, f.name) for f in dataclasses.fields(base.controller)}))
     engine = compiled.load()
-    assert "its controller is _MyABSMCPID" in (engine.unsupported(mine) or "")
+    assert "its controller is _MyABSMCPID" in (engine.unsupported(_mine(base)) or "")
     assert engine.unsupported(base) is None
     known = dict(compiled.KNOWN_FIELDS)
     known[hi.ABSMCPIDParams] = known[hi.ABSMCPIDParams] - {"k_hat0"}

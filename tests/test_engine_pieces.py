@@ -219,7 +219,7 @@ def test_one_step_of_the_law_is_control_absmc_pid_on_random_states(built):
     params = dataclasses.replace(controller.params, **_options(name, simulator))
     dt = simulator.params.control_dt
     python = params.build(controller.model, dt, controller.task)
-    fast = engine.ABSMCPID(compiled.loop_config(
+    fast = engine.Controller(compiled.loop_config(
         engine, **compiled._controller(engine, simulator, params, python, python.task),
         control_dt=dt))
     model, task, p = python.model, python.task, python.dim

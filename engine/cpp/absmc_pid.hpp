@@ -1,11 +1,13 @@
-// The ABSMC-PID law on an end-effector task (docs/method.md §3–§5), as control/absmc_pid.py with
-// control/tasks.py (EndEffectorTask), control/impedance.py (VariableC2),
-// control/adaptive_gain.py and control/contact_aware.py, in the same order of operations.
+// The ABSMC-PID law on an end-effector or the joint task (docs/method.md §3–§5), as
+// control/absmc_pid.py with control/tasks.py (EndEffectorTask, JointTask),
+// control/impedance.py (VariableC2), control/adaptive_gain.py and control/contact_aware.py, in
+// the same order of operations.
 #pragma once
 
 #include <Eigen/LU>
 #include <optional>
 
+#include "adaptive_gain.hpp"
 #include "arm.hpp"
 #include "contact_aware.hpp"
 #include "controller.hpp"
@@ -14,7 +16,8 @@
 
 namespace hi {
 
-// Every gain is a p-vector (a diagonal); the posture gains are n-vectors.
+// Every gain is a p-vector (a diagonal; p = n on the joint task); the posture gains are
+// n-vectors.
 struct ABSMCPIDGains {
   Vec c1, c2_bar, impedance_inertia, force_gain, adaptation_gain, leakage, reaching_gain, k_hat0;
   bool variable_c2 = false;
@@ -23,16 +26,17 @@ struct ABSMCPIDGains {
   std::optional<Mat> inertia_estimate;  // constant M̂_T (p×p), or the model's M_T
   std::optional<PostureGains> posture;  // n > p: μ_N and the null-space torque Nᵀ τ_0
   ContactAware contact_aware;       // the contact-aware options (control/contact_aware.py)
+  bool joint_task = false;          // x = q, J = I, M_T = M, C_T = C, G_T = G, F_e = 0
 };
 
 class ABSMCPID final : public Controller {
  public:
   ABSMCPID(Arm& model, ABSMCPIDGains gains, SingularityRobustDamping damping, double dt)
-      : model_(model), g_(std::move(gains)), n_(model.nv()), p_(model.p()), dt_(dt),
+      : model_(model), g_(std::move(gains)), n_(model.nv()),
+        p_(static_cast<int>(g_.c1.size())), dt_(dt), joints_(g_.joint_task),
         space_(n_, p_, damping), free_(1.0 - g_.selection.array()),
         md_c1_(g_.impedance_inertia.cwiseProduct(g_.c1)),
-        dt_gamma_(dt * g_.adaptation_gain.array()),
-        decay_(1.0 - dt_gamma_.array() * g_.leakage.array()),
+        adaptive_(g_.adaptation_gain, g_.leakage, g_.k_hat0, dt),
         contact_axes_(g_.variable_c2 ? Mask(g_.selection.array() == 0.0)
                                      : Mask::Constant(p_, true)),
         held_(p_), aware_(g_.contact_aware.any()) {
@@ -44,19 +48,26 @@ class ABSMCPID final : public Controller {
     if (options.selection) selection_.emplace(*options.selection, contact_axes_, g_.c1, dt);
     if (options.approach) approach_.emplace(*options.approach, p_, dt);
     if (g_.posture) posture_.emplace(model, *g_.posture, true);
-    terms_.resize(n_, p_);
-    for (Vec* v : {&e_, &e_dot_, &z1_, &force_integral_, &k_hat_, &force_, &z2_, &z2_dot_,
-                   &xt_dot_, &xt_ddot_, &soft_, &exponential_, &MT_xt_})
+    terms_.resize(n_, model.p());
+    for (Vec* v : {&e_, &e_dot_, &z1_, &force_integral_, &force_, &z2_, &z2_dot_, &xt_dot_,
+                   &xt_ddot_, &soft_, &exponential_, &MT_xt_, &out.force_command, &s_, &k_hat_,
+                   &c2_, &c2_rate_, &damping_d_, &stiffness_d_})
       v->resize(p_);
-    for (Vec* v : {&out.tau, &out.force_command, &out.s, &out.k_hat, &out.c2, &out.c2_rate,
-                   &out.damping_d, &out.stiffness_d})
-      v->resize(p_);
-    if (aware_) {
-      out.sigma = Vec::Ones(p_);
-      out.z1.resize(p_);
-      out.approach_bound = Vec::Zero(p_);
-    }
     out.tau.resize(n_);
+    diagnose("s", s_);  // ABSMCPID.DIAGNOSTICS
+    diagnose("k_hat", k_hat_);
+    diagnose("c2", c2_);
+    diagnose("c2_rate", c2_rate_);
+    diagnose("damping_d", damping_d_);
+    diagnose("stiffness_d", stiffness_d_);
+    if (aware_) {  // ABSMCPID.CONTACT_DIAGNOSTICS
+      sigma_ = Vec::Ones(p_);
+      z1_logged_.resize(p_);
+      approach_bound_ = Vec::Zero(p_);
+      diagnose("sigma", sigma_);
+      diagnose("z1", z1_logged_);
+      diagnose("approach_bound", approach_bound_);
+    }
     reset();
   }
 
@@ -64,7 +75,7 @@ class ABSMCPID final : public Controller {
   void reset() override {
     z1_.setZero();
     force_integral_.setZero();
-    k_hat_ = g_.k_hat0;
+    adaptive_.reset();
     if (posture_) posture_->reset();
     if (selection_) selection_->reset();
     if (approach_) approach_->reset();
@@ -76,7 +87,7 @@ class ABSMCPID final : public Controller {
             const double* xd_dot, const double* xd_ddot) override {
     using Eigen::Map;
     model_.evaluate(q, v, terms_);  // task.update: the controller's model at the measurement
-    space_.update(terms_, v);
+    if (!joints_) space_.update(terms_, v);
     if (approach_) {  // the governed reference x_g
       approach_->govern(terms_.x, x_d, xd_dot, xd_ddot);
       x_d = approach_->x_g.data();
@@ -84,8 +95,14 @@ class ABSMCPID final : public Controller {
       xd_ddot = approach_->xg_ddot.data();
     }
     const Map<const Vec> vd(xd_dot, p_), ad(xd_ddot, p_);
-    task_force(measured_force, force_);
-    task_errors(terms_, x_d, xd_dot, e_, e_dot_);                 // e_x, ė_x
+    if (joints_) {                                                // F_e is no joint force
+      force_.setZero();
+      joint_errors(q, v, x_d, xd_dot, e_, e_dot_);                // e = q − q_d, ė
+    } else {
+      task_force(measured_force, force_);
+      task_errors(terms_, x_d, xd_dot, e_, e_dot_);               // e_x, ė_x
+    }
+    const Vec& xdot = joints_ ? v : terms_.xdot;                  // ẋ (q̇ on the joint task)
     const auto c1 = g_.c1.array();
     const auto kf = g_.force_gain.array();
     const bool touched = selection_ && selection_->update(force_);  // Σ(t) from F_e
@@ -96,57 +113,62 @@ class ABSMCPID final : public Controller {
     z2_ = e_.array() + c1 * z1_.array();                          // (3.56)
     z2_dot_ = e_dot_.array() + c1 * e_.array();                   // (3.57), ż_1 = e_x
     if (!g_.variable_c2) {
-      out.c2 = g_.c2_bar;
-      out.c2_rate.setZero();
+      c2_ = g_.c2_bar;
+      c2_rate_.setZero();
     } else if (!selection_) {                                     // (3.77)
       soft_ = free_.array() * g_.c2_bar.array() * (-g_.eta.array() * z2_.array() * z2_.array()).exp();
-      out.c2 = g_.c2_bar - soft_;
-      out.c2_rate = 2.0 * g_.eta.array() * z2_.array() * z2_dot_.array() * soft_.array();
+      c2_ = g_.c2_bar - soft_;
+      c2_rate_ = 2.0 * g_.eta.array() * z2_.array() * z2_dot_.array() * soft_.array();
     } else {                                                      // (3.77) with the sensed Σ(t)
       exponential_ = g_.c2_bar.array() * (-g_.eta.array() * z2_.array() * z2_.array()).exp();
       soft_ = (1.0 - selection_->sigma.array()) * exponential_.array();
-      out.c2 = g_.c2_bar - soft_;
-      out.c2_rate = 2.0 * g_.eta.array() * z2_.array() * z2_dot_.array() * soft_.array()
-                    + selection_->rate.array() * exponential_.array();
+      c2_ = g_.c2_bar - soft_;
+      c2_rate_ = 2.0 * g_.eta.array() * z2_.array() * z2_dot_.array() * soft_.array()
+                 + selection_->rate.array() * exponential_.array();
     }
-    const auto c2 = out.c2.array();
+    const auto c2 = c2_.array();
     if (touched && at_touch_ == AtTouch::sliding)                 // s = 0 at the touch (3.66)
       force_integral_.array() = selection_->touched.select(
-          (vd.array() - c1 * e_.array() - c2 * z2_.array() - terms_.xdot.array()) / kf,
+          (vd.array() - c1 * e_.array() - c2 * z2_.array() - xdot.array()) / kf,
           force_integral_.array());
     xt_dot_ = vd.array() - c1 * e_.array() - c2 * z2_.array()
               - kf * force_integral_.array();                      // (3.69)
-    out.s = terms_.xdot - xt_dot_;                                 // (3.66)
+    s_ = xdot - xt_dot_;                                           // (3.66)
     xt_ddot_ = ad.array() - c2 * z2_dot_.array() - c1 * e_dot_.array()
                - kf * force_.array();                              // (3.68)
-    if (g_.exact_c2_rate) xt_ddot_.array() -= out.c2_rate.array() * z2_.array();
-    const Mat& M_hat = g_.inertia_estimate ? *g_.inertia_estimate : space_.M_T;
+    if (g_.exact_c2_rate) xt_ddot_.array() -= c2_rate_.array() * z2_.array();
+    // M_T, C_T, G_T: the task space's, or M, C, G themselves on the joint task
+    const Mat& M_T = joints_ ? terms_.M : space_.M_T;
+    const Mat& M_hat = g_.inertia_estimate ? *g_.inertia_estimate : M_T;
     MT_xt_.noalias() = M_hat.lazyProduct(xt_ddot_);
-    out.force_command.noalias() = space_.C_T.lazyProduct(xt_dot_);
-    out.force_command = ((out.force_command + space_.G_T + force_ + MT_xt_).array()
-                         - k_hat_.array() * out.s.array().sign()
-                         - g_.reaching_gain.array() * out.s.array()).matrix();   // (3.76)
-    if (posture_) out.force_command += space_.coupling;           // + μ_N (n > p)
-    out.tau.noalias() = space_.J.transpose().lazyProduct(out.force_command);  // τ = Jᵀ F_c
+    k_hat_ = adaptive_.value;                                      // k̂ of this step
+    Vec& F_c = out.force_command;
+    F_c.noalias() = (joints_ ? terms_.C : space_.C_T).lazyProduct(xt_dot_);
+    F_c = ((F_c + (joints_ ? terms_.G : space_.G_T) + force_ + MT_xt_).array()
+           - k_hat_.array() * s_.array().sign()
+           - g_.reaching_gain.array() * s_.array()).matrix();      // (3.76), k̂ before (3.74)
+    if (posture_) F_c += space_.coupling;                          // + μ_N (n > p)
+    if (joints_)
+      out.tau = F_c;                                               // τ = F_c (J = I)
+    else
+      out.tau.noalias() = space_.J.transpose().lazyProduct(F_c);   // τ = Jᵀ F_c
     if (posture_) posture_->add_torque(q, v, terms_, space_, out.tau);       // + Nᵀ τ_0
-    out.k_hat = k_hat_;
-    out.damping_d = g_.impedance_inertia.array() * (c1 + c2);     // (3.85)
-    out.stiffness_d = md_c1_.array() * c2;                         // (3.86)
+    damping_d_ = g_.impedance_inertia.array() * (c1 + c2);         // (3.85)
+    stiffness_d_ = md_c1_.array() * c2;                            // (3.86)
     if (aware_) {
-      if (selection_) out.sigma = selection_->sigma;
-      out.z1 = z1_;
-      if (approach_) out.approach_bound = approach_->bounded;
+      if (selection_) sigma_ = selection_->sigma;
+      z1_logged_ = z1_;
+      if (approach_) approach_bound_ = approach_->bounded;
     }
     // advance the integral states and the adaptive gain (3.74) over the control period
     if (!windup_limit_) {
       z1_ += dt_ * e_;
     } else {                                                      // conditional integration
-      held_ = contact_axes_ && (out.s.array().abs() > *windup_limit_);  // far from s = 0
+      held_ = contact_axes_ && (s_.array().abs() > *windup_limit_);  // far from s = 0
       z1_.array() += dt_ * held_.select(0.0, e_.array());     // (3.52), ż_1 = e_x where not held
     }
     force_integral_ += dt_ * force_;
-    k_hat_ = (k_hat_.array() * decay_.array() + dt_gamma_.array() * out.s.array().abs())
-                 .max(0.0).matrix();                               // (3.74)
+    adaptive_.advance(s_);                                         // (3.74)
   }
 
  private:
@@ -154,9 +176,11 @@ class ABSMCPID final : public Controller {
   ABSMCPIDGains g_;
   int n_, p_;
   double dt_;
+  bool joints_;        // the joint task (no task space, no contact force)
   Terms terms_;
   TaskSpace space_;
-  Vec free_, md_c1_, dt_gamma_, decay_;
+  Vec free_, md_c1_;
+  AdaptiveGain adaptive_;
   Mask contact_axes_;  // the axes the fixed Σ marks 0 (every axis with constant c_2)
   Mask held_;          // the contact axes whose z_1 conditional integration holds
   bool aware_;         // a contact-aware option is on
@@ -165,8 +189,11 @@ class ABSMCPID final : public Controller {
   std::optional<ForceSelection> selection_;
   std::optional<ApproachGovernor> approach_;
   std::optional<NullSpacePosture> posture_;
-  Vec e_, e_dot_, z1_, force_integral_, k_hat_, force_, z2_, z2_dot_, xt_dot_, xt_ddot_, soft_,
+  Vec e_, e_dot_, z1_, force_integral_, force_, z2_, z2_dot_, xt_dot_, xt_ddot_, soft_,
       exponential_, MT_xt_;
+  Vec s_, k_hat_, c2_, c2_rate_, damping_d_, stiffness_d_;  // the diagnostics
+  Vec sigma_, z1_logged_, approach_bound_;                  // with a contact-aware option
+
 };
 
 }  // namespace hi

@@ -124,10 +124,10 @@ void Arm::difference(const Vec& q0, const Vec& q1, Vec& out) const {
 }
 
 double pinocchio_floor(Arm& plant, Arm& model, const Vec& q, const Vec& v, const Vec& tau,
-                       int substeps, int repeats, int blocks) {
+                       int substeps, int repeats, int blocks, bool model_pass) {
   // The calls of one closed-loop step with RK4 physics, as bench_step.py's Python floor: the
-  // controller's model pass, the sensing pass (= the first RK4 stage), the other stages and
-  // the q ⊕ δ of RK4.
+  // controller's model pass (if the law makes one), the sensing pass (= the first RK4 stage),
+  // the other stages and the q ⊕ δ of RK4.
   Arm::Impl& pl = *plant.impl_;
   Arm::Impl& mo = *model.impl_;
   Vec qi(q.size());
@@ -135,15 +135,17 @@ double pinocchio_floor(Arm& plant, Arm& model, const Vec& q, const Vec& v, const
   for (int block = 0; block < blocks; ++block) {
     const auto start = std::chrono::steady_clock::now();
     for (int r = 0; r < repeats; ++r) {
-      pin::computeCoriolisMatrix(mo.model, mo.data, q, v);
-      pin::updateFramePlacement(mo.model, mo.data, mo.frame);
-      mo.J6.setZero();
-      pin::getFrameJacobian(mo.model, mo.data, mo.frame, pin::LOCAL_WORLD_ALIGNED, mo.J6);
-      mo.dJ6.setZero();
-      pin::getFrameJacobianTimeVariation(mo.model, mo.data, mo.frame, pin::LOCAL_WORLD_ALIGNED,
-                                         mo.dJ6);
-      pin::crba(mo.model, mo.data, Ref(q));
-      pin::computeGeneralizedGravity(mo.model, mo.data, q);
+      if (model_pass) {
+        pin::computeCoriolisMatrix(mo.model, mo.data, q, v);
+        pin::updateFramePlacement(mo.model, mo.data, mo.frame);
+        mo.J6.setZero();
+        pin::getFrameJacobian(mo.model, mo.data, mo.frame, pin::LOCAL_WORLD_ALIGNED, mo.J6);
+        mo.dJ6.setZero();
+        pin::getFrameJacobianTimeVariation(mo.model, mo.data, mo.frame,
+                                           pin::LOCAL_WORLD_ALIGNED, mo.dJ6);
+        pin::crba(mo.model, mo.data, Ref(q));
+        pin::computeGeneralizedGravity(mo.model, mo.data, q);
+      }
       pl.kinematics(q);
       pl.aba(q, v, tau);
       for (int stage = 1; stage < 4 * substeps; ++stage) {

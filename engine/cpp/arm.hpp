@@ -63,10 +63,12 @@ class Arm {
   void difference(const Vec& q0, const Vec& q1, Vec& out) const;
 
   // µs of exactly the Pinocchio calls of one control step on `plant` with the controller's
-  // `model` and `substeps` RK4 physics steps, timed alone: the best of `blocks` blocks of
+  // `model` (its pass of evaluate() if `model_pass`: every law but Yang et al.'s, which uses no
+  // model) and `substeps` RK4 physics steps, timed alone: the best of `blocks` blocks of
   // `repeats` steps (short blocks, so that one of them misses the other work on the machine).
   friend double pinocchio_floor(Arm& plant, Arm& model, const Vec& q, const Vec& v,
-                                const Vec& tau, int substeps, int repeats, int blocks);
+                                const Vec& tau, int substeps, int repeats, int blocks,
+                                bool model_pass);
 
  private:
   struct Impl;
@@ -74,7 +76,7 @@ class Arm {
 };
 
 double pinocchio_floor(Arm& plant, Arm& model, const Vec& q, const Vec& v, const Vec& tau,
-                       int substeps, int repeats, int blocks);
+                       int substeps, int repeats, int blocks, bool model_pass);
 
 // SO(3) logarithm and exponential (pin.log3, pin.exp3).
 Vec3 log3(const Mat3& R);

@@ -32,11 +32,13 @@ struct LoopConfig {
   std::string plant, model;  // Model.saveToString() of the plant and of the controller's model
   int frame = -1;            // the end-effector frame's index
   int p = 0, nq = 0, n = 0;  // task dimension, joint positions, joint velocities
+  bool joint_task = false;   // the joint task (p = n = nq); else an end-effector task
   std::map<std::string, Vec> gains;     // experiments/compiled.py's _controller gains
   bool exact_c2_rate = false;
   std::optional<Mat> inertia_estimate;  // M̂_T (p×p, kg), or the model's M_T
   std::optional<Vec> posture;           // q_0 (nq, rad), or the first measured q
-  std::array<double, 2> damping{kUnset, kUnset};  // (threshold m/rad, max_damping m²)
+  std::array<double, 2> damping{kUnset, kUnset};  // (threshold m/rad, max_damping m²); an
+                                                  // end-effector task's only
   std::vector<std::array<double, 8>> boxes;       // (center, half extents, K, D) per box
   double time_constant = kUnset;                  // T_f, s
   std::map<std::string, Array> arrays;            // the log and the noise
@@ -47,17 +49,22 @@ struct LoopConfig {
   double max_joint_speed = kUnset;                  // rad/s
   Vec q0, v0;                                       // rad, rad/s
   ContactAware contact_aware;  // ABSMC-PID's contact-aware options (each empty = off)
-  std::string controller;      // "absmc-pid", "cartesian-impedance" or "operational-space"
+  std::string controller;      // a name of experiments/compiled.py's CONTROLLERS
 };
 
-// The gains and options of the configuration's controller (ABSMC-PID or an impedance
-// baseline; the gains p-vectors by name, the posture gains n-vectors), checked against p, n
-// and nq: a wrong size, an unknown controller or a contact-aware option on a baseline is a
+// The gains and options of the configuration's controller (ABSMC-PID, an impedance baseline
+// or a joint-space baseline; the gains p-vectors by name, the posture gains n-vectors, a time
+// constant a 1-vector), checked against p, n, nq and the task: a wrong size, an unknown
+// controller, a law on a task it does not work on or a contact-aware option on a baseline is a
 // std::invalid_argument naming it.
 ControllerGains controller_gains(const LoopConfig& c);
 
-// TaskSpace, ContactModel, Sensors and ABSMCPID bound on their own (tests/test_engine_pieces.py
-// holds each against its Python counterpart).
+// The task of `c` against its sizes: p = 3 or 6 on an end-effector task with a finite damping,
+// p = n = nq on the joint task; a std::invalid_argument naming the bad field.
+void check_task(const LoopConfig& c);
+
+// TaskSpace, ContactModel, Sensors and one Controller step bound on their own
+// (tests/test_engine_pieces.py holds each against its Python counterpart).
 void bind_pieces(nanobind::module_& m);
 
 }  // namespace hi

@@ -13,22 +13,36 @@ void put(double* log, int k, const Row& row) {
   Eigen::Map<Vec>(log + static_cast<long>(k) * row.size(), row.size()) = row;
 }
 
-// The scenario's controller on the controller's model.
+// The rows of the end-effector terms the loop's Arms evaluate: the task's p, or 3 on the
+// joint task (p = n).
+int arm_rows(const ControllerGains& gains, int p) { return on_joint_task(gains) ? 3 : p; }
+
+}  // namespace
+
+bool on_joint_task(const ControllerGains& gains) {
+  if (const auto* g = std::get_if<ABSMCPIDGains>(&gains)) return g->joint_task;
+  return !std::holds_alternative<ImpedanceLawGains>(gains);
+}
+
 std::unique_ptr<Controller> make_controller(Arm& model, ControllerGains gains,
                                             SingularityRobustDamping damping, double dt) {
   if (auto* g = std::get_if<ABSMCPIDGains>(&gains))
     return std::make_unique<ABSMCPID>(model, std::move(*g), damping, dt);
-  return std::make_unique<ImpedanceLaw>(model, std::get<ImpedanceLawGains>(std::move(gains)),
-                                        damping);
+  if (auto* g = std::get_if<ImpedanceLawGains>(&gains))
+    return std::make_unique<ImpedanceLaw>(model, std::move(*g), damping);
+  if (auto* g = std::get_if<ComputedTorqueGains>(&gains))
+    return std::make_unique<ComputedTorque>(model, std::move(*g));
+  if (auto* g = std::get_if<YangGains>(&gains))
+    return std::make_unique<YangDOB>(model.nv(), std::move(*g), dt);
+  return std::make_unique<IADSC>(model, std::get<IADSCGains>(std::move(gains)), dt);
 }
-
-}  // namespace
 
 ClosedLoop::ClosedLoop(const std::string& plant_text, const std::string& model_text, int frame,
                        int p, ControllerGains gains, SingularityRobustDamping damping,
                        std::vector<Box> boxes, SensorModel sensors, Stepping stepping, Log log,
-                       const Vec& q0, const Vec& v0)
-    : plant_(plant_text, frame, p), model_(model_text, frame, p), contact_(std::move(boxes)),
+                       const DiagnosticLog& diagnostic_log, const Vec& q0, const Vec& v0)
+    : plant_(plant_text, frame, arm_rows(gains, p)), model_(model_text, frame, arm_rows(gains, p)),
+      contact_(std::move(boxes)),
       sensors_(model_, sensors.time_constant, stepping.control_dt, sensors.position_noise,
                sensors.force_noise),
       controller_(make_controller(model_, std::move(gains), damping, stepping.control_dt)),
@@ -37,6 +51,8 @@ ClosedLoop::ClosedLoop(const std::string& plant_text, const std::string& model_t
   for (Vec* v : {&tau_c_, &a1_, &a2_, &a3_, &a4_, &v2_, &v3_, &v4_, &dq_}) v->resize(n_);
   qs_.resize(nq_);
   q_next_.resize(nq_);
+  for (const Diagnostic& d : controller_->out.diagnostics)
+    diagnostics_.emplace_back(diagnostic_log(d.name, d.value->size()), d.value);
   sensors_.reset(q_);
   controller_->reset();
 }
@@ -108,19 +124,7 @@ bool ClosedLoop::advance(int until) {
     put(log_.x, k, x_);
     put(log_.force, k, F_);
     put(log_.force_command, k, out.force_command);
-    if (log_.s) {
-      put(log_.s, k, out.s);
-      put(log_.k_hat, k, out.k_hat);
-      put(log_.c2, k, out.c2);
-      put(log_.c2_rate, k, out.c2_rate);
-    }
-    put(log_.damping_d, k, out.damping_d);
-    put(log_.stiffness_d, k, out.stiffness_d);
-    if (log_.sigma) {
-      put(log_.sigma, k, out.sigma);
-      put(log_.z1, k, out.z1);
-      put(log_.approach_bound, k, out.approach_bound);
-    }
+    for (const auto& [log, value] : diagnostics_) put(log, k, *value);
     std::copy(contact_.faces.begin(), contact_.faces.end(), log_.contact_face + k * faces);
     // the plant over the control period; the first stage is the sensed state
     tau_c_ = tau_;

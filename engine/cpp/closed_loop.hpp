@@ -4,7 +4,9 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
+#include <string>
 #include <variant>
 #include <vector>
 
@@ -13,20 +15,22 @@
 #include "contact.hpp"
 #include "controller.hpp"
 #include "impedance_laws.hpp"
+#include "joint_laws.hpp"
 #include "sensors.hpp"
 
 namespace hi {
 
-// Where the loop writes (row-major arrays of `steps` rows, owned by the caller) and what it
-// reads (the reference, sampled at the control instants).
+// Where the loop writes the series every run logs (row-major arrays of `steps` rows, owned by
+// the caller) and what it reads (the reference, p per row, sampled at the control instants).
 struct Log {
   double *q, *v, *q_measured, *v_measured, *tau, *tau_applied, *x, *force, *force_command;
-  double *damping_d, *stiffness_d;
-  double *s, *k_hat, *c2, *c2_rate;     // null unless the controller is ABSMC-PID
-  double *sigma, *z1, *approach_bound;  // null unless a contact-aware option is on
   std::int8_t* contact_face;
   const double *ref_x, *ref_v, *ref_a;
 };
+
+// The array of `steps` rows of `size` columns that the diagnostic `name` is logged into, looked
+// up (and checked) once, when the loop is built.
+using DiagnosticLog = std::function<double*(const std::string& name, long size)>;
 
 struct Stepping {
   int steps;                // control steps
@@ -44,14 +48,27 @@ struct SensorModel {
   const double* force_noise;      // steps×3 or null
 };
 
-// The controller of a scenario: ABSMC-PID or an impedance baseline.
-using ControllerGains = std::variant<ABSMCPIDGains, ImpedanceLawGains>;
+// The controller of a scenario: ABSMC-PID, an impedance baseline or a joint-space baseline.
+using ControllerGains = std::variant<ABSMCPIDGains, ImpedanceLawGains, ComputedTorqueGains,
+                                     YangGains, IADSCGains>;
+
+// Whether the controller works on the joint task (the joint-space baselines, and ABSMC-PID
+// with joint_task); its Arms then evaluate the end-effector point's 3 rows, as Python's
+// JointTask keeps RobotTerms.zeros(n, 3).
+bool on_joint_task(const ControllerGains& gains);
+
+// The controller `gains` describe on the controller's `model`, stepped every `dt` seconds.
+std::unique_ptr<Controller> make_controller(Arm& model, ControllerGains gains,
+                                            SingularityRobustDamping damping, double dt);
 
 class ClosedLoop {
  public:
+  // `p`: the task dimension (n on the joint task); every diagnostic the controller declares
+  // is logged into the array `diagnostic_log` gives for it.
   ClosedLoop(const std::string& plant_text, const std::string& model_text, int frame, int p,
              ControllerGains gains, SingularityRobustDamping damping, std::vector<Box> boxes,
-             SensorModel sensors, Stepping stepping, Log log, const Vec& q0, const Vec& v0);
+             SensorModel sensors, Stepping stepping, Log log,
+             const DiagnosticLog& diagnostic_log, const Vec& q0, const Vec& v0);
 
   // Run the control steps up to (not including) `until`. Returns false if the run diverged
   // (a non-finite state, or |q̇| above the bound) in the last step taken.
@@ -71,6 +88,7 @@ class ClosedLoop {
   std::unique_ptr<Controller> controller_;
   Stepping st_;
   Log log_;
+  std::vector<std::pair<double*, const Vec*>> diagnostics_;  // (its array, the controller's)
   int n_, nq_, p_;
   Vec q_, v_, tau_;
   Vec3 x_, xdot_, F_;

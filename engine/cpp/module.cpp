@@ -93,10 +93,9 @@ bool positive(double value) { return std::isfinite(value) && value > 0.0; }
 // The models against the sizes given: the plant and the controller's model must be the same
 // arm (same joints, in the same order; the plant may carry a payload), of nq positions and n
 // velocities.
-void check_models(const std::string& plant, const std::string& model, int frame, int p, int nq,
+void check_models(const std::string& plant, const std::string& model, int frame, int nq,
                   int n) {
-  require(p == 3 || p == 6, "the task dimension p must be 3 or 6, got " + size_text(p));
-  const hi::Arm plant_arm(plant, frame, p), model_arm(model, frame, p);
+  const hi::Arm plant_arm(plant, frame, 3), model_arm(model, frame, 3);
   for (const auto* arm : {&plant_arm, &model_arm}) {
     const char* which = arm == &plant_arm ? "the plant model" : "the controller's model";
     require(arm->nq() == nq && arm->nv() == n,
@@ -131,6 +130,19 @@ void check_stepping(int steps, int substeps, double physics_dt, double control_d
 
 namespace hi {
 
+void check_task(const LoopConfig& c) {
+  if (c.joint_task) {
+    require(c.p == c.n && c.nq == c.n,
+            "the joint task needs p = n = nq (revolute and prismatic joints only), got p = " +
+                size_text(c.p) + ", nq = " + size_text(c.nq) + " and n = " + size_text(c.n));
+    return;
+  }
+  require(c.p == 3 || c.p == 6, "the task dimension p must be 3 or 6, got " + size_text(c.p));
+  require(std::isfinite(c.damping[0]) && c.damping[0] > 0.0 && std::isfinite(c.damping[1]) &&
+              c.damping[1] >= 0.0,
+          "damping must be (threshold > 0, max_damping >= 0), finite");
+}
+
 ControllerGains controller_gains(const LoopConfig& c) {
   const auto& gains = c.gains;
   const int p = c.p, n = c.n, nq = c.nq;
@@ -143,7 +155,13 @@ ControllerGains controller_gains(const LoopConfig& c) {
     posture_gains = PostureGains{gain(gains, "posture_stiffness", n),
                                  gain(gains, "posture_damping", n), std::move(posture)};
   require(!controller.empty(),
-          "controller must be set (absmc-pid, cartesian-impedance or operational-space)");
+          "controller must be set (absmc-pid, cartesian-impedance, operational-space, "
+          "computed-torque, yang or iadsc)");
+  const auto time_constant = [&gains](const std::string& name) {  // a 1-vector, s
+    const double value = gain(gains, name, 1)(0);
+    require(positive(value), "gain '" + name + "' must be finite and > 0");
+    return value;
+  };
   if (controller == "absmc-pid") {
     ABSMCPIDGains g;
     g.c1 = gain(gains, "c1", p);
@@ -163,11 +181,35 @@ ControllerGains controller_gains(const LoopConfig& c) {
     g.inertia_estimate = std::move(inertia_estimate);
     g.posture = std::move(posture_gains);
     g.contact_aware = c.contact_aware;
+    g.joint_task = c.joint_task;
+    require(!(c.joint_task && c.contact_aware.approach),
+            "contact_aware.approach bounds the end effector's approach: it needs an "
+            "end-effector task, not the joint task");
     return g;
   }
+  require(!c.contact_aware.any(), "the contact-aware options are ABSMC-PID's; controller '" +
+                                      controller + "' has none");
+  const bool joint_law =
+      controller == "computed-torque" || controller == "yang" || controller == "iadsc";
+  if (joint_law)
+    require(c.joint_task, "controller '" + controller +
+                              "' is a joint-space law: it needs joint_task (p = n)");
+  if (controller == "computed-torque")
+    return ComputedTorqueGains{gain(gains, "proportional_gain", p),
+                               gain(gains, "derivative_gain", p)};
+  if (controller == "yang")
+    return YangGains{gain(gains, "nominal_inertia", p),   gain(gains, "surface_gain", p),
+                     gain(gains, "feedback_gain", p),     gain(gains, "nonlinear_damping", p),
+                     gain(gains, "adaptation_gain", p),   gain(gains, "leakage", p),
+                     gain(gains, "k_hat0", p),            time_constant("observer_time_constant")};
+  if (controller == "iadsc")
+    return IADSCGains{gain(gains, "surface_gain", p),    gain(gains, "dynamic_surface_gain", p),
+                      gain(gains, "reaching_gain", p),   gain(gains, "adaptation_gain", p),
+                      gain(gains, "leakage", p),         gain(gains, "k_hat0", p),
+                      time_constant("surface_filter_time_constant")};
   if (controller == "cartesian-impedance" || controller == "operational-space") {
-    require(!c.contact_aware.any(), "the contact-aware options are ABSMC-PID's; controller '" +
-                                        controller + "' has none");
+    require(!c.joint_task, "controller '" + controller +
+                               "' works on an end-effector task, not the joint task");
     return ImpedanceLawGains{controller == "cartesian-impedance"
                                  ? ImpedanceLawKind::cartesian
                                  : ImpedanceLawKind::operational_space,
@@ -194,27 +236,22 @@ struct PyClosedLoop {
     const std::string &plant = c.plant, &model = c.model;
     const int frame = c.frame, p = c.p, nq = c.nq, n = c.n, steps = c.steps,
               substeps = c.substeps;
-    const auto& damping = c.damping;
     const auto& boxes = c.boxes;
     const auto& torque_limit = c.torque_limit;
     const double time_constant = c.time_constant, physics_dt = c.physics_dt,
                  control_dt = c.control_dt, max_joint_speed = c.max_joint_speed;
     const bool rk4 = c.rk4;
     const hi::Vec &q0 = c.q0, &v0 = c.v0;
-    const hi::ContactAware& contact_aware = c.contact_aware;
     require(!plant.empty() && !model.empty(),
             "plant and model must be set (each a Model.saveToString())");
-    require(std::isfinite(damping[0]) && damping[0] > 0.0 && std::isfinite(damping[1]) &&
-                damping[1] >= 0.0,
-            "damping must be (threshold > 0, max_damping >= 0), finite");
-    check_models(plant, model, frame, p, nq, n);
+    hi::check_task(c);
+    check_models(plant, model, frame, nq, n);
     check_stepping(steps, substeps, physics_dt, control_dt, max_joint_speed, time_constant,
                    boxes);
     require(q0.size() == nq && v0.size() == n,
             "q0 must have nq = " + size_text(nq) + " entries and v0 n = " + size_text(n) +
                 ", got " + size_text(q0.size()) + " and " + size_text(v0.size()));
     hi::ControllerGains config = hi::controller_gains(c);
-    const bool absmc_pid = std::holds_alternative<hi::ABSMCPIDGains>(config);
 
     std::vector<hi::Box> box_list;
     for (const auto& b : boxes) box_list.push_back({b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]});
@@ -231,19 +268,6 @@ struct PyClosedLoop {
     log.x = rows<double>(arrays, "x", S, 3);
     log.force = rows<double>(arrays, "force", S, 3);
     log.force_command = rows<double>(arrays, "force_command", S, P);
-    if (absmc_pid) {
-      log.s = rows<double>(arrays, "s", S, P);
-      log.k_hat = rows<double>(arrays, "k_hat", S, P);
-      log.c2 = rows<double>(arrays, "c2", S, P);
-      log.c2_rate = rows<double>(arrays, "c2_rate", S, P);
-    }
-    log.damping_d = rows<double>(arrays, "damping_d", S, P);
-    log.stiffness_d = rows<double>(arrays, "stiffness_d", S, P);
-    if (contact_aware.any()) {
-      log.sigma = rows<double>(arrays, "sigma", S, P);
-      log.z1 = rows<double>(arrays, "z1", S, P);
-      log.approach_bound = rows<double>(arrays, "approach_bound", S, P);
-    }
     log.contact_face = rows<std::int8_t>(arrays, "contact_face", S, box_list.size());
     log.ref_x = rows<double>(arrays, "ref_x", S, P);
     log.ref_v = rows<double>(arrays, "ref_v", S, P);
@@ -252,18 +276,22 @@ struct PyClosedLoop {
     if (arrays.count("position_noise"))
       sensors.position_noise = rows<double>(arrays, "position_noise", S + 1, N);
     if (arrays.count("force_noise")) sensors.force_noise = rows<double>(arrays, "force_noise", S, 3);
-    for (const auto& given : arrays)
-      require(arrays.taken.count(given.first) > 0,
-              "array '" + given.first + "' is not one the engine reads or writes (it writes " +
-                  names_text(writes()) + ")");
     hi::Stepping stepping{steps, substeps, physics_dt, control_dt, rk4, max_joint_speed,
                           torque_limit ? *torque_limit : hi::Vec()};
     if (stepping.torque_limit.size() != 0 && stepping.torque_limit.size() != n)
       throw std::invalid_argument("torque_limit must have n entries");
-    loop = std::make_unique<hi::ClosedLoop>(plant, model, frame, p, std::move(config),
-                                            hi::SingularityRobustDamping{damping[0], damping[1]},
-                                            std::move(box_list), sensors, std::move(stepping),
-                                            log, q0, v0);
+    // each diagnostic the controller declares, into the array of its name
+    const hi::DiagnosticLog diagnostic_log = [this, S](const std::string& name, long size) {
+      return rows<double>(arrays, name, S, static_cast<std::size_t>(size));
+    };
+    loop = std::make_unique<hi::ClosedLoop>(
+        plant, model, frame, p, std::move(config),
+        hi::SingularityRobustDamping{c.damping[0], c.damping[1]}, std::move(box_list), sensors,
+        std::move(stepping), log, diagnostic_log, q0, v0);
+    for (const auto& given : arrays)
+      require(arrays.taken.count(given.first) > 0,
+              "array '" + given.first + "' is not one the engine reads or writes (it writes " +
+                  names_text(writes()) + ")");
   }
 
   // The arrays the loop writes: the result's series and the controller's diagnostics.
@@ -282,9 +310,11 @@ NB_MODULE(_engine, m) {
   m.attr("PINOCCHIO_VERSION") = hi::pinocchio_version();
   // 2: every argument checked against the models, advance() safe from several threads;
   // 3: the contact-aware options and the two impedance baselines;
-  // 4: one LoopConfig struct, the pieces bound on their own, ClosedLoop.writes
-  m.attr("API_VERSION") = 4;
-  hi::bind_pieces(m);  // TaskSpace, ContactModel, Sensors, ABSMCPID on their own
+  // 4: one LoopConfig struct, the pieces bound on their own, ClosedLoop.writes;
+  // 5: the joint task and the joint-space baselines, the diagnostics by name, the floor's
+  //    model_pass
+  m.attr("API_VERSION") = 5;
+  hi::bind_pieces(m);  // TaskSpace, ContactModel, Sensors, a Controller on their own
 
   // the contact-aware options (control/contact_aware.py), validated by the Python classes
   nb::class_<hi::ContactSelectionParams>(m, "ContactSelection")
@@ -316,6 +346,7 @@ NB_MODULE(_engine, m) {
       .def_rw("p", &hi::LoopConfig::p)
       .def_rw("nq", &hi::LoopConfig::nq)
       .def_rw("n", &hi::LoopConfig::n)
+      .def_rw("joint_task", &hi::LoopConfig::joint_task)
       .def_rw("gains", &hi::LoopConfig::gains)
       .def_rw("exact_c2_rate", &hi::LoopConfig::exact_c2_rate)
       .def_rw("inertia_estimate", &hi::LoopConfig::inertia_estimate, nb::arg().none())
@@ -372,14 +403,19 @@ NB_MODULE(_engine, m) {
       "pinocchio_floor",
       [](const std::string& plant, const std::string& model, int frame, int p,
          const hi::Vec& q, const hi::Vec& v, const hi::Vec& tau, int substeps, int repeats,
-         int blocks) {
+         int blocks, bool model_pass) {
         hi::Arm plant_arm(plant, frame, p), model_arm(model, frame, p);
+        require(q.size() == plant_arm.nq() && v.size() == plant_arm.nv() &&
+                    tau.size() == plant_arm.nv(),
+                "q must have nq entries, v and tau nv");
         nb::gil_scoped_release release;
-        return hi::pinocchio_floor(plant_arm, model_arm, q, v, tau, substeps, repeats, blocks);
+        return hi::pinocchio_floor(plant_arm, model_arm, q, v, tau, substeps, repeats, blocks,
+                                   model_pass);
       },
       "plant"_a, "model"_a, "frame"_a, "p"_a, "q"_a, "v"_a, "tau"_a, "substeps"_a = 1,
-      "repeats"_a = 2000, "blocks"_a = 20,
-      "µs of exactly the Pinocchio calls of one control step (the controller's model pass, "
-      "the sensing pass and 4 × substeps RK4 stages), timed alone in C++: the best of "
-      "`blocks` blocks of `repeats` steps.");
+      "repeats"_a = 2000, "blocks"_a = 20, "model_pass"_a = true,
+      "µs of exactly the Pinocchio calls of one control step (the controller's model pass "
+      "unless model_pass is false, for a law that uses no model; the sensing pass and "
+      "4 × substeps RK4 stages), timed alone in C++: the best of `blocks` blocks of `repeats` "
+      "steps. p: the rows of the end-effector terms (3 or 6; 3 for a joint task).");
 }

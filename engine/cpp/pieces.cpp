@@ -1,9 +1,10 @@
 // The engine's pieces bound on their own, as crocoddyl binds its C++ models next to the
 // Python ones: the task space (taskspace.hpp), the contact model (contact.hpp), the sensors
-// (sensors.hpp) and one ABSMC-PID step (absmc_pid.hpp), each the very class the closed loop
-// runs. tests/test_engine_pieces.py holds each against its Python counterpart on random
-// states (control/taskspace.py, plant/contact.py, plant/sensors.py with model/filters.py,
-// control/absmc_pid.py). Every size is checked before a piece reads or writes, so that no call
+// (sensors.hpp) and one step of any compiled controller (absmc_pid.hpp, impedance_laws.hpp,
+// joint_laws.hpp), each the very class the closed loop runs. tests/test_engine_pieces.py holds
+// each against its Python counterpart on random states (control/taskspace.py,
+// plant/contact.py, plant/sensors.py with model/filters.py, control/absmc_pid.py,
+// control/baselines/). Every size is checked before a piece reads or writes, so that no call
 // from Python can make it read outside an array. Only the small headers are included here
 // (Pinocchio stays behind arm.hpp), so this unit compiles in seconds.
 #include <nanobind/eigen/dense.h>
@@ -21,12 +22,11 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
-#include <variant>
 #include <vector>
 
-#include "absmc_pid.hpp"
 #include "arm.hpp"
 #include "bindings.hpp"
+#include "closed_loop.hpp"
 #include "contact.hpp"
 #include "sensors.hpp"
 #include "taskspace.hpp"
@@ -156,30 +156,27 @@ struct PySensors {
   }
 };
 
-// One hi::ABSMCPID on the controller's model, built as the closed loop builds it.
-struct PyABSMCPID {
+// One controller on the controller's model (ABSMC-PID, an impedance or a joint-space
+// baseline), built as the closed loop builds it.
+struct PyController {
   std::unique_ptr<hi::Arm> arm;
-  std::unique_ptr<hi::ABSMCPID> law;
+  std::unique_ptr<hi::Controller> law;
   int p;
 
-  // The law of `config` (its model, frame, sizes, gains, options with the contact-aware ones,
-  // damping and control_dt; the rest of a loop's configuration is not read).
-  explicit PyABSMCPID(const hi::LoopConfig& c) : p(c.p) {
-    require(c.controller == "absmc-pid",
-            "the ABSMCPID piece is controller 'absmc-pid', not '" + c.controller + "'");
-    require(p == 3 || p == 6, "the task dimension p must be 3 or 6, got " + std::to_string(p));
+  // The law of `config` (its model, frame, sizes, task, gains, options with the contact-aware
+  // ones, damping and control_dt; the rest of a loop's configuration is not read).
+  explicit PyController(const hi::LoopConfig& c) : p(c.p) {
+    hi::check_task(c);
     require(std::isfinite(c.control_dt) && c.control_dt > 0.0,
             "control_dt must be finite and > 0");
-    require(std::isfinite(c.damping[0]) && c.damping[0] > 0.0 && std::isfinite(c.damping[1]) &&
-                c.damping[1] >= 0.0,
-            "damping must be (threshold > 0, max_damping >= 0), finite");
-    arm = std::make_unique<hi::Arm>(c.model, c.frame, p);
+    hi::ControllerGains gains = hi::controller_gains(c);
+    arm = std::make_unique<hi::Arm>(c.model, c.frame, hi::on_joint_task(gains) ? 3 : p);
     require(arm->nq() == c.nq && arm->nv() == c.n,
             "the model has nq = " + std::to_string(arm->nq()) + " and nv = " +
                 std::to_string(arm->nv()) + ", not the nq and n given");
-    law = std::make_unique<hi::ABSMCPID>(
-        *arm, std::get<hi::ABSMCPIDGains>(hi::controller_gains(c)),
-        hi::SingularityRobustDamping{c.damping[0], c.damping[1]}, c.control_dt);
+    law = hi::make_controller(*arm, std::move(gains),
+                              hi::SingularityRobustDamping{c.damping[0], c.damping[1]},
+                              c.control_dt);
   }
 
   nb::dict step(const hi::Vec& q, const hi::Vec& v, const hi::Vec3& force, const hi::Vec& x_d,
@@ -194,17 +191,7 @@ struct PyABSMCPID {
     nb::dict out;
     out["tau"] = o.tau;
     out["force_command"] = o.force_command;
-    out["s"] = o.s;
-    out["k_hat"] = o.k_hat;
-    out["c2"] = o.c2;
-    out["c2_rate"] = o.c2_rate;
-    out["damping_d"] = o.damping_d;
-    out["stiffness_d"] = o.stiffness_d;
-    if (o.z1.size() != 0) {  // a contact-aware option is on
-      out["sigma"] = o.sigma;
-      out["z1"] = o.z1;
-      out["approach_bound"] = o.approach_bound;
-    }
+    for (const hi::Diagnostic& d : o.diagnostics) out[d.name.c_str()] = *d.value;
     return out;
   }
 };
@@ -249,15 +236,16 @@ void bind_pieces(nb::module_& m) {
       .def_prop_ro("v", [](const PySensors& s) -> Vec { return s.sensors->v; })
       .def_prop_ro("force", [](const PySensors& s) -> Vec3 { return s.sensors->force; });
 
-  nb::class_<PyABSMCPID>(m, "ABSMCPID",
-                         "absmc_pid.hpp's ABSMCPID (control/absmc_pid.py) on the controller's "
-                         "model, from a LoopConfig as the closed loop builds it")
+  nb::class_<PyController>(m, "Controller",
+                           "A compiled controller (absmc_pid.hpp, impedance_laws.hpp, "
+                           "joint_laws.hpp; control/) on the controller's model, from a "
+                           "LoopConfig as the closed loop builds it")
       .def(nb::init<const LoopConfig&>(), "config"_a)
-      .def("reset", [](PyABSMCPID& self) { self.law->reset(); })
-      .def("step", &PyABSMCPID::step, "q"_a, "v"_a, "force"_a, "x_d"_a, "xd_dot"_a,
+      .def("reset", [](PyController& self) { self.law->reset(); })
+      .def("step", &PyController::step, "q"_a, "v"_a, "force"_a, "x_d"_a, "xd_dot"_a,
            "xd_ddot"_a,
-           "One control step; its output and diagnostics by name (the integral states and k̂ "
-           "then advance over the control period).");
+           "One control step; τ, F_c and every diagnostic the law declares, by name (its "
+           "states then advance over the control period).");
 }
 
 }  // namespace hi

@@ -3,7 +3,7 @@
 Not used directly: ``Scenario.run(engine="compiled")`` (or ``"auto"``) runs a scenario on it
 through :mod:`hybrid_impedance.experiments.compiled`, which holds every check and the
 marshalling. The pieces of its loop are bound on their own too (:class:`TaskSpace`,
-:class:`ContactModel`, :class:`Sensors`, :class:`ABSMCPID`), for the tests that hold each
+:class:`ContactModel`, :class:`Sensors`, :class:`Controller`), for the tests that hold each
 against its Python counterpart. This package only loads the extension, after Pinocchio (whose
 ``libpinocchio_default.so`` the extension links), and refuses to load against another
 Pinocchio than the one it was built with.
@@ -14,7 +14,6 @@ from __future__ import annotations
 import pinocchio
 
 from ._engine import (
-    ABSMCPID,
     API_VERSION,
     PINOCCHIO_VERSION,
     ApproachShaping,
@@ -24,6 +23,7 @@ from ._engine import (
     ContactAware,
     ContactModel,
     ContactSelection,
+    Controller,
     IntegralManagement,
     LoopConfig,
     Sensors,
@@ -31,8 +31,8 @@ from ._engine import (
     pinocchio_floor,
 )
 
-__all__ = ["ABSMCPID", "API_VERSION", "PINOCCHIO_VERSION", "ApproachShaping", "ApproachSurface",
-           "AtTouch", "ClosedLoop", "ContactAware", "ContactModel", "ContactSelection",
+__all__ = ["API_VERSION", "PINOCCHIO_VERSION", "ApproachShaping", "ApproachSurface", "AtTouch",
+           "ClosedLoop", "ContactAware", "ContactModel", "ContactSelection", "Controller",
            "IntegralManagement", "LoopConfig", "Sensors", "TaskSpace", "pinocchio_floor"]
 
 if pinocchio.__version__ != PINOCCHIO_VERSION:

@@ -12,15 +12,20 @@ and in the order the Python sensors draw it (per control step: the joint-positio
 the force noise; one position sample before the first step), and handed over as arrays.
 
 What it runs, and what :meth:`CompiledEngine.unsupported` refuses (``"auto"`` then falls back
-to Python): the :class:`~hybrid_impedance.control.absmc_pid.ABSMCPIDParams` controller itself
-(not a subclass), with every option it has, the contact-aware ones
-(:mod:`~hybrid_impedance.control.contact_aware`) and their diagnostics included, and the two
+to Python): every controller the toolkit ships, each class itself (not a subclass), with its
+diagnostics: the :class:`~hybrid_impedance.control.absmc_pid.ABSMCPIDParams` controller with
+every option it has, the contact-aware ones (:mod:`~hybrid_impedance.control.contact_aware`)
+included, on an end-effector task (:class:`EndEffectorPosition`, p = 3, or
+:class:`EndEffectorPose`, p = 6) or the joint task (:class:`JointPositions`, p = n); the two
 impedance baselines (:class:`~hybrid_impedance.control.baselines.CartesianImpedanceParams`,
-:class:`~hybrid_impedance.control.baselines.OperationalSpaceParams`), each on an end-effector
-task (:class:`EndEffectorPosition`, p = 3, or :class:`EndEffectorPose`, p = 6); any robot,
-payload, reference, box obstacles, sensors, torque limits and either integrator. A field that
-the engine does not know (an option added to one of those classes after it was written) is
-refused by name.
+:class:`~hybrid_impedance.control.baselines.OperationalSpaceParams`) on an end-effector task;
+and the three joint-space baselines
+(:class:`~hybrid_impedance.control.baselines.ComputedTorqueParams`,
+:class:`~hybrid_impedance.control.baselines.YangParams`,
+:class:`~hybrid_impedance.control.baselines.IADSCParams`) on the joint task. Any robot (the
+joint task: revolute and prismatic joints only, as in Python), payload, reference, box
+obstacles, sensors, torque limits and either integrator. A field that the engine does not know
+(an option added to one of those classes after it was written) is refused by name.
 """
 
 from __future__ import annotations
@@ -34,7 +39,16 @@ import numpy as np
 
 from ..control.absmc_pid import ABSMCPID, ABSMCPIDParams
 from ..control.base import ControllerParams
-from ..control.baselines import CartesianImpedanceParams, OperationalSpaceParams
+from ..control.baselines import (
+    IADSC,
+    CartesianImpedanceParams,
+    ComputedTorque,
+    ComputedTorqueParams,
+    IADSCParams,
+    OperationalSpaceParams,
+    YangDOB,
+    YangParams,
+)
 from ..control.baselines._impedance_law import ImpedanceLaw, ImpedanceLawParams
 from ..control.contact_aware import (
     ApproachShaping,
@@ -43,7 +57,13 @@ from ..control.contact_aware import (
     IntegralManagement,
 )
 from ..control.impedance import Impedance, VariableC2
-from ..control.tasks import EndEffectorPose, EndEffectorPosition, EndEffectorTask
+from ..control.tasks import (
+    EndEffectorPose,
+    EndEffectorPosition,
+    EndEffectorTask,
+    JointPositions,
+    JointTask,
+)
 from ..control.taskspace import SingularityRobustDamping
 from ..model.interfaces import FloatArray
 from ..model.validation import as_vector
@@ -57,9 +77,22 @@ __all__ = ["CONTROLLERS", "CompiledEngine", "KNOWN_FIELDS", "load", "loop_config
 
 CONTROLLERS: dict[type, str] = {ABSMCPIDParams: "absmc-pid",
                                 CartesianImpedanceParams: "cartesian-impedance",
-                                OperationalSpaceParams: "operational-space"}
+                                OperationalSpaceParams: "operational-space",
+                                ComputedTorqueParams: "computed-torque",
+                                YangParams: "yang",
+                                IADSCParams: "iadsc"}
 """The controllers the compiled engine runs (the classes themselves, not subclasses), each with
 the name the extension knows it by."""
+
+_JOINT_GAINS: dict[type, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    ComputedTorqueParams: (("proportional_gain", "derivative_gain"), ()),
+    YangParams: (("nominal_inertia", "surface_gain", "feedback_gain", "nonlinear_damping",
+                  "adaptation_gain", "leakage", "k_hat0"), ("observer_time_constant",)),
+    IADSCParams: (("surface_gain", "dynamic_surface_gain", "reaching_gain", "adaptation_gain",
+                   "leakage", "k_hat0"), ("surface_filter_time_constant",)),
+}
+"""The joint-space baselines' fields as the extension takes them: the diagonal gains (n-vectors
+by name) and the time constants (s, each a 1-vector)."""
 
 KNOWN_FIELDS: dict[type, frozenset[str]] = {
     Scenario: frozenset({"name", "controller", "reference", "task", "robot", "ee_frame",
@@ -81,8 +114,16 @@ KNOWN_FIELDS: dict[type, frozenset[str]] = {
     OperationalSpaceParams: frozenset({"impedance", "posture_stiffness", "posture_damping",
                                        "posture"}),
     Impedance: frozenset({"inertia", "damping", "stiffness"}),
+    ComputedTorqueParams: frozenset({"proportional_gain", "derivative_gain"}),
+    YangParams: frozenset({"nominal_inertia", "surface_gain", "feedback_gain",
+                           "nonlinear_damping", "observer_time_constant", "adaptation_gain",
+                           "leakage", "k_hat0"}),
+    IADSCParams: frozenset({"surface_gain", "dynamic_surface_gain", "reaching_gain",
+                            "adaptation_gain", "leakage", "k_hat0",
+                            "surface_filter_time_constant"}),
     EndEffectorPosition: frozenset({"damping"}),
     EndEffectorPose: frozenset({"damping"}),
+    JointPositions: frozenset(),
     SingularityRobustDamping: frozenset({"threshold", "max_damping"}),
     BoxObstacle: frozenset({"name", "center", "half_extents", "stiffness", "damping",
                             "intended_face"}),
@@ -130,7 +171,7 @@ class CompiledEngine:
         checks: list[tuple[str, Any, tuple[type, ...]]] = [
             ("scenario", scenario, (Scenario,)),
             ("controller", scenario.controller, tuple(CONTROLLERS)),
-            ("task", scenario.task, (EndEffectorPosition, EndEffectorPose)),
+            ("task", scenario.task, (EndEffectorPosition, EndEffectorPose, JointPositions)),
             ("sensors", scenario.sensors, (SensorParams,)),
             ("simulation", scenario.simulation, (SimulationParams,)),
         ]
@@ -172,8 +213,8 @@ class CompiledEngine:
         """
         simulator, q0 = scenario.build(self.name, note)
         controller, task = simulator.controller, getattr(simulator.controller, "task", None)
-        assert isinstance(controller, (ABSMCPID, ImpedanceLaw))
-        assert isinstance(task, EndEffectorTask)
+        assert isinstance(controller, (ABSMCPID, ImpedanceLaw, ComputedTorque, YangDOB, IADSC))
+        assert isinstance(task, (EndEffectorTask, JointTask))
         prm, sensors = simulator.params, simulator.sensors.params
         n, steps = simulator.plant.nv, prm.steps
         noise_bytes = 8 * ((n if sensors.position_noise else 0)
@@ -211,10 +252,10 @@ class CompiledEngine:
 
 
 def _controller(module: ModuleType, simulator: Simulator, params: ControllerParams,
-                controller: ABSMCPID | ImpedanceLaw, task: EndEffectorTask) -> dict[str, Any]:
-    """The models, gains and options of the controller ``params`` built as the extension
+                controller: ABSMCPID | ImpedanceLaw | ComputedTorque | YangDOB | IADSC,
+                task: EndEffectorTask | JointTask) -> dict[str, Any]:
+    """The models, task, gains and options of the controller ``params`` built as the extension
     takes them."""
-    assert isinstance(params, (ABSMCPIDParams, ImpedanceLawParams))
     model, plant = task.robot, simulator.plant
     p = controller.dim
     gains: dict[str, Any]
@@ -222,24 +263,33 @@ def _controller(module: ModuleType, simulator: Simulator, params: ControllerPara
     if isinstance(params, ABSMCPIDParams):
         gains = params.vectors(p)
         estimate, exact_c2_rate = params.inertia_estimate, params.exact_c2_rate
-    else:                                                 # M_d, B_d, K_d of (3.48)
+    elif isinstance(params, ImpedanceLawParams):          # M_d, B_d, K_d of (3.48)
         gains = {f"impedance_{name}": as_vector(f"impedance {name}",
                                                 getattr(params.impedance, name), p)
                  for name in ("inertia", "damping", "stiffness")}
+    else:                                                 # a joint-space baseline
+        vectors, time_constants = _JOINT_GAINS[type(params)]
+        gains = {name: as_vector(name, getattr(params, name), p) for name in vectors}
+        gains.update({name: [getattr(params, name)] for name in time_constants})
+    posture = getattr(params, "posture", None)
     if model.nv > p:                                      # μ_N and Nᵀ τ_0 (control/posture.py)
+        assert isinstance(params, (ABSMCPIDParams, ImpedanceLawParams))
         gains["posture_stiffness"] = as_vector("posture_stiffness", params.posture_stiffness,
                                                model.nv)
         gains["posture_damping"] = as_vector("posture_damping", params.posture_damping, model.nv)
-    damping = task.space.damping_law
+    fields: dict[str, Any] = {}
+    if isinstance(task, EndEffectorTask):                 # the joint task has no task space
+        damping = task.space.damping_law
+        fields["damping"] = (damping.threshold, damping.max_damping)
     return dict(plant=plant.model.saveToString(), model=model.model.saveToString(),
                 frame=model.ee_id, p=p, nq=model.nq, n=model.nv,
+                joint_task=isinstance(task, JointTask),
                 gains={k: np.asarray(g, dtype=float) for k, g in gains.items()},
                 exact_c2_rate=exact_c2_rate,
                 inertia_estimate=None if estimate is None else np.asarray(estimate, dtype=float),
-                posture=None if params.posture is None else np.asarray(params.posture),
-                damping=(damping.threshold, damping.max_damping),
+                posture=None if posture is None else np.asarray(posture),
                 contact_aware=_contact_aware(module, params),
-                controller=CONTROLLERS[type(params)])
+                controller=CONTROLLERS[type(params)], **fields)
 
 
 def _contact_aware(module: ModuleType, params: ControllerParams) -> Any:
@@ -262,8 +312,9 @@ def loop_config(module: ModuleType, **fields: Any) -> Any:
     """The extension's ``LoopConfig`` with ``fields`` set by name: a name it does not have is an
     AttributeError, a field left out keeps a value the extension refuses (but for the law's
     own defaults). The fields, in SI units: the serialised ``plant`` and ``model``, ``frame``,
-    ``p``, ``nq``, ``n``, ``gains``, ``exact_c2_rate``, ``inertia_estimate`` (kg),
-    ``posture`` (rad), ``damping`` (threshold m/rad, max_damping m²), ``boxes``,
+    ``p``, ``nq``, ``n``, ``joint_task`` (the joint task, p = n; else an end-effector task),
+    ``gains``, ``exact_c2_rate``, ``inertia_estimate`` (kg), ``posture`` (rad), ``damping``
+    (threshold m/rad, max_damping m²; an end-effector task's only), ``boxes``,
     ``time_constant`` (s), ``arrays``, ``torque_limit`` (N·m), ``steps``, ``substeps``,
     ``physics_dt`` and ``control_dt`` (s), ``rk4``, ``max_joint_speed`` (rad/s), ``q0`` (rad),
     ``v0`` (rad/s), ``contact_aware`` (the extension's ``ContactAware``; all off if left out)
@@ -294,13 +345,16 @@ def _noise(simulator: Simulator, steps: int) -> dict[str, FloatArray]:
     return {"position_noise": position, "force_noise": force} if a else {"force_noise": force}
 
 
-# 4: one LoopConfig struct, the pieces bound on their own, ClosedLoop.writes
-API_VERSION = 4
+# 5: the joint task and the joint-space baselines, the diagnostics by name
+API_VERSION = 5
 """The extension's interface this module speaks: 2 checks every argument against the models it
 loads and lets two threads advance one loop (an extension of 1 trusted them); 3 runs the
 contact-aware options and the two impedance baselines; 4 takes one :func:`loop_config`
 instead of 25 arguments, binds the loop's pieces on their own, reports the series a loop
-writes (``ClosedLoop.writes``) and refuses an array it does not know."""
+writes (``ClosedLoop.writes``) and refuses an array it does not know; 5 runs the joint task
+(``joint_task``) and the three joint-space baselines, logs each diagnostic a law declares by
+its name, binds any controller's step (``Controller``) and times the floor with or without
+the controller's model pass."""
 
 
 def load() -> CompiledEngine:
