@@ -1,14 +1,17 @@
 """The compiled engine for the tests that need it: skipped where it is not built, a failure
-under CI (which builds it), and refused when older than this toolkit."""
+under CI (which builds it), and refused when older than this toolkit; and the joint-space
+scenarios its tests run on any arm."""
 
 from __future__ import annotations
 
 import os
 from types import ModuleType
 
+import numpy as np
 import pytest
 
-from hybrid_impedance.experiments import compiled
+from hybrid_impedance import CosineTrajectory, JointPositions, Scenario
+from hybrid_impedance.experiments import compare, compiled
 
 
 def require_engine() -> ModuleType:
@@ -25,3 +28,15 @@ def require_engine() -> ModuleType:
         pytest.skip(f"the compiled engine is not installed ({err}); pip install ./engine",
                     allow_module_level=True)
     return hybrid_impedance_engine
+
+
+def on_joints(scenario: Scenario, law: str, bandwidth: float = 10.0) -> Scenario:
+    """``scenario``'s arm, plant, obstacles, start and simulation under the joint-space
+    controller ``law`` (a key of :func:`~hybrid_impedance.experiments.compare.
+    joint_space_controllers`, its gains from ``bandwidth`` (rad/s) at q0) on the joint task,
+    tracking ``q_d = q0 + 0.2 cos 2t`` rad from rest at q0."""
+    q0 = tuple(float(a) for a in scenario.q0)
+    controller = compare.joint_space_controllers(scenario.robot, bandwidth, np.array(q0))[law]
+    reference = CosineTrajectory(offset=q0, amplitude=(0.2,) * len(q0), angular_frequency=2.0,
+                                 space="joints")
+    return scenario.replace(controller=controller, task=JointPositions(), reference=reference)

@@ -1,8 +1,10 @@
 """The compiled engine held piece by piece (``engine/cpp/pieces.cpp``), as crocoddyl holds its
-C++ models against Python ones: the task space, the contact model, the sensors and one
-ABSMC-PID step, each the very C++ class the closed loop runs, against its Python counterpart on
-random states (a property test: several hundred seeded draws on the thesis arm, the Panda,
-n = 7 > p = 3, the redundant and dynamically consistent branch, and the UR5 pose task, p = 6).
+C++ models against Python ones: the task space, the contact model, the sensors and one step of
+each law (ABSMC-PID on an end-effector task and on the joint task, computed torque, Yang et
+al.'s and IADSC), each the very C++ class the closed loop runs, against its Python counterpart
+on random states (a property test: several hundred seeded draws on the thesis arm, the Panda,
+n = 7 > p = 3, the redundant and dynamically consistent branch, and the UR5 pose task, p = 6;
+the joint-space laws on the thesis arm and the Panda).
 
 Every quantity agrees to ``RTOL = 1e-12`` relative; the absolute floor is ``RTOL`` times the
 quantity's scale (the largest magnitude of the Python value over its entries, or a stated
@@ -22,7 +24,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from engine_helpers import require_engine
+from engine_helpers import on_joints, require_engine
 
 from hybrid_impedance import scenarios
 from hybrid_impedance.control.taskspace import TaskSpace
@@ -251,6 +253,51 @@ def test_one_step_of_the_law_is_control_absmc_pid_on_random_states(built):
            1.0, f"k_hat after reset, {name}")
 
 
+JOINT_ARMS = {
+    "thesis arm": lambda: scenarios.thesis(duration=0.05),
+    "panda (n = 7)": lambda: scenarios.wall("panda", duration=0.05),
+}
+JOINT_LAWS = ("absmc-pid", "computed-torque", "yang", "iadsc")
+
+
+@pytest.mark.parametrize("law", JOINT_LAWS)
+@pytest.mark.parametrize("arm", JOINT_ARMS)
+def test_one_step_of_a_joint_space_law_is_its_python_counterpart_on_random_states(arm, law):
+    """τ, F_c (τ itself) and every diagnostic along several hundred steps of one controller on
+    the joint task (so k̂, Yang's observer and torque integral, IADSC's ν, its surface
+    differentiator and q⃛_d evolve) on random measured states and references, then one step
+    after a reset; marshalled by experiments/compiled.py as for the loop."""
+    simulator, q0 = on_joints(JOINT_ARMS[arm](), law).build()
+    python, dt = simulator.controller, simulator.params.control_dt
+    fast = engine.Controller(compiled.loop_config(
+        engine, **compiled._controller(engine, simulator, python.params, python, python.task),
+        control_dt=dt))
+    model, n = python.task.robot, python.dim
+    q0 = np.asarray(q0, dtype=float)
+    rng = np.random.default_rng(1618)
+
+    def both(k: int, spread: float) -> None:
+        q, v = _random_state(rng, model, q0, spread)
+        force = rng.normal(0.0, 20.0, 3)                  # no part of a joint-space law
+        reference = Reference(q + rng.normal(0.0, 0.05, n), rng.normal(0.0, 0.1, n),
+                              rng.normal(0.0, 1.0, n))
+        want = python.step(Measurement(k * dt, q, v, force), reference)
+        got = fast.step(q, v, force, *reference)
+        what = f"{law} on the {arm}, step {k}"
+        _close(got["tau"], want.tau, _scale(want.tau), f"tau, {what}")
+        _close(got["force_command"], want.force_command, _scale(want.force_command),
+               f"force_command, {what}")
+        assert set(got) == {"tau", "force_command", *want.diagnostics}
+        for key, series in want.diagnostics.items():
+            _close(got[key], series, _scale(series), f"{key}, {what}")
+
+    for k in range(DRAWS):
+        both(k, 0.05 if k % 2 else 0.5)
+    fast.reset()
+    python.reset()
+    both(0, 0.3)
+
+
 # ---------------------------------------------------------------------- what the loop writes
 RESULT_OF_THE_RUN = {"t", "task_position", "task_reference", "task_error", "diagnostics",
                      "metadata"}
@@ -268,7 +315,9 @@ def _engine_with(closed_loop: Any) -> Any:
     lambda: scenarios.wall("panda", duration=0.05),
     lambda: scenarios.thesis(contact_aware=True, duration=0.05),
     lambda: compare.contact_study(duration=0.05)["cartesian-impedance"],
-], ids=["thesis", "panda-wall", "thesis-contact-aware", "cartesian-impedance"])
+    *(lambda law=law: compare.joint_space_study(duration=0.05)[law] for law in JOINT_LAWS),
+], ids=["thesis", "panda-wall", "thesis-contact-aware", "cartesian-impedance",
+        *(f"joint-space {law}" for law in JOINT_LAWS)])
 def test_the_loop_writes_the_series_the_python_engine_logs(scenario):
     """The names the C++ loop reports writing (``ClosedLoop.writes``, for the loop
     experiments/compiled.py builds) equal the series and diagnostics a Python run logs: the
