@@ -9,7 +9,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from engine_helpers import require_engine
+from engine_helpers import on_joints, require_engine
 
 import hybrid_impedance as hi
 from hybrid_impedance import ContactSelection, IntegralManagement, metrics, scenarios
@@ -273,6 +273,81 @@ def test_the_memory_budget_counts_the_noise_too():
     scenario.run(memory_limit=limit)
     with pytest.raises(ResourceLimitError, match="the log of a 1 s run"):
         scenario.run(engine="compiled", memory_limit=limit)
+
+
+# ---------------------------------------------------------------------- the joint task
+JOINT_LAWS = ("absmc-pid", "computed-torque", "yang", "iadsc")
+
+JOINT_ARMS = {
+    "the 2-DoF arm of the joint-space study":
+        lambda law: compare.joint_space_study(duration=1.0)[law],
+    "the thesis arm": lambda law: on_joints(scenarios.thesis(duration=1.0), law),
+    "the Panda (n = 7)": lambda law: on_joints(scenarios.wall("panda", duration=1.0), law),
+}
+
+
+@pytest.mark.parametrize("law", JOINT_LAWS)
+@pytest.mark.parametrize("arm", JOINT_ARMS)
+def test_without_noise_the_joint_space_laws_run_the_same_loop(arm, law):
+    """Each law on the joint task (ABSMC-PID with J = I, computed torque, Yang et al.'s and
+    IADSC) on both engines, 1 s from rest 0.2 rad off the reference (0.1 rad on the 2-DoF
+    arm), with its diagnostics; and the arm did move."""
+    fast, reference = _both(JOINT_ARMS[arm](law).replace(sensors=QUIET))
+    _assert_same_run(fast, reference)
+    assert np.abs(reference.q - reference.q[0]).max() > 0.05         # rad
+
+
+def test_with_noise_the_joint_space_study_gives_the_same_figures():
+    study = compare.joint_space_study(duration=10.0)
+    _assert_same_figures([study[law] for law in JOINT_LAWS])
+
+
+DIVERGING = {"computed-torque": {"proportional_gain": 3e4}, "yang": {"feedback_gain": 3e3},
+             "iadsc": {"reaching_gain": 1e3}, "absmc-pid": {"reaching_gain": 3e3}}
+"""A gain of each joint-space law far above the joint-space study's, which makes its loop
+unstable at the 1 ms control period within 0.1 s."""
+
+
+@pytest.mark.parametrize("law", JOINT_LAWS)
+def test_a_joint_space_divergence_is_the_same_error_with_the_same_partial_result(law):
+    scenario = compare.joint_space_study(duration=1.0)[law]
+    scenario = scenario.replace(controller=dataclasses.replace(scenario.controller,
+                                                               **DIVERGING[law]))
+    errors = []
+    for engine in ("compiled", "python"):
+        with pytest.raises(hi.SimulationDiverged) as caught:
+            scenario.run(engine=engine)
+        errors.append(caught.value)
+    fast, reference = errors
+    assert (fast.time, fast.reason) == (reference.time, reference.reason)
+    assert 0.01 < reference.time < 0.1                                # s
+    _assert_same_run(fast.result, reference.result)
+
+
+def test_an_arm_with_continuous_joints_is_refused_the_joint_task_as_on_python():
+    """The Kinova (nq = 9, n = 6): the same error on both engines."""
+    scenario = scenarios.wall("kinova", duration=0.05)
+    errors = []
+    for engine in ("compiled", "python"):
+        with pytest.raises(hi.UnsupportedError) as caught:
+            scenario.replace(controller=hi.ComputedTorqueParams(), task=hi.JointPositions(),
+                             reference=hi.CosineTrajectory(offset=(0.0,) * 6,
+                                                           amplitude=(0.1,) * 6,
+                                                           space="joints")).run(engine=engine)
+        errors.append(str(caught.value))
+    assert errors[0] == errors[1] and "continuous joints" in errors[0]
+
+
+def test_the_joint_space_comparison_runs_compiled_without_falling_back():
+    """What ``hybrid-impedance compare joint-space --engine compiled`` runs: every law of the
+    study on the compiled engine, and ``auto`` picks it for each."""
+    study = compare.joint_space_study(duration=0.05)
+    for engine in ("compiled", "auto"):
+        outcomes = compare.run_comparison(study, engine=engine)
+        assert set(outcomes) == set(JOINT_LAWS)
+        for outcome in outcomes.values():
+            assert outcome.result.metadata["engine"] == "compiled"
+            assert "engine_note" not in outcome.result.metadata
 
 
 # ---------------------------------------------------------------------- what it refuses

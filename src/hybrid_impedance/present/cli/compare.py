@@ -59,8 +59,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                              "documented variant)")
     parser.add_argument("--engine", default=None, metavar="NAME",
                         help="contact and joint-space only: python (the reference; default), "
-                             "compiled where installed, or auto (the fastest that can run each "
-                             "controller; the baselines run on python)")
+                             "compiled where installed (it runs every controller of both "
+                             "studies), or auto (the fastest that can run each scenario)")
     parser.add_argument("--no-replay", action="store_true",
                         help="engines only: do not write replay.html")
     return parser
