@@ -1,20 +1,22 @@
 """Cost of one closed-loop step on the Python and the compiled engine, against the floor of the
-Pinocchio calls that step makes, for the thesis scenario and the Panda wall scenario.
+Pinocchio calls that step makes, for every controller the toolkit ships: the thesis scenario
+and the Panda wall scenario (ABSMC-PID, with and without its contact-aware options, and the two
+impedance baselines with the ABSMC-PID's impedance) and the joint-space study on the 2-DoF arm
+(ABSMC-PID on the joint task, computed torque, IADSC and Yang et al.'s controller).
 
 Run: python benchmarks/bench_step.py [--repeats N]
-Prints, per scenario, µs per control step and the real-time factor on each engine, the
-compiled step again with the contact-aware options on (the scenario's ``contact_aware=True``)
-and under the two impedance baselines (with the ABSMC-PID's impedance; all make the same
-Pinocchio calls, so they share the floor), and the floor: the Pinocchio calls of one step
-(the controller's model pass, the sensing pass and the RK4 stages) timed alone, from Python and
-from C++ (``hybrid_impedance_engine.pinocchio_floor``), the best of many short blocks, with the
-ratios (``aware / plain``: what the options add). A loop's figure is the whole run's after its
-first 1 %, each 1 % of the run (the interval between two progress reports) taken at its best
-over --repeats runs on Python and 3 × --repeats on the compiled engine (whose runs with and
-without the options alternate): wall-clock time that other work on the machine raises, so
-short intervals, of which one run among several usually misses that work, and the load
-average printed too. Without the compiled engine (``pip install ./engine``) only the Python
-figures are printed.
+Prints, per scenario, µs per control step and the real-time factor of the Python engine (the
+scenario's first controller) and of each controller's compiled step, that step's own C++ floor
+and the ratio: the floor is the Pinocchio calls of one step timed alone in C++
+(``hybrid_impedance_engine.pinocchio_floor``), the best of many short blocks: the controller's
+model pass (every law but Yang et al.'s, which uses no model: its floor is the plant's calls
+only), the sensing pass and the RK4 stages. The same calls are timed from Python too, for the
+first controller. A loop's figure is the whole run's after its first 1 %, each 1 % of the run
+(the interval between two progress reports) taken at its best over --repeats runs on Python
+and 3 × --repeats on the compiled engine (whose controllers' runs alternate): wall-clock time
+that other work on the machine raises, so short intervals, of which one run among several
+usually misses that work, and the load average printed too. Without the compiled engine
+(``pip install ./engine``) only the Python figures are printed.
 """
 
 from __future__ import annotations
@@ -28,7 +30,13 @@ import numpy as np
 import pinocchio as pin
 
 from hybrid_impedance import Impedance, Scenario, scenarios
-from hybrid_impedance.control.baselines import CartesianImpedanceParams, OperationalSpaceParams
+from hybrid_impedance.control.baselines import (
+    CartesianImpedanceParams,
+    OperationalSpaceParams,
+    YangParams,
+)
+from hybrid_impedance.control.tasks import JointTask
+from hybrid_impedance.experiments import compare
 
 try:
     import hybrid_impedance_engine
@@ -71,14 +79,22 @@ def python_floor(scenario: Scenario, q, v, tau, repeats: int = 50, blocks: int =
     return min(timeit.repeat(step, number=repeats, repeat=blocks)) / repeats * 1e6
 
 
-def compiled_floor(scenario: Scenario, q, v, tau, repeats: int = 200,
+def model_pass(scenario: Scenario) -> bool:
+    """Whether ``scenario``'s controller evaluates its model each step (all but Yang et al.'s)."""
+    return not isinstance(scenario.controller, YangParams)
+
+
+def compiled_floor(scenario: Scenario, q, v, tau, with_model: bool, repeats: int = 200,
                    blocks: int = 500) -> float:
-    """The same calls timed in C++ by the extension."""
+    """The Pinocchio calls of one step of ``scenario`` timed in C++ by the extension, with the
+    controller's model pass if ``with_model``."""
     simulator, _ = scenario.build()
-    plant, model = simulator.plant, simulator.controller.task.robot
+    plant, task = simulator.plant, simulator.controller.task
+    model = task.robot
+    rows = 3 if isinstance(task, JointTask) else simulator.controller.dim  # the frame's rows
     return hybrid_impedance_engine.pinocchio_floor(
-        plant.model.saveToString(), model.model.saveToString(), model.ee_id,
-        simulator.controller.dim, q, v, tau, scenario.simulation.substeps, repeats, blocks)
+        plant.model.saveToString(), model.model.saveToString(), model.ee_id, rows, q, v, tau,
+        scenario.simulation.substeps, repeats, blocks, model_pass=with_model)
 
 
 def intervals(scenario: Scenario, engine: str) -> tuple[np.ndarray, object]:
@@ -104,15 +120,22 @@ def per_step(cases: list[Scenario], engine: str, repeats: int) -> tuple[list[flo
     return [float(b.sum()) / steps * 1e6 for b in best], result
 
 
-def baselines(scenario: Scenario) -> list[Scenario]:
+def baselines(scenario: Scenario) -> dict[str, Scenario]:
     """``scenario`` under the Cartesian and the operational-space impedance, with its
     ABSMC-PID's impedance (3.65): B_d = M_d (c_1 + c̄_2), K_d = M_d c_1 c̄_2."""
     law = scenario.controller
     m, c1, c2 = (np.asarray(a, dtype=float) for a in (law.impedance_inertia, law.c1,
                                                          law.c2_bar))
     impedance = Impedance(m, m * (c1 + c2), m * c1 * c2)
-    return [scenario.replace(controller=kind(impedance))
-            for kind in (CartesianImpedanceParams, OperationalSpaceParams)]
+    return {label: scenario.replace(controller=kind(impedance))
+            for label, kind in (("Cartesian impedance", CartesianImpedanceParams),
+                                ("operational-space impedance", OperationalSpaceParams))}
+
+
+def task_space(scenario: Scenario, aware: Scenario) -> dict[str, Scenario]:
+    """The task-space controllers on ``scenario`` (``aware``: with the contact-aware options)."""
+    return {"ABSMC-PID": scenario, "ABSMC-PID, contact-aware options on": aware,
+            **baselines(scenario)}
 
 
 def main() -> None:
@@ -120,38 +143,45 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3, help="timed runs per engine")
     args = parser.parse_args()
     print(f"{os.cpu_count()} cores; load average before: {os.getloadavg()[0]:.2f}")
-    cases = {"thesis (COOL arm, n = 3, 10 s)": (scenarios.thesis(),
-                                                 scenarios.thesis(contact_aware=True)),
-             "Panda wall (n = 7, 5 s)": (scenarios.wall("panda"),
-                                         scenarios.wall("panda", contact_aware=True))}
-    for label, (scenario, aware) in cases.items():
-        sim = scenario.simulation
+    joints = compare.joint_space_study(duration=10.0)
+    cases = {
+        "thesis (COOL arm, n = 3, 10 s)": task_space(
+            scenarios.thesis(), scenarios.thesis(contact_aware=True)),
+        "Panda wall (n = 7, 5 s)": task_space(
+            scenarios.wall("panda"), scenarios.wall("panda", contact_aware=True)),
+        "joint-space study (2-DoF arm, 10 s)": {
+            "ABSMC-PID, joint task": joints["absmc-pid"],
+            "computed torque": joints["computed-torque"], "IADSC": joints["iadsc"],
+            "Yang et al. (no model pass)": joints["yang"]},
+    }
+    for label, laws in cases.items():
+        first = next(iter(laws.values()))
+        sim = first.simulation
         print(f"\n{label}: {sim.steps} control steps of {sim.control_dt * 1e3:g} ms, RK4 "
               f"physics at {sim.physics_dt * 1e3:g} ms")
-        (python,), result = per_step([scenario], "python", args.repeats)
-        k = len(result) // 2                             # a state in contact, mid-run
+        (python,), result = per_step([first], "python", args.repeats)
+        k = len(result) // 2                             # a state mid-run
         state = (result.q[k], result.v[k], result.tau_applied[k])
-        floor_py = python_floor(scenario, *state)
-        rows = [("Python engine, closed-loop step", python),
-                ("Pinocchio calls alone, from Python", floor_py)]
+        floor_py = python_floor(first, *state)
+        print(f"  {'step':<46} {'µs':>8} {'x real time':>12} {'C++ floor µs':>13} "
+              f"{'/ floor':>8}")
+        rows: list[tuple[str, float, float | None]] = [
+            (f"Python engine, {next(iter(laws))}", python, None),
+            ("Pinocchio calls alone, from Python", floor_py, None)]
         if hybrid_impedance_engine is not None:
-            (fast, fast_aware, cartesian, operational), _ = per_step(
-                [scenario, aware, *baselines(scenario)], "compiled", args.repeats * 3)
-            floor_cpp = compiled_floor(scenario, *(np.array(a) for a in state))
-            rows[1:1] = [("compiled engine, closed-loop step", fast),
-                         ("compiled, contact-aware options on", fast_aware),
-                         ("compiled, Cartesian impedance", cartesian),
-                         ("compiled, operational-space impedance", operational)]
-            rows.append(("Pinocchio calls alone, from C++", floor_cpp))
-        for name, us in rows:
-            print(f"  {name:<40} {us:8.2f} µs   {sim.control_dt * 1e6 / us:7.1f} x real time")
+            fast, _ = per_step(list(laws.values()), "compiled", args.repeats * 3)
+            cpp = np.array(state[0]), np.array(state[1]), np.array(state[2])
+            floors = {kind: compiled_floor(first, *cpp, kind)     # one per kind of step
+                      for kind in {model_pass(scenario) for scenario in laws.values()}}
+            rows += [(f"compiled, {name}", us, floors[model_pass(scenario)])
+                     for (name, scenario), us in zip(laws.items(), fast, strict=True)]
+        for name, us, floor in rows:
+            line = f"  {name:<46} {us:8.2f} {sim.control_dt * 1e6 / us:12.1f}"
+            if floor is not None:
+                line += f" {floor:13.2f} {us / floor:8.2f}"
+            print(line)
         if hybrid_impedance_engine is not None:
-            print(f"  compiled / C++ floor {fast / floor_cpp:6.2f}    contact-aware / C++ floor "
-                  f"{fast_aware / floor_cpp:6.2f}    aware / plain {fast_aware / fast:6.3f}")
-            print(f"  Cartesian / C++ floor {cartesian / floor_cpp:6.2f}    operational-space / "
-                  f"C++ floor {operational / floor_cpp:6.2f}")
-            print(f"  Python / compiled {python / fast:6.1f}    Python floor / C++ floor "
-                  f"{floor_py / floor_cpp:5.2f}")
+            print(f"  Python / compiled {python / fast[0]:6.1f}")
     print(f"\nload average after: {os.getloadavg()[0]:.2f}")
 
 
