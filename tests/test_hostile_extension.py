@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from hybrid_impedance import scenarios
-from hybrid_impedance.experiments import compiled
+from hybrid_impedance.experiments import compare, compiled
 
 engine = pytest.importorskip("hybrid_impedance_engine")
 if getattr(engine, "API_VERSION", 1) < compiled.API_VERSION:      # it would trust the arguments
@@ -101,8 +101,19 @@ WRONG = {
     "a controller it does not run": (lambda a, b: _with(a, controller="pid"),
                                      "no compiled controller 'pid'"),
     "no controller": (lambda a, b: _with(a, controller=""),
-                      "controller must be set (absmc-pid, cartesian-impedance or "
-                      "operational-space)"),
+                      "controller must be set (absmc-pid, cartesian-impedance, "
+                      "operational-space, computed-torque, yang or iadsc)"),
+    "a joint-space law on an end-effector task": (
+        lambda a, b: _with(a, controller="computed-torque",
+                           gains={"proportional_gain": np.ones(3), "derivative_gain": np.ones(3)}),
+        "controller 'computed-torque' is a joint-space law: it needs joint_task (p = n)"),
+    "an impedance law on the joint task": (
+        lambda a, b: _with(a, controller="cartesian-impedance", joint_task=True),
+        "controller 'cartesian-impedance' works on an end-effector task, not the joint task"),
+    "the joint task of an arm with continuous joints": (
+        lambda a, b: _with(a, joint_task=True, nq=9, n=6, p=6),
+        "the joint task needs p = n = nq (revolute and prismatic joints only), got p = 6, nq = "
+        "9 and n = 6"),
     "more steps than the log": (lambda a, b: _with(a, steps=a["steps"] + 1),
                                 "array 'q' must be C-contiguous, of shape (51, 3) and of the "
                                 "log's dtype"),
@@ -146,6 +157,49 @@ def test_every_wrong_argument_is_a_python_error_naming_it(thesis, panda, case):
     make, message = WRONG[case]
     with pytest.raises(ValueError) as caught:
         engine.ClosedLoop(compiled.loop_config(engine, **make(thesis, panda)))
+    assert str(caught.value) == message
+
+
+@pytest.fixture(scope="module")
+def joints() -> dict[str, dict[str, Any]]:
+    """The loop's fields for each law of the 0.05 s joint-space study (the 2-DoF arm)."""
+    study = compare.joint_space_study(duration=0.05)
+    return {law: _arguments(study[law]) for law in ("yang", "iadsc")}
+
+
+JOINT_WRONG = {
+    "the joint task with p of the end effector": (
+        lambda j: _with(j["yang"], p=3),
+        "the joint task needs p = n = nq (revolute and prismatic joints only), got p = 3, nq = "
+        "2 and n = 2"),
+    "a zero observer time constant": (
+        lambda j: _with(j["yang"], gains={**j["yang"]["gains"],
+                                          "observer_time_constant": np.zeros(1)}),
+        "gain 'observer_time_constant' must be finite and > 0"),
+    "a time constant of two entries": (
+        lambda j: _with(j["iadsc"], gains={**j["iadsc"]["gains"],
+                                           "surface_filter_time_constant": np.ones(2)}),
+        "gain 'surface_filter_time_constant' must have 1 entries"),
+    "a diagnostic array of the end effector's width": (
+        lambda j: _array(j["yang"], "disturbance_estimate", np.zeros((50, 3))),
+        "array 'disturbance_estimate' must be C-contiguous, of shape (50, 2) and of the log's "
+        "dtype"),
+    "a missing diagnostic array": (
+        lambda j: _with(j["iadsc"], arrays={k: x for k, x in j["iadsc"]["arrays"].items()
+                                            if k != "nu"}), "no array 'nu'"),
+    "another law's diagnostic": (
+        lambda j: _array(j["iadsc"], "disturbance_estimate", np.zeros((50, 2))),
+        "array 'disturbance_estimate' is not one the engine reads or writes (it writes "
+        "[contact_face, force, force_command, k_hat, nu, q, q_measured, sigma, tau, "
+        "tau_applied, v, v_measured, x])"),
+}
+
+
+@pytest.mark.parametrize("case", JOINT_WRONG)
+def test_every_wrong_argument_of_the_joint_task_is_a_python_error_naming_it(joints, case):
+    make, message = JOINT_WRONG[case]
+    with pytest.raises(ValueError) as caught:
+        engine.ClosedLoop(compiled.loop_config(engine, **make(joints)))
     assert str(caught.value) == message
 
 
