@@ -50,23 +50,19 @@ class ABSMCPID final : public Controller {
     if (g_.posture) posture_.emplace(model, *g_.posture, true);
     terms_.resize(n_, model.p());
     for (Vec* v : {&e_, &e_dot_, &z1_, &force_integral_, &force_, &z2_, &z2_dot_, &xt_dot_,
-                   &xt_ddot_, &soft_, &exponential_, &MT_xt_, &out.force_command, &s_, &k_hat_,
-                   &c2_, &c2_rate_, &damping_d_, &stiffness_d_})
+                   &xt_ddot_, &soft_, &exponential_, &MT_xt_, &out.force_command})
       v->resize(p_);
     out.tau.resize(n_);
-    diagnose("s", s_);  // ABSMCPID.DIAGNOSTICS
-    diagnose("k_hat", k_hat_);
-    diagnose("c2", c2_);
-    diagnose("c2_rate", c2_rate_);
-    diagnose("damping_d", damping_d_);
-    diagnose("stiffness_d", stiffness_d_);
+    diagnose("s", s_, p_);  // ABSMCPID.DIAGNOSTICS
+    diagnose("k_hat", k_hat_, p_);
+    diagnose("c2", c2_, p_);
+    diagnose("c2_rate", c2_rate_, p_);
+    diagnose("damping_d", damping_d_, p_);
+    diagnose("stiffness_d", stiffness_d_, p_);
     if (aware_) {  // ABSMCPID.CONTACT_DIAGNOSTICS
-      sigma_ = Vec::Ones(p_);
-      z1_logged_.resize(p_);
-      approach_bound_ = Vec::Zero(p_);
-      diagnose("sigma", sigma_);
-      diagnose("z1", z1_logged_);
-      diagnose("approach_bound", approach_bound_);
+      diagnose("sigma", sigma_, p_).setOnes();          // every axis free without a selection
+      diagnose("z1", z1_logged_, p_);
+      diagnose("approach_bound", approach_bound_, p_).setZero();  // never held without one
     }
     reset();
   }

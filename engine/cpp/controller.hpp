@@ -12,7 +12,7 @@
 namespace hi {
 
 // A diagnostic: its name (the Python law's, as in its `diagnostics`) and the vector, owned by
-// the controller and sized in its constructor, that every step writes.
+// the controller and sized when it is declared, that every step writes.
 struct Diagnostic {
   std::string name;
   const Vec* value;
@@ -20,8 +20,8 @@ struct Diagnostic {
 
 // The controller's output of one step: τ (n), the task force F_c (p; τ itself on the joint
 // task) and the diagnostics the controller declared. The loop logs each diagnostic into the
-// array of its name, and the piece binding returns them by name: a new diagnostic is one
-// diagnose() line in its law.
+// array of its name, and the piece binding returns them by name: a new diagnostic is its
+// member and one diagnose() line in its law.
 struct ControlOutput {
   Vec tau, force_command;
   std::vector<Diagnostic> diagnostics;
@@ -42,9 +42,12 @@ class Controller {
   ControlOutput out;
 
  protected:
-  // Declare the diagnostic `name`, the member `value` (sized already; written by step()).
-  void diagnose(std::string name, const Vec& value) {
+  // Declare the diagnostic `name`: the member `value`, sized here to `size` entries (kept as
+  // it is if it has that size already), written by step(); returns it.
+  Vec& diagnose(std::string name, Vec& value, long size) {
+    value.resize(size);
     out.diagnostics.push_back({std::move(name), &value});
+    return value;
   }
 };
 

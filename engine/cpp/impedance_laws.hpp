@@ -36,8 +36,8 @@ class ImpedanceLaw final : public Controller {
     terms_.resize(n, p_);
     out.tau.resize(n);
     out.force_command.resize(p_);
-    diagnose("damping_d", g_.damping);      // the constant impedance as diagnostics
-    diagnose("stiffness_d", g_.stiffness);
+    diagnose("damping_d", g_.damping, p_);      // the constant impedance as diagnostics
+    diagnose("stiffness_d", g_.stiffness, p_);
     reset();
   }
 

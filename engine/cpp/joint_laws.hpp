@@ -70,12 +70,12 @@ class YangDOB final : public Controller {
       : g_(std::move(gains)), dt_(dt),
         adaptive_(g_.adaptation_gain, g_.leakage, g_.k_hat0, dt),
         observer_(g_.observer_time_constant, dt, n), torque_integral_(n), e_(n), e_dot_(n),
-        s_(n), qr_ddot_(n), observed_(n), k_hat_(n), d_hat_(n) {
+        qr_ddot_(n), observed_(n) {
     out.tau.resize(n);
     out.force_command.resize(n);
-    diagnose("s", s_);
-    diagnose("k_hat", k_hat_);
-    diagnose("disturbance_estimate", d_hat_);
+    diagnose("s", s_, n);  // YangDOB.diagnostics
+    diagnose("k_hat", k_hat_, n);
+    diagnose("disturbance_estimate", d_hat_, n);
     reset();
   }
 
@@ -110,7 +110,8 @@ class YangDOB final : public Controller {
   double dt_;
   AdaptiveGain adaptive_;
   PseudoDifferentiator observer_;
-  Vec torque_integral_, e_, e_dot_, s_, qr_ddot_, observed_, k_hat_, d_hat_;
+  Vec torque_integral_, e_, e_dot_, qr_ddot_, observed_;
+  Vec s_, k_hat_, d_hat_;  // the diagnostics
 };
 
 // Λ, β, W, Γ, ε (1/s) and k̂(0) (rad/s³) per joint; T_σ (s).
@@ -129,14 +130,13 @@ class IADSC final : public Controller {
       : model_(model), g_(std::move(gains)), dt_(dt), n_(model.nv()),
         adaptive_(g_.adaptation_gain, g_.leakage, g_.k_hat0, dt),
         surface_rate_(g_.surface_filter_time_constant, dt, n_), nu_(n_), nu_rate_(n_), e_(n_),
-        e_dot_(n_), s_(n_), jerk_(n_), last_acceleration_(n_), sigma_(n_), coriolis_(n_),
-        qr_jerk_(n_), k_hat_(n_), nu_logged_(n_) {
+        e_dot_(n_), s_(n_), jerk_(n_), last_acceleration_(n_), coriolis_(n_), qr_jerk_(n_) {
     terms_.resize(n_, model.p());
     out.tau.resize(n_);
     out.force_command.resize(n_);
-    diagnose("sigma", sigma_);
-    diagnose("k_hat", k_hat_);
-    diagnose("nu", nu_logged_);
+    diagnose("sigma", sigma_, n_);  // IADSC.diagnostics
+    diagnose("k_hat", k_hat_, n_);
+    diagnose("nu", nu_logged_, n_);
     reset();
   }
 
@@ -187,8 +187,8 @@ class IADSC final : public Controller {
   Terms terms_;
   AdaptiveGain adaptive_;
   PseudoDifferentiator surface_rate_;
-  Vec nu_, nu_rate_, e_, e_dot_, s_, jerk_, last_acceleration_, sigma_, coriolis_, qr_jerk_,
-      k_hat_, nu_logged_;
+  Vec nu_, nu_rate_, e_, e_dot_, s_, jerk_, last_acceleration_, coriolis_, qr_jerk_;
+  Vec sigma_, k_hat_, nu_logged_;  // the diagnostics
 };
 
 }  // namespace hi
