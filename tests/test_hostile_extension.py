@@ -5,6 +5,7 @@ advancing one loop take turns and write the log a single thread writes."""
 from __future__ import annotations
 
 import threading
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -62,6 +63,12 @@ def _array(arguments: dict[str, Any], name: str, value: np.ndarray) -> dict[str,
     return out
 
 
+def _approach() -> Any:
+    """The extension's ContactAware with the thesis's approach shaping alone."""
+    approach = scenarios.contact_aware_options(scenarios.thesis_obstacles())["approach"]
+    return compiled._contact_aware(engine, SimpleNamespace(approach=approach))
+
+
 WRONG = {
     "n one too many": (lambda a, b: _with(a, n=4),
                        "the plant model has nq = 3 and nv = 3, but nq = 3 and n = 4 were given"),
@@ -110,6 +117,10 @@ WRONG = {
     "an impedance law on the joint task": (
         lambda a, b: _with(a, controller="cartesian-impedance", joint_task=True),
         "controller 'cartesian-impedance' works on an end-effector task, not the joint task"),
+    "the approach option on the joint task": (
+        lambda a, b: _with(a, joint_task=True, contact_aware=_approach()),
+        "contact_aware.approach bounds the end effector's approach: it needs an end-effector "
+        "task, not the joint task"),
     "the joint task of an arm with continuous joints": (
         lambda a, b: _with(a, joint_task=True, nq=9, n=6, p=6),
         "the joint task needs p = n = nq (revolute and prismatic joints only), got p = 6, nq = "
