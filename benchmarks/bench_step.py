@@ -13,9 +13,11 @@ model pass (every law but Yang et al.'s, which uses no model: its floor is the p
 only), the sensing pass and the RK4 stages. The same calls are timed from Python too, for the
 first controller. A loop's figure is the whole run's after its first 1 %, each 1 % of the run
 (the interval between two progress reports) taken at its best over --repeats runs on Python
-and 3 × --repeats on the compiled engine (whose controllers' runs alternate): wall-clock time
-that other work on the machine raises, so short intervals, of which one run among several
-usually misses that work, and the load average printed too. Without the compiled engine
+and, on the compiled engine, at the best of --repeats rounds of 3 runs (the controllers' runs
+alternate, and each round is followed by the floors, so that loop and floor are timed under
+the same load, each at its best): wall-clock time that other work on the machine raises,
+for minutes at a time as well as in short bursts, so short intervals, of which one run among
+several usually misses that work, and the load average printed too. Without the compiled engine
 (``pip install ./engine``) only the Python figures are printed.
 """
 
@@ -169,10 +171,15 @@ def main() -> None:
             (f"Python engine, {next(iter(laws))}", python, None),
             ("Pinocchio calls alone, from Python", floor_py, None)]
         if hybrid_impedance_engine is not None:
-            fast, _ = per_step(list(laws.values()), "compiled", args.repeats * 3)
             cpp = np.array(state[0]), np.array(state[1]), np.array(state[2])
-            floors = {kind: compiled_floor(first, *cpp, kind)     # one per kind of step
-                      for kind in {model_pass(scenario) for scenario in laws.values()}}
+            kinds = {model_pass(scenario) for scenario in laws.values()}  # one floor per kind
+            fast = [np.inf] * len(laws)
+            floors = dict.fromkeys(kinds, np.inf)
+            for _ in range(args.repeats):          # the loops and the floors alternate, so
+                times, _ = per_step(list(laws.values()), "compiled", 3)  # that both see the
+                fast = [min(a, b) for a, b in zip(fast, times, strict=True)]  # same machine
+                floors = {kind: min(floors[kind], compiled_floor(first, *cpp, kind))
+                          for kind in kinds}
             rows += [(f"compiled, {name}", us, floors[model_pass(scenario)])
                      for (name, scenario), us in zip(laws.items(), fast, strict=True)]
         for name, us, floor in rows:
