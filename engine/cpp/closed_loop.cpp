@@ -13,16 +13,14 @@ void put(double* log, int k, const Row& row) {
   Eigen::Map<Vec>(log + static_cast<long>(k) * row.size(), row.size()) = row;
 }
 
-// The rows of the end-effector terms the loop's Arms evaluate: the task's p, or 3 on the
-// joint task (p = n).
-int arm_rows(const ControllerGains& gains, int p) { return on_joint_task(gains) ? 3 : p; }
-
 }  // namespace
 
 bool on_joint_task(const ControllerGains& gains) {
   if (const auto* g = std::get_if<ABSMCPIDGains>(&gains)) return g->joint_task;
   return !std::holds_alternative<ImpedanceLawGains>(gains);
 }
+
+int arm_rows(const ControllerGains& gains, int p) { return on_joint_task(gains) ? 3 : p; }
 
 std::unique_ptr<Controller> make_controller(Arm& model, ControllerGains gains,
                                             SingularityRobustDamping damping, double dt) {

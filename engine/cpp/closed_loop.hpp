@@ -53,9 +53,12 @@ using ControllerGains = std::variant<ABSMCPIDGains, ImpedanceLawGains, ComputedT
                                      YangGains, IADSCGains>;
 
 // Whether the controller works on the joint task (the joint-space baselines, and ABSMC-PID
-// with joint_task); its Arms then evaluate the end-effector point's 3 rows, as Python's
-// JointTask keeps RobotTerms.zeros(n, 3).
+// with joint_task).
 bool on_joint_task(const ControllerGains& gains);
+
+// The rows of the end-effector terms the controller's Arms evaluate: the task's p, or 3 on the
+// joint task (p = n), as Python's JointTask keeps RobotTerms.zeros(n, 3).
+int arm_rows(const ControllerGains& gains, int p);
 
 // The controller `gains` describe on the controller's `model`, stepped every `dt` seconds.
 std::unique_ptr<Controller> make_controller(Arm& model, ControllerGains gains,
