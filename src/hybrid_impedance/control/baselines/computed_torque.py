@@ -9,7 +9,9 @@ uses, docs/method.md §1 with J = I). On the nominal plant the error obeys ``ë 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Annotated
 
+from ...model.engine_support import COMPILED
 from ...model.interfaces import ControlOutput, Gain, Measurement, Reference
 from ...model.robot import Robot
 from ...model.validation import as_vector, positive_scalar
@@ -29,8 +31,8 @@ class ComputedTorqueParams(ControllerParams, tag="computed-torque"):
     derivative_gain : K_D, 1/s (joint acceleration per rad/s of error).
     """
 
-    proportional_gain: Gain = 100.0
-    derivative_gain: Gain = 20.0
+    proportional_gain: Annotated[Gain, COMPILED] = 100.0
+    derivative_gain: Annotated[Gain, COMPILED] = 20.0
 
     def build(self, model: Robot, control_dt: float, task: Task) -> ComputedTorque:
         """The controller on the joints (``task`` must be the joint task)."""

@@ -32,9 +32,11 @@ The dynamic sliding variable σ (rad/s²) is logged as the diagnostic ``sigma``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Annotated
 
 import numpy as np
 
+from ...model.engine_support import COMPILED
 from ...model.filters import PseudoDifferentiator
 from ...model.interfaces import ControlOutput, FloatArray, Gain, Measurement, Reference
 from ...model.robot import Robot
@@ -61,13 +63,13 @@ class IADSCParams(ControllerParams, tag="iadsc"):
     surface_filter_time_constant : T_σ of the pseudo-derivative of s, s.
     """
 
-    surface_gain: Gain = 10.0
-    dynamic_surface_gain: Gain = 10.0
-    reaching_gain: Gain = 20.0
-    adaptation_gain: Gain = 100.0
-    leakage: NonNegativeGain = 0.1
-    k_hat0: NonNegativeGain = 0.0
-    surface_filter_time_constant: PositiveFloat = 0.005
+    surface_gain: Annotated[Gain, COMPILED] = 10.0
+    dynamic_surface_gain: Annotated[Gain, COMPILED] = 10.0
+    reaching_gain: Annotated[Gain, COMPILED] = 20.0
+    adaptation_gain: Annotated[Gain, COMPILED] = 100.0
+    leakage: Annotated[NonNegativeGain, COMPILED] = 0.1
+    k_hat0: Annotated[NonNegativeGain, COMPILED] = 0.0
+    surface_filter_time_constant: Annotated[PositiveFloat, COMPILED] = 0.005
 
     def build(self, model: Robot, control_dt: float, task: Task) -> IADSC:
         """The controller on the joints (``task`` must be the joint task)."""

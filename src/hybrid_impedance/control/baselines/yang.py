@@ -35,9 +35,11 @@ robot model at all (gravity is part of d and left to the DOB).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Annotated
 
 import numpy as np
 
+from ...model.engine_support import COMPILED
 from ...model.filters import PseudoDifferentiator
 from ...model.interfaces import ControlOutput, Gain, Measurement, Reference
 from ...model.robot import Robot
@@ -65,14 +67,14 @@ class YangParams(ControllerParams, tag="yang"):
     k_hat0 : k̂(0), N·m (≥ 0).
     """
 
-    nominal_inertia: Gain
-    surface_gain: Gain = 10.0
-    feedback_gain: Gain = 100.0
-    nonlinear_damping: NonNegativeGain = 0.0
-    observer_time_constant: PositiveFloat = 0.02
-    adaptation_gain: Gain = 100.0
-    leakage: NonNegativeGain = 0.0
-    k_hat0: NonNegativeGain = 0.0
+    nominal_inertia: Annotated[Gain, COMPILED]
+    surface_gain: Annotated[Gain, COMPILED] = 10.0
+    feedback_gain: Annotated[Gain, COMPILED] = 100.0
+    nonlinear_damping: Annotated[NonNegativeGain, COMPILED] = 0.0
+    observer_time_constant: Annotated[PositiveFloat, COMPILED] = 0.02
+    adaptation_gain: Annotated[Gain, COMPILED] = 100.0
+    leakage: Annotated[NonNegativeGain, COMPILED] = 0.0
+    k_hat0: Annotated[NonNegativeGain, COMPILED] = 0.0
 
     def build(self, model: Robot, control_dt: float, task: Task) -> YangDOB:
         """The controller on the joints (``task`` must be the joint task)."""
