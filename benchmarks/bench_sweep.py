@@ -8,8 +8,9 @@ on a fresh local process pool with one worker per core: in full on the compiled 
 ``--python-seeds`` (default 1 of 5: 18 and 24 runs), extrapolated to the whole study and
 labelled so (pass ``--python-seeds 5`` for the whole studies); then the shipped comparisons
 (``compare contact``, ``compare joint-space``) in one process on each engine. Process start-up
-is timed apart (a warm-up run per worker) and counted once. ``--scaling`` also prints runs per second of 2 s
-thesis runs with one worker and with every core, on a process pool and on a Dask LocalCluster.
+is timed apart (a warm-up run per worker) and counted once. ``--scaling`` also prints runs per
+second of 2 s thesis runs with one worker and with every core, on a process pool and on a Dask
+LocalCluster.
 The figures are wall-clock: other work on the machine lowers them, so the load average is
 printed too.
 """

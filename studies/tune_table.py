@@ -72,7 +72,7 @@ def _tuned(path: Path) -> tuple[Any, dict[str, Any]]:
 
 
 def target(study_dir: Path, constant: dict[str, float]) -> str:
-    """The issue's target on the contact-aware study: a feasible trial whose worst-case first
+    """The issue's target on a study (either law's): a feasible trial whose worst-case first
     impact is at most 0.5x the constant law's with free tracking within 10 % of it (each trial's
     figures are the worst over the same runs); the one of least impact if any, else the
     closest: the least impact among those that track within 10 %, or else the best tracking
@@ -114,7 +114,7 @@ def table(out: Path, robots: list[str]) -> str:
 
     rows: list[dict[str, Any]] = []
     tuned: list[tuple[str, str, dict[str, Any]]] = []
-    targets: list[tuple[str, str]] = []
+    targets: list[tuple[str, str, str]] = []
     for robot in robots:
         aware, cartesian = (out / robot / kind / "best.toml" for kind in ("aware", "cartesian"))
         if not (aware.exists() and cartesian.exists()):
@@ -136,7 +136,8 @@ def table(out: Path, robots: list[str]) -> str:
                          "ratio": f.get("impact", math.nan) / base.get("impact", math.nan),
                          "tracking_ok": f.get("tracking", math.inf)
                          <= 1.1 * base.get("tracking", math.nan)})
-        targets.append((robot, target(out / robot / "aware", figures["constant"])))
+        targets.append((robot, target(out / robot / "aware", figures["constant"]),
+                        target(out / robot / "cartesian", figures["constant"])))
         print(f"{robot}: done", flush=True)
     with open(out / "table.csv", "w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
@@ -151,9 +152,10 @@ def table(out: Path, robots: list[str]) -> str:
         lines.append(f"| {r['arm']} | {r['law']} | {r['impact']:.1f} | {r['ratio']:.2f} | "
                      f"{r['tracking']:.2f} | {'yes' if r['tracking_ok'] else 'no'} | "
                      f"{r['effort']:.1f} | {r['peak_over_limit']:.2f} | {r['saturated']:.2f} |")
-    lines += ["", "| arm | target: first impact <= 0.5x the constant law's, free tracking "
-              "within 10 % |", "|---|---|"]
-    lines += [f"| {robot} | {verdict} |" for robot, verdict in targets]
+    lines += ["", "Target: first impact <= 0.5x the constant law's, free tracking within 10 % "
+              "of it (worst of the same five runs, over each study's feasible trials)", "",
+              "| arm | contact-aware study | Cartesian study |", "|---|---|---|"]
+    lines += [f"| {robot} | {aware} | {cartesian} |" for robot, aware, cartesian in targets]
     lines += ["", "| arm | tuned law | parameters |", "|---|---|---|"]
     for robot, law, settings in tuned:
         text = ", ".join(f"{k.removeprefix('controller.')} = {v:.3g}" for k, v in settings.items()
