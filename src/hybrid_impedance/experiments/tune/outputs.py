@@ -117,7 +117,12 @@ def _scatter(ax: Any, trials: dict[str, list[Any]], i: int, j: int, file: Tuning
                        label=label, **styles[label])
     ax.set_xlabel(file.objectives[i].figure)
     ax.set_ylabel(file.objectives[j].figure)
-    ax.grid(alpha=0.3)
+    for k, axis in ((i, "x"), (j, "y")):            # a wide positive range: a log axis
+        values = np.array([t.values[k] for group in trials.values() for t in group])
+        finite = values[np.isfinite(values)]
+        if finite.size and finite.min() > 0 and finite.max() > 30 * finite.min():
+            (ax.set_xscale if axis == "x" else ax.set_yscale)("log")
+    ax.grid(alpha=0.3, which="both")
 
 
 def _pareto_png(study: Any, file: TuningFile, chosen: Any | None, folder: Path) -> Path:
