@@ -81,7 +81,7 @@ def test_a_small_study_writes_its_storage_best_toml_and_plots(small, tmp_path):
     assert "chosen among the feasible Pareto-optimal trials" in (out / "best.toml").read_text()
 
 
-def test_run_best_toml_reproduces_its_trial(small, tmp_path):
+def test_run_best_toml_reproduces_its_trial(small, tmp_path, capsys):
     out = tmp_path / "out"
     assert _tune(small, out, 3) == 0
     spec, scenario = tune.load_scenario_file(out / "best.toml")
@@ -89,7 +89,11 @@ def test_run_best_toml_reproduces_its_trial(small, tmp_path):
     trial = _study(out).trials[chosen]
     run = next(r for r in trial.user_attrs["runs"]
                if r["seed"] == scenario.simulation.seed and r["payload"] == scenario.payload_mass)
+    capsys.readouterr()
     assert main(["run", str(out / "best.toml"), "--out", str(tmp_path / "run")]) == 0
+    header = next(line for line in capsys.readouterr().out.splitlines()
+                  if line.startswith("figure"))
+    assert header.split()[1:] == ["best.toml", "constant", "c2"]     # the file's law, named
     figures = json.loads((tmp_path / "run" / "metrics.json").read_text())["variable"]
     assert figures["peak_impact_force_z"] == run["values"][0]
     assert np.linalg.norm(figures["torque_rms"]) == pytest.approx(run["values"][1], rel=1e-12)

@@ -221,8 +221,9 @@ def thesis_table(figures: dict[str, Any], branches: dict[str, str]) -> str:
             "seed's is not stated)")
 
 
-def wall_table(figures: dict[str, Any]) -> str:
-    """The wall pair's figures."""
+def wall_table(figures: dict[str, Any], label: str | None = None) -> str:
+    """The wall pair's figures; ``label`` heads the first law's column (default: "contact-aware"
+    or "variable c2", from the figures)."""
     v, c = figures["variable"], figures["constant"]
     axes = "/".join(v.get("task_axes", ["x", "y", "z"]))
     rows = [("peak z impact force (N)", _impact(figures, "variable"),
@@ -235,7 +236,7 @@ def wall_table(figures: dict[str, Any]) -> str:
              fmt(c["torque_saturated_fraction"], 2)),
             (f"free tracking RMS {axes} (mm, mrad)", fmt(v["tracking_rms_free"], 2, 1e3),
              fmt(c["tracking_rms_free"], 2, 1e3))]
-    return columns(("figure", _label(figures), "constant c2"), rows)
+    return columns(("figure", label or _label(figures), "constant c2"), rows)
 
 
 def _with_literal(literal: Scenario | None, out: str | Path,

@@ -148,7 +148,7 @@ def _run_file(args: argparse.Namespace) -> int:
     report = run_pair(pair, args.out, Progress, memory_limit=args.memory_limit,
                       engine=args.engine, write_plots=not args.no_plots,
                       write_replay=not args.no_replay)
-    print(wall_table(report.figures))
+    print(wall_table(report.figures, Path(args.scenario).name))
     for note in report.notes:
         print(note, file=sys.stderr)
     print(f"wrote {args.out}/index.html, metrics.json, variable.npz ({args.scenario}), "
