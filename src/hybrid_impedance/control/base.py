@@ -123,16 +123,26 @@ class ControllerParams(Tagged, family="controller"):
     """
 
     def __post_init__(self) -> None:
+        for name, check in self.checks().items():
+            object.__setattr__(self, name, check.apply(name, getattr(self, name)))
+
+    @classmethod
+    def checks(cls) -> dict[str, Check]:
+        """The declared or implied :class:`Check` of each init field that has one, by name.
+
+        Raises
+        ------
+        ParameterError
+            If the annotations name a type that cannot be resolved.
+        """
         try:
-            hints = get_type_hints(type(self), include_extras=True)
+            hints = get_type_hints(cls, include_extras=True)
         except NameError as err:
-            raise ParameterError(f"the field annotations of {type(self).__name__} cannot be "
+            raise ParameterError(f"the field annotations of {cls.__name__} cannot be "
                                  f"resolved ({err}); define the types they name at module "
                                  "level") from None
-        for f in fields(self):
-            check = _check_of(hints.get(f.name)) if f.init else None
-            if check is not None:
-                object.__setattr__(self, f.name, check.apply(f.name, getattr(self, f.name)))
+        found = {f.name: _check_of(hints.get(f.name)) for f in fields(cls) if f.init}
+        return {name: check for name, check in found.items() if check is not None}
 
     def theorem6_margins(self, diagnostics: Mapping[str, FloatArray]
                          ) -> tuple[FloatArray, FloatArray] | None:

@@ -87,16 +87,6 @@ CONTROLLERS: dict[type, str] = {ABSMCPIDParams: "absmc-pid",
 """The controllers the compiled engine runs (the classes themselves, not subclasses), each with
 the name the extension knows it by."""
 
-_JOINT_GAINS: dict[type, tuple[tuple[str, ...], tuple[str, ...]]] = {
-    ComputedTorqueParams: (("proportional_gain", "derivative_gain"), ()),
-    YangParams: (("nominal_inertia", "surface_gain", "feedback_gain", "nonlinear_damping",
-                  "adaptation_gain", "leakage", "k_hat0"), ("observer_time_constant",)),
-    IADSCParams: (("surface_gain", "dynamic_surface_gain", "reaching_gain", "adaptation_gain",
-                   "leakage", "k_hat0"), ("surface_filter_time_constant",)),
-}
-"""The joint-space baselines' fields as the extension takes them: the diagonal gains (n-vectors
-by name) and the time constants (s, each a 1-vector)."""
-
 CLASSES: frozenset[type] = frozenset({
     Scenario, *CONTROLLERS, Impedance, VariableC2, ContactSelection, IntegralManagement,
     ApproachShaping, ApproachSurface, EndEffectorPosition, EndEffectorPose, JointPositions,
@@ -197,9 +187,9 @@ def _controller(module: ModuleType, simulator: Simulator, params: ControllerPara
                                                 getattr(params.impedance, name), p)
                  for name in ("inertia", "damping", "stiffness")}
     else:                                                 # a joint-space baseline
-        vectors, time_constants = _JOINT_GAINS[type(params)]
-        gains = {name: as_vector(name, getattr(params, name), p) for name in vectors}
-        gains.update({name: [getattr(params, name)] for name in time_constants})
+        gains = {name: as_vector(name, getattr(params, name), p) if check.kind == "diagonal"
+                 else [getattr(params, name)]                # a time constant, s: a 1-vector
+                 for name, check in params.checks().items()}
     posture = getattr(params, "posture", None)
     if model.nv > p:                                      # μ_N and Nᵀ τ_0 (control/posture.py)
         assert isinstance(params, (ABSMCPIDParams, ImpedanceLawParams))
