@@ -36,28 +36,28 @@ HERE = Path(__file__).resolve().parent
 LAWS = ("constant", "tuned contact-aware", "tuned Cartesian")
 
 
-def _worst(scenario: Any, runs: Any, limit: np.ndarray) -> dict[str, float]:
-    """The table's figures of ``scenario``, each the worst over ``runs``."""
+def _worst(scenario: Any, file: Any, limit: np.ndarray) -> dict[str, float]:
+    """The table's figures of ``scenario``, each the worst over the tuning file's runs, scored
+    as the tuner scores a trial: its three objectives (first impact N, free tracking m at the
+    worst axis, torque RMS N·m as a norm), its effort constraint (peak command over the limit,
+    minus 1) and the steps with a saturated joint."""
     from hybrid_impedance import SimulationDiverged, metrics
     from hybrid_impedance.experiments.sweep.parameters import set_parameters
+    from hybrid_impedance.experiments.tune import Constraints
 
+    effort = Constraints(effort_limits=True)
     rows = []
-    for run in runs:
+    for run in file.robust.runs:
         one = set_parameters(scenario, {"simulation.seed": run.seed, "payload_mass": run.payload})
         try:
             result = one.run(engine="auto")
         except SimulationDiverged:
             return {"diverged": 1.0}
         s = metrics.summary(result)
-        limited = limit > 0
-        rms = [math.nan if v is None else v for v in s["tracking_rms_free"]]
-        rows.append({
-            "impact": math.inf if s["peak_impact_force_z"] is None else s["peak_impact_force_z"],
-            "tracking": 1e3 * float(np.nanmax(rms)),
-            "effort": float(np.linalg.norm(s["torque_rms"])),
-            "peak_over_limit": float(np.max(np.max(np.abs(result.tau[:, limited]), axis=0)
-                                            / limit[limited])) if limited.any() else math.nan,
-            "saturated": 100.0 * s["torque_saturated_any"]})
+        impact, tracking, torque = (o.value(s) for o in file.objectives)
+        rows.append({"impact": impact, "tracking": 1e3 * tracking, "effort": torque,
+                     "peak_over_limit": 1.0 + effort.values(result, s, limit)[0],
+                     "saturated": 100.0 * s["torque_saturated_any"]})
     return {key: max(r[key] for r in rows) for key in rows[0]} | {"diverged": 0.0}
 
 
@@ -120,14 +120,14 @@ def table(out: Path, robots: list[str]) -> str:
         if not (aware.exists() and cartesian.exists()):
             print(f"{robot}: no best.toml of both studies under {out / robot}; skipped")
             continue
-        runs = load_tuning_file(HERE / "tune_wall.toml", [f"base.robot={robot}"]).robust.runs
+        file = load_tuning_file(HERE / "tune_wall.toml", [f"base.robot={robot}"])
         constant = scenarios.wall(robot, duration=5.0)
         limit = Robot.load(constant.robot, constant.ee_frame, constant.locked_joints).effort_limit
         aware_scenario, aware_settings = _tuned(aware)
         cartesian_scenario, cartesian_settings = _tuned(cartesian)
         tuned += [(robot, "contact-aware", aware_settings),
                   (robot, "Cartesian", cartesian_settings)]
-        figures = {law: _worst(s, runs, limit) for law, s in zip(
+        figures = {law: _worst(s, file, limit) for law, s in zip(
             LAWS, (constant, aware_scenario, cartesian_scenario), strict=True)}
         for law in LAWS:
             f = figures[law]
