@@ -231,15 +231,23 @@ def test_a_divergence_is_the_same_error_with_the_same_partial_result():
                                      *stiff.obstacles[1:]))
     governed = _thesis_with(approach=_APPROACH).replace(sensors=QUIET)
     for scenario in (stiff, governed):
-        errors = []
-        for engine in ("compiled", "python"):
-            with pytest.raises(hi.SimulationDiverged) as caught:
-                scenario.run(engine=engine)
-            errors.append(caught.value)
-        fast, reference = errors
-        assert (fast.time, fast.reason) == (reference.time, reference.reason)
+        fast, reference = _diverge_on_both(scenario)
         assert fast.result.metadata["engine"] == "compiled"
-        _assert_same_run(fast.result, reference.result)
+
+
+def _diverge_on_both(scenario: hi.Scenario) -> tuple[hi.SimulationDiverged,
+                                                     hi.SimulationDiverged]:
+    """``scenario``'s divergence on the compiled and the Python engine, checked to be the same
+    error (time, reason) with the same partial result."""
+    errors = []
+    for engine in ("compiled", "python"):
+        with pytest.raises(hi.SimulationDiverged) as caught:
+            scenario.run(engine=engine)
+        errors.append(caught.value)
+    fast, reference = errors
+    assert (fast.time, fast.reason) == (reference.time, reference.reason)
+    _assert_same_run(fast.result, reference.result)
+    return fast, reference
 
 
 class _Recorder:
@@ -314,15 +322,8 @@ def test_a_joint_space_divergence_is_the_same_error_with_the_same_partial_result
     scenario = compare.joint_space_study(duration=1.0)[law]
     scenario = scenario.replace(controller=dataclasses.replace(scenario.controller,
                                                                **DIVERGING[law]))
-    errors = []
-    for engine in ("compiled", "python"):
-        with pytest.raises(hi.SimulationDiverged) as caught:
-            scenario.run(engine=engine)
-        errors.append(caught.value)
-    fast, reference = errors
-    assert (fast.time, fast.reason) == (reference.time, reference.reason)
+    _, reference = _diverge_on_both(scenario)
     assert 0.01 < reference.time < 0.1                                # s
-    _assert_same_run(fast.result, reference.result)
 
 
 def test_an_arm_with_continuous_joints_is_refused_the_joint_task_as_on_python():
