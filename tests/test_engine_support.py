@@ -9,7 +9,12 @@ from typing import Annotated
 
 import numpy as np
 
-from hybrid_impedance.model.engine_support import COMPILED, COMPILED_WHOLE, unsupported_value
+from hybrid_impedance.model.engine_support import (
+    COMPILED,
+    COMPILED_WHOLE,
+    fields_run_by,
+    unsupported_value,
+)
 
 
 @dataclass(frozen=True)
@@ -63,3 +68,9 @@ def test_nested_objects_are_checked_in_turn_and_a_class_the_engine_does_not_run_
 def test_a_field_taken_whole_is_not_looked_into():
     assert check(_Outer(settings=_Inner(new_option=3.0))) is None
     assert check(_Outer(settings=object())) is None
+
+
+def test_the_fields_an_engine_runs_are_the_declared_ones_in_the_class_order():
+    assert fields_run_by(_Outer, "compiled") == ("inner", "items", "settings")
+    assert fields_run_by(_Inner, "compiled") == ("gain",)
+    assert fields_run_by(_Inner, "mujoco") == ()

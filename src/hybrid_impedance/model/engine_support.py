@@ -26,7 +26,7 @@ from typing import Annotated, Any, get_args, get_origin, get_type_hints
 
 import numpy as np
 
-__all__ = ["COMPILED", "COMPILED_WHOLE", "Runs", "unsupported_value"]
+__all__ = ["COMPILED", "COMPILED_WHOLE", "Runs", "fields_run_by", "unsupported_value"]
 
 
 @dataclass(frozen=True)
@@ -65,6 +65,14 @@ def _declared(cls: type) -> dict[str, Runs]:
             if runs:
                 out[name] = runs[0]
     return out
+
+
+def fields_run_by(cls: type, engine: str) -> tuple[str, ...]:
+    """The init fields of the dataclass ``cls`` that ``engine`` runs at any value (declared
+    for it next to the field), in the order of the class's fields."""
+    declared = _declared(cls)
+    return tuple(f.name for f in dataclasses.fields(cls)
+                 if f.init and f.name in declared and engine in declared[f.name].engines)
 
 
 def _default(f: dataclasses.Field[Any]) -> Any:
