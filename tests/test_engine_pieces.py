@@ -222,7 +222,7 @@ def test_one_step_of_the_law_is_control_absmc_pid_on_random_states(built):
     dt = simulator.params.control_dt
     python = params.build(controller.model, dt, controller.task)
     fast = engine.Controller(compiled.loop_config(
-        engine, **compiled._controller(engine, simulator, params, python, python.task),
+        engine, **compiled._controller(simulator, params, python, python.task),
         control_dt=dt))
     model, task, p = python.model, python.task, python.dim
     rng = np.random.default_rng(2718)
@@ -270,7 +270,7 @@ def test_one_step_of_a_joint_space_law_is_its_python_counterpart_on_random_state
     simulator, q0 = on_joints(JOINT_ARMS[arm](), law).build()
     python, dt = simulator.controller, simulator.params.control_dt
     fast = engine.Controller(compiled.loop_config(
-        engine, **compiled._controller(engine, simulator, python.params, python, python.task),
+        engine, **compiled._controller(simulator, python.params, python, python.task),
         control_dt=dt))
     model, n = python.task.robot, python.dim
     q0 = np.asarray(q0, dtype=float)

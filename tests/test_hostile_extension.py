@@ -5,7 +5,6 @@ advancing one loop take turns and write the log a single thread writes."""
 from __future__ import annotations
 
 import threading
-from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -31,7 +30,7 @@ def _arguments(scenario) -> dict[str, Any]:
     for name, series in (("ref_x", run.ref_x), ("ref_v", run.ref_v), ("ref_a", run.ref_a)):
         arrays[name] = np.ascontiguousarray(series, dtype=float)
     arrays.update(compiled._noise(simulator, prm.steps))
-    return dict(**compiled._controller(engine, simulator, scenario.controller, controller,
+    return dict(**compiled._controller(simulator, scenario.controller, controller,
                                        controller.task), arrays=arrays,
                 boxes=[(*ob.center, *ob.half_extents, ob.stiffness, ob.damping)
                        for ob in simulator.contact.obstacles],
@@ -63,10 +62,22 @@ def _array(arguments: dict[str, Any], name: str, value: np.ndarray) -> dict[str,
     return out
 
 
-def _approach() -> Any:
-    """The extension's ContactAware with the thesis's approach shaping alone."""
-    approach = scenarios.contact_aware_options(scenarios.thesis_obstacles())["approach"]
-    return compiled._contact_aware(engine, SimpleNamespace(approach=approach))
+def _params(arguments: dict[str, Any], **changes: Any) -> dict[str, Any]:
+    """``arguments`` with the controller's parameters changed (a value of ``MISSING``: the
+    parameter left out)."""
+    parameters = {**arguments["parameters"], **changes}
+    return _with(arguments, parameters={k: v for k, v in parameters.items() if v is not MISSING})
+
+
+MISSING = object()
+
+
+def _approach(**surface: Any) -> dict[str, Any]:
+    """The parameters of the thesis's approach shaping, its first surface's changed."""
+    approach = compiled.parameters(
+        scenarios.contact_aware_options(scenarios.thesis_obstacles())["approach"])
+    approach["surfaces"][0].update(surface)
+    return approach
 
 
 WRONG = {
@@ -95,16 +106,36 @@ WRONG = {
                    "q0 must have nq = 3 entries and v0 n = 3, got 2 and 3"),
     "a long v0": (lambda a, b: _with(a, v0=np.zeros(9)),
                   "q0 must have nq = 3 entries and v0 n = 3, got 3 and 9"),
-    "a short gain": (lambda a, b: _with(a, gains={**a["gains"], "c1": np.ones(2)}),
-                     "gain 'c1' must have 3 entries"),
-    "a missing gain": (lambda a, b: _with(a, gains={k: g for k, g in a["gains"].items()
-                                                    if k != "leakage"}), "no gain 'leakage'"),
+    "a short gain": (lambda a, b: _params(a, c1=np.ones(2)),
+                     "parameter 'c1' must have 1 or 3 entries, got 2"),
+    "a gain of the joints' size on an end-effector task": (
+        lambda a, b: _params(a, leakage=np.ones(7)),
+        "parameter 'leakage' must have 1 or 3 entries, got 7"),
+    "a missing gain": (lambda a, b: _params(a, leakage=MISSING), "no parameter 'leakage'"),
+    "a gain that is a text": (lambda a, b: _params(a, c2_bar="fast"),
+                              "parameter 'c2_bar' must be a number or a vector, got a text"),
+    "a parameter the law does not read": (
+        lambda a, b: _params(a, new_option=1.0),
+        "parameter 'new_option' is not one controller 'absmc-pid' reads"),
+    "a parameter of a section the law does not read": (
+        lambda a, b: _params(a, approach=_approach(normal=1.0)),
+        "parameter 'approach.surfaces[0].normal' is not one controller 'absmc-pid' reads"),
+    "a face that is none": (
+        lambda a, b: _params(a, approach=_approach(face="+w")),
+        "parameter 'approach.surfaces[0].face' must be one of +x, -x, +y, -y, +z, -z, got "
+        "'+w'"),
+    "a flag that is a number": (lambda a, b: _params(a, exact_c2_rate=1.0),
+                                "parameter 'exact_c2_rate' must be a flag, got a number"),
+    "a value the tree does not hold": (
+        lambda a, b: _params(a, c1=object()),
+        "parameter 'c1' is of type object: a parameter must be None, a bool, a number, a str, "
+        "a float64 array of 1 or 2 dimensions, a dict or a list of dicts"),
     "a short torque limit": (lambda a, b: _with(a, torque_limit=np.ones(2)),
                              "torque_limit must have n entries"),
-    "a 2x2 inertia estimate": (lambda a, b: _with(a, inertia_estimate=np.eye(2)),
-                               "inertia_estimate must be p×p"),
-    "a posture of another arm": (lambda a, b: _with(a, posture=np.zeros(7)),
-                                 "posture must have nq entries"),
+    "a 2x2 inertia estimate": (lambda a, b: _params(a, inertia_estimate=np.eye(2)),
+                               "parameter 'inertia_estimate' must be 3×3, got 2×2"),
+    "a posture of another arm": (lambda a, b: _params(a, posture=np.zeros(7)),
+                                 "parameter 'posture' must have 3 entries, got 7"),
     "a controller it does not run": (lambda a, b: _with(a, controller="pid"),
                                      "no compiled controller 'pid'"),
     "no controller": (lambda a, b: _with(a, controller=""),
@@ -112,15 +143,15 @@ WRONG = {
                       "operational-space, computed-torque, yang or iadsc)"),
     "a joint-space law on an end-effector task": (
         lambda a, b: _with(a, controller="computed-torque",
-                           gains={"proportional_gain": np.ones(3), "derivative_gain": np.ones(3)}),
+                           parameters={"proportional_gain": 1.0, "derivative_gain": 1.0}),
         "controller 'computed-torque' is a joint-space law: it needs joint_task (p = n)"),
     "an impedance law on the joint task": (
         lambda a, b: _with(a, controller="cartesian-impedance", joint_task=True),
         "controller 'cartesian-impedance' works on an end-effector task, not the joint task"),
     "the approach option on the joint task": (
-        lambda a, b: _with(a, joint_task=True, contact_aware=_approach()),
-        "contact_aware.approach bounds the end effector's approach: it needs an end-effector "
-        "task, not the joint task"),
+        lambda a, b: _params(_with(a, joint_task=True), approach=_approach()),
+        "approach bounds the end effector's approach: it needs an end-effector task, not the "
+        "joint task"),
     "the joint task of an arm with continuous joints": (
         lambda a, b: _with(a, joint_task=True, nq=9, n=6, p=6),
         "the joint task needs p = n = nq (revolute and prismatic joints only), got p = 6, nq = "
@@ -184,13 +215,17 @@ JOINT_WRONG = {
         "the joint task needs p = n = nq (revolute and prismatic joints only), got p = 3, nq = "
         "2 and n = 2"),
     "a zero observer time constant": (
-        lambda j: _with(j["yang"], gains={**j["yang"]["gains"],
-                                          "observer_time_constant": np.zeros(1)}),
-        "gain 'observer_time_constant' must be finite and > 0"),
+        lambda j: _params(j["yang"], observer_time_constant=0.0),
+        "parameter 'observer_time_constant' must be finite and > 0, got 0"),
     "a time constant of two entries": (
-        lambda j: _with(j["iadsc"], gains={**j["iadsc"]["gains"],
-                                           "surface_filter_time_constant": np.ones(2)}),
-        "gain 'surface_filter_time_constant' must have 1 entries"),
+        lambda j: _params(j["iadsc"], surface_filter_time_constant=np.ones(2)),
+        "parameter 'surface_filter_time_constant' must be a number, got a vector"),
+    "a contact-aware option on a joint-space baseline": (
+        lambda j: _params(j["yang"], approach=_approach()),
+        "parameter 'approach' is not one controller 'yang' reads"),
+    "a gain of another arm's joints": (
+        lambda j: _params(j["iadsc"], surface_gain=np.ones(3)),
+        "parameter 'surface_gain' must have 1 or 2 entries, got 3"),
     "a diagnostic array of the end effector's width": (
         lambda j: _array(j["yang"], "disturbance_estimate", np.zeros((50, 3))),
         "array 'disturbance_estimate' must be C-contiguous, of shape (50, 2) and of the log's "

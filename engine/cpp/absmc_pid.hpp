@@ -11,22 +11,37 @@
 #include "arm.hpp"
 #include "contact_aware.hpp"
 #include "controller.hpp"
+#include "parameters.hpp"
 #include "posture.hpp"
 #include "taskspace.hpp"
 
 namespace hi {
 
-// Every gain is a p-vector (a diagonal; p = n on the joint task); the posture gains are
-// n-vectors.
-struct ABSMCPIDGains {
-  Vec c1, c2_bar, impedance_inertia, force_gain, adaptation_gain, leakage, reaching_gain, k_hat0;
-  bool variable_c2 = false;
-  Vec selection, eta;               // Σ and η of (3.77), with variable_c2
-  bool exact_c2_rate = false;       // add −ċ_2 z_2 to ẍ_t
-  std::optional<Mat> inertia_estimate;  // constant M̂_T (p×p), or the model's M_T
-  std::optional<PostureGains> posture;  // n > p: μ_N and the null-space torque Nᵀ τ_0
-  ContactAware contact_aware;       // the contact-aware options (control/contact_aware.py)
-  bool joint_task = false;          // x = q, J = I, M_T = M, C_T = C, G_T = G, F_e = 0
+// The schedule of the variable c_2 (3.77): Σ (1 free, 0 contact) and η (1/m²), p-vectors.
+struct VariableC2Gains : Reads {
+  using Reads::Reads;
+  Vec selection = diagonal("selection"), eta = diagonal("eta");
+};
+
+// ABSMCPIDParams's fields, read from its parameters (parameters.hpp): every gain a p-vector (a
+// diagonal; p = n on the joint task), the posture gains n-vectors.
+struct ABSMCPIDGains : Reads {
+  using Reads::Reads;
+  Vec c1 = diagonal("c1"), c2_bar = diagonal("c2_bar");  // 1/s
+  Vec impedance_inertia = diagonal("impedance_inertia");  // M_d, kg
+  Vec force_gain = diagonal("force_gain");                // k_f
+  Vec adaptation_gain = diagonal("adaptation_gain"), leakage = diagonal("leakage");  // Γ, ε
+  Vec reaching_gain = diagonal("reaching_gain");          // W, N·s/m
+  Vec k_hat0 = diagonal("k_hat0");                        // k̂(0), N
+  std::optional<VariableC2Gains> schedule = optional_section<VariableC2Gains>("variable_c2");
+  bool variable_c2 = schedule.has_value();
+  Vec selection = schedule ? schedule->selection : Vec::Zero(p());  // Σ and η of (3.77)
+  Vec eta = schedule ? schedule->eta : Vec::Zero(p());
+  bool exact_c2_rate = flag("exact_c2_rate");  // add −ċ_2 z_2 to ẍ_t
+  std::optional<Mat> inertia_estimate = optional_matrix("inertia_estimate", p(), p());  // M̂_T
+  std::optional<PostureGains> posture = part_if<PostureGains>(n() > p());  // μ_N and Nᵀ τ_0
+  ContactAware contact_aware = part<ContactAware>();  // control/contact_aware.py
+  bool joint_task = Reads::joint_task();  // x = q, J = I, M_T = M, C_T = C, G_T = G, F_e = 0
 };
 
 class ABSMCPID final : public Controller {

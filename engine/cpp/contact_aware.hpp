@@ -2,7 +2,8 @@
 // operations: the force-sensed selection Σ(t) of (3.77) (ContactSelection, run by
 // ForceSelection), the management of the integral state z_1 (3.52) (IntegralManagement, which
 // ABSMCPID applies itself) and the approach governor (ApproachShaping, run by
-// ApproachGovernor). Each option is off when its std::optional is empty.
+// ApproachGovernor). Each option is off when its std::optional is empty; each struct reads its
+// fields from the parameter tree (parameters.hpp).
 #pragma once
 
 #include <Eigen/Core>
@@ -12,6 +13,7 @@
 #include <vector>
 
 #include "arm.hpp"
+#include "parameters.hpp"
 
 namespace hi {
 
@@ -19,37 +21,52 @@ using Mask = Eigen::Array<bool, Eigen::Dynamic, 1>;
 
 // ContactSelection: touch at |F_e,i| ≥ force_on (N), release after `dwell` (s) below
 // force_off (N), then Σ_i from stiffen_from growing as Σ̇_i = ρ c_1,i Σ_i (ρ = stiffen_rate).
-struct ContactSelectionParams {
-  double force_on, force_off, dwell, stiffen_from, stiffen_rate;
+struct ContactSelectionParams : Reads {
+  using Reads::Reads;
+  double force_on = number("force_on"), force_off = number("force_off");
+  double dwell = number("dwell");
+  double stiffen_from = number("stiffen_from"), stiffen_rate = number("stiffen_rate");
 };
 
 // IntegralManagement: z_1,i integrated only while |s_i| ≤ windup_limit (m/s; always without
 // one), and at a touch the integrals kept, reset to 0, or set so that s_i = 0.
 enum class AtTouch { keep, reset, sliding };
-struct IntegralParams {
-  std::optional<double> windup_limit;
-  AtTouch at_touch = AtTouch::keep;
+struct IntegralParams : Reads {
+  using Reads::Reads;
+  std::optional<double> windup_limit = optional_number("windup_limit");
+  AtTouch at_touch = choice<AtTouch>(
+      "at_touch", {{"keep", AtTouch::keep}, {"reset", AtTouch::reset}, {"sliding", AtTouch::sliding}});
 };
 
 // ApproachSurface: the face along world axis `axis` (0, 1, 2) with outward normal sign
-// `normal` (±1) at `position` (m).
-struct ApproachSurface {
-  int axis;
-  double normal, position;
+// `normal` (±1) at `position` (m); Python's `face` ("+z": the top of a table).
+struct ApproachSurface : Reads {
+  using Reads::Reads;
+  int face = choice<int>("face", {{"+x", 0}, {"-x", 1}, {"+y", 2}, {"-y", 3}, {"+z", 4}, {"-z", 5}});
+  int axis = face / 2;
+  double normal = face % 2 ? -1.0 : 1.0;
+  double position = number("position");
 };
 
 // ApproachShaping: the faces (at most one per axis), v_c = contact_speed (m/s) and
-// T = time_constant (s).
-struct ApproachParams {
-  std::vector<ApproachSurface> surfaces;
-  double contact_speed, time_constant;
+// T = time_constant (s); an end-effector task's only.
+struct ApproachParams : Reads {
+  explicit ApproachParams(const Reader& reader) : Reads(reader) {
+    require(!joint_task(), "approach bounds the end effector's approach: it needs an "
+                           "end-effector task, not the joint task");
+  }
+  std::vector<ApproachSurface> surfaces = sections<ApproachSurface>("surfaces");
+  double contact_speed = number("contact_speed"), time_constant = number("time_constant");
 };
 
-// The options of one ABSMC-PID (each empty = off, as ABSMCPIDParams's None).
-struct ContactAware {
-  std::optional<ContactSelectionParams> selection;
-  std::optional<IntegralParams> integral;
-  std::optional<ApproachParams> approach;
+// The options of one ABSMC-PID (each empty = off, as ABSMCPIDParams's None), read from its
+// section.
+struct ContactAware : Reads {
+  using Reads::Reads;
+  std::optional<ContactSelectionParams> selection =
+      optional_section<ContactSelectionParams>("contact_selection");
+  std::optional<IntegralParams> integral = optional_section<IntegralParams>("integral");
+  std::optional<ApproachParams> approach = optional_section<ApproachParams>("approach");
 
   // ABSMCPID._aware: any option on (the sigma, z1 and approach_bound diagnostics are logged).
   bool any() const { return selection || integral || approach; }

@@ -7,6 +7,7 @@
 
 #include "arm.hpp"
 #include "controller.hpp"
+#include "parameters.hpp"
 #include "posture.hpp"
 #include "taskspace.hpp"
 
@@ -16,11 +17,20 @@ namespace hi {
 // OperationalSpaceImpedance: τ = Jᵀ (M_T ẍ_t + C_T ẋ + G_T [+ μ_N]) [+ Nᵀ τ_0], ẍ_t of (3.49).
 enum class ImpedanceLawKind { cartesian, operational_space };
 
-// The desired impedance M_d (kg), B_d (N·s/m), K_d (N/m) of (3.48), p-vectors.
-struct ImpedanceLawGains {
+// The desired impedance M_d (kg), B_d (N·s/m), K_d (N/m) of (3.48), p-vectors (Impedance).
+struct ImpedanceGains : Reads {
+  using Reads::Reads;
+  Vec inertia = diagonal("inertia"), damping = diagonal("damping");
+  Vec stiffness = diagonal("stiffness");
+};
+
+// ImpedanceLawParams's fields, read from its parameters (parameters.hpp).
+struct ImpedanceLawGains : Reads {
+  ImpedanceLawGains(const Reader& reader, ImpedanceLawKind kind) : Reads(reader), law(kind) {}
   ImpedanceLawKind law;
-  Vec inertia, damping, stiffness;
-  std::optional<PostureGains> posture;  // n > p: the null-space posture torque
+  ImpedanceGains impedance = section<ImpedanceGains>("impedance");
+  Vec inertia = impedance.inertia, damping = impedance.damping, stiffness = impedance.stiffness;
+  std::optional<PostureGains> posture = part_if<PostureGains>(n() > p());  // Nᵀ τ_0
 };
 
 class ImpedanceLaw final : public Controller {

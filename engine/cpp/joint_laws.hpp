@@ -11,12 +11,14 @@
 #include "arm.hpp"
 #include "controller.hpp"
 #include "filters.hpp"
+#include "parameters.hpp"
 
 namespace hi {
 
-// K_P (1/s²) and K_D (1/s), n-vectors.
-struct ComputedTorqueGains {
-  Vec proportional, derivative;
+// K_P (1/s²) and K_D (1/s), n-vectors (ComputedTorqueParams, read as parameters.hpp reads).
+struct ComputedTorqueGains : Reads {
+  using Reads::Reads;
+  Vec proportional = diagonal("proportional_gain"), derivative = diagonal("derivative_gain");
 };
 
 // τ = M (q̈_d − K_D ė − K_P e) + C q̇ + G at the measured state (no diagnostics).
@@ -54,11 +56,16 @@ class ComputedTorque final : public Controller {
   Vec e_, e_dot_, acceleration_, coriolis_;
 };
 
-// m̄ (kg·m²), λ (1/s), k (N·m·s/rad), κ (N·m·s²/rad²), Γ, ε, k̂(0) (N·m) per joint; T_Q (s).
-struct YangGains {
-  Vec nominal_inertia, surface_gain, feedback_gain, nonlinear_damping, adaptation_gain,
-      leakage, k_hat0;
-  double observer_time_constant;
+// m̄ (kg·m²), λ (1/s), k (N·m·s/rad), κ (N·m·s²/rad²), Γ, ε, k̂(0) (N·m) per joint; T_Q (s)
+// (YangParams).
+struct YangGains : Reads {
+  using Reads::Reads;
+  Vec nominal_inertia = diagonal("nominal_inertia"), surface_gain = diagonal("surface_gain");
+  Vec feedback_gain = diagonal("feedback_gain");
+  Vec nonlinear_damping = diagonal("nonlinear_damping");
+  Vec adaptation_gain = diagonal("adaptation_gain"), leakage = diagonal("leakage");
+  Vec k_hat0 = diagonal("k_hat0");
+  double observer_time_constant = positive("observer_time_constant");
 };
 
 // Yang et al.'s decentralized controller (docs/method.md §8): s = ė + λ e, the DOB
@@ -114,10 +121,15 @@ class YangDOB final : public Controller {
   Vec s_, k_hat_, d_hat_;  // the diagnostics
 };
 
-// Λ, β, W, Γ, ε (1/s) and k̂(0) (rad/s³) per joint; T_σ (s).
-struct IADSCGains {
-  Vec surface_gain, dynamic_surface_gain, reaching_gain, adaptation_gain, leakage, k_hat0;
-  double surface_filter_time_constant;
+// Λ, β, W, Γ, ε (1/s) and k̂(0) (rad/s³) per joint; T_σ (s) (IADSCParams).
+struct IADSCGains : Reads {
+  using Reads::Reads;
+  Vec surface_gain = diagonal("surface_gain");
+  Vec dynamic_surface_gain = diagonal("dynamic_surface_gain");
+  Vec reaching_gain = diagonal("reaching_gain");
+  Vec adaptation_gain = diagonal("adaptation_gain"), leakage = diagonal("leakage");
+  Vec k_hat0 = diagonal("k_hat0");
+  double surface_filter_time_constant = positive("surface_filter_time_constant");
 };
 
 // The adaptive dynamic sliding-mode controller: s = ė + Λ e, ṡ its pseudo-derivative,

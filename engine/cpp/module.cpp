@@ -24,6 +24,7 @@
 #include <set>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <variant>
 #include <vector>
 
@@ -65,15 +66,6 @@ T* rows(const Arrays& arrays, const std::string& name, std::size_t n_rows,
                                 std::to_string(n_rows) + ", " + std::to_string(n_cols) +
                                 ") and of the log's dtype");
   return static_cast<T*>(a.data());
-}
-
-hi::Vec gain(const std::map<std::string, hi::Vec>& gains, const std::string& name, long size) {
-  const auto found = gains.find(name);
-  if (found == gains.end()) throw std::invalid_argument("no gain '" + name + "'");
-  if (found->second.size() != size)
-    throw std::invalid_argument("gain '" + name + "' must have " + std::to_string(size) +
-                                " entries");
-  return found->second;
 }
 
 std::string size_text(long value) { return std::to_string(value); }
@@ -126,6 +118,88 @@ void check_stepping(int steps, int substeps, double physics_dt, double control_d
   }
 }
 
+// The parameter tree of a controller from the Python dict experiments/compiled.py sends
+// (parameters()): each value None, a bool, a number, a str, a float array of 1 or 2
+// dimensions, a dict (a section) or a list of dicts; `path` names the section in messages.
+hi::Parameters to_parameters(nb::handle tree, const std::string& path);
+
+hi::Parameter to_parameter(nb::handle value, const std::string& name) {
+  if (value.is_none()) return std::monostate{};
+  if (nb::isinstance<nb::bool_>(value)) return nb::cast<bool>(value);
+  if (nb::isinstance<nb::float_>(value) || nb::isinstance<nb::int_>(value))
+    return nb::cast<double>(value);
+  if (nb::isinstance<nb::str>(value)) return nb::cast<std::string>(value);
+  if (nb::isinstance<nb::dict>(value))
+    return hi::Section(std::make_shared<const hi::Parameters>(to_parameters(value, name + ".")));
+  if (nb::isinstance<nb::list>(value)) {
+    std::vector<hi::Section> out;
+    std::size_t i = 0;
+    for (nb::handle item : nb::borrow<nb::list>(value)) {
+      const std::string at = name + "[" + std::to_string(i++) + "]";
+      require(nb::isinstance<nb::dict>(item), "parameter '" + at + "' must be a dict");
+      out.push_back(std::make_shared<const hi::Parameters>(to_parameters(item, at + ".")));
+    }
+    return out;
+  }
+  nb::ndarray<const double, nb::device::cpu> array;
+  require(nb::ndarray_check(value) && nb::try_cast(value, array, false) &&
+              (array.ndim() == 1 || array.ndim() == 2),
+          "parameter '" + name + "' is of type " +
+              nb::cast<std::string>(nb::handle(value.type()).attr("__name__")) +
+              ": a parameter must be None, a bool, a number, a str, a float64 array of 1 or 2 "
+              "dimensions, a dict or a list of dicts");
+  const auto at = [&array](std::size_t i, std::size_t j) {
+    return array.data()[i * array.stride(0) + (array.ndim() == 2 ? j * array.stride(1) : 0)];
+  };
+  if (array.ndim() == 1) {
+    hi::Vec out(static_cast<long>(array.shape(0)));
+    for (std::size_t i = 0; i < array.shape(0); ++i) out(static_cast<long>(i)) = at(i, 0);
+    return out;
+  }
+  hi::Mat out(static_cast<long>(array.shape(0)), static_cast<long>(array.shape(1)));
+  for (std::size_t i = 0; i < array.shape(0); ++i)
+    for (std::size_t j = 0; j < array.shape(1); ++j)
+      out(static_cast<long>(i), static_cast<long>(j)) = at(i, j);
+  return out;
+}
+
+hi::Parameters to_parameters(nb::handle tree, const std::string& path) {
+  require(nb::isinstance<nb::dict>(tree),
+          "the parameters" + (path.empty() ? std::string() : " of '" + path + "'") +
+              " must be a dict");
+  hi::Parameters out;
+  out.path = path;
+  for (auto [key, value] : nb::borrow<nb::dict>(tree)) {
+    require(nb::isinstance<nb::str>(key), "a parameter's name must be a str");
+    const std::string name = nb::cast<std::string>(key);
+    out.values.emplace(name, to_parameter(value, path + name));
+  }
+  return out;
+}
+
+// The tree back as Python values (LoopConfig.parameters read from Python).
+nb::object to_python(const hi::Parameters& tree) {
+  nb::dict out;
+  for (const auto& [name, value] : tree.values)
+    out[name.c_str()] = std::visit(
+        [](const auto& v) -> nb::object {
+          using T = std::decay_t<decltype(v)>;
+          if constexpr (std::is_same_v<T, std::monostate>) {
+            return nb::none();
+          } else if constexpr (std::is_same_v<T, hi::Section>) {
+            return to_python(*v);
+          } else if constexpr (std::is_same_v<T, std::vector<hi::Section>>) {
+            nb::list list;
+            for (const hi::Section& item : v) list.append(to_python(*item));
+            return std::move(list);
+          } else {
+            return nb::cast(v);
+          }
+        },
+        value);
+  return std::move(out);
+}
+
 }  // namespace
 
 namespace hi {
@@ -144,78 +218,27 @@ void check_task(const LoopConfig& c) {
 }
 
 ControllerGains controller_gains(const LoopConfig& c) {
-  const auto& gains = c.gains;
-  const int p = c.p, n = c.n, nq = c.nq;
   const std::string& controller = c.controller;
-  std::optional<Mat> inertia_estimate = c.inertia_estimate;
-  std::optional<Vec> posture = c.posture;
-  if (posture && posture->size() != nq) throw std::invalid_argument("posture must have nq entries");
-  std::optional<PostureGains> posture_gains;   // n > p: the null-space posture torque
-  if (gains.count("posture_stiffness"))
-    posture_gains = PostureGains{gain(gains, "posture_stiffness", n),
-                                 gain(gains, "posture_damping", n), std::move(posture)};
   require(!controller.empty(),
           "controller must be set (absmc-pid, cartesian-impedance, operational-space, "
           "computed-torque, yang or iadsc)");
-  const auto time_constant = [&gains](const std::string& name) {  // a 1-vector, s
-    const double value = gain(gains, name, 1)(0);
-    require(positive(value), "gain '" + name + "' must be finite and > 0");
-    return value;
-  };
-  if (controller == "absmc-pid") {
-    ABSMCPIDGains g;
-    g.c1 = gain(gains, "c1", p);
-    g.c2_bar = gain(gains, "c2_bar", p);
-    g.impedance_inertia = gain(gains, "impedance_inertia", p);
-    g.force_gain = gain(gains, "force_gain", p);
-    g.adaptation_gain = gain(gains, "adaptation_gain", p);
-    g.leakage = gain(gains, "leakage", p);
-    g.reaching_gain = gain(gains, "reaching_gain", p);
-    g.k_hat0 = gain(gains, "k_hat0", p);
-    g.variable_c2 = gains.count("selection") > 0;
-    g.selection = g.variable_c2 ? gain(gains, "selection", p) : Vec::Zero(p);
-    g.eta = g.variable_c2 ? gain(gains, "eta", p) : Vec::Zero(p);
-    g.exact_c2_rate = c.exact_c2_rate;
-    if (inertia_estimate && (inertia_estimate->rows() != p || inertia_estimate->cols() != p))
-      throw std::invalid_argument("inertia_estimate must be p×p");
-    g.inertia_estimate = std::move(inertia_estimate);
-    g.posture = std::move(posture_gains);
-    g.contact_aware = c.contact_aware;
-    g.joint_task = c.joint_task;
-    require(!(c.joint_task && c.contact_aware.approach),
-            "contact_aware.approach bounds the end effector's approach: it needs an "
-            "end-effector task, not the joint task");
-    return g;
-  }
-  require(!c.contact_aware.any(), "the contact-aware options are ABSMC-PID's; controller '" +
-                                      controller + "' has none");
+  const Reader reader(c.parameters, Shape{c.p, c.n, c.nq, c.joint_task},
+                      "controller '" + controller + "'");
+  if (controller == "absmc-pid") return read<ABSMCPIDGains>(reader);
   const bool joint_law =
       controller == "computed-torque" || controller == "yang" || controller == "iadsc";
   if (joint_law)
     require(c.joint_task, "controller '" + controller +
                               "' is a joint-space law: it needs joint_task (p = n)");
-  if (controller == "computed-torque")
-    return ComputedTorqueGains{gain(gains, "proportional_gain", p),
-                               gain(gains, "derivative_gain", p)};
-  if (controller == "yang")
-    return YangGains{gain(gains, "nominal_inertia", p),   gain(gains, "surface_gain", p),
-                     gain(gains, "feedback_gain", p),     gain(gains, "nonlinear_damping", p),
-                     gain(gains, "adaptation_gain", p),   gain(gains, "leakage", p),
-                     gain(gains, "k_hat0", p),            time_constant("observer_time_constant")};
-  if (controller == "iadsc")
-    return IADSCGains{gain(gains, "surface_gain", p),    gain(gains, "dynamic_surface_gain", p),
-                      gain(gains, "reaching_gain", p),   gain(gains, "adaptation_gain", p),
-                      gain(gains, "leakage", p),         gain(gains, "k_hat0", p),
-                      time_constant("surface_filter_time_constant")};
+  if (controller == "computed-torque") return read<ComputedTorqueGains>(reader);
+  if (controller == "yang") return read<YangGains>(reader);
+  if (controller == "iadsc") return read<IADSCGains>(reader);
   if (controller == "cartesian-impedance" || controller == "operational-space") {
     require(!c.joint_task, "controller '" + controller +
                                "' works on an end-effector task, not the joint task");
-    return ImpedanceLawGains{controller == "cartesian-impedance"
-                                 ? ImpedanceLawKind::cartesian
-                                 : ImpedanceLawKind::operational_space,
-                             gain(gains, "impedance_inertia", p),
-                             gain(gains, "impedance_damping", p),
-                             gain(gains, "impedance_stiffness", p), std::move(posture_gains)};
+    return read<ImpedanceLawGains>(reader, controller == "cartesian-impedance"
+                                               ? ImpedanceLawKind::cartesian
+                                               : ImpedanceLawKind::operational_space);
   }
   throw std::invalid_argument("no compiled controller '" + controller + "'");
 }
@@ -312,31 +335,14 @@ NB_MODULE(_engine, m) {
   // 3: the contact-aware options and the two impedance baselines;
   // 4: one LoopConfig struct, the pieces bound on their own, ClosedLoop.writes;
   // 5: the joint task and the joint-space baselines, the diagnostics by name, the floor's
-  //    model_pass
-  m.attr("API_VERSION") = 5;
+  //    model_pass;
+  // 6: the controller's gains and options as one parameter tree read by name
+  //    (LoopConfig.parameters), instead of a field per option
+  m.attr("API_VERSION") = 6;
   hi::bind_pieces(m);  // TaskSpace, ContactModel, Sensors, a Controller on their own
 
-  // the contact-aware options (control/contact_aware.py), validated by the Python classes
-  nb::class_<hi::ContactSelectionParams>(m, "ContactSelection")
-      .def(nb::init<double, double, double, double, double>(), "force_on"_a, "force_off"_a,
-           "dwell"_a, "stiffen_from"_a, "stiffen_rate"_a);
-  nb::enum_<hi::AtTouch>(m, "AtTouch")
-      .value("keep", hi::AtTouch::keep)
-      .value("reset", hi::AtTouch::reset)
-      .value("sliding", hi::AtTouch::sliding);
-  nb::class_<hi::IntegralParams>(m, "IntegralManagement")
-      .def(nb::init<std::optional<double>, hi::AtTouch>(), "windup_limit"_a.none(), "at_touch"_a);
-  nb::class_<hi::ApproachSurface>(m, "ApproachSurface")
-      .def(nb::init<int, double, double>(), "axis"_a, "normal"_a, "position"_a);
-  nb::class_<hi::ApproachParams>(m, "ApproachShaping")
-      .def(nb::init<std::vector<hi::ApproachSurface>, double, double>(), "surfaces"_a,
-           "contact_speed"_a, "time_constant"_a);
-  nb::class_<hi::ContactAware>(m, "ContactAware", "ABSMC-PID's contact-aware options (None: off)")
-      .def(nb::init<std::optional<hi::ContactSelectionParams>, std::optional<hi::IntegralParams>,
-                    std::optional<hi::ApproachParams>>(),
-           "selection"_a.none(), "integral"_a.none(), "approach"_a.none());
-
-  // one line per field: an option of the loop is a field of LoopConfig and its line here
+  // one line per field: an option of the loop (not of its controller: those are the
+  // parameters) is a field of LoopConfig and its line here
   nb::class_<hi::LoopConfig>(m, "LoopConfig",
                          "The configuration of one ClosedLoop, by name (fields in SI units)")
       .def(nb::init<>())
@@ -347,10 +353,13 @@ NB_MODULE(_engine, m) {
       .def_rw("nq", &hi::LoopConfig::nq)
       .def_rw("n", &hi::LoopConfig::n)
       .def_rw("joint_task", &hi::LoopConfig::joint_task)
-      .def_rw("gains", &hi::LoopConfig::gains)
-      .def_rw("exact_c2_rate", &hi::LoopConfig::exact_c2_rate)
-      .def_rw("inertia_estimate", &hi::LoopConfig::inertia_estimate, nb::arg().none())
-      .def_rw("posture", &hi::LoopConfig::posture, nb::arg().none())
+      .def_rw("controller", &hi::LoopConfig::controller)
+      .def_prop_rw(
+          "parameters", [](const hi::LoopConfig& c) { return to_python(c.parameters); },
+          [](hi::LoopConfig& c, nb::handle tree) { c.parameters = to_parameters(tree, ""); },
+          "The controller's parameters by name (a dict of None, bools, numbers, strs, float64 "
+          "arrays, dicts and lists of dicts), read by name by the law: a name it does not "
+          "read is refused")
       .def_rw("damping", &hi::LoopConfig::damping)
       .def_rw("boxes", &hi::LoopConfig::boxes)
       .def_rw("time_constant", &hi::LoopConfig::time_constant)
@@ -363,9 +372,7 @@ NB_MODULE(_engine, m) {
       .def_rw("rk4", &hi::LoopConfig::rk4)
       .def_rw("max_joint_speed", &hi::LoopConfig::max_joint_speed)
       .def_rw("q0", &hi::LoopConfig::q0)
-      .def_rw("v0", &hi::LoopConfig::v0)
-      .def_rw("contact_aware", &hi::LoopConfig::contact_aware)
-      .def_rw("controller", &hi::LoopConfig::controller);
+      .def_rw("v0", &hi::LoopConfig::v0);
 
   nb::class_<PyClosedLoop>(m, "ClosedLoop",
                            "The closed loop of one scenario, writing into the given arrays")

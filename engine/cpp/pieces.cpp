@@ -163,8 +163,8 @@ struct PyController {
   std::unique_ptr<hi::Controller> law;
   int p;
 
-  // The law of `config` (its model, frame, sizes, task, gains, options with the contact-aware
-  // ones, damping and control_dt; the rest of a loop's configuration is not read).
+  // The law of `config` (its model, frame, sizes, task, controller and parameters, damping and
+  // control_dt; the rest of a loop's configuration is not read).
   explicit PyController(const hi::LoopConfig& c) : p(c.p) {
     hi::check_task(c);
     require(std::isfinite(c.control_dt) && c.control_dt > 0.0,

@@ -6,14 +6,18 @@
 #include <optional>
 
 #include "arm.hpp"
+#include "parameters.hpp"
 #include "taskspace.hpp"
 
 namespace hi {
 
-// K_0 (1/s²) and D_0 (1/s), n-vectors; q_0 (nq entries) or the first measured configuration.
-struct PostureGains {
-  Vec stiffness, damping;
-  std::optional<Vec> target;
+// K_0 (1/s²) and D_0 (1/s), n-vectors; q_0 (nq entries) or the first measured configuration:
+// the posture fields of ABSMCPIDParams and of the impedance baselines' parameters.
+struct PostureGains : Reads {
+  using Reads::Reads;
+  Vec stiffness = diagonal("posture_stiffness", n());
+  Vec damping = diagonal("posture_damping", n());
+  std::optional<Vec> target = optional_vector("posture", nq());
 };
 
 class NullSpacePosture {

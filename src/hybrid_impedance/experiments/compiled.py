@@ -33,6 +33,7 @@ written) runs at its default and is refused by name at any other value.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from types import ModuleType
 from typing import Any
@@ -51,7 +52,7 @@ from ..control.baselines import (
     YangDOB,
     YangParams,
 )
-from ..control.baselines._impedance_law import ImpedanceLaw, ImpedanceLawParams
+from ..control.baselines._impedance_law import ImpedanceLaw
 from ..control.contact_aware import (
     ApproachShaping,
     ApproachSurface,
@@ -67,25 +68,21 @@ from ..control.tasks import (
     JointTask,
 )
 from ..control.taskspace import SingularityRobustDamping
-from ..model.engine_support import unsupported_value
+from ..model.engine_support import fields_run_by, unsupported_value
 from ..model.interfaces import FloatArray
-from ..model.validation import as_vector
 from ..plant.contact import BoxObstacle
 from ..plant.result import SimulationResult
 from ..plant.sensors import SensorParams
 from ..plant.simulation import ProgressCallback, SimulationParams, Simulator, Viewer
 from .scenario import Scenario
 
-__all__ = ["CLASSES", "CONTROLLERS", "CompiledEngine", "load", "loop_config"]
+__all__ = ["CLASSES", "CONTROLLERS", "CompiledEngine", "load", "loop_config", "parameters"]
 
-CONTROLLERS: dict[type, str] = {ABSMCPIDParams: "absmc-pid",
-                                CartesianImpedanceParams: "cartesian-impedance",
-                                OperationalSpaceParams: "operational-space",
-                                ComputedTorqueParams: "computed-torque",
-                                YangParams: "yang",
-                                IADSCParams: "iadsc"}
-"""The controllers the compiled engine runs (the classes themselves, not subclasses), each with
-the name the extension knows it by."""
+CONTROLLERS: tuple[type[ControllerParams], ...] = (
+    ABSMCPIDParams, CartesianImpedanceParams, OperationalSpaceParams, ComputedTorqueParams,
+    YangParams, IADSCParams)
+"""The controllers the compiled engine runs (the classes themselves, not subclasses); the
+extension knows each by its tag (``ABSMCPIDParams.tag``, ``"absmc-pid"``)."""
 
 CLASSES: frozenset[type] = frozenset({
     Scenario, *CONTROLLERS, Impedance, VariableC2, ContactSelection, IntegralManagement,
@@ -145,8 +142,7 @@ class CompiledEngine:
             arrays[name] = np.ascontiguousarray(series, dtype=float)
         arrays.update(_noise(simulator, steps))
         loop = self.module.ClosedLoop(loop_config(
-            self.module, **_controller(self.module, simulator, scenario.controller, controller,
-                                       task),
+            self.module, **_controller(simulator, scenario.controller, controller, task),
             arrays=arrays,
             boxes=[(*ob.center, *ob.half_extents, ob.stiffness, ob.damping)
                    for ob in simulator.contact.obstacles],
@@ -170,74 +166,76 @@ class CompiledEngine:
         return simulator.result(run, steps, started)
 
 
-def _controller(module: ModuleType, simulator: Simulator, params: ControllerParams,
+def _controller(simulator: Simulator, params: ControllerParams,
                 controller: ABSMCPID | ImpedanceLaw | ComputedTorque | YangDOB | IADSC,
                 task: EndEffectorTask | JointTask) -> dict[str, Any]:
-    """The models, task, gains and options of the controller ``params`` built as the extension
-    takes them."""
+    """The models and the task of the controller ``params``, with its tag and its
+    :func:`parameters`, as the extension's ``LoopConfig`` takes them."""
     model, plant = task.robot, simulator.plant
-    p = controller.dim
-    gains: dict[str, Any]
-    estimate, exact_c2_rate = None, False
-    if isinstance(params, ABSMCPIDParams):
-        gains = params.vectors(p)
-        estimate, exact_c2_rate = params.inertia_estimate, params.exact_c2_rate
-    elif isinstance(params, ImpedanceLawParams):          # M_d, B_d, K_d of (3.48)
-        gains = {f"impedance_{name}": as_vector(f"impedance {name}",
-                                                getattr(params.impedance, name), p)
-                 for name in ("inertia", "damping", "stiffness")}
-    else:                                                 # a joint-space baseline
-        gains = {name: as_vector(name, getattr(params, name), p) if check.kind == "diagonal"
-                 else [getattr(params, name)]                # a time constant, s: a 1-vector
-                 for name, check in params.checks().items()}
-    posture = getattr(params, "posture", None)
-    if model.nv > p:                                      # μ_N and Nᵀ τ_0 (control/posture.py)
-        assert isinstance(params, (ABSMCPIDParams, ImpedanceLawParams))
-        gains["posture_stiffness"] = as_vector("posture_stiffness", params.posture_stiffness,
-                                               model.nv)
-        gains["posture_damping"] = as_vector("posture_damping", params.posture_damping, model.nv)
     fields: dict[str, Any] = {}
     if isinstance(task, EndEffectorTask):                 # the joint task has no task space
         damping = task.space.damping_law
         fields["damping"] = (damping.threshold, damping.max_damping)
     return dict(plant=plant.model.saveToString(), model=model.model.saveToString(),
-                frame=model.ee_id, p=p, nq=model.nq, n=model.nv,
-                joint_task=isinstance(task, JointTask),
-                gains={k: np.asarray(g, dtype=float) for k, g in gains.items()},
-                exact_c2_rate=exact_c2_rate,
-                inertia_estimate=None if estimate is None else np.asarray(estimate, dtype=float),
-                posture=None if posture is None else np.asarray(posture),
-                contact_aware=_contact_aware(module, params),
-                controller=CONTROLLERS[type(params)], **fields)
+                frame=model.ee_id, p=controller.dim, nq=model.nq, n=model.nv,
+                joint_task=isinstance(task, JointTask), controller=params.tag,
+                parameters=parameters(params), **fields)
 
 
-def _contact_aware(module: ModuleType, params: ControllerParams) -> Any:
-    """ABSMC-PID's contact-aware options (validated by their classes) as the extension's
-    ``ContactAware``, each None where it is off (all of them for another controller)."""
-    selection, integral, approach = (getattr(params, name, None) for name in
-                                     ("contact_selection", "integral", "approach"))
-    return module.ContactAware(
-        selection=None if selection is None else module.ContactSelection(
-            selection.force_on, selection.force_off, selection.dwell, selection.stiffen_from,
-            selection.stiffen_rate),
-        integral=None if integral is None else module.IntegralManagement(
-            integral.windup_limit, getattr(module.AtTouch, integral.at_touch)),
-        approach=None if approach is None else module.ApproachShaping(
-            [module.ApproachSurface(face.axis, face.normal, face.position)
-             for face in approach.surfaces], approach.contact_speed, approach.time_constant))
+def parameters(params: Any, path: str = "controller") -> dict[str, Any]:
+    """The fields of the parameter object ``params`` that the compiled engine runs (each
+    declared ``COMPILED``, :mod:`~hybrid_impedance.model.engine_support`), as the tree the
+    extension reads by name (``LoopConfig.parameters``): a nested parameter object is a dict
+    of its own such fields, a tuple of them a list of dicts; a number is a float, a flag a
+    bool, a text a str, None stays None, and an array or a tuple of numbers is a float64
+    array of 1 or 2 dimensions. Values are taken as the (validated) object holds them, in its
+    units: a scalar gain stays a scalar, which the extension broadcasts. So a new ``COMPILED``
+    field is sent with no code here, and the extension refuses by name a parameter its law
+    does not read.
+
+    Raises
+    ------
+    TypeError
+        If a field holds a value of none of those kinds (``path`` names it).
+    """
+    return {name: _parameter(getattr(params, name), f"{path}.{name}")
+            for name in fields_run_by(type(params), CompiledEngine.name)}
+
+
+def _parameter(value: Any, path: str) -> Any:
+    """One value of :func:`parameters`' tree."""
+    if value is None or isinstance(value, (bool, str)):
+        return value
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, (int, float, np.integer, np.floating)):
+        return float(value)
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return parameters(value, path)
+    if (isinstance(value, (tuple, list)) and value
+            and all(dataclasses.is_dataclass(v) and not isinstance(v, type) for v in value)):
+        return [parameters(v, f"{path}[{i}]") for i, v in enumerate(value)]
+    try:
+        array = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        array = np.empty(())
+    if array.ndim not in (1, 2):
+        raise TypeError(f"{path} = {value!r:.80} is none of what the compiled engine takes (a "
+                        "number, a flag, a text, None, an array of 1 or 2 dimensions or "
+                        "parameter objects)")
+    return array
 
 
 def loop_config(module: ModuleType, **fields: Any) -> Any:
     """The extension's ``LoopConfig`` with ``fields`` set by name: a name it does not have is an
-    AttributeError, a field left out keeps a value the extension refuses (but for the law's
+    AttributeError, a field left out keeps a value the extension refuses (but for the loop's
     own defaults). The fields, in SI units: the serialised ``plant`` and ``model``, ``frame``,
     ``p``, ``nq``, ``n``, ``joint_task`` (the joint task, p = n; else an end-effector task),
-    ``gains``, ``exact_c2_rate``, ``inertia_estimate`` (kg), ``posture`` (rad), ``damping``
-    (threshold m/rad, max_damping m²; an end-effector task's only), ``boxes``,
-    ``time_constant`` (s), ``arrays``, ``torque_limit`` (N·m), ``steps``, ``substeps``,
-    ``physics_dt`` and ``control_dt`` (s), ``rk4``, ``max_joint_speed`` (rad/s), ``q0`` (rad),
-    ``v0`` (rad/s), ``contact_aware`` (the extension's ``ContactAware``; all off if left out)
-    and ``controller`` (a name in :data:`CONTROLLERS`)."""
+    ``controller`` (the tag of a class in :data:`CONTROLLERS`) and ``parameters`` (its
+    :func:`parameters`), ``damping`` (threshold m/rad, max_damping m²; an end-effector task's
+    only), ``boxes``, ``time_constant`` (s), ``arrays``, ``torque_limit`` (N·m), ``steps``,
+    ``substeps``, ``physics_dt`` and ``control_dt`` (s), ``rk4``, ``max_joint_speed`` (rad/s),
+    ``q0`` (rad) and ``v0`` (rad/s)."""
     config = module.LoopConfig()
     for name, value in fields.items():
         setattr(config, name, value)
@@ -264,8 +262,8 @@ def _noise(simulator: Simulator, steps: int) -> dict[str, FloatArray]:
     return {"position_noise": position, "force_noise": force} if a else {"force_noise": force}
 
 
-# 5: the joint task and the joint-space baselines, the diagnostics by name
-API_VERSION = 5
+# 6: the controller's gains and options as one parameter tree read by name
+API_VERSION = 6
 """The extension's interface this module speaks: 2 checks every argument against the models it
 loads and lets two threads advance one loop (an extension of 1 trusted them); 3 runs the
 contact-aware options and the two impedance baselines; 4 takes one :func:`loop_config`
@@ -273,7 +271,9 @@ instead of 25 arguments, binds the loop's pieces on their own, reports the serie
 writes (``ClosedLoop.writes``) and refuses an array it does not know; 5 runs the joint task
 (``joint_task``) and the three joint-space baselines, logs each diagnostic a law declares by
 its name, binds any controller's step (``Controller``) and times the floor with or without
-the controller's model pass."""
+the controller's model pass; 6 takes the controller's gains and options as one tree of its
+parameters (``LoopConfig.parameters``, :func:`parameters`), read by name by the law, which
+refuses a name it does not read, instead of a ``LoopConfig`` field per option."""
 
 
 def load() -> CompiledEngine:
