@@ -412,3 +412,102 @@ def test_the_floor_times_the_pinocchio_calls_of_a_step():
         plant.model.saveToString(), model.model.saveToString(), model.ee_id, 3, q0 + 0.3,
         np.full(3, 0.5), np.ones(3), 1, 100, 2)
     assert 0.1 < floor < 1000.0                              # µs per step
+
+
+# ---------------------------------------------------------------- the parameters, generically
+def _tree_leaves(tree: dict, path: str = "") -> dict[str, object]:
+    out: dict[str, object] = {}
+    for name, value in tree.items():
+        items = (value if isinstance(value, list) else [value])
+        for i, item in enumerate(items):
+            at = f"{path}{name}" + (f"[{i}]" if isinstance(value, list) else "")
+            if isinstance(item, dict):
+                out.update(_tree_leaves(item, at + "."))
+            else:
+                out[at] = item
+    return out
+
+
+@pytest.mark.parametrize("scenario", [
+    lambda: scenarios.thesis(contact_aware=True, duration=0.05),
+    lambda: compare.contact_study(duration=0.05)["operational-space"],
+    *(lambda law=law: compare.joint_space_study(duration=0.05)[law]
+      for law in ("yang", "iadsc", "computed-torque")),
+], ids=["absmc-pid contact-aware", "operational-space", "yang", "iadsc", "computed-torque"])
+def test_the_parameters_sent_are_every_compiled_field_as_the_object_holds_it(scenario):
+    """compiled.parameters walks the declarations: each section holds exactly the fields its
+    class declares COMPILED (nested classes, tuples of them as lists), each value as the
+    validated object holds it (a scalar gain stays a float), and the extension's LoopConfig
+    holds the same tree."""
+    params = scenario().controller
+
+    def same(tree: dict, obj: object) -> None:
+        assert tuple(tree) == engine_support.fields_run_by(type(obj), "compiled")
+        for name, sent in tree.items():
+            value = getattr(obj, name)
+            if isinstance(sent, dict):
+                same(sent, value)
+            elif isinstance(sent, list):
+                assert len(sent) == len(value)
+                for item, part in zip(sent, value, strict=True):
+                    same(item, part)
+            elif isinstance(sent, np.ndarray):
+                assert sent.dtype == float and np.array_equal(sent, np.asarray(value))
+            else:
+                assert type(sent) in (float, bool, str, type(None)) and sent == value
+
+    tree = compiled.parameters(params)
+    same(tree, params)
+    config = compiled.loop_config(hybrid_impedance_engine, parameters=tree)
+    back, sent = _tree_leaves(config.parameters), _tree_leaves(tree)
+    assert back.keys() == sent.keys()
+    for name, value in sent.items():
+        assert np.array_equal(back[name], value) if isinstance(value, np.ndarray) else \
+            back[name] == value and type(back[name]) is type(value), name
+
+
+def _vectors(params, size: int, names: tuple[str, ...]):
+    """``params`` with the scalar gains ``names`` given as vectors of ``size`` equal entries."""
+    changed = {name: np.full(size, getattr(params, name)) for name in names}
+    assert all(isinstance(getattr(params, name), float) for name in names)
+    return dataclasses.replace(params, **changed)
+
+
+@pytest.mark.parametrize("case", ["thesis", "panda posture", "yang"])
+def test_a_scalar_gain_and_its_vector_give_the_same_run_bit_for_bit(case):
+    """The extension broadcasts a scalar gain (a diagonal to p entries, a posture gain to n):
+    the run is the one of the same gain given entry by entry, to the last bit."""
+    if case == "thesis":
+        base = scenarios.thesis(duration=0.3)
+        names, size = ("adaptation_gain", "leakage", "reaching_gain", "force_gain"), 3
+    elif case == "panda posture":
+        base = scenarios.wall("panda", duration=0.2)
+        names, size = ("posture_stiffness", "posture_damping"), 7
+    else:
+        base = compare.joint_space_study(duration=0.2)["yang"]
+        names, size = ("surface_gain", "adaptation_gain", "leakage"), 2
+    vectors = base.replace(controller=_vectors(base.controller, size, names))
+    assert all(isinstance(compiled.parameters(vectors.controller)[name], np.ndarray)
+               for name in names)
+    scalar, vector = base.run(engine="compiled"), vectors.run(engine="compiled")
+    for f in dataclasses.fields(scalar):
+        value = getattr(scalar, f.name)
+        if isinstance(value, np.ndarray):
+            assert np.array_equal(value, getattr(vector, f.name)), f.name
+    for name, series in scalar.diagnostics.items():
+        assert np.array_equal(series, vector.diagnostics[name]), name
+
+
+def test_a_parameter_the_engine_does_not_read_stops_the_run_naming_it(monkeypatch):
+    """A field declared COMPILED that the C++ law does not read (here one more name in the
+    tree) is refused by name when the loop is built, never run without."""
+    sent = compiled.parameters
+
+    def more(params, path="controller"):
+        tree = sent(params, path)
+        return {**tree, "new_option": 1.0} if path == "controller" else tree
+
+    monkeypatch.setattr(compiled, "parameters", more)
+    with pytest.raises(ValueError, match="^parameter 'new_option' is not one controller "
+                                         "'absmc-pid' reads$"):
+        scenarios.thesis(duration=0.02).run(engine="compiled")
