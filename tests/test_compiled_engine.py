@@ -511,3 +511,11 @@ def test_a_parameter_the_engine_does_not_read_stops_the_run_naming_it(monkeypatc
     with pytest.raises(ValueError, match="^parameter 'new_option' is not one controller "
                                          "'absmc-pid' reads$"):
         scenarios.thesis(duration=0.02).run(engine="compiled")
+
+
+def test_a_value_the_tree_cannot_hold_is_a_type_error_naming_the_field():
+    assert compiled._parameter(np.array(2.0), "controller.x") == 2.0
+    for value in (object(), np.zeros((1, 1, 1))):
+        with pytest.raises(TypeError, match=r"^controller\.x = .* is none of what the compiled "
+                                            "engine takes"):
+            compiled._parameter(value, "controller.x")

@@ -208,7 +208,8 @@ def _parameter(value: Any, path: str) -> Any:
         return value
     if isinstance(value, np.bool_):
         return bool(value)
-    if isinstance(value, (int, float, np.integer, np.floating)):
+    if isinstance(value, (int, float, np.integer, np.floating)) or (
+            isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf"):
         return float(value)
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         return parameters(value, path)
