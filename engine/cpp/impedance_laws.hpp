@@ -72,8 +72,8 @@ class ImpedanceLaw final : public Controller {
   void cartesian(const Vec& v, const double* x_d, const double* xd_dot) {
     task_errors(terms_, x_d, xd_dot, e_, e_dot_);                        // e, ė
     out.force_command = -g_.stiffness.array() * e_.array() - g_.damping.array() * e_dot_.array();
-    out.tau.noalias() = space_.J.transpose() * out.force_command;        // Jᵀ F
-    out.tau.noalias() += terms_.C * v;                                   // + C q̇
+    out.tau.noalias() = space_.J.transpose().lazyProduct(out.force_command);        // Jᵀ F
+    out.tau.noalias() += terms_.C.lazyProduct(v);                                  // + C q̇
     out.tau += terms_.G;                                                 // + G
   }
 
@@ -86,12 +86,12 @@ class ImpedanceLaw final : public Controller {
     xt_ddot_ = ad.array() - inverse_inertia_.array() * (g_.damping.array() * e_dot_.array()
                                                         + g_.stiffness.array() * e_.array()
                                                         + force_.array());   // (3.49)
-    MT_xt_.noalias() = space_.M_T * xt_ddot_;
+    MT_xt_.noalias() = space_.M_T.lazyProduct(xt_ddot_);
     out.force_command = MT_xt_;
-    out.force_command.noalias() += space_.C_T * terms_.xdot;             // + C_T ẋ
+    out.force_command.noalias() += space_.C_T.lazyProduct(terms_.xdot);            // + C_T ẋ
     out.force_command += space_.G_T;                                     // + G_T
     if (posture_) out.force_command += space_.coupling;                  // + μ_N (n > p)
-    out.tau.noalias() = space_.J.transpose() * out.force_command;        // τ = Jᵀ F_c
+    out.tau.noalias() = space_.J.transpose().lazyProduct(out.force_command);        // τ = Jᵀ F_c
   }
 
   Arm& model_;

@@ -45,7 +45,7 @@ class NullSpacePosture {
     }
     model_.difference(target_, q, offset_);                                // q ⊖ q_0
     acceleration_ = -g_.stiffness.array() * offset_.array() - g_.damping.array() * v.array();
-    tau0_.noalias() = terms.M * acceleration_;                             // M (−K_0 … − D_0 q̇)
+    tau0_.noalias() = terms.M.lazyProduct(acceleration_);                            // M (−K_0 … − D_0 q̇)
     if (gravity_) tau0_ += terms.G;                                        // + G
     space.project_null_space(tau0_);                                       // Nᵀ τ_0
     tau += tau0_;

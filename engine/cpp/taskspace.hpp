@@ -28,13 +28,39 @@ struct SingularityRobustDamping {
   }
 };
 
+// X = A⁻¹ B for a symmetric A (J Jᵀ, M, J M⁻¹ Jᵀ + λ I): by Cholesky, or by LU where A is not
+// positive definite (a singular J Jᵀ without damping: np.linalg.solve's answer), one column
+// at a time (for these small systems Eigen's blocked matrix solve packs its operands first).
+class SymmetricSolve {
+ public:
+  explicit SymmetricSolve(int size) : llt_(size), lu_(size) {}
+
+  void compute(const Mat& A) {
+    llt_.compute(A);
+    if (!definite()) lu_.compute(A);
+  }
+  bool definite() const { return llt_.info() == Eigen::Success; }
+  const Eigen::LLT<Mat>& cholesky() const { return llt_; }
+
+  void solve(const Mat& B, Mat& X) const {
+    if (definite())
+      for (Eigen::Index j = 0; j < B.cols(); ++j) X.col(j) = llt_.solve(B.col(j));
+    else
+      for (Eigen::Index j = 0; j < B.cols(); ++j) X.col(j) = lu_.solve(B.col(j));
+  }
+
+ private:
+  Eigen::LLT<Mat> llt_;
+  Eigen::PartialPivLU<Mat> lu_;
+};
+
 class TaskSpace {
  public:
   TaskSpace(int n, int p, SingularityRobustDamping law)
       : p_(p), law_(law), certified_(law.threshold * law.threshold), redundant(n > p), J(p, n),
         Jinv_T(p, n), M_T(p, p), C_T(p, p), G_T(p), coupling(Vec::Zero(p)), JJt_(p, p),
-        Jp_(n, p), MJp_(n, p), CJp_(n, p), dJJp_(p, p), MinvJt_(n, p), bias_(p, n),
-        null_velocity_(n), lambda_(p), llt_(p), lu_(p), lu_n_(n), eig_(p) {}
+        Jp_(n, p), MJp_(n, p), CJp_(n, p), dJJp_(p, p), MinvJt_(n, p), Jt_(n, p),
+        identity_(Mat::Identity(p, p)), bias_(p, n), null_velocity_(n), lambda_(p), task_(p), mass_(n), lu_(p), eig_(p) {}
 
   // J⁻ᵀ (J̄ᵀ), M_T, C_T, G_T (and μ_N at the joint velocity v, on a redundant task) at the
   // state `terms` describes. The undamped Cholesky solve comes first; its factor certifies
@@ -44,9 +70,9 @@ class TaskSpace {
     const Mat& Jt = terms.J;
     JJt_.noalias() = Jt.lazyProduct(Jt.transpose());
     double bound = 0.0;
-    llt_.compute(JJt_);
-    if (llt_.info() == Eigen::Success) {
-      const double root = llt_.matrixLLT().diagonal().prod();
+    task_.compute(JJt_);
+    if (task_.definite()) {
+      const double root = task_.cholesky().matrixLLT().diagonal().prod();
       const double det = root * root;
       bound = p_ == 1 ? det : det / std::pow(JJt_.trace() / (p_ - 1), p_ - 1);
     }
@@ -64,7 +90,7 @@ class TaskSpace {
       return;
     }
     if (certified) {
-      Jinv_T = llt_.solve(Jt);  // (J Jᵀ)⁻¹ J
+      Jinv_T = task_.cholesky().solve(Jt);  // (J Jᵀ)⁻¹ J
     } else {
       JJt_.diagonal().array() += damping;
       lu_.compute(JJt_);
@@ -83,29 +109,30 @@ class TaskSpace {
 
   // τ_0 − Jᵀ J̄ᵀ τ_0 = Nᵀ τ_0, in place (a redundant task only).
   void project_null_space(Vec& tau0) const {
-    lambda_.noalias() = Jinv_T * tau0;
-    tau0.noalias() -= J.transpose() * lambda_;
+    lambda_.noalias() = Jinv_T.lazyProduct(tau0);
+    tau0.noalias() -= J.transpose().lazyProduct(lambda_);
   }
 
  private:
   // The redundant task's terms with J̄ = M⁻¹ Jᵀ Λ, Λ = (J M⁻¹ Jᵀ + λ I)⁻¹.
   void consistent(const Terms& terms, const Vec& v) {
     J = terms.J;
-    lu_n_.compute(terms.M);
-    MinvJt_ = lu_n_.solve(J.transpose());                       // M⁻¹ Jᵀ
-    JJt_.noalias() = J * MinvJt_;
+    Jt_ = J.transpose();
+    mass_.compute(terms.M);
+    mass_.solve(Jt_, MinvJt_);                                  // M⁻¹ Jᵀ
+    JJt_.noalias() = J.lazyProduct(MinvJt_);
     JJt_.diagonal().array() += damping;                         // J M⁻¹ Jᵀ + λ I
-    lu_.compute(JJt_);
-    M_T = lu_.inverse();                                        // Λ
-    Jp_.noalias() = MinvJt_ * M_T;                              // J̄ = M⁻¹ Jᵀ Λ
+    task_.compute(JJt_);
+    task_.solve(identity_, M_T);                                // Λ
+    Jp_.noalias() = MinvJt_.lazyProduct(M_T);                   // J̄ = M⁻¹ Jᵀ Λ
     Jinv_T = Jp_.transpose();                                   // J̄ᵀ
-    bias_.noalias() = Jinv_T * terms.C;
-    bias_.noalias() -= M_T * terms.dJ;                          // J̄ᵀ C − Λ J̇
-    C_T.noalias() = bias_ * Jp_;                                // J̄ᵀ C J̄ − Λ J̇ J̄
-    G_T.noalias() = Jinv_T * terms.G;                           // G_T = J̄ᵀ G
-    null_velocity_.noalias() = -Jp_ * terms.xdot;
-    null_velocity_ += v;                                        // q̇ − J̄ ẋ
-    coupling.noalias() = bias_ * null_velocity_;                // μ_N
+    bias_.noalias() = Jinv_T.lazyProduct(terms.C);
+    bias_.noalias() -= M_T.lazyProduct(terms.dJ);               // J̄ᵀ C − Λ J̇
+    C_T.noalias() = bias_.lazyProduct(Jp_);                     // J̄ᵀ C J̄ − Λ J̇ J̄
+    G_T.noalias() = Jinv_T.lazyProduct(terms.G);                // G_T = J̄ᵀ G
+    null_velocity_ = v;
+    null_velocity_.noalias() -= Jp_.lazyProduct(terms.xdot);    // q̇ − J̄ ẋ
+    coupling.noalias() = bias_.lazyProduct(null_velocity_);     // μ_N
   }
 
   int p_;
@@ -120,11 +147,11 @@ class TaskSpace {
   double damping = 0.0;    // the λ used, m²
 
  private:
-  Mat JJt_, Jp_, MJp_, CJp_, dJJp_, MinvJt_, bias_;
+  Mat JJt_, Jp_, MJp_, CJp_, dJJp_, MinvJt_, Jt_, identity_, bias_;
   Vec null_velocity_;
   mutable Vec lambda_;
-  Eigen::LLT<Mat> llt_;
-  Eigen::PartialPivLU<Mat> lu_, lu_n_;
+  SymmetricSolve task_, mass_;  // of J Jᵀ or J M⁻¹ Jᵀ + λ I, and of M
+  Eigen::PartialPivLU<Mat> lu_;  // of J Jᵀ + λ I (a square task), as np.linalg.solve
   Eigen::SelfAdjointEigenSolver<Mat> eig_;
 };
 
