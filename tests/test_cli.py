@@ -234,12 +234,33 @@ def test_no_plots_and_no_replay_skip_those_files(tmp_path, capsys):
         "index.html"}
 
 
-def test_the_first_sweep_estimate_waits_for_a_pace(capsys):
+def test_the_first_sweep_estimate_waits_for_a_pace(capsys, monkeypatch):
     from hybrid_impedance.present.cli.sweep import _Progress
 
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)   # drawn in place, as on a terminal
     progress = _Progress(width=10)
     progress(1, 4, {"status": "ok"})
     assert capsys.readouterr().err.endswith("1/4 runs  0 not ok  estimating the time left ")
     progress(2, 4, {"status": "error"})
     assert "2/4 runs  1 not ok  0m00s left" in capsys.readouterr().err
 
+
+
+def test_progress_in_a_log_is_lines_at_most_every_ten_seconds(monkeypatch):
+    """Written to a file or a pipe, progress is whole lines (no carriage returns): the first of
+    each progress at once, then at most one per LOG_EVERY seconds, and the last always."""
+    import io
+    import math
+
+    from hybrid_impedance.present import text
+
+    clock = [1000.0]
+    monkeypatch.setattr(text.time, "monotonic", lambda: clock[0])
+    monkeypatch.setattr(text._Line, "logged", -math.inf)
+    log = io.StringIO()
+    for second, percent in ((0, 0), (4, 40), (11, 60), (12, 80), (13, 100)):
+        clock[0] = 1000.0 + second
+        text.progress_line(f"  run {percent:3d} %", percent == 100, log)
+    text.progress_line("  next   0 %", False, log)           # a new progress: shown at once
+    assert text.LOG_EVERY == 10.0
+    assert log.getvalue() == "run   0 %\nrun  60 %\nrun 100 %\nnext   0 %\n"

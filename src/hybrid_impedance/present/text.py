@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import math
+import time
 from collections.abc import Sequence
 from typing import Any
 
-__all__ = ["columns", "end_progress_line", "fmt", "progress_line"]
+__all__ = ["LOG_EVERY", "columns", "end_progress_line", "fmt", "progress_line"]
 
 
 def columns(head: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
@@ -22,19 +24,35 @@ def fmt(values: Sequence[float | None], digits: int = 1, scale: float = 1.0) -> 
     return " / ".join("—" if v is None else f"{v * scale:.{digits}f}" for v in values)
 
 
+LOG_EVERY = 10.0
+"""Seconds between two progress lines written to a stream that is not a terminal (a log)."""
+
+
 class _Line:
-    """Whether a progress line drawn in place (``\\r``) is waiting for its end on stderr."""
+    """Whether a progress line drawn in place (``\\r``) is waiting for its end on stderr, and
+    when a progress line was last written to a log."""
 
     open = False
+    logged = -math.inf
 
 
 def progress_line(text: str, done: bool, stream: Any = None) -> None:
-    """Draw ``text`` in place of the current progress line on ``stream`` (stderr), ending the
-    line when ``done``."""
+    """Show ``text`` as the current progress on ``stream`` (stderr): on a terminal, drawn in
+    place of the previous progress line, the line ended when ``done``; on anything else (a
+    log file, a pipe), written as a line of its own: the first of a progress at once, then at
+    most one every :data:`LOG_EVERY` seconds, and the last (``done``) always, so that a log
+    holds lines, not one line of carriage returns."""
     import sys
 
-    print(f"\r{text}", end="\n" if done else "", file=sys.stderr if stream is None else stream,
-          flush=True)
+    out = sys.stderr if stream is None else stream
+    isatty = getattr(out, "isatty", None)
+    if not (callable(isatty) and isatty()):
+        now = time.monotonic()
+        if done or now - _Line.logged >= LOG_EVERY:
+            print(text.strip(), file=out, flush=True)
+            _Line.logged = -math.inf if done else now   # the next progress starts afresh
+        return
+    print(f"\r{text}", end="\n" if done else "", file=out, flush=True)
     _Line.open = not done
 
 
