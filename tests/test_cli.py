@@ -235,9 +235,11 @@ def test_no_plots_and_no_replay_skip_those_files(tmp_path, capsys):
 
 
 def test_the_first_sweep_estimate_waits_for_a_pace(capsys, monkeypatch):
+    from hybrid_impedance.present import text
     from hybrid_impedance.present.cli.sweep import _Progress
 
     monkeypatch.setattr(sys.stderr, "isatty", lambda: True)   # drawn in place, as on a terminal
+    monkeypatch.setattr(text._Line, "open", False)     # restored after: the line is left open
     progress = _Progress(width=10)
     progress(1, 4, {"status": "ok"})
     assert capsys.readouterr().err.endswith("1/4 runs  0 not ok  estimating the time left ")
