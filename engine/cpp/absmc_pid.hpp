@@ -33,10 +33,8 @@ struct ABSMCPIDGains : Reads {
   Vec adaptation_gain = diagonal("adaptation_gain"), leakage = diagonal("leakage");  // Γ, ε
   Vec reaching_gain = diagonal("reaching_gain");          // W, N·s/m
   Vec k_hat0 = diagonal("k_hat0");                        // k̂(0), N
-  std::optional<VariableC2Gains> schedule = optional_section<VariableC2Gains>("variable_c2");
-  bool variable_c2 = schedule.has_value();
-  Vec selection = schedule ? schedule->selection : Vec::Zero(p());  // Σ and η of (3.77)
-  Vec eta = schedule ? schedule->eta : Vec::Zero(p());
+  // Σ and η of (3.77), or a constant c_2
+  std::optional<VariableC2Gains> variable_c2 = optional_section<VariableC2Gains>("variable_c2");
   bool exact_c2_rate = flag("exact_c2_rate");  // add −ċ_2 z_2 to ẍ_t
   std::optional<Mat> inertia_estimate = optional_matrix("inertia_estimate", p(), p());  // M̂_T
   std::optional<PostureGains> posture = part_if<PostureGains>(n() > p());  // μ_N and Nᵀ τ_0
@@ -49,10 +47,11 @@ class ABSMCPID final : public Controller {
   ABSMCPID(Arm& model, ABSMCPIDGains gains, SingularityRobustDamping damping, double dt)
       : model_(model), g_(std::move(gains)), n_(model.nv()),
         p_(static_cast<int>(g_.c1.size())), dt_(dt), joints_(g_.joint_task),
-        space_(n_, p_, damping), free_(1.0 - g_.selection.array()),
+        space_(n_, p_, damping),
+        free_(g_.variable_c2 ? Vec(1.0 - g_.variable_c2->selection.array()) : Vec::Ones(p_)),
         md_c1_(g_.impedance_inertia.cwiseProduct(g_.c1)),
         adaptive_(g_.adaptation_gain, g_.leakage, g_.k_hat0, dt),
-        contact_axes_(g_.variable_c2 ? Mask(g_.selection.array() == 0.0)
+        contact_axes_(g_.variable_c2 ? Mask(g_.variable_c2->selection.array() == 0.0)
                                      : Mask::Constant(p_, true)),
         held_(p_), aware_(g_.contact_aware.any()) {
     const ContactAware& options = g_.contact_aware;
@@ -126,15 +125,15 @@ class ABSMCPID final : public Controller {
     if (!g_.variable_c2) {
       c2_ = g_.c2_bar;
       c2_rate_.setZero();
-    } else if (!selection_) {                                     // (3.77)
-      soft_ = free_.array() * g_.c2_bar.array() * (-g_.eta.array() * z2_.array() * z2_.array()).exp();
+    } else if (const auto eta = g_.variable_c2->eta.array(); !selection_) {  // (3.77)
+      soft_ = free_.array() * g_.c2_bar.array() * (-eta * z2_.array() * z2_.array()).exp();
       c2_ = g_.c2_bar - soft_;
-      c2_rate_ = 2.0 * g_.eta.array() * z2_.array() * z2_dot_.array() * soft_.array();
+      c2_rate_ = 2.0 * eta * z2_.array() * z2_dot_.array() * soft_.array();
     } else {                                                      // (3.77) with the sensed Σ(t)
-      exponential_ = g_.c2_bar.array() * (-g_.eta.array() * z2_.array() * z2_.array()).exp();
+      exponential_ = g_.c2_bar.array() * (-eta * z2_.array() * z2_.array()).exp();
       soft_ = (1.0 - selection_->sigma.array()) * exponential_.array();
       c2_ = g_.c2_bar - soft_;
-      c2_rate_ = 2.0 * g_.eta.array() * z2_.array() * z2_dot_.array() * soft_.array()
+      c2_rate_ = 2.0 * eta * z2_.array() * z2_dot_.array() * soft_.array()
                  + selection_->rate.array() * exponential_.array();
     }
     const auto c2 = c2_.array();

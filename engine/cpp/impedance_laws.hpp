@@ -29,7 +29,6 @@ struct ImpedanceLawGains : Reads {
   ImpedanceLawGains(const Reader& reader, ImpedanceLawKind kind) : Reads(reader), law(kind) {}
   ImpedanceLawKind law;
   ImpedanceGains impedance = section<ImpedanceGains>("impedance");
-  Vec inertia = impedance.inertia, damping = impedance.damping, stiffness = impedance.stiffness;
   std::optional<PostureGains> posture = part_if<PostureGains>(n() > p());  // Nᵀ τ_0
 };
 
@@ -37,7 +36,7 @@ class ImpedanceLaw final : public Controller {
  public:
   ImpedanceLaw(Arm& model, ImpedanceLawGains gains, SingularityRobustDamping damping)
       : model_(model), g_(std::move(gains)), p_(model.p()), space_(model.nv(), p_, damping),
-        inverse_inertia_(1.0 / g_.inertia.array()), e_(p_), e_dot_(p_), force_(p_),
+        inverse_inertia_(1.0 / g_.impedance.inertia.array()), e_(p_), e_dot_(p_), force_(p_),
         xt_ddot_(p_), MT_xt_(p_) {
     // the posture torque carries G only where the task force carries G_T = J̄ᵀ G
     if (g_.posture)
@@ -46,8 +45,8 @@ class ImpedanceLaw final : public Controller {
     terms_.resize(n, p_);
     out.tau.resize(n);
     out.force_command.resize(p_);
-    diagnose("damping_d", g_.damping, p_);      // the constant impedance as diagnostics
-    diagnose("stiffness_d", g_.stiffness, p_);
+    diagnose("damping_d", g_.impedance.damping, p_);  // the constant impedance as diagnostics
+    diagnose("stiffness_d", g_.impedance.stiffness, p_);
     reset();
   }
 
@@ -71,7 +70,8 @@ class ImpedanceLaw final : public Controller {
   // τ = Jᵀ (−K_d e − B_d ė) + C q̇ + G
   void cartesian(const Vec& v, const double* x_d, const double* xd_dot) {
     task_errors(terms_, x_d, xd_dot, e_, e_dot_);                        // e, ė
-    out.force_command = -g_.stiffness.array() * e_.array() - g_.damping.array() * e_dot_.array();
+    const ImpedanceGains& imp = g_.impedance;
+    out.force_command = -imp.stiffness.array() * e_.array() - imp.damping.array() * e_dot_.array();
     out.tau.noalias() = space_.J.transpose().lazyProduct(out.force_command);        // Jᵀ F
     out.tau.noalias() += terms_.C.lazyProduct(v);                                  // + C q̇
     out.tau += terms_.G;                                                 // + G
@@ -83,8 +83,9 @@ class ImpedanceLaw final : public Controller {
     const Eigen::Map<const Vec> ad(xd_ddot, p_);
     task_force(measured_force, force_);
     task_errors(terms_, x_d, xd_dot, e_, e_dot_);                        // e, ė
-    xt_ddot_ = ad.array() - inverse_inertia_.array() * (g_.damping.array() * e_dot_.array()
-                                                        + g_.stiffness.array() * e_.array()
+    const ImpedanceGains& imp = g_.impedance;
+    xt_ddot_ = ad.array() - inverse_inertia_.array() * (imp.damping.array() * e_dot_.array()
+                                                        + imp.stiffness.array() * e_.array()
                                                         + force_.array());   // (3.49)
     MT_xt_.noalias() = space_.M_T.lazyProduct(xt_ddot_);
     out.force_command = MT_xt_;

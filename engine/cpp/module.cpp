@@ -148,19 +148,8 @@ hi::Parameter to_parameter(nb::handle value, const std::string& name) {
               nb::cast<std::string>(nb::handle(value.type()).attr("__name__")) +
               ": a parameter must be None, a bool, a number, a str, a float64 array of 1 or 2 "
               "dimensions, a dict or a list of dicts");
-  const auto at = [&array](std::size_t i, std::size_t j) {
-    return array.data()[i * array.stride(0) + (array.ndim() == 2 ? j * array.stride(1) : 0)];
-  };
-  if (array.ndim() == 1) {
-    hi::Vec out(static_cast<long>(array.shape(0)));
-    for (std::size_t i = 0; i < array.shape(0); ++i) out(static_cast<long>(i)) = at(i, 0);
-    return out;
-  }
-  hi::Mat out(static_cast<long>(array.shape(0)), static_cast<long>(array.shape(1)));
-  for (std::size_t i = 0; i < array.shape(0); ++i)
-    for (std::size_t j = 0; j < array.shape(1); ++j)
-      out(static_cast<long>(i), static_cast<long>(j)) = at(i, j);
-  return out;
+  if (array.ndim() == 1) return nb::cast<hi::Vec>(value);  // nanobind's Eigen casters
+  return nb::cast<hi::Mat>(value);
 }
 
 hi::Parameters to_parameters(nb::handle tree, const std::string& path) {
