@@ -198,7 +198,7 @@ def run_study(study: Study, out: str | Path | None = None, executor: Executor | 
         runs = {**done, **_execute(todo, engines, _executor(executor, workers), progress,
                                    None if folder is None else folder / CHECKPOINT)}
         result = table(study, points, runs)
-        files = () if folder is None else write_table(result, folder)
+        files: tuple[Path, ...] = () if folder is None else write_table(result, folder)
         if report is not None:
             files = (*files, *report(result))
     return SweepOutcome(result, executed=len(todo), reused=len(done), files=files,
