@@ -23,7 +23,10 @@ def test_ruff_reports_no_error_on_the_repository():
 def test_the_tools_that_judge_the_code_are_pinned_exactly():
     """A range (``mypy>=1.10``) installs the newest mypy on a new machine, which may report
     what CI's did not: every checker, linter and stub package of the test extra is ``==``."""
-    import tomllib
+    try:
+        import tomllib
+    except ModuleNotFoundError:                    # Python 3.10
+        import tomli as tomllib
 
     extra = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"][
         "optional-dependencies"]["test"]
