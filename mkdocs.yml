@@ -10,6 +10,7 @@ nav:
   - How-tos:
       - Your robot: how-to/your-robot.md
       - Your controller: how-to/your-controller.md
+      - Your trajectory: how-to/your-trajectory.md
       - Sweeps: how-to/sweeps.md
       - Tuning: how-to/tuning.md
       - Engines: how-to/engines.md
