@@ -145,3 +145,18 @@ def test_one_step_and_integrator_for_every_plant_and_ours_refuses_mujocos_own():
                                                 r"'rk4': run with engine='mujoco' or choose one "
                                                 r"of those$"):
         implicit.run()
+
+
+@pytest.mark.parametrize("name, where", [
+    ("duration", r"it is simulation\.duration: scenario\.replace\(simulation=dataclasses\."
+                 r"replace\(scenario\.simulation, duration=\.\.\.\)\); or scenario\.with_"),
+    ("c1", r"it is controller\.c1: "),
+    ("stiff", r"the fields are blend_duration, controller, "),
+])
+def test_replace_with_a_field_of_a_section_names_the_section(name, where):
+    """``replace(duration=3.0)`` was a TypeError; a field that lives in a section is named
+    with its section, one that is nowhere lists the scenario's fields."""
+    with pytest.raises(hi.ParameterError, match=rf"^Scenario has no field '{name}'; {where}"):
+        scenarios.thesis().replace(**{name: 3.0})
+    again = scenarios.thesis().with_duration(3.0).replace(payload_mass=1.0)
+    assert (again.simulation.duration, again.payload_mass) == (3.0, 1.0)

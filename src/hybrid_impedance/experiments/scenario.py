@@ -160,10 +160,36 @@ class Scenario:
 
     # ------------------------------------------------------------------ variants
     def replace(self, **changes: Any) -> Scenario:
-        """A copy with some fields changed (``dataclasses.replace``)."""
+        """A copy with some fields changed (``dataclasses.replace``), validated as a new
+        scenario is.
+
+        Raises
+        ------
+        ParameterError
+            For a name that is not a field of the scenario, naming the section that holds a
+            field of that name (``duration`` is ``simulation.duration``) and how to set it.
+        """
+        names = {f.name for f in dataclasses.fields(self) if f.init}
+        for name in changes:
+            if name not in names:
+                raise ParameterError(f"Scenario has no field {name!r}; {self._where(name)}")
         return dataclasses.replace(self, **changes)
 
+    def _where(self, name: str) -> str:
+        """Where a field ``name`` that the scenario lacks is: the section holding it, or the
+        scenario's own fields."""
+        for section in dataclasses.fields(self):
+            value = getattr(self, section.name)
+            if dataclasses.is_dataclass(value) and name in {f.name for f in
+                                                            dataclasses.fields(value)}:
+                part = section.name
+                return (f"it is {part}.{name}: scenario.replace({part}=dataclasses.replace("
+                        f"scenario.{part}, {name}=...))"
+                        + ("; or scenario.with_duration(...)" if name == "duration" else ""))
+        return f"the fields are {', '.join(sorted(f.name for f in dataclasses.fields(self)))}"
+
     def with_duration(self, duration: float) -> Scenario:
+        """A copy that runs for ``duration`` seconds (``simulation.duration``)."""
         return self.replace(simulation=dataclasses.replace(self.simulation, duration=duration))
 
     # ------------------------------------------------------------------ serialisation
