@@ -16,10 +16,12 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
+from math import factorial
 from typing import Annotated, Protocol
 
 import numpy as np
 import pinocchio as pin
+from numpy.polynomial.polynomial import polyval
 
 from ..model.engine_support import COMPILED
 from ..model.errors import UnsupportedError
@@ -122,6 +124,14 @@ class TaskSpec(Tagged, ABC, family="task"):
         """(T, p) task error along a run."""
         return positions - references
 
+    def reference_rates(self, positions: FloatArray, velocities: FloatArray,
+                        accelerations: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """The (T, p) velocity and acceleration of a reference sampled in the task's
+        coordinates, as the runtime task measures its own velocity ẋ: the coordinates' own
+        derivatives here; a task whose velocity is not the rate of its coordinates (the pose's
+        angular velocity) converts them."""
+        return velocities, accelerations
+
 
 @dataclass(frozen=True)
 class EndEffectorPosition(TaskSpec, tag="ee-position"):
@@ -152,6 +162,9 @@ class EndEffectorPosition(TaskSpec, tag="ee-position"):
 class EndEffectorPose(TaskSpec, tag="ee-pose"):
     """The end-effector frame's pose (p = 6): its origin (m), then its orientation as a
     rotation vector log3(R) (rad); the error of the orientation is log3(R R_dᵀ), world frame.
+    Its velocity is the frame's linear and angular velocity, world frame, so a reference's
+    rotation-vector rates become the angular velocity and acceleration of R_d = exp3(r_d)
+    (:meth:`reference_rates`, docs/method.md §1).
 
     Parameters
     ----------
@@ -178,6 +191,62 @@ class EndEffectorPose(TaskSpec, tag="ee-pose"):
             out[k, 3:] = pin.log3(pin.exp3(r) @ pin.exp3(r_d).T)
         return out
 
+    def reference_rates(self, positions: FloatArray, velocities: FloatArray,
+                        accelerations: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """The linear velocity and acceleration as sampled (m/s, m/s²), then the angular
+        velocity ω_d = J_l(r_d) ṙ_d (rad/s) and acceleration ω̇_d = J_l(r_d) r̈_d + J̇_l ṙ_d
+        (rad/s²) of R_d = exp3(r_d), world frame (Ṙ_d R_dᵀ = [ω_d]×); ω_d = ṙ_d only while
+        the rotation axis stays fixed."""
+        velocities, accelerations = velocities.copy(), accelerations.copy()
+        for k, (r, r_dot, r_ddot) in enumerate(zip(positions[:, 3:], velocities[:, 3:],
+                                                   accelerations[:, 3:], strict=True)):
+            velocities[k, 3:], accelerations[k, 3:] = angular_rates(r, r_dot, r_ddot)
+        return velocities, accelerations
+
+
+def angular_rates(r: FloatArray, r_dot: FloatArray,
+                  r_ddot: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """The angular velocity ω (rad/s) and acceleration ω̇ (rad/s²), world frame, of
+    R(t) = exp3(r(t)) for a rotation vector r (rad) and its rates ṙ, r̈.
+
+    ω = J_l(r) ṙ with the left Jacobian of SO(3), J_l(r) = J_r(−r) (Pinocchio's ``Jexp3`` is
+    the right one, J_r), and ω̇ = J_l(r) r̈ + J̇_l ṙ. With θ = |r|, J_l = I + α(θ)[r]× +
+    β(θ)[r]×², α = (1 − cos θ)/θ², β = (θ − sin θ)/θ³ (Barfoot, *State Estimation for
+    Robotics*, 2017, eq. 7.77a), so, since ṙ × ṙ = 0,
+    ``J̇_l ṙ = (α′/θ)(rᵀṙ) r × ṙ + (β′/θ)(rᵀṙ) r × (r × ṙ) + β ṙ × (r × ṙ)``.
+    """
+    J_l = pin.Jexp3(-r)
+    beta, alpha_rate, beta_rate = _left_jacobian_coefficients(float(np.linalg.norm(r)))
+    r_cross = np.cross(r, r_dot)
+    along = float(r @ r_dot)
+    rate = (alpha_rate * along * r_cross + beta_rate * along * np.cross(r, r_cross)
+            + beta * np.cross(r_dot, r_cross))
+    return J_l @ r_dot, J_l @ r_ddot + rate
+
+
+_SERIES_BELOW = 1.0
+"""θ (rad) below which :func:`_left_jacobian_coefficients` sums their Taylor series (the
+closed forms lose up to ε/θ⁴ to cancellation; there the series' first omitted term is below
+1e-17)."""
+
+_SERIES = np.array([[(-1.0) ** k / factorial(2 * k + 3) for k in range(8)],
+                    [(-1.0) ** (k + 1) * 2 * (k + 1) / factorial(2 * k + 4) for k in range(8)],
+                    [(-1.0) ** (k + 1) * 2 * (k + 1) / factorial(2 * k + 5) for k in range(8)]])
+"""The Taylor coefficients in θ² of β, α′/θ and β′/θ (one row each): from
+α = Σ (−1)ᵏ θ²ᵏ/(2k + 2)! and β = Σ (−1)ᵏ θ²ᵏ/(2k + 3)!, k ≥ 0."""
+
+
+def _left_jacobian_coefficients(theta: float) -> tuple[float, float, float]:
+    """β(θ) = (θ − sin θ)/θ³ and the rates α′(θ)/θ, β′(θ)/θ of the left Jacobian's
+    coefficients (see :func:`angular_rates`), θ in rad."""
+    if theta < _SERIES_BELOW:
+        beta, alpha_rate, beta_rate = polyval(theta * theta, _SERIES.T)
+        return float(beta), float(alpha_rate), float(beta_rate)
+    s, c = np.sin(theta), np.cos(theta)
+    return ((theta - s) / theta**3,
+            (theta * s - 2.0 * (1.0 - c)) / theta**4,
+            (theta * (1.0 - c) - 3.0 * (theta - s)) / theta**5)
+
 
 @dataclass(frozen=True)
 class JointPositions(TaskSpec, tag="joints"):
@@ -203,7 +272,8 @@ class EndEffectorTask:
     For p = 6 the task velocity is the frame's spatial velocity in ``LOCAL_WORLD_ALIGNED``
     (linear, then angular) and the orientation error is ``log3(R R_dᵀ)`` (world frame), with the
     desired orientation R_d given in the reference as a rotation vector; ė uses ω − ω_d, the
-    usual first-order model of the orientation error's rate (exact at zero error).
+    usual first-order model of the orientation error's rate (exact at zero error), with ω_d
+    the reference's angular velocity (:meth:`EndEffectorPose.reference_rates`).
     Evaluates the *controller's* model of the robot (nominal masses), never the plant.
 
     Parameters

@@ -49,8 +49,10 @@ class Measurement:
 
 
 class Reference(NamedTuple):
-    """Desired task motion at one instant: x_d, ẋ_d, ẍ_d in the task's coordinates (m for a
-    position, rad for an orientation or a joint)."""
+    """Desired task motion at one instant: x_d in the task's coordinates (m for a position,
+    rad for an orientation or a joint), ẋ_d and ẍ_d as the task measures its velocity (for an
+    orientation the angular velocity ω_d, rad/s, and its rate, rad/s², world frame: see
+    :meth:`TaskCoordinates.reference_rates`)."""
 
     position: FloatArray
     velocity: FloatArray
@@ -112,8 +114,9 @@ class Trajectory(Protocol):
 
 
 class TaskCoordinates(Protocol):
-    """What the simulator needs of a task to log it at the true state: its axes, its
-    coordinates along a run and the error in its own coordinates."""
+    """What the simulator needs of a task: to log it at the true state, its axes, its
+    coordinates along a run and the error in its own coordinates; to hand the controller its
+    reference, the reference's rates in the task's velocity."""
 
     def axis_names(self, robot: Robot) -> tuple[str, ...]:
         """One label per task axis, e.g. ("x", "y", "z")."""
@@ -127,4 +130,11 @@ class TaskCoordinates(Protocol):
     def errors(self, positions: FloatArray, references: FloatArray) -> FloatArray:
         """(T, p) task error of ``positions`` against ``references`` (a rotation-vector error
         for orientation axes)."""
+        ...
+
+    def reference_rates(self, positions: FloatArray, velocities: FloatArray,
+                        accelerations: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """The (T, p) velocity and acceleration of a reference sampled in the task's
+        coordinates (a :class:`Trajectory`'s derivatives of ``positions``), as the task
+        measures its own velocity (an orientation's angular velocity and its rate)."""
         ...

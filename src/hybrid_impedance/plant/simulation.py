@@ -222,7 +222,8 @@ class Simulator:
     contact : the obstacles.
     trajectory : the task reference, in the task's coordinates.
     params : time stepping.
-    task : the task's coordinates and error at the true state, for the log
+    task : the task's coordinates and error at the true state, for the log, and the
+        reference's rates in the task's velocity, for the controller
         (a :class:`~hybrid_impedance.control.tasks.TaskSpec`).
     metadata : JSON-serialisable description stored with the result (e.g. the scenario).
     torque_limit : (n,) actuator effort limits (N·m) the command is clipped at, or None for
@@ -397,6 +398,7 @@ class Simulator:
         if ref_x.shape[1] != p:
             raise ParameterError(f"the reference has {ref_x.shape[1]} coordinates; the "
                                  f"controller's task has {p}: give a reference of the task")
+        ref_v, ref_a = self.task.reference_rates(ref_x, ref_v, ref_a)
         series: dict[str, FloatArray] = {name: np.zeros((steps, nq))
                                          for name in ("q", "q_measured")}
         series.update({name: np.zeros((steps, n)) for name in ("v", "v_measured", "tau",
@@ -446,7 +448,8 @@ class RunLog:
     Attributes
     ----------
     t : (T,) control instants, s.
-    ref_x, ref_v, ref_a : (T, p) the reference and its first two derivatives at t.
+    ref_x, ref_v, ref_a : (T, p) the reference at t, its velocity and acceleration as the
+        task measures its own (``TaskCoordinates.reference_rates``).
     series : the logged series of :class:`SimulationResult` by name (``q``, ``v``,
         ``q_measured``, ``v_measured``, ``tau``, ``tau_applied``, ``x``, ``force``,
         ``force_command``), each (T, ·).
