@@ -154,8 +154,11 @@ def test_a_user_controller_runs_in_a_scenario_and_a_sweep(tmp_path):
     assert rebuilt.controller == TaskPD()
     _assert_same(result, rebuilt.run())
     saved = plots.save_all({"pd": result}, tmp_path)
-    assert {"sliding", "impedance"} == set(saved.skipped)            # no s, k̂, c_2: skipped
-    assert len(saved.written) == 4
+    assert saved.skipped == {                       # no s, k̂, c_2, and no contact in 0.5 s
+        "sliding": "no run has the diagnostics ['s', 'k_hat']",
+        "impedance": "no run has the diagnostics ['c2', 'damping_d', 'stiffness_d']",
+        "forces": "no run touched anything (F_e = 0 throughout)"}
+    assert len(saved.written) == 3
     study = Study(base=base.with_duration(0.3),
                   sweeps=(Sweep("gain", grid={"controller.stiffness": [200.0, 400.0]}),))
     with ThreadPoolExecutor(1) as pool:

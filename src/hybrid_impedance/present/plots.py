@@ -1,9 +1,14 @@
 """Matplotlib figures of simulation results, in the spirit of the seed's Figures 3.3–3.6.
 
 Every function takes ``{label: SimulationResult}`` (one or more runs drawn on the same axes) and
-returns a :class:`matplotlib.figure.Figure`. They work for any task (p = 3, p = 6, joints) and
-any controller; :func:`save_all` skips, with a note, a figure whose data a run lacks (the
-sliding variable of a controller that has none, a Cartesian path of a joint task).
+returns a :class:`matplotlib.figure.Figure`, which it neither shows nor saves: save it with
+:func:`save_figure` (or ``fig.savefig``), show it with ``matplotlib.pyplot.show()``; a notebook
+draws it inline. They work for any task (p = 3, p = 6, joints), any controller and runs of
+different tasks together: each panel is one task axis, labelled with its unit, and each run is
+drawn on the axes of its own task. Data a run lacks is noted, not drawn: a run without the
+sliding variable is named in the legend as lacking it, and a figure no run has the data for
+(no diagnostics, no contact) is a note saying so (:func:`lacking`), which :func:`save_all`
+skips.
 
 So that they read at a glance: each run has its colour and its line style (a run drawn over
 another stays visible), the axes are fitted to the data, a run named in ``diverged`` is
@@ -32,11 +37,17 @@ from ..plant.result import SimulationResult, atomic_write
 
 __all__ = ["tracking", "forces", "torques", "paths", "sliding", "impedance", "first_contact",
            "save_all", "save_figure", "SavedFigures", "stacked_figure", "series_panels",
-           "torque_panels", "joint_errors", "thin", "STYLES", "MAX_POINTS"]
+           "torque_panels", "joint_errors", "lacking", "thin", "STYLES", "MAX_POINTS"]
 
 AXIS = "xyz"
 Runs = Mapping[str, SimulationResult]
 _UNITS = {"x": "m", "y": "m", "z": "m"}
+"""The unit of the end-effector position's axes; every other task axis is in rad (an
+orientation's rx, ry, rz, a revolute joint's q_i)."""
+_PER_UNIT = {"s": {"m": "m/s", "rad": "rad/s"}, "k_hat": {"m": "N", "rad": "N·m"},
+             "c2": {"m": "1/s", "rad": "1/s"}, "damping_d": {"m": "N·s/m", "rad": "N·m·s/rad"},
+             "stiffness_d": {"m": "N/m", "rad": "N·m/rad"}}
+"""The unit of each per-axis diagnostic on an axis in m and on one in rad."""
 STYLES = ("-", "--", "-.", ":")
 """Line style of the i-th run (with the i-th colour of the cycle)."""
 MAX_POINTS = 2000
@@ -120,27 +131,44 @@ def stacked_figure(rows: int, title: str, height: float = 2.4) -> tuple[Figure, 
     return fig, panels
 
 
+def _column(run: SimulationResult, series: np.ndarray, key: int | str) -> int | None:
+    """The column of ``series`` (one of ``run``'s) that ``key`` names: an index, or the name of
+    a task axis; None if the run has none."""
+    if isinstance(key, str):
+        return run.task_axes.index(key) if key in run.task_axes else None
+    return key if key < series.shape[1] else None
+
+
 def series_panels(runs: Runs, title: str, series: Callable[[SimulationResult], np.ndarray],
-                  columns: Sequence[int], labels: Sequence[str], lw: float = 1.0,
+                  columns: Sequence[int | str], labels: Sequence[str], lw: float = 1.0,
                   reference: Callable[[SimulationResult], np.ndarray] | None = None,
                   diverged: Mapping[str, str] | None = None, robust: bool = False,
                   unit: str = "") -> Figure:
-    """One panel per column of ``series(run)``, every run on each panel (and, black dotted,
-    the first run's ``reference``). The runs named in ``diverged`` (name: when) are labelled
-    so and do not set the y range (unless every run diverged); ``robust`` draws a spike off
-    the range (in ``unit``), noted in the panel."""
+    """One panel per entry of ``columns``: a column index of ``series(run)`` or the name of
+    a task axis, each run drawn on the panels it has the column of (and, black dotted, the
+    ``reference`` of the first run that has it). The runs named in ``diverged`` (name: when)
+    are labelled so and do not set the y range (unless every run diverged); ``robust`` draws
+    a spike off the range (in ``unit``), noted in the panel."""
     diverged = dict(diverged or {})
     fig, panels = stacked_figure(len(columns), title)
-    first = next(iter(runs.values()))
     scale = [name for name in runs if name not in diverged] or list(runs)
-    for ax, i, label in zip(panels, columns, labels, strict=True):
+    for ax, key, label in zip(panels, columns, labels, strict=True):
         values, times = [], []
         if reference is not None:
-            ax.plot(*thin(first.t, reference(first)[:, i]), "k:", lw=1.4, label="desired")
-            values.append(reference(first)[:, i])
-            times.append(first.t)
+            for r in runs.values():
+                desired = reference(r)
+                i = _column(r, desired, key)
+                if i is not None:
+                    ax.plot(*thin(r.t, desired[:, i]), "k:", lw=1.4, label="desired")
+                    values.append(desired[:, i])
+                    times.append(r.t)
+                    break
         for k, (name, r) in enumerate(runs.items()):
-            column = series(r)[:, i]
+            data = series(r)
+            i = _column(r, data, key)
+            if i is None:
+                continue
+            column = data[:, i]
             ax.plot(*thin(r.t, column), lw=lw, label=_label(name, diverged), **_style(k))
             if name in scale:
                 values.append(column)
@@ -152,34 +180,74 @@ def series_panels(runs: Runs, title: str, series: Callable[[SimulationResult], n
     return fig
 
 
-def _axis_label(axis: str) -> str:
-    return f"{axis} ({_UNITS.get(axis, 'rad')})"
+def _unit(axis: str) -> str:
+    """The unit of a task axis (:data:`_UNITS`)."""
+    return _UNITS.get(axis, "rad")
 
 
-def tracking(runs: Runs, axes: Sequence[int] | None = None,
+def _task_axes(runs: Runs) -> list[str]:
+    """Every task axis of the runs, in the order they first appear."""
+    return list(dict.fromkeys(axis for r in runs.values() for axis in r.task_axes))
+
+
+def _contact_axes(runs: Runs) -> list[int]:
+    """The world axes along which some run has a nonzero contact force F_e."""
+    return [i for i in range(3) if any(np.any(r.force[:, i] != 0.0) for r in runs.values())]
+
+
+def lacking(runs: Runs, figure: str) -> str | None:
+    """Why no run has the data of the figure named ``figure`` (a function of this module:
+    ``"forces"`` needs a contact, ``"sliding"`` and ``"impedance"`` their diagnostics), or
+    None if one has."""
+    if figure == "forces":
+        return None if _contact_axes(runs) else "no run touched anything (F_e = 0 throughout)"
+    needs = _NEEDS.get(figure, ())
+    if needs and not any(all(d in r.diagnostics for d in needs) for r in runs.values()):
+        return f"no run has the diagnostics {list(needs)}"
+    return None
+
+
+def _skipped(title: str, reason: str) -> Figure:
+    """A figure that says it was skipped and why, in place of empty panels."""
+    fig, (ax,) = stacked_figure(1, title, 1.2)
+    ax.set_axis_off()
+    ax.text(0.5, 0.5, f"skipped: {reason}", transform=ax.transAxes, ha="center", va="center")
+    return fig
+
+
+def tracking(runs: Runs, axes: Sequence[int | str] | None = None,
              diverged: Mapping[str, str] | None = None) -> Figure:
-    """Task position against the reference along the given task axes (default the first two;
-    seed Figure 3.3)."""
-    names = next(iter(runs.values())).task_axes
-    axes = range(min(2, len(names))) if axes is None else axes
-    return series_panels(runs, "Trajectory tracking", lambda r: r.task_position, axes,
-                         [_axis_label(names[i]) for i in axes],
+    """Task position against the reference along the given task axes (indices of the first
+    run's, or names; default every task axis of every run; seed Figure 3.3), each labelled
+    with its unit and each run drawn on its own task's axes."""
+    first = next(iter(runs.values())).task_axes
+    names = _task_axes(runs) if axes is None else [
+        axis if isinstance(axis, str) else first[axis] for axis in axes]
+    return series_panels(runs, "Trajectory tracking", lambda r: r.task_position, names,
+                         [f"{axis} ({_unit(axis)})" for axis in names],
                          reference=lambda r: r.task_reference, diverged=diverged)
 
 
-def forces(runs: Runs, axes: Sequence[int] = (0, 2),
+def forces(runs: Runs, axes: Sequence[int] | None = None,
            diverged: Mapping[str, str] | None = None) -> Figure:
-    """Interaction force F_e on the environment along the given axes (seed Figure 3.4); the
-    runs in ``diverged`` (name: when) are marked and do not set the scale."""
-    return series_panels(runs, "Interaction force F_e (force on the environment)",
-                         lambda r: r.force, axes, [f"F_{AXIS[i]} (N)" for i in axes],
-                         diverged=diverged)
+    """Interaction force F_e on the environment along the given world axes (default every
+    axis along which a run has contact; seed Figure 3.4), or a note if no run touched
+    anything; the runs in ``diverged`` (name: when) are marked and do not set the scale."""
+    title = "Interaction force F_e (force on the environment)"
+    if axes is None:
+        reason = lacking(runs, "forces")
+        if reason is not None:
+            return _skipped(title, reason)
+        axes = _contact_axes(runs)
+    return series_panels(runs, title, lambda r: r.force, axes,
+                         [f"F_{AXIS[i]} (N)" for i in axes], diverged=diverged)
 
 
 def torques(runs: Runs, diverged: Mapping[str, str] | None = None) -> Figure:
-    """Joint torque commands (seed Figure 3.5), on a robust range: the start spike's extreme
-    is written in the panel; the runs in ``diverged`` do not set the scale."""
-    n = next(iter(runs.values())).tau.shape[1]
+    """Joint torque commands (seed Figure 3.5; every joint of every run), on a robust range:
+    the start spike's extreme is written in the panel; the runs in ``diverged`` do not set
+    the scale."""
+    n = max(r.tau.shape[1] for r in runs.values())
     return series_panels(runs, "Joint torque commands", lambda r: r.tau, range(n),
                          [f"τ_{j + 1} (N·m)" for j in range(n)], lw=0.8, diverged=diverged,
                          robust=True, unit="N·m")
@@ -221,14 +289,26 @@ def paths(runs: Runs, obstacles: Sequence[BoxObstacle] = (),
     return fig
 
 
-def _per_axis(runs: Runs, title: str, names: Sequence[str], labels: Sequence[str],
+def _per_axis(runs: Runs, title: str, figure: str, symbols: Sequence[str],
               ncol: int) -> Figure:
-    """One panel per diagnostic in ``names``, one line per run and task axis: the colour
-    says the axis and the line style the run; the first run is a wide pale band under the
-    others, so that equal lines of two runs (a constant gain) both show."""
+    """One panel per diagnostic the figure named ``figure`` needs (:data:`_NEEDS`, drawn as
+    ``symbols``, with the units of the runs' axes), one line per run and task axis: the
+    colour says the axis and the line style the run; the first run is a wide pale band under
+    the others, so that equal lines of two runs (a constant gain) both show. A run that lacks
+    the diagnostics is named so in the legend; if every run does, the figure is a note."""
+    reason = lacking(runs, figure)
+    if reason is not None:
+        return _skipped(title, reason)
+    names = _NEEDS[figure]
     fig, panels = stacked_figure(len(names), title)
+    units = {_unit(axis) for r in runs.values() if all(d in r.diagnostics for d in names)
+             for axis in r.task_axes}
     for k, (label, r) in enumerate(runs.items()):
         axes = r.task_axes
+        missing = [d for d in names if d not in r.diagnostics]
+        if missing:
+            panels[0].plot([], [], lw=0, label=f"{label}: no {', '.join(missing)}")
+            continue
         for ax, name in zip(panels, names, strict=True):
             series = r.diagnostics[name]
             for i in range(series.shape[1]):     # colour: the axis; line style: the run
@@ -236,8 +316,10 @@ def _per_axis(runs: Runs, title: str, names: Sequence[str], labels: Sequence[str
                 ax.plot(*thin(r.t, series[:, i]), lw=width, alpha=alpha,
                         color=f"C{i % 10}", ls=STYLES[k % len(STYLES)],
                         label=f"{label} {axes[i]}")
-    for ax, name in zip(panels, labels, strict=True):
-        ax.set_ylabel(name)
+    for ax, name, symbol in zip(panels, names, symbols, strict=True):
+        per_unit = _PER_UNIT[name]
+        shown = dict.fromkeys(per_unit[u] for u in ("m", "rad") if u in units)
+        ax.set_ylabel(f"{symbol} ({', '.join(shown)})")
         ax.grid(alpha=0.3)
     panels[0].legend(loc="best", fontsize=7, ncol=ncol)
     return fig
@@ -245,16 +327,14 @@ def _per_axis(runs: Runs, title: str, names: Sequence[str], labels: Sequence[str
 
 def sliding(runs: Runs) -> Figure:
     """Sliding variable s(t) and adaptive gain k̂(t) per task axis (diagnostics ``s`` and
-    ``k_hat``)."""
-    return _per_axis(runs, "Sliding variable and adaptive gain", ("s", "k_hat"),
-                     ("s (m/s)", "k̂ (N)"), 3)
+    ``k_hat``); a note where no run has them."""
+    return _per_axis(runs, "Sliding variable and adaptive gain", "sliding", ("s", "k̂"), 3)
 
 
 def impedance(runs: Runs) -> Figure:
     """c_2(t) and the realised damping B_d(t) and stiffness K_d(t) per task axis (diagnostics
-    ``c2``, ``damping_d``, ``stiffness_d``)."""
-    return _per_axis(runs, "Variable impedance", ("c2", "damping_d", "stiffness_d"),
-                     ("c_2 (1/s)", "B_d (N·s/m)", "K_d (N/m)"), 2)
+    ``c2``, ``damping_d``, ``stiffness_d``); a note where no run has them."""
+    return _per_axis(runs, "Variable impedance", "impedance", ("c_2", "B_d", "K_d"), 2)
 
 
 def first_contact(runs: Runs, before: float = 0.1, after: float = 0.4) -> Figure:
@@ -308,13 +388,16 @@ def torque_panels(runs: Runs, joint: int) -> Figure:
 
 
 def joint_errors(runs: Runs) -> Figure:
-    """|task error| per task axis on a log scale, every run on each panel."""
-    first = next(iter(runs.values()))
-    fig, panels = stacked_figure(len(first.task_axes), "Tracking error |e|")
-    for j, ax in enumerate(panels):
+    """|task error| per task axis on a log scale (every task axis of every run, each run on
+    its own task's axes)."""
+    names = _task_axes(runs)
+    fig, panels = stacked_figure(len(names), "Tracking error |e|")
+    for ax, axis in zip(panels, names, strict=True):
         for name, r in runs.items():
-            ax.semilogy(r.t, np.abs(r.task_error[:, j]) + 1e-9, lw=0.7, label=name)
-        ax.set_ylabel(f"|e_{first.task_axes[j]}| ({_UNITS.get(first.task_axes[j], 'rad')})")
+            if axis in r.task_axes:
+                j = r.task_axes.index(axis)
+                ax.semilogy(r.t, np.abs(r.task_error[:, j]) + 1e-9, lw=0.7, label=name)
+        ax.set_ylabel(f"|e_{axis}| ({_unit(axis)})")
         ax.grid(alpha=0.3, which="both")
     panels[0].legend(loc="best", fontsize=8)
     return fig
@@ -334,8 +417,9 @@ class SavedFigures:
 
 def save_all(runs: Runs, folder: str | Path, obstacles: Sequence[BoxObstacle] = (),
              diverged: Mapping[str, str] | None = None) -> SavedFigures:
-    """Write every figure the runs have the data for as PNG into ``folder``; the runs in
-    ``diverged`` (name: when) are marked and do not set the scales."""
+    """Write every figure some run has the data for as PNG into ``folder``, and skip the
+    others (:func:`lacking`) with the reason; the runs in ``diverged`` (name: when) are marked
+    and do not set the scales."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     makers: dict[str, Callable[[], Figure]] = {
@@ -346,10 +430,9 @@ def save_all(runs: Runs, folder: str | Path, obstacles: Sequence[BoxObstacle] = 
         "sliding": lambda: sliding(runs), "impedance": lambda: impedance(runs)}
     saved = SavedFigures()
     for name, make in makers.items():
-        lacking = sorted({d for r in runs.values() for d in _NEEDS.get(name, ())
-                          if d not in r.diagnostics})
-        if lacking:
-            saved.skipped[name] = f"the runs lack the diagnostics {lacking}"
+        reason = lacking(runs, name)
+        if reason is not None:
+            saved.skipped[name] = reason
             continue
         saved.written.append(save_figure(make(), folder / f"{name}.png"))
     return saved
