@@ -65,13 +65,16 @@ def test_angular_velocity_and_acceleration_are_those_of_R_d(theta):
 
 
 def test_the_rates_on_a_whole_grid_are_those_of_each_sample():
-    reference = _turning(np.pi / 2, 0)
-    t = np.linspace(0.0, 3.0, 7)
+    """Across |r_d| = 1 rad (the series' switch) within one grid, each row is the row's own."""
+    reference = _turning(1.0, 0)
+    t = np.linspace(-0.5, 0.5, 21)
+    beyond = np.linalg.norm(reference.sample(t)[0][:, 3:], axis=1) >= 1.0
+    assert beyond.any() and not beyond.all()
     velocity, acceleration = POSE.reference_rates(*reference.sample(t))
     for k, tk in enumerate(t):
-        omega, omega_dot = angular_rates(*(a[0, 3:] for a in reference.sample(np.array([tk]))))
-        assert np.array_equal(velocity[k, 3:], omega)
-        assert np.array_equal(acceleration[k, 3:], omega_dot)
+        omega, omega_dot = angular_rates(*(a[:, 3:] for a in reference.sample(np.array([tk]))))
+        np.testing.assert_allclose(velocity[k, 3:], omega[0], rtol=1e-15, atol=1e-15)
+        np.testing.assert_allclose(acceleration[k, 3:], omega_dot[0], rtol=1e-15, atol=1e-15)
 
 
 @pytest.mark.parametrize("theta", (0.0, 0.4, 1.0, 2.0, 3.0))
@@ -80,10 +83,11 @@ def test_about_a_fixed_axis_the_rates_are_the_rotation_vector_s(theta):
     exactly zero, as before."""
     axis = np.array([0.48, -0.6, 0.64])
     phi, phi_dot, phi_ddot = theta, 0.7, -1.3
-    omega, omega_dot = angular_rates(phi * axis, phi_dot * axis, phi_ddot * axis)
-    np.testing.assert_allclose(omega, phi_dot * axis, rtol=0, atol=1e-15)
-    np.testing.assert_allclose(omega_dot, phi_ddot * axis, rtol=0, atol=1e-15)
-    still = angular_rates(phi * axis, np.zeros(3), np.zeros(3))
+    omega, omega_dot = angular_rates(phi * axis[None], phi_dot * axis[None],
+                                     phi_ddot * axis[None])
+    np.testing.assert_allclose(omega[0], phi_dot * axis, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(omega_dot[0], phi_ddot * axis, rtol=0, atol=1e-15)
+    still = angular_rates(phi * axis[None], np.zeros((1, 3)), np.zeros((1, 3)))
     assert not np.any(still[0]) and not np.any(still[1])
 
 

@@ -198,30 +198,34 @@ class EndEffectorPose(TaskSpec, tag="ee-pose"):
         (rad/s²) of R_d = exp3(r_d), world frame (Ṙ_d R_dᵀ = [ω_d]×); ω_d = ṙ_d only while
         the rotation axis stays fixed."""
         velocities, accelerations = velocities.copy(), accelerations.copy()
-        for k, (r, r_dot, r_ddot) in enumerate(zip(positions[:, 3:], velocities[:, 3:],
-                                                   accelerations[:, 3:], strict=True)):
-            velocities[k, 3:], accelerations[k, 3:] = angular_rates(r, r_dot, r_ddot)
+        velocities[:, 3:], accelerations[:, 3:] = angular_rates(
+            positions[:, 3:], velocities[:, 3:], accelerations[:, 3:])
         return velocities, accelerations
 
 
 def angular_rates(r: FloatArray, r_dot: FloatArray,
                   r_ddot: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """The angular velocity ω (rad/s) and acceleration ω̇ (rad/s²), world frame, of
-    R(t) = exp3(r(t)) for a rotation vector r (rad) and its rates ṙ, r̈.
+    """The (T, 3) angular velocity ω (rad/s) and acceleration ω̇ (rad/s²), world frame, of
+    R(t) = exp3(r(t)) for the (T, 3) rotation vectors r (rad) and their rates ṙ, r̈.
 
     ω = J_l(r) ṙ with the left Jacobian of SO(3), J_l(r) = J_r(−r) (Pinocchio's ``Jexp3`` is
     the right one, J_r), and ω̇ = J_l(r) r̈ + J̇_l ṙ. With θ = |r|, J_l = I + α(θ)[r]× +
-    β(θ)[r]×², α = (1 − cos θ)/θ², β = (θ − sin θ)/θ³ (Barfoot, *State Estimation for
-    Robotics*, 2017, eq. 7.77a), so, since ṙ × ṙ = 0,
-    ``J̇_l ṙ = (α′/θ)(rᵀṙ) r × ṙ + (β′/θ)(rᵀṙ) r × (r × ṙ) + β ṙ × (r × ṙ)``.
+    β(θ)[r]×², α = (1 − cos θ)/θ², β = (θ − sin θ)/θ³ (the closed form of SO(3)'s left
+    Jacobian: Solà, Deray and Atchuthan, *A micro Lie theory for state estimation in
+    robotics*, 2018; Barfoot, *State Estimation for Robotics*, 2017, ch. 7), differentiated
+    term by term, with θ̇ = rᵀṙ/θ and ṙ × ṙ = 0:
+    ``J̇_l ṙ = (α′/θ)(rᵀṙ) r × ṙ + (β′/θ)(rᵀṙ) r × (r × ṙ) + β ṙ × (r × ṙ)``
+    (held against finite differences of R(t) in tests/test_pose_reference.py).
     """
-    J_l = pin.Jexp3(-r)
-    beta, alpha_rate, beta_rate = _left_jacobian_coefficients(float(np.linalg.norm(r)))
+    J_l = np.array([pin.Jexp3(-row) for row in r]).reshape(-1, 3, 3)
+    beta, alpha_rate, beta_rate = _left_jacobian_coefficients(np.linalg.norm(r, axis=1))
     r_cross = np.cross(r, r_dot)
-    along = float(r @ r_dot)
-    rate = (alpha_rate * along * r_cross + beta_rate * along * np.cross(r, r_cross)
-            + beta * np.cross(r_dot, r_cross))
-    return J_l @ r_dot, J_l @ r_ddot + rate
+    along = np.einsum("ti,ti->t", r, r_dot)
+    rate = ((alpha_rate * along)[:, None] * r_cross
+            + (beta_rate * along)[:, None] * np.cross(r, r_cross)
+            + beta[:, None] * np.cross(r_dot, r_cross))
+    return (np.einsum("tij,tj->ti", J_l, r_dot),
+            np.einsum("tij,tj->ti", J_l, r_ddot) + rate)
 
 
 _SERIES_BELOW = 1.0
@@ -236,16 +240,16 @@ _SERIES = np.array([[(-1.0) ** k / factorial(2 * k + 3) for k in range(8)],
 α = Σ (−1)ᵏ θ²ᵏ/(2k + 2)! and β = Σ (−1)ᵏ θ²ᵏ/(2k + 3)!, k ≥ 0."""
 
 
-def _left_jacobian_coefficients(theta: float) -> tuple[float, float, float]:
-    """β(θ) = (θ − sin θ)/θ³ and the rates α′(θ)/θ, β′(θ)/θ of the left Jacobian's
-    coefficients (see :func:`angular_rates`), θ in rad."""
-    if theta < _SERIES_BELOW:
-        beta, alpha_rate, beta_rate = polyval(theta * theta, _SERIES.T)
-        return float(beta), float(alpha_rate), float(beta_rate)
-    s, c = np.sin(theta), np.cos(theta)
-    return ((theta - s) / theta**3,
-            (theta * s - 2.0 * (1.0 - c)) / theta**4,
-            (theta * (1.0 - c) - 3.0 * (theta - s)) / theta**5)
+def _left_jacobian_coefficients(theta: FloatArray) -> FloatArray:
+    """(3, T): β(θ) = (θ − sin θ)/θ³ and the rates α′(θ)/θ, β′(θ)/θ of the left Jacobian's
+    coefficients (see :func:`angular_rates`) at the angles θ (T,), rad."""
+    out = polyval(theta * theta, _SERIES.T)
+    big = theta >= _SERIES_BELOW
+    t = theta[big]
+    s, c = np.sin(t), np.cos(t)
+    out[:, big] = ((t - s) / t**3, (t * s - 2.0 * (1.0 - c)) / t**4,
+                   (t * (1.0 - c) - 3.0 * (t - s)) / t**5)
+    return out
 
 
 @dataclass(frozen=True)
