@@ -114,6 +114,9 @@ def test_runs_of_different_tasks_are_each_drawn_on_their_own_labelled_axes(runs)
     assert [ax.get_ylabel() for ax in errors.axes] == [
         "|e_x| (m)", "|e_y| (m)", "|e_z| (m)", "|e_q1| (rad)", "|e_q2| (rad)", "|e_q3| (rad)"]
     assert all(_labels(ax) == ["ct"] for ax in errors.axes[3:])
+    path = plots.paths({"ct": runs["ct"], "ee": runs["ee"]}).axes[0]     # the ee run's desired
+    assert _labels(path) == ["desired", "ct", "ee"]
+    np.testing.assert_array_equal(path.get_lines()[0].get_xdata(), runs["ee"].task_reference[:, 0])
 
 
 def test_diagnostics_carry_the_units_of_the_runs_own_axes(runs):

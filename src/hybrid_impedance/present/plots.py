@@ -256,13 +256,13 @@ def torques(runs: Runs, diverged: Mapping[str, str] | None = None) -> Figure:
 def paths(runs: Runs, obstacles: Sequence[BoxObstacle] = (),
           diverged: Mapping[str, str] | None = None) -> Figure:
     """End-effector paths in the x–y and y–z planes with the obstacles' sections (seed
-    Figure 3.6); the desired path where the task has one (:attr:`SimulationResult.
+    Figure 3.6); the desired path of the first run whose task has one (:attr:`SimulationResult.
     ee_reference`). The axes are fitted to the paths (equal scale on both, 15 % margin, at
     least 5 cm), not to the obstacles; the runs in ``diverged`` do not set them."""
     diverged = dict(diverged or {})
     fig, (ax_xy, ax_yz) = plt.subplots(1, 2, figsize=(11, 4.6), constrained_layout=True)
     fig.suptitle("End-effector paths")
-    desired = next(iter(runs.values())).ee_reference
+    desired = next((r.ee_reference for r in runs.values() if r.ee_reference is not None), None)
     scale = [r.x for name, r in runs.items() if name not in diverged] or \
         [r.x for r in runs.values()]
     points = np.concatenate([*scale, *([] if desired is None else [desired])])
