@@ -9,7 +9,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from engine_helpers import on_joints, require_engine
+from engine_helpers import on_joints, require_engine, turning_orientation
 
 import hybrid_impedance as hi
 from hybrid_impedance import ContactSelection, IntegralManagement, metrics, scenarios
@@ -61,6 +61,8 @@ NOISE_FREE = {
     "thesis-variable-blended": lambda: scenarios.thesis(True, blend=1.0, duration=1.0),
     "thesis-constant-blended": lambda: scenarios.thesis(False, blend=1.0, duration=1.0),
     "ur5-pose (p = 6)": lambda: scenarios.wall("ur5", pose=True, duration=1.0),
+    "ur5-pose, orientation turning about a moving axis (ω_d = J_l ṙ_d)":
+        lambda: turning_orientation(scenarios.wall("ur5", pose=True, duration=1.0)),
     "panda-wall (n = 7)": lambda: scenarios.wall("panda", duration=1.0),
     "ur5-wall (n = 6, p = 3)": lambda: scenarios.wall("ur5", duration=1.0),
     "kinova-wall (n = 6, p = 3, continuous)": lambda: scenarios.wall("kinova", duration=1.0),

@@ -9,6 +9,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from engine_helpers import require_engine, turning_orientation
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 
 import hybrid_impedance as hi
 from hybrid_impedance import scenarios
@@ -62,6 +65,32 @@ def test_angular_velocity_and_acceleration_are_those_of_R_d(theta):
         # the linear part is the sampled one, untouched
         assert np.array_equal(velocity[:, :3], sample[1][:, :3])
         assert np.array_equal(acceleration[:, :3], sample[2][:, :3])
+
+
+@settings(max_examples=60, derandomize=True, deadline=None)
+@given(arrays(np.float64, (3, 3), elements=st.floats(-1.0, 1.0)),
+       st.floats(0.0, 3.0))
+def test_the_frame_convention_holds_for_any_rotation_vector_and_rates(rates, theta):
+    """For r(t) = r + t ṙ + t²/2 r̈ (|r| = θ ≤ 3 rad, any rates of up to 1 rad/s, rad/s²):
+    Ṙ Rᵀ = [ω]× with ω the world-frame angular velocity, and ω̇ its rate, both against
+    central differences of R(t)."""
+    direction, r_dot, r_ddot = rates
+    norm = np.linalg.norm(direction)
+    r = theta * direction / norm if norm > 1e-3 else np.array([0.0, 0.0, theta])
+
+    def rotation(t: float) -> np.ndarray:
+        return pin.exp3(r + t * r_dot + 0.5 * t * t * r_ddot)
+
+    def omega_fd(t: float, h: float = 1e-5) -> np.ndarray:
+        return pin.log3(rotation(t + h) @ rotation(t - h).T) / (2 * h)
+
+    h = 1e-5
+    R_dot = (rotation(h) - rotation(-h)) / (2 * h)
+    omega, omega_dot = (a[0] for a in angular_rates(r[None], r_dot[None], r_ddot[None]))
+    np.testing.assert_allclose(R_dot @ rotation(0.0).T, pin.skew(omega), rtol=0, atol=1e-8)
+    g = 1e-3
+    fd = (-omega_fd(2 * g) + 8 * omega_fd(g) - 8 * omega_fd(-g) + omega_fd(-2 * g)) / (12 * g)
+    np.testing.assert_allclose(omega_dot, fd, rtol=0, atol=1e-7)
 
 
 def test_the_rates_on_a_whole_grid_are_those_of_each_sample():
