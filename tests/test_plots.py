@@ -162,3 +162,21 @@ def test_a_run_that_lacks_a_figures_data_is_named_so_beside_the_runs_that_have_i
     assert plots.lacking(mixed, "sliding") is None
     saved = plots.save_all(mixed, tmp_path)
     assert not saved.skipped and (tmp_path / "sliding.png").exists()
+
+
+@pytest.mark.parametrize("call, message", [
+    (lambda plots, runs: plots.tracking(runs, axes=(3,)),
+     r"^axes: 3 is neither an index of the first run's task axes \(0 to 2\) nor the name of "
+     r"one \(x, y, z\); give one of those$"),
+    (lambda plots, runs: plots.tracking(runs, axes=("rz",)), r"^axes: 'rz' is neither"),
+    (lambda plots, runs: plots.tracking(runs, axes=(True,)), r"^axes: True is neither"),
+    (lambda plots, runs: plots.forces(runs, axes=(0, 3)),
+     r"^axes: 3 is not a world axis; give 0, 1 or 2 \(x, y, z\)$"),
+    (lambda plots, runs: plots.forces(runs, axes=("z",)), r"^axes: 'z' is not a world axis"),
+], ids=("index beyond", "a name no run has", "a flag", "force axis 3", "force axis by name"))
+def test_an_axis_a_figure_does_not_have_is_a_one_line_error(runs, call, message):
+    from hybrid_impedance.model.errors import ParameterError
+    from hybrid_impedance.present import plots
+
+    with pytest.raises(ParameterError, match=message):
+        call(plots, {"ee": runs["ee"]})

@@ -32,6 +32,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
 from ..analysis import metrics
+from ..model.errors import ParameterError
 from ..plant.contact import BoxObstacle
 from ..plant.result import SimulationResult, atomic_write
 
@@ -190,6 +191,32 @@ def _task_axes(runs: Runs) -> list[str]:
     return list(dict.fromkeys(axis for r in runs.values() for axis in r.task_axes))
 
 
+def _chosen_axes(runs: Runs, axes: Sequence[int | str] | None) -> list[str]:
+    """The task axes named by ``axes`` (indices of the first run's task axes, or names of any
+    run's; None: every task axis of every run)."""
+    names = _task_axes(runs)
+    if axes is None:
+        return names
+    first = next(iter(runs.values())).task_axes
+    chosen = []
+    for axis in axes:
+        if isinstance(axis, str) and axis in names:
+            chosen.append(axis)
+        elif _is_index(axis, len(first)):
+            chosen.append(first[int(axis)])
+        else:
+            raise ParameterError(f"axes: {axis!r} is neither an index of the first run's task "
+                                 f"axes (0 to {len(first) - 1}) nor the name of one "
+                                 f"({', '.join(names)}); give one of those")
+    return chosen
+
+
+def _is_index(value: object, size: int) -> bool:
+    """Whether ``value`` is an integer (not a flag) in 0 … size − 1."""
+    return (isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+            and 0 <= int(value) < size)
+
+
 def _contact_axes(runs: Runs) -> list[int]:
     """The world axes along which some run has a nonzero contact force F_e."""
     return [i for i in range(3) if any(np.any(r.force[:, i] != 0.0) for r in runs.values())]
@@ -220,9 +247,7 @@ def tracking(runs: Runs, axes: Sequence[int | str] | None = None,
     """Task position against the reference along the given task axes (indices of the first
     run's, or names; default every task axis of every run; seed Figure 3.3), each labelled
     with its unit and each run drawn on its own task's axes."""
-    first = next(iter(runs.values())).task_axes
-    names = _task_axes(runs) if axes is None else [
-        axis if isinstance(axis, str) else first[axis] for axis in axes]
+    names = _chosen_axes(runs, axes)
     return series_panels(runs, "Trajectory tracking", lambda r: r.task_position, names,
                          [f"{axis} ({_unit(axis)})" for axis in names],
                          reference=lambda r: r.task_reference, diverged=diverged)
@@ -234,6 +259,10 @@ def forces(runs: Runs, axes: Sequence[int] | None = None,
     axis along which a run has contact; seed Figure 3.4), or a note if no run touched
     anything; the runs in ``diverged`` (name: when) are marked and do not set the scale."""
     title = "Interaction force F_e (force on the environment)"
+    for axis in axes or ():
+        if not _is_index(axis, 3):
+            raise ParameterError(f"axes: {axis!r} is not a world axis; give 0, 1 or 2 (x, y, "
+                                 "z)")
     if axes is None:
         reason = lacking(runs, "forces")
         if reason is not None:
