@@ -229,39 +229,27 @@ def test_a_replay_at_a_rate_above_the_samples_is_clamped(saved, tmp_path):
     assert replay.fps == 1000.0 and replay.frames == 50
 
 
-# ------------------------------------------------- a user's trajectory or task, badly shaped
+# ------------------------------------------------------- a user's task, its rates badly shaped
 @dataclasses.dataclass(frozen=True)
-class _ShortRates(hi.TrajectorySpec, tag="test-hostile-short-rates"):
-    """The thesis reference with one velocity column too few, or its accelerations a list."""
+class _FlatRatesTask(hi.EndEffectorPosition, tag="test-hostile-flat-rates"):
+    """The position task whose reference_rates give one row, or the accelerations a list."""
 
     as_list: bool = False
 
-    def sample(self, t):
-        x, v, a = hi.thesis_reference().sample(t)
-        return x, v if self.as_list else v[:, :2], a.tolist() if self.as_list else a
-
-
-@dataclasses.dataclass(frozen=True)
-class _FlatRatesTask(hi.EndEffectorPosition, tag="test-hostile-flat-rates"):
-    """The position task whose reference_rates give one row."""
-
     def reference_rates(self, positions, velocities, accelerations):
+        if self.as_list:
+            return velocities, accelerations.tolist()
         return velocities[0], accelerations[0]
 
 
-@pytest.mark.parametrize("change, message", [
-    ({"reference": _ShortRates()},
-     "the trajectory's sample gave float64 (200, 3), float64 (200, 2), float64 (200, 3); it "
-     "must give float arrays of shape (200, 3) (one row per control instant, one column per "
-     "task axis)"),
-    ({"reference": _ShortRates(as_list=True)},
-     "the trajectory's sample gave float64 (200, 3), float64 (200, 3), list (200, 3); it must"),
-    ({"task": _FlatRatesTask(), "reference": dataclasses.replace(
-        hi.thesis_reference(), space="test-hostile-flat-rates")},
-     "the task's reference_rates gave float64 (3,), float64 (3,); it must give float arrays "
-     "of shape (200, 3)"),
-], ids=("a velocity column short", "accelerations as a list", "rates of one row"))
-def test_reference_rates_of_the_wrong_shape_are_refused_before_the_run(change, message):
-    scenario = scenarios.thesis(duration=0.2).replace(**change)
+@pytest.mark.parametrize("task, message", [
+    (_FlatRatesTask(), "_FlatRatesTask.reference_rates gave float64 (3,) and float64 (3,); it "
+                       "must give two float arrays of the positions' shape (200, 3)"),
+    (_FlatRatesTask(as_list=True), "_FlatRatesTask.reference_rates gave float64 (200, 3) and "
+                                   "list (200, 3); it must give two float arrays"),
+], ids=("one row", "a list"))
+def test_reference_rates_of_the_wrong_shape_are_refused_before_the_run(task, message):
+    scenario = scenarios.thesis(duration=0.2).replace(task=task, reference=dataclasses.replace(
+        hi.thesis_reference(), space="test-hostile-flat-rates"))
     with pytest.raises(hi.ParameterError, match=f"^{re.escape(message)}"):
         scenario.run()

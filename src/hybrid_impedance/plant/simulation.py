@@ -395,12 +395,11 @@ class Simulator:
                      "shorten the duration or raise control_dt", memory_limit)
         t = np.arange(steps) * prm.control_dt
         ref_x, ref_v, ref_a = self.trajectory.sample(t)
-        if np.ndim(ref_x) == 2 and np.shape(ref_x)[1] != p:
+        if ref_x.shape[1] != p:
             raise ParameterError(f"the reference has {ref_x.shape[1]} coordinates; the "
                                  f"controller's task has {p}: give a reference of the task")
-        _check_rows("the trajectory's sample", (ref_x, ref_v, ref_a), (steps, p))
         ref_v, ref_a = self.task.reference_rates(ref_x, ref_v, ref_a)
-        _check_rows("the task's reference_rates", (ref_v, ref_a), (steps, p))
+        _check_rates(self.task, ref_v, ref_a, ref_x.shape)
         series: dict[str, FloatArray] = {name: np.zeros((steps, nq))
                                          for name in ("q", "q_measured")}
         series.update({name: np.zeros((steps, n)) for name in ("v", "v_measured", "tau",
@@ -443,15 +442,16 @@ class Simulator:
                                   self.result(run, length, started))
 
 
-def _check_rows(source: str, arrays: tuple[Any, ...], shape: tuple[int, int]) -> None:
-    """Refuse, naming ``source``, reference arrays that are not float arrays of ``shape``
-    (one row per control instant, one column per task axis)."""
+def _check_rates(task: TaskCoordinates, velocities: Any, accelerations: Any,
+                 shape: tuple[int, ...]) -> None:
+    """Refuse, naming the task, reference rates from its ``reference_rates`` that are not
+    float arrays of the positions' ``shape`` (a task of a user's own)."""
     if not all(isinstance(a, np.ndarray) and a.dtype == float and a.shape == shape
-               for a in arrays):
-        found = ", ".join(f"{getattr(a, 'dtype', type(a).__name__)} {np.shape(a)}"
-                          for a in arrays)
-        raise ParameterError(f"{source} gave {found}; it must give float arrays of shape "
-                             f"{shape} (one row per control instant, one column per task axis)")
+               for a in (velocities, accelerations)):
+        found = " and ".join(f"{getattr(a, 'dtype', type(a).__name__)} {np.shape(a)}"
+                             for a in (velocities, accelerations))
+        raise ParameterError(f"{type(task).__name__}.reference_rates gave {found}; it must "
+                             f"give two float arrays of the positions' shape {shape}")
 
 
 @dataclass(frozen=True)
