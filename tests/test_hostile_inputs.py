@@ -129,6 +129,32 @@ def test_a_log_beyond_the_memory_budget_is_refused_before_it_is_allocated():
         scenarios.thesis(duration=10.0).run(memory_limit="1M")
 
 
+# ------------------------------------------------------- a user's task, its rates badly shaped
+@dataclasses.dataclass(frozen=True)
+class _FlatRatesTask(hi.EndEffectorPosition, tag="test-hostile-flat-rates"):
+    """The position task whose reference_rates give one row, or the accelerations a list."""
+
+    as_list: bool = False
+
+    def reference_rates(self, positions, velocities, accelerations):
+        if self.as_list:
+            return velocities, accelerations.tolist()
+        return velocities[0], accelerations[0]
+
+
+@pytest.mark.parametrize("task, message", [
+    (_FlatRatesTask(), "_FlatRatesTask.reference_rates gave float64 (3,) and float64 (3,); it "
+                       "must give two float arrays of the positions' shape (200, 3)"),
+    (_FlatRatesTask(as_list=True), "_FlatRatesTask.reference_rates gave float64 (200, 3) and "
+                                   "list (200, 3); it must give two float arrays"),
+], ids=("one row", "a list"))
+def test_reference_rates_of_the_wrong_shape_are_refused_before_the_run(task, message):
+    scenario = scenarios.thesis(duration=0.2).replace(task=task, reference=dataclasses.replace(
+        hi.thesis_reference(), space="test-hostile-flat-rates"))
+    with pytest.raises(hi.ParameterError, match=f"^{re.escape(message)}"):
+        scenario.run()
+
+
 # ---------------------------------------------------------------------- result files
 @pytest.fixture(scope="module")
 def saved(tmp_path_factory):
@@ -228,28 +254,3 @@ def test_a_replay_at_a_rate_above_the_samples_is_clamped(saved, tmp_path):
     replay = Replay(hi.SimulationResult.load(saved), fps=1e5)
     assert replay.fps == 1000.0 and replay.frames == 50
 
-
-# ------------------------------------------------------- a user's task, its rates badly shaped
-@dataclasses.dataclass(frozen=True)
-class _FlatRatesTask(hi.EndEffectorPosition, tag="test-hostile-flat-rates"):
-    """The position task whose reference_rates give one row, or the accelerations a list."""
-
-    as_list: bool = False
-
-    def reference_rates(self, positions, velocities, accelerations):
-        if self.as_list:
-            return velocities, accelerations.tolist()
-        return velocities[0], accelerations[0]
-
-
-@pytest.mark.parametrize("task, message", [
-    (_FlatRatesTask(), "_FlatRatesTask.reference_rates gave float64 (3,) and float64 (3,); it "
-                       "must give two float arrays of the positions' shape (200, 3)"),
-    (_FlatRatesTask(as_list=True), "_FlatRatesTask.reference_rates gave float64 (200, 3) and "
-                                   "list (200, 3); it must give two float arrays"),
-], ids=("one row", "a list"))
-def test_reference_rates_of_the_wrong_shape_are_refused_before_the_run(task, message):
-    scenario = scenarios.thesis(duration=0.2).replace(task=task, reference=dataclasses.replace(
-        hi.thesis_reference(), space="test-hostile-flat-rates"))
-    with pytest.raises(hi.ParameterError, match=f"^{re.escape(message)}"):
-        scenario.run()
