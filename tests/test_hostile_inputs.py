@@ -253,4 +253,3 @@ def test_a_replay_at_a_rate_above_the_samples_is_clamped(saved, tmp_path):
     assert run.returncode == 0 and "replaying at 1000 frames per second" in run.stderr
     replay = Replay(hi.SimulationResult.load(saved), fps=1e5)
     assert replay.fps == 1000.0 and replay.frames == 50
-
