@@ -222,7 +222,8 @@ class Simulator:
     contact : the obstacles.
     trajectory : the task reference, in the task's coordinates.
     params : time stepping.
-    task : the task's coordinates and error at the true state, for the log
+    task : the task's coordinates and error at the true state, for the log, and the
+        reference's rates in the task's velocity, for the controller
         (a :class:`~hybrid_impedance.control.tasks.TaskSpec`).
     metadata : JSON-serialisable description stored with the result (e.g. the scenario).
     torque_limit : (n,) actuator effort limits (N·m) the command is clipped at, or None for
@@ -397,6 +398,8 @@ class Simulator:
         if ref_x.shape[1] != p:
             raise ParameterError(f"the reference has {ref_x.shape[1]} coordinates; the "
                                  f"controller's task has {p}: give a reference of the task")
+        ref_v, ref_a = self.task.reference_rates(ref_x, ref_v, ref_a)
+        _check_rates(self.task, ref_v, ref_a, ref_x.shape)
         series: dict[str, FloatArray] = {name: np.zeros((steps, nq))
                                          for name in ("q", "q_measured")}
         series.update({name: np.zeros((steps, n)) for name in ("v", "v_measured", "tau",
@@ -439,6 +442,18 @@ class Simulator:
                                   self.result(run, length, started))
 
 
+def _check_rates(task: TaskCoordinates, velocities: Any, accelerations: Any,
+                 shape: tuple[int, ...]) -> None:
+    """Refuse, naming the task, reference rates from its ``reference_rates`` that are not
+    float arrays of the positions' ``shape`` (a task of a user's own)."""
+    if not all(isinstance(a, np.ndarray) and a.dtype == float and a.shape == shape
+               for a in (velocities, accelerations)):
+        found = " and ".join(f"{getattr(a, 'dtype', type(a).__name__)} {np.shape(a)}"
+                             for a in (velocities, accelerations))
+        raise ParameterError(f"{type(task).__name__}.reference_rates gave {found}; it must "
+                             f"give two float arrays of the positions' shape {shape}")
+
+
 @dataclass(frozen=True)
 class RunLog:
     """The arrays of one run, allocated by :meth:`Simulator.prepare` and filled step by step.
@@ -446,7 +461,8 @@ class RunLog:
     Attributes
     ----------
     t : (T,) control instants, s.
-    ref_x, ref_v, ref_a : (T, p) the reference and its first two derivatives at t.
+    ref_x, ref_v, ref_a : (T, p) the reference at t, its velocity and acceleration as the
+        task measures its own (``TaskCoordinates.reference_rates``).
     series : the logged series of :class:`SimulationResult` by name (``q``, ``v``,
         ``q_measured``, ``v_measured``, ``tau``, ``tau_applied``, ``x``, ``force``,
         ``force_command``), each (T, ·).
