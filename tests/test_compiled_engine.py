@@ -16,7 +16,7 @@ from hybrid_impedance import ContactSelection, IntegralManagement, metrics, scen
 from hybrid_impedance.control.baselines import CartesianImpedanceParams, OperationalSpaceParams
 from hybrid_impedance.experiments import compare, compiled
 from hybrid_impedance.model import engine_support
-from hybrid_impedance.model.errors import ResourceLimitError
+from hybrid_impedance.model.errors import ParameterError, ResourceLimitError
 from hybrid_impedance.plant.sensors import SensorParams
 from hybrid_impedance.plant.simulation import _bytes_per_step
 
@@ -508,14 +508,14 @@ def test_a_parameter_the_engine_does_not_read_stops_the_run_naming_it(monkeypatc
         return {**tree, "new_option": 1.0} if path == "controller" else tree
 
     monkeypatch.setattr(compiled, "parameters", more)
-    with pytest.raises(ValueError, match="^parameter 'new_option' is not one controller "
-                                         "'absmc-pid' reads$"):
+    with pytest.raises(ParameterError, match="^parameter 'new_option' is not one controller "
+                                             "'absmc-pid' reads$"):
         scenarios.thesis(duration=0.02).run(engine="compiled")
 
 
-def test_a_value_the_tree_cannot_hold_is_a_type_error_naming_the_field():
+def test_a_value_the_tree_cannot_hold_is_a_parameter_error_naming_the_field():
     assert compiled._parameter(np.array(2.0), "controller.x") == 2.0
     for value in (object(), np.zeros((1, 1, 1))):
-        with pytest.raises(TypeError, match=r"^controller\.x = .* is none of what the compiled "
-                                            "engine takes"):
+        with pytest.raises(ParameterError, match=r"^controller\.x = .* is none of what the "
+                                                 "compiled engine takes"):
             compiled._parameter(value, "controller.x")

@@ -4,6 +4,7 @@
 // the same order of operations.
 #pragma once
 
+#include <Eigen/Cholesky>
 #include <Eigen/LU>
 #include <optional>
 
@@ -20,19 +21,27 @@ namespace hi {
 // The schedule of the variable c_2 (3.77): Σ (1 free, 0 contact) and η (1/m²), p-vectors.
 struct VariableC2Gains : Reads {
   using Reads::Reads;
-  Vec selection = diagonal("selection"), eta = diagonal("eta");
+  Vec selection = diagonal("selection", zero_or_one), eta = diagonal("eta", above_zero);
 };
 
 // ABSMCPIDParams's fields, read from its parameters (parameters.hpp): every gain a p-vector (a
 // diagonal; p = n on the joint task), the posture gains n-vectors.
 struct ABSMCPIDGains : Reads {
-  using Reads::Reads;
-  Vec c1 = diagonal("c1"), c2_bar = diagonal("c2_bar");  // 1/s
-  Vec impedance_inertia = diagonal("impedance_inertia");  // M_d, kg
-  Vec force_gain = diagonal("force_gain");                // k_f
-  Vec adaptation_gain = diagonal("adaptation_gain"), leakage = diagonal("leakage");  // Γ, ε
-  Vec reaching_gain = diagonal("reaching_gain");          // W, N·s/m
-  Vec k_hat0 = diagonal("k_hat0");                        // k̂(0), N
+  explicit ABSMCPIDGains(const Reader& reader) : Reads(reader) {
+    if (!inertia_estimate) return;  // M̂_T symmetric (as NumPy's allclose) positive definite
+    const Mat& m = *inertia_estimate;
+    const bool symmetric =
+        ((m - m.transpose()).array().abs() <= 1e-8 + 1e-5 * m.transpose().array().abs()).all();
+    require(symmetric && m.llt().info() == Eigen::Success,
+            reader.quoted("inertia_estimate") + " must be symmetric positive definite");
+  }
+  Vec c1 = diagonal("c1", above_zero), c2_bar = diagonal("c2_bar", above_zero);  // 1/s
+  Vec impedance_inertia = diagonal("impedance_inertia", above_zero);  // M_d, kg
+  Vec force_gain = diagonal("force_gain", above_zero);    // k_f
+  Vec adaptation_gain = diagonal("adaptation_gain", above_zero);  // Γ
+  Vec leakage = diagonal("leakage", at_least_zero);                // ε
+  Vec reaching_gain = diagonal("reaching_gain", above_zero);  // W, N·s/m
+  Vec k_hat0 = diagonal("k_hat0", at_least_zero);            // k̂(0), N
   // Σ and η of (3.77), or a constant c_2
   std::optional<VariableC2Gains> variable_c2 = optional_section<VariableC2Gains>("variable_c2");
   bool exact_c2_rate = flag("exact_c2_rate");  // add −ċ_2 z_2 to ẍ_t

@@ -3,16 +3,28 @@
 // over the control period, k̂ ← max(0, (1 − Δt Γ ε) k̂ + Δt Γ |s|).
 #pragma once
 
+#include <stdexcept>
+
 #include "arm.hpp"
+#include "parameters.hpp"  // number_text
 
 namespace hi {
 
 class AdaptiveGain {
  public:
-  // Γ, ε and k̂(0) per axis; `period`: the control period Δt, s (Python checks Δt Γ ε < 1).
+  // Γ (the parameter adaptation_gain), ε (leakage) and k̂(0) per axis; `period`: the control
+  // period Δt, s. An error unless Δt Γ ε < 1 (as Python's AdaptiveGain: else the discrete law
+  // no longer decays monotonically).
   AdaptiveGain(const Vec& gamma, const Vec& leakage, Vec initial, double period)
       : dt_gamma_(period * gamma.array()), decay_(1.0 - dt_gamma_.array() * leakage.array()),
-        initial_(std::move(initial)), value(initial_) {}
+        initial_(std::move(initial)), value(initial_) {
+    if ((decay_.array() <= 0.0).any())
+      throw std::invalid_argument(
+          "parameter 'adaptation_gain' × parameter 'leakage' × the control period must be < 1 "
+          "for the adaptive law (3.74) to be integrated stably; it is " +
+          number_text((1.0 - decay_.array()).maxCoeff()) +
+          ": lower Γ or ε, or the control period");
+  }
 
   // k̂ = k̂(0).
   void reset() { value = initial_; }

@@ -22,10 +22,17 @@ using Mask = Eigen::Array<bool, Eigen::Dynamic, 1>;
 // ContactSelection: touch at |F_e,i| ≥ force_on (N), release after `dwell` (s) below
 // force_off (N), then Σ_i from stiffen_from growing as Σ̇_i = ρ c_1,i Σ_i (ρ = stiffen_rate).
 struct ContactSelectionParams : Reads {
-  using Reads::Reads;
-  double force_on = number("force_on"), force_off = number("force_off");
-  double dwell = number("dwell");
-  double stiffen_from = number("stiffen_from"), stiffen_rate = number("stiffen_rate");
+  explicit ContactSelectionParams(const Reader& reader) : Reads(reader) {
+    require(force_off <= force_on,
+            reader.quoted("force_off") + " = " + number_text(force_off) + " is above " +
+                reader.quoted("force_on") + " = " + number_text(force_on) +
+                ": the release threshold must not exceed the touch one");
+  }
+  double force_on = number("force_on", above_zero);
+  double force_off = number("force_off", at_least_zero);
+  double dwell = number("dwell", at_least_zero);
+  double stiffen_from = number("stiffen_from", up_to_one);
+  double stiffen_rate = number("stiffen_rate", below_one);
 };
 
 // IntegralManagement: z_1,i integrated only while |s_i| ≤ windup_limit (m/s; always without
@@ -33,7 +40,7 @@ struct ContactSelectionParams : Reads {
 enum class AtTouch { keep, reset, sliding };
 struct IntegralParams : Reads {
   using Reads::Reads;
-  std::optional<double> windup_limit = optional_number("windup_limit");
+  std::optional<double> windup_limit = optional_number("windup_limit", above_zero);
   AtTouch at_touch = choice<AtTouch>(
       "at_touch", {{"keep", AtTouch::keep}, {"reset", AtTouch::reset}, {"sliding", AtTouch::sliding}});
 };
@@ -45,7 +52,7 @@ struct ApproachSurface : Reads {
   int face = choice<int>("face", {{"+x", 0}, {"-x", 1}, {"+y", 2}, {"-y", 3}, {"+z", 4}, {"-z", 5}});
   int axis = face / 2;
   double normal = face % 2 ? -1.0 : 1.0;
-  double position = number("position");
+  double position = number("position", any_number);
 };
 
 // ApproachShaping: the faces (at most one per axis), v_c = contact_speed (m/s) and
@@ -54,9 +61,17 @@ struct ApproachParams : Reads {
   explicit ApproachParams(const Reader& reader) : Reads(reader) {
     require(!joint_task(), "approach bounds the end effector's approach: it needs an "
                            "end-effector task, not the joint task");
+    require(!surfaces.empty(), reader.quoted("surfaces") + " must hold one or more surfaces");
+    for (std::size_t i = 0; i < surfaces.size(); ++i)
+      for (std::size_t j = 0; j < i; ++j)
+        require(surfaces[i].axis != surfaces[j].axis,
+                reader.quoted("surfaces[" + std::to_string(i) + "].face") + " is on the axis of " +
+                    reader.quoted("surfaces[" + std::to_string(j) + "].face") +
+                    ": at most one surface per axis");
   }
   std::vector<ApproachSurface> surfaces = sections<ApproachSurface>("surfaces");
-  double contact_speed = number("contact_speed"), time_constant = number("time_constant");
+  double contact_speed = number("contact_speed", above_zero);
+  double time_constant = number("time_constant", above_zero);
 };
 
 // The options of one ABSMC-PID (each empty = off, as ABSMCPIDParams's None), read from its

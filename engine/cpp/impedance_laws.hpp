@@ -20,8 +20,8 @@ enum class ImpedanceLawKind { cartesian, operational_space };
 // The desired impedance M_d (kg), B_d (N·s/m), K_d (N/m) of (3.48), p-vectors (Impedance).
 struct ImpedanceGains : Reads {
   using Reads::Reads;
-  Vec inertia = diagonal("inertia"), damping = diagonal("damping");
-  Vec stiffness = diagonal("stiffness");
+  Vec inertia = diagonal("inertia", above_zero), damping = diagonal("damping", above_zero);
+  Vec stiffness = diagonal("stiffness", above_zero);
 };
 
 // ImpedanceLawParams's fields, read from its parameters (parameters.hpp).

@@ -18,7 +18,8 @@ namespace hi {
 // K_P (1/s²) and K_D (1/s), n-vectors (ComputedTorqueParams, read as parameters.hpp reads).
 struct ComputedTorqueGains : Reads {
   using Reads::Reads;
-  Vec proportional = diagonal("proportional_gain"), derivative = diagonal("derivative_gain");
+  Vec proportional = diagonal("proportional_gain", above_zero);
+  Vec derivative = diagonal("derivative_gain", above_zero);
 };
 
 // τ = M (q̈_d − K_D ė − K_P e) + C q̇ + G at the measured state (no diagnostics).
@@ -60,12 +61,14 @@ class ComputedTorque final : public Controller {
 // (YangParams).
 struct YangGains : Reads {
   using Reads::Reads;
-  Vec nominal_inertia = diagonal("nominal_inertia"), surface_gain = diagonal("surface_gain");
-  Vec feedback_gain = diagonal("feedback_gain");
-  Vec nonlinear_damping = diagonal("nonlinear_damping");
-  Vec adaptation_gain = diagonal("adaptation_gain"), leakage = diagonal("leakage");
-  Vec k_hat0 = diagonal("k_hat0");
-  double observer_time_constant = positive("observer_time_constant");
+  Vec nominal_inertia = diagonal("nominal_inertia", above_zero);
+  Vec surface_gain = diagonal("surface_gain", above_zero);
+  Vec feedback_gain = diagonal("feedback_gain", above_zero);
+  Vec nonlinear_damping = diagonal("nonlinear_damping", at_least_zero);
+  Vec adaptation_gain = diagonal("adaptation_gain", above_zero);
+  Vec leakage = diagonal("leakage", at_least_zero);
+  Vec k_hat0 = diagonal("k_hat0", at_least_zero);
+  double observer_time_constant = number("observer_time_constant", above_zero);
 };
 
 // Yang et al.'s decentralized controller (docs/method.md §8): s = ė + λ e, the DOB
@@ -124,12 +127,13 @@ class YangDOB final : public Controller {
 // Λ, β, W, Γ, ε (1/s) and k̂(0) (rad/s³) per joint; T_σ (s) (IADSCParams).
 struct IADSCGains : Reads {
   using Reads::Reads;
-  Vec surface_gain = diagonal("surface_gain");
-  Vec dynamic_surface_gain = diagonal("dynamic_surface_gain");
-  Vec reaching_gain = diagonal("reaching_gain");
-  Vec adaptation_gain = diagonal("adaptation_gain"), leakage = diagonal("leakage");
-  Vec k_hat0 = diagonal("k_hat0");
-  double surface_filter_time_constant = positive("surface_filter_time_constant");
+  Vec surface_gain = diagonal("surface_gain", above_zero);
+  Vec dynamic_surface_gain = diagonal("dynamic_surface_gain", above_zero);
+  Vec reaching_gain = diagonal("reaching_gain", above_zero);
+  Vec adaptation_gain = diagonal("adaptation_gain", above_zero);
+  Vec leakage = diagonal("leakage", at_least_zero);
+  Vec k_hat0 = diagonal("k_hat0", at_least_zero);
+  double surface_filter_time_constant = number("surface_filter_time_constant", above_zero);
 };
 
 // The adaptive dynamic sliding-mode controller: s = ė + Λ e, ṡ its pseudo-derivative,

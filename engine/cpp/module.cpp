@@ -14,6 +14,7 @@
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <cmath>
@@ -119,52 +120,142 @@ void check_stepping(int steps, int substeps, double physics_dt, double control_d
 }
 
 // The parameter tree of a controller from the Python dict experiments/compiled.py sends
-// (parameters()): each value None, a bool, a number, a str, a float array of 1 or 2
-// dimensions, a dict (a section) or a list of dicts; `path` names the section in messages.
-hi::Parameters to_parameters(nb::handle tree, const std::string& path);
-
-hi::Parameter to_parameter(nb::handle value, const std::string& name) {
-  if (value.is_none()) return std::monostate{};
-  if (nb::isinstance<nb::bool_>(value)) return nb::cast<bool>(value);
-  if (nb::isinstance<nb::float_>(value) || nb::isinstance<nb::int_>(value))
-    return nb::cast<double>(value);
-  if (nb::isinstance<nb::str>(value)) return nb::cast<std::string>(value);
-  if (nb::isinstance<nb::dict>(value))
-    return hi::Section(std::make_shared<const hi::Parameters>(to_parameters(value, name + ".")));
-  if (nb::isinstance<nb::list>(value)) {
-    std::vector<hi::Section> out;
-    std::size_t i = 0;
-    for (nb::handle item : nb::borrow<nb::list>(value)) {
-      const std::string at = name + "[" + std::to_string(i++) + "]";
-      require(nb::isinstance<nb::dict>(item), "parameter '" + at + "' must be a dict");
-      out.push_back(std::make_shared<const hi::Parameters>(to_parameters(item, at + ".")));
+// (parameters()): each value None, a bool, a number, a str, a float64 array of 1 or 2
+// dimensions, a dict (a section) or a list of dicts. Converted once per loop, within the
+// bounds of parameters.hpp (kMaxDepth levels, kMaxValues values, kMaxEntries array entries,
+// kMaxText characters a name or a text), each checked before more is held: so a dict or a
+// list that holds itself, or one nested without end, is an error naming it, never a recursion
+// without end. `name` names a value by its path in the messages ("approach.surfaces[0]").
+class TreeConverter {
+ public:
+  hi::Parameters section(nb::handle tree, const std::string& path) {
+    require(nb::isinstance<nb::dict>(tree),
+            path.empty() ? std::string("the parameters must be a dict")
+                         : "parameter '" + path + "' must be a dict");
+    hi::Parameters out;
+    out.path = path.empty() ? path : path + ".";
+    const Enter enter(*this, tree, path);
+    count(nb::len(tree), path);
+    // the items held (not borrowed): an object's conversion may run Python code that changes
+    // the dict
+    const nb::list items = nb::borrow<nb::dict>(tree).items();
+    for (nb::handle item : items) {
+      const nb::object key = item[0], value = item[1];
+      const std::string name = text(key, "a parameter's name in " +
+                                             (path.empty() ? std::string("the parameters")
+                                                           : "'" + path + "'"));
+      out.values.emplace(name, parameter(value, out.path + name));
     }
     return out;
   }
-  nb::ndarray<const double, nb::device::cpu> array;
-  require(nb::ndarray_check(value) && nb::try_cast(value, array, false) &&
-              (array.ndim() == 1 || array.ndim() == 2),
-          "parameter '" + name + "' is of type " +
-              nb::cast<std::string>(nb::handle(value.type()).attr("__name__")) +
-              ": a parameter must be None, a bool, a number, a str, a float64 array of 1 or 2 "
-              "dimensions, a dict or a list of dicts");
-  if (array.ndim() == 1) return nb::cast<hi::Vec>(value);  // nanobind's Eigen casters
-  return nb::cast<hi::Mat>(value);
-}
 
-hi::Parameters to_parameters(nb::handle tree, const std::string& path) {
-  require(nb::isinstance<nb::dict>(tree),
-          "the parameters" + (path.empty() ? std::string() : " of '" + path + "'") +
-              " must be a dict");
-  hi::Parameters out;
-  out.path = path;
-  for (auto [key, value] : nb::borrow<nb::dict>(tree)) {
-    require(nb::isinstance<nb::str>(key), "a parameter's name must be a str");
-    const std::string name = nb::cast<std::string>(key);
-    out.values.emplace(name, to_parameter(value, path + name));
+ private:
+  // A dict or a list on the path from the top to the value converted (at most kMaxDepth).
+  struct Enter {
+    Enter(TreeConverter& self, nb::handle container, const std::string& name) : self_(self) {
+      for (PyObject* outer : self.open_)
+        require(outer != container.ptr(), "parameter '" + name +
+                                              "' refers to itself: a dict or a list of the "
+                                              "tree holds itself");
+      require(self.open_.size() < static_cast<std::size_t>(hi::kMaxDepth),
+              "parameter '" + name + "' nests deeper than " + std::to_string(hi::kMaxDepth) +
+                  " levels of dicts and lists (or refers to itself): the parameters of a "
+                  "controller are at most " + std::to_string(hi::kMaxDepth) + " levels deep");
+      self.open_.push_back(container.ptr());
+    }
+    ~Enter() { self_.open_.pop_back(); }
+    TreeConverter& self_;
+  };
+
+  hi::Parameter parameter(nb::handle value, const std::string& name) {
+    if (value.is_none()) return std::monostate{};
+    if (nb::isinstance<nb::bool_>(value)) return value.ptr() == Py_True;
+    if (nb::isinstance<nb::float_>(value)) return PyFloat_AsDouble(value.ptr());
+    if (nb::isinstance<nb::int_>(value)) return integer(value, name);
+    if (nb::isinstance<nb::str>(value)) return text(value, "parameter '" + name + "'");
+    if (nb::isinstance<nb::dict>(value))
+      return hi::Section(std::make_shared<const hi::Parameters>(section(value, name)));
+    if (nb::isinstance<nb::list>(value)) return sections(value, name);
+    return array(value, name);
   }
-  return out;
-}
+
+  // The `size` values of the dict or list `name` counted, within kMaxValues in all.
+  void count(std::size_t size, const std::string& name) {
+    values_ += static_cast<long>(std::min<std::size_t>(size, hi::kMaxValues + 1));
+    require(values_ <= hi::kMaxValues,
+            (name.empty() ? std::string("the parameters") : "parameter '" + name + "'") +
+                " hold" + (name.empty() ? "" : "s") + " " + std::to_string(size) +
+                " values, past the " + std::to_string(hi::kMaxValues) +
+                " values a tree of parameters holds at most");
+  }
+
+  // A Python int as a float64 (as Python's float() converts it), if it fits one.
+  static double integer(nb::handle value, const std::string& name) {
+    const double out = PyLong_AsDouble(value.ptr());
+    if (out == -1.0 && PyErr_Occurred()) {
+      PyErr_Clear();
+      throw std::invalid_argument("parameter '" + name +
+                                  "' is an int too large for a float64 (more than about "
+                                  "1.8e308): give a finite number");
+    }
+    return out;
+  }
+
+  // A str of 1 to kMaxText characters, none a control character (so that a message quoting
+  // it stays one line); `what` names it.
+  static std::string text(nb::handle value, const std::string& what) {
+    const std::string rule = " must be a str of 1 to " + std::to_string(hi::kMaxText) +
+                             " characters, none a control character";
+    require(nb::isinstance<nb::str>(value),
+            what + rule + ", got " + nb::cast<std::string>(nb::type_name(value.type())));
+    Py_ssize_t size = 0;
+    const char* utf8 = PyUnicode_AsUTF8AndSize(value.ptr(), &size);
+    if (utf8 == nullptr) PyErr_Clear();  // a lone surrogate: no UTF-8 text
+    const Py_ssize_t length = PyUnicode_GetLength(value.ptr());
+    bool ok = utf8 != nullptr && length >= 1 && length <= hi::kMaxText;
+    for (Py_ssize_t i = 0; ok && i < size; ++i)
+      ok = static_cast<unsigned char>(utf8[i]) >= 0x20 && utf8[i] != 0x7f;
+    require(ok, what + rule + ", got one of " + std::to_string(length) + " characters" +
+                    (utf8 == nullptr ? " that is not valid text" : ""));
+    return std::string(utf8, static_cast<std::size_t>(size));
+  }
+
+  std::vector<hi::Section> sections(nb::handle value, const std::string& name) {
+    const Enter enter(*this, value, name);
+    std::vector<hi::Section> out;
+    const auto list = nb::borrow<nb::list>(value);
+    count(list.size(), name);
+    for (std::size_t i = 0; i < list.size(); ++i) {  // the size read each time: it may change
+      const std::string at = name + "[" + std::to_string(i) + "]";
+      const nb::object item = list[i];
+      out.push_back(std::make_shared<const hi::Parameters>(section(item, at)));
+    }
+    return out;
+  }
+
+  // A float64 array of 1 or 2 dimensions, within the entries left to the tree.
+  hi::Parameter array(nb::handle value, const std::string& name) {
+    nb::ndarray<const double, nb::device::cpu> array;
+    require(nb::ndarray_check(value) && nb::try_cast(value, array, false) &&
+                (array.ndim() == 1 || array.ndim() == 2),
+            "parameter '" + name + "' is of type " +
+                nb::cast<std::string>(nb::type_name(value.type())) +
+                ": a parameter must be None, a bool, a number, a str, a float64 array of 1 or "
+                "2 dimensions, a dict or a list of dicts");
+    entries_ += static_cast<long>(array.size());
+    require(entries_ <= hi::kMaxEntries,
+            "parameter '" + name + "' has " + std::to_string(array.size()) +
+                " entries, past the " + std::to_string(hi::kMaxEntries) +
+                " numbers the arrays of a tree of parameters hold at most");
+    if (array.ndim() == 1) return nb::cast<hi::Vec>(value);  // nanobind's Eigen casters
+    return nb::cast<hi::Mat>(value);
+  }
+
+  std::vector<PyObject*> open_;  // the dicts and lists being converted, outermost first
+  long values_ = 0, entries_ = 0;
+};
+
+hi::Parameters to_parameters(nb::handle tree) { return TreeConverter().section(tree, ""); }
 
 // The tree back as Python values (LoopConfig.parameters read from Python).
 nb::object to_python(const hi::Parameters& tree) {
@@ -326,8 +417,16 @@ NB_MODULE(_engine, m) {
   // 5: the joint task and the joint-space baselines, the diagnostics by name, the floor's
   //    model_pass;
   // 6: the controller's gains and options as one parameter tree read by name
-  //    (LoopConfig.parameters), instead of a field per option
-  m.attr("API_VERSION") = 6;
+  //    (LoopConfig.parameters), instead of a field per option;
+  // 7: the tree converted within PARAMETER_LIMITS (a dict that holds itself is an error, not a
+  //    recursion without end), every number of it finite and in its field's range
+  m.attr("API_VERSION") = 7;
+  nb::dict limits;
+  limits["depth"] = hi::kMaxDepth;
+  limits["values"] = hi::kMaxValues;
+  limits["entries"] = hi::kMaxEntries;
+  limits["text"] = hi::kMaxText;
+  m.attr("PARAMETER_LIMITS") = limits;  // the bounds of a parameter tree (parameters.hpp)
   hi::bind_pieces(m);  // TaskSpace, ContactModel, Sensors, a Controller on their own
 
   // one line per field: an option of the loop (not of its controller: those are the
@@ -345,10 +444,11 @@ NB_MODULE(_engine, m) {
       .def_rw("controller", &hi::LoopConfig::controller)
       .def_prop_rw(
           "parameters", [](const hi::LoopConfig& c) { return to_python(c.parameters); },
-          [](hi::LoopConfig& c, nb::handle tree) { c.parameters = to_parameters(tree, ""); },
+          [](hi::LoopConfig& c, nb::handle tree) { c.parameters = to_parameters(tree); },
+          nb::for_setter(nb::arg("tree").none()),  // None too: refused by to_parameters
           "The controller's parameters by name (a dict of None, bools, numbers, strs, float64 "
           "arrays, dicts and lists of dicts), read by name by the law: a name it does not "
-          "read is refused")
+          "read is refused; converted within PARAMETER_LIMITS")
       .def_rw("damping", &hi::LoopConfig::damping)
       .def_rw("boxes", &hi::LoopConfig::boxes)
       .def_rw("time_constant", &hi::LoopConfig::time_constant)

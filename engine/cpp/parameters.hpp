@@ -5,15 +5,18 @@
 //
 //   struct YangGains : Reads {
 //     using Reads::Reads;
-//     Vec surface_gain = diagonal("surface_gain");                         // λ, 1/s, p entries
-//     double observer_time_constant = positive("observer_time_constant");  // T_Q, s
+//     Vec surface_gain = diagonal("surface_gain", above_zero);    // λ, 1/s, p entries
+//     double observer_time_constant = number("observer_time_constant", above_zero);  // T_Q, s
 //   };
 //
 // read<YangGains>(reader) builds the struct, then refuses every name of its section that no
 // field read: a parameter Python sends and C++ does not read is an error naming it, never
 // dropped. So an option of a law is, in C++, its field's line here and its use in the law.
-// Every error is a std::invalid_argument naming the parameter by its dotted path
-// ("approach.surfaces[0].face"). The tree is converted from Python once, in module.cpp.
+// Every number read is finite and within the range its field declares (the Range of the
+// reader's call, as the Python class's annotation declares it: `Gain` > 0, `NonNegativeGain`
+// >= 0, ...). Every error is a std::invalid_argument naming the parameter by its dotted path
+// ("approach.surfaces[0].face", an entry as "c1[2]"). The tree is converted from Python once
+// per loop, in module.cpp, bounded by the limits below.
 #pragma once
 
 #include <cmath>
@@ -32,6 +35,15 @@
 #include "arm.hpp"
 
 namespace hi {
+
+// The bounds of a tree (module.cpp checks them while it converts one, before it holds more):
+// sections and lists nested at most kMaxDepth levels (serialization.MAX_DEPTH of the Python
+// side), at most kMaxValues values in all, at most kMaxEntries numbers in all its arrays, and
+// names and texts of at most kMaxText characters.
+constexpr int kMaxDepth = 32;
+constexpr long kMaxValues = 10000;
+constexpr long kMaxEntries = 1000000;
+constexpr long kMaxText = 64;
 
 struct Parameters;
 using Section = std::shared_ptr<const Parameters>;
@@ -60,6 +72,20 @@ struct Parameters {
   std::string path;
   std::map<std::string, Parameter> values;
 };
+
+// What a number read must be besides finite, as a message says it (`text`) and as a test
+// (`holds`), declared by each field (the Python annotation's Check: a Gain above_zero, a
+// NonNegativeGain at_least_zero).
+struct Range {
+  const char* text;
+  bool (*holds)(double);
+};
+constexpr Range any_number{"", [](double) { return true; }};
+constexpr Range above_zero{" and > 0", [](double x) { return x > 0.0; }};
+constexpr Range at_least_zero{" and >= 0", [](double x) { return x >= 0.0; }};
+constexpr Range zero_or_one{" and 0 or 1", [](double x) { return x == 0.0 || x == 1.0; }};
+constexpr Range up_to_one{" and in (0, 1]", [](double x) { return x > 0.0 && x <= 1.0; }};
+constexpr Range below_one{" and in (0, 1)", [](double x) { return x > 0.0 && x < 1.0; }};
 
 // The sizes a gain is broadcast to and checked against, and the kind of task.
 struct Shape {
@@ -132,42 +158,39 @@ class Reads {
     if (!ok) throw std::invalid_argument(message);
   }
 
-  // A diagonal gain of `size` entries (p if not given): a number or a vector of one entry is
-  // broadcast, a vector of `size` entries taken as it is.
-  Vec diagonal(const std::string& name, long size = -1) const {
+  // A diagonal gain of `size` entries (p if not given), each finite and within `range`: a
+  // number is broadcast, a vector of `size` entries taken as it is (as Python's as_vector).
+  Vec diagonal(const std::string& name, Range range, long size = -1) const {
     if (size < 0) size = p();
     const Parameter& value = reader_->take(name);
-    if (const double* number = std::get_if<double>(&value)) return Vec::Constant(size, *number);
+    if (const double* number = std::get_if<double>(&value)) {
+      check(name, *number, range);
+      return Vec::Constant(size, *number);
+    }
     const Vec* vector = std::get_if<Vec>(&value);
     require(vector != nullptr, reader_->quoted(name) + " must be a number or a vector, got " +
                                    kind_of(value));
-    require(vector->size() == 1 || vector->size() == size,
-            reader_->quoted(name) + " must have 1 or " + std::to_string(size) +
-                " entries, got " + std::to_string(vector->size()));
-    return vector->size() == 1 ? Vec::Constant(size, (*vector)(0)) : *vector;
+    require(vector->size() == size, reader_->quoted(name) + " must be a number or have " +
+                                        std::to_string(size) + " entries, got " +
+                                        std::to_string(vector->size()));
+    check_entries(name, *vector, range);
+    return *vector;
   }
 
-  // One number.
-  double number(const std::string& name) const {
+  // One number, finite and within `range`.
+  double number(const std::string& name, Range range) const {
     const Parameter& value = reader_->take(name);
     const double* number = std::get_if<double>(&value);
     require(number != nullptr,
             reader_->quoted(name) + " must be a number, got " + kind_of(value));
+    check(name, *number, range);
     return *number;
   }
 
-  // One number, finite and > 0 (a time constant, s).
-  double positive(const std::string& name) const {
-    const double value = number(name);
-    require(std::isfinite(value) && value > 0.0,
-            reader_->quoted(name) + " must be finite and > 0, got " + number_text(value));
-    return value;
-  }
-
-  // One number, or None.
-  std::optional<double> optional_number(const std::string& name) const {
+  // One number, finite and within `range`, or None.
+  std::optional<double> optional_number(const std::string& name, Range range) const {
     if (std::holds_alternative<std::monostate>(reader_->take(name))) return std::nullopt;
-    return number(name);
+    return number(name, range);
   }
 
   // True or false.
@@ -193,7 +216,7 @@ class Reads {
                                 (text != nullptr ? "'" + *text + "'" : kind_of(value)));
   }
 
-  // A vector of `size` entries, or None.
+  // A vector of `size` finite entries, or None.
   std::optional<Vec> optional_vector(const std::string& name, long size) const {
     const Parameter& value = reader_->take(name);
     if (std::holds_alternative<std::monostate>(value)) return std::nullopt;
@@ -203,10 +226,11 @@ class Reads {
     require(vector->size() == size, reader_->quoted(name) + " must have " +
                                         std::to_string(size) + " entries, got " +
                                         std::to_string(vector->size()));
+    check_entries(name, *vector, any_number);
     return *vector;
   }
 
-  // A rows × cols matrix, or None.
+  // A rows × cols matrix of finite entries, or None.
   std::optional<Mat> optional_matrix(const std::string& name, long rows, long cols) const {
     const Parameter& value = reader_->take(name);
     if (std::holds_alternative<std::monostate>(value)) return std::nullopt;
@@ -217,6 +241,10 @@ class Reads {
             reader_->quoted(name) + " must be " + std::to_string(rows) + "×" +
                 std::to_string(cols) + ", got " + std::to_string(matrix->rows()) + "×" +
                 std::to_string(matrix->cols()));
+    for (long i = 0; i < rows; ++i)
+      for (long j = 0; j < cols; ++j)
+        check(name + "[" + std::to_string(i) + "][" + std::to_string(j) + "]", (*matrix)(i, j),
+              any_number);
     return *matrix;
   }
 
@@ -267,6 +295,20 @@ class Reads {
   }
 
  private:
+  // The number `value` of the parameter `name` (or of its entry: "c1[2]") finite and within
+  // `range`, else an error naming it.
+  void check(const std::string& name, double value, Range range) const {
+    require(std::isfinite(value) && range.holds(value),
+            reader_->quoted(name) + " must be finite" + range.text + ", got " +
+                number_text(value));
+  }
+
+  // Each entry of `vector` checked, named by its index.
+  void check_entries(const std::string& name, const Vec& vector, Range range) const {
+    for (long i = 0; i < vector.size(); ++i)
+      check(name + "[" + std::to_string(i) + "]", vector(i), range);
+  }
+
   const Reader* reader_;
 };
 

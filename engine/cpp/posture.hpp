@@ -15,8 +15,8 @@ namespace hi {
 // the posture fields of ABSMCPIDParams and of the impedance baselines' parameters.
 struct PostureGains : Reads {
   using Reads::Reads;
-  Vec stiffness = diagonal("posture_stiffness", n());
-  Vec damping = diagonal("posture_damping", n());
+  Vec stiffness = diagonal("posture_stiffness", at_least_zero, n());
+  Vec damping = diagonal("posture_damping", at_least_zero, n());
   std::optional<Vec> target = optional_vector("posture", nq());
 };
 

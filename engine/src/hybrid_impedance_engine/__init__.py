@@ -16,6 +16,7 @@ import pinocchio
 
 from ._engine import (
     API_VERSION,
+    PARAMETER_LIMITS,
     PINOCCHIO_VERSION,
     ClosedLoop,
     ContactModel,
@@ -26,8 +27,8 @@ from ._engine import (
     pinocchio_floor,
 )
 
-__all__ = ["API_VERSION", "PINOCCHIO_VERSION", "ClosedLoop", "ContactModel", "Controller",
-           "LoopConfig", "Sensors", "TaskSpace", "pinocchio_floor"]
+__all__ = ["API_VERSION", "PARAMETER_LIMITS", "PINOCCHIO_VERSION", "ClosedLoop", "ContactModel",
+           "Controller", "LoopConfig", "Sensors", "TaskSpace", "pinocchio_floor"]
 
 if pinocchio.__version__ != PINOCCHIO_VERSION:
     raise ImportError(f"the compiled engine was built against Pinocchio {PINOCCHIO_VERSION} but "

@@ -34,6 +34,7 @@ written) runs at its default and is refused by name at any other value.
 from __future__ import annotations
 
 import dataclasses
+import reprlib
 import time
 from types import ModuleType
 from typing import Any
@@ -69,7 +70,9 @@ from ..control.tasks import (
 )
 from ..control.taskspace import SingularityRobustDamping
 from ..model.engine_support import fields_run_by, unsupported_value
+from ..model.errors import ParameterError
 from ..model.interfaces import FloatArray
+from ..model.serialization import MAX_DEPTH
 from ..plant.contact import BoxObstacle
 from ..plant.result import SimulationResult
 from ..plant.sensors import SensorParams
@@ -122,6 +125,10 @@ class CompiledEngine:
 
         Raises
         ------
+        ParameterError
+            If the extension refuses a value (its one-line message: a parameter by its path
+            in the controller's tree, ``parameter 'variable_c2.eta[1]' must be finite and >
+            0, got nan``).
         ResourceLimitError
             If the log and the pre-drawn noise would need more memory than the limit.
         SimulationDiverged
@@ -141,15 +148,20 @@ class CompiledEngine:
         for name, series in (("ref_x", run.ref_x), ("ref_v", run.ref_v), ("ref_a", run.ref_a)):
             arrays[name] = np.ascontiguousarray(series, dtype=float)
         arrays.update(_noise(simulator, steps))
-        loop = self.module.ClosedLoop(loop_config(
-            self.module, **_controller(simulator, scenario.controller, controller, task),
-            arrays=arrays,
-            boxes=[(*ob.center, *ob.half_extents, ob.stiffness, ob.damping)
-                   for ob in simulator.contact.obstacles],
-            time_constant=sensors.velocity_time_constant, torque_limit=simulator.torque_limit,
-            steps=steps, substeps=prm.substeps, physics_dt=prm.physics_dt,
-            control_dt=prm.control_dt, rk4=prm.integrator == "rk4",
-            max_joint_speed=prm.max_joint_speed, q0=q, v0=v))
+        try:            # the extension's refusal of a value (a ValueError naming it), as ours
+            loop = self.module.ClosedLoop(loop_config(
+                self.module, **_controller(simulator, scenario.controller, controller, task),
+                arrays=arrays,
+                boxes=[(*ob.center, *ob.half_extents, ob.stiffness, ob.damping)
+                       for ob in simulator.contact.obstacles],
+                time_constant=sensors.velocity_time_constant,
+                torque_limit=simulator.torque_limit, steps=steps, substeps=prm.substeps,
+                physics_dt=prm.physics_dt, control_dt=prm.control_dt,
+                rk4=prm.integrator == "rk4", max_joint_speed=prm.max_joint_speed, q0=q, v0=v))
+        except ParameterError:
+            raise
+        except ValueError as err:
+            raise ParameterError(str(err)) from None
         report_every = max(steps // 100, 1)
         chunk = 1 if viewer is not None else report_every
         started = time.perf_counter()
@@ -191,40 +203,68 @@ def parameters(params: Any, path: str = "controller") -> dict[str, Any]:
     array of 1 or 2 dimensions. Values are taken as the (validated) object holds them, in its
     units: a scalar gain stays a scalar, which the extension broadcasts. So a new ``COMPILED``
     field is sent with no code here, and the extension refuses by name a parameter its law
-    does not read.
+    does not read. The tree is a new one (it shares no dict or list with ``params``) and
+    nests at most :data:`~hybrid_impedance.model.serialization.MAX_DEPTH` levels, the
+    extension's bound too (``PARAMETER_LIMITS["depth"]``).
 
     Raises
     ------
-    TypeError
-        If a field holds a value of none of those kinds (``path`` names it).
+    ParameterError
+        If a field holds a value of none of those kinds, a number too large for a float64, or
+        parameter objects nested deeper than ``MAX_DEPTH`` (an object that holds itself);
+        ``path`` names it.
     """
-    return {name: _parameter(getattr(params, name), f"{path}.{name}")
+    return _tree(params, path, 1)
+
+
+def _tree(params: Any, path: str, depth: int) -> dict[str, Any]:
+    """:func:`parameters` of ``params``, a dict at level ``depth`` of the tree (1 at the top)."""
+    if depth > MAX_DEPTH:
+        raise ParameterError(f"{path} nests parameter objects deeper than {MAX_DEPTH} levels "
+                             "(or holds itself): the compiled engine takes at most "
+                             f"{MAX_DEPTH}")
+    return {name: _parameter(getattr(params, name), f"{path}.{name}", depth)
             for name in fields_run_by(type(params), CompiledEngine.name)}
 
 
-def _parameter(value: Any, path: str) -> Any:
-    """One value of :func:`parameters`' tree."""
+def _parameter(value: Any, path: str, depth: int = 1) -> Any:
+    """One value of :func:`parameters`' tree, in a dict at level ``depth``."""
     if value is None or isinstance(value, (bool, str)):
         return value
     if isinstance(value, np.bool_):
         return bool(value)
     if isinstance(value, (int, float, np.integer, np.floating)) or (
             isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf"):
-        return float(value)
+        try:
+            return float(value)
+        except OverflowError:
+            raise ParameterError(f"{path} = an int of {len(str(value))} digits is too large "
+                                 "for the compiled engine's float64; give a finite number") \
+                from None
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return parameters(value, path)
+        return _tree(value, path, depth + 1)
     if (isinstance(value, (tuple, list)) and value
             and all(dataclasses.is_dataclass(v) and not isinstance(v, type) for v in value)):
-        return [parameters(v, f"{path}[{i}]") for i, v in enumerate(value)]
+        return [_tree(v, f"{path}[{i}]", depth + 2) for i, v in enumerate(value)]
     try:
         array = np.array(value, dtype=float)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError, RecursionError):
         array = np.empty(())
     if array.ndim not in (1, 2):
-        raise TypeError(f"{path} = {value!r:.80} is none of what the compiled engine takes (a "
-                        "number, a flag, a text, None, an array of 1 or 2 dimensions or "
-                        "parameter objects)")
+        raise ParameterError(f"{path} = {_short(value)} is none of what the compiled engine "
+                             "takes (a number, a flag, a text, None, an array of 1 or 2 "
+                             "dimensions or parameter objects)")
     return array
+
+
+def _short(value: Any) -> str:
+    """``value`` in at most 80 characters of one line (its repr, or its type's name if that
+    fails)."""
+    try:
+        text = reprlib.repr(value)
+    except Exception:                       # a user's __repr__ may raise anything
+        text = f"a {type(value).__name__}"
+    return text.replace("\n", " ")[:80]
 
 
 def loop_config(module: ModuleType, **fields: Any) -> Any:
@@ -263,8 +303,8 @@ def _noise(simulator: Simulator, steps: int) -> dict[str, FloatArray]:
     return {"position_noise": position, "force_noise": force} if a else {"force_noise": force}
 
 
-# 6: the controller's gains and options as one parameter tree read by name
-API_VERSION = 6
+# 7: the parameter tree converted within bounds, every number finite and in range
+API_VERSION = 7
 """The extension's interface this module speaks: 2 checks every argument against the models it
 loads and lets two threads advance one loop (an extension of 1 trusted them); 3 runs the
 contact-aware options and the two impedance baselines; 4 takes one :func:`loop_config`
@@ -274,7 +314,11 @@ writes (``ClosedLoop.writes``) and refuses an array it does not know; 5 runs the
 its name, binds any controller's step (``Controller``) and times the floor with or without
 the controller's model pass; 6 takes the controller's gains and options as one tree of its
 parameters (``LoopConfig.parameters``, :func:`parameters`), read by name by the law, which
-refuses a name it does not read, instead of a ``LoopConfig`` field per option."""
+refuses a name it does not read, instead of a ``LoopConfig`` field per option; 7 converts the
+tree within its ``PARAMETER_LIMITS`` (depth, values, array entries, text length: a dict that
+holds itself is a ValueError naming it, where 6 recursed until the interpreter crashed) and
+refuses, by its path, a number that is not finite or outside its field's range (6 took NaN,
+inf and negative gains and stopped the run later as non-finite)."""
 
 
 def load() -> CompiledEngine:
