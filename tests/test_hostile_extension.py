@@ -5,6 +5,7 @@ advancing one loop take turns and write the log a single thread writes."""
 from __future__ import annotations
 
 import dataclasses
+import functools
 import re
 import threading
 import types
@@ -697,16 +698,10 @@ def _set_object(params: Any, steps: tuple[Any, ...], value: Any) -> Any:
     return dataclasses.replace(params, **{head: inner})
 
 
-def _holding_itself_at() -> dict[str, Any]:
-    cycle: dict[str, Any] = {}
-    cycle["again"] = cycle
-    return cycle
-
-
 HOSTILE = st.sampled_from([
     "text", True, None, {}, [], [{}], 10**400, -(10**400), np.ones(3, dtype=np.float32),
     np.zeros((2, 2, 2)), np.int64(1), complex(1, 1)]) | st.builds(object) | st.builds(
-        _holding_itself_at) | st.builds(_nested, st.integers(33, 40))
+        _holding_itself) | st.builds(_nested, st.integers(33, 40))
 REAL = st.floats(allow_nan=True, allow_infinity=True) | st.integers(-3, 10**6) | st.sampled_from(
     [0.0, -0.0, 1.0, 0.5, 1e-300, 1e300])
 
@@ -743,13 +738,20 @@ def _kinds(hint: Any) -> set[str]:
     return kinds - {"numbers"} if "matrix" in kinds else kinds
 
 
-def _values(hint: Any, scenario: Any) -> st.SearchStrategy[Any]:
+@functools.cache
+def _built(base: str) -> tuple[dict[str, Any], int, list[int]]:
+    """The loop's arguments of the scenario ``base``, its task dimension p, and the vector sizes
+    to draw (0, 1, p, p + 1, n and nq)."""
+    simulator, _ = BASES[base].build()
+    p, robot = simulator.controller.dim, simulator.controller.task.robot
+    return _arguments(BASES[base]), p, sorted({0, 1, p, p + 1, robot.nv, robot.nq})
+
+
+def _values(hint: Any, base: str) -> st.SearchStrategy[Any]:
     """Values for a field annotated ``hint`` (of its kinds, any size) and hostile ones."""
     if hint is None:                                 # a section: None would turn it off
         return HOSTILE.filter(lambda value: value is not None)
-    simulator, _ = scenario.build()
-    p, robot = simulator.controller.dim, simulator.controller.task.robot
-    sizes = sorted({0, 1, p, p + 1, robot.nv, robot.nq})
+    _, p, sizes = _built(base)
     inner = get_args(hint)[0] if get_origin(hint) is Annotated else hint
     texts = [a for a in get_args(inner) if isinstance(a, str)] or ["+x", "-x", "+y", "-z"]
     kinds = {
@@ -772,7 +774,7 @@ CASES = [(base, steps, hint) for base, scenario in BASES.items()
 @st.composite
 def _case(draw):
     base, steps, hint = draw(st.sampled_from(CASES))
-    return base, steps, draw(_values(hint, BASES[base])), hint is None
+    return base, steps, draw(_values(hint, base)), hint is None
 
 
 def _of_the_tree(value: Any) -> bool:
@@ -806,7 +808,7 @@ def test_a_tree_from_the_declarations_runs_or_is_one_line_naming_the_parameter(c
     scenario = BASES[base]
     tree = _set_tree(compiled.parameters(scenario.controller), steps, value)
     accepted = None if section else _python_accepts(base, steps, value)
-    arguments = accepted or _ARGUMENTS[base]
+    arguments = accepted or _built(base)[0]
     try:
         loop = engine.ClosedLoop(compiled.loop_config(engine, **{**_with(arguments),
                                                                  "parameters": tree}))
@@ -822,5 +824,3 @@ def test_a_tree_from_the_declarations_runs_or_is_one_line_naming_the_parameter(c
     assert loop.done >= 1
     event("ran")
 
-
-_ARGUMENTS = {base: _arguments(scenario) for base, scenario in BASES.items()}
