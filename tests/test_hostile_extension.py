@@ -566,13 +566,26 @@ def test_a_parameter_object_that_holds_itself_is_a_parameter_error():
         "levels (or holds itself): the compiled engine takes at most 32")
 
 
-def test_an_int_too_large_for_a_float64_is_a_parameter_error():
+@pytest.mark.parametrize("value", [10**400, -(10**400), 10**10_000],
+                         ids=["10**400", "-10**400", "10**10000"])    # str() refuses the last
+def test_an_int_too_large_for_a_float64_is_a_parameter_error(value):
     from hybrid_impedance.model.errors import ParameterError
 
     with pytest.raises(ParameterError) as caught:
-        compiled._parameter(10**400, "controller.c1")
-    assert str(caught.value) == ("controller.c1 = an int of 401 digits is too large for the "
-                                 "compiled engine's float64; give a finite number")
+        compiled._parameter(value, "controller.c1")
+    assert str(caught.value) == (f"controller.c1 = an int of {value.bit_length()} bits is too "
+                                 "large for the compiled engine's float64 (1024 bits at most); "
+                                 "give a finite number")
+
+
+def test_a_list_that_holds_itself_is_a_parameter_error():
+    from hybrid_impedance.model.errors import ParameterError
+
+    items: list[Any] = [1.0]
+    items.append(items)
+    with pytest.raises(ParameterError, match=r"^controller\.posture = \[1\.0, \[1\.0, .*\] is "
+                                             "none of what the compiled engine takes"):
+        compiled._parameter(items, "controller.posture")
 
 
 def test_a_value_whose_repr_breaks_lines_is_named_on_one_line():

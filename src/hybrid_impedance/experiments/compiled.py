@@ -238,9 +238,9 @@ def _parameter(value: Any, path: str, depth: int = 1) -> Any:
         try:
             return float(value)
         except OverflowError:
-            raise ParameterError(f"{path} = an int of {len(str(value))} digits is too large "
-                                 "for the compiled engine's float64; give a finite number") \
-                from None
+            raise ParameterError(f"{path} = an int of {int(value).bit_length()} bits is too "
+                                 "large for the compiled engine's float64 (1024 bits at most); "
+                                 "give a finite number") from None
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         return _tree(value, path, depth + 1)
     if (isinstance(value, (tuple, list)) and value
