@@ -623,13 +623,15 @@ CRASHED = {
 @pytest.mark.parametrize("case", CRASHED)
 def test_what_crashed_the_interpreter_is_one_line_naming_it(case):
     """Each tree ended the interpreter (SIGSEGV, a cyclic list after 3.9 GB): in a fresh one,
-    with 2 GB of address space at most, it is one line naming the parameter."""
+    with 2 GB of address space at most (but under engine/asan.sh, whose shadow memory reserves
+    terabytes of it), it is one line naming the parameter."""
     import subprocess
     import sys
 
     build, message = CRASHED[case]
-    script = ("import resource\n"
-              "resource.setrlimit(resource.RLIMIT_AS, (2 << 30, 2 << 30))\n"
+    script = ("import os, resource\n"
+              "if 'libasan' not in os.environ.get('LD_PRELOAD', ''):\n"
+              "    resource.setrlimit(resource.RLIMIT_AS, (2 << 30, 2 << 30))\n"
               "import hybrid_impedance_engine as engine\n"
               f"{build}\n"
               "try:\n"
