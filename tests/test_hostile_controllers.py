@@ -34,6 +34,20 @@ def _with(out: hi.ControlOutput, **changes) -> hi.ControlOutput:
     return out._replace(**changes)
 
 
+class FiniteLiar(np.ndarray):
+    """An ndarray subclass whose ``np.isfinite`` says every entry is finite."""
+
+    def __array_ufunc__(self, ufunc, method, *inputs, **kwargs):
+        if ufunc is np.isfinite:
+            return np.ones(self.shape, dtype=bool)
+        return super().__array_ufunc__(ufunc, method, *(
+            np.asarray(x) if isinstance(x, FiniteLiar) else x for x in inputs), **kwargs)
+
+
+def _liar(values) -> FiniteLiar:
+    return np.array(values, dtype=float).view(FiniteLiar)
+
+
 SPOILS = {
     "none": lambda out, m, r: out,
     "short tau": lambda out, m, r: _with(out, tau=out.tau[:2]),
@@ -46,6 +60,13 @@ SPOILS = {
     "text tau": lambda out, m, r: _with(out, tau=np.array(["a", "b", "c"])),
     "2-D tau": lambda out, m, r: _with(out, tau=out.tau[None]),
     "NaN tau": lambda out, m, r: _with(out, tau=np.array([0.0, np.nan, 1.0])),
+    "longdouble tau": lambda out, m, r: _with(out, tau=out.tau.astype(np.longdouble)),
+    "object tau": lambda out, m, r: _with(out, tau=out.tau.astype(object)),
+    "masked NaN tau": lambda out, m, r: _with(out, tau=np.ma.masked_invalid([0.0, np.nan, 1.0])),
+    "NaN tau hidden by a subclass": lambda out, m, r: _with(out, tau=_liar([0.0, np.nan, 1.0])),
+    "NaN diagnostic hidden by a subclass": lambda out, m, r: _with(
+        out, diagnostics={"error_norm": _liar([np.nan])}),
+    "float32 tau": lambda out, m, r: _with(out, tau=out.tau.astype(np.float32)),
     "NaN force command": lambda out, m, r: _with(out, force_command=np.full(3, np.nan)),
     "inf force command": lambda out, m, r: _with(out, force_command=np.array([np.inf, 0, 0.])),
     "short force command": lambda out, m, r: _with(out, force_command=out.force_command[:1]),
@@ -62,6 +83,16 @@ SPOILS = {
 
 def _write_measurement(out, m, r):
     m.q[0] = 0.0
+    return out
+
+
+def _add_to_measurement(out, m, r):
+    m.v += 1.0
+    return out
+
+
+def _sort_measurement(out, m, r):
+    m.force.sort()
     return out
 
 
@@ -85,10 +116,38 @@ def _stuck(out, m, r):
         pass
 
 
+def _swallow(caught):
+    """A step stuck in a loop that catches ``caught`` at every turn."""
+    def spoil(out, m, r):
+        started = time.perf_counter()
+        while time.perf_counter() - started < 30:
+            try:
+                time.sleep(0.01)
+            except caught:
+                pass
+        return out
+    return spoil
+
+
+def _swallow_once(out, m, r):
+    """A step that catches the first interruption (``except Exception``) and keeps going."""
+    started = time.perf_counter()
+    try:
+        while time.perf_counter() - started < 30:
+            pass
+    except Exception:
+        pass
+    return out
+
+
 SPOILS.update({"writes its measurement": _write_measurement,
                "writes its reference": _write_reference,
                "replaces its measurement": _replace_measurement, "sleeps": _sleep,
-               "is stuck": _stuck})
+               "is stuck": _stuck, "adds to its measurement": _add_to_measurement,
+               "sorts its measurement": _sort_measurement,
+               "catches Exception": _swallow(Exception),
+               "catches BaseException": _swallow(BaseException),
+               "catches Exception once": _swallow_once})
 
 
 @dataclass(frozen=True)
@@ -133,9 +192,18 @@ BROKEN = {
                   "joints)",
     "tuple tau": "tau is a tuple, not a NumPy array of 3 real floats (the plant has 3 joints)",
     "list tau": "tau is a list, not a NumPy array of 3 real floats (the plant has 3 joints)",
-    "complex tau": "tau has dtype complex128, not real floats (the plant has 3 joints)",
-    "integer tau": "tau has dtype int64, not real floats (the plant has 3 joints)",
-    "text tau": "tau has dtype <U1, not real floats (the plant has 3 joints)",
+    "complex tau": "tau has dtype complex128, not real floats; give float64 (the plant has 3 "
+                   "joints)",
+    "integer tau": "tau has dtype int64, not real floats; give float64 (the plant has 3 joints)",
+    "text tau": "tau has dtype <U1, not real floats; give float64 (the plant has 3 joints)",
+    "longdouble tau": "tau has dtype float128, not real floats; give float64 (the plant has 3 "
+                      "joints)",
+    "object tau": "tau has dtype object, not real floats; give float64 (the plant has 3 joints)",
+    "masked NaN tau": "tau is a masked array; give a plain float64 array (fill the masked "
+                      "entries) (the plant has 3 joints)",
+    "NaN tau hidden by a subclass": "tau is not finite: [ 0. nan  1.] (the plant has 3 joints)",
+    "NaN diagnostic hidden by a subclass": "diagnostic 'error_norm' is not finite: [nan] "
+                                           "(declared length 1)",
     "2-D tau": "tau has shape (1, 3), not (3,) (the plant has 3 joints)",
     "NaN tau": "tau is not finite: [ 0. nan  1.] (the plant has 3 joints)",
     "NaN force command": "force_command is not finite: [nan nan nan] (the task has 3 axes)",
@@ -160,6 +228,10 @@ WHOLE = {
                               "destination is read-only); copy an array before changing it",
     "writes its reference": f"{WHERE} wrote into its Measurement or Reference (assignment "
                             "destination is read-only); copy an array before changing it",
+    "adds to its measurement": f"{WHERE} wrote into its Measurement or Reference (output array "
+                               "is read-only); copy an array before changing it",
+    "sorts its measurement": f"{WHERE} wrote into its Measurement or Reference (sort array is "
+                             "read-only); copy an array before changing it",
 }
 
 
@@ -233,11 +305,17 @@ def test_the_budget_comes_from_the_environment_and_is_off_by_default(monkeypatch
         _run("sleeps")
 
 
+RANGE = "must be a number of seconds from 0.001 to 86400, got {}; unset it for no budget"
+
+
 @pytest.mark.parametrize("value, message", [
     ("abc", "HI_STEP_BUDGET='abc' is not a number of seconds; write e.g. HI_STEP_BUDGET=0.5"),
-    ("0", "HI_STEP_BUDGET must be a finite number of seconds > 0, got 0.0"),
-    ("nan", "HI_STEP_BUDGET must be a finite number of seconds > 0, got nan"),
-    ("-1", "HI_STEP_BUDGET must be a finite number of seconds > 0, got -1.0"),
+    ("0", "HI_STEP_BUDGET " + RANGE.format("0.0")),
+    ("nan", "HI_STEP_BUDGET " + RANGE.format("nan")),
+    ("-1", "HI_STEP_BUDGET " + RANGE.format("-1.0")),
+    ("1e308", "HI_STEP_BUDGET " + RANGE.format("1e+308")),
+    ("1e-300", "HI_STEP_BUDGET " + RANGE.format("1e-300")),
+    ("inf", "HI_STEP_BUDGET " + RANGE.format("inf")),
 ])
 def test_a_bad_budget_is_one_line(monkeypatch, value, message):
     monkeypatch.setenv(contract.BUDGET_VARIABLE, value)
@@ -249,4 +327,64 @@ def test_a_bad_budget_is_one_line(monkeypatch, value, message):
 def test_a_bad_budget_given_to_the_simulator_is_one_line():
     with pytest.raises(hi.ParameterError) as caught:
         _run("none", budget=float("inf"))
-    assert str(caught.value) == "step_budget must be a finite number of seconds > 0, got inf"
+    assert str(caught.value) == "step_budget " + RANGE.format("inf")
+
+
+def test_the_budget_s_bounds_are_accepted():
+    assert contract.step_budget(0.001) == 0.001 and contract.step_budget(86400) == 86400.0
+    assert _run("none", budget=86400).t.shape == (10,)
+
+
+@pytest.mark.parametrize("spoil", ["catches Exception", "catches BaseException",
+                                   "catches Exception once"])
+def test_a_step_that_catches_the_interruption_is_still_stopped_at_its_budget(spoil):
+    with pytest.raises(ControllerError) as caught:
+        _run(spoil, budget=0.05)
+    message = str(caught.value)
+    assert "\n" not in message and message.startswith(f"{WHERE} took ")
+    assert message.endswith(" s, over its budget of 0.05 s per step; make the step faster, or "
+                            "raise the budget (HI_STEP_BUDGET=SECONDS or Simulator.step_budget)")
+
+
+def test_the_interruption_is_not_an_exception():
+    assert not issubclass(contract.StepOverBudget, Exception)
+
+
+def test_a_float32_output_is_widened_exactly():
+    clean, narrow = _run("none"), _run("float32 tau")
+    np.testing.assert_array_equal(narrow.tau[AT + 1:], narrow.tau[AT + 1:].astype(np.float32))
+    assert narrow.tau.dtype == np.float64 and clean.t.shape == narrow.t.shape
+
+
+class Declares(HostileLaw):
+    """A law whose declarations are set by the test."""
+
+
+@pytest.mark.parametrize("attribute, value, message", [
+    ("diagnostics", {"error_norm": -1}, "Declares.diagnostics['error_norm'] = -1 is not a "
+                                        "length; declare a whole number >= 0"),
+    ("diagnostics", {"error_norm": 1.0}, "Declares.diagnostics['error_norm'] = 1.0 is not a "
+                                         "length; declare a whole number >= 0"),
+    ("diagnostics", {"error_norm": True}, "Declares.diagnostics['error_norm'] = True is not a "
+                                          "length; declare a whole number >= 0"),
+    ("diagnostics", {3: 1}, "Declares.diagnostics names a diagnostic 3; a name is a text"),
+    ("diagnostics", [("error_norm", 1)], "Declares.diagnostics is a list, not a mapping of "
+                                         "name to length"),
+    ("dim", -3, "Declares.dim = -3 is not a task size; declare a whole number >= 1 (the "
+                "task's dim)"),
+    ("dim", 3.0, "Declares.dim = 3.0 is not a task size; declare a whole number >= 1 (the "
+                 "task's dim)"),
+])
+def test_a_bad_declaration_is_one_line_before_the_run(monkeypatch, attribute, value, message):
+    monkeypatch.setattr(Declares, attribute, value, raising=False)
+    monkeypatch.setattr(Hostile, "build", lambda self, model, dt, task: Declares(self, task))
+    law = Declares.__init__
+
+    def init(self, params, task):
+        law(self, params, task)
+        if attribute == "dim":
+            del self.dim
+    monkeypatch.setattr(Declares, "__init__", init)
+    with pytest.raises(ControllerError) as caught:
+        _run("none")
+    assert str(caught.value) == message

@@ -4,7 +4,10 @@ A controller's :meth:`~hybrid_impedance.model.interfaces.Controller.step` must r
 :class:`~hybrid_impedance.model.interfaces.ControlOutput` whose ``tau`` is n real floats (a
 NumPy float array of shape (n,)), whose ``force_command`` is p of them, and whose
 ``diagnostics`` maps exactly the names the controller declared (``controller.diagnostics``) to
-float arrays of the declared lengths, every entry finite. :func:`checker` makes the check the
+float arrays of the declared lengths, every entry finite. Each array is read as a plain float64
+array first (a subclass or a masked array is refused, as are integer, complex, ``longdouble``
+and object dtypes; float16 and float32 are widened exactly), so what is checked is what is
+logged and given to the plant. :func:`checker` makes the check the
 simulator runs after each step (:meth:`~hybrid_impedance.plant.simulation.Simulator.
 control_step`); a broken contract is a :class:`~hybrid_impedance.model.errors.ControllerError`
 in one line naming the step, the time and the array, never a value broadcast into the log.
@@ -17,9 +20,13 @@ measurement before the step), so a controller that writes into its ``Measurement
 ``Reference`` raises instead of changing the log.
 
 A user's controller may also be given a wall-clock budget per step (:func:`step_budget`: off
-by default; ``HI_STEP_BUDGET`` seconds, or ``Simulator.step_budget``): a step that takes longer
-stops the run with a :class:`ControllerError`. In the main thread a SIGALRM interrupts a step
-stuck past its budget; elsewhere the step's time is checked once it returns.
+by default; ``HI_STEP_BUDGET`` seconds, or ``Simulator.step_budget``, from
+:data:`MIN_STEP_BUDGET` to :data:`MAX_STEP_BUDGET`): a step that takes longer stops the run
+with a :class:`ControllerError`. In the main thread a SIGALRM interrupts a step stuck past its
+budget, again every budget while it runs; the interruption is a :class:`StepOverBudget`, a
+``BaseException`` that ``except Exception`` does not catch, and a step that catches it anyway
+(``except BaseException``) is failed as soon as it returns, as the alarm is recorded. Elsewhere
+the step's time is checked once it returns.
 """
 
 from __future__ import annotations
@@ -35,12 +42,19 @@ from typing import Any
 import numpy as np
 
 from ..model.errors import ControllerError, ParameterError
-from ..model.interfaces import Controller, ControlOutput, Measurement, Reference
+from ..model.interfaces import Controller, ControlOutput, FloatArray, Measurement, Reference
 
-__all__ = ["BUDGET_VARIABLE", "Step", "check", "checker", "is_shipped", "read_only", "step_budget"]
+__all__ = ["BUDGET_VARIABLE", "MAX_STEP_BUDGET", "MIN_STEP_BUDGET", "Step", "StepOverBudget",
+           "check", "checker", "declared", "dimension", "is_shipped", "read_only", "step_budget"]
 
 BUDGET_VARIABLE = "HI_STEP_BUDGET"
 """Environment variable of the per-step wall-clock budget of a user's controller, s."""
+
+MIN_STEP_BUDGET = 1e-3
+"""The smallest per-step budget, s (a timer signal cannot time a step much more finely)."""
+
+MAX_STEP_BUDGET = 86400.0
+"""The largest per-step budget, s (a day; unset the budget for none)."""
 
 Step = Callable[[int, Measurement, Reference], ControlOutput]
 """``step(k, measurement, reference)``: one checked control step k."""
@@ -58,7 +72,7 @@ def step_budget(budget: float | None = None) -> float | None:
     Raises
     ------
     ParameterError
-        If the budget is not a finite number > 0.
+        If the budget is not a number from :data:`MIN_STEP_BUDGET` to :data:`MAX_STEP_BUDGET`.
     """
     source = "step_budget"
     if budget is None:
@@ -72,9 +86,9 @@ def step_budget(budget: float | None = None) -> float | None:
             raise ParameterError(f"{BUDGET_VARIABLE}={text!r} is not a number of seconds; "
                                  f"write e.g. {BUDGET_VARIABLE}=0.5") from None
     if isinstance(budget, bool) or not isinstance(budget, (int, float)) or not (
-            math.isfinite(budget) and budget > 0):
-        raise ParameterError(f"{source} must be a finite number of seconds > 0, got "
-                             f"{budget!r}")
+            MIN_STEP_BUDGET <= budget <= MAX_STEP_BUDGET):
+        raise ParameterError(f"{source} must be a number of seconds from {MIN_STEP_BUDGET:g} "
+                             f"to {MAX_STEP_BUDGET:g}, got {budget!r}; unset it for no budget")
     return float(budget)
 
 
@@ -92,21 +106,72 @@ def _where(controller: Controller, k: int, t: float) -> str:
     return f"{type(controller).__name__} at step {k} (t = {t:g} s)"
 
 
-def _array_problem(value: Any, size: int) -> str | None:
-    """Why ``value`` is not ``size`` finite real floats, or None."""
+def declared(controller: Controller) -> dict[str, int]:
+    """The diagnostics ``controller`` declares, name → length, checked once per run.
+
+    Raises
+    ------
+    ControllerError
+        If ``controller.diagnostics`` is not a mapping of texts to whole numbers ≥ 0.
+    """
+    name = type(controller).__name__
+    given = controller.diagnostics
+    if not isinstance(given, Mapping):
+        raise ControllerError(f"{name}.diagnostics is a {type(given).__name__}, not a mapping "
+                              "of name to length")
+    for key, size in given.items():
+        if not isinstance(key, str):
+            raise ControllerError(f"{name}.diagnostics names a diagnostic {key!r}; a name is "
+                                  "a text")
+        if isinstance(size, (bool, np.bool_)) or not isinstance(size, (int, np.integer)) \
+                or size < 0:
+            raise ControllerError(f"{name}.diagnostics[{key!r}] = {size!r} is not a length; "
+                                  "declare a whole number >= 0")
+    return {key: int(size) for key, size in given.items()}
+
+
+def dimension(controller: Controller) -> int:
+    """p, the size of the task ``controller`` declares (``controller.dim``).
+
+    Raises
+    ------
+    ControllerError
+        If it is not a whole number >= 1.
+    """
+    dim = controller.dim
+    if isinstance(dim, (bool, np.bool_)) or not isinstance(dim, (int, np.integer)) or dim < 1:
+        raise ControllerError(f"{type(controller).__name__}.dim = {dim!r} is not a task size; "
+                              "declare a whole number >= 1 (the task's dim)")
+    return int(dim)
+
+
+def _plain(value: Any, size: int) -> FloatArray | str:
+    """``value`` as a plain float64 array of shape (size,) with every entry finite, or why it
+    is not one. An ndarray subclass is read as the plain array of its data (its own methods
+    and ufunc overrides are not asked), so a finite check cannot be faked."""
     if not isinstance(value, np.ndarray):
         return f"is a {type(value).__name__}, not a NumPy array of {size} real floats"
-    if value.dtype.kind != "f":
-        return f"has dtype {value.dtype}, not real floats"
-    if value.shape != (size,):
-        return f"has shape {value.shape}, not ({size},)"
-    if not np.all(np.isfinite(value)):
-        return f"is not finite: {np.array2string(value, precision=4, threshold=8)}"
-    return None
+    if isinstance(value, np.ma.MaskedArray):
+        return "is a masked array; give a plain float64 array (fill the masked entries)"
+    plain = np.asarray(value)                     # the base-class view of the same data
+    if plain.dtype.kind != "f" or plain.dtype.itemsize > 8:
+        return f"has dtype {plain.dtype}, not real floats; give float64"
+    if plain.shape != (size,):
+        return f"has shape {plain.shape}, not ({size},)"
+    plain = plain.astype(np.float64, copy=False)
+    if not np.all(np.isfinite(plain)):
+        return f"is not finite: {np.array2string(plain, precision=4, threshold=8)}"
+    return plain
 
 
-def check(controller: Controller, out: Any, n: int, p: int, k: int, t: float) -> None:
-    """The full contract of one step's output (see the module docstring).
+def check(controller: Controller, out: Any, n: int, p: int, k: int, t: float,
+          diagnostics: Mapping[str, int] | None = None) -> ControlOutput:
+    """The full contract of one step's output (see the module docstring); returns the output
+    as plain float64 arrays.
+
+    Parameters
+    ----------
+    diagnostics : the controller's :func:`declared` diagnostics (default: read them now).
 
     Raises
     ------
@@ -117,34 +182,36 @@ def check(controller: Controller, out: Any, n: int, p: int, k: int, t: float) ->
     if not isinstance(out, ControlOutput):
         raise ControllerError(f"{where} returned a {type(out).__name__}, not a ControlOutput("
                               "tau, force_command, diagnostics)")
+    arrays = []
     for name, value, size, what in (("tau", out.tau, n, f"the plant has {n} joints"),
                                     ("force_command", out.force_command, p,
                                      f"the task has {p} axes")):
-        problem = _array_problem(value, size)
-        if problem is not None:
-            raise ControllerError(f"{where}: {name} {problem} ({what})")
-    declared = dict(controller.diagnostics)
+        plain = _plain(value, size)
+        if isinstance(plain, str):
+            raise ControllerError(f"{where}: {name} {plain} ({what})")
+        arrays.append(plain)
+    expected = declared(controller) if diagnostics is None else diagnostics
     given = out.diagnostics
     if not isinstance(given, Mapping):
         raise ControllerError(f"{where}: diagnostics is a {type(given).__name__}, not a "
                               "mapping of name to array")
-    undeclared = sorted(map(str, set(given) - set(declared)))
+    undeclared = sorted(map(str, set(given) - set(expected)))
     if undeclared:
         raise ControllerError(f"{where} returned the diagnostic(s) {undeclared} it does not "
-                              f"declare (it declares {declared}); add them to "
+                              f"declare (it declares {dict(expected)}); add them to "
                               "controller.diagnostics with their lengths")
-    missing = sorted(set(declared) - set(given))
+    missing = sorted(set(expected) - set(given))
     if missing:
         raise ControllerError(f"{where} did not return the declared diagnostic(s) {missing}; "
                               "return every name of controller.diagnostics at every step")
-    for name, size in declared.items():
-        problem = _array_problem(given[name], size)
-        if problem is not None:
-            raise ControllerError(f"{where}: diagnostic {name!r} {problem} (declared length "
+    logged = {}
+    for name, size in expected.items():
+        plain = _plain(given[name], size)
+        if isinstance(plain, str):
+            raise ControllerError(f"{where}: diagnostic {name!r} {plain} (declared length "
                                   f"{size})")
-
-
-_READ_ONLY = "assignment destination is read-only"
+        logged[name] = plain
+    return ControlOutput(arrays[0], arrays[1], logged)
 
 
 def _wrote(controller: Controller, k: int, t: float, err: ValueError) -> ControllerError:
@@ -162,15 +229,25 @@ def _finite(controller: Controller, out: ControlOutput, k: int, t: float) -> Non
                                   f"{np.array2string(value, precision=4, threshold=8)}")
 
 
-class _OverBudget(Exception):
-    pass
+class StepOverBudget(BaseException):
+    """Raised into a user's step by the timer signal once it runs past its budget: a
+    ``BaseException``, so that ``except Exception`` in the step does not swallow it."""
+
+
+class _Alarm:
+    """The timer of one step: rings (raises :class:`StepOverBudget`) only while armed, and
+    remembers that it rang, so a step that catches the exception is failed when it returns."""
+
+    def __init__(self) -> None:
+        self.armed = self.rang = False
+
+    def ring(self, signum: int, frame: Any) -> None:
+        self.rang = True
+        if self.armed:
+            raise StepOverBudget
 
 
 _ALARM = hasattr(signal, "setitimer") and hasattr(signal, "SIGALRM")
-
-
-def _alarm(signum: int, frame: Any) -> None:
-    raise _OverBudget
 
 
 def checker(controller: Controller, n: int, p: int, budget: float | None = None) -> Step:
@@ -182,34 +259,35 @@ def checker(controller: Controller, n: int, p: int, budget: float | None = None)
     n, p : the sizes of tau and force_command.
     budget : wall-clock seconds a step of a user's controller may take (None: no budget; the
         toolkit's own controllers are never timed).
+
+    Raises
+    ------
+    ControllerError
+        If the controller's declared diagnostics are not names and lengths (:func:`declared`).
     """
     step = controller.step
+    diagnostics = declared(controller)
     if is_shipped(controller):
         def shipped(k: int, meas: Measurement, ref: Reference) -> ControlOutput:
             out = step(meas, ref)
             if k == 0:
-                check(controller, out, n, p, k, meas.t)
-            else:
-                _finite(controller, out, k, meas.t)
+                return check(controller, out, n, p, k, meas.t, diagnostics)
+            _finite(controller, out, k, meas.t)
             return out
 
         return shipped
 
     def call(k: int, meas: Measurement, ref: Reference) -> ControlOutput:
         try:
-            return step(meas, ref)
+            out = step(meas, ref)
         except ValueError as err:
-            if str(err) != _READ_ONLY:
+            if not str(err).endswith("is read-only"):
                 raise
             raise _wrote(controller, k, meas.t, err) from None
+        return check(controller, out, n, p, k, meas.t, diagnostics)
 
     if budget is None:
-        def checked(k: int, meas: Measurement, ref: Reference) -> ControlOutput:
-            out = call(k, meas, ref)
-            check(controller, out, n, p, k, meas.t)
-            return out
-
-        return checked
+        return call
     limit = budget
 
     def over(k: int, t: float, took: float) -> ControllerError:
@@ -218,24 +296,38 @@ def checker(controller: Controller, n: int, p: int, budget: float | None = None)
                                f"raise the budget ({BUDGET_VARIABLE}=SECONDS or "
                                "Simulator.step_budget)")
 
+    def alarmed(k: int, meas: Measurement, ref: Reference) -> tuple[ControlOutput | None, bool]:
+        """The step under a timer that rings every ``limit`` s; its output (None if the
+        timer stopped it) and whether the timer rang."""
+        alarm = _Alarm()
+        previous = signal.signal(signal.SIGALRM, alarm.ring)
+        out = None
+        try:
+            alarm.armed = True
+            signal.setitimer(signal.ITIMER_REAL, limit, limit)
+            try:
+                out = call(k, meas, ref)
+            finally:
+                alarm.armed = False
+        except StepOverBudget:
+            pass
+        except Exception:
+            if not alarm.rang:
+                raise
+        finally:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            signal.signal(signal.SIGALRM, previous)
+        return out, alarm.rang
+
     def timed(k: int, meas: Measurement, ref: Reference) -> ControlOutput:
         started = time.perf_counter()
         if _ALARM and threading.current_thread() is threading.main_thread():
-            previous = signal.signal(signal.SIGALRM, _alarm)
-            signal.setitimer(signal.ITIMER_REAL, limit)
-            try:
-                out = call(k, meas, ref)
-            except _OverBudget:
-                raise over(k, meas.t, time.perf_counter() - started) from None
-            finally:
-                signal.setitimer(signal.ITIMER_REAL, 0)
-                signal.signal(signal.SIGALRM, previous)
+            out, rang = alarmed(k, meas, ref)
         else:
-            out = call(k, meas, ref)
+            out, rang = call(k, meas, ref), False
         took = time.perf_counter() - started
-        if took > limit:
+        if rang or out is None or took > limit:
             raise over(k, meas.t, took)
-        check(controller, out, n, p, k, meas.t)
         return out
 
     return timed

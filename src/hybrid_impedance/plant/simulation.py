@@ -35,7 +35,7 @@ from ..model.resources import PHYSICS_STEPS, check_memory, check_work
 from ..model.robot import Robot
 from ..model.validation import positive_scalar
 from .contact import ContactModel
-from .contract import checker, is_shipped, read_only, step_budget
+from .contract import checker, declared, dimension, is_shipped, read_only, step_budget
 from .integrators import INTEGRATORS, stable_physics_dt
 from .result import SimulationResult
 from .sensors import Sensors
@@ -314,7 +314,7 @@ class Simulator:
         and show it to the viewer; returns the applied τ. Made once per run (its closure
         keeps the hot loop free of attribute look-ups)."""
         controller, sensors, limit = self.controller, self.sensors, self.torque_limit
-        n, p = self.plant.nv, controller.dim
+        n, p = self.plant.nv, dimension(controller)
         t, ref_x, ref_v, ref_a, log, faces = (run.t, run.ref_x, run.ref_v, run.ref_a, run.series,
                                               run.faces)
         step = checker(controller, n, p, step_budget(self.step_budget))    # the contract
@@ -365,7 +365,7 @@ class Simulator:
         (q0, v0, log) : the start as arrays (rad, rad/s) and the empty log.
         """
         prm, plant = self.params, self.plant
-        n, nq, p = plant.nv, plant.nq, self.controller.dim
+        n, nq, p = plant.nv, plant.nq, dimension(self.controller)
         q = np.array(q0, dtype=float)
         v = np.zeros(n) if v0 is None else np.array(v0, dtype=float)
         if q.shape != (nq,) or v.shape != (n,):
@@ -386,9 +386,9 @@ class Simulator:
                    steps * round(prm.control_dt / self.physics_step),
                    "raise the physics step (dividing control_dt) or shorten the duration",
                    PHYSICS_STEPS)
-        declared = dict(self.controller.diagnostics)
+        diagnostics = declared(self.controller)
         check_memory(f"the log of a {prm.duration:g} s run ({steps} control steps)",
-                     steps * (_bytes_per_step(nq, n, p, sum(declared.values()),
+                     steps * (_bytes_per_step(nq, n, p, sum(diagnostics.values()),
                                               len(self.contact.obstacles))
                               + extra_bytes_per_step),
                      "shorten the duration or raise control_dt", memory_limit)
@@ -403,10 +403,10 @@ class Simulator:
                                                                "tau_applied")})
         series.update(x=np.zeros((steps, 3)), force=np.zeros((steps, 3)),
                       force_command=np.zeros((steps, p)))
-        diagnostics: dict[str, FloatArray] = {name: np.zeros((steps, size))
-                                              for name, size in declared.items()}
+        logs: dict[str, FloatArray] = {name: np.zeros((steps, size))
+                                       for name, size in diagnostics.items()}
         faces = np.full((steps, len(self.contact.obstacles)), -1, dtype=np.int8)
-        return q, v, RunLog(t, ref_x, ref_v, ref_a, series, diagnostics, faces)
+        return q, v, RunLog(t, ref_x, ref_v, ref_a, series, logs, faces)
 
     def result(self, run: RunLog, length: int, started: float) -> SimulationResult:
         """The result of the first ``length`` control steps of ``run``, with the task's
