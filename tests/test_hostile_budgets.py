@@ -17,12 +17,13 @@ from hybrid_impedance.present.cli import main
 from hybrid_impedance.sweep import Study, Sweep, run_study
 
 STEPS = "HI_MAX_PHYSICS_STEPS"
+SUBSTEPS = "HI_MAX_SUBSTEPS"
 EXPANSION = "HI_MAX_EXPANSION_SECONDS"
 
 
 @pytest.fixture(autouse=True)
 def _defaults(monkeypatch):
-    for name in (STEPS, EXPANSION):
+    for name in (STEPS, SUBSTEPS, EXPANSION):
         monkeypatch.delenv(name, raising=False)
 
 
@@ -31,23 +32,43 @@ def _with_physics_dt(duration: float, physics_dt: float):
     return base.replace(simulation=dataclasses.replace(base.simulation, physics_dt=physics_dt))
 
 
-def test_a_physics_step_of_1e_10_is_refused_before_the_run(monkeypatch):
+SUBSTEP_ERROR = (
+    "a control step of 0.001 s at a physics step of 1e-10 s needs about 1e+07 physics steps per "
+    "control step, above the limit of 1e+04 (the default); raise the physics step (dividing "
+    "control_dt), or raise the limit with HI_MAX_SUBSTEPS (e.g. HI_MAX_SUBSTEPS=1e5)")
+
+
+@pytest.mark.parametrize("engine", ["python", "compiled", "mujoco"])
+@pytest.mark.parametrize("duration", [10.0, 0.001])
+def test_a_physics_step_of_1e_10_is_refused_before_the_run(engine, duration):
+    if engine != "python":
+        pytest.importorskip({"compiled": "hybrid_impedance_engine"}.get(engine, engine))
     with pytest.raises(ResourceLimitError) as caught:
-        _with_physics_dt(10.0, 1e-10).run()
+        _with_physics_dt(duration, 1e-10).run(engine=engine)
+    assert str(caught.value) == SUBSTEP_ERROR
+
+
+@pytest.mark.parametrize("engine", ["python", "compiled", "mujoco"])
+def test_a_run_of_too_many_physics_steps_is_refused_before_it_starts(engine):
+    if engine != "python":
+        pytest.importorskip({"compiled": "hybrid_impedance_engine"}.get(engine, engine))
+    with pytest.raises(ResourceLimitError) as caught:
+        _with_physics_dt(20.0, 1e-6).run(engine=engine)
     assert str(caught.value) == (
-        "a 10 s run at a physics step of 1e-10 s needs about 1e+11 physics steps, above the "
-        "limit of 1e+08 (the default); raise the physics step (dividing control_dt) or shorten "
+        "a 20 s run at a physics step of 1e-06 s needs about 2e+07 physics steps, above the "
+        "limit of 1e+07 (the default); raise the physics step (dividing control_dt) or shorten "
         "the duration, or raise the limit with HI_MAX_PHYSICS_STEPS (e.g. "
-        "HI_MAX_PHYSICS_STEPS=1e9)")
+        "HI_MAX_PHYSICS_STEPS=1e8)")
 
 
-def test_a_mujoco_step_of_1e_9_is_refused_before_the_run():
-    pytest.importorskip("mujoco")
-    with pytest.raises(ResourceLimitError) as caught:
-        _with_physics_dt(10.0, 1e-9).run(engine="mujoco")
-    assert str(caught.value).startswith(
-        "a 10 s run at a physics step of 1e-09 s needs about 1e+10 physics steps, above the "
-        "limit of 1e+08 (the default)")
+def test_the_substep_limit_is_set_by_its_variable(monkeypatch):
+    scenario = _with_physics_dt(0.01, 5e-4)             # 2 physics steps per control step
+    monkeypatch.setenv(SUBSTEPS, "1")
+    with pytest.raises(ResourceLimitError, match=r"needs about 2 physics steps per control "
+                                                 r"step, above the limit of 1 \(HI_MAX_SUBSTEPS"):
+        scenario.run()
+    monkeypatch.setenv(SUBSTEPS, "2")
+    assert len(scenario.run()) == 10
 
 
 def test_the_physics_step_limit_is_set_by_its_variable(monkeypatch):
@@ -66,7 +87,7 @@ def test_a_bad_physics_step_limit_is_one_line(monkeypatch, value):
     with pytest.raises(ResourceLimitError) as caught:
         scenarios.thesis(duration=0.01).run()
     assert str(caught.value) == (f"HI_MAX_PHYSICS_STEPS={value!r} is not a finite number > 0; "
-                                 "write e.g. HI_MAX_PHYSICS_STEPS=1e9")
+                                 "write e.g. HI_MAX_PHYSICS_STEPS=1e8")
 
 
 def test_a_sweep_point_with_an_absurd_step_is_an_error_record_at_once():
@@ -75,11 +96,7 @@ def test_a_sweep_point_with_an_absurd_step_is_an_error_record_at_once():
     with CountingExecutor() as pool:
         outcome = run_study(study, executor=pool)
     assert list(outcome.table["status"]) == ["ok", "error"]
-    assert outcome.table["error"][1] == (
-        "ResourceLimitError: a 0.05 s run at a physics step of 1e-10 s needs about 5e+08 "
-        "physics steps, above the limit of 1e+08 (the default); raise the physics step "
-        "(dividing control_dt) or shorten the duration, or raise the limit with "
-        "HI_MAX_PHYSICS_STEPS (e.g. HI_MAX_PHYSICS_STEPS=1e9)")
+    assert outcome.table["error"][1] == "ResourceLimitError: " + SUBSTEP_ERROR
 
 
 # ---------------------------------------------------------------------- building a study

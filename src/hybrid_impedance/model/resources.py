@@ -4,10 +4,11 @@ The memory limit is, by default, half of the memory available when the check run
 (``MemAvailable`` of ``/proc/meminfo``); the environment variable ``HI_MEMORY_LIMIT`` (bytes,
 or with a suffix: ``512M``, ``4G``) or an explicit ``limit=`` argument replaces it.
 
-Work is budgeted too (:func:`check_work`): the physics steps of one run, at most
-:data:`MAX_PHYSICS_STEPS` unless ``HI_MAX_PHYSICS_STEPS`` says otherwise, and the seconds a
-study may spend building its points before the first run, at most
-:data:`MAX_EXPANSION_SECONDS` unless ``HI_MAX_EXPANSION_SECONDS`` says otherwise.
+Work is budgeted too (:func:`check_work`), each limit replaced by its environment variable:
+the physics steps of one run (:data:`PHYSICS_STEPS`, ``HI_MAX_PHYSICS_STEPS``) and of one
+control step (:data:`SUBSTEPS`, ``HI_MAX_SUBSTEPS``), the seconds a study may spend building
+its points before the first run (:data:`EXPANSION`, ``HI_MAX_EXPANSION_SECONDS``), and the
+triangles of the meshes a viewer converts (:data:`TRIANGLES`, ``HI_MAX_TRIANGLES``).
 """
 
 from __future__ import annotations
@@ -20,8 +21,9 @@ from dataclasses import dataclass
 from .errors import ResourceLimitError
 
 __all__ = ["DEFAULT_MEMORY_FRACTION", "EXPANSION", "MAX_EXPANSION_SECONDS", "MAX_PHYSICS_STEPS",
-           "PHYSICS_STEPS", "WorkLimit", "available_memory", "check_work", "memory_limit",
-           "check_memory", "parse_size", "format_size"]
+           "MAX_SUBSTEPS", "MAX_TRIANGLES", "PHYSICS_STEPS", "SUBSTEPS", "TRIANGLES",
+           "WorkLimit", "available_memory", "check_work", "memory_limit", "check_memory",
+           "parse_size", "format_size"]
 
 DEFAULT_MEMORY_FRACTION = 0.5
 """Share of the available memory one run (or replay) may plan to use by default."""
@@ -143,14 +145,30 @@ class WorkLimit:
         return limit, self.variable
 
 
-MAX_PHYSICS_STEPS = 100_000_000
-"""Default limit on the physics steps of one run (about an hour of the Python engine)."""
+MAX_PHYSICS_STEPS = 10_000_000
+"""Default limit on the physics steps of one run (measured: about 7 000 physics steps/s of
+the Python engine on the thesis arm, 44 000 of the compiled one and 13 000 of MuJoCo, on a
+loaded 2-core machine: 25, 4 and 13 minutes)."""
+
+MAX_SUBSTEPS = 10_000
+"""Default limit on the physics steps of one control step, control_dt / physics_dt (the
+thesis runs 2, the tuned wall 10)."""
+
+MAX_TRIANGLES = 1_000_000
+"""Default limit on the triangles of the visual meshes a viewer converts (about 110 MB of
+replay, measured 225 MB for 2 million triangles)."""
 
 MAX_EXPANSION_SECONDS = 120.0
 """Default limit on the estimated seconds a study spends building its points."""
 
-PHYSICS_STEPS = WorkLimit(MAX_PHYSICS_STEPS, "HI_MAX_PHYSICS_STEPS", "physics steps", "1e9")
+PHYSICS_STEPS = WorkLimit(MAX_PHYSICS_STEPS, "HI_MAX_PHYSICS_STEPS", "physics steps", "1e8")
 """The budget of the physics steps of one run."""
+
+SUBSTEPS = WorkLimit(MAX_SUBSTEPS, "HI_MAX_SUBSTEPS", "physics steps per control step", "1e5")
+"""The budget of the physics steps of one control step."""
+
+TRIANGLES = WorkLimit(MAX_TRIANGLES, "HI_MAX_TRIANGLES", "triangles", "5e6")
+"""The budget of the visual meshes' triangles a live view or a replay converts."""
 
 EXPANSION = WorkLimit(MAX_EXPANSION_SECONDS, "HI_MAX_EXPANSION_SECONDS", "s", "3600")
 """The budget of the time a study spends building its points before its first run, s."""
@@ -164,7 +182,7 @@ def check_work(what: str, needed: float, lower: str, budget: WorkLimit) -> None:
     what : what needs it, e.g. "a 10 s run at physics_dt = 1e-10 s".
     needed : the estimated work, in the budget's unit.
     lower : how to need less.
-    budget : :data:`PHYSICS_STEPS` or :data:`EXPANSION`.
+    budget : :data:`PHYSICS_STEPS`, :data:`SUBSTEPS`, :data:`EXPANSION` or :data:`TRIANGLES`.
 
     Raises
     ------

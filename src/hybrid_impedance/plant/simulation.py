@@ -31,7 +31,7 @@ import numpy as np
 from ..model.engine_support import COMPILED
 from ..model.errors import HybridImpedanceError, ParameterError
 from ..model.interfaces import Controller, FloatArray, Reference, TaskCoordinates, Trajectory
-from ..model.resources import PHYSICS_STEPS, check_memory, check_work
+from ..model.resources import PHYSICS_STEPS, SUBSTEPS, check_memory, check_work
 from ..model.robot import Robot
 from ..model.validation import positive_scalar
 from .contact import ContactModel
@@ -382,8 +382,12 @@ class Simulator:
                 f"integration is unstable above {limit_dt:.3g} s at q0 (a light link with a "
                 "large URDF <dynamics damping>); use a physics_dt that divides control_dt and "
                 f"is below {limit_dt:.3g} s")
+        substeps = round(prm.control_dt / self.physics_step)
+        check_work(f"a control step of {prm.control_dt:g} s at a physics step of "
+                   f"{self.physics_step:g} s", substeps,
+                   "raise the physics step (dividing control_dt)", SUBSTEPS)
         check_work(f"a {prm.duration:g} s run at a physics step of {self.physics_step:g} s",
-                   steps * round(prm.control_dt / self.physics_step),
+                   steps * substeps,
                    "raise the physics step (dividing control_dt) or shorten the duration",
                    PHYSICS_STEPS)
         diagnostics = declared(self.controller)
