@@ -13,6 +13,7 @@ from hybrid_impedance import ParameterError, scenarios
 from hybrid_impedance.present.cli import main
 from hybrid_impedance.present.cli import sweep as sweep_cli
 from hybrid_impedance.sweep import (
+    FailedPointsWarning,
     LogUniform,
     Study,
     Sweep,
@@ -106,8 +107,11 @@ def test_dask_local_cluster_gives_the_serial_rows(small, serial_table):
 def test_failing_points_are_recorded_and_the_others_finish(base, tmp_path):
     study = Study(base, (Sweep("speed", grid={"simulation.max_joint_speed": [1e-3, 50.0]}),
                          Sweep("q0", grid={"q0": [[0.0, 0.0]]})))
-    with CountingExecutor() as pool:
+    with CountingExecutor() as pool, pytest.warns(FailedPointsWarning) as caught:
         out = run_study(study, tmp_path, executor=pool)
+    assert str(caught[0].message).startswith(
+        "1 of 3 points of study 'study' failed (status error; the first, q0[0]: ParameterError: ")
+    assert out.failed == 1                          # the diverged point is a result
     rows = out.table.set_index("sweep")
     assert list(out.table["status"]) == ["diverged", "ok", "error"]
     diverged = out.table.iloc[0]
@@ -116,7 +120,7 @@ def test_failing_points_are_recorded_and_the_others_finish(base, tmp_path):
     assert "q0 has 2 entries" in rows.loc["q0", "error"]
     assert pd.read_parquet(tmp_path / "results.parquet")["status"].tolist() == \
         ["diverged", "ok", "error"]
-    with CountingExecutor() as pool:               # resuming retries only the error
+    with CountingExecutor() as pool, pytest.warns(FailedPointsWarning):   # retries the error
         again = run_study(study, tmp_path, executor=pool)
     assert pool.submitted == 1 and (again.executed, again.reused) == (1, 2)
 

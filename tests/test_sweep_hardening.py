@@ -360,3 +360,109 @@ def test_a_base_file_that_is_not_a_scenario_is_one_line_naming_it(tmp_path, caps
     err = capsys.readouterr().err
     assert err.count("\n") == 1
     assert f"[base] file {tmp_path / 'base.json'} {problem}" in err
+
+
+# ---------------------------------------------------------------------- exit status
+def _study_file(tmp_path: Path, grid: str) -> Path:
+    path = tmp_path / "study.toml"
+    path.write_text('[base]\nscenario = "thesis"\nduration = 0.01\n[[sweep]]\nname = "s"\n'
+                    f"[sweep.grid]\n{grid}\n")
+    return path
+
+
+@pytest.mark.parametrize("grid, status, failed", [
+    ('seed = [0, 1]', 0, 0),
+    ('"simulation.max_joint_speed" = [1e-6, 50.0]', 0, 0),        # diverged is a result
+    ('"simulation.physics_dt" = [1e-10, 1e-3]', 1, 1),
+    ('"simulation.physics_dt" = [1e-10, 2e-10]', 1, 2),
+])
+def test_a_sweep_exits_1_when_a_point_failed_and_0_when_it_diverged(tmp_path, capsys, grid,
+                                                                    status, failed):
+    out = tmp_path / "out"
+    assert main(["sweep", str(_study_file(tmp_path, grid)), "--out", str(out), "--workers",
+                 "1", "--no-plots"]) == status
+    err = capsys.readouterr().err.splitlines()
+    assert (out / "results.csv").is_file()
+    if failed:
+        assert err[-1] == (f"hybrid-impedance sweep: error: {failed} of 2 points failed (status "
+                           f"error, in {out / 'results.csv'}); fix the cause and run the same "
+                           "command again to run them again")
+    else:
+        assert not [line for line in err if "error:" in line]
+
+
+def test_an_out_that_is_a_file_is_refused_before_a_point_is_built(tmp_path, capsys,
+                                                                  monkeypatch):
+    built = []
+    monkeypatch.setattr(study_module.Study, "points",
+                        lambda self, progress=None: built.append(1) or [])
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    assert main(["sweep", str(_study_file(tmp_path, "seed = [0]")), "--out", str(afile)]) == 1
+    assert capsys.readouterr().err.splitlines()[-1] == (
+        f"hybrid-impedance sweep: error: --out {afile} is a file, not a folder; give a folder")
+    with pytest.raises(ParameterError, match=r"^out .* is a file, not a folder; give a folder$"):
+        run_study(Study(scenarios.thesis(duration=0.01), (Sweep("s", grid={"seed": [0]}),)),
+                  afile, executor=CountingExecutor())
+    assert built == []
+
+
+def test_a_refused_study_leaves_no_output_folder_behind(tmp_path):
+    study = Study(scenarios.thesis(duration=0.01), (Sweep("s", grid={"seed": range(3)}),),
+                  max_points=2)
+    with pytest.raises(ParameterError, match="more than max_points = 2"):
+        run_study(study, tmp_path / "new", executor=CountingExecutor())
+    assert not (tmp_path / "new").exists()
+
+
+@pytest.mark.parametrize("command", ["sweep", "run", "compare"])
+def test_an_out_name_longer_than_the_file_system_allows_is_one_line(tmp_path, capsys, command):
+    long = tmp_path / ("a" * 300)
+    first = {"sweep": [str(_study_file(tmp_path, "seed = [0]"))], "run": ["thesis"],
+             "compare": ["contact"]}[command]
+    assert main([command, *first, "--out", str(long)]) == 1
+    assert capsys.readouterr().err.splitlines()[-1] == (
+        f"hybrid-impedance {command}: error: cannot write into --out {long} (File name too "
+        "long); give a shorter name")
+
+
+GUARDED = (Path(__file__).resolve().parents[1] / "docs" / "how-to" / "sweeps.md")
+
+
+def _doc_example(duration: float) -> str:
+    """The first example of docs/how-to/sweeps.md, shortened to ``duration`` s, on 2 workers."""
+    text = GUARDED.read_text()
+    code = text[text.index("```python\n") + 10:text.index("```\n", text.index("```python"))]
+    assert "run_study(study, out=" in code
+    return (code.replace("duration=2.0", f"duration={duration}")
+            .replace('out="out/stiffness")', 'out="out/stiffness", workers=2)'))
+
+
+@pytest.mark.corpus
+def test_the_doc_example_without_a_main_guard_is_one_clear_error(tmp_path):
+    script = tmp_path / "sweep_script.py"
+    script.write_text(_doc_example(0.02))
+    done = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=300, env={**os.environ, "PYTHONPATH": str(SRC)})
+    assert done.returncode == 1
+    line = next(n for n, text in enumerate(script.read_text().splitlines(), 1)
+                if "run_study(study" in text)
+    assert done.stderr.splitlines()[-1] == (
+        f"hybrid_impedance.model.errors.UnsupportedError: {script}, line {line}, starts a "
+        "sweep's worker processes at the top level of the script: each worker imports the "
+        "script again and would run it again; put the sweep under 'if __name__ == "
+        "\"__main__\":' (docs/how-to/sweeps.md)")
+    assert "BrokenProcessPool" not in done.stderr and "FolderInUse" not in done.stderr
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.corpus
+def test_the_doc_example_under_a_main_guard_runs(tmp_path):
+    script = tmp_path / "sweep_script.py"
+    body = "".join(f"    {line}\n" for line in _doc_example(0.02).splitlines())
+    script.write_text(f'if __name__ == "__main__":\n{body}'
+                      '    assert outcome.failed == 0, outcome.table["error"].tolist()\n'
+                      '    print(len(outcome.table))\n')
+    done = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=300, env={**os.environ, "PYTHONPATH": str(SRC)})
+    assert (done.returncode, done.stdout) == (0, "12\n"), done.stderr

@@ -3,6 +3,7 @@ and its NPZ file format."""
 
 from __future__ import annotations
 
+import errno
 import json
 import math
 import tempfile
@@ -312,18 +313,21 @@ def _check_metadata(path: Path, metadata: dict[str, Any], arrays: dict[str, np.n
 
 def writable_folder(folder: str | Path, flag: str = "--out") -> Path:
     """Create ``folder`` if needed and check that files can be written into it, before any
-    work starts: a folder that is a file, or one that cannot be written, is a
-    :class:`~hybrid_impedance.model.errors.ParameterError` naming it and the fix."""
+    work starts: a folder that is a file, a name longer than the file system allows, or one
+    that cannot be written, is a :class:`~hybrid_impedance.model.errors.ParameterError`
+    naming it and the fix."""
     folder = Path(folder)
-    if folder.exists() and not folder.is_dir():
-        raise ParameterError(f"{flag} {folder} is a file, not a folder; give a folder")
     try:
+        if folder.exists() and not folder.is_dir():
+            raise ParameterError(f"{flag} {folder} is a file, not a folder; give a folder")
         folder.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryFile(dir=folder):
             pass
     except OSError as err:
+        fix = ("give a shorter name" if err.errno == errno.ENAMETOOLONG
+               else "choose a folder you can write to")
         raise ParameterError(f"cannot write into {flag} {folder} ({err.strerror or err}); "
-                             "choose a folder you can write to") from None
+                             f"{fix}") from None
     return folder
 
 

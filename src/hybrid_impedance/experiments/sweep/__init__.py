@@ -29,9 +29,16 @@
 
 from .parameters import ALIASES, get_parameter, set_parameters
 from .records import scenario_hash
-from .runner import CheckpointWarning, SweepOutcome, evaluate, process_pool, run_study
+from .runner import (
+    CheckpointWarning,
+    FailedPointsWarning,
+    SweepOutcome,
+    evaluate,
+    process_pool,
+    run_study,
+)
 from .study import Choice, Integers, LogUniform, Study, Sweep, Uniform, load_study
 
-__all__ = ["ALIASES", "CheckpointWarning", "Choice", "Integers", "LogUniform", "Study", "Sweep",
+__all__ = ["ALIASES", "CheckpointWarning", "Choice", "FailedPointsWarning", "Integers", "LogUniform", "Study", "Sweep",
            "SweepOutcome", "Uniform", "evaluate", "get_parameter", "load_study", "process_pool",
            "run_study", "scenario_hash", "set_parameters"]

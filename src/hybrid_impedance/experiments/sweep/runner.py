@@ -6,7 +6,9 @@ usual. The default executor is a local process pool with one worker per availabl
 (:mod:`~hybrid_impedance.experiments.sweep.workers`: spawned, and never outliving the sweep); a
 ``dask.distributed.Client`` is used through ``client.get_executor()`` (every worker needs
 ``hybrid_impedance`` installed). As with any process pool, a script that runs a sweep must do so
-under ``if __name__ == "__main__":``.
+under ``if __name__ == "__main__":``; the default pool refuses, before anything runs, to start
+from a script's top level outside it (:func:`~hybrid_impedance.experiments.sweep.workers.
+refuse_unguarded_main`).
 
 With an output folder, the sweep holds the folder's lock
 (:mod:`~hybrid_impedance.experiments.sweep.lock`) from start to end, and every finished run is
@@ -28,7 +30,7 @@ import json
 import math
 import time
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Executor, Future, as_completed
 from dataclasses import dataclass
 from pathlib import Path
@@ -40,7 +42,7 @@ from ...analysis import metrics
 from ...model.errors import ParameterError
 from ...model.files import atomic_write
 from ...plant.contact import FACE_NAMES
-from ...plant.result import SimulationResult
+from ...plant.result import SimulationResult, writable_folder
 from ...plant.simulation import SimulationDiverged
 from ..engines import choose, execute
 from ..scenario import Scenario
@@ -57,9 +59,9 @@ from .records import (
     write_table,
 )
 from .study import Point, Study
-from .workers import available_cores, owned_pool, process_pool
+from .workers import available_cores, owned_pool, process_pool, refuse_unguarded_main
 
-__all__ = ["CheckpointWarning", "SweepOutcome", "available_cores", "evaluate", "process_pool",
+__all__ = ["CheckpointWarning", "FailedPointsWarning", "SweepOutcome", "available_cores", "evaluate", "process_pool",
            "run_study", "table"]
 
 Progress = Callable[[int, int, "dict | None"], None]
@@ -71,6 +73,11 @@ CHECKPOINT = "runs.jsonl"
 
 class CheckpointWarning(UserWarning):
     """Lines of a sweep's checkpoint are not valid records; their points are run again."""
+
+
+class FailedPointsWarning(UserWarning):
+    """Points of a sweep failed (status ``"error"``; :attr:`SweepOutcome.failed`): their
+    errors are in the table, and a resumed sweep runs them again."""
 
 
 def _faces(scenario: Scenario, result: SimulationResult) -> dict[str, str]:
@@ -127,6 +134,12 @@ class SweepOutcome:
     files: tuple[Path, ...] = ()
     rejected: tuple[Rejected, ...] = ()
 
+    @property
+    def failed(self) -> int:
+        """Points whose run failed (status ``"error"``: it raised, or its worker was lost); a
+        diverged point is a result, not a failure."""
+        return int((self.table["status"] == "error").sum()) if len(self.table) else 0
+
 
 def _executor(executor: Any, workers: int | None) -> contextlib.AbstractContextManager[Executor]:
     if executor is None:
@@ -165,6 +178,14 @@ def run_study(study: Study, out: str | Path | None = None, executor: Executor | 
         :mod:`~hybrid_impedance.experiments.engines`); a run is reused only from a record of
         the same engine.
     report : see :data:`Report`; its files are added to :attr:`SweepOutcome.files`.
+
+    Returns
+    -------
+    SweepOutcome
+        With :attr:`SweepOutcome.failed` the points whose run failed (status ``"error"``),
+        each with its error in the table, and a :class:`FailedPointsWarning` saying how many
+        and the first error when there are any; a diverged point (status ``"diverged"``) is a
+        result, not a failure.
     building : called as ``building(built, total)`` while the points are built
         (:meth:`Study.points`), from the first point on.
 
@@ -176,18 +197,27 @@ def run_study(study: Study, out: str | Path | None = None, executor: Executor | 
         a swept parameter is one the engine does not read (``mujoco.solref`` on the
         Python engine).
     UnsupportedError
-        Before anything runs, if the named engine cannot run a point ("auto" falls back).
+        Before anything runs, if the named engine cannot run a point ("auto" falls back), or
+        if the default process pool would be started from the top level of a script outside
+        ``if __name__ == "__main__":`` (the workers would import it and run it again).
+    ParameterError
+        Before the points are built, if ``out`` is a file, a name the file system refuses or
+        a folder that cannot be written (a folder this call created is removed again when the
+        study is refused before its runs).
     FolderInUseError
         Before anything runs, if another sweep holds ``out``.
     ResourceLimitError
         Within about a second, if building the points would take longer than the expansion
         budget (:meth:`Study.points`).
     """
-    points = study.points(building)
-    scenarios = {p.key: p.scenario for p in points}
+    if executor is None:
+        refuse_unguarded_main()
     folder = None if out is None else Path(out)
-    chosen = {key: choose(scenario, engine)[0] for key, scenario in scenarios.items()}
-    _refuse_ignored(study, {e.name: e for e in chosen.values()})
+    with _new_folder(folder):
+        points = study.points(building)
+        scenarios = {p.key: p.scenario for p in points}
+        chosen = {key: choose(scenario, engine)[0] for key, scenario in scenarios.items()}
+        _refuse_ignored(study, {e.name: e for e in chosen.values()})
     engines = {key: e.name for key, e in chosen.items()}
     with _holding(folder):
         earlier = _earlier(folder, resume)
@@ -201,8 +231,16 @@ def run_study(study: Study, out: str | Path | None = None, executor: Executor | 
         files: tuple[Path, ...] = () if folder is None else write_table(result, folder)
         if report is not None:
             files = (*files, *report(result))
-    return SweepOutcome(result, executed=len(todo), reused=len(done), files=files,
-                        rejected=earlier.rejected)
+    outcome = SweepOutcome(result, executed=len(todo), reused=len(done), files=files,
+                           rejected=earlier.rejected)
+    if outcome.failed:
+        first = result[result["status"] == "error"].iloc[0]
+        warnings.warn(f"{outcome.failed} of {len(result)} points of study {study.name!r} failed "
+                      f"(status error; the first, {first['sweep']}[{first['point']}]: "
+                      f"{first['error']}); their errors are in the outcome's table, and "
+                      "run_study on the same out runs them again", FailedPointsWarning,
+                      stacklevel=2)
+    return outcome
 
 
 def _refuse_ignored(study: Study, engines: dict[str, Any]) -> None:
@@ -243,11 +281,31 @@ def _warn_other_engines(earlier: Checkpoint, engines: dict[str, str], done: dict
                       stacklevel=3)
 
 
+@contextlib.contextmanager
+def _new_folder(folder: Path | None) -> Iterator[None]:
+    """The output folder checked and created (:func:`writable_folder`) for the ``with``
+    block, and removed again if the block fails and the folder it created is still empty."""
+    if folder is None:
+        yield
+        return
+    try:
+        created = not folder.exists()
+    except OSError:
+        created = False
+    writable_folder(folder, "out")
+    try:
+        yield
+    except BaseException:
+        if created and not any(folder.iterdir()):
+            folder.rmdir()
+        raise
+
+
 def _holding(folder: Path | None) -> contextlib.AbstractContextManager[None]:
-    """The output folder, created, locked for the ``with`` block (nothing without one)."""
+    """The output folder (checked and created by :func:`_new_folder`) locked for the ``with``
+    block (nothing without one)."""
     if folder is None:
         return contextlib.nullcontext()
-    folder.mkdir(parents=True, exist_ok=True)
     return hold_folder(folder)
 
 

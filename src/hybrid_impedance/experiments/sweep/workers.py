@@ -10,6 +10,11 @@ bound to the main process in the pool's initializer:
 * everywhere, a watchdog thread exits the worker once its parent process id changes (the main
   process died and the worker was re-parented), within :data:`WATCH_PERIOD`.
 
+A spawned worker imports the main script again (as ``__mp_main__``), so a script that starts a
+pool at its top level, outside ``if __name__ == "__main__":``, would start it again in every
+worker; :func:`refuse_unguarded_main` finds such a call in the script's source before any
+process starts and refuses it in one line naming the script, its line and the fix.
+
 The ``multiprocessing`` resource tracker that ``spawn`` starts exits by itself once the main
 process and every worker are gone (it reads a pipe they all hold open), so it does not linger
 either.
@@ -17,6 +22,7 @@ either.
 
 from __future__ import annotations
 
+import ast
 import contextlib
 import ctypes
 import multiprocessing
@@ -27,8 +33,12 @@ import threading
 import time
 from collections.abc import Iterator
 from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 
-__all__ = ["WATCH_PERIOD", "available_cores", "owned_pool", "process_pool"]
+from ...model.errors import UnsupportedError
+
+__all__ = ["WATCH_PERIOD", "available_cores", "owned_pool", "process_pool",
+           "refuse_unguarded_main"]
 
 WATCH_PERIOD = 0.5
 """Seconds between two checks of a worker's watchdog that its main process is alive."""
@@ -73,9 +83,70 @@ def _bind_to_parent(parent: int) -> None:
     threading.Thread(target=_watch, args=(parent,), name="parent-watchdog", daemon=True).start()
 
 
+def _is_main_test(test: ast.expr) -> bool:
+    """Whether ``test`` is ``__name__ == "__main__"`` (either way round)."""
+    if not (isinstance(test, ast.Compare) and len(test.ops) == 1
+            and isinstance(test.ops[0], ast.Eq)):
+        return False
+    sides = {type(side).__name__: side for side in (test.left, test.comparators[0])}
+    name, text = sides.get("Name"), sides.get("Constant")
+    return (isinstance(name, ast.Name) and name.id == "__name__"
+            and isinstance(text, ast.Constant) and text.value == "__main__")
+
+
+def _unguarded_main_line() -> tuple[str, int] | None:
+    """The main script and the line of its top-level code that is running now, if that line
+    is not under ``if __name__ == "__main__":``; None when it is, or when there is no script
+    a spawned worker would import again (an interactive session, a notebook, ``-c``)."""
+    main = sys.modules.get("__main__")
+    path = getattr(main, "__file__", None)
+    if main is None or not isinstance(path, str):
+        return None
+    frame = sys._getframe(1)
+    while frame is not None and not (frame.f_globals is vars(main)
+                                     and frame.f_code.co_name == "<module>"):
+        frame = frame.f_back
+    if frame is None or Path(frame.f_code.co_filename).resolve() != Path(path).resolve():
+        return None
+    try:
+        tree = ast.parse(Path(path).read_bytes())
+    except (OSError, SyntaxError, ValueError):
+        return None
+    line = frame.f_lineno
+    if any(isinstance(node, ast.If) and _is_main_test(node.test)
+           and node.lineno <= line <= (node.end_lineno or node.lineno) for node in ast.walk(tree)):
+        return None
+    return path, line
+
+
+def refuse_unguarded_main() -> None:
+    """Refuse to start worker processes from the top level of a script outside
+    ``if __name__ == "__main__":`` (see the module docstring).
+
+    Raises
+    ------
+    UnsupportedError
+        Naming the script and the line, and what to add.
+    """
+    where = _unguarded_main_line()
+    if where is not None:
+        raise UnsupportedError(
+            f"{where[0]}, line {where[1]}, starts a sweep's worker processes at the top level "
+            "of the script: each worker imports the script again and would run it again; put "
+            "the sweep under 'if __name__ == \"__main__\":' (docs/how-to/sweeps.md)")
+
+
 def process_pool(workers: int | None = None) -> ProcessPoolExecutor:
     """The default executor: ``workers`` processes (default one per available core), spawned,
-    that exit when the process calling this dies (see the module docstring)."""
+    that exit when the process calling this dies (see the module docstring).
+
+    Raises
+    ------
+    UnsupportedError
+        If called from the top level of a script outside ``if __name__ == "__main__":``
+        (:func:`refuse_unguarded_main`).
+    """
+    refuse_unguarded_main()
     return ProcessPoolExecutor(workers or available_cores(),
                                mp_context=multiprocessing.get_context("spawn"),
                                initializer=_bind_to_parent, initargs=(os.getpid(),))

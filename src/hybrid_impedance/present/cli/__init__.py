@@ -51,9 +51,13 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _new_folder(args: argparse.Namespace) -> Path | None:
-    """The ``--out`` folder of the command if it does not exist yet."""
+    """The ``--out`` folder of the command if it does not exist yet (None too for a name the
+    file system refuses, e.g. too long: the command's own check reports it)."""
     out = getattr(args, "out", None)
-    return out if isinstance(out, Path) and not out.exists() else None
+    try:
+        return out if isinstance(out, Path) and not out.exists() else None
+    except OSError:
+        return None
 
 
 def _remove_if_empty(folder: Path | None) -> None:

@@ -4,10 +4,12 @@
 Runs a study file (format: :mod:`hybrid_impedance.experiments.sweep.study`) on a local process
 pool or a Dask cluster, resuming from the runs already in DIR, and writes ``results.csv``,
 ``results.parquet``, ``runs.jsonl``, ``summary.csv`` and one PNG per swept parameter into DIR.
-A point that fails is recorded with its error; the exit status is 0 once the sweep is complete,
-130 after a Ctrl-C and 143 after a SIGTERM (the finished runs are kept: the same command
-resumes), 1 for an error (e.g. DIR in use by another sweep, a scheduler that cannot be
-reached). The tables and the report are written while DIR is still locked. Lines of
+A point that fails is recorded with its error. The exit status is 0 once the sweep is complete
+and no point failed (a diverged point is a result: status "diverged", exit 0), 1 if any point
+failed (status "error": the run raised, or its worker was lost; the tables are still written,
+and the same command runs those points again), 130 after a Ctrl-C and 143 after a SIGTERM (the
+finished runs are kept: the same command resumes), and 1 for an error before the runs (e.g. DIR
+a file or in use by another sweep, a scheduler that cannot be reached). The tables and the report are written while DIR is still locked. Lines of
 ``runs.jsonl`` that are not valid records are reported as one warning (once: they are moved to
 ``runs.rejected.jsonl``) and their points run again.
 
@@ -77,7 +79,10 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         description="Run a study file on a local process pool or a Dask cluster, resuming "
                     "from the runs already in DIR; write results.csv, results.parquet, "
                     "runs.jsonl, summary.csv, one PNG per swept parameter and index.html (the "
-                    "summary and the plots on one page) into DIR.")
+                    "summary and the plots on one page) into DIR. Exit status: 0 when every "
+                    "point ran (a diverged point is a result), 1 when any point failed (status "
+                    "error; the tables are written and the same command runs those points "
+                    "again) or the sweep could not start, 130 after Ctrl-C, 143 after SIGTERM.")
     parser.add_argument("study", type=Path, help="study file (TOML), see studies/")
     parser.add_argument("--out", type=Path, required=True, metavar="DIR",
                         help="output folder; runs already in it are not run again")
@@ -116,17 +121,20 @@ def _warning(message: Warning | str, category: type[Warning], filename: str, lin
 
 def run(args: argparse.Namespace) -> int:
     """Execute the ``sweep`` subcommand parsed by :func:`add_parser`; returns the exit status."""
-    from ...experiments.sweep import load_study, run_study
+    from ...experiments.sweep import FailedPointsWarning, load_study, run_study
     from ...experiments.sweep.workers import available_cores
+    from ...plant.result import writable_folder
     from ..index_page import write_index
     from ..sweep_report import format_summary, summary, write_report
 
     main = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGTERM, _terminate) if main else None
     try:
+        writable_folder(args.out)
         study = load_study(args.study, args.max_points)
         with scheduler_client(args.scheduler) as client, warnings.catch_warnings():
             warnings.showwarning = _warning
+            warnings.simplefilter("ignore", FailedPointsWarning)    # an error line says it
             where = (f"Dask scheduler {args.scheduler}" if client is not None
                      else f"{args.workers or available_cores()} local processes")
             print(f"study {study.name!r} from {args.study} on {where} -> {args.out}",
@@ -158,4 +166,9 @@ def run(args: argparse.Namespace) -> int:
     index = write_index(args.out, f"sweep {study.name}", text, outcome.files)
     for path in (*outcome.files, index):
         print(f"wrote {path}")
+    if outcome.failed:
+        print(f"hybrid-impedance sweep: error: {outcome.failed} of {len(table)} points failed "
+              f"(status error, in {args.out / 'results.csv'}); fix the cause and run the same "
+              "command again to run them again", file=sys.stderr)
+        return 1
     return 0
