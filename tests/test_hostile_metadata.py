@@ -160,6 +160,14 @@ SERIES = {
     "float contact faces": (lambda s: {"contact_face": np.zeros((20, 2))},
                             "series 'contact_face' has dtype float64 and shape (20, 2); "
                             "expected 20 rows of real numbers"),
+    "a contact face past the last": (
+        lambda s: {"contact_face": np.where(np.arange(40).reshape(20, 2) == 7, 6, -1)},
+        "series 'contact_face' is 6 at sample 3 (obstacle 1); a face is -1 (none) or 0 to 5 "
+        "(-x, +x, -y, +y, -z, +z)"),
+    "a contact face below none": (
+        lambda s: {"contact_face": np.full((20, 2), -2, dtype=np.int8)},
+        "series 'contact_face' is -2 at sample 0 (obstacle 0); a face is -1 (none) or 0 to 5 "
+        "(-x, +x, -y, +y, -z, +z)"),
 }
 
 
@@ -171,6 +179,14 @@ def test_tampered_series_are_one_line_naming_the_series(saved, tmp_path, case):
         SimulationResult.load(path)
     assert str(caught.value) == (f"{path} {problem}; {AGAIN}" if problem.startswith("has")
                                  else f"{path}: {problem}; {AGAIN}")
+
+
+def test_a_contact_face_out_of_range_is_refused_before_replay_or_metrics(saved, tmp_path,
+                                                                          capsys):
+    make, problem = SERIES["a contact face past the last"]
+    path = _tampered(saved, tmp_path, **make(saved))
+    assert main(["replay", str(path), "--html", str(tmp_path / "r.html")]) == 1
+    assert capsys.readouterr().err == f"hybrid-impedance replay: error: {path}: {problem}; {AGAIN}\n"
 
 
 @pytest.mark.parametrize("case", ["no scenario", "control_dt 'fast'", "an unknown obstacle key"])

@@ -20,7 +20,7 @@ from ..model.errors import ParameterError, ResultFileError
 from ..model.files import atomic_write
 from ..model.interfaces import FloatArray
 from ..model.serialization import from_dict
-from .contact import BoxObstacle
+from .contact import FACE_NAMES, BoxObstacle
 from .run_info import RunInfo
 
 __all__ = ["SimulationResult", "FORMAT", "FORMAT_VERSION", "atomic_write", "writable_folder"]
@@ -199,7 +199,8 @@ _AGAIN = "write it again with 'run' (or re-run its scenario)"
 
 
 def _check_series(path: Path, arrays: dict[str, np.ndarray]) -> None:
-    """Every series real numbers, finite, of one length ≥ 1, with consistent widths, and t
+    """Every series real numbers, finite, of one length ≥ 1, with consistent widths, every
+    contact face one of :data:`~hybrid_impedance.plant.contact.FACE_NAMES` or -1, and t
     strictly increasing; a :class:`ResultFileError` naming the series otherwise."""
     t = arrays["t"]
     if t.dtype.kind not in "fiu" or t.ndim != 1:
@@ -224,6 +225,12 @@ def _check_series(path: Path, arrays: dict[str, np.ndarray]) -> None:
             others = [n for n, w in _WIDTHS.items() if w == width and n in arrays]
             raise ResultFileError(f"{path}: series {name!r} has {a.shape[1]} columns but "
                                   f"{others[0]!r} has {sizes[width]}; {_AGAIN}")
+    faces = arrays.get("contact_face")
+    if faces is not None and faces.size and not np.all((faces >= -1) & (faces < len(FACE_NAMES))):
+        row, column = (int(i[0]) for i in np.nonzero((faces < -1) | (faces >= len(FACE_NAMES))))
+        raise ResultFileError(f"{path}: series 'contact_face' is {faces[row, column]} at sample "
+                              f"{row} (obstacle {column}); a face is -1 (none) or 0 to "
+                              f"{len(FACE_NAMES) - 1} ({', '.join(FACE_NAMES)}); {_AGAIN}")
     for name, a in arrays.items():
         if a.dtype.kind == "f" and not np.all(np.isfinite(a)):
             row = int(np.flatnonzero(~np.isfinite(a).reshape(len(a), -1).all(axis=1))[0])
