@@ -38,6 +38,7 @@ from ..plant.simulation import (
     SimulationResult,
     Simulator,
     Viewer,
+    sample_reference,
 )
 from .trajectory import BlendedTrajectory, CosineTrajectory, TrajectorySpec
 
@@ -219,12 +220,8 @@ class Scenario:
         sim = self.simulation
         task = self.task.build(model)
         controller = self.controller.build(model, sim.control_dt, task)
-        size = self.reference.sample(np.zeros(1))[0].shape[1]
-        if size != task.dim:
-            raise ReferenceSpaceError(
-                f"the reference has {size} coordinates but the task {self.task.tag!r} of "
-                f"{model.name} has {task.dim} ({', '.join(self.task.axis_names(model))}); give "
-                f"a reference of {task.dim} coordinates")
+        sample_reference(self.reference, np.zeros(1), f"the task {self.task.tag!r} of "
+                         f"{model.name}", tuple(self.task.axis_names(model)), task.dim)
         trajectory: Trajectory = self.reference
         if self.blend_duration > 0:
             trajectory = BlendedTrajectory(self.reference, tuple(self.task.position(model, q0)),

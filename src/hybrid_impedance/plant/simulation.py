@@ -29,7 +29,7 @@ from typing import Annotated, Any, Literal, Protocol
 import numpy as np
 
 from ..model.engine_support import COMPILED
-from ..model.errors import HybridImpedanceError, ParameterError
+from ..model.errors import HybridImpedanceError, ParameterError, ReferenceSpaceError, one_line
 from ..model.interfaces import Controller, FloatArray, Reference, TaskCoordinates, Trajectory
 from ..model.resources import PHYSICS_STEPS, SUBSTEPS, check_memory, check_work
 from ..model.robot import Robot
@@ -41,7 +41,7 @@ from .result import SimulationResult
 from .sensors import Sensors
 
 __all__ = ["Physics", "PinocchioPhysics", "RunLog", "SimulationParams", "SimulationResult",
-           "SimulationDiverged", "Simulator", "Viewer", "stable_physics_dt"]
+           "SimulationDiverged", "Simulator", "Viewer", "sample_reference", "stable_physics_dt"]
 
 Integrator = Literal["semi-implicit-euler", "rk4", "implicit", "implicitfast"]
 INTEGRATOR_NAMES = ("semi-implicit-euler", "rk4", "implicit", "implicitfast")
@@ -397,10 +397,9 @@ class Simulator:
                               + extra_bytes_per_step),
                      "shorten the duration or raise control_dt", memory_limit)
         t = np.arange(steps) * prm.control_dt
-        ref_x, ref_v, ref_a = self.trajectory.sample(t)
-        if ref_x.shape[1] != p:
-            raise ParameterError(f"the reference has {ref_x.shape[1]} coordinates; the "
-                                 f"controller's task has {p}: give a reference of the task")
+        ref_x, ref_v, ref_a = sample_reference(self.trajectory, t, f"the controller's task of "
+                                               f"{plant.name}",
+                                               tuple(self.task.axis_names(plant))[:p], p)
         series: dict[str, FloatArray] = {name: np.zeros((steps, nq))
                                          for name in ("q", "q_measured")}
         series.update({name: np.zeros((steps, n)) for name in ("v", "v_measured", "tau",
@@ -465,6 +464,63 @@ class RunLog:
     series: dict[str, FloatArray]
     diagnostics: dict[str, FloatArray]
     faces: np.ndarray
+
+
+_DERIVATIVES = ("positions", "velocities", "accelerations")
+
+
+def sample_reference(trajectory: Trajectory, t: FloatArray, task: str, axes: tuple[str, ...],
+                     p: int) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The reference's positions, velocities and accelerations at the times ``t`` (s), each
+    checked to be (T, p) finite real floats before a run uses them.
+
+    Parameters
+    ----------
+    trajectory : the reference.
+    t : (T,) the times, s.
+    task : the task for messages, e.g. "the task 'ee-position' of cool_arm_3dof".
+    axes : the task's axis names, for messages.
+    p : the task's size.
+
+    Raises
+    ------
+    ReferenceSpaceError
+        Naming the reference, what it gave and the size the task needs.
+    """
+    name = type(trajectory).__name__
+    fix = f"give a reference of {p} coordinates"
+    try:
+        samples = trajectory.sample(t)
+    except (ValueError, IndexError, TypeError) as err:
+        raise ReferenceSpaceError(f"the reference {name} cannot be sampled ({one_line(err)}): "
+                                  f"its fields do not fit {task}, of {p} coordinates "
+                                  f"({', '.join(axes)}); {fix}") from None
+    if not (isinstance(samples, (tuple, list)) and len(samples) == 3):
+        raise ReferenceSpaceError(f"the reference {name}'s sample(t) returned a "
+                                  f"{type(samples).__name__}, not (positions, velocities, "
+                                  "accelerations)")
+    out = []
+    for what, value in zip(_DERIVATIVES, samples):
+        array = np.asarray(value) if isinstance(value, np.ndarray) else None
+        if array is None or array.dtype.kind not in "fiu" or array.ndim != 2:
+            shape = getattr(value, "shape", None)
+            raise ReferenceSpaceError(f"the reference {name} gave its {what} as a "
+                                      f"{type(value).__name__} of shape {shape}, not an array "
+                                      "of real numbers with one row per time")
+        if array.shape[1] != p:
+            raise ReferenceSpaceError(f"the reference has {array.shape[1]} coordinates but "
+                                      f"{task} has {p} ({', '.join(axes)}); {fix}")
+        if len(array) != len(t):
+            raise ReferenceSpaceError(f"the reference {name} gave {len(array)} rows of {what} "
+                                      f"for {len(t)} time(s); sample(t) gives one row per "
+                                      "time")
+        array = array.astype(np.float64, copy=False)
+        bad = np.flatnonzero(~np.isfinite(array).all(axis=1))
+        if bad.size:
+            raise ReferenceSpaceError(f"the reference {name}'s {what} are not finite at t = "
+                                      f"{t[bad[0]]:g} s; give a finite reference")
+        out.append(array)
+    return out[0], out[1], out[2]
 
 
 def _bytes_per_step(nq: int, n: int, p: int, diagnostics: int, obstacles: int) -> int:
