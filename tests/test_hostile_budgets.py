@@ -159,3 +159,62 @@ def test_an_absurd_memory_limit_on_the_command_line_is_one_line(tmp_path, capsys
     assert capsys.readouterr().err.splitlines()[-1] == (
         f"hybrid-impedance run: error: memory limit {text!r} is not a size; write e.g. 2G, "
         "512M or a number of bytes")
+
+
+# ---------------------------------------------------------------------- mesh triangles
+TRIANGLES = "HI_MAX_TRIANGLES"
+UR5_ERROR = (
+    "drawing the visual meshes of ur5 needs about 9.57e+04 triangles, above the limit of 1e+03 "
+    "(HI_MAX_TRIANGLES); decimate the meshes (e.g. Blender's Decimate modifier) or draw without "
+    "them (--no-replay), or raise the limit with HI_MAX_TRIANGLES (e.g. HI_MAX_TRIANGLES=5e6)")
+
+
+@pytest.mark.parametrize("extension", ["stl", "ascii stl", "obj", "ply", "dae"])
+def test_the_triangles_are_counted_from_the_files_as_pinocchio_loads_them(tmp_path, extension):
+    trimesh = pytest.importorskip("trimesh")
+    from test_hostile_urdf import _mesh_visual, _urdf
+
+    from hybrid_impedance import Robot
+    from hybrid_impedance.present.viz.scene import visual_model, visual_triangles
+
+    sphere = trimesh.creation.icosphere(subdivisions=3, radius=0.05)     # 1280 triangles
+    name = f"arm.{extension.split()[-1]}"
+    if extension == "ascii stl":
+        (tmp_path / name).write_text(trimesh.exchange.stl.export_stl_ascii(sphere))
+    else:
+        sphere.export(tmp_path / name)
+    robot = Robot.from_urdf(_urdf(tmp_path, visual=_mesh_visual(name)), ee_frame="ee")
+    loaded = sum(getattr(g.geometry, "num_tris", 0) for g in visual_model(robot).geometryObjects)
+    assert visual_triangles(robot) == loaded == 1280
+
+
+def test_a_robot_of_too_many_triangles_is_refused_before_its_runs(tmp_path, capsys,
+                                                                  monkeypatch):
+    monkeypatch.setenv(TRIANGLES, "1000")
+    out = tmp_path / "out"
+    assert main(["run", "wall", "--robot", "ur5", "--duration", "0.01", "--out", str(out)]) == 1
+    assert capsys.readouterr().err.splitlines()[-1] == f"hybrid-impedance run: error: {UR5_ERROR}"
+    assert not out.exists()
+    assert main(["run", "wall", "--robot", "ur5", "--duration", "0.01", "--out", str(out),
+                 "--no-replay", "--no-plots"]) == 0
+
+
+def test_a_replay_or_a_live_view_of_too_many_triangles_is_refused_before_loading_them(
+        monkeypatch):
+    import meshcat
+
+    from hybrid_impedance import Robot
+    from hybrid_impedance.present.viz._offline import OfflineWindow
+    from hybrid_impedance.present.viz.scene import RobotDrawing
+    from hybrid_impedance.viz import Replay
+
+    result = scenarios.wall("ur5", duration=0.01).run()
+    monkeypatch.setenv(TRIANGLES, "1000")
+    with pytest.raises(ResourceLimitError) as caught:
+        Replay({"ur5": result})
+    assert str(caught.value) == UR5_ERROR
+    with pytest.raises(ResourceLimitError) as caught:
+        RobotDrawing(Robot.load("ur5"), meshcat.Visualizer(window=OfflineWindow()))
+    assert str(caught.value) == UR5_ERROR
+    monkeypatch.setenv(TRIANGLES, "1e5")
+    assert Replay({"ur5": result}).frames > 0

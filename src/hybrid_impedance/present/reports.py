@@ -30,6 +30,7 @@ from ..experiments import catalogue
 from ..experiments.scenario import Scenario
 from ..experiments.seed_figures import SEED_FIGURES
 from ..model.errors import HybridImpedanceError
+from ..model.robot import Robot
 from ..plant.result import SimulationResult, atomic_write, writable_folder
 from ..plant.simulation import ProgressCallback, SimulationDiverged
 from . import plots
@@ -116,6 +117,12 @@ def run_pair(scenarios: Mapping[str, Scenario], out: str | Path,
         ``metrics.json``).
     """
     out = writable_folder(out)
+    if write_replay:            # the replay's mesh budget, before the runs
+        from .viz.scene import check_triangles
+
+        for scenario in scenarios.values():
+            check_triangles(Robot.load(scenario.robot, scenario.ee_frame,
+                                       scenario.locked_joints))
     names = {kind: kind for kind in scenarios} | dict(labels or {})
     results: dict[str, SimulationResult] = {}
     figures: dict[str, Any] = {}

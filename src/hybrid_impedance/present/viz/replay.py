@@ -28,7 +28,15 @@ from ...plant.contact import BoxObstacle
 from ...plant.result import SimulationResult, atomic_write
 from ._offline import OfflineWindow, camera_target_js, scene_html
 from ._server import MeshcatServer
-from .scene import PALETTE, ForceArrow, RobotDrawing, draw_obstacles, draw_path, set_camera
+from .scene import (
+    PALETTE,
+    ForceArrow,
+    RobotDrawing,
+    check_triangles,
+    draw_obstacles,
+    draw_path,
+    set_camera,
+)
 
 __all__ = ["Replay", "write_replay_html", "serve_replay"]
 
@@ -136,7 +144,9 @@ class Replay:
     ParameterError
         For a non-positive or non-finite fps, force scale or trail step.
     ResourceLimitError
-        If the frames would need more memory than the limit.
+        If the frames would need more memory than the limit, or a run's robot has more
+        triangles in its visual meshes than ``HI_MAX_TRIANGLES`` allows (before any mesh is
+        loaded).
 
     Examples
     --------
@@ -171,6 +181,7 @@ class Replay:
             scenario = r.metadata["scenario"]
             robot = Robot.load(scenario["robot"], scenario.get("ee_frame"),
                                scenario.get("locked_joints", "auto"))
+            check_triangles(robot)          # before any run's meshes are loaded
             offset = np.array([0.0, (i - 0.5 * (len(runs) - 1)) * spacing, 0.0])
             self.runs.append(_Run(label, r, robot, obstacles[label], offset,
                                   PALETTE[i % len(PALETTE)]))

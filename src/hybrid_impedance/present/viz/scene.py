@@ -2,10 +2,18 @@
 
 Every function and class here takes a ``meshcat.Visualizer`` node (live or offline) and draws
 under it, in the world frame of the simulation (z up, metres). Colours are ``0xRRGGBB`` integers.
+
+A robot's visual meshes are counted from their files (:func:`visual_triangles`) before
+Pinocchio loads them, and a robot of more triangles than the budget
+(:data:`~hybrid_impedance.model.resources.TRIANGLES`, ``HI_MAX_TRIANGLES``) is refused in one line
+(:func:`check_triangles`): the meshes are not decimated, the user decimates them or raises the
+limit.
 """
 
 from __future__ import annotations
 
+import re
+import xml.etree.ElementTree as ET
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -16,11 +24,13 @@ import pinocchio as pin
 import umsgpack
 from pinocchio.visualize import MeshcatVisualizer
 
+from ...model.resources import TRIANGLES, check_work
 from ...model.robot import Robot, example_robot_data_files
+from ...model.urdf_check import resolve_mesh
 from ...plant.contact import BoxObstacle
 
 __all__ = ["PALETTE", "visual_model", "mesh_arrays", "RobotDrawing", "draw_obstacles", "draw_path",
-           "ForceArrow", "set_camera", "rgba"]
+           "ForceArrow", "set_camera", "rgba", "visual_triangles", "check_triangles"]
 
 PALETTE = (0x1F77B4, 0xFF7F0E, 0x2CA02C, 0xD62728, 0x9467BD, 0x8C564B)
 """Run colours, in the order of matplotlib's default cycle (as in :mod:`hybrid_impedance.plots`)."""
@@ -46,16 +56,119 @@ def visual_model(robot: Robot) -> pin.GeometryModel:
     URDF file, as :func:`~hybrid_impedance.model.urdf_check.check_urdf` did (Pinocchio falls back on
     ``ROS_PACKAGE_PATH``).
     """
-    urdf, package_dirs = robot.source, list(robot.package_dirs)
-    if urdf.startswith("example-robot-data:"):
-        path, root = example_robot_data_files(urdf.split(":", 1)[1])
-        urdf, package_dirs = str(path), [str(root)]
-    else:
-        package_dirs += [str(folder) for folder in Path(urdf).resolve().parents]
+    urdf, package_dirs = _urdf_files(robot)
     geometry = pin.buildGeomFromUrdf(robot.model, urdf, pin.GeometryType.VISUAL,
                                      package_dirs=package_dirs or None)
     _add_sticks(robot.model, geometry)
     return geometry
+
+
+def _urdf_files(robot: Robot) -> tuple[str, list[str]]:
+    """The URDF file of ``robot`` and the folders its ``package://`` URIs resolve against."""
+    urdf, package_dirs = robot.source, list(robot.package_dirs)
+    if urdf.startswith("example-robot-data:"):
+        path, root = example_robot_data_files(urdf.split(":", 1)[1])
+        return str(path), [str(root)]
+    return urdf, package_dirs + [str(folder) for folder in Path(urdf).resolve().parents]
+
+
+_CHUNK = 1 << 20
+
+
+def _stl_triangles(path: Path) -> int:
+    """A binary STL's count from its header (when the size matches it), else an ASCII STL's
+    ``endfacet`` lines."""
+    with path.open("rb") as stream:
+        head = stream.read(84)
+    if len(head) == 84:
+        count = int.from_bytes(head[80:84], "little")
+        if path.stat().st_size == 84 + 50 * count:
+            return count
+    return _count(path, rb"endfacet")
+
+
+def _count(path: Path, word: bytes) -> int:
+    """How often ``word`` occurs in the file (streamed)."""
+    total, tail = 0, b""
+    with path.open("rb") as stream:
+        while chunk := stream.read(_CHUNK):
+            data = tail + chunk
+            total += data.count(word)
+            tail = data[-(len(word) - 1):]          # shorter than the word: never counted twice
+    return total
+
+
+def _obj_triangles(path: Path) -> int:
+    """An OBJ's triangles: its ``f`` lines (a polygon of k corners counted as k − 2)."""
+    total, rest = 0, b""
+    with path.open("rb") as stream:
+        while chunk := stream.read(_CHUNK):
+            lines = (rest + chunk).split(b"\n")
+            rest = lines.pop()
+            total += sum(max(len(line.split()) - 3, 0) for line in lines
+                         if line.startswith(b"f "))
+    return total + (max(len(rest.split()) - 3, 0) if rest.startswith(b"f ") else 0)
+
+
+def _ply_triangles(path: Path) -> int:
+    """A PLY's faces, from its header (``element face N``)."""
+    with path.open("rb") as stream:
+        head = stream.read(65536)
+    match = re.search(rb"(?m)^element\s+face\s+(\d+)", head)
+    return int(match[1]) if match else 0
+
+
+_DAE_COUNT = re.compile(rb"<(?:triangles|polylist|polygons|tristrips|trifans)\b[^>]*?"
+                        rb"\bcount\s*=\s*[\"'](\d+)")
+
+
+def _dae_triangles(path: Path) -> int:
+    """A COLLADA file's primitives: the ``count`` of its ``<triangles>``, ``<polylist>`` and
+    the like (a polygon counted once)."""
+    total, tail = 0, b""
+    with path.open("rb") as stream:
+        while chunk := stream.read(_CHUNK):
+            data = tail + chunk
+            cut = data.rfind(b"<")                  # the last tag may be cut: scanned next
+            if cut < 0 or len(data) - cut > 4096:   # none, or in a long text: no tag is cut
+                cut = len(data)
+            total += sum(int(m[1]) for m in _DAE_COUNT.finditer(data, 0, cut))
+            tail = data[cut:]
+    return total + sum(int(m[1]) for m in _DAE_COUNT.finditer(tail))
+
+
+_TRIANGLES = {".stl": _stl_triangles, ".obj": _obj_triangles, ".ply": _ply_triangles,
+              ".dae": _dae_triangles}
+"""Triangles of a mesh file by its extension, counted without loading it."""
+
+
+def visual_triangles(robot: Robot) -> int:
+    """The triangles of ``robot``'s URDF ``<visual>`` meshes, counted from their files (a mesh
+    used twice counts twice; a file that cannot be found counts 0, Pinocchio reports it)."""
+    urdf, package_dirs = _urdf_files(robot)
+    if not Path(urdf).is_file():
+        return 0
+    root = ET.parse(urdf).getroot()
+    total = 0
+    for mesh in root.iterfind("link/visual/geometry/mesh"):
+        path = resolve_mesh(mesh.get("filename", ""), Path(urdf), tuple(package_dirs))
+        count = _TRIANGLES.get(path.suffix.lower()) if path is not None else None
+        total += count(path) if count is not None and path is not None else 0
+    return total
+
+
+def check_triangles(robot: Robot) -> None:
+    """Refuse to draw ``robot`` if its visual meshes have more triangles than the budget
+    (:data:`~hybrid_impedance.model.resources.TRIANGLES`), before any mesh is loaded.
+
+    Raises
+    ------
+    ResourceLimitError
+        With the count, the limit and how to lower it or raise the limit.
+    """
+    check_work(f"drawing the visual meshes of {robot.name}", visual_triangles(robot),
+               "decimate the meshes (e.g. Blender's Decimate modifier) or draw without them "
+               "(--no-replay)", TRIANGLES)
 
 
 def _add_sticks(model: pin.Model, geometry: pin.GeometryModel, radius: float = 0.02) -> None:
@@ -136,9 +249,16 @@ class RobotDrawing:
     color
         One colour for the whole robot, meshes included (``None`` keeps the URDF's material
         colours).
+
+    Raises
+    ------
+    ResourceLimitError
+        If the robot's visual meshes have more triangles than ``HI_MAX_TRIANGLES`` allows
+        (:func:`check_triangles`), before any is loaded.
     """
 
     def __init__(self, robot: Robot, vis, color: int | None = None) -> None:
+        check_triangles(robot)
         self.vis = vis
         self._viz = MeshcatVisualizer(robot.model, None, visual_model(robot))
         self._viz.initViewer(viewer=vis)
