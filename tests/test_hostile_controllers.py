@@ -5,10 +5,14 @@ controller can be given a wall-clock budget per step."""
 from __future__ import annotations
 
 import time
+import typing
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, event, given, settings
+from hypothesis import strategies as st
 
 import hybrid_impedance as hi
 from hybrid_impedance import scenarios
@@ -388,3 +392,123 @@ def test_a_bad_declaration_is_one_line_before_the_run(monkeypatch, attribute, va
     with pytest.raises(ControllerError) as caught:
         _run("none")
     assert str(caught.value) == message
+
+
+# ---------------------------------------------------------------------- the contract, generated
+# Every field of ControlOutput is generated from its declared type (typing.get_type_hints): a
+# FloatArray field from its declared size (n, p), the Mapping field from the controller's
+# declared diagnostics; each array is a valid float array or one of the ways to break it.
+N = P = 3
+DECLARED = dict(HostileLaw.diagnostics)
+FLOAT_TYPES = (np.float16, np.float32, np.float64)
+"""The float dtypes the contract widens exactly to float64."""
+
+
+class Plain(np.ndarray):
+    """An honest ndarray subclass."""
+
+
+def _array(size: int):
+    """(value, valid) pairs for an array declared of ``size`` real floats."""
+    finite = st.lists(st.floats(-1e3, 1e3), min_size=size, max_size=size)
+    spoiled = st.lists(st.floats(allow_nan=True, allow_infinity=True), min_size=size,
+                       max_size=size)
+
+    def made(values, dtype, shape, wrapper):
+        try:
+            with np.errstate(all="ignore"):
+                array = np.array(values, dtype=dtype)
+        except (ValueError, OverflowError):          # NaN as an integer: not an output
+            return None
+        array = {"right": array, "2-D": array[None], "short": array[:-1],
+                 "long": np.r_[array, array[:1]]}[shape]
+        if wrapper == "finite liar":
+            if array.dtype.kind not in "fiub":
+                return None
+            array = array.astype(np.float64)
+        value = {"ndarray": lambda: array, "subclass": lambda: array.view(Plain),
+                 "finite liar": lambda: array.view(FiniteLiar),
+                 "masked": lambda: np.ma.masked_array(array, mask=array != array),  # NaN masked
+                 "list": array.tolist, "tuple": lambda: tuple(array.tolist())}[wrapper]()
+        plain = np.asarray(value)
+        valid = (isinstance(value, np.ndarray) and not isinstance(value, np.ma.MaskedArray)
+                 and plain.dtype.kind == "f" and plain.dtype.itemsize <= 8
+                 and plain.shape == (size,) and bool(np.all(np.isfinite(plain))))
+        return value, valid
+
+    dtypes = st.sampled_from([*FLOAT_TYPES] * 3 + [np.longdouble, np.int64, np.complex128,
+                                                   object, np.bool_])
+    shapes = st.sampled_from(["right"] * 8 + ["2-D", "short", "long"])
+    wrappers = st.sampled_from(["ndarray"] * 8 + ["subclass", "finite liar", "masked", "list",
+                                                   "tuple"])
+    values = st.one_of(finite, finite, finite, spoiled)
+    return st.builds(made, values, dtypes, shapes, wrappers).filter(
+        lambda pair: pair is not None)
+
+
+def _field(name: str, annotation):
+    """The strategy of one ControlOutput field, from its declared type."""
+    if typing.get_origin(annotation) is np.ndarray:          # FloatArray
+        return _array({"tau": N, "force_command": P}[name])
+    assert typing.get_origin(annotation) is Mapping, annotation
+    names = st.sampled_from([*DECLARED, "bonus"])
+    lengths = {key: _array(size) for key, size in DECLARED.items()} | {"bonus": _array(1)}
+    keys = st.one_of(st.just(frozenset(DECLARED)), st.just(frozenset(DECLARED)),
+                     st.frozensets(names, max_size=2))
+    return keys.flatmap(lambda keys: st.fixed_dictionaries(
+        {key: lengths[key] for key in sorted(keys)}))
+
+
+HINTS = typing.get_type_hints(hi.ControlOutput)
+OUTPUTS = st.fixed_dictionaries({name: _field(name, hint) for name, hint in HINTS.items()})
+
+
+def _expected(fields) -> bool:
+    diagnostics = fields["diagnostics"]
+    return (fields["tau"][1] and fields["force_command"][1]
+            and set(diagnostics) == set(DECLARED) and all(v[1] for v in diagnostics.values()))
+
+
+@settings(max_examples=300, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@given(fields=OUTPUTS)
+def test_every_generated_output_is_a_plain_float64_step_or_a_one_line_error(fields):
+    law = HostileLaw(Hostile(), type("Task", (), {"dim": P})())
+    out = hi.ControlOutput(fields["tau"][0], fields["force_command"][0],
+                           {key: value for key, (value, _) in fields["diagnostics"].items()})
+    event("valid" if _expected(fields) else "broken")
+    try:
+        checked = contract.check(law, out, N, P, AT, 0.005)
+    except ControllerError as err:
+        message = str(err)
+        assert not _expected(fields), message
+        assert "\n" not in message and message.startswith(WHERE)
+        return
+    assert _expected(fields)
+    for name, value in (("tau", out.tau), ("force_command", out.force_command),
+                        *((f"diagnostic {key}", out.diagnostics[key]) for key in DECLARED)):
+        got = checked.tau if name == "tau" else checked.force_command if name == \
+            "force_command" else checked.diagnostics[name.split()[1]]
+        assert type(got) is np.ndarray and got.dtype == np.float64, name
+        np.testing.assert_array_equal(got, np.asarray(value).astype(np.float64))
+
+
+@settings(max_examples=20, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@given(fields=OUTPUTS)
+def test_a_generated_output_in_a_run_is_a_finished_run_or_a_one_line_error(fields):
+    out = hi.ControlOutput(fields["tau"][0], fields["force_command"][0],
+                           {key: value for key, (value, _) in fields["diagnostics"].items()})
+    SPOILS["generated"] = lambda clean, m, r: out
+    try:
+        result = _run("generated")
+    except ControllerError as err:
+        assert not _expected(fields) and str(err).startswith(WHERE) and "\n" not in str(err)
+        return
+    except hi.SimulationDiverged as err:            # a valid but wild torque
+        result = err.result
+    finally:
+        del SPOILS["generated"]
+    assert _expected(fields)
+    logged = result.tau[AT:]
+    np.testing.assert_array_equal(logged, np.tile(np.asarray(out.tau, float), (len(logged), 1)))

@@ -186,7 +186,8 @@ def test_a_contact_face_out_of_range_is_refused_before_replay_or_metrics(saved, 
     make, problem = SERIES["a contact face past the last"]
     path = _tampered(saved, tmp_path, **make(saved))
     assert main(["replay", str(path), "--html", str(tmp_path / "r.html")]) == 1
-    assert capsys.readouterr().err == f"hybrid-impedance replay: error: {path}: {problem}; {AGAIN}\n"
+    assert capsys.readouterr().err == (f"hybrid-impedance replay: error: {path}: {problem}; "
+                                       f"{AGAIN}\n")
 
 
 @pytest.mark.parametrize("case", ["no scenario", "control_dt 'fast'", "an unknown obstacle key"])

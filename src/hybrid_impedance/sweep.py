@@ -23,7 +23,8 @@ from .experiments.sweep import (
 from .present.sweep_report import format_summary, summary, write_report
 
 __all__ = [
-    "ALIASES", "CheckpointWarning", "Choice", "FailedPointsWarning", "Integers", "LogUniform", "Study", "Sweep",
-    "SweepOutcome", "Uniform", "evaluate", "format_summary", "get_parameter", "load_study",
-    "process_pool", "run_study", "scenario_hash", "set_parameters", "summary", "write_report",
+    "ALIASES", "CheckpointWarning", "Choice", "FailedPointsWarning", "Integers", "LogUniform",
+    "Study", "Sweep", "SweepOutcome", "Uniform", "evaluate", "format_summary", "get_parameter",
+    "load_study", "process_pool", "run_study", "scenario_hash", "set_parameters", "summary",
+    "write_report",
 ]

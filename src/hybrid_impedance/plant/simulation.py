@@ -500,7 +500,7 @@ def sample_reference(trajectory: Trajectory, t: FloatArray, task: str, axes: tup
                                   f"{type(samples).__name__}, not (positions, velocities, "
                                   "accelerations)")
     out = []
-    for what, value in zip(_DERIVATIVES, samples):
+    for what, value in zip(_DERIVATIVES, samples, strict=True):
         array = np.asarray(value) if isinstance(value, np.ndarray) else None
         if array is None or array.dtype.kind not in "fiu" or array.ndim != 2:
             shape = getattr(value, "shape", None)

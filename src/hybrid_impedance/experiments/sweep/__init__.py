@@ -39,6 +39,6 @@ from .runner import (
 )
 from .study import Choice, Integers, LogUniform, Study, Sweep, Uniform, load_study
 
-__all__ = ["ALIASES", "CheckpointWarning", "Choice", "FailedPointsWarning", "Integers", "LogUniform", "Study", "Sweep",
-           "SweepOutcome", "Uniform", "evaluate", "get_parameter", "load_study", "process_pool",
-           "run_study", "scenario_hash", "set_parameters"]
+__all__ = ["ALIASES", "CheckpointWarning", "Choice", "FailedPointsWarning", "Integers",
+           "LogUniform", "Study", "Sweep", "SweepOutcome", "Uniform", "evaluate", "get_parameter",
+           "load_study", "process_pool", "run_study", "scenario_hash", "set_parameters"]

@@ -61,8 +61,8 @@ from .records import (
 from .study import Point, Study
 from .workers import available_cores, owned_pool, process_pool, refuse_unguarded_main
 
-__all__ = ["CheckpointWarning", "FailedPointsWarning", "SweepOutcome", "available_cores", "evaluate", "process_pool",
-           "run_study", "table"]
+__all__ = ["CheckpointWarning", "FailedPointsWarning", "SweepOutcome", "available_cores",
+           "evaluate", "process_pool", "run_study", "table"]
 
 Progress = Callable[[int, int, "dict | None"], None]
 """Called as ``progress(0, total, None)`` when the runs start, then as

@@ -9,9 +9,10 @@ and no point failed (a diverged point is a result: status "diverged", exit 0), 1
 failed (status "error": the run raised, or its worker was lost; the tables are still written,
 and the same command runs those points again), 130 after a Ctrl-C and 143 after a SIGTERM (the
 finished runs are kept: the same command resumes), and 1 for an error before the runs (e.g. DIR
-a file or in use by another sweep, a scheduler that cannot be reached). The tables and the report are written while DIR is still locked. Lines of
-``runs.jsonl`` that are not valid records are reported as one warning (once: they are moved to
-``runs.rejected.jsonl``) and their points run again.
+a file or in use by another sweep, a scheduler that cannot be reached). The tables and the
+report are written while DIR is still locked. Lines of ``runs.jsonl`` that are not valid
+records are reported as one warning (once: they are moved to ``runs.rejected.jsonl``) and their
+points run again.
 
 :func:`add_parser` adds the subcommand to the main parser; :func:`run` executes it.
 """
