@@ -152,13 +152,13 @@ def test_an_absurd_memory_limit_is_one_line(limit):
         scenarios.thesis(duration=0.01).run(memory_limit=limit)
 
 
-@pytest.mark.parametrize("text", ["nan", "inf", "-1G", "lots"])
+@pytest.mark.parametrize("text", ["nan", "inf", "-1G", "lots", "0", "0.5", "9" * 400, "2000T"])
 def test_an_absurd_memory_limit_on_the_command_line_is_one_line(tmp_path, capsys, text):
     assert main(["run", "thesis", "--duration", "0.01", "--out", str(tmp_path),
                  f"--memory-limit={text}"]) == 1
     assert capsys.readouterr().err.splitlines()[-1] == (
-        f"hybrid-impedance run: error: memory limit {text!r} is not a size; write e.g. 2G, "
-        "512M or a number of bytes")
+        f"hybrid-impedance run: error: memory limit {text[:40]!r} is not a size from 1 byte to "
+        "1024T; write e.g. 2G, 512M or a number of bytes")
 
 
 # ---------------------------------------------------------------------- mesh triangles

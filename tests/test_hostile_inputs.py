@@ -18,6 +18,7 @@ import pytest
 
 import hybrid_impedance as hi
 from hybrid_impedance import scenarios
+from hybrid_impedance.model import serialization
 from hybrid_impedance.viz import Replay
 
 SRC = Path(hi.__file__).resolve().parents[1]
@@ -230,63 +231,72 @@ def test_a_replay_at_a_rate_above_the_samples_is_clamped(saved, tmp_path):
 
 
 # ---------------------------------------------------------------------- references
-@dataclass(frozen=True)
-class _Given(hi.TrajectorySpec, tag="test-given-reference"):
-    """A reference whose sample(t) returns what ``kind`` says."""
+@pytest.fixture(scope="module")
+def given():
+    """A reference class whose sample(t) returns what its ``kind`` says, unregistered again
+    after this module's tests (a test listing the registered references would see it)."""
 
-    kind: str = "fine"
+    @dataclass(frozen=True)
+    class _Given(hi.TrajectorySpec, tag="test-given-reference"):
+        """A reference whose sample(t) returns what ``kind`` says."""
 
-    def sample(self, t):
-        t = np.asarray(t, dtype=float)
-        rows = np.zeros((len(t), 3)) + [0.2, 0.2, 0.3]
-        made = {"short": (rows[:-1], rows[:-1], rows[:-1]),
-                "flat": (rows[0], rows[0], rows[0]),
-                "one array": rows,
-                "NaN velocity": (rows, np.where(t[:, None] > 0.004, np.nan, 0 * rows), rows),
-                "text": (rows.astype(str), rows, rows),
-                "fine": (rows, 0 * rows, 0 * rows)}
-        return made[self.kind]
+        kind: str = "fine"
+
+        def sample(self, t):
+            t = np.asarray(t, dtype=float)
+            rows = np.zeros((len(t), 3)) + [0.2, 0.2, 0.3]
+            made = {"short": (rows[:-1], rows[:-1], rows[:-1]),
+                    "flat": (rows[0], rows[0], rows[0]),
+                    "one array": rows,
+                    "NaN velocity": (rows, np.where(t[:, None] > 0.004, np.nan, 0 * rows), rows),
+                    "text": (rows.astype(str), rows, rows),
+                    "fine": (rows, 0 * rows, 0 * rows)}
+            return made[self.kind]
+
+    yield _Given
+    serialization._REGISTRY["trajectory"].pop(_Given.tag)
 
 
 REFERENCES = {
-    "amplitude of 2 for 3": (lambda: hi.CosineTrajectory(offset=(0.2, 0.2, 0.3),
+    "amplitude of 2 for 3": (lambda given: hi.CosineTrajectory(offset=(0.2, 0.2, 0.3),
                                                          amplitude=(0.1, 0.1)),
                              "amplitude has 2 entries but offset has 3; give 3 entries (one per "
                              "coordinate) or one for all"),
-    "2 coordinates for 3": (lambda: hi.CosineTrajectory(offset=(0.2, 0.2), amplitude=0.1),
+    "2 coordinates for 3": (lambda given: hi.CosineTrajectory(offset=(0.2, 0.2), amplitude=0.1),
                             "the reference has 2 coordinates but the task 'ee-position' of "
                             "cool_arm_3dof has 3 (x, y, z); give a reference of 3 coordinates"),
     "a blend from 2 coordinates": (
-        lambda: hi.BlendedTrajectory(hi.CosineTrajectory(offset=(0.2, 0.2, 0.3), amplitude=0.1),
-                                     start=(0.1, 0.2), duration=0.5),
+        lambda given: hi.BlendedTrajectory(
+            hi.CosineTrajectory(offset=(0.2, 0.2, 0.3), amplitude=0.1), start=(0.1, 0.2),
+            duration=0.5),
         "the reference BlendedTrajectory cannot be sampled (operands could not be broadcast "
         "together with shapes (1,3) (2,)): its fields do not fit the task 'ee-position' of "
         "cool_arm_3dof, of 3 coordinates (x, y, z); give a reference of 3 coordinates"),
-    "short": (lambda: _Given("short"), "the reference _Given gave 0 rows of positions for 1 "
+    "short": (lambda given: given("short"), "the reference _Given gave 0 rows of positions for 1 "
                                        "time(s); sample(t) gives one row per time"),
-    "flat": (lambda: _Given("flat"), "the reference _Given gave its positions as a ndarray of "
+    "flat": (lambda given: given("flat"), "the reference _Given gave its positions as a ndarray of "
                                      "shape (3,), not an array of real numbers with one row per "
                                      "time"),
-    "one array": (lambda: _Given("one array"), "the reference _Given's sample(t) returned a "
+    "one array": (lambda given: given("one array"), "the reference _Given's sample(t) returned a "
                                                "ndarray, not (positions, velocities, "
                                                "accelerations)"),
-    "NaN velocity": (lambda: _Given("NaN velocity"), "the reference _Given's velocities are not "
-                                                     "finite at t = 0.005 s; give a finite "
-                                                     "reference"),
-    "text": (lambda: _Given("text"), "the reference _Given gave its positions as a ndarray of "
+    "NaN velocity": (lambda given: given("NaN velocity"),
+                     "the reference _Given's velocities are not finite at t = 0.005 s; give a "
+                     "finite reference"),
+    "text": (lambda given: given("text"), "the reference _Given gave its positions as a ndarray of "
                                      "shape (1, 3), not an array of real numbers with one row "
                                      "per time"),
 }
 
 
 @pytest.mark.parametrize("case", REFERENCES)
-def test_a_reference_of_the_wrong_size_is_one_line_naming_it_and_the_task(case):
+def test_a_reference_of_the_wrong_size_is_one_line_naming_it_and_the_task(case, given):
     make, message = REFERENCES[case]
     with pytest.raises(hi.ParameterError) as caught:
-        scenarios.thesis(duration=0.01).replace(reference=make()).run()
+        scenarios.thesis(duration=0.01).replace(reference=make(given)).run()
     assert str(caught.value) == message
 
 
-def test_a_fine_reference_of_ones_own_runs():
-    result = scenarios.thesis(duration=0.01).replace(reference=_Given()).run()
+def test_a_fine_reference_of_ones_own_runs(given):
+    result = scenarios.thesis(duration=0.01).replace(reference=given()).run()
     np.testing.assert_array_equal(result.task_reference, np.tile([0.2, 0.2, 0.3], (10, 1)))

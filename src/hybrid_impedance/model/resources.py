@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from .errors import ResourceLimitError
 
 __all__ = ["DEFAULT_MEMORY_FRACTION", "EXPANSION", "MAX_EXPANSION_SECONDS", "MAX_PHYSICS_STEPS",
-           "MAX_SUBSTEPS", "MAX_TRIANGLES", "PHYSICS_STEPS", "SUBSTEPS", "TRIANGLES",
+           "MAX_SIZE", "MAX_SUBSTEPS", "MAX_TRIANGLES", "PHYSICS_STEPS", "SUBSTEPS", "TRIANGLES",
            "WorkLimit", "available_memory", "check_work", "memory_limit", "check_memory",
            "parse_size", "format_size"]
 
@@ -30,14 +30,26 @@ DEFAULT_MEMORY_FRACTION = 0.5
 
 _UNITS = {"": 1, "K": 2**10, "M": 2**20, "G": 2**30, "T": 2**40}
 
+MAX_SIZE = 2**50
+"""The largest memory limit, bytes (1024T, a pebibyte)."""
+
 
 def parse_size(text: str) -> int:
-    """``"512M"`` → 536870912 bytes (suffixes K, M, G, T, powers of 1024; plain bytes too)."""
+    """``"512M"`` → 536870912 bytes (suffixes K, M, G, T, powers of 1024; plain bytes too).
+
+    Raises
+    ------
+    ResourceLimitError
+        If ``text`` is not a size of at least one byte (or is too large to be one: above
+        :data:`MAX_SIZE`).
+    """
     match = re.fullmatch(r"\s*(\d+(?:\.\d+)?)\s*([KMGT]?)(?:i?B)?\s*", str(text), re.I)
-    if match is None:
-        raise ResourceLimitError(f"memory limit {text!r} is not a size; write e.g. 2G, 512M "
-                                 "or a number of bytes")
-    return int(float(match[1]) * _UNITS[match[2].upper()])
+    size = float(match[1]) * _UNITS[match[2].upper()] if match is not None else math.nan
+    if not 1 <= size <= MAX_SIZE:
+        raise ResourceLimitError(f"memory limit {str(text)[:40]!r} is not a size from 1 byte "
+                                 f"to {MAX_SIZE // _UNITS['T']}T; write e.g. 2G, 512M or a number "
+                                 "of bytes")
+    return int(size)
 
 
 def format_size(size: float) -> str:
@@ -152,7 +164,7 @@ loaded 2-core machine: 25, 4 and 13 minutes)."""
 
 MAX_SUBSTEPS = 10_000
 """Default limit on the physics steps of one control step, control_dt / physics_dt (the
-thesis runs 2, the tuned wall 10)."""
+thesis runs 1, the tuned wall 10)."""
 
 MAX_TRIANGLES = 1_000_000
 """Default limit on the triangles of the visual meshes a viewer converts (about 110 MB of
