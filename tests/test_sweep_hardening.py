@@ -363,7 +363,7 @@ def test_a_base_file_that_is_not_a_scenario_is_one_line_naming_it(tmp_path, caps
 
 
 # ---------------------------------------------------------------------- exit status
-def _study_file(tmp_path: Path, grid: str) -> Path:
+def _grid_study(tmp_path: Path, grid: str) -> Path:
     path = tmp_path / "study.toml"
     path.write_text('[base]\nscenario = "thesis"\nduration = 0.01\n[[sweep]]\nname = "s"\n'
                     f"[sweep.grid]\n{grid}\n")
@@ -379,7 +379,7 @@ def _study_file(tmp_path: Path, grid: str) -> Path:
 def test_a_sweep_exits_1_when_a_point_failed_and_0_when_it_diverged(tmp_path, capsys, grid,
                                                                     status, failed):
     out = tmp_path / "out"
-    assert main(["sweep", str(_study_file(tmp_path, grid)), "--out", str(out), "--workers",
+    assert main(["sweep", str(_grid_study(tmp_path, grid)), "--out", str(out), "--workers",
                  "1", "--no-plots"]) == status
     err = capsys.readouterr().err.splitlines()
     assert (out / "results.csv").is_file()
@@ -398,7 +398,7 @@ def test_an_out_that_is_a_file_is_refused_before_a_point_is_built(tmp_path, caps
                         lambda self, progress=None: built.append(1) or [])
     afile = tmp_path / "afile"
     afile.write_text("x")
-    assert main(["sweep", str(_study_file(tmp_path, "seed = [0]")), "--out", str(afile)]) == 1
+    assert main(["sweep", str(_grid_study(tmp_path, "seed = [0]")), "--out", str(afile)]) == 1
     assert capsys.readouterr().err.splitlines()[-1] == (
         f"hybrid-impedance sweep: error: --out {afile} is a file, not a folder; give a folder")
     with pytest.raises(ParameterError, match=r"^out .* is a file, not a folder; give a folder$"):
@@ -418,7 +418,7 @@ def test_a_refused_study_leaves_no_output_folder_behind(tmp_path):
 @pytest.mark.parametrize("command", ["sweep", "run", "compare"])
 def test_an_out_name_longer_than_the_file_system_allows_is_one_line(tmp_path, capsys, command):
     long = tmp_path / ("a" * 300)
-    first = {"sweep": [str(_study_file(tmp_path, "seed = [0]"))], "run": ["thesis"],
+    first = {"sweep": [str(_grid_study(tmp_path, "seed = [0]"))], "run": ["thesis"],
              "compare": ["contact"]}[command]
     assert main([command, *first, "--out", str(long)]) == 1
     assert capsys.readouterr().err.splitlines()[-1] == (

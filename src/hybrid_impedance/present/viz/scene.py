@@ -144,16 +144,22 @@ _TRIANGLES = {".stl": _stl_triangles, ".obj": _obj_triangles, ".ply": _ply_trian
 
 def visual_triangles(robot: Robot) -> int:
     """The triangles of ``robot``'s URDF ``<visual>`` meshes, counted from their files (a mesh
-    used twice counts twice; a file that cannot be found counts 0, Pinocchio reports it)."""
+    used twice counts twice; a URDF or a mesh that cannot be read counts 0: Pinocchio, which
+    loads them next, reports it)."""
     urdf, package_dirs = _urdf_files(robot)
-    if not Path(urdf).is_file():
+    try:
+        root = ET.parse(urdf).getroot()
+    except (OSError, ET.ParseError):
         return 0
-    root = ET.parse(urdf).getroot()
     total = 0
     for mesh in root.iterfind("link/visual/geometry/mesh"):
         path = resolve_mesh(mesh.get("filename", ""), Path(urdf), tuple(package_dirs))
         count = _TRIANGLES.get(path.suffix.lower()) if path is not None else None
-        total += count(path) if count is not None and path is not None else 0
+        if count is not None and path is not None:
+            try:
+                total += count(path)
+            except OSError:
+                pass
     return total
 
 
