@@ -6,15 +6,20 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from sweep_helpers import CountingExecutor
 
 from hybrid_impedance import scenarios
-from hybrid_impedance.model.errors import ResourceLimitError
+from hybrid_impedance.model import resources
+from hybrid_impedance.model.errors import ParameterError, ResourceLimitError
 from hybrid_impedance.model.resources import memory_limit
+from hybrid_impedance.plant import contract
 from hybrid_impedance.present.cli import main
-from hybrid_impedance.sweep import Study, Sweep, run_study
+from hybrid_impedance.sweep import FailedPointsWarning, Study, Sweep, run_study
 
 STEPS = "HI_MAX_PHYSICS_STEPS"
 SUBSTEPS = "HI_MAX_SUBSTEPS"
@@ -81,7 +86,7 @@ def test_the_physics_step_limit_is_set_by_its_variable(monkeypatch):
     assert len(scenario.run()) == 10
 
 
-@pytest.mark.parametrize("value", ["abc", "nan", "0", "-5", "inf"])
+@pytest.mark.parametrize("value", ["abc", "nan", "0", "-5", "inf", "1_0", "0x10", "\u0661"])
 def test_a_bad_physics_step_limit_is_one_line(monkeypatch, value):
     monkeypatch.setenv(STEPS, value)
     with pytest.raises(ResourceLimitError) as caught:
@@ -93,10 +98,14 @@ def test_a_bad_physics_step_limit_is_one_line(monkeypatch, value):
 def test_a_sweep_point_with_an_absurd_step_is_an_error_record_at_once():
     study = Study(scenarios.thesis(duration=0.05), (Sweep("s", grid={
         "simulation.physics_dt": [5e-4, 1e-10]}),))
-    with CountingExecutor() as pool:
+    with CountingExecutor() as pool, pytest.warns(FailedPointsWarning) as caught:
         outcome = run_study(study, executor=pool)
-    assert list(outcome.table["status"]) == ["ok", "error"]
+    assert list(outcome.table["status"]) == ["ok", "error"] and outcome.failed == 1
     assert outcome.table["error"][1] == "ResourceLimitError: " + SUBSTEP_ERROR
+    assert str(caught[0].message) == (
+        f"1 of 2 points of study 'study' failed (status error; the first, s[1]: "
+        f"ResourceLimitError: {SUBSTEP_ERROR}); their errors are in the outcome's table, and "
+        "run_study on the same out runs them again")
 
 
 # ---------------------------------------------------------------------- building a study
@@ -218,3 +227,58 @@ def test_a_replay_or_a_live_view_of_too_many_triangles_is_refused_before_loading
     assert str(caught.value) == UR5_ERROR
     monkeypatch.setenv(TRIANGLES, "1e5")
     assert Replay({"ur5": result}).frames > 0
+
+
+# ---------------------------------------------------------------------- every budget variable
+LIMITS = {limit.variable: limit for limit in (resources.PHYSICS_STEPS, resources.SUBSTEPS,
+                                              resources.EXPANSION, resources.TRIANGLES)}
+TEXTS = st.one_of(st.floats(allow_nan=True, allow_infinity=True).map(repr),
+                  st.integers(-10**400, 10**400).map(str),
+                  st.text(st.characters(exclude_characters="\x00", exclude_categories=("Cs",)),
+                          max_size=12),
+                  st.sampled_from(["1e308", "1e-300", "0x10", "1_0", " 5 "]))
+
+
+@settings(max_examples=150, deadline=None, derandomize=True)
+@given(variable=st.sampled_from(sorted(LIMITS)), text=TEXTS)
+def test_every_work_limit_variable_is_a_number_in_range_or_one_line(variable, text):
+    limit = LIMITS[variable]
+    try:
+        with pytest.MonkeyPatch.context() as patch:
+            patch.setenv(variable, text)
+            value, source = limit.value()
+    except ResourceLimitError as err:
+        assert str(err) == (f"{variable}={text.strip()!r} is not a finite number > 0; write "
+                            f"e.g. {variable}={limit.example}")
+        return
+    assert (source, value) == ((variable, resources.plain_number(text)) if text.strip() else
+                               ("the default", limit.default))
+    assert re.fullmatch(r"\s*[+-]?[0-9.]+([eE][+-]?[0-9]+)?\s*", text) or not text.strip()
+    assert math.isfinite(value) and value > 0
+
+
+@settings(max_examples=150, deadline=None, derandomize=True)
+@given(text=TEXTS)
+def test_every_step_budget_is_in_its_range_or_one_line(text):
+    try:
+        with pytest.MonkeyPatch.context() as patch:
+            patch.setenv(contract.BUDGET_VARIABLE, text)
+            budget = contract.step_budget()
+    except ParameterError as err:
+        assert "\n" not in str(err) and str(err).startswith("HI_STEP_BUDGET")
+        return
+    assert budget is None if not text.strip() else (
+        contract.MIN_STEP_BUDGET <= budget <= contract.MAX_STEP_BUDGET
+        and re.fullmatch(r"\s*[+-]?[0-9.]+([eE][+-]?[0-9]+)?\s*", text))
+
+
+@settings(max_examples=150, deadline=None, derandomize=True)
+@given(text=TEXTS)
+def test_every_memory_limit_text_is_a_size_in_range_or_one_line(text):
+    try:
+        size = resources.parse_size(text)
+    except ResourceLimitError as err:
+        assert str(err) == (f"memory limit {text[:40]!r} is not a size from 1 byte to 1024T; "
+                            "write e.g. 2G, 512M or a number of bytes")
+        return
+    assert 1 <= size <= resources.MAX_SIZE

@@ -315,11 +315,14 @@ RANGE = "must be a number of seconds from 0.001 to 86400, got {}; unset it for n
 @pytest.mark.parametrize("value, message", [
     ("abc", "HI_STEP_BUDGET='abc' is not a number of seconds; write e.g. HI_STEP_BUDGET=0.5"),
     ("0", "HI_STEP_BUDGET " + RANGE.format("0.0")),
-    ("nan", "HI_STEP_BUDGET " + RANGE.format("nan")),
+    ("nan", "HI_STEP_BUDGET='nan' is not a number of seconds; write e.g. HI_STEP_BUDGET=0.5"),
+    ("1_0", "HI_STEP_BUDGET='1_0' is not a number of seconds; write e.g. HI_STEP_BUDGET=0.5"),
+    ("\u0661", "HI_STEP_BUDGET='\u0661' is not a number of seconds; write e.g. "
+                "HI_STEP_BUDGET=0.5"),
     ("-1", "HI_STEP_BUDGET " + RANGE.format("-1.0")),
     ("1e308", "HI_STEP_BUDGET " + RANGE.format("1e+308")),
     ("1e-300", "HI_STEP_BUDGET " + RANGE.format("1e-300")),
-    ("inf", "HI_STEP_BUDGET " + RANGE.format("inf")),
+    ("inf", "HI_STEP_BUDGET='inf' is not a number of seconds; write e.g. HI_STEP_BUDGET=0.5"),
 ])
 def test_a_bad_budget_is_one_line(monkeypatch, value, message):
     monkeypatch.setenv(contract.BUDGET_VARIABLE, value)

@@ -23,7 +23,7 @@ from .errors import ResourceLimitError
 __all__ = ["DEFAULT_MEMORY_FRACTION", "EXPANSION", "MAX_EXPANSION_SECONDS", "MAX_PHYSICS_STEPS",
            "MAX_SIZE", "MAX_SUBSTEPS", "MAX_TRIANGLES", "PHYSICS_STEPS", "SUBSTEPS", "TRIANGLES",
            "WorkLimit", "available_memory", "check_work", "memory_limit", "check_memory",
-           "parse_size", "format_size"]
+           "parse_size", "plain_number", "format_size"]
 
 DEFAULT_MEMORY_FRACTION = 0.5
 """Share of the available memory one run (or replay) may plan to use by default."""
@@ -43,13 +43,25 @@ def parse_size(text: str) -> int:
         If ``text`` is not a size of at least one byte (or is too large to be one: above
         :data:`MAX_SIZE`).
     """
-    match = re.fullmatch(r"\s*(\d+(?:\.\d+)?)\s*([KMGT]?)(?:i?B)?\s*", str(text), re.I)
+    match = re.fullmatch(r"\s*(\d+(?:\.\d+)?)\s*([KMGT]?)(?:i?B)?\s*", str(text),
+                         re.I | re.ASCII)
     size = float(match[1]) * _UNITS[match[2].upper()] if match is not None else math.nan
     if not 1 <= size <= MAX_SIZE:
         raise ResourceLimitError(f"memory limit {str(text)[:40]!r} is not a size from 1 byte "
                                  f"to {MAX_SIZE // _UNITS['T']}T; write e.g. 2G, 512M or a number "
                                  "of bytes")
     return int(size)
+
+
+_PLAIN = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?", re.ASCII)
+
+
+def plain_number(text: str) -> float:
+    """``text`` (blanks around it ignored) as a float if it is a plain decimal number
+    (``0.5``, ``1e9``), else NaN: ``1_0``, ``0x10``, ``inf``, ``nan`` and digits other than
+    0–9, which ``float`` accepts, are not numbers of an environment variable."""
+    text = text.strip()
+    return float(text) if _PLAIN.fullmatch(text) else math.nan
 
 
 def format_size(size: float) -> str:
@@ -147,10 +159,7 @@ class WorkLimit:
         text = os.environ.get(self.variable, "").strip()
         if not text:
             return self.default, "the default"
-        try:
-            limit = float(text)
-        except ValueError:
-            limit = math.nan
+        limit = plain_number(text)
         if not (math.isfinite(limit) and limit > 0):
             raise ResourceLimitError(f"{self.variable}={text!r} is not a finite number > 0; "
                                      f"write e.g. {self.variable}={self.example}")

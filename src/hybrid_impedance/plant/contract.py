@@ -43,6 +43,7 @@ import numpy as np
 
 from ..model.errors import ControllerError, ParameterError
 from ..model.interfaces import Controller, ControlOutput, FloatArray, Measurement, Reference
+from ..model.resources import plain_number
 
 __all__ = ["BUDGET_VARIABLE", "MAX_STEP_BUDGET", "MIN_STEP_BUDGET", "Step", "StepOverBudget",
            "check", "checker", "declared", "dimension", "is_shipped", "read_only", "step_budget"]
@@ -80,11 +81,10 @@ def step_budget(budget: float | None = None) -> float | None:
         if not text:
             return None
         source = BUDGET_VARIABLE
-        try:
-            budget = float(text)
-        except ValueError:
+        budget = plain_number(text)
+        if math.isnan(budget):
             raise ParameterError(f"{BUDGET_VARIABLE}={text!r} is not a number of seconds; "
-                                 f"write e.g. {BUDGET_VARIABLE}=0.5") from None
+                                 f"write e.g. {BUDGET_VARIABLE}=0.5")
     if isinstance(budget, bool) or not isinstance(budget, (int, float)) or not (
             MIN_STEP_BUDGET <= budget <= MAX_STEP_BUDGET):
         raise ParameterError(f"{source} must be a number of seconds from {MIN_STEP_BUDGET:g} "
