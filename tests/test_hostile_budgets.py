@@ -6,23 +6,29 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from sweep_helpers import CountingExecutor
 
 from hybrid_impedance import scenarios
-from hybrid_impedance.model.errors import ResourceLimitError
+from hybrid_impedance.model import resources
+from hybrid_impedance.model.errors import ParameterError, ResourceLimitError
 from hybrid_impedance.model.resources import memory_limit
+from hybrid_impedance.plant import contract
 from hybrid_impedance.present.cli import main
-from hybrid_impedance.sweep import Study, Sweep, run_study
+from hybrid_impedance.sweep import FailedPointsWarning, Study, Sweep, run_study
 
 STEPS = "HI_MAX_PHYSICS_STEPS"
+SUBSTEPS = "HI_MAX_SUBSTEPS"
 EXPANSION = "HI_MAX_EXPANSION_SECONDS"
 
 
 @pytest.fixture(autouse=True)
 def _defaults(monkeypatch):
-    for name in (STEPS, EXPANSION):
+    for name in (STEPS, SUBSTEPS, EXPANSION):
         monkeypatch.delenv(name, raising=False)
 
 
@@ -31,23 +37,43 @@ def _with_physics_dt(duration: float, physics_dt: float):
     return base.replace(simulation=dataclasses.replace(base.simulation, physics_dt=physics_dt))
 
 
-def test_a_physics_step_of_1e_10_is_refused_before_the_run(monkeypatch):
+SUBSTEP_ERROR = (
+    "a control step of 0.001 s at a physics step of 1e-10 s needs about 1e+07 physics steps per "
+    "control step, above the limit of 1e+04 (the default); raise the physics step (dividing "
+    "control_dt), or raise the limit with HI_MAX_SUBSTEPS (e.g. HI_MAX_SUBSTEPS=1e5)")
+
+
+@pytest.mark.parametrize("engine", ["python", "compiled", "mujoco"])
+@pytest.mark.parametrize("duration", [10.0, 0.001])
+def test_a_physics_step_of_1e_10_is_refused_before_the_run(engine, duration):
+    if engine != "python":
+        pytest.importorskip({"compiled": "hybrid_impedance_engine"}.get(engine, engine))
     with pytest.raises(ResourceLimitError) as caught:
-        _with_physics_dt(10.0, 1e-10).run()
+        _with_physics_dt(duration, 1e-10).run(engine=engine)
+    assert str(caught.value) == SUBSTEP_ERROR
+
+
+@pytest.mark.parametrize("engine", ["python", "compiled", "mujoco"])
+def test_a_run_of_too_many_physics_steps_is_refused_before_it_starts(engine):
+    if engine != "python":
+        pytest.importorskip({"compiled": "hybrid_impedance_engine"}.get(engine, engine))
+    with pytest.raises(ResourceLimitError) as caught:
+        _with_physics_dt(20.0, 1e-6).run(engine=engine)
     assert str(caught.value) == (
-        "a 10 s run at a physics step of 1e-10 s needs about 1e+11 physics steps, above the "
-        "limit of 1e+08 (the default); raise the physics step (dividing control_dt) or shorten "
+        "a 20 s run at a physics step of 1e-06 s needs about 2e+07 physics steps, above the "
+        "limit of 1e+07 (the default); raise the physics step (dividing control_dt) or shorten "
         "the duration, or raise the limit with HI_MAX_PHYSICS_STEPS (e.g. "
-        "HI_MAX_PHYSICS_STEPS=1e9)")
+        "HI_MAX_PHYSICS_STEPS=1e8)")
 
 
-def test_a_mujoco_step_of_1e_9_is_refused_before_the_run():
-    pytest.importorskip("mujoco")
-    with pytest.raises(ResourceLimitError) as caught:
-        _with_physics_dt(10.0, 1e-9).run(engine="mujoco")
-    assert str(caught.value).startswith(
-        "a 10 s run at a physics step of 1e-09 s needs about 1e+10 physics steps, above the "
-        "limit of 1e+08 (the default)")
+def test_the_substep_limit_is_set_by_its_variable(monkeypatch):
+    scenario = _with_physics_dt(0.01, 5e-4)             # 2 physics steps per control step
+    monkeypatch.setenv(SUBSTEPS, "1")
+    with pytest.raises(ResourceLimitError, match=r"needs about 2 physics steps per control "
+                                                 r"step, above the limit of 1 \(HI_MAX_SUBSTEPS"):
+        scenario.run()
+    monkeypatch.setenv(SUBSTEPS, "2")
+    assert len(scenario.run()) == 10
 
 
 def test_the_physics_step_limit_is_set_by_its_variable(monkeypatch):
@@ -60,26 +86,26 @@ def test_the_physics_step_limit_is_set_by_its_variable(monkeypatch):
     assert len(scenario.run()) == 10
 
 
-@pytest.mark.parametrize("value", ["abc", "nan", "0", "-5", "inf"])
+@pytest.mark.parametrize("value", ["abc", "nan", "0", "-5", "inf", "1_0", "0x10", "\u0661"])
 def test_a_bad_physics_step_limit_is_one_line(monkeypatch, value):
     monkeypatch.setenv(STEPS, value)
     with pytest.raises(ResourceLimitError) as caught:
         scenarios.thesis(duration=0.01).run()
     assert str(caught.value) == (f"HI_MAX_PHYSICS_STEPS={value!r} is not a finite number > 0; "
-                                 "write e.g. HI_MAX_PHYSICS_STEPS=1e9")
+                                 "write e.g. HI_MAX_PHYSICS_STEPS=1e8")
 
 
 def test_a_sweep_point_with_an_absurd_step_is_an_error_record_at_once():
     study = Study(scenarios.thesis(duration=0.05), (Sweep("s", grid={
         "simulation.physics_dt": [5e-4, 1e-10]}),))
-    with CountingExecutor() as pool:
+    with CountingExecutor() as pool, pytest.warns(FailedPointsWarning) as caught:
         outcome = run_study(study, executor=pool)
-    assert list(outcome.table["status"]) == ["ok", "error"]
-    assert outcome.table["error"][1] == (
-        "ResourceLimitError: a 0.05 s run at a physics step of 1e-10 s needs about 5e+08 "
-        "physics steps, above the limit of 1e+08 (the default); raise the physics step "
-        "(dividing control_dt) or shorten the duration, or raise the limit with "
-        "HI_MAX_PHYSICS_STEPS (e.g. HI_MAX_PHYSICS_STEPS=1e9)")
+    assert list(outcome.table["status"]) == ["ok", "error"] and outcome.failed == 1
+    assert outcome.table["error"][1] == "ResourceLimitError: " + SUBSTEP_ERROR
+    assert str(caught[0].message) == (
+        f"1 of 2 points of study 'study' failed (status error; the first, s[1]: "
+        f"ResourceLimitError: {SUBSTEP_ERROR}); their errors are in the outcome's table, and "
+        "run_study on the same out runs them again")
 
 
 # ---------------------------------------------------------------------- building a study
@@ -135,10 +161,124 @@ def test_an_absurd_memory_limit_is_one_line(limit):
         scenarios.thesis(duration=0.01).run(memory_limit=limit)
 
 
-@pytest.mark.parametrize("text", ["nan", "inf", "-1G", "lots"])
+@pytest.mark.parametrize("text", ["nan", "inf", "-1G", "lots", "0", "0.5", "9" * 400, "2000T"])
 def test_an_absurd_memory_limit_on_the_command_line_is_one_line(tmp_path, capsys, text):
     assert main(["run", "thesis", "--duration", "0.01", "--out", str(tmp_path),
                  f"--memory-limit={text}"]) == 1
     assert capsys.readouterr().err.splitlines()[-1] == (
-        f"hybrid-impedance run: error: memory limit {text!r} is not a size; write e.g. 2G, "
-        "512M or a number of bytes")
+        f"hybrid-impedance run: error: memory limit {text[:40]!r} is not a size from 1 byte to "
+        "1024T; write e.g. 2G, 512M or a number of bytes")
+
+
+# ---------------------------------------------------------------------- mesh triangles
+TRIANGLES = "HI_MAX_TRIANGLES"
+UR5_ERROR = (
+    "drawing the visual meshes of ur5 needs about 9.57e+04 triangles, above the limit of 1e+03 "
+    "(HI_MAX_TRIANGLES); decimate the meshes (e.g. Blender's Decimate modifier) or draw without "
+    "them (--no-replay), or raise the limit with HI_MAX_TRIANGLES (e.g. HI_MAX_TRIANGLES=5e6)")
+
+
+@pytest.mark.parametrize("extension", ["stl", "ascii stl", "obj", "ply", "dae"])
+def test_the_triangles_are_counted_from_the_files_as_pinocchio_loads_them(tmp_path, extension):
+    trimesh = pytest.importorskip("trimesh")
+    from test_hostile_urdf import _mesh_visual, _urdf
+
+    from hybrid_impedance import Robot
+    from hybrid_impedance.present.viz.scene import visual_model, visual_triangles
+
+    sphere = trimesh.creation.icosphere(subdivisions=3, radius=0.05)     # 1280 triangles
+    name = f"arm.{extension.split()[-1]}"
+    if extension == "ascii stl":
+        (tmp_path / name).write_text(trimesh.exchange.stl.export_stl_ascii(sphere))
+    else:
+        sphere.export(tmp_path / name)
+    robot = Robot.from_urdf(_urdf(tmp_path, visual=_mesh_visual(name)), ee_frame="ee")
+    loaded = sum(getattr(g.geometry, "num_tris", 0) for g in visual_model(robot).geometryObjects)
+    assert visual_triangles(robot) == loaded == 1280
+
+
+def test_a_robot_of_too_many_triangles_is_refused_before_its_runs(tmp_path, capsys,
+                                                                  monkeypatch):
+    monkeypatch.setenv(TRIANGLES, "1000")
+    out = tmp_path / "out"
+    assert main(["run", "wall", "--robot", "ur5", "--duration", "0.01", "--out", str(out)]) == 1
+    assert capsys.readouterr().err.splitlines()[-1] == f"hybrid-impedance run: error: {UR5_ERROR}"
+    assert not out.exists()
+    assert main(["run", "wall", "--robot", "ur5", "--duration", "0.01", "--out", str(out),
+                 "--no-replay", "--no-plots"]) == 0
+
+
+def test_a_replay_or_a_live_view_of_too_many_triangles_is_refused_before_loading_them(
+        monkeypatch):
+    import meshcat
+
+    from hybrid_impedance import Robot
+    from hybrid_impedance.present.viz._offline import OfflineWindow
+    from hybrid_impedance.present.viz.scene import RobotDrawing
+    from hybrid_impedance.viz import Replay
+
+    result = scenarios.wall("ur5", duration=0.01).run()
+    monkeypatch.setenv(TRIANGLES, "1000")
+    with pytest.raises(ResourceLimitError) as caught:
+        Replay({"ur5": result})
+    assert str(caught.value) == UR5_ERROR
+    with pytest.raises(ResourceLimitError) as caught:
+        RobotDrawing(Robot.load("ur5"), meshcat.Visualizer(window=OfflineWindow()))
+    assert str(caught.value) == UR5_ERROR
+    monkeypatch.setenv(TRIANGLES, "1e5")
+    assert Replay({"ur5": result}).frames > 0
+
+
+# ---------------------------------------------------------------------- every budget variable
+LIMITS = {limit.variable: limit for limit in (resources.PHYSICS_STEPS, resources.SUBSTEPS,
+                                              resources.EXPANSION, resources.TRIANGLES)}
+TEXTS = st.one_of(st.floats(allow_nan=True, allow_infinity=True).map(repr),
+                  st.integers(-10**400, 10**400).map(str),
+                  st.text(st.characters(exclude_characters="\x00", exclude_categories=("Cs",)),
+                          max_size=12),
+                  st.sampled_from(["1e308", "1e-300", "0x10", "1_0", " 5 "]))
+
+
+@settings(max_examples=150, deadline=None, derandomize=True)
+@given(variable=st.sampled_from(sorted(LIMITS)), text=TEXTS)
+def test_every_work_limit_variable_is_a_number_in_range_or_one_line(variable, text):
+    limit = LIMITS[variable]
+    try:
+        with pytest.MonkeyPatch.context() as patch:
+            patch.setenv(variable, text)
+            value, source = limit.value()
+    except ResourceLimitError as err:
+        assert str(err) == (f"{variable}={text.strip()!r} is not a finite number > 0; write "
+                            f"e.g. {variable}={limit.example}")
+        return
+    assert (source, value) == ((variable, resources.plain_number(text)) if text.strip() else
+                               ("the default", limit.default))
+    assert re.fullmatch(r"\s*[+-]?[0-9.]+([eE][+-]?[0-9]+)?\s*", text) or not text.strip()
+    assert math.isfinite(value) and value > 0
+
+
+@settings(max_examples=150, deadline=None, derandomize=True)
+@given(text=TEXTS)
+def test_every_step_budget_is_in_its_range_or_one_line(text):
+    try:
+        with pytest.MonkeyPatch.context() as patch:
+            patch.setenv(contract.BUDGET_VARIABLE, text)
+            budget = contract.step_budget()
+    except ParameterError as err:
+        assert "\n" not in str(err) and str(err).startswith("HI_STEP_BUDGET")
+        return
+    assert budget is None if not text.strip() else (
+        contract.MIN_STEP_BUDGET <= budget <= contract.MAX_STEP_BUDGET
+        and re.fullmatch(r"\s*[+-]?[0-9.]+([eE][+-]?[0-9]+)?\s*", text))
+
+
+@settings(max_examples=150, deadline=None, derandomize=True)
+@given(text=TEXTS)
+def test_every_memory_limit_text_is_a_size_in_range_or_one_line(text):
+    try:
+        size = resources.parse_size(text)
+    except ResourceLimitError as err:
+        assert str(err) == (f"memory limit {text[:40]!r} is not a size from 1 byte to 1024T; "
+                            "write e.g. 2G, 512M or a number of bytes")
+        return
+    assert 1 <= size <= resources.MAX_SIZE
