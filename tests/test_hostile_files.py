@@ -13,6 +13,7 @@ import subprocess
 import sys
 import warnings
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -291,3 +292,154 @@ def test_sigterm_stops_a_sweep_with_a_message_and_no_process_left(tmp_path):
     err = log.read_text()
     assert "terminated (SIGTERM): the finished runs are in" in err and "Traceback" not in err
     assert len((tmp_path / "out" / CHECKPOINT).read_bytes().splitlines()) == 1
+
+
+# ---------------------------------------------------------------------- the one opener of inputs
+def _inputs(tmp_path: Path) -> dict[str, Path]:
+    """A FIFO, a folder, a link to /dev/zero and a link to a FIFO, each named as a TOML file."""
+    fifo, folder = tmp_path / "fifo.toml", tmp_path / "folder.toml"
+    os.mkfifo(fifo)
+    folder.mkdir()
+    (tmp_path / "zero.toml").symlink_to("/dev/zero")
+    (tmp_path / "to-fifo.toml").symlink_to(fifo)
+    return {"fifo": fifo, "folder": folder, "zero": tmp_path / "zero.toml",
+            "to-fifo": tmp_path / "to-fifo.toml"}
+
+
+_NOT_REGULAR = {"fifo": "is a FIFO (named pipe)", "folder": "is a folder",
+                "zero": "(a link to /dev/zero) is a character device",
+                "to-fifo": "is a FIFO (named pipe)"}
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs FIFOs")
+@pytest.mark.parametrize("name", sorted(_NOT_REGULAR))
+def test_the_opener_refuses_what_is_not_a_regular_file_without_blocking(tmp_path, name):
+    path = _inputs(tmp_path)[name]
+    with pytest.raises(UnsafeFileError) as caught:
+        files.read_input(path, files.TOML)
+    message = str(caught.value)
+    link = f" (a link to {tmp_path / 'fifo.toml'})" if name == "to-fifo" else ""
+    assert message.startswith(f"{path}{link} {_NOT_REGULAR[name]}") and "\n" not in message
+    assert message.endswith("not a regular file; give the path of a TOML file (scenario, "
+                            "tuning or study)")
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs FIFOs")
+@pytest.mark.parametrize("command", ["run", "sweep", "tune", "replay"])
+@pytest.mark.parametrize("name", ["fifo", "zero"])
+def test_every_command_refuses_a_fifo_or_dev_zero_in_one_line(tmp_path, capsys, command, name):
+    path = _inputs(tmp_path)[name]
+    out = [] if command == "replay" else ["--out", str(tmp_path / "out")]
+    status = main([command, str(path), *out])
+    err = capsys.readouterr().err
+    assert status == 1 and len(err.strip().splitlines()) == 1, err
+    assert f"error: {path}" in err and "not a regular file; give the path of " in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_link_to_a_regular_file_is_followed(tmp_path):
+    target = tmp_path / "real.toml"
+    target.write_text('a = 1\n')
+    (tmp_path / "link.toml").symlink_to(target)
+    assert files.read_toml(tmp_path / "link.toml") == {"a": 1}
+
+
+@pytest.mark.parametrize("kind", [files.TOML, files.JSON])
+def test_a_file_above_its_kinds_limit_is_refused_before_it_is_read(tmp_path, monkeypatch, kind):
+    path = tmp_path / "big"
+    with open(path, "wb") as handle:            # sparse: the size without the bytes
+        handle.truncate(kind.limit + 1)
+    monkeypatch.setattr(os, "read", lambda *a: pytest.fail("read before the size check"))
+    with pytest.raises(files.ResourceLimitError,
+                       match=rf"^{path} is {(kind.limit + 1) / files.MiB:.1f} MiB; "
+                             rf"{kind.what.replace('(', '.').replace(')', '.')} is read up to "
+                             rf"{kind.limit // files.MiB} MiB: "):
+        files.read_input(path, kind)
+
+
+@pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="needs /proc")
+def test_a_file_that_holds_more_than_its_size_says_is_refused():
+    """A /proc file says it has 0 bytes and holds more: the read stops at the limit."""
+    kind = files.Kind("a status file", 16, "give a small one")
+    with pytest.raises(files.ResourceLimitError, match=r"^/proc/self/status holds more; a "
+                                                       r"status file is read up to "):
+        files.read_input("/proc/self/status", kind)
+
+
+def test_a_toml_file_nested_thousands_deep_is_one_line(tmp_path, capsys):
+    path = tmp_path / "deep.toml"
+    path.write_text('[scenario]\ncatalogue = "thesis"\nx = ' + "{a = " * 5000 + "1"
+                    + " }" * 5000 + "\n")
+    assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 1
+    err = capsys.readouterr().err
+    assert err == (f"hybrid-impedance run: error: {path} nests tables or lists too deeply "
+                   "for the TOML parser; a scenario, tuning or study file nests a few "
+                   "levels\n")
+
+
+def test_a_result_that_unpacks_beyond_the_limit_is_refused_before_unpacking(tmp_path,
+                                                                              monkeypatch):
+    path = tmp_path / "r.npz"
+    np.savez_compressed(path, big=np.zeros(100_000))
+    small = files.Kind(files.RESULT.what, 10_000, files.RESULT.fix)
+    from hybrid_impedance.plant import result as result_module
+    monkeypatch.setattr(result_module, "RESULT", small)
+    with pytest.raises(files.ResourceLimitError, match=r"unpacks to 0\.8 MiB; a saved result "
+                                                       r"\(\.npz\) is read up to "):
+        result_module.SimulationResult.load(path)
+
+
+_READ_METHODS = {"open", "read_text", "read_bytes"}
+"""Methods that read a file whatever they are called on (``Path.open`` and ``open``)."""
+
+_READ_CALLS = {"np.load", "numpy.load", "ET.parse", "tomllib.load", "json.load",
+               "pd.read_csv", "pd.read_parquet", "pd.read_json", "np.fromfile", "np.loadtxt",
+               "np.genfromtxt", "URDF.load", "pin.buildModelFromUrdf"}
+"""Functions that read the file they are given by name."""
+
+_ALLOWED = {
+    ("model/files.py", "open"),                # the opener itself
+    ("model/resources.py", "open"),            # /proc/meminfo, the kernel's, not a user's file
+    ("present/viz/_offline.py", "read_text"),  # the package's own viewer script
+    ("plant/result.py", "np.load"),            # of the handle open_input opened
+    ("model/urdf_check.py", "URDF.load"),      # after _parse read the file through the opener
+    ("model/robot.py", "pin.buildModelFromUrdf"),   # after check_urdf, or a package's URDF
+}
+
+
+def _reads(tree: Any) -> list[tuple[str, int]]:
+    """(call, line) of every call in ``tree`` that reads a file, writes excluded
+    (``open(..., "w")``, ``path.open("a")``)."""
+    import ast
+
+    found = []
+    for node in ast.walk(tree):
+        if not isinstance(node, ast.Call):
+            continue
+        name = ast.unparse(node.func)
+        short = name.rsplit(".", 1)[-1]
+        qualified = ".".join(name.split(".")[-2:])
+        if short not in _READ_METHODS and qualified not in _READ_CALLS:
+            continue
+        modes = [a.value for a in [*node.args, *(k.value for k in node.keywords)]
+                 if isinstance(a, ast.Constant) and isinstance(a.value, str)]
+        if short == "open" and any(set(m) & set("wax") for m in modes):
+            continue
+        found.append((short if short in _READ_METHODS else qualified, node.lineno))
+    return found
+
+
+def test_no_module_reads_a_file_but_through_the_opener():
+    """A direct read (``open``, ``read_text``, ``np.load(path)``, ``ET.parse``) of a user's
+    file bypasses the checks of ``model/files.py``; every one is listed and refused here."""
+    import ast
+
+    package = SRC / "hybrid_impedance"
+    direct = []
+    for module in sorted(package.rglob("*.py")):
+        where = module.relative_to(package).as_posix()
+        for name, line in _reads(ast.parse(module.read_text(), str(module))):
+            if (where, name) not in _ALLOWED:
+                direct.append(f"{where}:{line} {name}()")
+    assert direct == [], ("read these files with model.files.open_input / read_input / "
+                          f"read_toml instead: {direct}")

@@ -34,6 +34,7 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import URDFError, one_line
+from .files import MESH, URDF, open_input, read_input
 
 __all__ = ["URDFError", "URDFDescription", "check_urdf", "check_model", "resolve_mesh"]
 
@@ -285,16 +286,16 @@ def resolve_mesh(filename: str, urdf_path: Path, package_dirs: tuple[str, ...]) 
 def _stl_parses(mesh: Path) -> bool:
     from trimesh.exchange.stl import load_stl
 
-    try:
-        with mesh.open("rb") as stream:
+    with open_input(mesh, MESH) as stream:
+        try:
             faces = load_stl(stream).get("faces")
-    except Exception:             # trimesh raises many types for data that is not an STL
-        return False
+        except Exception:         # trimesh raises many types for data that is not an STL
+            return False
     return faces is not None and len(faces) > 0
 
 
 def _head(mesh: Path, size: int = 65536) -> bytes:
-    with mesh.open("rb") as stream:
+    with open_input(mesh, MESH) as stream:
         return stream.read(size)
 
 
@@ -349,7 +350,7 @@ def _parse(path: Path) -> ET.Element:
     """The root element of the URDF file, parsed strictly (yourdfpy and urdfdom recover from
     some malformed XML)."""
     try:
-        root = ET.parse(path).getroot()
+        root = ET.fromstring(read_input(path, URDF))
     except ET.ParseError as err:
         raise URDFError(f"{path}: not a valid URDF (malformed XML: {err}); fix the XML at "
                         "that line") from err

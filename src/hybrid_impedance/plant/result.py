@@ -10,13 +10,13 @@ import zipfile
 from dataclasses import dataclass, field, fields
 from functools import cached_property
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ..model.errors import ParameterError, ResultFileError
-from ..model.files import atomic_write
+from ..model.errors import ParameterError, ResourceLimitError, ResultFileError, one_line
+from ..model.files import RESULT, MiB, atomic_write, open_input
 from ..model.interfaces import FloatArray
 from ..model.serialization import from_dict
 from .contact import BoxObstacle
@@ -132,34 +132,24 @@ class SimulationResult:
         ------
         FileNotFoundError
             If there is no file at ``path``.
+        UnsafeFileError, ResourceLimitError
+            If ``path`` is not a regular file, or it is (or unpacks to) more than
+            :data:`~hybrid_impedance.model.files.RESULT`'s limit (4 GiB), before reading it.
         ResultFileError
             If the file is not an NPZ result of this format version, or a series is missing,
             of the wrong type or of the wrong length; the message says which.
         """
         path = Path(path)
-        if not path.is_file():
+        if not path.exists():
             raise FileNotFoundError(f"no simulation result at {path}")
-        with path.open("rb") as handle:
+        with open_input(path, RESULT) as handle:
             magic = handle.read(4)
-        if magic != b"PK\x03\x04":
-            kind = "an empty file" if not magic else "not an NPZ (zip) file"
-            raise ResultFileError(f"{path} is not a hybrid-impedance result ({kind}); give a "
-                                  ".npz written by 'run'")
-        try:
-            npz = np.load(path, allow_pickle=False)
-        except (OSError, ValueError, zipfile.BadZipFile, EOFError) as err:
-            raise ResultFileError(f"{path} is not a hybrid-impedance result (not a readable "
-                                  f"NPZ file: {err}); give a .npz written by 'run'") from None
-        if not isinstance(npz, np.lib.npyio.NpzFile):
-            raise ResultFileError(f"{path} is a single NumPy array, not a hybrid-impedance "
-                                  "result; give a .npz written by 'run'")
-        with npz:
-            try:
-                metadata = json.loads(str(npz["metadata"])) if "metadata" in npz else None
-                arrays = {name: npz[name] for name in npz.files if name != "metadata"}
-            except (ValueError, OSError, zipfile.BadZipFile, EOFError) as err:
-                raise ResultFileError(f"{path} is damaged ({err}); write it again with "
-                                      "'run'") from None
+            if magic != b"PK\x03\x04":
+                kind = "an empty file" if not magic else "not an NPZ (zip) file"
+                raise ResultFileError(f"{path} is not a hybrid-impedance result ({kind}); "
+                                      "give a .npz written by 'run'")
+            handle.seek(0)
+            metadata, arrays = _read_npz(path, handle)
         return cls._from_arrays(path, metadata, arrays)
 
     @classmethod
@@ -184,6 +174,34 @@ class SimulationResult:
                        if n.startswith(_DIAGNOSTIC)}
         return cls(**{n: arrays[n] for n in _SERIES}, diagnostics=diagnostics,
                    metadata=metadata)
+
+
+def _read_npz(path: Path, handle: BinaryIO) -> tuple[Any, dict[str, np.ndarray]]:
+    """The metadata (JSON data) and the arrays of the NPZ file open as ``handle``, refusing one
+    whose arrays would unpack to more than :data:`~hybrid_impedance.model.files.RESULT`'s
+    limit before unpacking them."""
+    try:
+        npz = np.load(handle, allow_pickle=False)
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as err:
+        raise ResultFileError(f"{path} is not a hybrid-impedance result (not a readable "
+                              f"NPZ file: {one_line(err)}); give a .npz written by 'run'"
+                              ) from None
+    if not isinstance(npz, np.lib.npyio.NpzFile):
+        raise ResultFileError(f"{path} is a single NumPy array, not a hybrid-impedance "
+                              "result; give a .npz written by 'run'")
+    with npz:
+        unpacked = sum(info.file_size for info in npz.zip.infolist())
+        if unpacked > RESULT.limit:
+            raise ResourceLimitError(f"{path} unpacks to {unpacked / MiB:.1f} MiB; "
+                                     f"{RESULT.what} is read up to {RESULT.limit / MiB:g} "
+                                     f"MiB: {RESULT.fix}")
+        try:
+            metadata = json.loads(str(npz["metadata"])) if "metadata" in npz else None
+            arrays = {name: npz[name] for name in npz.files if name != "metadata"}
+        except (ValueError, OSError, zipfile.BadZipFile, EOFError, RecursionError) as err:
+            raise ResultFileError(f"{path} is damaged ({one_line(err)}); write it again with "
+                                  "'run'") from None
+    return metadata, arrays
 
 
 _SERIES = tuple(f.name for f in fields(SimulationResult)

@@ -59,7 +59,6 @@ from __future__ import annotations
 import itertools
 import json
 import math
-import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -69,16 +68,12 @@ from typing import Any
 import numpy as np
 
 from ...model.errors import ParameterError
+from ...model.files import JSON, read_input, read_toml
 from ...model.resources import EXPANSION, check_work
 from .. import catalogue
 from ..scenario import Scenario
 from .parameters import set_parameters
 from .records import scenario_hash
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:
-    import tomli as tomllib
 
 __all__ = ["Choice", "Distribution", "Integers", "LogUniform", "MAX_POINTS", "NAMED_SCENARIOS",
            "Point", "Study", "Sweep", "Uniform", "load_study"]
@@ -439,7 +434,7 @@ def _base_file(path: Path) -> Scenario:
         Naming the file, if it is not JSON or not a scenario.
     """
     try:
-        data = json.loads(path.read_bytes())
+        data = json.loads(read_input(path, JSON))
     except json.JSONDecodeError as err:
         raise ParameterError(f"[base] file {path} is not JSON ({err.msg} at line {err.lineno} "
                              f"column {err.colno}): give a Scenario.to_dict() JSON file") from None
@@ -490,10 +485,7 @@ def load_study(path: str | Path, max_points: int | None = None) -> Study:
         giving more than ``max_points`` values.
     """
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as err:
-        raise ParameterError(f"{path}: {err}") from None
+    data = read_toml(path)
     _keys(data, {"name", "base", "plot", "sweep", "max_points"}, str(path))
     _keys(data.get("plot", {}), {"metrics"}, "[plot]")
     if "base" not in data:

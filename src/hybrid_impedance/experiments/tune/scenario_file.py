@@ -22,22 +22,17 @@ from __future__ import annotations
 import json
 import math
 import re
-import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from ...control import baselines  # noqa: F401  (registers the baselines' type tags)
+from ...model import files
 from ...model.errors import ParameterError, TuningError
 from ..scenario import Scenario
 from ..sweep.parameters import set_parameters
 from ..sweep.study import NAMED_SCENARIOS
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:
-    import tomli as tomllib
 
 __all__ = ["ScenarioSpec", "load_scenario_file", "read_toml", "toml_value", "write_scenario_file"]
 
@@ -108,14 +103,12 @@ class ScenarioSpec:
 
 
 def read_toml(path: str | Path) -> dict[str, Any]:
-    """The TOML document at ``path``; a malformed one is a one-line TuningError."""
-    path = Path(path)
+    """The TOML document at ``path`` (:func:`~hybrid_impedance.model.files.read_toml`: a
+    regular file of at most 1 MiB); a malformed one is a one-line TuningError."""
     try:
-        return tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as err:
-        raise TuningError(f"{path} is not TOML: {err}") from None
-    except UnicodeDecodeError:
-        raise TuningError(f"{path} is not TOML text (not UTF-8)") from None
+        return files.read_toml(path)
+    except ParameterError as err:
+        raise TuningError(str(err)) from None
 
 
 def load_scenario_file(path: str | Path) -> tuple[ScenarioSpec, Scenario]:

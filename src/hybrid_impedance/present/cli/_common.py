@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from ...model.errors import ParameterError, RobotModelError, one_line
+from ...model.files import JSON, read_input
 
 __all__ = ["scheduler_client", "SCHEDULER_TIMEOUT", "positive_count", "positive_number",
            "non_negative", "reject_options", "check_robot", "wall_arms", "bundled_arms",
@@ -82,7 +83,7 @@ def reject_options(args: argparse.Namespace, flags: dict[str, str], where: str,
 def wall_arms() -> dict[str, dict[str, str | None]]:
     """``{name: {"position": None or why not, "pose": ...}}``: every fixed-base
     example-robot-data arm and whether it runs the wall scenario (None: it does)."""
-    arms: dict[str, dict[str, str | None]] = json.loads(WALL_ARMS_FILE.read_text())["arms"]
+    arms: dict[str, dict[str, str | None]] = json.loads(read_input(WALL_ARMS_FILE, JSON))["arms"]
     return arms
 
 
