@@ -70,15 +70,15 @@ METADATA = {
     "obstacles as a string": (_set("scenario/obstacles", "abc"),
                               "its scenario's obstacles is a str, not a list"),
     "an unknown obstacle key": (_set("scenario/obstacles/0/colour", "red"),
-                                "its scenario's obstacle 0 has no parameter(s) ['colour']; "
+                                "scenario.obstacles[0] has no parameter(s) ['colour']; "
                                 "known: ['center', 'damping', 'half_extents', 'intended_face', "
                                 "'name', 'stiffness']"),
     "an obstacle without stiffness": (_set("scenario/obstacles/0/stiffness", ...),
-                                      "its scenario's BoxObstacle: BoxObstacle.__init__() "
-                                      "missing 1 required positional argument: 'stiffness'"),
+                                      "scenario.obstacles[0] has no stiffness; give every "
+                                      "field without a default (name, center, half_extents, "
+                                      "stiffness)"),
     "a NaN stiffness": (_set("scenario/obstacles/0/stiffness", float("nan")),
-                        "its scenario's obstacle 'surface' stiffness must be a finite number "
-                        "> 0, got nan"),
+                        "scenario.obstacles[0].stiffness must be a finite number, got nan"),
     "a controller as a list": (_set("scenario/controller", [1]),
                                "its scenario's controller is a list, not a table"),
     "a string c1": (_set("scenario/controller/c1", "fast"),
@@ -216,31 +216,31 @@ def _deep(levels: int):
 
 
 FROM_DICT = {
-    "obstacles as a string": ({"obstacles": "abc"}, "Scenario.obstacles must be a list, got "
+    "obstacles as a string": ({"obstacles": "abc"}, "scenario.obstacles must be a list, got "
                                                     "'abc'"),
-    "simulation as a string": ({"simulation": "fast"}, "Scenario.simulation must be a table of "
+    "simulation as a string": ({"simulation": "fast"}, "scenario.simulation must be a table of "
                                                        "SimulationParams fields, got 'fast'"),
-    "sensors as a list": ({"sensors": [1]}, "Scenario.sensors must be a table of SensorParams "
+    "sensors as a list": ({"sensors": [1]}, "scenario.sensors must be a table of SensorParams "
                                             "fields, got [1]"),
-    "an obstacle as a number": ({"obstacles": [1]}, "Scenario.obstacles[0] must be a table of "
+    "an obstacle as a number": ({"obstacles": [1]}, "scenario.obstacles[0] must be a table of "
                                                     "BoxObstacle fields, got 1"),
     "a list as a type tag": ({"controller": {**BASE["controller"], "type": ["absmc-pid"]}},
-                             "Scenario.controller: the type of a controller must be a name (one "
+                             "scenario.controller: the type of a controller must be a name (one "
                              "of ['absmc-pid']), got ['absmc-pid']"),
     "a task as a string": ({"task": "ee-position"},
-                           "Scenario.task: a task must be given as a table with a 'type' (one "
+                           "scenario.task: a task must be given as a table with a 'type' (one "
                            "of ['ee-pose', 'ee-position', 'joints']), got 'ee-position'"),
     "a schedule as a string": ({"controller": {**BASE["controller"], "variable_c2": "yes"}},
-                               "Scenario.controller.variable_c2 must be a table of VariableC2 "
+                               "scenario.controller.variable_c2 must be a table of VariableC2 "
                                "fields or none, got 'yes'"),
     "an unknown simulation key": ({"simulation": {**BASE["simulation"], "speed": 2}},
-                                  "Scenario.simulation has no parameter(s) ['speed']; known: "
+                                  "scenario.simulation has no parameter(s) ['speed']; known: "
                                   "['control_dt', 'duration', 'integrator', 'max_joint_speed', "
                                   "'physics_dt', 'seed']"),
-    "very deep nesting": ({"q0": _deep(10_000)}, "Scenario nests lists and tables deeper than "
-                                                  "32 levels; give it as Scenario.to_dict() "
+    "very deep nesting": ({"q0": _deep(10_000)}, "scenario.q0 nests lists and tables deeper "
+                                                  "than 32 levels; give it as Scenario.to_dict() "
                                                   "writes it"),
-    "a reference as a number": ({"reference": 3}, "Scenario.reference: a trajectory must be "
+    "a reference as a number": ({"reference": 3}, "scenario.reference: a trajectory must be "
                                                   "given as a table with a 'type' (one of "
                                                   "['blended', 'cosine']), got 3"),
 }
@@ -264,7 +264,7 @@ def test_from_dict_of_an_incomplete_scenario_names_the_missing_section(section):
     data = {k: v for k, v in BASE.items() if k != section}
     with pytest.raises(ParameterError) as caught:
         Scenario.from_dict(data)
-    assert str(caught.value) == (f"Scenario has no {section!r} section; give every field "
+    assert str(caught.value) == (f"scenario has no {section!r} section; give every field "
                                  "Scenario.to_dict() writes (only 'mujoco' may be left out)")
 
 

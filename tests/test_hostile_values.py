@@ -30,42 +30,44 @@ def _changed(path: tuple, value) -> dict:
 
 
 COERCIONS = {
-    "a flag among gains": (("controller", "c1", 0), True,
-                           "c1 must be a number or numbers, got True in [True, 40.0, 20.0]"),
-    "a string among gains": (("controller", "c2_bar", 1), "40",
-                             "c2_bar must be a number or numbers, got '40' in [20.0, '40', "
-                             "20.0]"),
-    "a string inertia": (("controller", "inertia_estimate", 0, 0), "2.5",
-                         "inertia_estimate must be a number or numbers, got '2.5' in [['2.5', "
-                         "0.0, 0.0], [0.0, 2.5, 0.0], [0.0, 0.0, 10.0]]"),
-    "a flag in the schedule": (("controller", "variable_c2", "eta", 0), False,
-                               "eta must be a number or numbers, got False in [False, 1.0, "
-                               "1.0]"),
-    "a string reference": (("reference", "offset", 0), "0.5",
-                           "offset must be a number or numbers, got '0.5' in ('0.5', "),
-    "a flag in q0": (("q0",), [True, 0.9, -1.2],
-                     "q0 must be a number or numbers, got True in [True, 0.9, -1.2]"),
-    "a string in an obstacle": (("obstacles", 0, "center", 2), "0.3",
-                                "obstacle 'surface': center must be a number or numbers, got "
-                                "'0.3' in "),
-    "a flag in solref": (("mujoco", "solref", 0), True,
-                         "mujoco.solref must be a number or numbers, got True in (True, 1.0)"),
-    "a string duration": (("simulation", "duration"), "10",
-                          "duration must be a number or numbers, got '10'"),
-    "a float seed": (("simulation", "seed"), 1.5,
-                     "seed must be a non-negative integer, got 1.5"),
-    "an integral float seed": (("simulation", "seed"), 2.0,
-                               "seed must be a non-negative integer, got 2.0"),
-    "a flag seed": (("simulation", "seed"), True, "seed must be a non-negative integer, got True"),
-    "a number as a flag": (("torque_limits",), 1, "torque_limits must be true or false, got 1"),
-    "a string noise": (("sensors", "force_noise"), "0",
-                       "force_noise must be a number or numbers, got '0'"),
-    "a string posture": (("controller", "posture"), ["a", "b", "c"],
-                         "posture must be a number or numbers, got 'a' in ['a', 'b', 'c']"),
-    "a NaN posture": (("controller", "posture"), [0.0, float("nan"), 0.0],
-                      "posture must be finite, got [0.0, nan, 0.0]"),
-    "a posture as a table": (("controller", "posture"), [[0.0, 1.0]],
-                             "posture must be a list of some numbers, got [[0.0, 1.0]]"),
+    'a flag among gains': (('controller', 'c1', 0), True,
+        'scenario.controller.c1 must be a number or numbers, got True in '
+        '[True, 40.0, 20.0]'),
+    'a string among gains': (('controller', 'c2_bar', 1), '40',
+        "scenario.controller.c2_bar must be a number or numbers, got '40' in "
+        "[20.0, '40', 20.0]"),
+    'a string inertia': (('controller', 'inertia_estimate', 0, 0), '2.5',
+        'scenario.controller.inertia_estimate must be a number or numbers, got '
+        "'2.5' in [['2.5', 0.0, 0.0], [0.0, 2.5, 0.0], [0.0, 0.0, 10.0]]"),
+    'a flag in the schedule': (('controller', 'variable_c2', 'eta', 0), False,
+        'scenario.controller.variable_c2.eta must be a number or numbers, got '
+        'False in [False, 1.0, 1.0]'),
+    'a string reference': (('reference', 'offset', 0), '0.5',
+        "scenario.reference.offset[0] must be a number, got '0.5'"),
+    'a flag in q0': (('q0',), [True, 0.9, -1.2],
+        'scenario.q0[0] must be a number, got True'),
+    'a string in an obstacle': (('obstacles', 0, 'center', 2), '0.3',
+        "scenario.obstacles[0].center[2] must be a number, got '0.3'"),
+    'a flag in solref': (('mujoco', 'solref', 0), True,
+        'scenario.mujoco.solref[0] must be a number, got True'),
+    'a string duration': (('simulation', 'duration'), '10',
+        "scenario.simulation.duration must be a number, got '10'"),
+    'a float seed': (('simulation', 'seed'), 1.5,
+        'scenario.simulation.seed must be a whole number, got 1.5'),
+    'an integral float seed': (('simulation', 'seed'), 2.0,
+        'scenario.simulation.seed must be a whole number, got 2.0'),
+    'a flag seed': (('simulation', 'seed'), True,
+        'scenario.simulation.seed must be a whole number, got True'),
+    'a number as a flag': (('torque_limits',), 1,
+        'scenario.torque_limits must be true or false, got 1'),
+    'a string noise': (('sensors', 'force_noise'), '0',
+        "scenario.sensors.force_noise must be a number, got '0'"),
+    'a string posture': (('controller', 'posture'), ['a', 'b', 'c'],
+        "scenario.controller.posture[0] must be a number, got 'a'"),
+    'a NaN posture': (('controller', 'posture'), [0.0, float("nan"), 0.0],
+        'scenario.controller.posture[1] must be a finite number, got nan'),
+    'a posture as a table': (('controller', 'posture'), [[0.0, 1.0]],
+        'scenario.controller.posture[0] must be a number, got [0.0, 1.0]'),
 }
 
 
@@ -74,7 +76,7 @@ def test_a_value_of_the_wrong_kind_is_an_error_not_converted(case):
     path, value, message = COERCIONS[case]
     with pytest.raises(ParameterError) as caught:
         Scenario.from_dict(_changed(path, value))
-    assert str(caught.value).startswith(message)
+    assert str(caught.value) == message
 
 
 def test_a_posture_of_another_arm_is_refused_when_the_controller_is_built():

@@ -250,7 +250,7 @@ def test_settings_serialise_sweep_by_dotted_name_and_refuse_bad_values():
         0.01, "native", (0.01, 1.0))
     saved = scenario.to_dict()
     old = {**saved, "mujoco": {**saved["mujoco"], "physics_dt": 5e-5}}   # before one step
-    with pytest.raises(hi.ParameterError, match=r"Scenario.mujoco has no parameter\(s\) "
+    with pytest.raises(hi.ParameterError, match=r"scenario.mujoco has no parameter\(s\) "
                                                 r"\['physics_dt'\]"):
         hi.Scenario.from_dict(old)
     for bad, message in (({"contact": "soft"}, "mujoco.contact"),

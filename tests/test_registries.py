@@ -68,7 +68,7 @@ def test_a_users_controller_is_known_once_its_module_is_imported(tmp_path):
         after = Scenario.from_dict(data).controller
         print(json.dumps({"before": before, "after": [type(after).__name__, after.gain]}))
         """, tmp_path)
-    assert found["before"].startswith("Scenario.controller: unknown controller type 'my-law'; "
+    assert found["before"].startswith("scenario.controller: unknown controller type 'my-law'; "
                                       "known: ['absmc-pid', ")
     assert found["after"] == ["Mine", 2.0]
 

@@ -346,8 +346,8 @@ def test_the_limit_is_an_option_of_the_study_and_of_the_command_line(tmp_path, c
 # ---------------------------------------------------------------------- the base file
 @pytest.mark.parametrize("text, problem", [
     ("{not json", "is not JSON (Expecting property name enclosed in double quotes at line 1"),
-    ('{"foo": 1}', "is not a scenario: Scenario has no parameter(s) ['foo']"),
-    ("[1, 2]", "is not a scenario: Scenario must be given as a table of its fields"),
+    ('{"foo": 1}', "is not a scenario: scenario has no parameter(s) ['foo']"),
+    ("[1, 2]", "is not a scenario: scenario must be given as a table of its fields"),
 ])
 def test_a_base_file_that_is_not_a_scenario_is_one_line_naming_it(tmp_path, capsys, text,
                                                                    problem):

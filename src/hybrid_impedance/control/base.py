@@ -37,6 +37,7 @@ same way, by ``params.build(model, control_dt, task)``, and every shipped law's 
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
@@ -114,6 +115,20 @@ def _check_of(hint: Any) -> Check | None:
     return next((check for kind, check in _IMPLIED if hint == kind), None)
 
 
+@functools.cache
+def _checks(cls: type) -> dict[str, Check]:
+    """:meth:`ControllerParams.checks` of ``cls`` (``get_type_hints`` dominates the cost of
+    building a controller from a table, so it runs once per class)."""
+    try:
+        hints = get_type_hints(cls, include_extras=True)
+    except NameError as err:
+        raise ParameterError(f"the field annotations of {cls.__name__} cannot be "
+                             f"resolved ({err}); define the types they name at module "
+                             "level") from None
+    found = {f.name: _check_of(hints.get(f.name)) for f in fields(cls) if f.init}
+    return {name: check for name, check in found.items() if check is not None}
+
+
 @dataclass(frozen=True)
 class ControllerParams(Tagged, family="controller"):
     """Base of every controller's parameters (a frozen dataclass with a type tag).
@@ -128,21 +143,15 @@ class ControllerParams(Tagged, family="controller"):
 
     @classmethod
     def checks(cls) -> dict[str, Check]:
-        """The declared or implied :class:`Check` of each init field that has one, by name.
+        """The declared or implied :class:`Check` of each init field that has one, by name
+        (evaluated once per class; do not change the returned dict).
 
         Raises
         ------
         ParameterError
             If the annotations name a type that cannot be resolved.
         """
-        try:
-            hints = get_type_hints(cls, include_extras=True)
-        except NameError as err:
-            raise ParameterError(f"the field annotations of {cls.__name__} cannot be "
-                                 f"resolved ({err}); define the types they name at module "
-                                 "level") from None
-        found = {f.name: _check_of(hints.get(f.name)) for f in fields(cls) if f.init}
-        return {name: check for name, check in found.items() if check is not None}
+        return _checks(cls)
 
     def theorem6_margins(self, diagnostics: Mapping[str, FloatArray]
                          ) -> tuple[FloatArray, FloatArray] | None:

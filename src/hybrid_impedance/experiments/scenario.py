@@ -193,7 +193,7 @@ class Scenario:
         reference = data.get("reference") if isinstance(data, dict) else None
         if isinstance(reference, dict) and "type" not in reference:
             data = {**data, "reference": {"type": CosineTrajectory.tag, **reference}}
-        scenario: Scenario = from_dict(cls, data, required=_REQUIRED)
+        scenario: Scenario = from_dict(cls, data, "scenario", required=_REQUIRED)
         return scenario
 
     # ------------------------------------------------------------------ running

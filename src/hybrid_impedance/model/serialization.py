@@ -14,19 +14,25 @@ protocol (``Scenario.reference: Trajectory``) is then rebuilt from the family's 
 
 from __future__ import annotations
 
+import collections.abc
 import dataclasses
 import functools
+import inspect
+import math
+import re
 import types
 import typing
-from typing import Any, ClassVar, get_args, get_origin, get_type_hints
+from collections.abc import Callable, Mapping
+from typing import Any, ClassVar, Literal, get_args, get_origin, get_type_hints
 
 import numpy as np
 
 from .errors import ParameterError
 from .lookup import before_lookup
 
-__all__ = ["MAX_DEPTH", "Tagged", "field_hints", "to_jsonable", "from_dict", "from_tagged",
-           "registered"]
+__all__ = ["MAX_DEPTH", "MAX_INT", "MAX_ITEMS", "MAX_TEXT", "Tagged", "check_bounds",
+           "checked_call", "describe", "field_hints", "from_dict", "from_tagged", "read_value",
+           "registered", "to_jsonable"]
 
 _REGISTRY: dict[str, dict[str, type]] = {}
 _PROTOCOLS: dict[Any, str] = {}
@@ -146,100 +152,391 @@ def from_tagged(family: type, data: Any) -> Any:
 MAX_DEPTH = 32
 """Deepest nesting of lists and tables :func:`from_dict` reads (a scenario needs about 6)."""
 
+MAX_ITEMS = 10_000
+"""Most entries of one list or table :func:`from_dict` reads (obstacles, q0, a gain)."""
 
-def _depth_exceeds(data: Any, limit: int) -> bool:
-    """Whether lists and tables in ``data`` nest deeper than ``limit`` (without recursing)."""
-    stack = [(data, 1)]
+MAX_TEXT = 4096
+"""Longest string :func:`from_dict` reads, characters (a path is at most 4096 bytes)."""
+
+MAX_INT = 2**63 - 1
+"""Largest magnitude of an integer field (a seed): what a 64-bit integer holds."""
+
+
+def _render(path: tuple[str | int, ...]) -> str:
+    return "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in path)
+
+
+def check_bounds(data: Any, where: str) -> None:
+    """Refuse ``data`` (JSON data) nested deeper than :data:`MAX_DEPTH`, with a list or table
+    of more than :data:`MAX_ITEMS` entries, or a string (or key) longer than
+    :data:`MAX_TEXT`, naming the first place by its dotted path; without recursing.
+
+    Raises
+    ------
+    ParameterError
+        In one line, naming the place and the limit.
+    """
+    stack: list[tuple[Any, tuple[str | int, ...]]] = [(data, ())]
     while stack:
-        node, depth = stack.pop()
-        if isinstance(node, (dict, list, tuple)):
-            if depth > limit:
-                return True
-            stack.extend((v, depth + 1) for v in (node.values() if isinstance(node, dict)
-                                                  else node))
-    return False
+        node, path = stack.pop()
+        if isinstance(node, str):
+            if len(node) > MAX_TEXT:
+                raise ParameterError(f"{where}{_render(path)} is a string of {len(node)} "
+                                     f"characters; at most {MAX_TEXT} are read")
+            continue
+        if not isinstance(node, (dict, list, tuple)):
+            continue
+        if len(path) >= MAX_DEPTH:
+            raise ParameterError(f"{where}{_render(path[:1])} nests lists and tables deeper "
+                                 f"than {MAX_DEPTH} levels; give it as Scenario.to_dict() "
+                                 "writes it")
+        if len(node) > MAX_ITEMS:
+            raise ParameterError(f"{where}{_render(path)} has {len(node)} entries; at most "
+                                 f"{MAX_ITEMS} are read")
+        if isinstance(node, dict):
+            for key, value in node.items():
+                if not isinstance(key, str) or len(key) > MAX_TEXT:
+                    raise ParameterError(f"{where}{_render(path)} has a key {key!r:.60} that "
+                                         f"is not a name of at most {MAX_TEXT} characters")
+                stack.append((value, (*path, key)))
+        else:
+            stack.extend((value, (*path, i)) for i, value in enumerate(node))
 
 
 def _is_table(hint: Any) -> bool:
     return isinstance(hint, type) and dataclasses.is_dataclass(hint)
 
 
-def _build(hint: Any, value: Any, where: str) -> Any:
-    """``value`` (JSON data) as the annotation ``hint`` of the field ``where`` asks for:
-    tables for dataclasses and tagged families, lists for tuples; other values are left to the
-    dataclass's own validation."""
-    if value is None:
-        return None
+def _is_array(hint: Any) -> bool:
+    """Whether ``hint`` is an array or a sequence of numbers (a gain's vector or matrix forms,
+    whose entries the class validates)."""
+    origin = get_origin(hint)
+    return hint is np.ndarray or origin is np.ndarray or origin is collections.abc.Sequence
+
+
+def _union(hint: Any) -> bool:
+    return get_origin(hint) in (typing.Union, types.UnionType)
+
+
+_NAMES = {bool: "true or false", int: "a whole number", float: "a number", str: "a string",
+          type(None): "none"}
+
+
+def describe(hint: Any) -> str:
+    """What a value of the annotation ``hint`` is, in words ("a list of strings or a
+    string")."""
+    if get_origin(hint) is typing.Annotated:
+        return describe(get_args(hint)[0])
+    if _union(hint):
+        return " or ".join(dict.fromkeys(describe(a) for a in get_args(hint)))
+    if get_origin(hint) is Literal:
+        return "one of " + ", ".join(repr(a) for a in get_args(hint))
+    if get_origin(hint) is tuple:
+        args = get_args(hint)
+        if len(args) == 2 and args[1] is Ellipsis:
+            entries = describe(args[0])
+            return "a list" + ("" if entries.startswith(("a table", "a list")) else
+                               " of " + entries.replace("a ", "", 1) + "s")
+        return f"a list of {len(args)} entries"
+    if _is_array(hint):
+        return "a number or a list of numbers"
+    family = _family_of(hint)
+    if family is not None:
+        return f"a {family} table with a 'type'"
+    if _is_table(hint):
+        return f"a table of {hint.__name__} fields"
+    return _NAMES.get(hint, getattr(hint, "__name__", str(hint)))
+
+
+def _same_kind(hint: Any, value: Any) -> bool:
+    """Whether ``value`` is of the kind (table, list, text, number, flag) ``hint`` asks for."""
+    if isinstance(value, dict):
+        return _is_table(hint) or _family_of(hint) is not None
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return get_origin(hint) is tuple or _is_array(hint)
+    if isinstance(value, str):
+        return hint is str or get_origin(hint) is Literal
+    if isinstance(value, (bool, np.bool_)):
+        return hint is bool
+    return hint in (int, float)
+
+
+def _wrong(hint: Any, value: Any, where: str) -> ParameterError:
+    return ParameterError(f"{where} must be {describe(hint)}, got {value!r:.80}")
+
+
+Reader = Callable[[Any, str], Any]
+"""A field's reader: (value, dotted path) → the value read (:func:`read_value`)."""
+
+
+def read_value(hint: Any, value: Any, where: str) -> Any:
+    """``value`` (JSON data) read strictly as the annotation ``hint`` of the field ``where``
+    declares: tables as dataclasses or tagged families, lists as tuples of their entries'
+    type, and no coercion (true is no number, "1" is no number, 1 is no flag, 2.5 is no
+    integer, 5 is no string); numbers finite, integers within :data:`MAX_INT`. An annotation
+    it does not know (an array, a type of a user's own) leaves the value to the class.
+
+    Raises
+    ------
+    ParameterError
+        In one line naming ``where`` and what it must be.
+    """
+    try:
+        reader = _reader(hint)
+    except TypeError:                    # an unhashable annotation: not cached
+        reader = _make_reader(hint)
+    return reader(value, where)
+
+
+@functools.cache
+def _reader(hint: Any) -> Reader:
+    """The reader of annotation ``hint``, made once (the dispatch on the annotation costs more
+    than the reading)."""
+    return _make_reader(hint)
+
+
+def _make_reader(hint: Any) -> Reader:
+    if get_origin(hint) is typing.Annotated:
+        return _make_reader(get_args(hint)[0])
+    if hint is Any:
+        return lambda value, where: value
+    if _union(hint):
+        return functools.partial(_read_union, hint)
+    if _family_of(hint) is not None:
+        return functools.partial(_read_tagged, hint)
+    if _is_table(hint):
+        return functools.partial(_read_table, hint)
+    if get_origin(hint) is tuple:
+        return functools.partial(_read_tuple, hint)
+    if get_origin(hint) is Literal:
+        return functools.partial(_read_choice, hint)
+    kind = {bool: _read_flag, int: _read_int, float: _read_float, str: _read_text,
+            type(None): _read_none}.get(hint)
+    if kind is not None:
+        return kind
+    if _is_array(hint):
+        return functools.partial(_read_array, hint)
+    return lambda value, where: value
+
+
+def _read_tagged(hint: Any, value: Any, where: str) -> Any:
+    if isinstance(value, Tagged):
+        if isinstance(hint, type) and not isinstance(value, hint):
+            raise _wrong(hint, value, where)
+        return value
     try:
         concrete = resolve_tagged(hint, value)
     except ParameterError as err:
         raise ParameterError(f"{where}: {err}") from None
-    if concrete is not None:
-        return from_dict(concrete, value, where)
-    origin = get_origin(hint)
-    if origin in (typing.Union, types.UnionType):
-        options = [a for a in get_args(hint) if a is not type(None)]
-        tables = [a for a in options if _is_table(a) or _family_of(a)]
-        if isinstance(value, dict) and tables:
-            return _build(tables[0], value, where)
-        if tables and len(tables) == len(options):         # e.g. VariableC2 | None
-            raise ParameterError(f"{where} must be a table of {tables[0].__name__} fields or "
-                                 f"none, got {value!r:.80}")
+    return _from_table(concrete, value, where, frozenset())
+
+
+def _read_table(hint: type, value: Any, where: str) -> Any:
+    if isinstance(value, hint):
         return value
-    if origin is tuple:
-        if not isinstance(value, (list, tuple)):
-            raise ParameterError(f"{where} must be a list, got {value!r:.80}")
-        args = get_args(hint)
-        if args and (_is_table(args[0]) or _family_of(args[0])):
-            return tuple(_build(args[0], v, f"{where}[{i}]") for i, v in enumerate(value))
-        return tuple(value)
-    if _is_table(hint):
-        if not isinstance(value, dict):
-            raise ParameterError(f"{where} must be a table of {hint.__name__} fields, got "
-                                 f"{value!r:.80}")
-        return from_dict(hint, value, where)
+    if not isinstance(value, dict):
+        raise _wrong(hint, value, where)
+    return _from_table(hint, value, where, frozenset())
+
+
+def _read_union(hint: Any, value: Any, where: str) -> Any:
+    options = get_args(hint)
+    if value is None:
+        if type(None) in options:
+            return None
+        raise _wrong(hint, value, where)
+    matching = [a for a in options if a is not type(None) and _same_kind(a, value)]
+    if not matching and any(isinstance(a, type) and isinstance(value, a)
+                            and a not in (bool, int, float, str) for a in options):
+        return value                       # an object of a listed class
+    error: ParameterError | None = None
+    for option in matching:
+        try:
+            return read_value(option, value, where)
+        except ParameterError as err:
+            error = err
+    if error is not None and len(matching) == 1:
+        raise error
+    raise _wrong(hint, value, where)
+
+
+def _read_none(value: Any, where: str) -> None:
+    if value is not None:
+        raise _wrong(type(None), value, where)
+
+
+def _read_flag(value: Any, where: str) -> bool:
+    if not isinstance(value, (bool, np.bool_)):
+        raise _wrong(bool, value, where)
+    return bool(value)
+
+
+def _read_int(value: Any, where: str) -> int:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise _wrong(int, value, where)
+    if abs(int(value)) > MAX_INT:
+        raise ParameterError(f"{where} must be a whole number of magnitude at most 2**63 - 1, "
+                             f"got {value}")
+    return int(value)
+
+
+def _read_float(value: Any, where: str) -> float:
+    if isinstance(value, (bool, np.bool_)) or not isinstance(
+            value, (int, float, np.integer, np.floating)):
+        raise _wrong(float, value, where)
+    try:
+        number = float(value)
+    except OverflowError:                # an integer beyond the floats
+        number = math.inf
+    if not math.isfinite(number):
+        raise ParameterError(f"{where} must be a finite number, got {value!r:.40}")
+    return number
+
+
+def _read_text(value: Any, where: str) -> str:
+    if not isinstance(value, str):
+        raise _wrong(str, value, where)
     return value
+
+
+def _read_choice(hint: Any, value: Any, where: str) -> Any:
+    if not any(type(value) is type(a) and value == a for a in get_args(hint)):
+        raise _wrong(hint, value, where)
+    return value
+
+
+def _read_array(hint: Any, value: Any, where: str) -> Any:
+    """A list of numbers (or lists of them) for an array field; the class checks the
+    numbers (:func:`~hybrid_impedance.model.validation.real_numbers`)."""
+    if not isinstance(value, (list, tuple, np.ndarray)):
+        raise _wrong(hint, value, where)
+    return value
+
+
+def _read_tuple(hint: Any, value: Any, where: str) -> tuple[Any, ...]:
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    if not isinstance(value, (list, tuple)):
+        raise _wrong(hint, value, where)
+    args = get_args(hint)
+    if len(args) == 2 and args[1] is Ellipsis:
+        entries = [args[0]] * len(value)
+    elif len(args) != len(value):
+        raise ParameterError(f"{where} must be a list of {len(args)} entries, got "
+                             f"{len(value)}: {value!r:.80}")
+    else:
+        entries = list(args)
+    return tuple(read_value(entry, v, f"{where}[{i}]")
+                 for i, (entry, v) in enumerate(zip(entries, value, strict=True)))
 
 
 def from_dict(cls: type, data: dict, where: str | None = None,
               required: frozenset[str] = frozenset()) -> Any:
-    """Rebuild dataclass ``cls`` from :func:`to_jsonable` output, validating on the way: a
-    field that holds a table or a list must be given one, and the fields ``required`` must
-    be given (the others take their defaults).
+    """Rebuild dataclass ``cls`` from :func:`to_jsonable` output, reading every field strictly
+    by its declared type (:func:`read_value`) within the bounds of :func:`check_bounds`: the
+    fields without a default, and the fields ``required``, must be given (the others take
+    their defaults), and an unknown field is refused.
 
     Parameters
     ----------
     cls : the dataclass.
-    data : its fields (JSON data, nested no deeper than :data:`MAX_DEPTH`).
-    where : the field's name in the messages (default the class's name).
+    data : its fields (JSON data).
+    where : the field's name in the messages, the root of every dotted path (default the
+        class's name).
     required : fields that must be in ``data``.
+
+    Raises
+    ------
+    ParameterError
+        In one line naming the field by its dotted path from ``where``.
     """
     where = where or cls.__name__
+    check_bounds(data, where)
+    return _from_table(cls, data, where, required)
+
+
+def _from_table(cls: type, data: Any, where: str, required: frozenset[str]) -> Any:
+    """:func:`from_dict` below its root (the bounds are checked once, there)."""
     if not isinstance(data, dict):
         raise ParameterError(f"{where} must be given as a table of its fields, "
                              f"got {data!r:.80}")
-    if _depth_exceeds(data, MAX_DEPTH):
-        raise ParameterError(f"{where} nests lists and tables deeper than {MAX_DEPTH} levels; "
-                             "give it as Scenario.to_dict() writes it")
     data = dict(data)
     tag = data.pop("type", None)
     if isinstance(cls, type) and issubclass(cls, Tagged) and tag is not None and (
             not isinstance(tag, str) or tag != cls.tag):
-        raise ParameterError(f"{cls.__name__} has type {cls.tag!r}, not {tag!r:.80}")
+        raise ParameterError(f"{where} has type {cls.tag!r}, not {tag!r:.80}")
     hints = field_hints(cls)
-    names = {f.name for f in dataclasses.fields(cls) if f.init}
+    names, needed = _init_fields(cls)
     unknown = sorted(k for k in data if k not in names)
     if unknown:
         raise ParameterError(f"{where} has no parameter(s) {unknown}; "
                              f"known: {sorted(names)}")
     missing = sorted(required - set(data))
     if missing:
-        optional = sorted(names - required)
+        optional = sorted(set(names) - required)
         raise ParameterError(f"{where} has no {', '.join(repr(m) for m in missing)} "
                              f"section; give every field {cls.__name__}.to_dict() writes"
                              + (f" (only {', '.join(map(repr, optional))} may be left out)"
                                 if optional else ""))
+    missing = [n for n in needed if n not in data]
+    if missing:
+        raise ParameterError(f"{where} has no {', '.join(missing)}; give every field without "
+                             f"a default ({', '.join(needed)})")
+    values = {k: read_value(hints[k], v, f"{where}.{k}") for k, v in data.items()}
     try:
-        return cls(**{k: _build(hints[k], v, f"{where}.{k}") for k, v in data.items()})
+        return cls(**values)
+    except ParameterError as err:
+        raise type(err)(_located(where, str(err), names)) from None
     except TypeError as err:
-        raise ParameterError(f"{cls.__name__}: {err}") from None
+        raise ParameterError(f"{where}: {err}") from None
+
+
+@functools.cache
+def _init_fields(cls: type) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """The init fields of dataclass ``cls`` and those of them without a default."""
+    init = [f for f in dataclasses.fields(cls) if f.init]
+    return (tuple(f.name for f in init),
+            tuple(f.name for f in init if f.default is dataclasses.MISSING
+                  and f.default_factory is dataclasses.MISSING))
+
+
+def _located(where: str, message: str, names: tuple[str, ...]) -> str:
+    """A class's own error ``message`` under the dotted path ``where``: ``where.c1 must be >
+    0`` when it starts with a field's name, else ``where: message``."""
+    head = re.match(r"[A-Za-z_]\w*", message)
+    if head is not None and head[0] in names and message[head.end():head.end() + 1] in " [.":
+        return f"{where}.{message}"
+    return f"{where}: {message}"
+
+
+def checked_call(func: Callable[..., Any], arguments: Mapping[str, Any], where: str) -> Any:
+    """``func(**arguments)`` with every argument read strictly by the annotation of its
+    parameter (:func:`read_value`, within :func:`check_bounds`), for a function called with a
+    file's values (a catalogue scenario): an unknown or missing argument, or a value of the
+    wrong type, is one line naming ``where.NAME``.
+
+    Raises
+    ------
+    ParameterError
+        As :func:`read_value`, and for an argument ``func`` does not take or needs.
+    """
+    check_bounds(dict(arguments), where)
+    hints, names, needed = _signature(func)
+    unknown = sorted(set(arguments) - set(names))
+    if unknown:
+        raise ParameterError(f"{where} has no argument(s) {unknown}; known: {list(names)}")
+    missing = [n for n in needed if n not in arguments]
+    if missing:
+        raise ParameterError(f"{where} needs {', '.join(missing)}")
+    return func(**{k: read_value(hints.get(k, Any), v, f"{where}.{k}")
+                   for k, v in arguments.items()})
+
+
+@functools.cache
+def _signature(func: Callable[..., Any]) -> tuple[dict[str, Any], tuple[str, ...],
+                                                  tuple[str, ...]]:
+    """The annotations, keyword parameters and parameters without a default of ``func``."""
+    parameters = [p for p in inspect.signature(func).parameters.values()
+                  if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)]
+    return (get_type_hints(func), tuple(p.name for p in parameters),
+            tuple(p.name for p in parameters if p.default is inspect.Parameter.empty))

@@ -292,9 +292,9 @@ def _check_metadata(path: Path, metadata: dict[str, Any], arrays: dict[str, np.n
         raise bad(f"its scenario's obstacles is a {type(described).__name__}, not a list")
     for i, data in enumerate(described):
         try:
-            from_dict(BoxObstacle, data, f"obstacle {i}")
+            from_dict(BoxObstacle, data, f"scenario.obstacles[{i}]")
         except ParameterError as err:
-            raise bad(f"its scenario's {err}") from None
+            raise bad(str(err)) from None
     controller = scenario.get("controller", {})
     if not isinstance(controller, dict):
         raise bad(f"its scenario's controller is a {type(controller).__name__}, not a table")
