@@ -31,8 +31,8 @@ from .errors import ParameterError
 from .lookup import before_lookup
 
 __all__ = ["MAX_DEPTH", "MAX_INT", "MAX_ITEMS", "MAX_TEXT", "Tagged", "check_bounds",
-           "checked_call", "describe", "field_hints", "from_dict", "from_tagged", "read_value",
-           "registered", "to_jsonable"]
+           "checked_call", "describe", "field_hints", "from_dict", "from_tagged", "read_arguments",
+           "read_value", "registered", "to_jsonable"]
 
 _REGISTRY: dict[str, dict[str, type]] = {}
 _PROTOCOLS: dict[Any, str] = {}
@@ -316,7 +316,16 @@ def _make_reader(hint: Any) -> Reader:
         return kind
     if _is_array(hint):
         return functools.partial(_read_array, hint)
+    if hint in (dict, Mapping) or get_origin(hint) in (dict, collections.abc.Mapping):
+        return _read_mapping
     return lambda value, where: value
+
+
+def _read_mapping(value: Any, where: str) -> Any:
+    """A table whose keys are free (its entries are read by whoever uses them)."""
+    if not isinstance(value, Mapping):
+        raise ParameterError(f"{where} must be a table, got {value!r:.80}")
+    return value
 
 
 def _read_tagged(hint: Any, value: Any, where: str) -> Any:
@@ -509,16 +518,17 @@ def _located(where: str, message: str, names: tuple[str, ...]) -> str:
     return f"{where}: {message}"
 
 
-def checked_call(func: Callable[..., Any], arguments: Mapping[str, Any], where: str) -> Any:
-    """``func(**arguments)`` with every argument read strictly by the annotation of its
-    parameter (:func:`read_value`, within :func:`check_bounds`), for a function called with a
-    file's values (a catalogue scenario): an unknown or missing argument, or a value of the
-    wrong type, is one line naming ``where.NAME``.
+def read_arguments(func: Callable[..., Any], arguments: Mapping[str, Any], where: str
+                   ) -> dict[str, Any]:
+    """The keyword ``arguments`` of ``func`` (a file's values for a catalogue scenario) read
+    strictly by the annotations of its parameters (:func:`read_value`, within
+    :func:`check_bounds`; a table becomes the dataclass its parameter declares).
 
     Raises
     ------
     ParameterError
-        As :func:`read_value`, and for an argument ``func`` does not take or needs.
+        In one line naming ``where.NAME``: an argument ``func`` does not take, one it needs
+        that is missing, or a value of the wrong type.
     """
     check_bounds(dict(arguments), where)
     hints, names, needed = _signature(func)
@@ -528,8 +538,12 @@ def checked_call(func: Callable[..., Any], arguments: Mapping[str, Any], where: 
     missing = [n for n in needed if n not in arguments]
     if missing:
         raise ParameterError(f"{where} needs {', '.join(missing)}")
-    return func(**{k: read_value(hints.get(k, Any), v, f"{where}.{k}")
-                   for k, v in arguments.items()})
+    return {k: read_value(hints.get(k, Any), v, f"{where}.{k}") for k, v in arguments.items()}
+
+
+def checked_call(func: Callable[..., Any], arguments: Mapping[str, Any], where: str) -> Any:
+    """``func(**arguments)`` with the arguments read by :func:`read_arguments`."""
+    return func(**read_arguments(func, arguments, where))
 
 
 @functools.cache

@@ -9,10 +9,14 @@ A result written without a scenario (built by hand, or by a plant of a user's ow
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any
+
+from ..model.errors import ParameterError
+from ..model.serialization import from_dict
 
 __all__ = ["ObstacleInfo", "RunInfo"]
 
@@ -63,30 +67,37 @@ class RunInfo:
     @classmethod
     def from_metadata(cls, metadata: Mapping[str, Any]) -> RunInfo:
         """The record of a result's ``metadata`` (as :class:`~hybrid_impedance.plant.simulation.
-        Simulator` writes it)."""
+        Simulator` writes it), read by the fields' declared types
+        (:func:`~hybrid_impedance.model.serialization.from_dict`: no coercion).
+
+        Raises
+        ------
+        ParameterError
+            In one line naming the entry (``metadata.control_dt``), for an entry of the wrong
+            type, or obstacle names that do not match the scenario's obstacles.
+        """
         scenario = metadata.get("scenario") or {}
-        described = scenario.get("obstacles") or []
-        names = metadata.get("obstacles", [d.get("name") for d in described])
+        described = scenario.get("obstacles") or [] if isinstance(scenario, Mapping) else []
+        names = metadata.get("obstacles", [_get(d, "name") for d in described])
         boxes = described or [{} for _ in names]
-        axes = metadata.get("task_axes")
-        return cls(
-            engine=metadata.get("engine"), engine_note=metadata.get("engine_note"),
-            control_dt=_number(metadata.get("control_dt")),
-            physics_dt=_number(metadata.get("physics_dt")),
-            wall_time_s=_number(metadata.get("wall_time_s")),
-            task_axes=None if axes is None else tuple(str(a) for a in axes),
-            obstacles=tuple(ObstacleInfo(str(n), d.get("intended_face"), _box(d.get("center")),
-                                         _box(d.get("half_extents")))
-                            for n, d in zip(names, boxes, strict=True)),
-            scenario=MappingProxyType(dict(scenario)))
+        if not isinstance(names, list) or len(names) != len(boxes):
+            raise ParameterError(f"metadata.obstacles must be the names of the "
+                                 f"{len(boxes)} obstacles of its scenario, got {names!r:.80}")
+        info: RunInfo = from_dict(cls, {
+            **{name: metadata.get(name) for name in _ENTRIES},
+            "obstacles": [{"name": n, **{k: _get(d, k) for k in _BOX}}
+                          for n, d in zip(names, boxes, strict=True)],
+            "scenario": scenario}, "metadata")
+        return dataclasses.replace(info, scenario=MappingProxyType(dict(info.scenario)))
 
 
-def _box(value: Any) -> tuple[float, float, float] | None:
-    if value is None:
-        return None
-    x, y, z = (float(v) for v in value)
-    return (x, y, z)
+_ENTRIES = ("engine", "engine_note", "control_dt", "physics_dt", "wall_time_s", "task_axes")
+"""The entries of the metadata that are fields of :class:`RunInfo` as they are."""
+
+_BOX = ("intended_face", "center", "half_extents")
+"""The entries of a scenario's obstacle that are fields of :class:`ObstacleInfo`."""
 
 
-def _number(value: Any) -> float | None:
-    return None if value is None else float(value)
+def _get(table: Any, key: str) -> Any:
+    """``table[key]``, or None where ``table`` is no table or has no such key."""
+    return table.get(key) if isinstance(table, Mapping) else None

@@ -70,6 +70,7 @@ import numpy as np
 from ...model.errors import ParameterError
 from ...model.files import JSON, read_input, read_toml
 from ...model.resources import EXPANSION, check_work
+from ...model.serialization import checked_call
 from .. import catalogue
 from ..scenario import Scenario
 from .parameters import set_parameters
@@ -458,10 +459,7 @@ def _base(spec: Mapping[str, Any], folder: Path) -> Scenario:
         if name not in NAMED_SCENARIOS:
             raise ParameterError(f"[base]: unknown scenario {name!r}; known: "
                                  f"{sorted(NAMED_SCENARIOS)}")
-        try:
-            base = NAMED_SCENARIOS[name](**options)
-        except TypeError as err:
-            raise ParameterError(f"[base]: scenario {name!r}: {err}") from None
+        base = checked_call(NAMED_SCENARIOS[name], options, "[base]")
     else:
         raise ParameterError("[base] needs 'scenario' (a named scenario) or 'file'")
     return set_parameters(base, overrides)

@@ -13,8 +13,12 @@ FILE.toml`` runs one, and the ``[base]`` table of a tuning file has the same for
     payload_mass = 0.25         # kg
     "controller.c1[0]" = 35.5   # 1/s
 
-Every value is checked as the sweeps check it (:func:`~hybrid_impedance.sweep.set_parameters`):
-a wrong name or type is a one-line :class:`~hybrid_impedance.TuningError` naming the file.
+The file is read by :func:`~hybrid_impedance.model.files.read_toml` (a regular file of at most
+1 MiB). The catalogue's arguments are read strictly by the annotations of the catalogue
+function (``contact_aware = "false"`` is refused, not true; a table such as ``impedance = {...}``
+must give every field of its class), and every dotted setting is checked as the sweeps check it
+(:func:`~hybrid_impedance.sweep.set_parameters`): a wrong name or type is a one-line
+:class:`~hybrid_impedance.TuningError` naming the file and the key (``[scenario].blend``).
 """
 
 from __future__ import annotations
@@ -30,6 +34,7 @@ from typing import Any
 from ...control import baselines  # noqa: F401  (registers the baselines' type tags)
 from ...model import files
 from ...model.errors import ParameterError, TuningError
+from ...model.serialization import checked_call, read_arguments
 from ..scenario import Scenario
 from ..sweep.parameters import set_parameters
 from ..sweep.study import NAMED_SCENARIOS
@@ -74,12 +79,19 @@ class ScenarioSpec:
         if not isinstance(settings, Mapping):
             raise TuningError(f"{where}.set must be a table of dotted names, got {settings!r}")
         try:
-            return cls(options.pop("catalogue"), options, settings)
+            spec = cls(options.pop("catalogue"), options, settings)
         except TuningError as err:
             raise TuningError(f"{where}: {err}") from None
+        try:
+            read_arguments(NAMED_SCENARIOS[spec.catalogue], spec.arguments, where)
+        except ParameterError as err:
+            raise TuningError(str(err)) from None
+        return spec
 
     def scenario(self, extra: Mapping[str, Any] | None = None) -> Scenario:
-        """The scenario: the catalogue call, then :attr:`settings`, then ``extra``.
+        """The scenario: the catalogue call (its arguments read strictly by the catalogue
+        function's annotations, :func:`~hybrid_impedance.model.serialization.read_arguments`),
+        then :attr:`settings`, then ``extra``.
 
         Raises
         ------
@@ -87,9 +99,8 @@ class ScenarioSpec:
             For arguments the catalogue refuses, an unknown dotted name or a refused value.
         """
         try:
-            base = NAMED_SCENARIOS[self.catalogue](**self.arguments)
-        except TypeError as err:
-            raise TuningError(f"catalogue scenario {self.catalogue!r}: {err}") from None
+            base = checked_call(NAMED_SCENARIOS[self.catalogue], self.arguments,
+                                f"catalogue scenario {self.catalogue!r}")
         except ParameterError as err:
             raise TuningError(f"catalogue scenario {self.catalogue!r}: {err}") from None
         try:
@@ -111,8 +122,10 @@ def read_toml(path: str | Path) -> dict[str, Any]:
         raise TuningError(str(err)) from None
 
 
-def load_scenario_file(path: str | Path) -> tuple[ScenarioSpec, Scenario]:
-    """The spec and the scenario of a scenario file (format in the module docstring).
+def load_scenario_file(path: str | Path, extra: Mapping[str, Any] | None = None
+                       ) -> tuple[ScenarioSpec, Scenario]:
+    """The spec and the scenario of a scenario file (format in the module docstring), with the
+    dotted settings ``extra`` applied last (the command line's overrides).
 
     Raises
     ------
@@ -128,7 +141,7 @@ def load_scenario_file(path: str | Path) -> tuple[ScenarioSpec, Scenario]:
                           f"arguments, and [scenario.set]); found {sorted(data)}")
     spec = ScenarioSpec.from_table(data["scenario"], f"{path} [scenario]")
     try:
-        return spec, spec.scenario()
+        return spec, spec.scenario(extra)
     except TuningError as err:
         raise TuningError(f"{path}: {err}") from None
 

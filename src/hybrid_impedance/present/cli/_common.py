@@ -22,21 +22,42 @@ from ...model.errors import ParameterError, RobotModelError, one_line
 from ...model.files import JSON, read_input
 
 __all__ = ["scheduler_client", "SCHEDULER_TIMEOUT", "positive_count", "positive_number",
-           "non_negative", "reject_options", "check_robot", "wall_arms", "bundled_arms",
-           "cli_words"]
+           "non_negative", "non_negative_integer", "joint_names", "reject_options",
+           "check_robot", "wall_arms", "bundled_arms", "cli_words"]
 
 _PACKAGE = Path(__file__).resolve().parents[2]
 WALL_ARMS_FILE = _PACKAGE / "data" / "wall_arms.json"
 """Which example-robot-data arms run the wall scenario (``scripts/wall_arms.py`` writes it)."""
 
 
+_DECIMAL = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
+"""A number as a flag's value: decimal digits (no "inf", "nan", "1_000", blanks or hexadecimal,
+which Python's float() takes)."""
+
+_WHOLE = re.compile(r"[+-]?[0-9]+")
+"""A whole number as a flag's value: ASCII digits (no "1_000", blanks or other scripts' digits,
+which Python's int() takes)."""
+
+MAX_WHOLE = 2**63 - 1
+"""The largest whole number a flag takes (a seed: what a 64-bit integer holds)."""
+
+
 def _number(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not _DECIMAL.fullmatch(text):
+        raise argparse.ArgumentTypeError(f"not a number: {text!r} (write it in decimal, "
+                                         "e.g. 0.5 or 2e-3)")
+    value = float(text)
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"must be finite, got {text}")
+    return value
+
+
+def _whole(text: str) -> int:
+    if not _WHOLE.fullmatch(text):
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}")
+    value = int(text)
+    if abs(value) > MAX_WHOLE:
+        raise argparse.ArgumentTypeError(f"must be at most 2**63 - 1, got {text}")
     return value
 
 
@@ -58,13 +79,32 @@ def non_negative(text: str) -> float:
 
 def positive_count(text: str) -> int:
     """An argparse type: a whole number ≥ 1 (a count of workers, trials, points)."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+    value = _whole(text)
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
     return value
+
+
+def non_negative_integer(text: str) -> int:
+    """An argparse type: a whole number ≥ 0 (a seed)."""
+    value = _whole(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
+    return value
+
+
+def joint_names(text: str) -> tuple[str, ...] | str:
+    """An argparse type for ``--lock``: ``auto``, ``none`` (no joint: ``()``) or
+    comma-separated joint names, none of them empty."""
+    if text == "auto":
+        return "auto"
+    if text == "none":
+        return ()
+    names = tuple(name.strip() for name in text.split(","))
+    if not all(names):
+        raise argparse.ArgumentTypeError(f"{text!r} has an empty joint name; give names "
+                                         "separated by commas, auto or none")
+    return names
 
 
 def reject_options(args: argparse.Namespace, flags: dict[str, str], where: str,

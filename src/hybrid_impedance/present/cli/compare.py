@@ -25,7 +25,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from ._common import non_negative, positive_number, reject_options
+from ._common import non_negative, non_negative_integer, positive_number, reject_options
 
 __all__ = ["add_parser", "run"]
 
@@ -52,7 +52,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser.add_argument("--duration", type=positive_number, default=None, metavar="SECONDS",
                         help="simulated time (default: 20 s joint-space, 10 s contact and "
                              "engines)")
-    parser.add_argument("--seed", type=int, default=0, help="sensor-noise seed (default: 0)")
+    parser.add_argument("--seed", type=non_negative_integer, default=0,
+                        help="sensor-noise seed (default: 0)")
     parser.add_argument("--blend", type=non_negative, default=None, metavar="SECONDS",
                         help="contact and engines only: blend the reference in from the start "
                              "pose over SECONDS (default: 0, the literal scenario; 1 s is the "

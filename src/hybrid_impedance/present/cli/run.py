@@ -4,6 +4,13 @@
 
 A run that diverges still writes what it has (its samples up to then, the plots and the replay,
 marked) and exits with status 1; options of the other scenario are refused.
+
+With a scenario file (``run FILE.toml``) every flag either overrides the file or is refused,
+never dropped: ``--duration`` and ``--seed`` override the file's (they are applied after its
+``[scenario.set]``, to both runs of the pair); ``--contact-aware`` and the options of ``thesis``
+and ``wall`` (``--blend``, ``--robot``, ...) are refused, since the file's ``[scenario]`` table
+says them (``contact_aware = true``); ``--engine``, ``--memory-limit``, ``--out``,
+``--no-plots`` and ``--no-replay`` apply as to any run.
 """
 
 from __future__ import annotations
@@ -14,7 +21,14 @@ from pathlib import Path
 from typing import Any
 
 from ...model.errors import ParameterError
-from ._common import check_robot, non_negative, positive_number, reject_options
+from ._common import (
+    check_robot,
+    joint_names,
+    non_negative,
+    non_negative_integer,
+    positive_number,
+    reject_options,
+)
 
 __all__ = ["add_parser", "run"]
 
@@ -39,12 +53,16 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser.add_argument("--out", type=Path, default=Path("out"), metavar="DIR",
                         help="output folder (default: ./out)")
     parser.add_argument("--duration", type=positive_number, default=None, metavar="SECONDS",
-                        help="simulated time, s (default: 10 for thesis, 5 for wall)")
-    parser.add_argument("--seed", type=int, default=0, help="sensor-noise seed (default: 0)")
+                        help="simulated time, s (default: 10 for thesis, 5 for wall, the "
+                             "file's for FILE.toml, which this overrides)")
+    parser.add_argument("--seed", type=non_negative_integer, default=None,
+                        help="sensor-noise seed (default: 0, or the file's for FILE.toml, "
+                             "which this overrides)")
     parser.add_argument("--contact-aware", action="store_true",
                         help="run the contact-aware ABSMC-PID (sensed selection and approach "
                              "shaping) against the constant c_2, and the literal variable c_2 "
-                             "for first_contact.png")
+                             "for first_contact.png (not with FILE.toml: write "
+                             "contact_aware = true in its [scenario])")
     parser.add_argument("--engine", default="python", metavar="NAME",
                         help="python (the reference; default), compiled or mujoco where "
                              "installed, or auto (the fastest that can run the scenario)")
@@ -65,7 +83,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                       help="payload mass, kg (default: 0.5)")
     wall.add_argument("--ee-frame", default=None, metavar="FRAME",
                       help="end-effector frame (default: picked by name)")
-    wall.add_argument("--lock", default=None, metavar="JOINTS",
+    wall.add_argument("--lock", type=joint_names, default=None, metavar="JOINTS",
                       help="comma-separated joints to lock, 'auto' (those named *finger* or "
                            "*gripper*; default) or 'none'")
     wall.add_argument("--pose", action="store_true",
@@ -76,8 +94,12 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 def run(args: argparse.Namespace) -> int:
     """Execute the ``run`` subcommand parsed by :func:`add_parser`; returns the exit status."""
     if args.scenario.endswith(".toml"):
-        reject_options(args, {**_WALL_ONLY, **_THESIS_ONLY}, "'run FILE.toml' (the file "
-                       "says the scenario)", "the file's [base] table")
+        reject_options(args, {**_WALL_ONLY, **_THESIS_ONLY}, "'run FILE.toml' (the file's "
+                       "[scenario] table says the scenario)", "'run thesis' and 'run wall'")
+        if args.contact_aware:
+            raise ParameterError("--contact-aware does not apply to 'run FILE.toml': write "
+                                 "contact_aware = true in the file's [scenario] table, or "
+                                 "drop the flag")
         return _run_file(args)
     if args.scenario not in ("thesis", "wall"):
         raise ParameterError(f"unknown scenario {args.scenario!r}: give thesis, wall or a "
@@ -95,18 +117,17 @@ def run(args: argparse.Namespace) -> int:
         check_robot(args.robot or "panda")
     from ..reports import PairDiverged, Progress, run_thesis, run_wall
 
+    seed = 0 if args.seed is None else args.seed
     try:
         if args.scenario == "thesis":
             report, table = run_thesis(args.out, args.duration or 10.0, args.blend or 0.0,
-                                       args.seed, Progress, args.memory_limit, args.engine,
+                                       seed, Progress, args.memory_limit, args.engine,
                                        args.contact_aware, not args.no_plots,
                                        not args.no_replay)
         else:
-            lock = ("auto" if args.lock in (None, "auto") else () if args.lock == "none"
-                    else tuple(args.lock.split(",")))
             report, table = run_wall(args.out, args.robot or "panda", args.duration or 5.0,
-                                     args.seed, 0.5 if args.payload is None else args.payload,
-                                     args.ee_frame, lock, args.pose, Progress,
+                                     seed, 0.5 if args.payload is None else args.payload,
+                                     args.ee_frame, args.lock or "auto", args.pose, Progress,
                                      args.memory_limit, args.engine, args.contact_aware,
                                      not args.no_plots, not args.no_replay)
     except PairDiverged as err:
@@ -134,16 +155,21 @@ def _table(scenario: str, report: Any) -> str:
 
 
 def _run_file(args: argparse.Namespace) -> int:
-    """``run FILE.toml``: the file's scenario (the "variable" run) against its catalogue's
-    constant c_2 with the thesis gains on the same scenario (same arm, seed, payload and
-    duration), with the files ``run wall`` writes."""
+    """``run FILE.toml``: the file's scenario (the "variable" run; ``--duration`` and
+    ``--seed`` override the file's) against its catalogue's constant c_2 with the thesis gains
+    on the same scenario (same arm, seed, payload and duration), with the files ``run wall``
+    writes."""
     from ...experiments.sweep.study import NAMED_SCENARIOS
     from ...experiments.tune.scenario_file import load_scenario_file
+    from ...model.serialization import checked_call
     from ..reports import Progress, run_pair, wall_table
 
-    spec, scenario = load_scenario_file(args.scenario)
-    constant = NAMED_SCENARIOS[spec.catalogue](
-        **{**spec.arguments, "variable_c2": False, "contact_aware": False}).controller
+    overrides = {name: value for name, value in (("duration", args.duration),
+                                                 ("seed", args.seed)) if value is not None}
+    spec, scenario = load_scenario_file(args.scenario, overrides)
+    constant = checked_call(NAMED_SCENARIOS[spec.catalogue],
+                            {**spec.arguments, "variable_c2": False, "contact_aware": False},
+                            "[scenario]").controller
     pair = {"variable": scenario, "constant": scenario.replace(controller=constant)}
     report = run_pair(pair, args.out, Progress, memory_limit=args.memory_limit,
                       engine=args.engine, write_plots=not args.no_plots,
