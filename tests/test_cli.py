@@ -127,7 +127,8 @@ def test_help_states_the_defaults_without_markup_and_loads_nothing_heavy():
         assert ":func:" not in run.stdout and "``" not in run.stdout
     text = " ".join(_cli("run", "--help").stdout.split())
     assert "(default: panda;" in text and "(default: ./out)" in text
-    assert "(default: 10 for thesis, 5 for wall)" in text
+    assert ("(default: 10 for thesis, 5 for wall, the file's for FILE.toml, which this "
+            "overrides)") in text
 
 
 def test_the_sweep_help_states_the_studys_default_bound():

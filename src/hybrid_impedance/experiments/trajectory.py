@@ -84,8 +84,11 @@ class CosineTrajectory(TrajectorySpec, tag="cosine"):
         super().__post_init__()
         p = _vector("offset", self.offset).size
         for name in ("offset", "amplitude", "angular_frequency", "phase"):
-            arr = np.broadcast_to(_vector(name, getattr(self, name)), (p,))
-            object.__setattr__(self, name, tuple(float(a) for a in arr))
+            arr = _vector(name, getattr(self, name))
+            if arr.size not in (1, p):
+                raise ParameterError(f"{name} has {arr.size} entries but offset has {p}; give "
+                                     f"{p} (one per coordinate) or one for all")
+            object.__setattr__(self, name, tuple(float(a) for a in np.broadcast_to(arr, (p,))))
 
     def sample(self, t: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         t = np.asarray(t, dtype=float)[:, None]
