@@ -203,3 +203,80 @@ def test_set_parameters_refuses_the_same_kinds_by_dotted_name():
         with pytest.raises(ParameterError) as caught:
             set_parameters(base, {name: value})
         assert str(caught.value) == message
+
+
+# ---------------------------------------------------------------------- files and flags
+def _scenario_file(tmp_path, arguments: str, settings: str = "") -> str:
+    path = tmp_path / "scenario.toml"
+    path.write_text(f'[scenario]\ncatalogue = "thesis"\nduration = 0.02\n{arguments}\n'
+                    f"[scenario.set]\n{settings}\n")
+    return str(path)
+
+
+@pytest.mark.parametrize("argument, message", [
+    ('contact_aware = "false"', "[scenario].contact_aware must be true or false, got 'false'"),
+    ("contact_aware = 0", "[scenario].contact_aware must be true or false, got 0"),
+    ('blend = "x"', "[scenario].blend must be a number, got 'x'"),
+    ("seed = 1.0", "[scenario].seed must be a whole number, got 1.0"),
+    ("radius = nan", "[scenario] has no argument(s) ['radius']; known: ['variable_c2', "
+                     "'blend', 'duration', 'seed', 'contact_aware']"),
+    ("blend = inf", "[scenario].blend must be a finite number, got inf"),
+    ("speed = 2", "[scenario] has no argument(s) ['speed']; known: ['variable_c2', 'blend', "
+                  "'duration', 'seed', 'contact_aware']"),
+])
+def test_a_catalogue_argument_in_a_scenario_file_is_read_by_its_type(tmp_path, capsys,
+                                                                     argument, message):
+    path = _scenario_file(tmp_path, argument)
+    assert main(["run", path, "--out", str(tmp_path / "out")]) == 1
+    assert capsys.readouterr().err == f"hybrid-impedance run: error: {path} {message}\n"
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_catalogue_argument_in_a_study_file_is_read_by_its_type(tmp_path):
+    path = tmp_path / "study.toml"
+    path.write_text('[base]\nscenario = "thesis"\ncontact_aware = "false"\n[[sweep]]\n'
+                    'name = "a"\n[sweep.grid]\nseed = [0]\n')
+    with pytest.raises(ParameterError) as caught:
+        load_study(path)
+    assert str(caught.value) == "[base].contact_aware must be true or false, got 'false'"
+
+
+def test_run_file_takes_duration_and_seed_as_overrides_of_the_file(tmp_path, capsys):
+    from hybrid_impedance.plant.result import SimulationResult
+
+    path = _scenario_file(tmp_path, "", "seed = 3")
+    out = tmp_path / "out"
+    assert main(["run", path, "--duration", "0.01", "--seed", "7", "--no-plots",
+                 "--no-replay", "--out", str(out)]) == 0
+    for run in ("variable", "constant"):
+        simulation = SimulationResult.load(out / f"{run}.npz").info.scenario["simulation"]
+        assert (simulation["duration"], simulation["seed"]) == (0.01, 7)
+
+
+@pytest.mark.parametrize("flag, message", [
+    (["--contact-aware"], "--contact-aware does not apply to 'run FILE.toml': write "
+                          "contact_aware = true in the file's [scenario] table, or drop the "
+                          "flag"),
+    (["--blend", "1"], "--blend applies to 'run thesis' and 'run wall' only, not to 'run "
+                       "FILE.toml' (the file's [scenario] table says the scenario); drop it"),
+])
+def test_run_file_refuses_a_flag_the_file_says(tmp_path, capsys, flag, message):
+    path = _scenario_file(tmp_path, "")
+    assert main(["run", path, *flag, "--out", str(tmp_path / "out")]) == 1
+    assert capsys.readouterr().err == f"hybrid-impedance run: error: {message}\n"
+
+
+@pytest.mark.parametrize("flag, text, message", [
+    ("--seed", "1_0", "not a whole number: '1_0'"),
+    ("--seed", "-1", "must be >= 0, got -1"),
+    ("--seed", "٣", "not a whole number: '٣'"),
+    ("--duration", "inf", "not a number: 'inf' (write it in decimal, e.g. 0.5 or 2e-3)"),
+    ("--duration", "1_0", "not a number: '1_0' (write it in decimal, e.g. 0.5 or 2e-3)"),
+    ("--lock", "a,,b", "'a,,b' has an empty joint name; give names separated by commas, auto "
+                       "or none"),
+])
+def test_a_flag_value_is_not_coerced(tmp_path, capsys, flag, text, message):
+    scenario = "wall" if flag == "--lock" else "thesis"
+    assert main(["run", scenario, flag, text, "--out", str(tmp_path / "out")]) == 1
+    assert capsys.readouterr().err == (f"hybrid-impedance run: error: argument {flag}: "
+                                       f"{message}; see 'hybrid-impedance run --help'\n")

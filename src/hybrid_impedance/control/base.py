@@ -151,7 +151,8 @@ class ControllerParams(Tagged, family="controller"):
         ParameterError
             If the annotations name a type that cannot be resolved.
         """
-        return _checks(cls)
+        klass: type = cls                 # the class object, hashable (mypy sees __hash__)
+        return _checks(klass)
 
     def theorem6_margins(self, diagnostics: Mapping[str, FloatArray]
                          ) -> tuple[FloatArray, FloatArray] | None:

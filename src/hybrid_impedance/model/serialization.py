@@ -337,6 +337,7 @@ def _read_tagged(hint: Any, value: Any, where: str) -> Any:
         concrete = resolve_tagged(hint, value)
     except ParameterError as err:
         raise ParameterError(f"{where}: {err}") from None
+    assert concrete is not None                   # _make_reader saw a family
     return _from_table(concrete, value, where, frozenset())
 
 

@@ -190,7 +190,8 @@ def _read_npz(path: Path, handle: BinaryIO) -> tuple[Any, dict[str, np.ndarray]]
         raise ResultFileError(f"{path} is a single NumPy array, not a hybrid-impedance "
                               "result; give a .npz written by 'run'")
     with npz:
-        unpacked = sum(info.file_size for info in npz.zip.infolist())
+        members = npz.zip.infolist() if npz.zip is not None else []
+        unpacked = sum(int(info.file_size) for info in members)
         if unpacked > RESULT.limit:
             raise ResourceLimitError(f"{path} unpacks to {unpacked / MiB:.1f} MiB; "
                                      f"{RESULT.what} is read up to {RESULT.limit / MiB:g} "
