@@ -104,6 +104,13 @@ METADATA = {
     "task axes of another task": (_set("task_axes", ["q1", "q2"]),
                                   "task_axes = ['q1', 'q2'] in its metadata; expected 3 axis "
                                   "names"),
+    "an engine as a number": (_set("engine", 5),
+                              "metadata.engine must be a string or none, got 5"),
+    "a wall time as text": (_set("wall_time_s", "1 s"),
+                            "metadata.wall_time_s must be a number or none, got '1 s'"),
+    "an obstacle centre of two": (_set("scenario/obstacles/0/center", [0.1, 0.2]),
+                                  "scenario.obstacles[0].center must be a list of 3 entries, "
+                                  "got 2: [0.1, 0.2]"),
 }
 
 
@@ -157,6 +164,10 @@ SERIES = {
                           "series 'x' has 4 columns, not 3"),
     "q and q_measured of other robots": (lambda s: {"q_measured": np.zeros((20, 7))},
                                          "series 'q_measured' has 7 columns but 'q' has 3"),
+    "a contact face out of range": (lambda s: {"contact_face": np.where(
+        np.arange(20)[:, None] == 4, 9, _series(s, "contact_face")).astype(np.int8)},
+        "series 'contact_face' holds 9 at sample 4 (obstacle 0); a face is -1 (none) or 0 to "
+        "5 (-x, +x, -y, +y, -z, +z)"),
     "float contact faces": (lambda s: {"contact_face": np.zeros((20, 2))},
                             "series 'contact_face' has dtype float64 and shape (20, 2); "
                             "expected 20 rows of real numbers"),

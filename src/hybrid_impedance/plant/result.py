@@ -19,7 +19,7 @@ from ..model.errors import ParameterError, ResourceLimitError, ResultFileError, 
 from ..model.files import RESULT, MiB, atomic_write, open_input
 from ..model.interfaces import FloatArray
 from ..model.serialization import from_dict
-from .contact import BoxObstacle
+from .contact import FACE_NAMES, BoxObstacle
 from .run_info import RunInfo
 
 __all__ = ["SimulationResult", "FORMAT", "FORMAT_VERSION", "atomic_write", "writable_folder"]
@@ -247,6 +247,13 @@ def _check_series(path: Path, arrays: dict[str, np.ndarray]) -> None:
             row = int(np.flatnonzero(~np.isfinite(a).reshape(len(a), -1).all(axis=1))[0])
             raise ResultFileError(f"{path}: series {name!r} is not finite at sample {row} "
                                   f"(t = {t[row]:g} s); {_AGAIN}")
+    faces = arrays["contact_face"]
+    outside = (faces < -1) | (faces >= len(FACE_NAMES))
+    if np.any(outside):
+        row, column = (int(k[0]) for k in np.nonzero(outside))
+        raise ResultFileError(f"{path}: series 'contact_face' holds {faces[row, column]} at "
+                              f"sample {row} (obstacle {column}); a face is -1 (none) or 0 to "
+                              f"{len(FACE_NAMES) - 1} ({', '.join(FACE_NAMES)}); {_AGAIN}")
     steps = np.diff(t)
     if np.any(steps <= 0):
         k = int(np.flatnonzero(steps <= 0)[0])
@@ -327,6 +334,10 @@ def _check_metadata(path: Path, metadata: dict[str, Any], arrays: dict[str, np.n
     if axes is not None and not (isinstance(axes, list) and len(axes) == p
                                  and all(isinstance(a, str) for a in axes)):
         raise bad(f"task_axes = {axes!r:.60} in its metadata; expected {p} axis names")
+    try:
+        RunInfo.from_metadata(metadata)          # every entry it reads, by its declared type
+    except ParameterError as err:
+        raise bad(str(err)) from None
 
 
 def writable_folder(folder: str | Path, flag: str = "--out") -> Path:
