@@ -443,3 +443,13 @@ def test_no_module_reads_a_file_but_through_the_opener():
                 direct.append(f"{where}:{line} {name}()")
     assert direct == [], ("read these files with model.files.open_input / read_input / "
                           f"read_toml instead: {direct}")
+
+
+@pytest.mark.parametrize("command", ["run", "sweep"])
+def test_an_out_name_longer_than_the_file_system_allows_is_one_line(tmp_path, capsys, command):
+    long = tmp_path / ("a" * 300)
+    target = "thesis" if command == "run" else str(_study_file(tmp_path))
+    assert main([command, target, "--out", str(long)]) == 1
+    last = capsys.readouterr().err.splitlines()[-1]       # after the sweep's header line
+    assert last.startswith(f"hybrid-impedance {command}: error: File name too long: ")
+    assert last.endswith("; check the path and its permissions")

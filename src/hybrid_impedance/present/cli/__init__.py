@@ -15,6 +15,7 @@ left empty is removed.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 from types import ModuleType
@@ -52,12 +53,12 @@ def _parser() -> argparse.ArgumentParser:
 
 def _new_folder(args: argparse.Namespace) -> Path | None:
     """The ``--out`` folder of the command if it does not exist yet."""
-    out = getattr(args, "out", None)
-    return out if isinstance(out, Path) and not out.exists() else None
+    out = getattr(args, "out", None)          # os.path: a name too long is no error here
+    return out if isinstance(out, Path) and not os.path.lexists(out) else None
 
 
 def _remove_if_empty(folder: Path | None) -> None:
-    if folder is not None and folder.is_dir() and not any(folder.iterdir()):
+    if folder is not None and os.path.isdir(folder) and not any(folder.iterdir()):
         folder.rmdir()
 
 
