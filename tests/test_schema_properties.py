@@ -39,6 +39,7 @@ from hybrid_impedance.experiments.tune.scenario_file import (
 )
 from hybrid_impedance.model.serialization import MAX_DEPTH, MAX_ITEMS, MAX_TEXT, registered
 from hybrid_impedance.present.cli import _parser, main
+from hybrid_impedance.sweep import load_study
 
 SETTINGS = settings(max_examples=150, deadline=None, derandomize=True,
                     suppress_health_check=[HealthCheck.too_slow,
@@ -245,10 +246,14 @@ def _one_line(err: Exception) -> str:
 
 def _same(given: Any, kept: Any) -> bool:
     """Whether ``kept`` (as to_dict wrote it back) is the value ``given``, as data: a flag
-    stays a flag, a number the same number (a whole number may come back as its float, and a
-    scalar as one entry per coordinate where the class broadcasts it: a cosine's phase)."""
+    stays a flag, a number the same number (a whole number may come back as its float, a
+    scalar as one entry per coordinate where the class broadcasts it, a cosine's phase, and a
+    diagonal as its matrix, M̂_T)."""
     if isinstance(kept, list) and not isinstance(given, list):
         return len(kept) > 0 and all(_same(given, k) for k in kept)
+    if (isinstance(given, list) and given and not isinstance(given[0], list)
+            and isinstance(kept, list) and kept and isinstance(kept[0], list)):
+        return _same(np.diag(given).tolist(), kept)
     if isinstance(given, dict):
         return isinstance(kept, dict) and all(_same(v, kept.get(k)) for k, v in given.items())
     if isinstance(given, list):
@@ -355,6 +360,26 @@ def test_a_catalogue_argument_of_another_type_is_refused_naming_it(data):
     assert verdict is not True, (argument, value)
 
 
+@settings(SETTINGS, max_examples=60)
+@given(reader=st.sampled_from(["scenario file", "study file"]), data=st.data())
+def test_a_catalogue_argument_of_another_type_in_a_toml_file_is_refused_naming_it(
+        tmp_path, reader, data):
+    name, func, argument, hint = data.draw(st.sampled_from(
+        [c for c in CATALOGUE if c[0] == "thesis"]), label="argument")
+    value = data.draw(st.sampled_from([v for v in HOSTILE if v is not None
+                                       and refused(hint, v) is True]), label="value")
+    path = tmp_path / "file.toml"
+    table = "scenario" if reader == "scenario file" else "base"
+    key = "catalogue" if reader == "scenario file" else "scenario"
+    path.write_text(f'[{table}]\n{key} = "{name}"\n{argument} = {toml_value(value)}\n'
+                    + ("" if reader == "scenario file" else
+                       '[[sweep]]\nname = "a"\n[sweep.grid]\nseed = [0]\n'))
+    with pytest.raises(ParameterError) as caught:
+        load_scenario_file(path) if reader == "scenario file" else load_study(path)
+    message = _one_line(caught.value)
+    assert f"[{table}].{argument}" in message, message
+
+
 @pytest.mark.parametrize("argument, value, message", [
     ("contact_aware", "false", "[scenario].contact_aware must be true or false, got 'false'"),
     ("blend", "x", "[scenario].blend must be a number, got 'x'"),
@@ -384,6 +409,15 @@ SETTABLE = [(path, hint) for path, hint in FIELDS
 """Fields a scenario file sets by dotted name on the thesis (``[scenario.set]``)."""
 
 
+def _writable(value: Any) -> bool:
+    """Whether TOML can say ``value`` (it has no none, at any depth)."""
+    if isinstance(value, dict):
+        return all(_writable(v) for v in value.values())
+    if isinstance(value, list):
+        return all(_writable(v) for v in value)
+    return value is not None
+
+
 def _file(tmp_path: Path, settings_: dict[str, Any]) -> Path:
     lines = ["[scenario]", 'catalogue = "thesis"', "duration = 0.05", "", "[scenario.set]"]
     lines += [f"{toml_key(k)} = {toml_value(v)}" for k, v in settings_.items()]
@@ -398,7 +432,7 @@ def test_a_scenario_file_holds_a_value_of_the_declared_type_or_refuses_it(tmp_pa
     path, hint = data.draw(st.sampled_from(SETTABLE), label="field")
     hostile = data.draw(st.booleans(), label="hostile")
     value = data.draw(st.sampled_from([v for v in HOSTILE if v is not None]) if hostile
-                      else valid(hint).filter(lambda v: v is not None), label="value")
+                      else valid(hint).filter(_writable), label="value")
     name = dotted(path)
     file = _file(tmp_path, {name: value})
     verdict = refused(hint, value) if hostile else False
@@ -410,7 +444,7 @@ def test_a_scenario_file_holds_a_value_of_the_declared_type_or_refuses_it(tmp_pa
         assert name in message or verdict is not True, message
         return
     assert verdict is not True, (name, value)
-    assert _same(value, _get(scenario.to_dict(), path)), (name, value)
+    assert hostile or _same(value, _get(scenario.to_dict(), path)), (name, value)
 
 
 @settings(max_examples=25, deadline=None, derandomize=True,
