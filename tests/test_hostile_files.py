@@ -8,6 +8,7 @@ import io
 import json
 import os
 import signal
+import socket
 import stat
 import subprocess
 import sys
@@ -302,13 +303,16 @@ def _inputs(tmp_path: Path) -> dict[str, Path]:
     folder.mkdir()
     (tmp_path / "zero.toml").symlink_to("/dev/zero")
     (tmp_path / "to-fifo.toml").symlink_to(fifo)
+    sock = tmp_path / "socket.toml"
+    with socket.socket(socket.AF_UNIX) as server:
+        server.bind(str(sock))
     return {"fifo": fifo, "folder": folder, "zero": tmp_path / "zero.toml",
-            "to-fifo": tmp_path / "to-fifo.toml"}
+            "to-fifo": tmp_path / "to-fifo.toml", "socket": sock}
 
 
 _NOT_REGULAR = {"fifo": "is a FIFO (named pipe)", "folder": "is a folder",
                 "zero": "(a link to /dev/zero) is a character device",
-                "to-fifo": "is a FIFO (named pipe)"}
+                "to-fifo": "is a FIFO (named pipe)", "socket": "is a socket"}
 
 
 @pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs FIFOs")

@@ -227,8 +227,8 @@ def _deep(levels: int):
 
 
 FROM_DICT = {
-    "obstacles as a string": ({"obstacles": "abc"}, "scenario.obstacles must be a list, got "
-                                                    "'abc'"),
+    "obstacles as a string": ({"obstacles": "abc"}, "scenario.obstacles must be a list of "
+                                                    "tables of BoxObstacle fields, got 'abc'"),
     "simulation as a string": ({"simulation": "fast"}, "scenario.simulation must be a table of "
                                                        "SimulationParams fields, got 'fast'"),
     "sensors as a list": ({"sensors": [1]}, "scenario.sensors must be a table of SensorParams "

@@ -234,9 +234,7 @@ def describe(hint: Any) -> str:
     if get_origin(hint) is tuple:
         args = get_args(hint)
         if len(args) == 2 and args[1] is Ellipsis:
-            entries = describe(args[0])
-            return "a list" + ("" if entries.startswith(("a table", "a list")) else
-                               " of " + entries.replace("a ", "", 1) + "s")
+            return _list_of(describe(args[0]))
         return f"a list of {len(args)} entries"
     if _is_array(hint):
         return "a number or a list of numbers"
@@ -246,6 +244,16 @@ def describe(hint: Any) -> str:
     if _is_table(hint):
         return f"a table of {hint.__name__} fields"
     return _NAMES.get(hint, getattr(hint, "__name__", str(hint)))
+
+
+def _list_of(entries: str) -> str:
+    """"a list of strings" for the entries "a string", "a list of tables of X fields" for "a
+    table of X fields"."""
+    if entries.startswith("a table"):
+        return "a list of tables" + entries[len("a table"):]
+    if entries.startswith("a ") and " or " not in entries and " of " not in entries:
+        return f"a list of {entries[2:]}s"
+    return f"a list, each entry {entries}"
 
 
 def _same_kind(hint: Any, value: Any) -> bool:
