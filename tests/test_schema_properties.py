@@ -19,6 +19,7 @@ import copy
 import dataclasses
 import inspect
 import math
+import re
 import types
 import typing
 from pathlib import Path
@@ -466,19 +467,27 @@ def test_the_command_line_refuses_a_file_value_of_another_type_in_one_line(tmp_p
 PARSER = _parser()
 
 
-@settings(max_examples=200, deadline=None, derandomize=True,
+FLAGS = {"--duration": (["run", "thesis"], float), "--seed": (["run", "thesis"], int),
+         "--blend": (["run", "thesis"], float), "--fps": (["replay", "r.npz"], float),
+         "--workers": (["sweep", "s.toml", "--out", "o"], int),
+         "--max-points": (["sweep", "s.toml", "--out", "o"], int)}
+"""Flags whose values are numbers: the command before them and the number's type."""
+
+
+@settings(max_examples=300, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(flag=st.sampled_from(["--duration", "--seed", "--blend"]),
+@given(flag=st.sampled_from(sorted(FLAGS)),
        text=st.one_of(st.text(max_size=12), st.from_regex(r"[+-]?[0-9]{1,4}(\.[0-9]*)?",
                                                           fullmatch=True)))
 def test_a_flag_value_is_read_exactly_or_refused_in_one_line(flag, text, capsys):
+    command, kind = FLAGS[flag]
     try:
-        args = PARSER.parse_args(["run", "thesis", flag, text])
+        args = PARSER.parse_args([*command, flag, text])
     except SystemExit as done:
         err = capsys.readouterr().err
         assert done.code == 1 and err.count("\n") == 1 and f"argument {flag}" in err, err
         return
-    value = getattr(args, flag[2:])
-    ascii_number = text.strip("+-").replace(".", "", 1).isdigit() and text.isascii()
-    assert ascii_number, (flag, text, value)
-    assert value == (int(text) if flag == "--seed" else float(text))
+    value = getattr(args, flag[2:].replace("-", "_"))
+    grammar = (r"[+-]?[0-9]+" if kind is int
+               else r"[+-]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?")
+    assert re.fullmatch(grammar, text) and value == kind(text), (flag, text, value)
