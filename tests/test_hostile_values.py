@@ -280,3 +280,20 @@ def test_a_flag_value_is_not_coerced(tmp_path, capsys, flag, text, message):
     assert main(["run", scenario, flag, text, "--out", str(tmp_path / "out")]) == 1
     assert capsys.readouterr().err == (f"hybrid-impedance run: error: argument {flag}: "
                                        f"{message}; see 'hybrid-impedance run --help'\n")
+
+
+@pytest.mark.parametrize("call, message", [
+    (lambda: scenarios.thesis(contact_aware="false"),
+     "thesis().contact_aware must be true or false, got 'false'"),
+    (lambda: scenarios.thesis(0.0), "thesis().variable_c2 must be true or false, got 0.0"),
+    (lambda: scenarios.thesis(duration="1"), "thesis().duration must be a number, got '1'"),
+    (lambda: scenarios.wall(locked_joints=5),
+     "wall().locked_joints must be a list of strings or a string, got 5"),
+    (lambda: scenarios.wall(impedance={"inertia": 1.0}),
+     "wall().impedance has no damping, stiffness; give every field without a default "
+     "(inertia, damping, stiffness)"),
+])
+def test_the_catalogue_reads_its_arguments_by_their_annotations(call, message):
+    with pytest.raises(ParameterError) as caught:
+        call()
+    assert str(caught.value) == message

@@ -17,6 +17,10 @@ Defaults chosen where docs/method.md §7 leaves the choice open (each is a param
 * the intended faces: the surface's top ("+z") and the wall's face towards the arm ("+x");
   the impact metrics count only contacts there.
 
+Their arguments are read strictly by their annotations (:func:`~hybrid_impedance.model.
+serialization.strict_arguments`): ``thesis(contact_aware="false")`` is a one-line
+:class:`~hybrid_impedance.ParameterError`, not a truthy flag.
+
 ``contact_aware=True`` gives the best contact-aware configuration of ABSMC-PID found by
 ``studies/contact_aware.toml`` (:func:`contact_aware_options`), on the same scenario.
 """
@@ -35,6 +39,7 @@ from ..control.tasks import EndEffectorPose, EndEffectorPosition, TaskSpec
 from ..model.errors import ParameterError
 from ..model.interfaces import FloatArray
 from ..model.robot import Robot
+from ..model.serialization import strict_arguments
 from ..plant.contact import BoxObstacle
 from ..plant.integrators import stable_physics_dt
 from ..plant.sensors import SensorParams
@@ -99,6 +104,7 @@ def thesis_controller(variable_c2: bool = True, **overrides: Any) -> ABSMCPIDPar
     return ABSMCPIDParams.from_impedance(THESIS_IMPEDANCE, "larger", **params)
 
 
+@strict_arguments
 def thesis(variable_c2: bool = True, blend: float = 0.0, duration: float = 10.0,
            seed: int = 0, contact_aware: bool = False) -> Scenario:
     """The thesis experiment (docs/method.md §7).
@@ -156,6 +162,7 @@ rotational block of M_T at the start pose. A wrist's rotational inertia is 1e-3 
 unstable explicit step of the reaching law (the Kinova pose run diverged in 23 ms)."""
 
 
+@strict_arguments
 def wall(robot: str = "panda", *, ee_frame: str | None = None,
          locked_joints: tuple[str, ...] | str = "auto", variable_c2: bool = True,
          impedance: Impedance = THESIS_IMPEDANCE, payload: float = 0.5, radius: float = 0.05,

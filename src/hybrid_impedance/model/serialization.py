@@ -32,7 +32,7 @@ from .lookup import before_lookup
 
 __all__ = ["MAX_DEPTH", "MAX_INT", "MAX_ITEMS", "MAX_TEXT", "Tagged", "check_bounds",
            "checked_call", "describe", "field_hints", "from_dict", "from_tagged", "read_arguments",
-           "read_value", "registered", "to_jsonable"]
+           "read_value", "registered", "strict_arguments", "to_jsonable"]
 
 _REGISTRY: dict[str, dict[str, type]] = {}
 _PROTOCOLS: dict[Any, str] = {}
@@ -553,6 +553,26 @@ def read_arguments(func: Callable[..., Any], arguments: Mapping[str, Any], where
 def checked_call(func: Callable[..., Any], arguments: Mapping[str, Any], where: str) -> Any:
     """``func(**arguments)`` with the arguments read by :func:`read_arguments`."""
     return func(**read_arguments(func, arguments, where))
+
+
+F = typing.TypeVar("F", bound=Callable[..., Any])
+
+
+def strict_arguments(func: F) -> F:
+    """``func`` with every argument it is given read by its parameter's annotation
+    (:func:`read_value`; errors name ``func().NAME``), for a function a user calls with plain
+    values: ``thesis(contact_aware="false")`` is an error, not a truthy flag."""
+    where = f"{func.__name__}()"
+
+    @functools.wraps(func)
+    def checked(*args: Any, **kwargs: Any) -> Any:
+        bound = inspect.signature(func).bind(*args, **kwargs)
+        hints = _signature(func)[0]
+        for name, value in bound.arguments.items():
+            bound.arguments[name] = read_value(hints.get(name, Any), value, f"{where}.{name}")
+        return func(*bound.args, **bound.kwargs)
+
+    return typing.cast(F, checked)
 
 
 @functools.cache
