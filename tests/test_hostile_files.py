@@ -457,3 +457,16 @@ def test_an_out_name_longer_than_the_file_system_allows_is_one_line(tmp_path, ca
     last = capsys.readouterr().err.splitlines()[-1]       # after the sweep's header line
     assert last.startswith(f"hybrid-impedance {command}: error: File name too long: ")
     assert last.endswith("; check the path and its permissions")
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs FIFOs")
+def test_a_urdf_that_is_a_fifo_or_a_folder_is_refused_by_the_opener(tmp_path):
+    from hybrid_impedance import Robot
+
+    fifo = tmp_path / "arm.urdf"
+    os.mkfifo(fifo)
+    for path, what in ((fifo, "a FIFO (named pipe)"), (tmp_path, "a folder")):
+        with pytest.raises(UnsafeFileError) as caught:
+            Robot.from_urdf(path)
+        assert str(caught.value) == (f"{path} is {what}, not a regular file; give the path of "
+                                     "a URDF file")

@@ -312,7 +312,7 @@ class Robot:
             ``<mimic>`` joint), or ``"auto"``.
         """
         path = Path(path).expanduser()
-        if not path.is_file():
+        if not path.exists():             # a folder or a FIFO: the opener says which
             raise RobotModelError(f"URDF file not found: {path}; check the path "
                                   "(relative paths are taken from the current folder)")
         package_dirs = tuple(str(Path(p).expanduser()) for p in package_dirs)
