@@ -10,6 +10,13 @@ Nothing is ever imported by name from a file.
 
 A family may also stand for a protocol (``stands_for=``): a dataclass field annotated with that
 protocol (``Scenario.reference: Trajectory``) is then rebuilt from the family's tags.
+
+This is also the one strict reader of every table the toolkit is given: :func:`from_dict` (a
+dataclass), :func:`read_arguments` and :func:`strict_arguments` (a function's keyword
+arguments, the catalogue's) read each value by its declared annotation (:func:`read_value`: no
+coercion, numbers finite), within :func:`check_bounds` (:data:`MAX_DEPTH`, :data:`MAX_ITEMS`,
+:data:`MAX_TEXT`, :data:`MAX_INT`), and every error is one line naming the field by its dotted
+path from the root (``scenario.controller.variable_c2.eta``).
 """
 
 from __future__ import annotations
