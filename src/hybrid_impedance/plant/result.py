@@ -11,13 +11,13 @@ import zipfile
 from dataclasses import dataclass, field, fields
 from functools import cached_property
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ..model.errors import ParameterError, ResultFileError
-from ..model.files import atomic_write
+from ..model.errors import ParameterError, ResourceLimitError, ResultFileError, one_line
+from ..model.files import RESULT, MiB, atomic_write, open_input
 from ..model.interfaces import FloatArray
 from ..model.serialization import from_dict
 from .contact import FACE_NAMES, BoxObstacle
@@ -133,34 +133,24 @@ class SimulationResult:
         ------
         FileNotFoundError
             If there is no file at ``path``.
+        UnsafeFileError, ResourceLimitError
+            If ``path`` is not a regular file, or it is (or unpacks to) more than
+            :data:`~hybrid_impedance.model.files.RESULT`'s limit (4 GiB), before reading it.
         ResultFileError
             If the file is not an NPZ result of this format version, or a series is missing,
             of the wrong type or of the wrong length; the message says which.
         """
         path = Path(path)
-        if not path.is_file():
+        if not path.exists():
             raise FileNotFoundError(f"no simulation result at {path}")
-        with path.open("rb") as handle:
+        with open_input(path, RESULT) as handle:
             magic = handle.read(4)
-        if magic != b"PK\x03\x04":
-            kind = "an empty file" if not magic else "not an NPZ (zip) file"
-            raise ResultFileError(f"{path} is not a hybrid-impedance result ({kind}); give a "
-                                  ".npz written by 'run'")
-        try:
-            npz = np.load(path, allow_pickle=False)
-        except (OSError, ValueError, zipfile.BadZipFile, EOFError) as err:
-            raise ResultFileError(f"{path} is not a hybrid-impedance result (not a readable "
-                                  f"NPZ file: {err}); give a .npz written by 'run'") from None
-        if not isinstance(npz, np.lib.npyio.NpzFile):
-            raise ResultFileError(f"{path} is a single NumPy array, not a hybrid-impedance "
-                                  "result; give a .npz written by 'run'")
-        with npz:
-            try:
-                metadata = json.loads(str(npz["metadata"])) if "metadata" in npz else None
-                arrays = {name: npz[name] for name in npz.files if name != "metadata"}
-            except (ValueError, OSError, zipfile.BadZipFile, EOFError) as err:
-                raise ResultFileError(f"{path} is damaged ({err}); write it again with "
-                                      "'run'") from None
+            if magic != b"PK\x03\x04":
+                kind = "an empty file" if not magic else "not an NPZ (zip) file"
+                raise ResultFileError(f"{path} is not a hybrid-impedance result ({kind}); "
+                                      "give a .npz written by 'run'")
+            handle.seek(0)
+            metadata, arrays = _read_npz(path, handle)
         return cls._from_arrays(path, metadata, arrays)
 
     @classmethod
@@ -185,6 +175,35 @@ class SimulationResult:
                        if n.startswith(_DIAGNOSTIC)}
         return cls(**{n: arrays[n] for n in _SERIES}, diagnostics=diagnostics,
                    metadata=metadata)
+
+
+def _read_npz(path: Path, handle: BinaryIO) -> tuple[Any, dict[str, np.ndarray]]:
+    """The metadata (JSON data) and the arrays of the NPZ file open as ``handle``, refusing one
+    whose arrays would unpack to more than :data:`~hybrid_impedance.model.files.RESULT`'s
+    limit before unpacking them."""
+    try:
+        npz = np.load(handle, allow_pickle=False)
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as err:
+        raise ResultFileError(f"{path} is not a hybrid-impedance result (not a readable "
+                              f"NPZ file: {one_line(err)}); give a .npz written by 'run'"
+                              ) from None
+    if not isinstance(npz, np.lib.npyio.NpzFile):
+        raise ResultFileError(f"{path} is a single NumPy array, not a hybrid-impedance "
+                              "result; give a .npz written by 'run'")
+    with npz:
+        members = npz.zip.infolist() if npz.zip is not None else []
+        unpacked = sum(int(info.file_size) for info in members)
+        if unpacked > RESULT.limit:
+            raise ResourceLimitError(f"{path} unpacks to {unpacked / MiB:.1f} MiB; "
+                                     f"{RESULT.what} is read up to {RESULT.limit / MiB:g} "
+                                     f"MiB: {RESULT.fix}")
+        try:
+            metadata = json.loads(str(npz["metadata"])) if "metadata" in npz else None
+            arrays = {name: npz[name] for name in npz.files if name != "metadata"}
+        except (ValueError, OSError, zipfile.BadZipFile, EOFError, RecursionError) as err:
+            raise ResultFileError(f"{path} is damaged ({one_line(err)}); write it again with "
+                                  "'run'") from None
+    return metadata, arrays
 
 
 _SERIES = tuple(f.name for f in fields(SimulationResult)
@@ -236,6 +255,13 @@ def _check_series(path: Path, arrays: dict[str, np.ndarray]) -> None:
             row = int(np.flatnonzero(~np.isfinite(a).reshape(len(a), -1).all(axis=1))[0])
             raise ResultFileError(f"{path}: series {name!r} is not finite at sample {row} "
                                   f"(t = {t[row]:g} s); {_AGAIN}")
+    faces = arrays["contact_face"]
+    outside = (faces < -1) | (faces >= len(FACE_NAMES))
+    if np.any(outside):
+        row, column = (int(k[0]) for k in np.nonzero(outside))
+        raise ResultFileError(f"{path}: series 'contact_face' holds {faces[row, column]} at "
+                              f"sample {row} (obstacle {column}); a face is -1 (none) or 0 to "
+                              f"{len(FACE_NAMES) - 1} ({', '.join(FACE_NAMES)}); {_AGAIN}")
     steps = np.diff(t)
     if np.any(steps <= 0):
         k = int(np.flatnonzero(steps <= 0)[0])
@@ -282,9 +308,9 @@ def _check_metadata(path: Path, metadata: dict[str, Any], arrays: dict[str, np.n
         raise bad(f"its scenario's obstacles is a {type(described).__name__}, not a list")
     for i, data in enumerate(described):
         try:
-            from_dict(BoxObstacle, data, f"obstacle {i}")
+            from_dict(BoxObstacle, data, f"scenario.obstacles[{i}]")
         except ParameterError as err:
-            raise bad(f"its scenario's {err}") from None
+            raise bad(str(err)) from None
     controller = scenario.get("controller", {})
     if not isinstance(controller, dict):
         raise bad(f"its scenario's controller is a {type(controller).__name__}, not a table")
@@ -316,6 +342,10 @@ def _check_metadata(path: Path, metadata: dict[str, Any], arrays: dict[str, np.n
     if axes is not None and not (isinstance(axes, list) and len(axes) == p
                                  and all(isinstance(a, str) for a in axes)):
         raise bad(f"task_axes = {axes!r:.60} in its metadata; expected {p} axis names")
+    try:
+        RunInfo.from_metadata(metadata)          # every entry it reads, by its declared type
+    except ParameterError as err:
+        raise bad(str(err)) from None
 
 
 def writable_folder(folder: str | Path, flag: str = "--out") -> Path:

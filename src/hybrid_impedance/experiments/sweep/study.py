@@ -59,7 +59,6 @@ from __future__ import annotations
 import itertools
 import json
 import math
-import sys
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -69,16 +68,13 @@ from typing import Any
 import numpy as np
 
 from ...model.errors import ParameterError
+from ...model.files import JSON, read_input, read_toml
 from ...model.resources import EXPANSION, check_work
+from ...model.serialization import checked_call
 from .. import catalogue
 from ..scenario import Scenario
 from .parameters import set_parameters
 from .records import scenario_hash
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:
-    import tomli as tomllib
 
 __all__ = ["Choice", "Distribution", "Integers", "LogUniform", "MAX_POINTS", "NAMED_SCENARIOS",
            "Point", "Study", "Sweep", "Uniform", "load_study"]
@@ -439,7 +435,7 @@ def _base_file(path: Path) -> Scenario:
         Naming the file, if it is not JSON or not a scenario.
     """
     try:
-        data = json.loads(path.read_bytes())
+        data = json.loads(read_input(path, JSON))
     except json.JSONDecodeError as err:
         raise ParameterError(f"[base] file {path} is not JSON ({err.msg} at line {err.lineno} "
                              f"column {err.colno}): give a Scenario.to_dict() JSON file") from None
@@ -463,10 +459,7 @@ def _base(spec: Mapping[str, Any], folder: Path) -> Scenario:
         if name not in NAMED_SCENARIOS:
             raise ParameterError(f"[base]: unknown scenario {name!r}; known: "
                                  f"{sorted(NAMED_SCENARIOS)}")
-        try:
-            base = NAMED_SCENARIOS[name](**options)
-        except TypeError as err:
-            raise ParameterError(f"[base]: scenario {name!r}: {err}") from None
+        base = checked_call(NAMED_SCENARIOS[name], options, "[base]")
     else:
         raise ParameterError("[base] needs 'scenario' (a named scenario) or 'file'")
     return set_parameters(base, overrides)
@@ -490,10 +483,7 @@ def load_study(path: str | Path, max_points: int | None = None) -> Study:
         giving more than ``max_points`` values.
     """
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as err:
-        raise ParameterError(f"{path}: {err}") from None
+    data = read_toml(path)
     _keys(data, {"name", "base", "plot", "sweep", "max_points"}, str(path))
     _keys(data.get("plot", {}), {"metrics"}, "[plot]")
     if "base" not in data:
