@@ -166,7 +166,7 @@ SERIES = {
                                          "series 'q_measured' has 7 columns but 'q' has 3"),
     "a contact face out of range": (lambda s: {"contact_face": np.where(
         np.arange(20)[:, None] == 4, 9, _series(s, "contact_face")).astype(np.int8)},
-        "series 'contact_face' holds 9 at sample 4 (obstacle 0); a face is -1 (none) or 0 to "
+        "series 'contact_face' is 9 at sample 4 (obstacle 0); a face is -1 (none) or 0 to "
         "5 (-x, +x, -y, +y, -z, +z)"),
     "float contact faces": (lambda s: {"contact_face": np.zeros((20, 2))},
                             "series 'contact_face' has dtype float64 and shape (20, 2); "

@@ -255,13 +255,6 @@ def _check_series(path: Path, arrays: dict[str, np.ndarray]) -> None:
             row = int(np.flatnonzero(~np.isfinite(a).reshape(len(a), -1).all(axis=1))[0])
             raise ResultFileError(f"{path}: series {name!r} is not finite at sample {row} "
                                   f"(t = {t[row]:g} s); {_AGAIN}")
-    faces = arrays["contact_face"]
-    outside = (faces < -1) | (faces >= len(FACE_NAMES))
-    if np.any(outside):
-        row, column = (int(k[0]) for k in np.nonzero(outside))
-        raise ResultFileError(f"{path}: series 'contact_face' holds {faces[row, column]} at "
-                              f"sample {row} (obstacle {column}); a face is -1 (none) or 0 to "
-                              f"{len(FACE_NAMES) - 1} ({', '.join(FACE_NAMES)}); {_AGAIN}")
     steps = np.diff(t)
     if np.any(steps <= 0):
         k = int(np.flatnonzero(steps <= 0)[0])
