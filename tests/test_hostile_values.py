@@ -297,3 +297,14 @@ def test_the_catalogue_reads_its_arguments_by_their_annotations(call, message):
     with pytest.raises(ParameterError) as caught:
         call()
     assert str(caught.value) == message
+
+
+@pytest.mark.parametrize("value", [10**400, [1.0, -(10**309), 1.0]])
+def test_a_whole_number_beyond_float64_is_one_line_from_the_python_api(value):
+    """``dataclasses.replace(params, c1=10**400)`` was NumPy's raw OverflowError; the file
+    path names it too (``scenario.controller.c1 must be a finite number``)."""
+    import dataclasses
+
+    with pytest.raises(ParameterError, match=r"^c1 must be finite numbers, got a whole number "
+                                             r"beyond float64's range \(about 1\.8e308\)$"):
+        dataclasses.replace(scenarios.thesis().controller, c1=value)

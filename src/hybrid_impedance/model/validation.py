@@ -92,6 +92,9 @@ def real_numbers(name: str, value: Any) -> np.ndarray:
     except ValueError:                               # ragged lists
         raise ParameterError(f"{name} must be a number, a vector or a matrix, got "
                              f"{value!r:.80}") from None
+    except OverflowError:                            # a whole number beyond float64
+        raise ParameterError(f"{name} must be finite numbers, got a whole number beyond "
+                             "float64's range (about 1.8e308)") from None
 
 
 def finite_vector(name: str, value: Any, size: int | None = None) -> np.ndarray:
