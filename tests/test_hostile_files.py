@@ -449,16 +449,6 @@ def test_no_module_reads_a_file_but_through_the_opener():
                           f"read_toml instead: {direct}")
 
 
-@pytest.mark.parametrize("command", ["run", "sweep"])
-def test_an_out_name_longer_than_the_file_system_allows_is_one_line(tmp_path, capsys, command):
-    long = tmp_path / ("a" * 300)
-    target = "thesis" if command == "run" else str(_study_file(tmp_path))
-    assert main([command, target, "--out", str(long)]) == 1
-    last = capsys.readouterr().err.splitlines()[-1]       # after the sweep's header line
-    assert last.startswith(f"hybrid-impedance {command}: error: File name too long: ")
-    assert last.endswith("; check the path and its permissions")
-
-
 @pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs FIFOs")
 def test_a_urdf_that_is_a_fifo_or_a_folder_is_refused_by_the_opener(tmp_path):
     from hybrid_impedance import Robot

@@ -38,7 +38,7 @@ if sys.version_info >= (3, 11):
 else:
     import tomli as tomllib
 
-__all__ = ["JSON", "Kind", "MESH", "RESULT", "TOML", "URDF", "atomic_write", "open_input",
+__all__ = ["JSON", "Kind", "MESH", "RESULT", "SCRIPT", "TOML", "URDF", "atomic_write", "open_input",
            "open_regular", "read_input", "read_text_input", "read_toml", "write_all"]
 
 _NOFOLLOW = getattr(os, "O_NOFOLLOW", 0)
@@ -70,6 +70,7 @@ RESULT = Kind("a saved result (.npz)", 4096 * MiB,
               "split the run (a shorter --duration), or load the arrays with numpy.load")
 URDF = Kind("a URDF file", 64 * MiB, "give the robot's URDF (XML text, a few megabytes at most)")
 MESH = Kind("a mesh file", 512 * MiB, "simplify the mesh (a viewer needs far fewer triangles)")
+SCRIPT = Kind("a Python script", 16 * MiB, "split the script into modules")
 
 _KINDS_OF_NODE = ((stat.S_ISDIR, "a folder"), (stat.S_ISFIFO, "a FIFO (named pipe)"),
                   (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),

@@ -36,7 +36,8 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from types import FrameType
 
-from ...model.errors import UnsupportedError
+from ...model.errors import HybridImpedanceError, UnsupportedError
+from ...model.files import SCRIPT, read_input
 
 __all__ = ["WATCH_PERIOD", "available_cores", "owned_pool", "process_pool",
            "refuse_unguarded_main"]
@@ -110,8 +111,8 @@ def _unguarded_main_line() -> tuple[str, int] | None:
     if frame is None or Path(frame.f_code.co_filename).resolve() != Path(path).resolve():
         return None
     try:
-        tree = ast.parse(Path(path).read_bytes())
-    except (OSError, SyntaxError, ValueError):
+        tree = ast.parse(read_input(path, SCRIPT))
+    except (OSError, SyntaxError, ValueError, HybridImpedanceError):
         return None
     line = frame.f_lineno
     if any(isinstance(node, ast.If) and _is_main_test(node.test)

@@ -24,6 +24,7 @@ import pinocchio as pin
 import umsgpack
 from pinocchio.visualize import MeshcatVisualizer
 
+from ...model.files import MESH, URDF, open_input, read_input
 from ...model.resources import TRIANGLES, check_work
 from ...model.robot import Robot, example_robot_data_files
 from ...model.urdf_check import resolve_mesh
@@ -78,7 +79,7 @@ _CHUNK = 1 << 20
 def _stl_triangles(path: Path) -> int:
     """A binary STL's count from its header (when the size matches it), else an ASCII STL's
     ``endfacet`` lines."""
-    with path.open("rb") as stream:
+    with open_input(path, MESH) as stream:
         head = stream.read(84)
     if len(head) == 84:
         count = int.from_bytes(head[80:84], "little")
@@ -90,7 +91,7 @@ def _stl_triangles(path: Path) -> int:
 def _count(path: Path, word: bytes) -> int:
     """How often ``word`` occurs in the file (streamed)."""
     total, tail = 0, b""
-    with path.open("rb") as stream:
+    with open_input(path, MESH) as stream:
         while chunk := stream.read(_CHUNK):
             data = tail + chunk
             total += data.count(word)
@@ -101,7 +102,7 @@ def _count(path: Path, word: bytes) -> int:
 def _obj_triangles(path: Path) -> int:
     """An OBJ's triangles: its ``f`` lines (a polygon of k corners counted as k − 2)."""
     total, rest = 0, b""
-    with path.open("rb") as stream:
+    with open_input(path, MESH) as stream:
         while chunk := stream.read(_CHUNK):
             lines = (rest + chunk).split(b"\n")
             rest = lines.pop()
@@ -112,7 +113,7 @@ def _obj_triangles(path: Path) -> int:
 
 def _ply_triangles(path: Path) -> int:
     """A PLY's faces, from its header (``element face N``)."""
-    with path.open("rb") as stream:
+    with open_input(path, MESH) as stream:
         head = stream.read(65536)
     match = re.search(rb"(?m)^element\s+face\s+(\d+)", head)
     return int(match[1]) if match else 0
@@ -126,7 +127,7 @@ def _dae_triangles(path: Path) -> int:
     """A COLLADA file's primitives: the ``count`` of its ``<triangles>``, ``<polylist>`` and
     the like (a polygon counted once)."""
     total, tail = 0, b""
-    with path.open("rb") as stream:
+    with open_input(path, MESH) as stream:
         while chunk := stream.read(_CHUNK):
             data = tail + chunk
             cut = data.rfind(b"<")                  # the last tag may be cut: scanned next
@@ -148,7 +149,7 @@ def visual_triangles(robot: Robot) -> int:
     loads them next, reports it)."""
     urdf, package_dirs = _urdf_files(robot)
     try:
-        root = ET.parse(urdf).getroot()
+        root = ET.fromstring(read_input(urdf, URDF))
     except (OSError, ET.ParseError):
         return 0
     total = 0
