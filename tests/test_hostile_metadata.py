@@ -4,7 +4,9 @@ one loader (``SimulationResult.load``) in one line before replay or metrics use 
 
 from __future__ import annotations
 
+import ast
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -279,10 +281,13 @@ def test_from_dict_refuses_wrong_types_in_one_line_naming_the_field(case):
     change, message = FROM_DICT[case]
     with pytest.raises(ParameterError) as caught:
         Scenario.from_dict({**BASE, **change})
-    if "one of ['absmc-pid']" in message:           # the baselines imported so far are listed
-        head, tail = message.split("['absmc-pid']", 1)
-        assert str(caught.value).startswith(head + "['absmc-pid'")
-        assert str(caught.value).endswith(tail)
+    listed = re.search(r"one of (\[[^]]*\])", message)
+    if listed:                       # the family's classes registered so far are listed: the
+        head, tail = message.split(listed[1], 1)     # shipped ones, and any a test defined
+        shown = re.search(r"one of (\[[^]]*\])", str(caught.value))
+        assert shown, str(caught.value)
+        assert set(ast.literal_eval(listed[1])) <= set(ast.literal_eval(shown[1]))
+        assert str(caught.value) == head + shown[1] + tail
     else:
         assert str(caught.value) == message
 
