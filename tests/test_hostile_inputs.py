@@ -219,7 +219,7 @@ def test_command_line_input_classes_end_in_one_line(tmp_path, saved):
         (["run", "thesis", "--out", str(tmp_path / "o"), "--duration", "0.0005"],
          "shorter than one control period"),
         (["run", "thesis", "--out", str(tmp_path / "o"), "--seed", "-1"],
-         "seed must be a non-negative integer"),
+         "argument --seed: must be >= 0, got -1"),
         (["run", "thesis", "--out", str(tmp_path / "o"), "--duration", "1e5"],
          "needs about"),
         (["run", "thesis", "--out", str(tmp_path / "o"), "--memory-limit", "lots"],

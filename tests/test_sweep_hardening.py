@@ -9,6 +9,7 @@ import os
 import signal
 import subprocess
 import sys
+import textwrap
 import time
 import warnings
 from pathlib import Path
@@ -429,11 +430,15 @@ def test_an_out_name_longer_than_the_file_system_allows_is_one_line(tmp_path, ca
 GUARDED = (Path(__file__).resolve().parents[1] / "docs" / "how-to" / "sweeps.md")
 
 
-def _doc_example(duration: float) -> str:
-    """The first example of docs/how-to/sweeps.md, shortened to ``duration`` s, on 2 workers."""
+def _doc_example(duration: float, guard: bool = True) -> str:
+    """The first example of docs/how-to/sweeps.md, shortened to ``duration`` s, on 2 workers;
+    without its main guard (the block under it dedented) unless ``guard``."""
     text = GUARDED.read_text()
     code = text[text.index("```python\n") + 10:text.index("```\n", text.index("```python"))]
-    assert "run_study(study, out=" in code
+    assert "run_study(study, out=" in code and 'if __name__ == "__main__":' in code
+    if not guard:
+        head, body = code.split('if __name__ == "__main__":', 1)
+        code = head + textwrap.dedent(body.split("\n", 1)[1])
     return (code.replace("duration=2.0", f"duration={duration}")
             .replace('out="out/stiffness")', 'out="out/stiffness", workers=2)'))
 
@@ -441,7 +446,7 @@ def _doc_example(duration: float) -> str:
 @pytest.mark.corpus
 def test_the_doc_example_without_a_main_guard_is_one_clear_error(tmp_path):
     script = tmp_path / "sweep_script.py"
-    script.write_text(_doc_example(0.02))
+    script.write_text(_doc_example(0.02, guard=False))
     done = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True,
                           text=True, timeout=300, env={**os.environ, "PYTHONPATH": str(SRC)})
     assert done.returncode == 1
@@ -459,10 +464,24 @@ def test_the_doc_example_without_a_main_guard_is_one_clear_error(tmp_path):
 @pytest.mark.corpus
 def test_the_doc_example_under_a_main_guard_runs(tmp_path):
     script = tmp_path / "sweep_script.py"
-    body = "".join(f"    {line}\n" for line in _doc_example(0.02).splitlines())
-    script.write_text(f'if __name__ == "__main__":\n{body}'
-                      '    assert outcome.failed == 0, outcome.table["error"].tolist()\n'
-                      '    print(len(outcome.table))\n')
+    script.write_text(_doc_example(0.02) + '    assert outcome.failed == 0, '
+                      'outcome.table["error"].tolist()\n    print(len(outcome.table))\n')
     done = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True,
                           text=True, timeout=300, env={**os.environ, "PYTHONPATH": str(SRC)})
     assert (done.returncode, done.stdout) == (0, "12\n"), done.stderr
+
+
+@pytest.mark.corpus
+def test_a_packages_main_run_with_dash_m_needs_no_guard(tmp_path):
+    """``python -m PACKAGE`` runs its ``__main__.py``, which spawn's workers never import again
+    (multiprocessing skips ``*.__main__``): refusing it, as a script, stopped every
+    ``python -m hybrid_impedance sweep``."""
+    package = tmp_path / "userpkg"
+    package.mkdir()
+    (package / "__init__.py").write_text("")
+    (package / "__main__.py").write_text(_doc_example(0.02, guard=False)
+                                         + "print(outcome.failed, len(outcome.table))\n")
+    done = subprocess.run([sys.executable, "-m", "userpkg"], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=300,
+                          env={**os.environ, "PYTHONPATH": f"{SRC}{os.pathsep}{tmp_path}"})
+    assert (done.returncode, done.stdout) == (0, "0 12\n"), done.stderr

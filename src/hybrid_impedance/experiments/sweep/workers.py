@@ -99,11 +99,14 @@ def _is_main_test(test: ast.expr) -> bool:
 def _unguarded_main_line() -> tuple[str, int] | None:
     """The main script and the line of its top-level code that is running now, if that line
     is not under ``if __name__ == "__main__":``; None when it is, or when there is no script
-    a spawned worker would import again (an interactive session, a notebook, ``-c``)."""
+    a spawned worker would import again (an interactive session, a notebook, ``-c``, a
+    package's ``__main__`` run by ``python -m``: multiprocessing's spawn skips those)."""
     main = sys.modules.get("__main__")
     path = getattr(main, "__file__", None)
     if main is None or not isinstance(path, str):
         return None
+    if getattr(getattr(main, "__spec__", None), "name", "").endswith(".__main__"):
+        return None          # python -m PACKAGE: a spawned worker does not import it again
     frame: FrameType | None = sys._getframe(1)
     while frame is not None and not (frame.f_globals is vars(main)
                                      and frame.f_code.co_name == "<module>"):
