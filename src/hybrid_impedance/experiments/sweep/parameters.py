@@ -29,7 +29,7 @@ import dataclasses
 import re
 import types
 import typing
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any, Literal, get_args, get_origin
 
@@ -39,12 +39,18 @@ from ...model.errors import ParameterError
 from ...model.serialization import field_hints, resolve_tagged, to_jsonable
 from ..scenario import Scenario
 
-__all__ = ["ALIASES", "Alias", "get_parameter", "parse", "set_parameters"]
+__all__ = ["ALIASES", "Alias", "Resolved", "covers", "distinct", "get_parameter", "parse",
+           "resolve", "set_parameters"]
 
 _PART = re.compile(r"([A-Za-z_]\w*)((?:\[\d+\])*)")
 _INDEX = re.compile(r"\[(\d+)\]")
 _KINDS = {bool: "true or false", int: "an integer", float: "a number", str: "a string",
           type(None): "none"}
+
+
+def _value_as_given(value: Any, current: Any = None) -> Any:
+    """An alias's value is the field's (the default of :class:`Alias`)."""
+    return value
 
 
 @dataclass(frozen=True)
@@ -60,8 +66,13 @@ class Alias:
     """
 
     target: str
-    to_field: Callable[[Any, Any], Any] = lambda value, current: value
-    from_field: Callable[[Any], Any] = lambda value: value
+    to_field: Callable[[Any, Any], Any] = _value_as_given
+    from_field: Callable[[Any], Any] = _value_as_given
+
+    @property
+    def renames(self) -> bool:
+        """Whether the alias is only another name of its field (its values are the field's)."""
+        return self.to_field is _value_as_given and self.from_field is _value_as_given
 
 
 def _own_schedule(on: Any, schedule: Any) -> Any:
@@ -105,6 +116,84 @@ def parse(name: str) -> tuple[str | int, ...]:
 
 def _render(tokens: tuple[str | int, ...]) -> str:
     return "".join(f"[{t}]" if isinstance(t, int) else f".{t}" for t in tokens).lstrip(".")
+
+
+MAX_NAME = 200
+"""The longest parameter name, characters (Optuna stores a parameter's name in 512)."""
+
+
+@dataclass(frozen=True)
+class Resolved:
+    """A parameter name resolved to the one field it sets.
+
+    Attributes
+    ----------
+    name : the canonical name: the dotted path written one way (``controller.c1[2]`` for
+        ``controller.c1[02]`` or ``controller."c1"[2]``; ``simulation.duration`` for the alias
+        ``duration``), or the alias itself where the alias converts its value
+        (``variable_c2``, a flag standing for the schedule).
+    field : the path of the scenario field it sets (field names and list indices).
+    """
+
+    name: str
+    field: tuple[str | int, ...]
+
+
+def resolve(name: str) -> Resolved:
+    """The canonical name and the field of the dotted name or alias ``name`` (double quotes
+    around parts are dropped, list indices read as integers).
+
+    Raises
+    ------
+    ParameterError
+        If ``name`` is not a parameter name, or longer than :data:`MAX_NAME` characters.
+    """
+    if not isinstance(name, str):
+        raise ParameterError(f"a parameter name must be a string, got {name!r}")
+    if len(name) > MAX_NAME:
+        raise ParameterError(f"parameter name {name[:40]!r}... has {len(name)} characters, more "
+                             f"than the {MAX_NAME} a name may have")
+    bare = name.replace('"', "")
+    alias = ALIASES.get(bare)
+    if alias is None:
+        field = parse(bare)
+        return Resolved(_render(field), field)
+    field = parse(alias.target)
+    return Resolved(_render(field) if alias.renames else bare, field)
+
+
+def covers(outer: tuple[str | int, ...], inner: tuple[str | int, ...]) -> bool:
+    """Whether setting the field ``outer`` sets the field ``inner`` (the same field, or one
+    that holds it)."""
+    return inner[:len(outer)] == outer
+
+
+def distinct(names: Iterable[str], where: str) -> dict[str, Resolved]:
+    """Each of ``names`` resolved, refusing two that set one field.
+
+    Returns
+    -------
+    dict
+        Each name as given → its :class:`Resolved`, in order.
+
+    Raises
+    ------
+    ParameterError
+        Naming both, when two names set the same field (``controller.c1[2]`` and
+        ``controller.c1[02]``, ``duration`` and ``simulation.duration``).
+    """
+    out: dict[str, Resolved] = {}
+    for name in names:
+        try:
+            this = resolve(name)
+        except ParameterError as err:
+            raise ParameterError(f"{where}: {err}") from None
+        for other, seen in out.items():
+            if seen.field == this.field:
+                raise ParameterError(f"{where}: {other!r} and {name!r} are one field, "
+                                     f"{_render(this.field)}; give it once")
+        out[name] = this
+    return out
 
 
 def _dataclass_in(hint: Any) -> Any:
@@ -214,11 +303,11 @@ def _plain(value: Any) -> Any:
 
 
 def _set(data: dict, name: str, value: Any) -> dict:
-    alias = ALIASES.get(name)
-    path = parse(alias.target if alias else name)
+    resolved = resolve(name)
+    alias = ALIASES.get(resolved.name)
     if alias is not None:
-        value = alias.to_field(value, _current(data, path))
-    return _assign(data, Scenario, path, 0, value, name)
+        value = alias.to_field(value, _current(data, resolved.field))
+    return _assign(data, Scenario, resolved.field, 0, value, name)
 
 
 def _current(data: Any, path: tuple[str | int, ...]) -> Any:
@@ -242,12 +331,13 @@ def set_parameters(base: Scenario, parameters: Mapping[str, Any]) -> Scenario:
     Raises
     ------
     ParameterError
-        For an unknown name, a value of the wrong type, or a value the scenario refuses; the
-        message names the parameter.
+        For an unknown name, two names of one field, a value of the wrong type, or a value the
+        scenario refuses; the message names the parameter.
     """
     data = base.to_dict()
     for name, value in parameters.items():
         data = _set(data, name, value)
+    distinct(parameters, "parameters")
     try:
         return Scenario.from_dict(data)
     except (ParameterError, TypeError, ValueError) as err:
@@ -257,8 +347,9 @@ def set_parameters(base: Scenario, parameters: Mapping[str, Any]) -> Scenario:
 def get_parameter(data: dict, name: str) -> Any:
     """Value of parameter ``name`` (dotted name or alias) in scenario data ``data``
     (:meth:`~hybrid_impedance.Scenario.to_dict`); None below a field that is None."""
-    alias = ALIASES.get(name)
+    resolved = resolve(name)
+    alias = ALIASES.get(resolved.name)
     node: Any = data
-    for token in parse(alias.target if alias else name):
+    for token in resolved.field:
         node = None if node is None else node[token]
     return alias.from_field(node) if alias else node

@@ -72,7 +72,7 @@ from ...model.errors import ParameterError
 from ...model.resources import EXPANSION, check_work
 from .. import catalogue
 from ..scenario import Scenario
-from .parameters import set_parameters
+from .parameters import distinct, set_parameters
 from .records import scenario_hash
 
 if sys.version_info >= (3, 11):
@@ -231,6 +231,7 @@ class Sweep:
             raise ParameterError(f"sweep {self.name!r}: {both} both in grid and random")
         if not isinstance(self.name, str) or not self.name:
             raise ParameterError(f"a sweep's name must be a non-empty string, got {self.name!r}")
+        distinct(self.parameters, f"sweep {self.name!r}")
         if isinstance(self.samples, bool) or not isinstance(self.samples, int) or \
                 self.samples < 0:
             raise ParameterError(f"sweep {self.name!r}: samples must be an integer >= 0, "
