@@ -146,9 +146,9 @@ def test_a_killed_tuner_resumes(small, tmp_path):
     ({"space": '"controller.cx" = { low = 1.0, high = 2.0 }'},
      "[space]: unknown parameter 'controller.cx': controller has no field 'cx'"),
     ({"space": '"controller.c1[2]" = { low = 40.0, high = 10.0 }'},
-     "small.toml: [space] 'controller.c1[2]' needs finite bounds low < high, got [40.0, 10.0]"),
+     'small.toml: space."controller.c1[2]" needs finite bounds low < high, got [40.0, 10.0]'),
     ({"space": '"controller.c1" = { low = 10.0, high = 40.0 }'},
-     "[space] 'controller.c1': the base value is [30.0, 40.0, 20.0], not one "
+     'space."controller.c1": the base value is [30.0, 40.0, 20.0], not one '
      "number; search its entries (controller.c1[0], ...)"),
     ({"constraints": "theorem6_negative_time = -1.0"},
      "small.toml: [constraints] theorem6_negative_time = -1.0 can never hold: give a time >= 0 "

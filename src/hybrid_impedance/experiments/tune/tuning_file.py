@@ -42,7 +42,6 @@ further).
 from __future__ import annotations
 
 import copy
-import math
 import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -51,7 +50,9 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ...model.errors import TuningError
+from ...model.errors import ParameterError, TuningError
+from ..sweep.parameters import Resolved, covers, distinct, parse, resolve
+from .checks import dotted, integer, number, text
 from .objectives import Constraints, Objective
 from .scenario_file import ScenarioSpec, read_toml
 from .space import SearchSpace
@@ -61,7 +62,30 @@ if sys.version_info >= (3, 11):
 else:
     import tomli as tomllib
 
-__all__ = ["Robust", "RunSpec", "TuningFile", "load_tuning_file", "override"]
+__all__ = ["MAX_ENTRIES", "MAX_PAYLOAD", "MAX_RUNS", "MAX_SEED", "MAX_TRIALS", "Robust",
+           "RunSpec", "TuningFile", "load_tuning_file", "override"]
+
+MAX_TRIALS = 100_000
+"""The most trials a study may be run to."""
+MAX_ENTRIES = 1000
+"""The most seeds, payloads or payload draws of ``[robust]``."""
+MAX_RUNS = 10_000
+"""The most runs a trial may have (seeds x payloads with ``combine = "product"``)."""
+MAX_SEED = 2**32 - 1
+"""The largest seed (sensor noise, payload draws, the sampler: NumPy's legacy generator,
+which Optuna's samplers use, takes seeds below 2^32)."""
+MAX_PAYLOAD = 1000.0
+"""The heaviest payload, kg."""
+
+ROBUST_FIELDS = {"robust.seeds": "simulation.seed", "robust.payloads": "payload_mass"}
+"""The fields ``[robust]`` sets on every run (:func:`~.trial.run_settings`)."""
+
+CATALOGUE_FIELDS = {"seed": "simulation.seed", "duration": "simulation.duration",
+                    "payload": "payload_mass", "variable_c2": "controller.variable_c2",
+                    "impedance": "controller.impedance", "robot": "robot",
+                    "ee_frame": "ee_frame", "locked_joints": "locked_joints"}
+"""The catalogue's arguments (``thesis``, ``wall``) that set one scenario field each; the
+others (``contact_aware``, ``pose``, ``radius``, ``blend``) shape several."""
 
 _TOP = {"name", "trials", "sampler", "seed", "engine", "base", "space", "robust", "objective",
         "constraints"}
@@ -96,26 +120,34 @@ class Robust:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "seeds", tuple(self.seeds))
-        object.__setattr__(self, "payloads", tuple(float(p) for p in self.payloads))
-        if not self.seeds or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0
-                                     for s in self.seeds):
-            raise TuningError(f"[robust] seeds must be a non-empty list of integers >= 0, got "
-                              f"{list(self.seeds)}")
-        if not self.payloads or not all(math.isfinite(p) and p >= 0 for p in self.payloads):
-            raise TuningError(f"[robust] payloads must be masses >= 0 kg, got "
-                              f"{list(self.payloads)}")
+        object.__setattr__(self, "payloads", tuple(self.payloads))
+        for name, values in (("seeds", self.seeds), ("payloads", self.payloads)):
+            if not 1 <= len(values) <= MAX_ENTRIES:
+                raise TuningError(f"robust.{name} has {len(values)} entries: give 1 to "
+                                  f"{MAX_ENTRIES}")
+        for i, seed in enumerate(self.seeds):
+            integer(f"robust.seeds[{i}]", seed, 0, MAX_SEED)
+        object.__setattr__(self, "payloads", tuple(
+            number(f"robust.payloads[{i}]", p, 0.0, MAX_PAYLOAD, "kg")
+            for i, p in enumerate(self.payloads)))
         if self.combine not in ("zip", "product"):
-            raise TuningError(f"[robust] combine must be 'zip' or 'product', got "
+            raise TuningError(f"robust.combine must be 'zip' or 'product', got "
                               f"{self.combine!r}")
         sizes = {len(self.seeds), len(self.payloads)} - {1}
         if self.combine == "zip" and len(sizes) > 1:
-            raise TuningError(f"[robust] combine = 'zip' pairs {len(self.seeds)} seeds with "
+            raise TuningError(f"robust.combine = 'zip' pairs {len(self.seeds)} seeds with "
                               f"{len(self.payloads)} payloads: give as many of each (or one), "
                               "or combine = 'product'")
+        runs = len(self.seeds) * len(self.payloads) if self.combine == "product" else max(
+            len(self.seeds), len(self.payloads))
+        if runs > MAX_RUNS:
+            raise TuningError(f"robust: {len(self.seeds)} seeds x {len(self.payloads)} payloads "
+                              f"(combine = 'product') make {runs} runs a trial, more than "
+                              f"{MAX_RUNS}: give fewer, or combine = 'zip'")
         if isinstance(self.quantile, bool) or not isinstance(self.quantile, (int, float)) \
                 or not 0 < self.quantile <= 1:
-            raise TuningError(f"[robust] quantile must be in (0, 1] (1: the worst run), got "
-                              f"{self.quantile!r}")
+            raise TuningError(f"robust.quantile = {self.quantile!r}: must be in (0, 1] (1: the "
+                              "worst run)")
 
     @classmethod
     def from_table(cls, table: Any) -> Robust:
@@ -123,6 +155,9 @@ class Robust:
         if not isinstance(table, Mapping) or set(table) - known:
             raise TuningError(f"[robust] takes {sorted(known)}, got {table!r}")
         options = dict(table)
+        if not isinstance(options.get("seeds", []), list):
+            raise TuningError(f"robust.seeds must be a list of integers, got "
+                              f"{options['seeds']!r}")
         if "payloads" in options:
             options["payloads"] = _payloads(options["payloads"])
         return cls(**options)
@@ -140,21 +175,23 @@ class Robust:
 
 def _payloads(spec: Any) -> tuple[float, ...]:
     """A list of masses, or ``{ uniform = [low, high], draws = N, seed = S }`` drawn once (the
-    same draws for every trial)."""
+    same draws for every trial); each mass in [0, :data:`MAX_PAYLOAD`] kg."""
     if isinstance(spec, list):
-        if not all(isinstance(p, (int, float)) and not isinstance(p, bool) for p in spec):
-            raise TuningError(f"[robust] payloads must be numbers (kg), got {spec!r}")
-        return tuple(float(p) for p in spec)
+        return tuple(spec)
     if not (isinstance(spec, Mapping) and set(spec) <= {"uniform", "draws", "seed"}
             and {"uniform", "draws"} <= set(spec)):
-        raise TuningError(f"[robust] payloads must be a list of kg or {{ uniform = [low, high], "
+        raise TuningError(f"robust.payloads must be a list of kg or {{ uniform = [low, high], "
                           f"draws = N[, seed = S] }}, got {spec!r}")
-    bounds, draws, seed = spec["uniform"], spec["draws"], spec.get("seed", 0)
-    if not (isinstance(bounds, list) and len(bounds) == 2 and 0 <= bounds[0] <= bounds[1]
-            and isinstance(draws, int) and draws >= 1 and isinstance(seed, int)):
-        raise TuningError(f"[robust] payloads: uniform = [low, high] with 0 <= low <= high kg, "
-                          f"draws an integer >= 1, seed an integer; got {spec!r}")
-    values = np.random.default_rng(seed).uniform(bounds[0], bounds[1], draws)
+    bounds = spec["uniform"]
+    if not (isinstance(bounds, list) and len(bounds) == 2):
+        raise TuningError(f"robust.payloads.uniform must be [low, high] in kg, got {bounds!r}")
+    low, high = (number(f"robust.payloads.uniform[{i}]", v, 0.0, MAX_PAYLOAD, "kg")
+                 for i, v in enumerate(bounds))
+    if low > high:
+        raise TuningError(f"robust.payloads.uniform = {bounds}: needs low <= high")
+    draws = integer("robust.payloads.draws", spec["draws"], 1, MAX_ENTRIES)
+    seed = integer("robust.payloads.seed", spec.get("seed", 0), 0, MAX_SEED)
+    values = np.random.default_rng(seed).uniform(low, high, draws)
     return tuple(float(f"{v:.6g}") for v in values)
 
 
@@ -194,20 +231,68 @@ class TuningFile:
         figures = [o.figure for o in self.objectives]
         if len(set(figures)) != len(figures):
             raise TuningError(f"an objective is given twice: {figures}")
-        if isinstance(self.trials, bool) or not isinstance(self.trials, int) or self.trials < 1:
-            raise TuningError(f"trials must be an integer >= 1, got {self.trials!r}")
+        integer("trials", self.trials, 1, MAX_TRIALS)
         if self.sampler not in ("tpe", "nsga2"):
             raise TuningError(f"sampler must be 'tpe' or 'nsga2', got {self.sampler!r}")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int):
-            raise TuningError(f"seed must be an integer, got {self.seed!r}")
-        if not isinstance(self.name, str) or not self.name:
-            raise TuningError(f"name must be a non-empty string, got {self.name!r}")
+        integer("seed", self.seed, 0, MAX_SEED)
+        text("name", self.name)
+        if not isinstance(self.engine, str):
+            raise TuningError(f"engine must be a string, got {self.engine!r}")
+        try:
+            settings = distinct(self.base.settings, "[base.set]")
+        except ParameterError as err:
+            raise TuningError(str(err)) from None
+        object.__setattr__(self, "base", ScenarioSpec(self.base.catalogue, self.base.arguments, {
+            settings[k].name: v for k, v in self.base.settings.items()}))
+        _one_place(self.base, self.space)
 
     @property
     def config(self) -> str:
         """What a resumed study must match: everything but ``trials`` and ``engine``."""
         return repr((self.name, self.base, self.space, self.objectives, self.constraints,
                      self.robust, self.sampler, self.seed))
+
+
+def _places(base: ScenarioSpec, space: SearchSpace) -> list[tuple[str, str, Resolved]]:
+    """Where the file sets each field: (table, its dotted path in the file, the field), the
+    base's catalogue arguments and settings first, then [robust], then [space]."""
+    places = [("base", dotted("base", k), Resolved(v, parse(v)))
+              for k, v in CATALOGUE_FIELDS.items() if k in base.arguments]
+    places += [("base", dotted("base", "set", k), resolve(k)) for k in base.settings]
+    places += [("robust", k, Resolved(v, parse(v))) for k, v in ROBUST_FIELDS.items()]
+    places += [("space", dotted("space", p.name), Resolved(p.name, parse(p.name)))
+               for p in space.parameters]
+    return places
+
+
+def _one_place(base: ScenarioSpec, space: SearchSpace) -> None:
+    """A parameter is set in one place only: the base (its catalogue arguments or its
+    settings), [robust] (seeds and payloads, on every run) or [space]. The one overlap allowed
+    is a field of a table the base sets as a whole searched in [space] (the base's value is the
+    first trial's).
+
+    Raises
+    ------
+    TuningError
+        Naming both places and the field.
+    """
+    places = _places(base, space)
+    for i, (table, where, one) in enumerate(places):
+        for other_table, other, two in places[i + 1:]:
+            if not (covers(one.field, two.field) or covers(two.field, one.field)):
+                continue
+            if table == other_table == "base" and where.startswith("base.set") \
+                    and other.startswith("base.set") and one.field != two.field:
+                continue                       # a table set whole, then one of its fields
+            if table == "base" and other_table == "space" and one.field != two.field \
+                    and covers(one.field, two.field):
+                continue
+            fix = ("the runs' seeds and payloads are [robust]'s" if "robust" in (
+                table, other_table) else "a searched parameter's first value is the base's"
+                if other_table == "space" else "the base sets it once")
+            inner = two if covers(one.field, two.field) else one
+            raise TuningError(f"{where} and {other} both set {inner.name}: a parameter is "
+                              f"set in one place only ({fix}); remove one")
 
 
 def _value(text: str) -> Any:
