@@ -8,6 +8,11 @@ objective (when the base trial is feasible; it is itself kept unless another dom
 choose the one with the smallest sum of its objectives, each scaled to [0, 1] over the kept
 trials (best 0, worst 1): the equal-weight compromise. Ties go to the earlier trial.
 
+Every file is written atomically (:class:`~hybrid_impedance.model.files.atomic_write`), the
+data first: ``trials.csv`` after every finished trial and at the end, then ``best.toml``, then
+the plots; a plot that fails is reported and never costs the data. Names reach the plots as
+text, drawn literally (no mathtext: a ``$`` is a dollar sign).
+
 ``best.toml`` is a scenario file
 (:mod:`~hybrid_impedance.experiments.tune.scenario_file`): the base's catalogue call and settings,
 the chosen trial's parameters, and the seed and payload of the run that set that trial's value
@@ -20,6 +25,7 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -27,11 +33,14 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from ...model.errors import one_line
+from ...model.files import atomic_write
 from .scenario_file import ScenarioSpec, write_scenario_file
 from .trial import run_settings
 from .tuning_file import RunSpec, TuningFile
 
-__all__ = ["RULE", "choose_trial", "pareto_front", "write_outputs"]
+__all__ = ["RULE", "Written", "choose_trial", "pareto_front", "write_outputs",
+           "write_trials_csv"]
 
 RULE = ("among the feasible Pareto-optimal trials no worse than the base trial in any objective "
         "(all feasible Pareto-optimal trials when the base is infeasible or pruned), the one "
@@ -115,8 +124,8 @@ def _scatter(ax: Any, trials: dict[str, list[Any]], i: int, j: int, file: Tuning
         if group:
             ax.scatter([t.values[i] for t in group], [t.values[j] for t in group],
                        label=label, **styles[label])
-    ax.set_xlabel(file.objectives[i].figure)
-    ax.set_ylabel(file.objectives[j].figure)
+    ax.set_xlabel(file.objectives[i].figure, parse_math=False)
+    ax.set_ylabel(file.objectives[j].figure, parse_math=False)
     for k, axis in ((i, "x"), (j, "y")):            # a wide positive range: a log axis
         values = np.array([t.values[k] for group in trials.values() for t in group])
         finite = values[np.isfinite(values)]
@@ -145,15 +154,13 @@ def _pareto_png(study: Any, file: TuningFile, chosen: Any | None, folder: Path) 
             if group:
                 ax.scatter([t.number for t in group], [t.values[0] for t in group], label=label)
         ax.set_xlabel("trial")
-        ax.set_ylabel(file.objectives[0].figure)
+        ax.set_ylabel(file.objectives[0].figure, parse_math=False)
     for ax, (i, j) in zip(axes, pairs, strict=False):
         _scatter(ax, groups, i, j, file)
     axes[0].legend(fontsize=8)
     fig.suptitle(f"{file.name}: {len(complete)} complete trials, {len(front)} on the feasible "
-                 "Pareto front")
-    path = folder / "pareto.png"
-    fig.savefig(path, dpi=110)
-    return path
+                 "Pareto front", parse_math=False)
+    return _save(fig, folder / "pareto.png")
 
 
 def _target(index: int, sign: float) -> Callable[[Any], float]:
@@ -182,15 +189,21 @@ def _importance_png(study: Any, file: TuningFile, folder: Path) -> Path:
             continue
         ax.barh(np.arange(len(names)) + i * height, [scores.get(n, 0.0) for n in names],
                 height, label=objective.figure)
-    ax.set_yticks(np.arange(len(names)) + 0.4 - height / 2, names, fontsize=8)
+    ax.set_yticks(np.arange(len(names)) + 0.4 - height / 2, names, fontsize=8,
+                  parse_math=False)
     ax.set_xlabel("importance (Optuna's PED-ANOVA, normalised per objective)")
     ax.invert_yaxis()
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=8)
     if notes:
-        ax.set_title("not computed: " + "; ".join(notes), fontsize=7)
-    path = folder / "importance.png"
-    fig.savefig(path, dpi=110)
+        ax.set_title("not computed: " + "; ".join(notes), fontsize=7, parse_math=False)
+    return _save(fig, folder / "importance.png")
+
+
+def _save(fig: Figure, path: Path) -> Path:
+    """``fig`` as the PNG ``path``, written atomically."""
+    with atomic_write(path) as handle:
+        fig.savefig(handle, format="png", dpi=110)
     return path
 
 
@@ -218,16 +231,48 @@ def _trials_csv(study: Any, file: TuningFile, chosen: Any | None, folder: Path) 
                    message=t.user_attrs.get("message", ""))
         rows.append(row)
     path = folder / "trials.csv"
-    pd.DataFrame(rows).to_csv(path, index=False)
+    with atomic_write(path) as handle:
+        handle.write(pd.DataFrame(rows).to_csv(index=False).encode())
     return path
 
 
-def write_outputs(study: Any, file: TuningFile, folder: Path) -> tuple[tuple[Path, ...],
-                                                                       int | None]:
-    """Write ``best.toml`` (when a trial is feasible), ``pareto.png``, ``importance.png`` and
-    ``trials.csv`` into ``folder``; the files and the chosen trial's number."""
+def write_trials_csv(study: Any, file: TuningFile, folder: Path) -> Path:
+    """Write ``trials.csv`` of the study as it is now (the tuner calls it after every finished
+    trial, so a later failure never loses it)."""
+    return _trials_csv(study, file, choose_trial(study, file), folder)
+
+
+@dataclass(frozen=True)
+class Written:
+    """What :func:`write_outputs` wrote.
+
+    Attributes
+    ----------
+    files : the files written. chosen : the number of the trial in ``best.toml`` (None: no
+    feasible trial). problems : one line per output that could not be written (a plot).
+    """
+
+    files: tuple[Path, ...]
+    chosen: int | None
+    problems: tuple[str, ...] = ()
+
+
+def write_outputs(study: Any, file: TuningFile, folder: Path) -> Written:
+    """Write ``trials.csv``, ``best.toml`` (when a trial is feasible), then ``pareto.png`` and
+    ``importance.png`` into ``folder``, each atomically; a plot that fails is reported in
+    :attr:`Written.problems`, after the data are written."""
     chosen = choose_trial(study, file)
-    files = [] if chosen is None else [_best_toml(study, file, chosen, folder)]
-    files += [_pareto_png(study, file, chosen, folder), _importance_png(study, file, folder),
-              _trials_csv(study, file, chosen, folder)]
-    return tuple(files), None if chosen is None else chosen.number
+    files = [_trials_csv(study, file, chosen, folder)]
+    if chosen is not None:
+        files.append(_best_toml(study, file, chosen, folder))
+    problems = []
+    plots: dict[str, Callable[[], Path]] = {
+        "pareto.png": lambda: _pareto_png(study, file, chosen, folder),
+        "importance.png": lambda: _importance_png(study, file, folder)}
+    for name, draw in plots.items():
+        try:
+            files.append(draw())
+        except Exception as err:      # a plot is a view of the data written above
+            problems.append(f"{folder / name} not written: {type(err).__name__}: "
+                            f"{one_line(err)}")
+    return Written(tuple(files), None if chosen is None else chosen.number, tuple(problems))

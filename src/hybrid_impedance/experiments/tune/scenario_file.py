@@ -30,6 +30,7 @@ from typing import Any
 
 from ...control import baselines  # noqa: F401  (registers the baselines' type tags)
 from ...model.errors import ParameterError, TuningError
+from ...model.files import atomic_write
 from ..scenario import Scenario
 from ..sweep.parameters import set_parameters
 from ..sweep.study import NAMED_SCENARIOS
@@ -140,9 +141,15 @@ def load_scenario_file(path: str | Path) -> tuple[ScenarioSpec, Scenario]:
         raise TuningError(f"{path}: {err}") from None
 
 
+def _string(text: str) -> str:
+    """``text`` as a TOML basic string: JSON's escapes, and DEL escaped too (TOML refuses it
+    raw, JSON does not escape it)."""
+    return json.dumps(text, ensure_ascii=False).replace("\x7f", "\\u007f")
+
+
 def toml_key(key: str) -> str:
     """``key`` bare where TOML allows it, else quoted."""
-    return key if _BARE.fullmatch(key) else json.dumps(key)
+    return key if _BARE.fullmatch(key) else _string(key)
 
 
 def toml_value(value: Any) -> str:
@@ -156,7 +163,7 @@ def toml_value(value: Any) -> str:
             return "nan"
         return repr(value) if math.isfinite(value) else ("inf" if value > 0 else "-inf")
     if isinstance(value, str):
-        return json.dumps(value, ensure_ascii=False)
+        return _string(value)
     if isinstance(value, Mapping):
         return "{ " + ", ".join(f"{toml_key(k)} = {toml_value(v)}" for k, v in value.items()) \
             + " }"
@@ -173,5 +180,6 @@ def write_scenario_file(path: str | Path, spec: ScenarioSpec, header: str = "") 
     lines += ["", "[scenario.set]"]
     lines += [f"{toml_key(k)} = {toml_value(v)}" for k, v in spec.settings.items()]
     path = Path(path)
-    path.write_text("\n".join(lines) + "\n")
+    with atomic_write(path) as handle:
+        handle.write(("\n".join(lines) + "\n").encode())
     return path

@@ -31,6 +31,7 @@ pool (``workers`` processes; one runs in the tuner's own process) or a Dask clus
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import math
 import time
 import warnings
@@ -49,8 +50,10 @@ from ..scenario import Scenario
 from ..sweep.lock import hold_folder
 from ..sweep.parameters import get_parameter, set_parameters
 from ..sweep.workers import available_cores, owned_pool
+from .checks import integer
+from .storage import Heartbeats, StorageLock, alive, open_storage, owner
 from .trial import TrialJob, evaluate_trial, run_settings
-from .tuning_file import TuningFile
+from .tuning_file import MAX_TRIALS, TuningFile
 
 __all__ = ["STORAGE", "TuneOutcome", "TuneProgress", "tune"]
 
@@ -59,6 +62,9 @@ STORAGE = "tune.db"
 
 HEARTBEAT = 10
 """Seconds between two heartbeats of a running trial (the default of :func:`tune`)."""
+
+OWNER = "tuner"
+"""The user attribute of a trial naming the tuner that runs it (:func:`.storage.owner`)."""
 
 
 @dataclass(frozen=True)
@@ -100,6 +106,9 @@ class TuneOutcome:
     chosen : number of the trial written as ``best.toml`` (None if no trial is feasible).
     engine : the engine the runs asked for.
     storage : the storage's database URL.
+    unwritten : one line per output that could not be written (a plot; the data are written
+        first).
+    notes : one line per trial whose outcome was dropped (another tuner had failed it).
     """
 
     study: Any
@@ -110,6 +119,8 @@ class TuneOutcome:
     chosen: int | None = None
     engine: str = "python"
     storage: str = ""
+    unwritten: tuple[str, ...] = ()
+    notes: tuple[str, ...] = ()
 
 
 @contextlib.contextmanager
@@ -161,7 +172,9 @@ def _base_values(file: TuningFile, base: Scenario) -> dict[str, Any]:
     return values
 
 
-def _effort_limit(file: TuningFile, base: Scenario) -> tuple[float, ...]:
+def _robot(file: TuningFile, base: Scenario) -> tuple[tuple[float, ...], str]:
+    """The arm's effort limits, N·m (checked against the effort constraint), and its
+    :func:`robot_model`."""
     with cached_loads():
         robot = Robot.load(base.robot, base.ee_frame, base.locked_joints)
     limit = robot.effort_limit
@@ -169,52 +182,13 @@ def _effort_limit(file: TuningFile, base: Scenario) -> tuple[float, ...]:
         raise TuningError(f"constraint effort_limits is impossible: {robot.name} has no effort "
                           "limits in its URDF; remove it from [constraints] or give the joints "
                           "<limit effort>")
-    return tuple(float(v) for v in limit)
-
-
-def _storage(url: str, heartbeat: int, own: bool) -> Any:
-    """The Optuna storage at ``url``; ``own``: the default SQLite file in the output folder,
-    which only this tuner opens (it holds the folder's lock)."""
-    import optuna
-
-    kwargs = {"connect_args": {"timeout": 60}} if url.startswith("sqlite") else {}
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-            rdb = optuna.storages.RDBStorage(url, engine_kwargs=kwargs,
-                                             heartbeat_interval=heartbeat,
-                                             grace_period=3 * heartbeat)
-    except Exception as err:    # SQLAlchemy's errors for a bad URL or an unreachable database
-        raise TuningError(f"--storage {url!r}: {type(err).__name__}: "
-                          f"{' '.join(str(err).split())[:200]}; give an Optuna database URL, "
-                          "e.g. sqlite:///tune.db or postgresql://user@host/db") from None
-    if own:
-        _write_ahead(rdb.engine)
-    return rdb
-
-
-def _write_ahead(engine: Any) -> None:
-    """Make the default SQLite storage commit without waiting for the disk: a write-ahead log
-    and ``synchronous = NORMAL`` on every connection. Optuna commits about 30 times a trial,
-    and each commit waiting for the disk took 12 ms here (7.7 s of a 34 s, 20-trial study). A
-    killed tuner still loses no committed trial (its writes are the operating system's); a
-    power cut may lose the last commits, never the file."""
-    from sqlalchemy import event
-
-    def pragmas(connection: Any, _record: Any) -> None:
-        cursor = connection.cursor()
-        cursor.execute("PRAGMA journal_mode=WAL")
-        cursor.execute("PRAGMA synchronous=NORMAL")
-        cursor.close()
-
-    event.listen(engine, "connect", pragmas)
-    engine.dispose()                      # the connections opened so far reconnect with them
+    return tuple(float(v) for v in limit), robot_model(robot)
 
 
 def _sampler(file: TuningFile, offset: int) -> Any:
     import optuna
 
-    seed = file.seed + offset
+    seed = (file.seed + offset) % 2**32             # NumPy's legacy generator: below 2^32
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
         if file.sampler == "nsga2":
@@ -231,31 +205,82 @@ def _finished(trial: Any) -> bool:
         trial.state == TrialState.FAIL and "message" in trial.user_attrs)
 
 
-def _open_study(file: TuningFile, storage: Any, own_storage: bool) -> Any:
-    """The study of ``file`` in ``storage``, created or resumed, its stale trials failed."""
+def robot_model(robot: Robot) -> str:
+    """A digest of everything the simulation reads of ``robot``'s model: its joints (kind,
+    placement, limits, damping, friction, armature), its bodies' inertias, its frames and its
+    reference configuration, so a study continues only on the robot it was started on (an
+    edited URDF, mesh-free or not, an example-robot-data arm of another version)."""
+    model = robot.model
+    digest = hashlib.sha256()
+
+    def add(*values: Any) -> None:
+        for value in values:
+            digest.update(repr(value).encode() if isinstance(value, str) else
+                          np.ascontiguousarray(value, dtype=float).tobytes())
+
+    add(str(model.nq), str(model.nv), model.gravity.linear)
+    for j in range(model.njoints):
+        inertia = model.inertias[j]
+        add(model.names[j], model.joints[j].shortname(), str(model.parents[j]),
+            model.jointPlacements[j].homogeneous, inertia.mass, inertia.lever, inertia.inertia)
+    add(model.lowerPositionLimit, model.upperPositionLimit, model.velocityLimit,
+        model.effortLimit, model.damping, model.friction, model.armature, robot.reference_q)
+    for frame in model.frames:
+        add(frame.name, str(frame.parentJoint), frame.placement.homogeneous)
+    return digest.hexdigest()
+
+
+def _open_study(file: TuningFile, storage: Any, lock: StorageLock, model: str,
+                base_values: dict[str, Any]) -> Any:
+    """The study of ``file`` in ``storage``, created or resumed under ``lock``: its tuning file
+    and robot model checked (or recorded), the trials of dead tuners of this host failed, the
+    base trial enqueued if the study has none."""
     import optuna
     from optuna.trial import TrialState
 
     directions = [o.direction for o in file.objectives]
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    study = optuna.create_study(storage=storage, study_name=file.name, directions=directions,
-                                load_if_exists=True)
-    stored = study.user_attrs.get("config")
-    if stored is None:
-        study.set_user_attr("config", file.config)
-    elif stored != file.config:
-        raise TuningError(f"the storage holds a study {file.name!r} tuned with another tuning "
-                          "file (or other --set values); give another --out (or --storage), or "
-                          "the same file and settings to continue it")
-    if [d.name.lower() for d in study.directions] != directions:
-        raise TuningError(f"the stored study {file.name!r} has other objectives; give another "
-                          "--out")
-    if own_storage:
-        for trial in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
-            storage.set_trial_state_values(trial._trial_id, state=TrialState.FAIL)
-    else:
-        optuna.storages.fail_stale_trials(study)
+    with lock():
+        study = optuna.create_study(storage=storage, study_name=file.name,
+                                    directions=directions, load_if_exists=True)
+        stored = study.user_attrs.get("config")
+        if stored is None:
+            study.set_user_attr("config", file.config)
+            study.set_user_attr("robot_model", model)
+        elif stored != file.config:
+            raise TuningError(f"the storage holds a study {file.name!r} tuned with another "
+                              "tuning file (or other --set values); give another --out (or "
+                              "--storage), or the same file and settings to continue it")
+        elif study.user_attrs.get("robot_model") != model:
+            raise TuningError(f"the robot model of study {file.name!r} has changed since it "
+                              f"started ({file.base.scenario().robot}: its URDF, inertias, "
+                              "joints or limits differ, or the study predates robot checks): its "
+                              "trials describe another arm; give another --out (or --storage, "
+                              "or name) to start a new study")
+        if [d.name.lower() for d in study.directions] != directions:
+            raise TuningError(f"the stored study {file.name!r} has other objectives; give "
+                              "another --out")
+        _fail_lost(study, storage)
+        if not any(t.user_attrs.get("base") and (t.state != TrialState.FAIL or _finished(t))
+                   for t in study.get_trials(deepcopy=False)):
+            study.enqueue_trial(base_values, user_attrs={"base": True})
     return study
+
+
+def _fail_lost(study: Any, storage: Any) -> None:
+    """Fail the running trials no tuner runs any more: those of a dead process of this host,
+    and those whose heartbeat is older than the grace period (call under the storage's
+    lock)."""
+    import optuna
+    from optuna.trial import TrialState
+
+    for trial in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+        if not alive(trial.user_attrs.get(OWNER, "")):
+            with contextlib.suppress(optuna.exceptions.UpdateFinishedTrialError):
+                storage.set_trial_state_values(trial._trial_id, state=TrialState.FAIL)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        optuna.storages.fail_stale_trials(study)
 
 
 @contextlib.contextmanager
@@ -297,86 +322,111 @@ def tune(file: TuningFile, out: str | Path, *, trials: int | None = None,
     FolderInUseError
         If another tuner (or sweep) holds ``out``.
     """
-    import optuna
     from optuna.trial import TrialState
 
-    from .outputs import write_outputs
+    from .outputs import write_outputs, write_trials_csv
 
     started = time.perf_counter()
     folder = Path(out)
-    target = file.trials if trials is None else trials
-    if isinstance(target, bool) or not isinstance(target, int) or target < 1:
-        raise TuningError(f"trials must be an integer >= 1, got {target!r}")
+    target = integer("trials", file.trials if trials is None else trials, 1, MAX_TRIALS)
     engine = file.engine if engine is None else engine
     base = file.base.scenario()
     base_values = _base_values(file, base)
-    effort_limit = _effort_limit(file, base)
+    effort_limit, model = _robot(file, base)
     runs = file.robust.runs
     choose(set_parameters(base, run_settings(base_values, runs[0])), engine)
     with _folder(folder):
         url = storage or f"sqlite:///{(folder / STORAGE).resolve()}"
-        rdb = _storage(url, heartbeat, storage is None)
-        study = _open_study(file, rdb, storage is None)
-        if not any(t.user_attrs.get("base") and (t.state != TrialState.FAIL or _finished(t))
-                   for t in study.get_trials(deepcopy=False)):
-            study.enqueue_trial(base_values, user_attrs={"base": True})
+        lock = StorageLock(url)
+        rdb = open_storage(url, lock, heartbeat, storage is None)
+        study = _open_study(file, rdb, lock, model, base_values)
         earlier = sum(map(_finished, study.get_trials(deepcopy=False)))
         study.sampler = _sampler(file, len(study.get_trials(deepcopy=False)))
         pool, capacity = _pool(executor, workers)
         executed = 0
+        notes: list[str] = []
         running: dict[Future, Any] = {}
+        me = owner()
 
         def job(params: dict[str, Any]) -> TrialJob:
             return TrialJob(base, params, runs, file.objectives, file.constraints,
                             file.robust.quantile, effort_limit, engine)
 
-        def wanted() -> int:
-            trials_now = study.get_trials(deepcopy=False)
-            busy = sum(t.state == TrialState.RUNNING for t in trials_now)
-            return target - sum(map(_finished, trials_now)) - busy
+        def claim(beats: Heartbeats) -> Any | None:
+            """A new trial of this tuner, or None once the finished and running trials of the
+            study (any tuner's) reach the target."""
+            with lock():
+                trials_now = study.get_trials(deepcopy=False)
+                busy = sum(t.state == TrialState.RUNNING for t in trials_now)
+                if sum(map(_finished, trials_now)) + busy >= target:
+                    return None
+                with warnings.catch_warnings():
+                    warnings.filterwarnings("ignore", "Heartbeat of storage")
+                    trial = study.ask()
+                trial.set_user_attr(OWNER, me)
+                beats.add(trial._trial_id)            # no public id in ask-and-tell
+            return trial
 
-        with pool as pool_executor:
+        with pool as pool_executor, Heartbeats(rdb, heartbeat) as beats:
             try:
                 while True:
-                    room = min(capacity - len(running), wanted())
-                    for _ in range(room):
-                        with warnings.catch_warnings():   # heartbeats are recorded here
-                            warnings.filterwarnings("ignore", "Heartbeat of storage")
-                            trial = study.ask()
-                        rdb.record_heartbeat(trial._trial_id)   # no public id in ask-and-tell
+                    while len(running) < capacity and (trial := claim(beats)) is not None:
                         running[pool_executor.submit(evaluate_trial,
                                                      job(file.space.suggest(trial)))] = trial
-                    if not running:
+                    if not running and sum(map(_finished, study.get_trials(
+                            deepcopy=False))) >= target:
                         break
-                    done, _ = wait(running, timeout=heartbeat, return_when=FIRST_COMPLETED)
+                    done, _ = wait(running, timeout=heartbeat, return_when=FIRST_COMPLETED) \
+                        if running else (set(), set())
+                    if not running:              # other tuners' trials: wait for them
+                        time.sleep(min(heartbeat, 1.0))
                     for future in done:
-                        _tell(study, running.pop(future), future, file)
+                        trial = running.pop(future)
+                        beats.discard(trial._trial_id)
+                        note = _tell(study, lock, trial, future, file)
+                        if note:
+                            notes.append(note)
+                            continue
                         executed += 1
+                        write_trials_csv(study, file, folder)
                         if progress is not None:
                             progress(_progress(study, file, target, executed,
                                                time.perf_counter() - started))
-                    for trial in running.values():
-                        rdb.record_heartbeat(trial._trial_id)
-                    if storage is not None:
-                        optuna.storages.fail_stale_trials(study)
+                    with lock():
+                        _fail_lost(study, rdb)
             except BaseException:
                 for trial in running.values():
                     with contextlib.suppress(Exception):
                         study.tell(trial, state=TrialState.FAIL)
                 raise
-        files, chosen = write_outputs(study, file, folder)
-    return TuneOutcome(study, executed, earlier, time.perf_counter() - started, files, chosen,
-                       engine, url)
+        written = write_outputs(study, file, folder)
+    return TuneOutcome(study, executed, earlier, time.perf_counter() - started, written.files,
+                       written.chosen, engine, url, written.problems, tuple(notes))
 
 
-def _tell(study: Any, trial: Any, future: Future, file: TuningFile) -> None:
-    """Store a finished trial's outcome and tell the study."""
+def _tell(study: Any, lock: StorageLock, trial: Any, future: Future, file: TuningFile) -> str:
+    """Store a finished trial's outcome and tell the study, under the storage's ``lock``; what
+    went wrong if another tuner failed the trial first (it found it stale: this tuner was
+    stopped for longer than the grace period), else ``""``."""
     from optuna.trial import TrialState
 
     try:
         outcome = future.result()
     except Exception as err:         # the worker died or the task was lost
         outcome = {"status": "error", "message": f"{type(err).__name__}: {err}", "runs": []}
+    with lock():
+        if study._storage.get_trial(trial._trial_id).state != TrialState.RUNNING:
+            return (f"trial {trial.number} was failed by another tuner as stale (this tuner did "
+                    "not beat for longer than the grace period); its outcome is dropped and "
+                    "the study runs another trial in its place")
+        _store(study, trial, outcome, file)
+    return ""
+
+
+def _store(study: Any, trial: Any, outcome: dict[str, Any], file: TuningFile) -> None:
+    """Tell the study the ``outcome`` of ``trial`` (:func:`.trial.evaluate_trial`)."""
+    from optuna.trial import TrialState
+
     trial.set_user_attr("runs", outcome["runs"])
     trial.set_user_attr("wall_time", round(outcome.get("wall_time", math.nan), 3))
     status = outcome["status"]

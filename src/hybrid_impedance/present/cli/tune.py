@@ -6,8 +6,10 @@ Runs (or continues) the tuning study of a tuning file (format:
 ``importance.png``, ``trials.csv`` and, by default, the storage ``tune.db`` into DIR. Running
 the same command again continues the study up to N finished trials; no finished trial runs
 again. Progress (trials done, best so far, time left) goes to stderr. The exit status is 0 once
-the study has its trials, 130 after a Ctrl-C (the finished trials are kept: the same command
-continues), 1 for an error (one line).
+the study has its trials and every output is written, 1 for an error (one line) or an output
+that could not be written (a plot: the storage, ``trials.csv`` and ``best.toml`` are written
+first and kept), 130 after a Ctrl-C (the finished trials are kept: the same command
+continues).
 """
 
 from __future__ import annotations
@@ -111,4 +113,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"best.toml: trial {outcome.chosen}, chosen {RULE}")
     for path in outcome.files:
         print(f"wrote {path}")
-    return 0
+    for note in outcome.notes:
+        print(f"hybrid-impedance tune: note: {note}", file=sys.stderr)
+    for problem in outcome.unwritten:
+        print(f"hybrid-impedance tune: error: {problem}", file=sys.stderr)
+    return 1 if outcome.unwritten else 0
