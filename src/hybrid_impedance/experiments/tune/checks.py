@@ -29,15 +29,23 @@ _BARE = re.compile(r"[A-Za-z0-9_-]+")
 
 def dotted(*parts: str | int) -> str:
     """The dotted path of a value in the file: keys joined by dots (quoted where TOML needs
-    it), list indices as ``[i]``."""
+    it, a character that is not printable escaped, so the path is one line), list indices as
+    ``[i]``."""
     out = ""
     for part in parts:
         if isinstance(part, int):
             out += f"[{part}]"
         else:
-            key = part if _BARE.fullmatch(part) else '"' + part.replace('"', '\\"') + '"'
+            key = part if _BARE.fullmatch(part) else f'"{"".join(map(_escaped, part))}"'
             out += f".{key}" if out else key
     return out
+
+
+def _escaped(char: str) -> str:
+    """One character of a quoted key in a path: itself if printable, else its escape."""
+    if char == '"':
+        return '\\"'
+    return char if char.isprintable() and char != "\\" else repr(char)[1:-1]
 
 
 def number(path: str, value: Any, low: float, high: float, unit: str = "") -> float:
