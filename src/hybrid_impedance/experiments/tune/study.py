@@ -17,15 +17,18 @@ pool (``workers`` processes; one runs in the tuner's own process) or a Dask clus
 * **First trial**: the base scenario's values of the searched parameters
   (``study.enqueue_trial``), so the tuned result can be compared with, and is never worse
   than, the base.
-* **Storage**: SQLite ``DIR/tune.db`` by default, or any database URL Optuna accepts (for many
-  machines sharing one study). ``trials`` is the number of finished trials (complete, pruned,
-  or failed by an error of their own) the study reaches: running the same command again
-  continues the study up to it, and no finished trial runs again. A trial that was running when
-  its tuner was killed is failed and run afresh: at once on the default storage (the tuner holds
-  ``DIR``'s lock, so no other tuner can be running it), else once its heartbeat (recorded every
-  ``heartbeat`` s) is older than three heartbeats. A resumed study must come from the same
-  tuning file (the file's content is stored with the study; ``trials`` and ``engine`` may
-  change).
+* **Storage**: SQLite ``DIR/tune.db`` by default, or a SQLite or PostgreSQL URL shared by any
+  number of tuners (:mod:`~hybrid_impedance.experiments.tune.storage`: the lock, heartbeats and
+  owners that keep every trial once). ``trials`` is the number of finished trials (complete,
+  pruned, or failed by an error of their own) the study reaches, over all its tuners: each
+  claims a trial only while the finished and running ones are fewer, and waits for the others'
+  running trials (taking over any that are lost) until the study has them. Running the same
+  command again continues the study up to it, and no finished trial runs again. A trial that
+  was running when its tuner was killed is failed and run afresh: at once when that tuner was
+  a process of this machine, else once its heartbeat (recorded every ``heartbeat`` s) is older
+  than three heartbeats. A resumed study must come from the same tuning file (the file's
+  content is stored with the study; ``trials`` and ``engine`` may change) and the same robot
+  model (:func:`robot_model`).
 """
 
 from __future__ import annotations
