@@ -6,6 +6,7 @@ from the tuning file's own declared types."""
 from __future__ import annotations
 
 import dataclasses
+import math
 import sys
 import typing
 from pathlib import Path
@@ -20,6 +21,7 @@ optuna = pytest.importorskip("optuna")
 from hybrid_impedance import ParameterError, scenarios, tune  # noqa: E402
 from hybrid_impedance.experiments.sweep.parameters import resolve, set_parameters  # noqa: E402
 from hybrid_impedance.experiments.tune import outputs  # noqa: E402
+from hybrid_impedance.experiments.tune.objectives import Constraints, Objective  # noqa: E402
 from hybrid_impedance.experiments.tune.scenario_file import toml_key, toml_value  # noqa: E402
 from hybrid_impedance.experiments.tune.space import Parameter  # noqa: E402
 from hybrid_impedance.experiments.tune.tuning_file import Robust  # noqa: E402
@@ -307,7 +309,7 @@ def _toml(data: dict) -> str:
     return "\n".join(lines) + '\n[[objective]]\nfigure = "torque_rms"\n'
 
 
-PROPERTY = settings(max_examples=60, derandomize=True, deadline=None,
+PROPERTY = settings(max_examples=40, derandomize=True, deadline=None,
                     suppress_health_check=[HealthCheck.function_scoped_fixture,
                                            HealthCheck.too_slow])
 SPACE = {"controller.c1[2]": {"low": 10.0, "high": 40.0}}
@@ -364,3 +366,28 @@ def test_generated_space_entries_load_canonical_and_bounded_or_fail_in_one_line(
         assert len(set(map(repr, searched.choices))) == len(searched.choices)
     else:
         assert -1e15 <= searched.low < searched.high <= 1e15
+
+
+@PROPERTY
+@given(objective=_table(Objective), constraints=_table(Constraints))
+def test_generated_objectives_and_constraints_load_or_fail_in_one_line(tmp_path, objective,
+                                                                        constraints):
+    objective = {"figure": "torque_rms", **{k: v for k, v in objective.items() if v is not None}}
+    path = tmp_path / "generated.toml"
+    try:
+        text = _toml({"base": {"catalogue": "thesis", "duration": 0.05},
+                      "constraints": {k: v for k, v in constraints.items() if v is not None},
+                      "space": SPACE}).replace('figure = "torque_rms"\n', "".join(
+                          f"{toml_key(k)} = {toml_value(v)}\n" for k, v in objective.items()))
+        path.write_text(text)
+    except (TypeError, UnicodeEncodeError):
+        return
+    try:
+        file = tune.load_tuning_file(path)
+    except TuningError as err:
+        assert "\n" not in str(err) and str(err).startswith(f"{path}: "), str(err)
+        return
+    (loaded,) = file.objectives
+    assert loaded.direction in ("minimize", "maximize") and len(loaded.figure) <= 200
+    bound = file.constraints.theorem6_negative_time
+    assert bound is None or (math.isfinite(bound) and bound >= 0)

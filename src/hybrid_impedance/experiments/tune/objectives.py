@@ -39,6 +39,7 @@ import numpy as np
 
 from ...model.errors import TuningError
 from ...plant.result import SimulationResult
+from .checks import MAX_TEXT
 
 __all__ = ["Constraints", "Objective", "REDUCTIONS"]
 
@@ -72,10 +73,11 @@ class Objective:
     reduce: str = "max"
 
     def __post_init__(self) -> None:
-        if not isinstance(self.figure, str) or _FIGURE.fullmatch(self.figure) is None:
+        if not isinstance(self.figure, str) or len(self.figure) > MAX_TEXT \
+                or _FIGURE.fullmatch(self.figure) is None:
             raise TuningError(f"[[objective]] figure must be the name of a metrics.summary "
-                              f"figure (e.g. 'peak_impact_force_z', 'tracking_rms_free[1]'), "
-                              f"got {self.figure!r}")
+                              f"figure (e.g. 'peak_impact_force_z', 'tracking_rms_free[1]'; at "
+                              f"most {MAX_TEXT} characters), got {self.figure!r:.80}")
         if self.direction not in ("minimize", "maximize"):
             raise TuningError(f"[[objective]] {self.figure!r}: direction must be 'minimize' or "
                               f"'maximize', got {self.direction!r}")

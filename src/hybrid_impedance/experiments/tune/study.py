@@ -379,9 +379,10 @@ def tune(file: TuningFile, out: str | Path, *, trials: int | None = None,
                     if not running and sum(map(_finished, study.get_trials(
                             deepcopy=False))) >= target:
                         break
-                    done, _ = wait(running, timeout=heartbeat, return_when=FIRST_COMPLETED) \
-                        if running else (set(), set())
-                    if not running:              # other tuners' trials: wait for them
+                    if running:
+                        done, _ = wait(running, timeout=heartbeat, return_when=FIRST_COMPLETED)
+                    else:                        # other tuners' trials: wait for them
+                        done = set()
                         time.sleep(min(heartbeat, 1.0))
                     for future in done:
                         trial = running.pop(future)
