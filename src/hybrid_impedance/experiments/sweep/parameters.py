@@ -138,6 +138,11 @@ class Resolved:
     name: str
     field: tuple[str | int, ...]
 
+    @property
+    def path(self) -> str:
+        """The dotted path of :attr:`field`."""
+        return _render(self.field)
+
 
 def resolve(name: str) -> Resolved:
     """The canonical name and the field of the dotted name or alias ``name`` (double quotes
@@ -191,7 +196,7 @@ def distinct(names: Iterable[str], where: str) -> dict[str, Resolved]:
         for other, seen in out.items():
             if seen.field == this.field:
                 raise ParameterError(f"{where}: {other!r} and {name!r} are one field, "
-                                     f"{_render(this.field)}; give it once")
+                                     f"{this.path}; give it once")
         out[name] = this
     return out
 

@@ -45,7 +45,7 @@ from ...plant.simulation import SimulationDiverged
 from ..engines import choose, execute
 from ..scenario import Scenario
 from .lock import hold_folder
-from .parameters import ALIASES, get_parameter
+from .parameters import get_parameter, resolve
 from .records import (
     FINISHED,
     REJECTED,
@@ -216,8 +216,7 @@ def _refuse_ignored(study: Study, engines: dict[str, Any]) -> None:
     """
     for sweep in study.sweeps:
         for name in sweep.parameters:
-            alias = ALIASES.get(name)
-            path = alias.target if alias else name
+            path = resolve(name).path
             for engine in engines.values():
                 for prefix in getattr(engine, "ignored", ()):
                     if path == prefix or path.startswith((prefix + ".", prefix + "[")):

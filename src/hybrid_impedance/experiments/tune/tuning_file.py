@@ -51,7 +51,7 @@ from typing import Any, Literal
 import numpy as np
 
 from ...model.errors import ParameterError, TuningError
-from ..sweep.parameters import Resolved, covers, distinct, parse, resolve
+from ..sweep.parameters import Resolved, covers, distinct, resolve
 from .checks import dotted, integer, number, text
 from .objectives import Constraints, Objective
 from .scenario_file import ScenarioSpec, read_toml
@@ -256,12 +256,11 @@ class TuningFile:
 def _places(base: ScenarioSpec, space: SearchSpace) -> list[tuple[str, str, Resolved]]:
     """Where the file sets each field: (table, its dotted path in the file, the field), the
     base's catalogue arguments and settings first, then [robust], then [space]."""
-    places = [("base", dotted("base", k), Resolved(v, parse(v)))
+    places = [("base", dotted("base", k), resolve(v))
               for k, v in CATALOGUE_FIELDS.items() if k in base.arguments]
     places += [("base", dotted("base", "set", k), resolve(k)) for k in base.settings]
-    places += [("robust", k, Resolved(v, parse(v))) for k, v in ROBUST_FIELDS.items()]
-    places += [("space", dotted("space", p.name), Resolved(p.name, parse(p.name)))
-               for p in space.parameters]
+    places += [("robust", k, resolve(v)) for k, v in ROBUST_FIELDS.items()]
+    places += [("space", dotted("space", p.name), resolve(p.name)) for p in space.parameters]
     return places
 
 
