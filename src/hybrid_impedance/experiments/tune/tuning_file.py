@@ -286,12 +286,18 @@ def _one_place(base: ScenarioSpec, space: SearchSpace) -> None:
             if table == "base" and other_table == "space" and one.field != two.field \
                     and covers(one.field, two.field):
                 continue
-            fix = ("the runs' seeds and payloads are [robust]'s" if "robust" in (
-                table, other_table) else "a searched parameter's first value is the base's"
-                if other_table == "space" else "the base sets it once")
             inner = two if covers(one.field, two.field) else one
             raise TuningError(f"{where} and {other} both set {inner.name}: a parameter is "
-                              f"set in one place only ({fix}); remove one")
+                              f"set in one place only ({_why(table, other_table)}); remove one")
+
+
+def _why(table: str, other: str) -> str:
+    """Why a field set in ``table`` and ``other`` belongs to one of them."""
+    if "robust" in (table, other):
+        return "the runs' seeds and payloads are [robust]'s"
+    if other == "space":
+        return "a searched parameter's first value is the base's"
+    return "the base sets it once"
 
 
 def _value(text: str) -> Any:
