@@ -3,9 +3,10 @@ new PostgreSQL database (a server this module starts with pgserver), they run ex
 trials asked for, none lost, twice or crashing a tuner; a live tuner's trials are never failed
 as stale while its main thread is busy; a tuner survives another failing its trial.
 
-Before the storage lock, two tuners started together failed in 6 of 10 attempts on SQLite (a
-schema race, ``UNIQUE constraint failed: alembic_version``, or 8 trials for 7) and in 7 of 8 on
-PostgreSQL (``CREATE TYPE studydirection`` twice, or 8 trials)."""
+Before the storage lock, two tuners started together failed in 14 of 25 attempts on SQLite (a
+race creating the tables, ``UNIQUE constraint failed: alembic_version``, or 8 trials for 7)
+and in 7 of 8 on PostgreSQL (``CREATE TYPE studydirection`` twice, or 8 trials); the busy and
+the failed-trial cases crashed with ``UpdateFinishedTrialError``."""
 
 from __future__ import annotations
 
