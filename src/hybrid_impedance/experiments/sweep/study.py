@@ -73,7 +73,7 @@ from ...model.resources import EXPANSION, check_work
 from ...model.serialization import checked_call
 from .. import catalogue
 from ..scenario import Scenario
-from .parameters import set_parameters
+from .parameters import distinct, set_parameters
 from .records import scenario_hash
 
 __all__ = ["Choice", "Distribution", "Integers", "LogUniform", "MAX_POINTS", "NAMED_SCENARIOS",
@@ -227,6 +227,7 @@ class Sweep:
             raise ParameterError(f"sweep {self.name!r}: {both} both in grid and random")
         if not isinstance(self.name, str) or not self.name:
             raise ParameterError(f"a sweep's name must be a non-empty string, got {self.name!r}")
+        distinct(self.parameters, f"sweep {self.name!r}")
         if isinstance(self.samples, bool) or not isinstance(self.samples, int) or \
                 self.samples < 0:
             raise ParameterError(f"sweep {self.name!r}: samples must be an integer >= 0, "
