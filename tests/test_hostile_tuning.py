@@ -391,3 +391,20 @@ def test_generated_objectives_and_constraints_load_or_fail_in_one_line(tmp_path,
     assert loaded.direction in ("minimize", "maximize") and len(loaded.figure) <= 200
     bound = file.constraints.theorem6_negative_time
     assert bound is None or (math.isfinite(bound) and bound >= 0)
+
+
+@pytest.mark.parametrize("text, message", [
+    ("[" * 3000, r"^--set trials: the value nests lists or tables too deeply for the TOML "
+                 r"parser; give a value of a few levels$"),
+    ("[0,x]", r"^--set robust\.seeds='\[0,x\]' is not a TOML value \(Invalid value\); write a "
+              r"list as \[0, 1\], a table as \{ low = 1\.0 \} and a text as \"x\"$"),
+    ('"unclosed', r"^--set base\.robot='\"unclosed' is not a TOML value "),
+])
+def test_a_set_value_that_opens_toml_and_is_none_is_one_line(text, message):
+    """A deep list was a RecursionError traceback; ``[0,x]`` became the text "[0,x]", whose
+    characters the seeds' check then listed."""
+    key = ("trials" if text.startswith("[[") else "robust.seeds" if text.startswith("[")
+           else "base.robot")
+    with pytest.raises(TuningError, match=message):
+        tune.load_tuning_file(Path(__file__).resolve().parents[1] / "studies" / "tune_wall.toml",
+                              [f"{key}={text}"])

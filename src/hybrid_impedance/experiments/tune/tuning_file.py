@@ -300,11 +300,27 @@ def _why(table: str, other: str) -> str:
     return "the base sets it once"
 
 
-def _value(text: str) -> Any:
-    """A ``--set`` value: TOML (``0.5``, ``true``, ``[0, 1]``, ``"x"``), else the bare text."""
+def _value(key: str, text: str) -> Any:
+    """The ``--set KEY=TEXT`` value: TOML (``0.5``, ``true``, ``[0, 1]``, ``"x"``), else the
+    bare text (``base.robot=ur5``); a text that opens a TOML list, table or string and is none
+    is an error, not a name made of its characters.
+
+    Raises
+    ------
+    TuningError
+        Naming the flag, for such a text and for one nested deeper than the parser reads.
+    """
     try:
         return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
+    except RecursionError:
+        raise TuningError(f"--set {key}: the value nests lists or tables too deeply for the "
+                          "TOML parser; give a value of a few levels") from None
+    except tomllib.TOMLDecodeError as err:
+        if text.lstrip()[:1] in ("[", "{", '"', "'"):
+            why = str(err).split(" (at line")[0]           # its column is of "v = TEXT"
+            raise TuningError(f"--set {key}={text!r:.80} is not a TOML value ({why}); write a "
+                              'list as [0, 1], a table as { low = 1.0 } and a text as "x"'
+                              ) from None
         return text
 
 
@@ -324,7 +340,7 @@ def override(data: Mapping[str, Any], key: str, value: Any) -> dict[str, Any]:
     rest = key.replace('"', "")
     while True:
         if rest in node or "." not in rest:
-            node[rest] = _value(value) if isinstance(value, str) else value
+            node[rest] = _value(key, value) if isinstance(value, str) else value
             return out
         parts = rest.split(".")
         for cut in range(len(parts) - 1, 0, -1):
