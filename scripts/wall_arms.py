@@ -1,16 +1,15 @@
-"""Write src/hybrid_impedance/data/wall_arms.json: which example-robot-data arms run the wall
-scenario, with and without --pose (``hybrid-impedance robots`` reads it). Run it again after an
-example-robot-data upgrade: ``python scripts/wall_arms.py`` (a few minutes)."""
+"""Write src/hybrid_impedance/data/wall_arms.json: whether the wall scenario fits each
+fixed-base example-robot-data arm, with and without --pose, and why not
+(:func:`hybrid_impedance.experiments.arms.wall_fit`; ``hybrid-impedance robots`` and ``wall()``
+read it). Run it again after an example-robot-data upgrade or a change to the wall scenario:
+``python scripts/wall_arms.py`` (about a minute with the compiled engine)."""
 
 import json
 import sys
 from importlib.metadata import version
-from pathlib import Path
 
-from hybrid_impedance.experiments.arms import wall_arm_survey
+from hybrid_impedance.experiments.arms import WALL_ARMS_FILE, wall_arm_survey
 
-out = Path(__file__).resolve().parents[1] / "src" / "hybrid_impedance" / "data" / "wall_arms.json"
-survey = {"example_robot_data": version("example-robot-data"),
-          **wall_arm_survey()}
-out.write_text(json.dumps(survey, indent=1, sort_keys=True) + "\n")
-print(f"wrote {out}", file=sys.stderr)
+survey = {"example_robot_data": version("example-robot-data"), **wall_arm_survey()}
+WALL_ARMS_FILE.write_text(json.dumps(survey, indent=1, sort_keys=True) + "\n")
+print(f"wrote {WALL_ARMS_FILE}", file=sys.stderr)

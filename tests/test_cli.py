@@ -105,8 +105,8 @@ def _cli(*argv: str) -> subprocess.CompletedProcess:
      "engines' only, not to 'compare joint-space'; drop it"),
     (["run", "wall", "--robot", "pamda"],
      "hybrid-impedance run: error: --robot pamda: no such URDF file, bundled arm or fixed-base "
-     "example-robot-data arm; did you mean panda? 'hybrid-impedance robots' lists the arms that "
-     "run the wall scenario"),
+     "example-robot-data arm; did you mean panda? 'hybrid-impedance robots' lists the arms the "
+     "wall scenario fits"),
     (["run", "thesis", "--tpyo"],
      "hybrid-impedance: error: unrecognized arguments: --tpyo; see 'hybrid-impedance --help'"),
     (["run", "thesis", "--payload", "-1"],
@@ -150,27 +150,18 @@ def test_messages_speak_flags_at_the_command_line():
         "--memory-limit")
 
 
-def test_robots_lists_the_arms_that_run_the_wall_scenario(capsys):
-    assert main(["robots"]) == 0
-    rows = {line.split()[0]: line.split()[1:] for line in capsys.readouterr().out.splitlines()
-            if line.strip() and not line.startswith(("arm", "-", "bundled"))}
-    assert rows["panda"] == ["yes", "yes"] and rows["bravo7_gripper"] == ["yes", "no"]
+def test_robots_lists_the_arms_the_wall_scenario_fits(capsys):
+    assert main(["robots", "--why"]) == 0
+    out = capsys.readouterr().out
+    rows = {line.split()[0]: line.split()[1:] for line in out.split("\n\n")[0].splitlines()[2:]}
+    assert rows["panda"] == ["yes", "yes"] and rows["tiago_pro"] == ["no", "yes"]
     assert "double_pendulum" not in rows and "talos" not in rows     # 2 joints; free-floating
+    assert "bravo7_gripper" not in rows and "baxter" not in rows     # payload > effort limit
+    assert ("  bravo7_gripper: bravo7_gripper+0.5kg: with the 0.5 kg payload the gravity torque "
+            "at the start pose is 1.23x the effort limit of joint joint2") in out
     assert main(["robots", "--pose"]) == 0
     listed = capsys.readouterr().out
-    assert "\nur5 " in listed and "\nbravo7_gripper " not in listed
-
-
-def test_the_shipped_list_of_wall_arms_matches_a_sample_run():
-    from hybrid_impedance.experiments.arms import wall_verdict
-    from hybrid_impedance.present.cli._common import wall_arms
-
-    arms = wall_arms()
-    assert wall_verdict("ur5", pose=True, duration=0.05) is None is arms["ur5"]["pose"]
-    assert wall_verdict("double_pendulum", pose=False) == arms["double_pendulum"]["position"]
-    from hybrid_impedance.experiments.arms import fixed_base_names
-
-    assert sorted(arms) == fixed_base_names()
+    assert "\nur5 " in listed and "\ntalos_arm " not in listed
 
 
 def test_a_refused_run_leaves_no_folder_behind(tmp_path, capsys):

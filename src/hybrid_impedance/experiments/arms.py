@@ -1,23 +1,46 @@
-"""Which arms of example-robot-data run the wall scenario (:func:`~hybrid_impedance.
-experiments.catalogue.wall`), with and without ``pose``.
+"""Whether the wall scenario (:func:`~hybrid_impedance.experiments.catalogue.wall`) fits an arm,
+with and without ``pose``: one check, :func:`wall_fit`, that ``hybrid-impedance robots``,
+``run wall`` and every other caller of :func:`wall` rely on.
 
-:func:`wall_arm_survey` builds and runs the scenario briefly on every fixed-base robot of
-example-robot-data; ``scripts/wall_arms.py`` writes its answer to the package's
-``data/wall_arms.json``, which ``hybrid-impedance robots`` lists without loading any robot.
+An arm fits when the scenario builds (the URDF passes its checks, the task has enough joints,
+the payload's gravity torque at the start pose is within the effort limits, the tool reaches the
+table from the start pose: :func:`~hybrid_impedance.experiments.placement.check_payload`,
+:func:`~hybrid_impedance.experiments.placement.check_reach`) and its default 5 s runs, with the
+variable and with the constant c_2, do not diverge, touch the table and the wall on their
+intended faces only, and saturate no step. The static part is checked by :func:`wall` itself
+on every call; the runs take a few seconds per arm, so :func:`wall_arm_survey` runs them once
+for every fixed-base robot of example-robot-data and ``scripts/wall_arms.py`` ships the answer
+as the package's ``data/wall_arms.json``, which :func:`check_wall_survey` (called by
+:func:`wall`) and ``hybrid-impedance robots`` read without loading a robot.
 """
 
 from __future__ import annotations
 
+import contextlib
+import json
 import re
 import warnings
+from collections.abc import Iterator
+from functools import cache
+from pathlib import Path
 from typing import Any
 
-from ..model.errors import HybridImpedanceError
+from ..analysis.metrics import summary
+from ..model.errors import HybridImpedanceError, RobotModelError, one_line
+from ..plant.simulation import SimulationDiverged
 from .catalogue import wall
 
-__all__ = ["fixed_base_names", "wall_arm_survey", "wall_verdict"]
+__all__ = ["WALL_ARMS_FILE", "check_wall_survey", "fixed_base_names", "wall_arm_survey",
+           "wall_arms", "wall_fit"]
+
+WALL_ARMS_FILE = Path(__file__).resolve().parents[1] / "data" / "wall_arms.json"
+"""The shipped answer of :func:`wall_arm_survey` (``scripts/wall_arms.py`` writes it)."""
 
 _ROOT = re.compile(r"\S*/example-robot-data/")
+_SURVEYING: list[bool] = []        # non-empty while wall_fit runs: wall() skips the shipped list
+
+Verdict = dict[str, Any] | None
+"""None if the scenario fits; else ``{"reason": one line, "run": True if a run found it}``."""
 
 
 def fixed_base_names() -> list[str]:
@@ -27,21 +50,82 @@ def fixed_base_names() -> list[str]:
     return sorted(name for name, loader in ROBOTS.items() if not loader.free_flyer)
 
 
-def wall_verdict(name: str, pose: bool, duration: float = 0.3) -> str | None:
-    """None if the wall scenario of arm ``name`` (6-D task with ``pose``) builds and runs for
-    ``duration`` s (variable c_2, Python engine) without an error; else the error's one line."""
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            wall(name, pose=pose, duration=duration).run()
-    except HybridImpedanceError as err:
-        return _ROOT.sub("example-robot-data/", str(err))   # no path of this machine
+def wall_fit(name: str, pose: bool, engine: str = "auto") -> Verdict:
+    """Whether the default wall scenario of arm ``name`` (6-D task with ``pose``) fits (see the
+    module): None, or the reason it does not, found building it or running it for 5 s with
+    each c_2 law on ``engine`` ("auto": the compiled engine where installed)."""
+    with _surveying():
+        for variable in (True, False):
+            law = "variable" if variable else "constant"
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    scenario = wall(name, pose=pose, variable_c2=variable)
+                    result = scenario.run(engine=engine)
+            except SimulationDiverged as err:
+                return {"reason": f"with the default gains and the {law} c_2 the run diverges: "
+                                  f"{str(err).split('. ')[0]}", "run": True}
+            except HybridImpedanceError as err:
+                return {"reason": _ROOT.sub("example-robot-data/", one_line(str(err))),
+                        "run": False}
+            reason = _run_refusal(summary(result))
+            if reason is not None:
+                return {"reason": f"with the default gains and the {law} c_2 {reason}",
+                        "run": True}
     return None
 
 
-def wall_arm_survey(duration: float = 0.3) -> dict[str, Any]:
-    """``{"duration": s, "arms": {name: {"position": verdict, "pose": verdict}}}`` for every
-    fixed-base robot of example-robot-data (:func:`wall_verdict`: None means it runs)."""
-    arms = {name: {task: wall_verdict(name, task == "pose", duration)
-                   for task in ("position", "pose")} for name in fixed_base_names()}
-    return {"duration": duration, "arms": arms}
+def _run_refusal(figures: dict[str, Any]) -> str | None:
+    """Why a wall run's :func:`~hybrid_impedance.analysis.metrics.summary` does not count as
+    fitting (a missed obstacle, a contact off an intended face, a saturated step), or None."""
+    for obstacle, impact in figures["impacts"].items():
+        if impact["first_contact_time"] is None:
+            touched = f" (it touches only {impact['faces']})" if impact["faces"] else ""
+            return (f"its tool never touches the {obstacle}'s face "
+                    f"{impact['intended_face']}{touched}")
+        if not impact["on_intended_face"]:
+            return (f"it touches the {obstacle} on {impact['faces']}, not only on its face "
+                    f"{impact['intended_face']}")
+    if figures["torque_saturated_any"] > 0:
+        return (f"{100 * figures['torque_saturated_any']:.1f} % of the steps saturate an effort "
+                "limit")
+    return None
+
+
+@contextlib.contextmanager
+def _surveying() -> Iterator[None]:
+    """While inside, :func:`check_wall_survey` lets every arm through (the survey itself)."""
+    _SURVEYING.append(True)
+    try:
+        yield
+    finally:
+        _SURVEYING.pop()
+
+
+def wall_arm_survey(names: list[str] | None = None, engine: str = "auto") -> dict[str, Any]:
+    """``{"arms": {name: {"position": verdict, "pose": verdict}}}`` (:func:`wall_fit`) for
+    ``names``, by default every fixed-base robot of example-robot-data."""
+    return {"arms": {name: {task: wall_fit(name, task == "pose", engine)
+                            for task in ("position", "pose")}
+                     for name in (fixed_base_names() if names is None else names)}}
+
+
+@cache
+def wall_arms() -> dict[str, dict[str, Verdict]]:
+    """The shipped survey (:data:`WALL_ARMS_FILE`): ``{name: {"position": verdict, "pose":
+    verdict}}`` for every fixed-base example-robot-data arm."""
+    arms: dict[str, dict[str, Verdict]] = json.loads(WALL_ARMS_FILE.read_text())["arms"]
+    return arms
+
+
+def check_wall_survey(robot: str, pose: bool) -> None:
+    """Refuse (:class:`RobotModelError`) an example-robot-data arm whose default wall runs the
+    shipped survey found unfit (:func:`wall_fit`): it diverges, misses a face or saturates.
+    The reasons found building the scenario are checked afresh by :func:`wall` itself."""
+    name = robot.removeprefix("example-robot-data:")
+    verdict = None if _SURVEYING else wall_arms().get(name, {}).get("pose" if pose else
+                                                                   "position")
+    if verdict is not None and verdict["run"]:
+        raise RobotModelError(f"the wall scenario does not fit {name}"
+                              f"{' with the pose task' if pose else ''}: {verdict['reason']}; "
+                              "'hybrid-impedance robots --why' lists the arms it fits")

@@ -39,7 +39,7 @@ from ..plant.contact import BoxObstacle
 from ..plant.integrators import stable_physics_dt
 from ..plant.sensors import SensorParams
 from ..plant.simulation import SimulationParams
-from .placement import working_configuration
+from .placement import check_payload, check_reach, working_configuration
 from .scenario import Scenario
 from .seed_figures import SEED_FIGURES
 from .trajectory import CosineTrajectory, thesis_reference
@@ -193,9 +193,12 @@ def wall(robot: str = "panda", *, ee_frame: str | None = None,
     if contact_aware and not variable_c2:
         raise ParameterError("the contact-aware options act on the variable c_2: give "
                              "variable_c2=True with contact_aware=True")
+    from .arms import check_wall_survey
+    check_wall_survey(robot, pose)
     model = Robot.load(robot, ee_frame, locked_joints)
     q0 = working_configuration(model, min_sigma=0.2 if pose else 0.1, dim=6 if pose else 3)
     plant = model.with_payload(payload) if payload > 0 else model
+    check_payload(plant, q0, payload)
     control_dt = 0.001
     physics_dt = control_dt / max(1.0, np.ceil(control_dt / (0.8 * stable_physics_dt(plant, q0))))
     x0 = model.ee_position(q0)
@@ -209,6 +212,9 @@ def wall(robot: str = "panda", *, ee_frame: str | None = None,
     amplitude[forward], phase[forward] = sign * radius, np.pi        # start nearest the base
     amplitude[lateral], phase[lateral] = radius, np.pi / 2           # sin(t + π): a circle
     face = center[forward] + sign * 0.5 * radius
+    if model.nv >= (6 if pose else 3):      # else the task says the arm has too few joints
+        check_reach(model, q0, _circle_points(center, radius, table - 0.002, forward, face),
+                    "the table (the reference circle on it, up to the wall)")
     lower, upper = center - 0.4, center + 0.4            # the table: 0.4 m to either side,
     lower[forward], upper[forward] = sorted((center[forward] - sign * (radius + 0.05),
                                              center[forward] + sign * 0.4))   # not under the base
@@ -260,6 +266,19 @@ def wall(robot: str = "panda", *, ee_frame: str | None = None,
         sensors=SensorParams(position_noise=1e-4, velocity_time_constant=0.005),
         simulation=SimulationParams(duration=duration, physics_dt=float(physics_dt),
                                     control_dt=control_dt, integrator="rk4", seed=seed))
+
+
+def _circle_points(center: FloatArray, radius: float, height: float, forward: int,
+                   face: float) -> FloatArray:
+    """(8, 3) points of the horizontal circle of ``radius`` (m) around ``center`` at ``height``
+    (m, world z), those beyond the wall's face (at ``face`` m along world axis ``forward``,
+    which stops the tool there) moved back onto it."""
+    angles = np.linspace(0.0, 2.0 * np.pi, 8, endpoint=False)
+    points = np.column_stack([center[0] + radius * np.cos(angles),
+                              center[1] + radius * np.sin(angles), np.full(8, height)])
+    sign = np.sign(face - center[forward])
+    points[:, forward] = sign * np.minimum(sign * points[:, forward], sign * face)
+    return points
 
 
 def _gain(values: FloatArray) -> float | tuple[float, ...]:

@@ -25,8 +25,6 @@ __all__ = ["scheduler_client", "SCHEDULER_TIMEOUT", "positive_count", "positive_
            "cli_words"]
 
 _PACKAGE = Path(__file__).resolve().parents[2]
-WALL_ARMS_FILE = _PACKAGE / "data" / "wall_arms.json"
-"""Which example-robot-data arms run the wall scenario (``scripts/wall_arms.py`` writes it)."""
 
 
 def _number(text: str) -> float:
@@ -79,10 +77,14 @@ def reject_options(args: argparse.Namespace, flags: dict[str, str], where: str,
 
 
 @cache
-def wall_arms() -> dict[str, dict[str, str | None]]:
-    """``{name: {"position": None or why not, "pose": ...}}``: every fixed-base
-    example-robot-data arm and whether it runs the wall scenario (None: it does)."""
-    arms: dict[str, dict[str, str | None]] = json.loads(WALL_ARMS_FILE.read_text())["arms"]
+def wall_arms() -> dict[str, dict[str, dict[str, Any] | None]]:
+    """``{name: {"position": verdict, "pose": verdict}}``: every fixed-base example-robot-data
+    arm and whether the wall scenario fits it (None: it does; else ``{"reason": ..., "run":
+    ...}``), as :func:`~hybrid_impedance.experiments.arms.wall_fit` found and
+    ``scripts/wall_arms.py`` shipped it. Read here, not through ``experiments.arms``, so that a
+    refused ``--robot`` costs no heavy import."""
+    arms: dict[str, dict[str, dict[str, Any] | None]] = json.loads(
+        (_PACKAGE / "data" / "wall_arms.json").read_text())["arms"]
     return arms
 
 
@@ -98,12 +100,13 @@ def check_robot(name: str) -> None:
     if name.endswith(".urdf") or Path(name).is_file() or bare in wall_arms() \
             or name in bundled_arms():
         return
-    known = [*bundled_arms(), *wall_arms()]
+    known = [*bundled_arms(), *(arm for arm, verdict in wall_arms().items()
+                                if None in verdict.values())]
     near = difflib.get_close_matches(bare, known, n=1, cutoff=0.5)
     hint = f"did you mean {near[0]}? " if near else ""
     raise RobotModelError(f"--robot {name}: no such URDF file, bundled arm or fixed-base "
                           f"example-robot-data arm; {hint}'hybrid-impedance robots' lists the "
-                          "arms that run the wall scenario")
+                          "arms the wall scenario fits")
 
 
 _WORDS = (

@@ -1,10 +1,13 @@
 """``hybrid-impedance robots [--pose | --position] [--why]``: the example-robot-data arms that
-run the wall scenario (``run wall --robot NAME``), with and without ``--pose``.
+the wall scenario fits (``run wall --robot NAME``), with and without ``--pose``, and with
+``--why`` the reason it refuses the others.
 
-The list is data shipped with the package (``data/wall_arms.json``, written by
-``scripts/wall_arms.py``, which builds and runs the scenario on every fixed-base arm of
-example-robot-data), so it answers without loading a robot. The bundled arms and any URDF file
-of a fixed-base arm are accepted by ``--robot`` too.
+"yes" is the verdict of :func:`~hybrid_impedance.experiments.arms.wall_fit` (builds, no
+divergence, every contact on its intended face, no saturated step, with either c_2 law), the
+same check that makes ``wall()`` refuse an arm; its answers for every fixed-base arm of
+example-robot-data ship with the package (``data/wall_arms.json``, written by
+``scripts/wall_arms.py``), so this answers without loading a robot. The bundled arms and any
+URDF file of a fixed-base arm are accepted by ``--robot`` too.
 """
 
 from __future__ import annotations
@@ -21,16 +24,17 @@ __all__ = ["add_parser", "run"]
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Add the ``robots`` subcommand to ``subparsers`` (from ``add_subparsers``)."""
     parser = subparsers.add_parser(
-        "robots", help="list the arms that run the wall scenario",
-        description="List the example-robot-data arms that run 'run wall --robot NAME' (and "
-                    "with --pose), and the arms bundled with the package.")
+        "robots", help="list the arms the wall scenario fits",
+        description="List the example-robot-data arms the wall scenario fits ('run wall "
+                    "--robot NAME', and with --pose: no divergence, every contact on its "
+                    "intended face, no saturated step), and the arms bundled with the package.")
     task = parser.add_mutually_exclusive_group()
     task.add_argument("--pose", action="store_true",
                       help="only the arms that run the 6-D task (run wall --pose)")
     task.add_argument("--position", action="store_true",
                       help="only the arms that run the 3-D task (run wall without --pose)")
     parser.add_argument("--why", action="store_true",
-                        help="also list the fixed-base arms that do not run it, and why")
+                        help="also list the fixed-base arms it does not fit, and why")
     return parser
 
 
@@ -43,11 +47,12 @@ def run(args: argparse.Namespace) -> int:
             rows.append((name, "yes" if verdict["position"] is None else "no",
                          "yes" if verdict["pose"] is None else "no"))
         else:
-            refused.append((name, next(str(verdict[key]) for key in keys)))
+            refused.append((name, next(str(verdict[key]["reason"]) for key in keys
+                                       if verdict[key] is not None)))
     print(columns(("arm", "run wall", "run wall --pose"), rows))
     print(f"\nbundled: {', '.join(bundled_arms())} (run wall --robot NAME, or a URDF path)")
     if args.why and refused:
-        print("\ndo not run it:")
+        print("\nthe wall scenario does not fit:")
         for name, why in refused:
             print(f"  {name}: {why}")
     return 0

@@ -1,0 +1,104 @@
+"""The wall scenario fits an arm or refuses it with the reason (experiments/arms.py): the
+static refusals of wall() itself, the shipped survey that `robots` and wall() read, and (slow)
+a default run of every arm the survey marks "yes"."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import warnings
+
+import pytest
+
+from hybrid_impedance.analysis.metrics import summary
+from hybrid_impedance.experiments.arms import check_wall_survey, wall_arms, wall_fit
+from hybrid_impedance.experiments.catalogue import wall
+from hybrid_impedance.experiments.engines import engine_names
+from hybrid_impedance.model.errors import RobotModelError
+from hybrid_impedance.present.cli import main
+
+ENGINE = "compiled" if "compiled" in engine_names() else "python"
+
+
+def _one_line(err: pytest.ExceptionInfo) -> str:
+    text = str(err.value)
+    assert "\n" not in text
+    return text
+
+
+def test_a_payload_beyond_an_effort_limit_is_refused_before_any_run():
+    with pytest.raises(RobotModelError, match=r"with the 0.5 kg payload the gravity torque at "
+                       r"the start pose is 1.23x the effort limit of joint joint2 \(11.1 of 9 "
+                       r"N·m\), so every step saturates: lower the payload") as err:
+        wall("bravo7_gripper")
+    _one_line(err)
+
+
+def test_a_table_out_of_reach_is_refused_naming_the_point():
+    with pytest.raises(RobotModelError, match=r"talos_arm: its tool cannot reach the table "
+                       r"\(the reference circle on it, up to the wall\): the point \(0.127, "
+                       r"0.230, -0.565\) m stays 32 mm away within the joint limits") as err:
+        wall("talos_arm")
+    _one_line(err)
+
+
+def test_a_run_the_survey_found_unfit_is_refused_from_the_shipped_verdict():
+    assert wall_arms()["panda_collision"]["pose"]["run"] is True
+    with pytest.raises(RobotModelError, match=r"the wall scenario does not fit panda_collision "
+                       r"with the pose task: with the default gains and the variable c_2 the "
+                       r"run diverges: simulation diverged at t = 2.3220 s") as err:
+        wall("example-robot-data:panda_collision", pose=True)
+    _one_line(err)
+    check_wall_survey("panda_collision", pose=False)      # a build reason: wall() checks it live
+
+
+def test_run_wall_on_an_unfit_arm_is_one_line_and_leaves_no_folder(tmp_path, capsys):
+    out = tmp_path / "new"
+    assert main(["run", "wall", "--robot", "baxter", "--out", str(out)]) == 1
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("hybrid-impedance run: error: baxter+0.5kg: with the 0.5 kg payload the gravity torque")
+    assert "\n" not in err and not out.exists()
+
+
+def test_robot_suggestions_come_only_from_arms_the_scenario_fits(capsys):
+    assert main(["run", "wall", "--robot", "bravo7_gripperr"]) == 1
+    err = capsys.readouterr().err
+    assert "no such URDF file" in err and "bravo7" not in err.split(";")[1]
+    assert main(["run", "wall", "--robot", "ur55"]) == 1
+    assert "did you mean ur5?" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_the_shipped_verdicts_equal_the_check_in_a_fresh_interpreter():
+    """The cache (data/wall_arms.json) against wall_fit run afresh: an arm that fits, one
+    refused for its payload, one for its joints, one by a run."""
+    cases = [("ur5", True), ("bravo7_no_ee", False), ("double_pendulum", False),
+             ("talos_arm", True)]
+    code = ("import json, sys; from hybrid_impedance.experiments.arms import wall_fit; "
+            f"print(json.dumps([wall_fit(n, p) for n, p in {cases!r}]))")
+    fresh = json.loads(subprocess.run([sys.executable, "-c", code], check=True,
+                                      capture_output=True, text=True).stdout)
+    assert fresh == [wall_arms()[name]["pose" if pose else "position"] for name, pose in cases]
+    assert fresh[0] is None and all(verdict is not None for verdict in fresh[1:])
+
+
+FITS = sorted((name, task) for name, verdict in wall_arms().items()
+              for task in ("position", "pose") if verdict[task] is None)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("name", "task"), FITS)
+def test_every_arm_marked_yes_runs_the_default_wall_on_its_faces(name, task):
+    """Both c_2 laws: no divergence (it would raise), the table touched first and on +z, the
+    wall touched on its intended face, every contact on an intended face, no saturated step."""
+    for variable in (True, False):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            figures = summary(wall(name, pose=task == "pose", variable_c2=variable)
+                              .run(engine=ENGINE))
+        table, wall_ = figures["impacts"]["table"], figures["impacts"]["wall"]
+        assert table["faces"] == "+z" and wall_["faces"] == wall_["intended_face"]
+        assert table["first_contact_time"] < wall_["first_contact_time"]
+        assert figures["contacts_on_intended_faces"] and figures["torque_saturated_any"] == 0.0
+    assert wall_fit(name, task == "pose", ENGINE) is None
