@@ -154,9 +154,11 @@ def test_robots_lists_the_arms_the_wall_scenario_fits(capsys):
     assert main(["robots", "--why"]) == 0
     out = capsys.readouterr().out
     rows = {line.split()[0]: line.split()[1:] for line in out.split("\n\n")[0].splitlines()[2:]}
-    assert rows["panda"] == ["yes", "yes"] and rows["tiago_pro"] == ["no", "yes"]
+    assert rows["panda"] == ["yes", "yes"] and rows["tiago_pro"] == ["yes", "yes"]
+    assert "  panda_collision (run wall --pose): with the default gains and the variable c_2 the " \
+           "run diverges: simulation diverged at t = 2.3220 s" in out
     assert "double_pendulum" not in rows and "talos" not in rows     # 2 joints; free-floating
-    assert "bravo7_gripper" not in rows and "baxter" not in rows     # payload > effort limit
+    assert not {"bravo7_gripper", "baxter", "talos_arm"} & set(rows)   # payload, saturation
     assert ("  bravo7_gripper: bravo7_gripper+0.5kg: with the 0.5 kg payload the gravity torque "
             "at the start pose is 1.23x the effort limit of joint joint2") in out
     assert main(["robots", "--pose"]) == 0

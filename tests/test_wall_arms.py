@@ -9,6 +9,7 @@ import subprocess
 import sys
 import warnings
 
+import numpy as np
 import pytest
 
 from hybrid_impedance.analysis.metrics import summary
@@ -36,11 +37,32 @@ def test_a_payload_beyond_an_effort_limit_is_refused_before_any_run():
 
 
 def test_a_table_out_of_reach_is_refused_naming_the_point():
-    with pytest.raises(RobotModelError, match=r"talos_arm: its tool cannot reach the table "
-                       r"\(the reference circle on it, up to the wall\): the point \(0.127, "
-                       r"0.230, -0.565\) m stays 32 mm away within the joint limits") as err:
-        wall("talos_arm")
+    """alex_nub_hands' default tool frame is on its torso (TorsoRightIMULink): no start pose
+    brings it down to a table."""
+    with pytest.raises(RobotModelError, match=r"alex_nub_hands: its tool cannot reach the table "
+                       r"\(the reference circle on it, up to the wall\): the point \(0.165, "
+                       r"-0.149, 0.230\) m stays 28 mm away within the joint limits") as err:
+        wall("alex_nub_hands")
     _one_line(err)
+
+
+def test_an_arm_whose_reference_pose_cannot_reach_climbs_to_one_that_can():
+    """panda_collision's reference pose stands upright and tiago_pro's reaches far out: the
+    table 3 cm below the tool is out of reach there, so wall() takes a later start pose of
+    START_POSES, from which it reaches and the arm fits."""
+    from hybrid_impedance.experiments.catalogue import _circle_points, _layout
+    from hybrid_impedance.experiments.placement import check_reach, working_configuration
+    from hybrid_impedance.model.robot import Robot
+
+    for name in ("panda_collision", "tiago_pro"):
+        robot = Robot.load(name)
+        first = working_configuration(robot, min_sigma=0.1, dim=3)
+        x0 = robot.ee_position(first)
+        forward, _, table, face = _layout(x0, 0.05)
+        with pytest.raises(RobotModelError, match=f"{name}: its tool cannot reach the table"):
+            check_reach(robot, first, _circle_points(x0, 0.05, table - 0.002, forward, face),
+                        "the table")
+        assert not np.allclose(wall(name).q0, first) and wall_arms()[name]["position"] is None
 
 
 def test_a_run_the_survey_found_unfit_is_refused_from_the_shipped_verdict():
@@ -57,7 +79,8 @@ def test_run_wall_on_an_unfit_arm_is_one_line_and_leaves_no_folder(tmp_path, cap
     out = tmp_path / "new"
     assert main(["run", "wall", "--robot", "baxter", "--out", str(out)]) == 1
     err = capsys.readouterr().err.strip()
-    assert err.startswith("hybrid-impedance run: error: baxter+0.5kg: with the 0.5 kg payload the gravity torque")
+    assert err.startswith("hybrid-impedance run: error: baxter+0.5kg: with the 0.5 kg payload "
+                          "the gravity torque")
     assert "\n" not in err and not out.exists()
 
 

@@ -87,8 +87,10 @@ def _run_refusal(figures: dict[str, Any]) -> str | None:
             return (f"it touches the {obstacle} on {impact['faces']}, not only on its face "
                     f"{impact['intended_face']}")
     if figures["torque_saturated_any"] > 0:
+        fractions = figures["torque_saturated_fraction"]
+        worst = max(range(len(fractions)), key=fractions.__getitem__)
         return (f"{100 * figures['torque_saturated_any']:.1f} % of the steps saturate an effort "
-                "limit")
+                f"limit (most often joint {worst + 1} of {len(fractions)})")
     return None
 
 

@@ -32,7 +32,7 @@ from ..control.absmc_pid import ABSMCPIDParams
 from ..control.contact_aware import ApproachShaping, ApproachSurface, ContactSelection
 from ..control.impedance import Impedance, VariableC2
 from ..control.tasks import EndEffectorPose, EndEffectorPosition, TaskSpec
-from ..model.errors import ParameterError
+from ..model.errors import ParameterError, RobotModelError
 from ..model.interfaces import FloatArray
 from ..model.robot import Robot
 from ..plant.contact import BoxObstacle
@@ -163,13 +163,14 @@ def wall(robot: str = "panda", *, ee_frame: str | None = None,
          contact_aware: bool = False) -> Scenario:
     """"Push against a wall" for any fixed-base arm, placed from the arm's own configuration.
 
-    From a well-conditioned start pose x_0 (:func:`working_configuration`), the reference is a
-    circle of ``radius`` (m) at 1 rad/s around the point below x_0, in the horizontal plane, 2 cm
-    below a table whose surface is 3 cm below x_0 (so the arm presses on it), starting on the
-    side nearest the base. A wall 3 cm tall stands on the table across the arm's forward axis
-    (the horizontal world axis x_0 points along most), half a radius beyond the circle's
-    centre, touched from the robot's side; the table starts 5 cm behind the circle, so that it
-    does not cover the robot's base. The reference is blended in over 1 s.
+    From a well-conditioned start pose x_0 (:func:`working_configuration`, the first of
+    :data:`START_POSES` at which the arm holds its payload and its tool reaches the table), the
+    reference is a circle of ``radius`` (m) at 1 rad/s around the point below x_0, in the
+    horizontal plane, 2 cm below a table whose surface is 3 cm below x_0 (so the arm presses on
+    it), starting on the side nearest the base. A wall 3 cm tall stands on the table across the
+    arm's forward axis (the horizontal world axis x_0 points along most), half a radius beyond
+    the circle's centre, touched from the robot's side; the table starts 5 cm behind the
+    circle, so that it does not cover the robot's base. The reference is blended in over 1 s.
 
     The gains come from ``impedance`` by (3.65) (larger root as c_1), the adaptive and reaching
     gains are the thesis's, M̂_T is the model's M_T, and the variable c_2 treats the forward and
@@ -189,6 +190,13 @@ def wall(robot: str = "panda", *, ee_frame: str | None = None,
     The intended faces are the table's top ("+z") and the wall's face towards the robot; with
     ``contact_aware`` the variable c_2 has the options of :func:`contact_aware_options`
     (needs ``variable_c2``).
+
+    Raises :class:`~hybrid_impedance.model.errors.RobotModelError`, one line with the reason,
+    for an arm the scenario cannot serve: at no start pose tried does it hold the payload within
+    its effort limits (:func:`~hybrid_impedance.experiments.placement.check_payload`) or reach
+    the table (:func:`~hybrid_impedance.experiments.placement.check_reach`); or it is an
+    example-robot-data arm whose default runs diverge, miss a face or saturate
+    (:func:`~hybrid_impedance.experiments.arms.check_wall_survey`).
     """
     if contact_aware and not variable_c2:
         raise ParameterError("the contact-aware options act on the variable c_2: give "
@@ -196,25 +204,17 @@ def wall(robot: str = "panda", *, ee_frame: str | None = None,
     from .arms import check_wall_survey
     check_wall_survey(robot, pose)
     model = Robot.load(robot, ee_frame, locked_joints)
-    q0 = working_configuration(model, min_sigma=0.2 if pose else 0.1, dim=6 if pose else 3)
-    plant = model.with_payload(payload) if payload > 0 else model
-    check_payload(plant, q0, payload)
+    plant, q0 = _wall_start(model, payload, pose, radius)
     control_dt = 0.001
     physics_dt = control_dt / max(1.0, np.ceil(control_dt / (0.8 * stable_physics_dt(plant, q0))))
     x0 = model.ee_position(q0)
-    forward = int(np.argmax(np.abs(x0[:2])))
+    forward, sign, table, face = _layout(x0, radius)
     lateral = 1 - forward
-    sign = 1.0 if x0[forward] >= 0 else -1.0
-    table = x0[2] - 0.03
     center = x0.copy()
     offset, amplitude, phase = np.zeros(3), np.zeros(3), np.zeros(3)
     offset[:2], offset[2] = center[:2], table - 0.02
     amplitude[forward], phase[forward] = sign * radius, np.pi        # start nearest the base
     amplitude[lateral], phase[lateral] = radius, np.pi / 2           # sin(t + π): a circle
-    face = center[forward] + sign * 0.5 * radius
-    if model.nv >= (6 if pose else 3):      # else the task says the arm has too few joints
-        check_reach(model, q0, _circle_points(center, radius, table - 0.002, forward, face),
-                    "the table (the reference circle on it, up to the wall)")
     lower, upper = center - 0.4, center + 0.4            # the table: 0.4 m to either side,
     lower[forward], upper[forward] = sorted((center[forward] - sign * (radius + 0.05),
                                              center[forward] + sign * 0.4))   # not under the base
@@ -266,6 +266,50 @@ def wall(robot: str = "panda", *, ee_frame: str | None = None,
         sensors=SensorParams(position_noise=1e-4, velocity_time_constant=0.005),
         simulation=SimulationParams(duration=duration, physics_dt=float(physics_dt),
                                     control_dt=control_dt, integrator="rk4", seed=seed))
+
+
+START_POSES = {3: ((3, 0.1), (3, 0.15), (3, 0.2), (3, 0.25), (6, 0.2), (6, 0.25), (6, 0.3)),
+               6: ((6, 0.2), (6, 0.25), (6, 0.3))}
+"""The start poses :func:`wall` tries for the 3-D and the 6-D task, in order, as (rows of J,
+σ_min) of a :func:`working_configuration` (m/rad): the first at which the payload is held and
+the table is in reach. A start near the reference configuration comes first; an arm whose
+reference pose is stretched, upright or hanging climbs on to a more manipulable one, for the
+position task up to the pose task's (whose wrist is well conditioned too)."""
+
+
+def _wall_start(model: Robot, payload: float, pose: bool,
+                radius: float) -> tuple[Robot, FloatArray]:
+    """The plant (``model`` with its ``payload``, kg) and the start configuration of
+    :func:`wall`: the first of :data:`START_POSES` whose working configuration passes
+    :func:`check_payload` and :func:`check_reach` (the circle on the table, up to the wall);
+    else the refusal at the first, the start nearest the reference configuration."""
+    plant = model.with_payload(payload) if payload > 0 else model
+    task_dim = 6 if pose else 3
+    refusal: RobotModelError | None = None
+    for dim, min_sigma in START_POSES[task_dim]:
+        q0 = working_configuration(model, min_sigma=min_sigma, dim=dim)
+        try:
+            check_payload(plant, q0, payload)
+            if model.nv >= task_dim:          # else the task says it has too few joints
+                x0 = model.ee_position(q0)
+                forward, _, table, face = _layout(x0, radius)
+                check_reach(model, q0, _circle_points(x0, radius, table - 0.002, forward, face),
+                            "the table (the reference circle on it, up to the wall)")
+            return plant, q0
+        except RobotModelError as err:
+            refusal = refusal or err
+    assert refusal is not None
+    raise refusal
+
+
+def _layout(x0: FloatArray, radius: float) -> tuple[int, float, float, float]:
+    """Where :func:`wall` puts its table and wall for a tool starting at ``x0`` (m): the
+    forward world axis (0 for x, 1 for y: the one x0 points along most), its sign, the table's
+    height (3 cm below x0, m) and the wall's face along the forward axis (half a ``radius``
+    beyond x0, m)."""
+    forward = int(np.argmax(np.abs(x0[:2])))
+    sign = 1.0 if x0[forward] >= 0 else -1.0
+    return forward, sign, float(x0[2] - 0.03), float(x0[forward] + sign * 0.5 * radius)
 
 
 def _circle_points(center: FloatArray, radius: float, height: float, forward: int,

@@ -20,6 +20,8 @@ from ._common import bundled_arms, wall_arms
 
 __all__ = ["add_parser", "run"]
 
+_COMMAND = {"position": "run wall", "pose": "run wall --pose"}
+
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Add the ``robots`` subcommand to ``subparsers`` (from ``add_subparsers``)."""
@@ -46,10 +48,12 @@ def run(args: argparse.Namespace) -> int:
         if any(verdict[key] is None for key in keys):
             rows.append((name, "yes" if verdict["position"] is None else "no",
                          "yes" if verdict["pose"] is None else "no"))
+            refused += [(f"{name} ({_COMMAND[key]})", str(found["reason"])) for key in keys
+                        if (found := verdict[key]) is not None]
         else:
-            refused.append((name, next(str(verdict[key]["reason"]) for key in keys
-                                       if verdict[key] is not None)))
-    print(columns(("arm", "run wall", "run wall --pose"), rows))
+            refused.append((name, next(str(found["reason"]) for key in keys
+                                       if (found := verdict[key]) is not None)))
+    print(columns(("arm", _COMMAND["position"], _COMMAND["pose"]), rows))
     print(f"\nbundled: {', '.join(bundled_arms())} (run wall --robot NAME, or a URDF path)")
     if args.why and refused:
         print("\nthe wall scenario does not fit:")
