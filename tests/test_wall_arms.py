@@ -92,6 +92,16 @@ def test_robot_suggestions_come_only_from_arms_the_scenario_fits(capsys):
     assert "did you mean ur5?" in capsys.readouterr().err
 
 
+def test_the_shipped_survey_covers_every_fixed_base_arm_of_the_installed_version():
+    from importlib.metadata import version
+
+    from hybrid_impedance.experiments.arms import WALL_ARMS_FILE, fixed_base_names
+
+    shipped = json.loads(WALL_ARMS_FILE.read_text())
+    assert shipped["example_robot_data"] == version("example-robot-data")
+    assert sorted(wall_arms()) == fixed_base_names()
+
+
 @pytest.mark.slow
 def test_the_shipped_verdicts_equal_the_check_in_a_fresh_interpreter():
     """The cache (data/wall_arms.json) against wall_fit run afresh: an arm that fits, one

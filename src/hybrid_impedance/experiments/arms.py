@@ -10,37 +10,26 @@ variable and with the constant c_2, do not diverge, touch the table and the wall
 intended faces only, and saturate no step. The static part is checked by :func:`wall` itself
 on every call; the runs take a few seconds per arm, so :func:`wall_arm_survey` runs them once
 for every fixed-base robot of example-robot-data and ``scripts/wall_arms.py`` ships the answer
-as the package's ``data/wall_arms.json``, which :func:`check_wall_survey` (called by
+as the package's ``data/wall_arms.json``, which ``wall_survey.check_wall_survey`` (called by
 :func:`wall`) and ``hybrid-impedance robots`` read without loading a robot.
 """
 
 from __future__ import annotations
 
-import contextlib
-import json
 import re
 import warnings
-from collections.abc import Iterator
-from functools import cache
-from pathlib import Path
 from typing import Any
 
 from ..analysis.metrics import summary
-from ..model.errors import HybridImpedanceError, RobotModelError, one_line
+from ..model.errors import HybridImpedanceError, one_line
 from ..plant.simulation import SimulationDiverged
 from .catalogue import wall
+from .wall_survey import WALL_ARMS_FILE, Verdict, check_wall_survey, surveying, wall_arms
 
 __all__ = ["WALL_ARMS_FILE", "check_wall_survey", "fixed_base_names", "wall_arm_survey",
            "wall_arms", "wall_fit"]
 
-WALL_ARMS_FILE = Path(__file__).resolve().parents[1] / "data" / "wall_arms.json"
-"""The shipped answer of :func:`wall_arm_survey` (``scripts/wall_arms.py`` writes it)."""
-
 _ROOT = re.compile(r"\S*/example-robot-data/")
-_SURVEYING: list[bool] = []        # non-empty while wall_fit runs: wall() skips the shipped list
-
-Verdict = dict[str, Any] | None
-"""None if the scenario fits; else ``{"reason": one line, "run": True if a run found it}``."""
 
 
 def fixed_base_names() -> list[str]:
@@ -54,7 +43,7 @@ def wall_fit(name: str, pose: bool, engine: str = "auto") -> Verdict:
     """Whether the default wall scenario of arm ``name`` (6-D task with ``pose``) fits (see the
     module): None, or the reason it does not, found building it or running it for 5 s with
     each c_2 law on ``engine`` ("auto": the compiled engine where installed)."""
-    with _surveying():
+    with surveying():
         for variable in (True, False):
             law = "variable" if variable else "constant"
             try:
@@ -94,40 +83,9 @@ def _run_refusal(figures: dict[str, Any]) -> str | None:
     return None
 
 
-@contextlib.contextmanager
-def _surveying() -> Iterator[None]:
-    """While inside, :func:`check_wall_survey` lets every arm through (the survey itself)."""
-    _SURVEYING.append(True)
-    try:
-        yield
-    finally:
-        _SURVEYING.pop()
-
-
 def wall_arm_survey(names: list[str] | None = None, engine: str = "auto") -> dict[str, Any]:
     """``{"arms": {name: {"position": verdict, "pose": verdict}}}`` (:func:`wall_fit`) for
     ``names``, by default every fixed-base robot of example-robot-data."""
     return {"arms": {name: {task: wall_fit(name, task == "pose", engine)
                             for task in ("position", "pose")}
                      for name in (fixed_base_names() if names is None else names)}}
-
-
-@cache
-def wall_arms() -> dict[str, dict[str, Verdict]]:
-    """The shipped survey (:data:`WALL_ARMS_FILE`): ``{name: {"position": verdict, "pose":
-    verdict}}`` for every fixed-base example-robot-data arm."""
-    arms: dict[str, dict[str, Verdict]] = json.loads(WALL_ARMS_FILE.read_text())["arms"]
-    return arms
-
-
-def check_wall_survey(robot: str, pose: bool) -> None:
-    """Refuse (:class:`RobotModelError`) an example-robot-data arm whose default wall runs the
-    shipped survey found unfit (:func:`wall_fit`): it diverges, misses a face or saturates.
-    The reasons found building the scenario are checked afresh by :func:`wall` itself."""
-    name = robot.removeprefix("example-robot-data:")
-    verdict = None if _SURVEYING else wall_arms().get(name, {}).get("pose" if pose else
-                                                                   "position")
-    if verdict is not None and verdict["run"]:
-        raise RobotModelError(f"the wall scenario does not fit {name}"
-                              f"{' with the pose task' if pose else ''}: {verdict['reason']}; "
-                              "'hybrid-impedance robots --why' lists the arms it fits")

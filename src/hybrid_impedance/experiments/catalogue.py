@@ -43,6 +43,7 @@ from .placement import check_payload, check_reach, working_configuration
 from .scenario import Scenario
 from .seed_figures import SEED_FIGURES
 from .trajectory import CosineTrajectory, thesis_reference
+from .wall_survey import check_wall_survey
 
 __all__ = ["THESIS_IMPEDANCE", "SEED_FIGURES", "approach_surfaces", "contact_aware_options",
            "elbow_branch", "thesis", "thesis_controller", "thesis_obstacles", "wall",
@@ -196,12 +197,11 @@ def wall(robot: str = "panda", *, ee_frame: str | None = None,
     its effort limits (:func:`~hybrid_impedance.experiments.placement.check_payload`) or reach
     the table (:func:`~hybrid_impedance.experiments.placement.check_reach`); or it is an
     example-robot-data arm whose default runs diverge, miss a face or saturate
-    (:func:`~hybrid_impedance.experiments.arms.check_wall_survey`).
+    (:func:`~hybrid_impedance.experiments.wall_survey.check_wall_survey`).
     """
     if contact_aware and not variable_c2:
         raise ParameterError("the contact-aware options act on the variable c_2: give "
                              "variable_c2=True with contact_aware=True")
-    from .arms import check_wall_survey
     check_wall_survey(robot, pose)
     model = Robot.load(robot, ee_frame, locked_joints)
     plant, q0 = _wall_start(model, payload, pose, radius)
