@@ -4,12 +4,14 @@ half-written), never in a silently different run or a crash."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import re
 import subprocess
 import sys
 import zipfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +19,7 @@ import pytest
 
 import hybrid_impedance as hi
 from hybrid_impedance import scenarios
+from hybrid_impedance.model import serialization
 from hybrid_impedance.viz import Replay
 
 SRC = Path(hi.__file__).resolve().parents[1]
@@ -128,6 +131,32 @@ def test_a_log_beyond_the_memory_budget_is_refused_before_it_is_allocated():
         scenarios.thesis(duration=10.0).run(memory_limit="1M")
 
 
+# ------------------------------------------------------- a user's task, its rates badly shaped
+@dataclasses.dataclass(frozen=True)
+class _FlatRatesTask(hi.EndEffectorPosition, tag="test-hostile-flat-rates"):
+    """The position task whose reference_rates give one row, or the accelerations a list."""
+
+    as_list: bool = False
+
+    def reference_rates(self, positions, velocities, accelerations):
+        if self.as_list:
+            return velocities, accelerations.tolist()
+        return velocities[0], accelerations[0]
+
+
+@pytest.mark.parametrize("task, message", [
+    (_FlatRatesTask(), "_FlatRatesTask.reference_rates gave float64 (3,) and float64 (3,); it "
+                       "must give two float arrays of the positions' shape (200, 3)"),
+    (_FlatRatesTask(as_list=True), "_FlatRatesTask.reference_rates gave float64 (200, 3) and "
+                                   "list (200, 3); it must give two float arrays"),
+], ids=("one row", "a list"))
+def test_reference_rates_of_the_wrong_shape_are_refused_before_the_run(task, message):
+    scenario = scenarios.thesis(duration=0.2).replace(task=task, reference=dataclasses.replace(
+        hi.thesis_reference(), space="test-hostile-flat-rates"))
+    with pytest.raises(hi.ParameterError, match=f"^{re.escape(message)}"):
+        scenario.run()
+
+
 # ---------------------------------------------------------------------- result files
 @pytest.fixture(scope="module")
 def saved(tmp_path_factory):
@@ -226,3 +255,75 @@ def test_a_replay_at_a_rate_above_the_samples_is_clamped(saved, tmp_path):
     assert run.returncode == 0 and "replaying at 1000 frames per second" in run.stderr
     replay = Replay(hi.SimulationResult.load(saved), fps=1e5)
     assert replay.fps == 1000.0 and replay.frames == 50
+
+
+# ---------------------------------------------------------------------- references
+@pytest.fixture(scope="module")
+def given():
+    """A reference class whose sample(t) returns what its ``kind`` says, unregistered again
+    after this module's tests (a test listing the registered references would see it)."""
+
+    @dataclass(frozen=True)
+    class _Given(hi.TrajectorySpec, tag="test-given-reference"):
+        """A reference whose sample(t) returns what ``kind`` says."""
+
+        kind: str = "fine"
+
+        def sample(self, t):
+            t = np.asarray(t, dtype=float)
+            rows = np.zeros((len(t), 3)) + [0.2, 0.2, 0.3]
+            made = {"short": (rows[:-1], rows[:-1], rows[:-1]),
+                    "flat": (rows[0], rows[0], rows[0]),
+                    "one array": rows,
+                    "NaN velocity": (rows, np.where(t[:, None] > 0.004, np.nan, 0 * rows), rows),
+                    "text": (rows.astype(str), rows, rows),
+                    "fine": (rows, 0 * rows, 0 * rows)}
+            return made[self.kind]
+
+    yield _Given
+    serialization._REGISTRY["trajectory"].pop(_Given.tag)
+
+
+REFERENCES = {
+    "amplitude of 2 for 3": (lambda given: hi.CosineTrajectory(offset=(0.2, 0.2, 0.3),
+                                                         amplitude=(0.1, 0.1)),
+                             "amplitude has 2 entries but offset has 3; give 3 entries (one per "
+                             "coordinate) or one for all"),
+    "2 coordinates for 3": (lambda given: hi.CosineTrajectory(offset=(0.2, 0.2), amplitude=0.1),
+                            "the reference has 2 coordinates but the task 'ee-position' of "
+                            "cool_arm_3dof has 3 (x, y, z); give a reference of 3 coordinates"),
+    "a blend from 2 coordinates": (
+        lambda given: hi.BlendedTrajectory(
+            hi.CosineTrajectory(offset=(0.2, 0.2, 0.3), amplitude=0.1), start=(0.1, 0.2),
+            duration=0.5),
+        "the reference BlendedTrajectory cannot be sampled (operands could not be broadcast "
+        "together with shapes (1,3) (2,)): its fields do not fit the task 'ee-position' of "
+        "cool_arm_3dof, of 3 coordinates (x, y, z); give a reference of 3 coordinates"),
+    "short": (lambda given: given("short"), "the reference _Given gave 0 rows of positions for 1 "
+                                       "time(s); sample(t) gives one row per time"),
+    "flat": (lambda given: given("flat"), "the reference _Given gave its positions as a ndarray of "
+                                     "shape (3,), not an array of real numbers with one row per "
+                                     "time"),
+    "one array": (lambda given: given("one array"), "the reference _Given's sample(t) returned a "
+                                               "ndarray, not (positions, velocities, "
+                                               "accelerations)"),
+    "NaN velocity": (lambda given: given("NaN velocity"),
+                     "the reference _Given's velocities are not finite at t = 0.005 s; give a "
+                     "finite reference"),
+    "text": (lambda given: given("text"), "the reference _Given gave its positions as a ndarray of "
+                                     "shape (1, 3), not an array of real numbers with one row "
+                                     "per time"),
+}
+
+
+@pytest.mark.parametrize("case", REFERENCES)
+def test_a_reference_of_the_wrong_size_is_one_line_naming_it_and_the_task(case, given):
+    make, message = REFERENCES[case]
+    with pytest.raises(hi.ParameterError) as caught:
+        scenarios.thesis(duration=0.01).replace(reference=make(given)).run()
+    assert str(caught.value) == message
+
+
+def test_a_fine_reference_of_ones_own_runs(given):
+    result = scenarios.thesis(duration=0.01).replace(reference=given()).run()
+    np.testing.assert_array_equal(result.task_reference, np.tile([0.2, 0.2, 0.3], (10, 1)))

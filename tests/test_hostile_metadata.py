@@ -4,7 +4,9 @@ one loader (``SimulationResult.load``) in one line before replay or metrics use 
 
 from __future__ import annotations
 
+import ast
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -70,15 +72,15 @@ METADATA = {
     "obstacles as a string": (_set("scenario/obstacles", "abc"),
                               "its scenario's obstacles is a str, not a list"),
     "an unknown obstacle key": (_set("scenario/obstacles/0/colour", "red"),
-                                "its scenario's obstacle 0 has no parameter(s) ['colour']; "
+                                "scenario.obstacles[0] has no parameter(s) ['colour']; "
                                 "known: ['center', 'damping', 'half_extents', 'intended_face', "
                                 "'name', 'stiffness']"),
     "an obstacle without stiffness": (_set("scenario/obstacles/0/stiffness", ...),
-                                      "its scenario's BoxObstacle: BoxObstacle.__init__() "
-                                      "missing 1 required positional argument: 'stiffness'"),
+                                      "scenario.obstacles[0] has no stiffness; give every "
+                                      "field without a default (name, center, half_extents, "
+                                      "stiffness)"),
     "a NaN stiffness": (_set("scenario/obstacles/0/stiffness", float("nan")),
-                        "its scenario's obstacle 'surface' stiffness must be a finite number "
-                        "> 0, got nan"),
+                        "scenario.obstacles[0].stiffness must be a finite number, got nan"),
     "a controller as a list": (_set("scenario/controller", [1]),
                                "its scenario's controller is a list, not a table"),
     "a string c1": (_set("scenario/controller/c1", "fast"),
@@ -104,6 +106,13 @@ METADATA = {
     "task axes of another task": (_set("task_axes", ["q1", "q2"]),
                                   "task_axes = ['q1', 'q2'] in its metadata; expected 3 axis "
                                   "names"),
+    "an engine as a number": (_set("engine", 5),
+                              "metadata.engine must be a string or none, got 5"),
+    "a wall time as text": (_set("wall_time_s", "1 s"),
+                            "metadata.wall_time_s must be a number or none, got '1 s'"),
+    "an obstacle centre of two": (_set("scenario/obstacles/0/center", [0.1, 0.2]),
+                                  "scenario.obstacles[0].center must be a list of 3 entries, "
+                                  "got 2: [0.1, 0.2]"),
 }
 
 
@@ -157,9 +166,21 @@ SERIES = {
                           "series 'x' has 4 columns, not 3"),
     "q and q_measured of other robots": (lambda s: {"q_measured": np.zeros((20, 7))},
                                          "series 'q_measured' has 7 columns but 'q' has 3"),
+    "a contact face out of range": (lambda s: {"contact_face": np.where(
+        np.arange(20)[:, None] == 4, 9, _series(s, "contact_face")).astype(np.int8)},
+        "series 'contact_face' is 9 at sample 4 (obstacle 0); a face is -1 (none) or 0 to "
+        "5 (-x, +x, -y, +y, -z, +z)"),
     "float contact faces": (lambda s: {"contact_face": np.zeros((20, 2))},
                             "series 'contact_face' has dtype float64 and shape (20, 2); "
                             "expected 20 rows of real numbers"),
+    "a contact face past the last": (
+        lambda s: {"contact_face": np.where(np.arange(40).reshape(20, 2) == 7, 6, -1)},
+        "series 'contact_face' is 6 at sample 3 (obstacle 1); a face is -1 (none) or 0 to 5 "
+        "(-x, +x, -y, +y, -z, +z)"),
+    "a contact face below none": (
+        lambda s: {"contact_face": np.full((20, 2), -2, dtype=np.int8)},
+        "series 'contact_face' is -2 at sample 0 (obstacle 0); a face is -1 (none) or 0 to 5 "
+        "(-x, +x, -y, +y, -z, +z)"),
 }
 
 
@@ -171,6 +192,15 @@ def test_tampered_series_are_one_line_naming_the_series(saved, tmp_path, case):
         SimulationResult.load(path)
     assert str(caught.value) == (f"{path} {problem}; {AGAIN}" if problem.startswith("has")
                                  else f"{path}: {problem}; {AGAIN}")
+
+
+def test_a_contact_face_out_of_range_is_refused_before_replay_or_metrics(saved, tmp_path,
+                                                                          capsys):
+    make, problem = SERIES["a contact face past the last"]
+    path = _tampered(saved, tmp_path, **make(saved))
+    assert main(["replay", str(path), "--html", str(tmp_path / "r.html")]) == 1
+    assert capsys.readouterr().err == (f"hybrid-impedance replay: error: {path}: {problem}; "
+                                       f"{AGAIN}\n")
 
 
 @pytest.mark.parametrize("case", ["no scenario", "control_dt 'fast'", "an unknown obstacle key"])
@@ -216,31 +246,31 @@ def _deep(levels: int):
 
 
 FROM_DICT = {
-    "obstacles as a string": ({"obstacles": "abc"}, "Scenario.obstacles must be a list, got "
-                                                    "'abc'"),
-    "simulation as a string": ({"simulation": "fast"}, "Scenario.simulation must be a table of "
+    "obstacles as a string": ({"obstacles": "abc"}, "scenario.obstacles must be a list of "
+                                                    "tables of BoxObstacle fields, got 'abc'"),
+    "simulation as a string": ({"simulation": "fast"}, "scenario.simulation must be a table of "
                                                        "SimulationParams fields, got 'fast'"),
-    "sensors as a list": ({"sensors": [1]}, "Scenario.sensors must be a table of SensorParams "
+    "sensors as a list": ({"sensors": [1]}, "scenario.sensors must be a table of SensorParams "
                                             "fields, got [1]"),
-    "an obstacle as a number": ({"obstacles": [1]}, "Scenario.obstacles[0] must be a table of "
+    "an obstacle as a number": ({"obstacles": [1]}, "scenario.obstacles[0] must be a table of "
                                                     "BoxObstacle fields, got 1"),
     "a list as a type tag": ({"controller": {**BASE["controller"], "type": ["absmc-pid"]}},
-                             "Scenario.controller: the type of a controller must be a name (one "
+                             "scenario.controller: the type of a controller must be a name (one "
                              "of ['absmc-pid']), got ['absmc-pid']"),
     "a task as a string": ({"task": "ee-position"},
-                           "Scenario.task: a task must be given as a table with a 'type' (one "
+                           "scenario.task: a task must be given as a table with a 'type' (one "
                            "of ['ee-pose', 'ee-position', 'joints']), got 'ee-position'"),
     "a schedule as a string": ({"controller": {**BASE["controller"], "variable_c2": "yes"}},
-                               "Scenario.controller.variable_c2 must be a table of VariableC2 "
+                               "scenario.controller.variable_c2 must be a table of VariableC2 "
                                "fields or none, got 'yes'"),
     "an unknown simulation key": ({"simulation": {**BASE["simulation"], "speed": 2}},
-                                  "Scenario.simulation has no parameter(s) ['speed']; known: "
+                                  "scenario.simulation has no parameter(s) ['speed']; known: "
                                   "['control_dt', 'duration', 'integrator', 'max_joint_speed', "
                                   "'physics_dt', 'seed']"),
-    "very deep nesting": ({"q0": _deep(10_000)}, "Scenario nests lists and tables deeper than "
-                                                  "32 levels; give it as Scenario.to_dict() "
+    "very deep nesting": ({"q0": _deep(10_000)}, "scenario.q0 nests lists and tables deeper "
+                                                  "than 32 levels; give it as Scenario.to_dict() "
                                                   "writes it"),
-    "a reference as a number": ({"reference": 3}, "Scenario.reference: a trajectory must be "
+    "a reference as a number": ({"reference": 3}, "scenario.reference: a trajectory must be "
                                                   "given as a table with a 'type' (one of "
                                                   "['blended', 'cosine']), got 3"),
 }
@@ -251,10 +281,13 @@ def test_from_dict_refuses_wrong_types_in_one_line_naming_the_field(case):
     change, message = FROM_DICT[case]
     with pytest.raises(ParameterError) as caught:
         Scenario.from_dict({**BASE, **change})
-    if "one of ['absmc-pid']" in message:           # the baselines imported so far are listed
-        head, tail = message.split("['absmc-pid']", 1)
-        assert str(caught.value).startswith(head + "['absmc-pid'")
-        assert str(caught.value).endswith(tail)
+    listed = re.search(r"one of (\[[^]]*\])", message)
+    if listed:                       # the family's classes registered so far are listed: the
+        head, tail = message.split(listed[1], 1)     # shipped ones, and any a test defined
+        shown = re.search(r"one of (\[[^]]*\])", str(caught.value))
+        assert shown, str(caught.value)
+        assert set(ast.literal_eval(listed[1])) <= set(ast.literal_eval(shown[1]))
+        assert str(caught.value) == head + shown[1] + tail
     else:
         assert str(caught.value) == message
 
@@ -264,7 +297,7 @@ def test_from_dict_of_an_incomplete_scenario_names_the_missing_section(section):
     data = {k: v for k, v in BASE.items() if k != section}
     with pytest.raises(ParameterError) as caught:
         Scenario.from_dict(data)
-    assert str(caught.value) == (f"Scenario has no {section!r} section; give every field "
+    assert str(caught.value) == (f"scenario has no {section!r} section; give every field "
                                  "Scenario.to_dict() writes (only 'mujoco' may be left out)")
 
 

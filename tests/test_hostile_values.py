@@ -30,42 +30,44 @@ def _changed(path: tuple, value) -> dict:
 
 
 COERCIONS = {
-    "a flag among gains": (("controller", "c1", 0), True,
-                           "c1 must be a number or numbers, got True in [True, 40.0, 20.0]"),
-    "a string among gains": (("controller", "c2_bar", 1), "40",
-                             "c2_bar must be a number or numbers, got '40' in [20.0, '40', "
-                             "20.0]"),
-    "a string inertia": (("controller", "inertia_estimate", 0, 0), "2.5",
-                         "inertia_estimate must be a number or numbers, got '2.5' in [['2.5', "
-                         "0.0, 0.0], [0.0, 2.5, 0.0], [0.0, 0.0, 10.0]]"),
-    "a flag in the schedule": (("controller", "variable_c2", "eta", 0), False,
-                               "eta must be a number or numbers, got False in [False, 1.0, "
-                               "1.0]"),
-    "a string reference": (("reference", "offset", 0), "0.5",
-                           "offset must be a number or numbers, got '0.5' in ('0.5', "),
-    "a flag in q0": (("q0",), [True, 0.9, -1.2],
-                     "q0 must be a number or numbers, got True in [True, 0.9, -1.2]"),
-    "a string in an obstacle": (("obstacles", 0, "center", 2), "0.3",
-                                "obstacle 'surface': center must be a number or numbers, got "
-                                "'0.3' in "),
-    "a flag in solref": (("mujoco", "solref", 0), True,
-                         "mujoco.solref must be a number or numbers, got True in (True, 1.0)"),
-    "a string duration": (("simulation", "duration"), "10",
-                          "duration must be a number or numbers, got '10'"),
-    "a float seed": (("simulation", "seed"), 1.5,
-                     "seed must be a non-negative integer, got 1.5"),
-    "an integral float seed": (("simulation", "seed"), 2.0,
-                               "seed must be a non-negative integer, got 2.0"),
-    "a flag seed": (("simulation", "seed"), True, "seed must be a non-negative integer, got True"),
-    "a number as a flag": (("torque_limits",), 1, "torque_limits must be true or false, got 1"),
-    "a string noise": (("sensors", "force_noise"), "0",
-                       "force_noise must be a number or numbers, got '0'"),
-    "a string posture": (("controller", "posture"), ["a", "b", "c"],
-                         "posture must be a number or numbers, got 'a' in ['a', 'b', 'c']"),
-    "a NaN posture": (("controller", "posture"), [0.0, float("nan"), 0.0],
-                      "posture must be finite, got [0.0, nan, 0.0]"),
-    "a posture as a table": (("controller", "posture"), [[0.0, 1.0]],
-                             "posture must be a list of some numbers, got [[0.0, 1.0]]"),
+    'a flag among gains': (('controller', 'c1', 0), True,
+        'scenario.controller.c1 must be a number or numbers, got True in '
+        '[True, 40.0, 20.0]'),
+    'a string among gains': (('controller', 'c2_bar', 1), '40',
+        "scenario.controller.c2_bar must be a number or numbers, got '40' in "
+        "[20.0, '40', 20.0]"),
+    'a string inertia': (('controller', 'inertia_estimate', 0, 0), '2.5',
+        'scenario.controller.inertia_estimate must be a number or numbers, got '
+        "'2.5' in [['2.5', 0.0, 0.0], [0.0, 2.5, 0.0], [0.0, 0.0, 10.0]]"),
+    'a flag in the schedule': (('controller', 'variable_c2', 'eta', 0), False,
+        'scenario.controller.variable_c2.eta must be a number or numbers, got '
+        'False in [False, 1.0, 1.0]'),
+    'a string reference': (('reference', 'offset', 0), '0.5',
+        "scenario.reference.offset[0] must be a number, got '0.5'"),
+    'a flag in q0': (('q0',), [True, 0.9, -1.2],
+        'scenario.q0[0] must be a number, got True'),
+    'a string in an obstacle': (('obstacles', 0, 'center', 2), '0.3',
+        "scenario.obstacles[0].center[2] must be a number, got '0.3'"),
+    'a flag in solref': (('mujoco', 'solref', 0), True,
+        'scenario.mujoco.solref[0] must be a number, got True'),
+    'a string duration': (('simulation', 'duration'), '10',
+        "scenario.simulation.duration must be a number, got '10'"),
+    'a float seed': (('simulation', 'seed'), 1.5,
+        'scenario.simulation.seed must be a whole number, got 1.5'),
+    'an integral float seed': (('simulation', 'seed'), 2.0,
+        'scenario.simulation.seed must be a whole number, got 2.0'),
+    'a flag seed': (('simulation', 'seed'), True,
+        'scenario.simulation.seed must be a whole number, got True'),
+    'a number as a flag': (('torque_limits',), 1,
+        'scenario.torque_limits must be true or false, got 1'),
+    'a string noise': (('sensors', 'force_noise'), '0',
+        "scenario.sensors.force_noise must be a number, got '0'"),
+    'a string posture': (('controller', 'posture'), ['a', 'b', 'c'],
+        "scenario.controller.posture[0] must be a number, got 'a'"),
+    'a NaN posture': (('controller', 'posture'), [0.0, float("nan"), 0.0],
+        'scenario.controller.posture[1] must be a finite number, got nan'),
+    'a posture as a table': (('controller', 'posture'), [[0.0, 1.0]],
+        'scenario.controller.posture[0] must be a number, got [0.0, 1.0]'),
 }
 
 
@@ -74,7 +76,7 @@ def test_a_value_of_the_wrong_kind_is_an_error_not_converted(case):
     path, value, message = COERCIONS[case]
     with pytest.raises(ParameterError) as caught:
         Scenario.from_dict(_changed(path, value))
-    assert str(caught.value).startswith(message)
+    assert str(caught.value) == message
 
 
 def test_a_posture_of_another_arm_is_refused_when_the_controller_is_built():
@@ -201,3 +203,108 @@ def test_set_parameters_refuses_the_same_kinds_by_dotted_name():
         with pytest.raises(ParameterError) as caught:
             set_parameters(base, {name: value})
         assert str(caught.value) == message
+
+
+# ---------------------------------------------------------------------- files and flags
+def _scenario_file(tmp_path, arguments: str, settings: str = "") -> str:
+    path = tmp_path / "scenario.toml"
+    path.write_text(f'[scenario]\ncatalogue = "thesis"\nduration = 0.02\n{arguments}\n'
+                    f"[scenario.set]\n{settings}\n")
+    return str(path)
+
+
+@pytest.mark.parametrize("argument, message", [
+    ('contact_aware = "false"', "[scenario].contact_aware must be true or false, got 'false'"),
+    ("contact_aware = 0", "[scenario].contact_aware must be true or false, got 0"),
+    ('blend = "x"', "[scenario].blend must be a number, got 'x'"),
+    ("seed = 1.0", "[scenario].seed must be a whole number, got 1.0"),
+    ("radius = nan", "[scenario] has no argument(s) ['radius']; known: ['variable_c2', "
+                     "'blend', 'duration', 'seed', 'contact_aware']"),
+    ("blend = inf", "[scenario].blend must be a finite number, got inf"),
+    ("speed = 2", "[scenario] has no argument(s) ['speed']; known: ['variable_c2', 'blend', "
+                  "'duration', 'seed', 'contact_aware']"),
+])
+def test_a_catalogue_argument_in_a_scenario_file_is_read_by_its_type(tmp_path, capsys,
+                                                                     argument, message):
+    path = _scenario_file(tmp_path, argument)
+    assert main(["run", path, "--out", str(tmp_path / "out")]) == 1
+    assert capsys.readouterr().err == f"hybrid-impedance run: error: {path} {message}\n"
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_catalogue_argument_in_a_study_file_is_read_by_its_type(tmp_path):
+    path = tmp_path / "study.toml"
+    path.write_text('[base]\nscenario = "thesis"\ncontact_aware = "false"\n[[sweep]]\n'
+                    'name = "a"\n[sweep.grid]\nseed = [0]\n')
+    with pytest.raises(ParameterError) as caught:
+        load_study(path)
+    assert str(caught.value) == "[base].contact_aware must be true or false, got 'false'"
+
+
+def test_run_file_takes_duration_and_seed_as_overrides_of_the_file(tmp_path, capsys):
+    from hybrid_impedance.plant.result import SimulationResult
+
+    path = _scenario_file(tmp_path, "", "seed = 3")
+    out = tmp_path / "out"
+    assert main(["run", path, "--duration", "0.01", "--seed", "7", "--no-plots",
+                 "--no-replay", "--out", str(out)]) == 0
+    for run in ("variable", "constant"):
+        simulation = SimulationResult.load(out / f"{run}.npz").info.scenario["simulation"]
+        assert (simulation["duration"], simulation["seed"]) == (0.01, 7)
+
+
+@pytest.mark.parametrize("flag, message", [
+    (["--contact-aware"], "--contact-aware does not apply to 'run FILE.toml': write "
+                          "contact_aware = true in the file's [scenario] table, or drop the "
+                          "flag"),
+    (["--blend", "1"], "--blend applies to 'run thesis' and 'run wall' only, not to 'run "
+                       "FILE.toml' (the file's [scenario] table says the scenario); drop it"),
+])
+def test_run_file_refuses_a_flag_the_file_says(tmp_path, capsys, flag, message):
+    path = _scenario_file(tmp_path, "")
+    assert main(["run", path, *flag, "--out", str(tmp_path / "out")]) == 1
+    assert capsys.readouterr().err == f"hybrid-impedance run: error: {message}\n"
+
+
+@pytest.mark.parametrize("flag, text, message", [
+    ("--seed", "1_0", "not a whole number: '1_0'"),
+    ("--seed", "-1", "must be >= 0, got -1"),
+    ("--seed", "٣", "not a whole number: '٣'"),
+    ("--duration", "inf", "not a number: 'inf' (write it in decimal, e.g. 0.5 or 2e-3)"),
+    ("--duration", "1_0", "not a number: '1_0' (write it in decimal, e.g. 0.5 or 2e-3)"),
+    ("--lock", "a,,b", "'a,,b' has an empty joint name; give names separated by commas, auto "
+                       "or none"),
+])
+def test_a_flag_value_is_not_coerced(tmp_path, capsys, flag, text, message):
+    scenario = "wall" if flag == "--lock" else "thesis"
+    assert main(["run", scenario, flag, text, "--out", str(tmp_path / "out")]) == 1
+    assert capsys.readouterr().err == (f"hybrid-impedance run: error: argument {flag}: "
+                                       f"{message}; see 'hybrid-impedance run --help'\n")
+
+
+@pytest.mark.parametrize("call, message", [
+    (lambda: scenarios.thesis(contact_aware="false"),
+     "thesis().contact_aware must be true or false, got 'false'"),
+    (lambda: scenarios.thesis(0.0), "thesis().variable_c2 must be true or false, got 0.0"),
+    (lambda: scenarios.thesis(duration="1"), "thesis().duration must be a number, got '1'"),
+    (lambda: scenarios.wall(locked_joints=5),
+     "wall().locked_joints must be a list of strings or a string, got 5"),
+    (lambda: scenarios.wall(impedance={"inertia": 1.0}),
+     "wall().impedance has no damping, stiffness; give every field without a default "
+     "(inertia, damping, stiffness)"),
+])
+def test_the_catalogue_reads_its_arguments_by_their_annotations(call, message):
+    with pytest.raises(ParameterError) as caught:
+        call()
+    assert str(caught.value) == message
+
+
+@pytest.mark.parametrize("value", [10**400, [1.0, -(10**309), 1.0]])
+def test_a_whole_number_beyond_float64_is_one_line_from_the_python_api(value):
+    """``dataclasses.replace(params, c1=10**400)`` was NumPy's raw OverflowError; the file
+    path names it too (``scenario.controller.c1 must be a finite number``)."""
+    import dataclasses
+
+    with pytest.raises(ParameterError, match=r"^c1 must be finite numbers, got a whole number "
+                                             r"beyond float64's range \(about 1\.8e308\)$"):
+        dataclasses.replace(scenarios.thesis().controller, c1=value)

@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from ..model.errors import RobotModelError
+from ..model.files import JSON, read_input
 
 __all__ = ["WALL_ARMS_FILE", "Verdict", "check_wall_survey", "surveying", "wall_arms"]
 
@@ -40,7 +41,7 @@ def surveying() -> Iterator[None]:
 def wall_arms() -> dict[str, dict[str, Verdict]]:
     """The shipped survey (:data:`WALL_ARMS_FILE`): ``{name: {"position": verdict, "pose":
     verdict}}`` for every fixed-base example-robot-data arm."""
-    arms: dict[str, dict[str, Verdict]] = json.loads(WALL_ARMS_FILE.read_text())["arms"]
+    arms: dict[str, dict[str, Verdict]] = json.loads(read_input(WALL_ARMS_FILE, JSON))["arms"]
     return arms
 
 

@@ -3,6 +3,7 @@ and its NPZ file format."""
 
 from __future__ import annotations
 
+import errno
 import json
 import math
 import tempfile
@@ -10,16 +11,16 @@ import zipfile
 from dataclasses import dataclass, field, fields
 from functools import cached_property
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ..model.errors import ParameterError, ResultFileError
-from ..model.files import atomic_write
+from ..model.errors import ParameterError, ResourceLimitError, ResultFileError, one_line
+from ..model.files import RESULT, MiB, atomic_write, open_input
 from ..model.interfaces import FloatArray
 from ..model.serialization import from_dict
-from .contact import BoxObstacle
+from .contact import FACE_NAMES, BoxObstacle
 from .run_info import RunInfo
 
 __all__ = ["SimulationResult", "FORMAT", "FORMAT_VERSION", "atomic_write", "writable_folder"]
@@ -132,34 +133,24 @@ class SimulationResult:
         ------
         FileNotFoundError
             If there is no file at ``path``.
+        UnsafeFileError, ResourceLimitError
+            If ``path`` is not a regular file, or it is (or unpacks to) more than
+            :data:`~hybrid_impedance.model.files.RESULT`'s limit (4 GiB), before reading it.
         ResultFileError
             If the file is not an NPZ result of this format version, or a series is missing,
             of the wrong type or of the wrong length; the message says which.
         """
         path = Path(path)
-        if not path.is_file():
+        if not path.exists():
             raise FileNotFoundError(f"no simulation result at {path}")
-        with path.open("rb") as handle:
+        with open_input(path, RESULT) as handle:
             magic = handle.read(4)
-        if magic != b"PK\x03\x04":
-            kind = "an empty file" if not magic else "not an NPZ (zip) file"
-            raise ResultFileError(f"{path} is not a hybrid-impedance result ({kind}); give a "
-                                  ".npz written by 'run'")
-        try:
-            npz = np.load(path, allow_pickle=False)
-        except (OSError, ValueError, zipfile.BadZipFile, EOFError) as err:
-            raise ResultFileError(f"{path} is not a hybrid-impedance result (not a readable "
-                                  f"NPZ file: {err}); give a .npz written by 'run'") from None
-        if not isinstance(npz, np.lib.npyio.NpzFile):
-            raise ResultFileError(f"{path} is a single NumPy array, not a hybrid-impedance "
-                                  "result; give a .npz written by 'run'")
-        with npz:
-            try:
-                metadata = json.loads(str(npz["metadata"])) if "metadata" in npz else None
-                arrays = {name: npz[name] for name in npz.files if name != "metadata"}
-            except (ValueError, OSError, zipfile.BadZipFile, EOFError) as err:
-                raise ResultFileError(f"{path} is damaged ({err}); write it again with "
-                                      "'run'") from None
+            if magic != b"PK\x03\x04":
+                kind = "an empty file" if not magic else "not an NPZ (zip) file"
+                raise ResultFileError(f"{path} is not a hybrid-impedance result ({kind}); "
+                                      "give a .npz written by 'run'")
+            handle.seek(0)
+            metadata, arrays = _read_npz(path, handle)
         return cls._from_arrays(path, metadata, arrays)
 
     @classmethod
@@ -186,6 +177,35 @@ class SimulationResult:
                    metadata=metadata)
 
 
+def _read_npz(path: Path, handle: BinaryIO) -> tuple[Any, dict[str, np.ndarray]]:
+    """The metadata (JSON data) and the arrays of the NPZ file open as ``handle``, refusing one
+    whose arrays would unpack to more than :data:`~hybrid_impedance.model.files.RESULT`'s
+    limit before unpacking them."""
+    try:
+        npz = np.load(handle, allow_pickle=False)
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as err:
+        raise ResultFileError(f"{path} is not a hybrid-impedance result (not a readable "
+                              f"NPZ file: {one_line(err)}); give a .npz written by 'run'"
+                              ) from None
+    if not isinstance(npz, np.lib.npyio.NpzFile):
+        raise ResultFileError(f"{path} is a single NumPy array, not a hybrid-impedance "
+                              "result; give a .npz written by 'run'")
+    with npz:
+        members = npz.zip.infolist() if npz.zip is not None else []
+        unpacked = sum(int(info.file_size) for info in members)
+        if unpacked > RESULT.limit:
+            raise ResourceLimitError(f"{path} unpacks to {unpacked / MiB:.1f} MiB; "
+                                     f"{RESULT.what} is read up to {RESULT.limit / MiB:g} "
+                                     f"MiB: {RESULT.fix}")
+        try:
+            metadata = json.loads(str(npz["metadata"])) if "metadata" in npz else None
+            arrays = {name: npz[name] for name in npz.files if name != "metadata"}
+        except (ValueError, OSError, zipfile.BadZipFile, EOFError, RecursionError) as err:
+            raise ResultFileError(f"{path} is damaged ({one_line(err)}); write it again with "
+                                  "'run'") from None
+    return metadata, arrays
+
+
 _SERIES = tuple(f.name for f in fields(SimulationResult)
                 if f.name not in ("metadata", "diagnostics"))
 
@@ -198,7 +218,8 @@ _AGAIN = "write it again with 'run' (or re-run its scenario)"
 
 
 def _check_series(path: Path, arrays: dict[str, np.ndarray]) -> None:
-    """Every series real numbers, finite, of one length ≥ 1, with consistent widths, and t
+    """Every series real numbers, finite, of one length ≥ 1, with consistent widths, every
+    contact face one of :data:`~hybrid_impedance.plant.contact.FACE_NAMES` or -1, and t
     strictly increasing; a :class:`ResultFileError` naming the series otherwise."""
     t = arrays["t"]
     if t.dtype.kind not in "fiu" or t.ndim != 1:
@@ -223,6 +244,12 @@ def _check_series(path: Path, arrays: dict[str, np.ndarray]) -> None:
             others = [n for n, w in _WIDTHS.items() if w == width and n in arrays]
             raise ResultFileError(f"{path}: series {name!r} has {a.shape[1]} columns but "
                                   f"{others[0]!r} has {sizes[width]}; {_AGAIN}")
+    faces = arrays.get("contact_face")
+    if faces is not None and faces.size and not np.all((faces >= -1) & (faces < len(FACE_NAMES))):
+        row, column = (int(i[0]) for i in np.nonzero((faces < -1) | (faces >= len(FACE_NAMES))))
+        raise ResultFileError(f"{path}: series 'contact_face' is {faces[row, column]} at sample "
+                              f"{row} (obstacle {column}); a face is -1 (none) or 0 to "
+                              f"{len(FACE_NAMES) - 1} ({', '.join(FACE_NAMES)}); {_AGAIN}")
     for name, a in arrays.items():
         if a.dtype.kind == "f" and not np.all(np.isfinite(a)):
             row = int(np.flatnonzero(~np.isfinite(a).reshape(len(a), -1).all(axis=1))[0])
@@ -274,9 +301,9 @@ def _check_metadata(path: Path, metadata: dict[str, Any], arrays: dict[str, np.n
         raise bad(f"its scenario's obstacles is a {type(described).__name__}, not a list")
     for i, data in enumerate(described):
         try:
-            from_dict(BoxObstacle, data, f"obstacle {i}")
+            from_dict(BoxObstacle, data, f"scenario.obstacles[{i}]")
         except ParameterError as err:
-            raise bad(f"its scenario's {err}") from None
+            raise bad(str(err)) from None
     controller = scenario.get("controller", {})
     if not isinstance(controller, dict):
         raise bad(f"its scenario's controller is a {type(controller).__name__}, not a table")
@@ -308,22 +335,29 @@ def _check_metadata(path: Path, metadata: dict[str, Any], arrays: dict[str, np.n
     if axes is not None and not (isinstance(axes, list) and len(axes) == p
                                  and all(isinstance(a, str) for a in axes)):
         raise bad(f"task_axes = {axes!r:.60} in its metadata; expected {p} axis names")
+    try:
+        RunInfo.from_metadata(metadata)          # every entry it reads, by its declared type
+    except ParameterError as err:
+        raise bad(str(err)) from None
 
 
 def writable_folder(folder: str | Path, flag: str = "--out") -> Path:
     """Create ``folder`` if needed and check that files can be written into it, before any
-    work starts: a folder that is a file, or one that cannot be written, is a
-    :class:`~hybrid_impedance.model.errors.ParameterError` naming it and the fix."""
+    work starts: a folder that is a file, a name longer than the file system allows, or one
+    that cannot be written, is a :class:`~hybrid_impedance.model.errors.ParameterError`
+    naming it and the fix."""
     folder = Path(folder)
-    if folder.exists() and not folder.is_dir():
-        raise ParameterError(f"{flag} {folder} is a file, not a folder; give a folder")
     try:
+        if folder.exists() and not folder.is_dir():
+            raise ParameterError(f"{flag} {folder} is a file, not a folder; give a folder")
         folder.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryFile(dir=folder):
             pass
     except OSError as err:
+        fix = ("give a shorter name" if err.errno == errno.ENAMETOOLONG
+               else "choose a folder you can write to")
         raise ParameterError(f"cannot write into {flag} {folder} ({err.strerror or err}); "
-                             "choose a folder you can write to") from None
+                             f"{fix}") from None
     return folder
 
 

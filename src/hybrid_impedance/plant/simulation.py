@@ -29,19 +29,19 @@ from typing import Annotated, Any, Literal, Protocol
 import numpy as np
 
 from ..model.engine_support import COMPILED
-from ..model.errors import HybridImpedanceError, ParameterError
+from ..model.errors import HybridImpedanceError, ParameterError, ReferenceSpaceError, one_line
 from ..model.interfaces import Controller, FloatArray, Reference, TaskCoordinates, Trajectory
-from ..model.resources import PHYSICS_STEPS, check_memory, check_work
+from ..model.resources import PHYSICS_STEPS, SUBSTEPS, check_memory, check_work
 from ..model.robot import Robot
 from ..model.validation import positive_scalar
 from .contact import ContactModel
-from .contract import checker, is_shipped, read_only, step_budget
+from .contract import checker, declared, dimension, is_shipped, read_only, step_budget
 from .integrators import INTEGRATORS, stable_physics_dt
 from .result import SimulationResult
 from .sensors import Sensors
 
 __all__ = ["Physics", "PinocchioPhysics", "RunLog", "SimulationParams", "SimulationResult",
-           "SimulationDiverged", "Simulator", "Viewer", "stable_physics_dt"]
+           "SimulationDiverged", "Simulator", "Viewer", "sample_reference", "stable_physics_dt"]
 
 Integrator = Literal["semi-implicit-euler", "rk4", "implicit", "implicitfast"]
 INTEGRATOR_NAMES = ("semi-implicit-euler", "rk4", "implicit", "implicitfast")
@@ -222,7 +222,8 @@ class Simulator:
     contact : the obstacles.
     trajectory : the task reference, in the task's coordinates.
     params : time stepping.
-    task : the task's coordinates and error at the true state, for the log
+    task : the task's coordinates and error at the true state, for the log, and the
+        reference's rates in the task's velocity, for the controller
         (a :class:`~hybrid_impedance.control.tasks.TaskSpec`).
     metadata : JSON-serialisable description stored with the result (e.g. the scenario).
     torque_limit : (n,) actuator effort limits (N·m) the command is clipped at, or None for
@@ -314,7 +315,7 @@ class Simulator:
         and show it to the viewer; returns the applied τ. Made once per run (its closure
         keeps the hot loop free of attribute look-ups)."""
         controller, sensors, limit = self.controller, self.sensors, self.torque_limit
-        n, p = self.plant.nv, controller.dim
+        n, p = self.plant.nv, dimension(controller)
         t, ref_x, ref_v, ref_a, log, faces = (run.t, run.ref_x, run.ref_v, run.ref_a, run.series,
                                               run.faces)
         step = checker(controller, n, p, step_budget(self.step_budget))    # the contract
@@ -365,7 +366,7 @@ class Simulator:
         (q0, v0, log) : the start as arrays (rad, rad/s) and the empty log.
         """
         prm, plant = self.params, self.plant
-        n, nq, p = plant.nv, plant.nq, self.controller.dim
+        n, nq, p = plant.nv, plant.nq, dimension(self.controller)
         q = np.array(q0, dtype=float)
         v = np.zeros(n) if v0 is None else np.array(v0, dtype=float)
         if q.shape != (nq,) or v.shape != (n,):
@@ -382,31 +383,36 @@ class Simulator:
                 f"integration is unstable above {limit_dt:.3g} s at q0 (a light link with a "
                 "large URDF <dynamics damping>); use a physics_dt that divides control_dt and "
                 f"is below {limit_dt:.3g} s")
+        substeps = round(prm.control_dt / self.physics_step)
+        check_work(f"a control step of {prm.control_dt:g} s at a physics step of "
+                   f"{self.physics_step:g} s", substeps,
+                   "raise the physics step (dividing control_dt)", SUBSTEPS)
         check_work(f"a {prm.duration:g} s run at a physics step of {self.physics_step:g} s",
-                   steps * round(prm.control_dt / self.physics_step),
+                   steps * substeps,
                    "raise the physics step (dividing control_dt) or shorten the duration",
                    PHYSICS_STEPS)
-        declared = dict(self.controller.diagnostics)
+        diagnostics = declared(self.controller)
         check_memory(f"the log of a {prm.duration:g} s run ({steps} control steps)",
-                     steps * (_bytes_per_step(nq, n, p, sum(declared.values()),
+                     steps * (_bytes_per_step(nq, n, p, sum(diagnostics.values()),
                                               len(self.contact.obstacles))
                               + extra_bytes_per_step),
                      "shorten the duration or raise control_dt", memory_limit)
         t = np.arange(steps) * prm.control_dt
-        ref_x, ref_v, ref_a = self.trajectory.sample(t)
-        if ref_x.shape[1] != p:
-            raise ParameterError(f"the reference has {ref_x.shape[1]} coordinates; the "
-                                 f"controller's task has {p}: give a reference of the task")
+        ref_x, ref_v, ref_a = sample_reference(self.trajectory, t, f"the controller's task of "
+                                               f"{plant.name}",
+                                               tuple(self.task.axis_names(plant))[:p], p)
+        ref_v, ref_a = self.task.reference_rates(ref_x, ref_v, ref_a)
+        _check_rates(self.task, ref_v, ref_a, ref_x.shape)
         series: dict[str, FloatArray] = {name: np.zeros((steps, nq))
                                          for name in ("q", "q_measured")}
         series.update({name: np.zeros((steps, n)) for name in ("v", "v_measured", "tau",
                                                                "tau_applied")})
         series.update(x=np.zeros((steps, 3)), force=np.zeros((steps, 3)),
                       force_command=np.zeros((steps, p)))
-        diagnostics: dict[str, FloatArray] = {name: np.zeros((steps, size))
-                                              for name, size in declared.items()}
+        logs: dict[str, FloatArray] = {name: np.zeros((steps, size))
+                                       for name, size in diagnostics.items()}
         faces = np.full((steps, len(self.contact.obstacles)), -1, dtype=np.int8)
-        return q, v, RunLog(t, ref_x, ref_v, ref_a, series, diagnostics, faces)
+        return q, v, RunLog(t, ref_x, ref_v, ref_a, series, logs, faces)
 
     def result(self, run: RunLog, length: int, started: float) -> SimulationResult:
         """The result of the first ``length`` control steps of ``run``, with the task's
@@ -439,6 +445,18 @@ class Simulator:
                                   self.result(run, length, started))
 
 
+def _check_rates(task: TaskCoordinates, velocities: Any, accelerations: Any,
+                 shape: tuple[int, ...]) -> None:
+    """Refuse, naming the task, reference rates from its ``reference_rates`` that are not
+    float arrays of the positions' ``shape`` (a task of a user's own)."""
+    if not all(isinstance(a, np.ndarray) and a.dtype == float and a.shape == shape
+               for a in (velocities, accelerations)):
+        found = " and ".join(f"{getattr(a, 'dtype', type(a).__name__)} {np.shape(a)}"
+                             for a in (velocities, accelerations))
+        raise ParameterError(f"{type(task).__name__}.reference_rates gave {found}; it must "
+                             f"give two float arrays of the positions' shape {shape}")
+
+
 @dataclass(frozen=True)
 class RunLog:
     """The arrays of one run, allocated by :meth:`Simulator.prepare` and filled step by step.
@@ -446,7 +464,8 @@ class RunLog:
     Attributes
     ----------
     t : (T,) control instants, s.
-    ref_x, ref_v, ref_a : (T, p) the reference and its first two derivatives at t.
+    ref_x, ref_v, ref_a : (T, p) the reference at t, its velocity and acceleration as the
+        task measures its own (``TaskCoordinates.reference_rates``).
     series : the logged series of :class:`SimulationResult` by name (``q``, ``v``,
         ``q_measured``, ``v_measured``, ``tau``, ``tau_applied``, ``x``, ``force``,
         ``force_command``), each (T, ·).
@@ -461,6 +480,63 @@ class RunLog:
     series: dict[str, FloatArray]
     diagnostics: dict[str, FloatArray]
     faces: np.ndarray
+
+
+_DERIVATIVES = ("positions", "velocities", "accelerations")
+
+
+def sample_reference(trajectory: Trajectory, t: FloatArray, task: str, axes: tuple[str, ...],
+                     p: int) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The reference's positions, velocities and accelerations at the times ``t`` (s), each
+    checked to be (T, p) finite real floats before a run uses them.
+
+    Parameters
+    ----------
+    trajectory : the reference.
+    t : (T,) the times, s.
+    task : the task for messages, e.g. "the task 'ee-position' of cool_arm_3dof".
+    axes : the task's axis names, for messages.
+    p : the task's size.
+
+    Raises
+    ------
+    ReferenceSpaceError
+        Naming the reference, what it gave and the size the task needs.
+    """
+    name = type(trajectory).__name__
+    fix = f"give a reference of {p} coordinates"
+    try:
+        samples = trajectory.sample(t)
+    except (ValueError, IndexError, TypeError) as err:
+        raise ReferenceSpaceError(f"the reference {name} cannot be sampled ({one_line(err)}): "
+                                  f"its fields do not fit {task}, of {p} coordinates "
+                                  f"({', '.join(axes)}); {fix}") from None
+    if not (isinstance(samples, (tuple, list)) and len(samples) == 3):
+        raise ReferenceSpaceError(f"the reference {name}'s sample(t) returned a "
+                                  f"{type(samples).__name__}, not (positions, velocities, "
+                                  "accelerations)")
+    out = []
+    for what, value in zip(_DERIVATIVES, samples, strict=True):
+        array = np.asarray(value) if isinstance(value, np.ndarray) else None
+        if array is None or array.dtype.kind not in "fiu" or array.ndim != 2:
+            shape = getattr(value, "shape", None)
+            raise ReferenceSpaceError(f"the reference {name} gave its {what} as a "
+                                      f"{type(value).__name__} of shape {shape}, not an array "
+                                      "of real numbers with one row per time")
+        if array.shape[1] != p:
+            raise ReferenceSpaceError(f"the reference has {array.shape[1]} coordinates but "
+                                      f"{task} has {p} ({', '.join(axes)}); {fix}")
+        if len(array) != len(t):
+            raise ReferenceSpaceError(f"the reference {name} gave {len(array)} rows of {what} "
+                                      f"for {len(t)} time(s); sample(t) gives one row per "
+                                      "time")
+        array = array.astype(np.float64, copy=False)
+        bad = np.flatnonzero(~np.isfinite(array).all(axis=1))
+        if bad.size:
+            raise ReferenceSpaceError(f"the reference {name}'s {what} are not finite at t = "
+                                      f"{t[bad[0]]:g} s; give a finite reference")
+        out.append(array)
+    return out[0], out[1], out[2]
 
 
 def _bytes_per_step(nq: int, n: int, p: int, diagnostics: int, obstacles: int) -> int:
