@@ -15,11 +15,11 @@ import pytest
 from hybrid_impedance.analysis.metrics import summary
 from hybrid_impedance.experiments.arms import check_wall_survey, wall_arms, wall_fit
 from hybrid_impedance.experiments.catalogue import wall
-from hybrid_impedance.experiments.engines import engine_names
 from hybrid_impedance.model.errors import RobotModelError
 from hybrid_impedance.present.cli import main
 
-ENGINE = "compiled" if "compiled" in engine_names() else "python"
+ENGINE = "auto"
+"""The compiled engine where it is installed and can run the scenario, else Python."""
 
 
 def _one_line(err: pytest.ExceptionInfo) -> str:
