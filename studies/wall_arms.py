@@ -22,14 +22,19 @@ LAWS = ("constant", "variable", "contact-aware")
 
 
 def run(out: Path, robots: list[str]) -> None:
-    """Run and save every arm × law (a divergence saves its partial result)."""
-    from hybrid_impedance import SimulationDiverged, scenarios
+    """Run and save every arm × law (a divergence saves its partial result; an arm the wall
+    scenario refuses is reported and skipped)."""
+    from hybrid_impedance import HybridImpedanceError, SimulationDiverged, scenarios
 
     out.mkdir(parents=True, exist_ok=True)
     for robot in robots:
         for law in LAWS:
-            scenario = scenarios.wall(robot, variable_c2=law != "constant",
-                                      contact_aware=law == "contact-aware")
+            try:
+                scenario = scenarios.wall(robot, variable_c2=law != "constant",
+                                          contact_aware=law == "contact-aware")
+            except HybridImpedanceError as refusal:      # the scenario does not fit the arm
+                print(f"{robot} {law}: refused: {refusal}", file=sys.stderr)
+                continue
             try:
                 result = scenario.run(engine="python")
             except SimulationDiverged as error:
