@@ -404,6 +404,7 @@ _READ_CALLS = {"np.load", "numpy.load", "ET.parse", "tomllib.load", "json.load",
 _ALLOWED = {
     ("model/files.py", "open"),                # the opener itself
     ("model/resources.py", "open"),            # /proc/meminfo, the kernel's, not a user's file
+    ("experiments/tune/storage.py", "open"),   # /proc/PID/stat, the kernel's: a tuner's start
     ("present/viz/_offline.py", "read_text"),  # the package's own viewer script
     ("plant/result.py", "np.load"),            # of the handle open_input opened
     ("model/urdf_check.py", "URDF.load"),      # after _parse read the file through the opener

@@ -115,8 +115,10 @@ def test_a_killed_tuner_resumes(small, tmp_path):
     out = tmp_path / "out"
     command = [sys.executable, "-m", "hybrid_impedance", "tune", str(small), "--out", str(out),
                "--trials", "6", "--workers", "1"]
-    tuner = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                             env=os.environ.copy())
+    log = tmp_path / "tuner.log"
+    with log.open("w") as stream:
+        tuner = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=stream,
+                                 env=os.environ.copy())
     try:
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline:
@@ -130,7 +132,11 @@ def test_a_killed_tuner_resumes(small, tmp_path):
         tuner.send_signal(signal.SIGKILL)
     finally:
         tuner.wait()
-    killed = _study(out).trials
+    assert (out / "tune.db").is_file(), log.read_text()[-3000:]
+    try:
+        killed = _study(out).trials
+    except KeyError:
+        raise AssertionError(f"no study after the tuner ran: {log.read_text()[-3000:]}") from None
     finished = [(t.number, t.params, t.values) for t in killed if t.state.name == "COMPLETE"]
     lost = [t.number for t in killed if t.state.name == "RUNNING"]
     assert finished and len(lost) <= 1 and len(finished) + len(lost) == len(killed)
