@@ -111,6 +111,26 @@ GRIDS = {
                        "finite numbers, got '0'"),
     "float seeds": ("seed = [1.0, 2.0]", "sweep 'a': parameter 'seed' must be an integer, got "
                                          "1.0"),
+    # a flag start ran seeds 1 and 2; a float or string stop, a zero step and a count beyond
+    # C's ssize_t were Python's own words ("'float' object cannot be interpreted as an
+    # integer", "Python int too large to convert to C ssize_t")
+    "a flag range start": ("seed = { range = [true, 3] }",
+                           "sweep 'a' grid 'seed': range = [True, 3]: start, stop and step "
+                           "must be integers, got True"),
+    "a float range stop": ("seed = { range = [0, 2.0] }",
+                           "sweep 'a' grid 'seed': range = [0, 2.0]: start, stop and step must "
+                           "be integers, got 2.0"),
+    "a zero range step": ("seed = { range = [0, 3, 0] }",
+                          "sweep 'a' grid 'seed': range = [0, 3, 0]: the step must not be 0"),
+    "four range values": ("seed = { range = [0, 3, 1, 1] }",
+                          "sweep 'a' grid 'seed': range = [0, 3, 1, 1]: give [start, stop] or "
+                          "[start, stop, step], got 4 values"),
+    "a range beyond ssize_t": ("seed = { range = [0, 100000000000000000000] }",
+                               "sweep 'a' grid 'seed': range = [0, 100000000000000000000] gives "
+                               "100,000,000,000,000,000,000 values, more than max_points = "
+                               "100,000: use fewer, or raise the limit (Study(max_points=...), "
+                               "max_points = N in the study file, --max-points N on the "
+                               "command line)"),
 }
 
 

@@ -368,10 +368,24 @@ def _count(a: Any, b: Any, n: Any) -> int:
     return n
 
 
+def _range_count(*args: Any) -> int:
+    """The number of values of a range: its [start, stop] or [start, stop, step] integers
+    (never a flag or a float), step ≠ 0, counted without building it (any size)."""
+    if len(args) not in (2, 3):
+        raise ValueError(f"give [start, stop] or [start, stop, step], got {len(args)} values")
+    for value in args:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ValueError(f"start, stop and step must be integers, got {value!r}")
+    start, stop, step = (*args, 1) if len(args) == 2 else args
+    if step == 0:
+        raise ValueError("the step must not be 0")
+    return max(0, -((start - stop) // step))
+
+
 _SPACES: dict[str, tuple[Callable[..., int], Callable[..., list[Any]]]] = {
     "linspace": (_count, lambda a, b, n: _round(np.linspace(a, b, n))),
     "geomspace": (_count, lambda a, b, n: _round(np.geomspace(a, b, n))),
-    "range": (lambda *args: len(range(*args)), lambda *args: list(range(*args))),
+    "range": (_range_count, lambda *args: list(range(*args))),
 }
 """Grid generators: name → (number of values, values), both of the TOML arguments."""
 
