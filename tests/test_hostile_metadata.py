@@ -85,6 +85,20 @@ METADATA = {
                                "its scenario's controller is a list, not a table"),
     "a string c1": (_set("scenario/controller/c1", "fast"),
                     "its controller's c1 is 'fast', not finite numbers"),
+    # a c1 or M_d of another length than the task's axes was a raw NumPy broadcast
+    # ValueError in metrics.summary (its Theorem 6 margins)
+    "an impedance_inertia of two on three axes": (
+        _set("scenario/controller/impedance_inertia", [1.0, 2.0]),
+        "its controller's impedance_inertia is [1.0, 2.0], not a number, 3 numbers or a 3x3 "
+        "diagonal matrix (the task has 3 axes)"),
+    "a c1 of one on three axes": (
+        _set("scenario/controller/c1", [30.0]),
+        "its controller's c1 is [30.0], not a number, 3 numbers or a 3x3 diagonal matrix (the "
+        "task has 3 axes)"),
+    "a c1 of ragged rows": (
+        _set("scenario/controller/c1", [[30.0], [40.0, 0.0], [20.0, 0.0, 1.0]]),
+        "its controller's c1 is [[30.0], [40.0, 0.0], [20.0, 0.0, 1.0]], not a number, 3 "
+        "numbers or a 3x3 diagonal matrix (the task has 3 axes)"),
     "control_dt of 0": (_set("control_dt", 0),
                         "control_dt = 0 in its metadata; it must be a number of seconds > 0"),
     "control_dt 'fast'": (_set("control_dt", "fast"), "control_dt = 'fast' in its metadata; it "

@@ -274,6 +274,15 @@ def _numbers(value: Any) -> bool:
     return _number(value)
 
 
+def _diagonal_of(value: Any, p: int) -> bool:
+    """``value`` (finite numbers) is a diagonal gain of a p-axis task: a number, p numbers or
+    a p × p matrix, as the metrics broadcast it against the (T, p) diagnostics."""
+    if not isinstance(value, list):
+        return True
+    rows = [isinstance(row, list) and len(row) == p for row in value]
+    return len(value) == p and (all(rows) or not any(isinstance(row, list) for row in value))
+
+
 def _check_metadata(path: Path, metadata: dict[str, Any], arrays: dict[str, np.ndarray]
                     ) -> None:
     """What replay and metrics read of the metadata: the scenario's robot, frame, locked joints
@@ -307,10 +316,14 @@ def _check_metadata(path: Path, metadata: dict[str, Any], arrays: dict[str, np.n
     controller = scenario.get("controller", {})
     if not isinstance(controller, dict):
         raise bad(f"its scenario's controller is a {type(controller).__name__}, not a table")
+    p = arrays["task_position"].shape[1]
     for name in ("c1", "impedance_inertia"):
         if name in controller and not _numbers(controller[name]):
             raise bad(f"its controller's {name} is {controller[name]!r:.60}, not finite "
                       "numbers")
+        if name in controller and not _diagonal_of(controller[name], p):
+            raise bad(f"its controller's {name} is {controller[name]!r:.60}, not a number, "
+                      f"{p} numbers or a {p}x{p} diagonal matrix (the task has {p} axes)")
     t = arrays["t"]
     for name in ("control_dt", "physics_dt"):
         value = metadata.get(name)
@@ -331,7 +344,6 @@ def _check_metadata(path: Path, metadata: dict[str, Any], arrays: dict[str, np.n
         if count != faces:
             raise bad(f"{count} {what} in its metadata but contact_face has {faces} columns")
     axes = metadata.get("task_axes")
-    p = arrays["task_position"].shape[1]
     if axes is not None and not (isinstance(axes, list) and len(axes) == p
                                  and all(isinstance(a, str) for a in axes)):
         raise bad(f"task_axes = {axes!r:.60} in its metadata; expected {p} axis names")
