@@ -408,3 +408,18 @@ def test_a_set_value_that_opens_toml_and_is_none_is_one_line(text, message):
     with pytest.raises(TuningError, match=message):
         tune.load_tuning_file(Path(__file__).resolve().parents[1] / "studies" / "tune_wall.toml",
                               [f"{key}={text}"])
+
+
+@pytest.mark.parametrize("url, words", [
+    ("nope://x", "the tuner shares a storage safely on SQLite and PostgreSQL only, not nope; "
+                 "give a sqlite:/// or postgresql+psycopg:// URL"),
+    ("::", "Could not parse SQLAlchemy URL from given URL string"),
+])
+def test_a_refused_storage_url_leaves_no_output_folder(fast, tmp_path, capsys, url, words):
+    """The URL is checked before --out is made (it left DIR/.lock, so the folder stayed)."""
+    assert main(["tune", str(fast), "--out", str(tmp_path / "out"), "--workers", "1",
+                 "--storage", url]) == 1
+    err = capsys.readouterr().err.splitlines()
+    assert err[-1].startswith(f"hybrid-impedance tune: error: --storage {url!r}: ")
+    assert words in err[-1] and len(err) == 2         # the "tuning ..." line, then the error
+    assert not (tmp_path / "out").exists()

@@ -338,9 +338,9 @@ def tune(file: TuningFile, out: str | Path, *, trials: int | None = None,
     effort_limit, model = _robot(file, base)
     runs = file.robust.runs
     choose(set_parameters(base, run_settings(base_values, runs[0])), engine)
+    url = storage or f"sqlite:///{(folder / STORAGE).resolve()}"
+    lock = StorageLock(url)                  # a URL it refuses creates no folder
     with _folder(folder):
-        url = storage or f"sqlite:///{(folder / STORAGE).resolve()}"
-        lock = StorageLock(url)
         rdb = open_storage(url, lock, heartbeat, storage is None)
         study = _open_study(file, rdb, lock, model, base_values)
         earlier = sum(map(_finished, study.get_trials(deepcopy=False)))
