@@ -423,3 +423,14 @@ def test_a_refused_storage_url_leaves_no_output_folder(fast, tmp_path, capsys, u
     assert err[-1].startswith(f"hybrid-impedance tune: error: --storage {url!r}: ")
     assert words in err[-1] and len(err) == 2         # the "tuning ..." line, then the error
     assert not (tmp_path / "out").exists()
+
+
+def test_a_reduce_of_one_entry_of_a_figure_is_refused_not_ignored(fast):
+    """reduce = "norm" with torque_rms[0] was silently ignored (the entry is one number)."""
+    fast.write_text(FAST.replace('figure = "torque_rms"', 'figure = "torque_rms[0]"'))
+    message = _refused(fast, [], "[[objective]] 'torque_rms[0]': reduce applies to a whole "
+                       "vector figure, not to one of its entries; drop reduce, or the index "
+                       "([0])")
+    assert message == (f"{fast}: [[objective]] 'torque_rms[0]': reduce applies to a whole "
+                       "vector figure, not to one of its entries; drop reduce, or the index "
+                       "([0])")

@@ -91,7 +91,13 @@ class Objective:
                 or set(table) - {"figure", "direction", "reduce"}:
             raise TuningError(f"[[objective]] must be {{ figure = ...[, direction = "
                               f"'minimize'][, reduce = 'max'] }}, got {table!r}")
-        return cls(**table)
+        objective = cls(**table)
+        match = _FIGURE.fullmatch(objective.figure)
+        if "reduce" in table and match is not None and match[2] is not None:
+            raise TuningError(f"[[objective]] {objective.figure!r}: reduce applies to a whole "
+                              "vector figure, not to one of its entries; drop reduce, or the "
+                              f"index ([{match[2]}])")
+        return objective
 
     def value(self, figures: Mapping[str, Any]) -> float:
         """This objective's value in one run's figures; a figure that is None (e.g. no
