@@ -398,7 +398,9 @@ _READ_METHODS = {"open", "read_text", "read_bytes"}
 
 _READ_CALLS = {"np.load", "numpy.load", "ET.parse", "tomllib.load", "json.load",
                "pd.read_csv", "pd.read_parquet", "pd.read_json", "np.fromfile", "np.loadtxt",
-               "np.genfromtxt", "URDF.load", "pin.buildModelFromUrdf"}
+               "np.genfromtxt", "URDF.load", "pin.buildModelFromUrdf", "pin.buildGeomFromUrdf",
+               "MjModel.from_xml_path", "MjModel.from_binary_path", "MjSpec.from_file",
+               "trimesh.load", "trimesh.load_mesh", "pickle.load", "zipfile.ZipFile"}
 """Functions that read the file they are given by name."""
 
 _ALLOWED = {
@@ -409,6 +411,9 @@ _ALLOWED = {
     ("plant/result.py", "np.load"),            # of the handle open_input opened
     ("model/urdf_check.py", "URDF.load"),      # after _parse read the file through the opener
     ("model/robot.py", "pin.buildModelFromUrdf"),   # after check_urdf, or a package's URDF
+    # the URDF and meshes Robot.load's check_urdf read through the opener, their triangles
+    # counted by check_triangles (reports, replay, live) before they are converted
+    ("present/viz/scene.py", "pin.buildGeomFromUrdf"),
 }
 
 
