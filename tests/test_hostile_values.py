@@ -273,6 +273,27 @@ def test_run_file_takes_duration_and_seed_as_overrides_of_the_file(tmp_path, cap
         assert (simulation["duration"], simulation["seed"]) == (0.01, 7)
 
 
+@pytest.mark.parametrize("arguments, settings, words", [
+    # the [scenario.set] value won silently (seed 1 and seed 2: the run used 2)
+    ("seed = 1", '"simulation.seed" = 2',
+     'scenario.seed and scenario.set."simulation.seed" both set simulation.seed'),
+    ("", '"simulation.duration" = 0.05',
+     'scenario.duration and scenario.set."simulation.duration" both set simulation.duration'),
+    ("", "simulation = { duration = 0.05 }",
+     "scenario.duration and scenario.set.simulation both set simulation.duration"),
+    ("variable_c2 = false", '"controller.variable_c2" = { selection = [0, 1, 0] }',
+     'scenario.variable_c2 and scenario.set."controller.variable_c2" both set '
+     "controller.variable_c2"),
+])
+def test_run_file_refuses_a_field_set_by_an_argument_and_by_set(tmp_path, capsys, arguments,
+                                                                 settings, words):
+    path = _scenario_file(tmp_path, arguments, settings)
+    assert main(["run", path, "--out", str(tmp_path / "out")]) == 1
+    assert capsys.readouterr().err == (f"hybrid-impedance run: error: {path}: {words}: a "
+                                       "parameter is set in one place only; remove one\n")
+    assert not (tmp_path / "out").exists()
+
+
 @pytest.mark.parametrize("flag, message", [
     (["--contact-aware"], "--contact-aware does not apply to 'run FILE.toml': write "
                           "contact_aware = true in the file's [scenario] table, or drop the "

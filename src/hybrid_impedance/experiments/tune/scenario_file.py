@@ -19,6 +19,8 @@ function (``contact_aware = "false"`` is refused, not true; a table such as ``im
 must give every field of its class), and every dotted setting is checked as the sweeps check it
 (:func:`~hybrid_impedance.sweep.set_parameters`): a wrong name or type is a one-line
 :class:`~hybrid_impedance.TuningError` naming the file and the key (``[scenario].blend``).
+A field is set in one place: a catalogue argument (``duration``) and a setting of the same
+field (``"simulation.duration"``, or the ``simulation`` table whole) are refused together.
 """
 
 from __future__ import annotations
@@ -37,12 +39,20 @@ from ...model.errors import ParameterError, TuningError
 from ...model.files import atomic_write
 from ...model.serialization import checked_call, read_arguments
 from ..scenario import Scenario
-from ..sweep.parameters import set_parameters
+from ..sweep.parameters import covers, resolve, set_parameters
 from ..sweep.study import NAMED_SCENARIOS
+from .checks import dotted
 
 __all__ = ["ScenarioSpec", "load_scenario_file", "read_toml", "toml_value", "write_scenario_file"]
 
 _BARE = re.compile(r"[A-Za-z0-9_-]+")
+
+CATALOGUE_FIELDS = {"seed": "simulation.seed", "duration": "simulation.duration",
+                    "payload": "payload_mass", "variable_c2": "controller.variable_c2",
+                    "impedance": "controller.impedance", "robot": "robot",
+                    "ee_frame": "ee_frame", "locked_joints": "locked_joints"}
+"""The catalogue's arguments (``thesis``, ``wall``) that set one scenario field each; the
+others (``contact_aware``, ``pose``, ``radius``, ``blend``) shape several."""
 
 
 @dataclass(frozen=True)
@@ -141,10 +151,36 @@ def load_scenario_file(path: str | Path, extra: Mapping[str, Any] | None = None
         raise TuningError(f"{path}: a scenario file has one [scenario] table (catalogue, its "
                           f"arguments, and [scenario.set]); found {sorted(data)}")
     spec = ScenarioSpec.from_table(data["scenario"], f"{path} [scenario]")
+    _one_place(path, spec)
     try:
         return spec, spec.scenario(extra)
     except TuningError as err:
         raise TuningError(f"{path}: {err}") from None
+
+
+def _one_place(path: str | Path, spec: ScenarioSpec) -> None:
+    """A field is set once: by a catalogue argument or by [scenario.set], not both (the
+    settings were applied last and won, silently).
+
+    Raises
+    ------
+    TuningError
+        Naming both places and the field.
+    """
+    try:
+        settings = {key: resolve(key) for key in spec.settings}
+    except ParameterError as err:
+        raise TuningError(f"{path}: {err}") from None
+    for argument, name in CATALOGUE_FIELDS.items():
+        if argument not in spec.arguments:
+            continue
+        field = resolve(name)
+        for key, setting in settings.items():
+            if covers(field.field, setting.field) or covers(setting.field, field.field):
+                raise TuningError(
+                    f"{path}: {dotted('scenario', argument)} and "
+                    f"{dotted('scenario', 'set', key)} both set {field.name}: a parameter is "
+                    "set in one place only; remove one")
 
 
 def _string(text: str) -> str:

@@ -54,7 +54,7 @@ from ...model.errors import ParameterError, TuningError
 from ..sweep.parameters import Resolved, covers, distinct, resolve
 from .checks import dotted, integer, number, text
 from .objectives import Constraints, Objective
-from .scenario_file import ScenarioSpec, read_toml
+from .scenario_file import CATALOGUE_FIELDS, ScenarioSpec, read_toml
 from .space import SearchSpace
 
 if sys.version_info >= (3, 11):
@@ -79,13 +79,6 @@ MAX_PAYLOAD = 1000.0
 
 ROBUST_FIELDS = {"robust.seeds": "simulation.seed", "robust.payloads": "payload_mass"}
 """The fields ``[robust]`` sets on every run (:func:`~.trial.run_settings`)."""
-
-CATALOGUE_FIELDS = {"seed": "simulation.seed", "duration": "simulation.duration",
-                    "payload": "payload_mass", "variable_c2": "controller.variable_c2",
-                    "impedance": "controller.impedance", "robot": "robot",
-                    "ee_frame": "ee_frame", "locked_joints": "locked_joints"}
-"""The catalogue's arguments (``thesis``, ``wall``) that set one scenario field each; the
-others (``contact_aware``, ``pose``, ``radius``, ``blend``) shape several."""
 
 _TOP = {"name", "trials", "sampler", "seed", "engine", "base", "space", "robust", "objective",
         "constraints"}
