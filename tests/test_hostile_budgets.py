@@ -282,3 +282,33 @@ def test_every_memory_limit_text_is_a_size_in_range_or_one_line(text):
                             "write e.g. 2G, 512M or a number of bytes")
         return
     assert 1 <= size <= resources.MAX_SIZE
+
+
+@pytest.mark.parametrize("command", [
+    ["sweep", "{study}", "--out", "{out}", "--workers", "100000"],
+    ["tune", "{tuning}", "--out", "{out}", "--workers", "100000"],
+])
+def test_workers_beyond_the_memory_limit_are_refused_before_any_starts(tmp_path, capsys,
+                                                                       monkeypatch, command):
+    """--workers 100000 spawned a process per point or trial in flight (240 MB each)."""
+    from hybrid_impedance.present.cli import main
+
+    if command[0] == "tune":
+        pytest.importorskip("optuna")
+    monkeypatch.setenv("HI_MEMORY_LIMIT", "8G")
+    study = tmp_path / "study.toml"
+    study.write_text('[base]\nscenario = "thesis"\nduration = 0.05\n[[sweep]]\nname = "a"\n'
+                     "[sweep.grid]\nseed = [0]\n")
+    tuning = tmp_path / "tuning.toml"
+    tuning.write_text('name = "t"\ntrials = 1\n[base]\ncatalogue = "thesis"\nduration = 0.05\n'
+                      '[space]\n"controller.c1[0]" = { low = 5.0, high = 120.0 }\n'
+                      '[[objective]]\nfigure = "peak_impact_force_z"\n')
+    out = tmp_path / "out"
+    argv = [a.format(study=study, tuning=tuning, out=out) for a in command]
+    assert main(argv) == 1
+    err = capsys.readouterr().err.splitlines()
+    assert err[-1] == (f"hybrid-impedance {command[0]}: error: 100000 worker processes need "
+                       "about 23.8 TiB (250 MiB each), above the limit of 8 GiB "
+                       "(HI_MEMORY_LIMIT); give fewer workers (--workers), or raise the limit "
+                       "with HI_MEMORY_LIMIT (e.g. HI_MEMORY_LIMIT=64G)")
+    assert not out.exists()

@@ -59,7 +59,7 @@ from .records import (
     write_table,
 )
 from .study import Point, Study
-from .workers import available_cores, owned_pool, process_pool, refuse_unguarded_main
+from .workers import available_cores, check_workers, owned_pool, process_pool, refuse_unguarded_main
 
 __all__ = ["CheckpointWarning", "FailedPointsWarning", "SweepOutcome", "available_cores",
            "evaluate", "process_pool", "run_study", "table"]
@@ -212,6 +212,7 @@ def run_study(study: Study, out: str | Path | None = None, executor: Executor | 
     """
     if executor is None:
         refuse_unguarded_main()
+        check_workers(workers)
     folder = None if out is None else Path(out)
     with _new_folder(folder):
         points = study.points(building)

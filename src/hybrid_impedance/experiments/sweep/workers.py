@@ -36,11 +36,16 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from types import FrameType
 
-from ...model.errors import HybridImpedanceError, UnsupportedError
-from ...model.files import SCRIPT, read_input
+from ...model.errors import HybridImpedanceError, ResourceLimitError, UnsupportedError
+from ...model.files import SCRIPT, MiB, read_input
+from ...model.resources import format_size, memory_limit
 
-__all__ = ["WATCH_PERIOD", "available_cores", "owned_pool", "process_pool",
-           "refuse_unguarded_main"]
+__all__ = ["WATCH_PERIOD", "WORKER_MEMORY", "available_cores", "check_workers", "owned_pool",
+           "process_pool", "refuse_unguarded_main"]
+
+WORKER_MEMORY = 250 * MiB
+"""Memory of one spawned worker, bytes (measured: 240 MB resident after importing the
+package and running the thesis scenario)."""
 
 WATCH_PERIOD = 0.5
 """Seconds between two checks of a worker's watchdog that its main process is alive."""
@@ -53,6 +58,26 @@ def available_cores() -> int:
     if hasattr(os, "sched_getaffinity"):
         return len(os.sched_getaffinity(0))
     return os.cpu_count() or 1
+
+
+def check_workers(workers: int | None) -> None:
+    """Refuse ``workers`` local processes (default one per core) whose memory is above the
+    memory limit (:func:`~hybrid_impedance.model.resources.memory_limit`), before any starts:
+    ``--workers 100000`` would spawn a process per point or trial in flight.
+
+    Raises
+    ------
+    ResourceLimitError
+        With the count, the memory they need, the limit and how to lower or raise it.
+    """
+    count = workers or available_cores()
+    allowed, source = memory_limit()
+    if count * WORKER_MEMORY > allowed:
+        raise ResourceLimitError(
+            f"{count} worker processes need about {format_size(count * WORKER_MEMORY)} "
+            f"({format_size(WORKER_MEMORY)} each), above the limit of {format_size(allowed)} "
+            f"({source}); give fewer workers (--workers), or raise the limit with "
+            "HI_MEMORY_LIMIT (e.g. HI_MEMORY_LIMIT=64G)")
 
 
 def _die_with_parent() -> None:
@@ -152,6 +177,7 @@ def process_pool(workers: int | None = None) -> ProcessPoolExecutor:
         (:func:`refuse_unguarded_main`).
     """
     refuse_unguarded_main()
+    check_workers(workers)
     return ProcessPoolExecutor(workers or available_cores(),
                                mp_context=multiprocessing.get_context("spawn"),
                                initializer=_bind_to_parent, initargs=(os.getpid(),))

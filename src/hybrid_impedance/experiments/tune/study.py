@@ -52,7 +52,7 @@ from ..engines import choose
 from ..scenario import Scenario
 from ..sweep.lock import hold_folder
 from ..sweep.parameters import get_parameter, set_parameters
-from ..sweep.workers import available_cores, owned_pool
+from ..sweep.workers import available_cores, check_workers, owned_pool
 from .checks import integer
 from .storage import Heartbeats, StorageLock, alive, open_storage, owner
 from .trial import TrialJob, evaluate_trial, run_settings
@@ -340,6 +340,8 @@ def tune(file: TuningFile, out: str | Path, *, trials: int | None = None,
     choose(set_parameters(base, run_settings(base_values, runs[0])), engine)
     url = storage or f"sqlite:///{(folder / STORAGE).resolve()}"
     lock = StorageLock(url)                  # a URL it refuses creates no folder
+    if executor is None and (workers or available_cores()) > 1:
+        check_workers(workers)
     with _folder(folder):
         rdb = open_storage(url, lock, heartbeat, storage is None)
         study = _open_study(file, rdb, lock, model, base_values)
