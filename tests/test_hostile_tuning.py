@@ -434,3 +434,12 @@ def test_a_reduce_of_one_entry_of_a_figure_is_refused_not_ignored(fast):
     assert message == (f"{fast}: [[objective]] 'torque_rms[0]': reduce applies to a whole "
                        "vector figure, not to one of its entries; drop reduce, or the index "
                        "([0])")
+
+
+def test_too_many_trials_on_the_command_line_name_the_flag(fast, tmp_path, capsys):
+    """It said "trials = 100001", the file's key, though the file says none."""
+    assert main(["tune", str(fast), "--out", str(tmp_path / "out"), "--workers", "1",
+                 "--trials", "100001"]) == 1
+    assert capsys.readouterr().err.splitlines()[-1] == (
+        "hybrid-impedance tune: error: --trials 100001: must be an integer in [1, 100000]")
+    assert not (tmp_path / "out").exists()

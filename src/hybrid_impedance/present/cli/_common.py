@@ -160,6 +160,7 @@ _WORDS = (
     (re.compile(r" or raise control_dt\b"), ""),
     (re.compile(r"\blower fps\b"), "lower --fps"),
     (re.compile(r"\bvariable_c2=True with contact_aware=True\b"), "--contact-aware"),
+    (re.compile(r"^trials = (\d+): must be"), r"--trials \1: must be"),   # tune()'s trials
 )
 
 
