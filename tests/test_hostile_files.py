@@ -466,3 +466,54 @@ def test_a_urdf_that_is_a_fifo_or_a_folder_is_refused_by_the_opener(tmp_path):
             Robot.from_urdf(path)
         assert str(caught.value) == (f"{path} is {what}, not a regular file; give the path of "
                                      "a URDF file")
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs FIFOs and UNIX sockets")
+def test_a_write_onto_a_special_file_is_refused_and_leaves_it_as_it_was(tmp_path):
+    """atomic_write moved its file onto the name: a device (as root, /dev/null became a
+    regular file), a FIFO or a socket was replaced."""
+    fifo = tmp_path / "page.html"
+    os.mkfifo(fifo)
+    listener = socket.socket(socket.AF_UNIX)
+    listener.bind(str(tmp_path / "sock"))
+    try:
+        for path, what in ((fifo, "a FIFO (named pipe)"), (tmp_path / "sock", "a socket")):
+            with pytest.raises(UnsafeFileError) as caught, atomic_write(path) as handle:
+                handle.write(b"x")
+            assert str(caught.value) == (f"{path} is {what}, not a regular file; write to "
+                                         "another name (the toolkit replaces the file it "
+                                         "writes)")
+    finally:
+        listener.close()
+    assert stat.S_ISFIFO(os.lstat(fifo).st_mode) and stat.S_ISSOCK(
+        os.lstat(tmp_path / "sock").st_mode)
+    assert _leftovers(tmp_path) == []
+
+
+@pytest.fixture(scope="module")
+def saved_run(tmp_path_factory) -> Path:
+    simulator, q0 = scenarios.thesis(duration=0.02).build()
+    return simulator.run(q0).save(tmp_path_factory.mktemp("saved") / "run.npz")
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs FIFOs")
+def test_replay_html_onto_a_fifo_is_one_line_and_leaves_it(saved_run, tmp_path, capsys):
+    fifo = tmp_path / "page.html"
+    os.mkfifo(fifo)
+    assert main(["replay", str(saved_run), "--html", str(fifo)]) == 1
+    assert capsys.readouterr().err == (f"hybrid-impedance replay: error: {fifo} is a FIFO "
+                                       "(named pipe), not a regular file; write to another "
+                                       "name (the toolkit replaces the file it writes)\n")
+    assert stat.S_ISFIFO(os.lstat(fifo).st_mode)
+
+
+def test_replay_html_onto_a_run_it_replays_is_refused(saved_run, tmp_path, capsys):
+    """--html RUN.npz replaced the saved run with the page."""
+    before = saved_run.read_bytes()
+    other = tmp_path / "other.npz"
+    other.write_bytes(before)
+    assert main(["replay", str(other), str(saved_run), "--html", str(saved_run)]) == 1
+    assert capsys.readouterr().err == (
+        f"hybrid-impedance replay: error: --html {saved_run} is a run to replay: the page "
+        f"would replace it; give another name, e.g. {saved_run.with_suffix('.html')}\n")
+    assert saved_run.read_bytes() == before

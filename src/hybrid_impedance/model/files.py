@@ -14,7 +14,9 @@ and written whole or not at all, with the user's umask, never through a link.
   same folder and moves it onto its name only once every byte is written and synced; on any
   failure (a full disk, an interrupt) the temporary file is removed and an existing file of
   that name is left as it was. The file is created with mode 0666 less the process's umask,
-  like any file ``open()`` creates.
+  like any file ``open()`` creates. A name that is not a regular file (a device such as
+  ``/dev/null``, a FIFO, a socket, a folder) is refused before anything is written: the move
+  would replace the node itself (as root, ``/dev/null`` became a file).
 * :func:`open_regular` opens a file the toolkit keeps open or appends to (a sweep's lock, its
   checkpoint) without following a symbolic link, and refuses anything that is not a regular
   file, so a link planted in an output folder never has its target truncated.
@@ -231,6 +233,14 @@ class atomic_write:  # noqa: N801 (used like open())
         self._name = ""
 
     def __enter__(self) -> BinaryIO:
+        try:
+            mode = os.lstat(self.path).st_mode
+        except FileNotFoundError:
+            mode = stat.S_IFREG
+        if not (stat.S_ISREG(mode) or stat.S_ISLNK(mode)):
+            what = next((name for test, name in _KINDS_OF_NODE if test(mode)), "a special file")
+            raise UnsafeFileError(f"{self.path} is {what}, not a regular file; write to "
+                                  "another name (the toolkit replaces the file it writes)")
         while True:
             name = self.path.parent / f".{self.path.name}.{secrets.token_hex(4)}.part"
             try:

@@ -76,6 +76,9 @@ def replay_runs(paths: list[Path], html: Path | None, serve: bool, fps: float,
     if html is not None and html.is_dir():
         raise ParameterError(f"--html {html} is a folder; give a file name, e.g. "
                              f"{html / 'replay.html'}")
+    if html is not None and any(html.resolve() == path.resolve() for path in paths):
+        raise ParameterError(f"--html {html} is a run to replay: the page would replace it; "
+                             f"give another name, e.g. {html.with_suffix('.html')}")
     replay = Replay(runs, fps=fps, memory_limit=memory_limit)
     if replay.fps < fps:
         print(f"note: --fps {fps:g} is above the runs' sample rate; replaying at "
