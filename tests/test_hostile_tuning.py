@@ -62,13 +62,15 @@ def fast(tmp_path: Path) -> Path:
 
 def _refused(path: Path, overrides: list[str], *words: str, space: str = "") -> str:
     """The one-line error of the file at ``path`` with ``space`` added to its [space] and the
-    ``overrides``, holding each of ``words``."""
+    ``overrides``, holding each of ``words``: named by the file, or by the last override (the
+    flag that made the file wrong, ``--set KEY=VALUE``)."""
     if space:
         path.write_text(path.read_text().replace("[space]\n", f"[space]\n{space}\n"))
     with pytest.raises(TuningError) as caught:
         tune.load_tuning_file(path, overrides)
     message = str(caught.value)
-    assert "\n" not in message and message.startswith(f"{path}: ")
+    where = f"--set {overrides[-1]}" if overrides else str(path)
+    assert "\n" not in message and message.startswith(f"{where}: "), message
     for word in words:
         assert word in message, message
     return message
@@ -408,3 +410,20 @@ def test_a_set_value_that_opens_toml_and_is_none_is_one_line(text, message):
     with pytest.raises(TuningError, match=message):
         tune.load_tuning_file(Path(__file__).resolve().parents[1] / "studies" / "tune_wall.toml",
                               [f"{key}={text}"])
+
+
+def test_a_set_flag_is_named_by_the_flag_and_its_robot_checked_before_the_banner(tmp_path,
+                                                                                capsys):
+    """``--set base.robott=ur3`` blamed the tuning file; ``--set base.robot=ur33`` printed the
+    trial banner, then suggested arms the wall scenario refuses."""
+    wall = Path(__file__).resolve().parents[1] / "studies" / "tune_wall.toml"
+    with pytest.raises(TuningError, match=r"^--set base\.robott=ur3: \[base\] has no "
+                                          r"argument\(s\) \['robott'\]; known: \['robot', "):
+        tune.load_tuning_file(wall, ["base.robott=ur3"])
+    assert main(["tune", str(wall), "--out", str(tmp_path / "out"),
+                 "--set", "base.robot=ur33"]) == 1
+    err = capsys.readouterr().err
+    assert err == ("hybrid-impedance tune: error: base.robot ur33: no such URDF file, bundled "
+                   "arm or fixed-base example-robot-data arm; did you mean ur3? "
+                   "'hybrid-impedance robots' lists the arms the wall scenario fits\n")
+    assert not (tmp_path / "out").exists()

@@ -377,14 +377,21 @@ def load_tuning_file(path: str | Path, overrides: Sequence[str] | Mapping[str, A
     data = read_toml(path)
     items = overrides.items() if isinstance(overrides, Mapping) else [
         _split(text) for text in overrides]
-    for key, value in items:
+    parsed = _parsed(data, path, str(path))          # the file's own errors name the file
+    for key, value in items:                         # an override's, its flag
         data = override(data, key, value)
+        parsed = _parsed(data, path, f"--set {key}={value}" if isinstance(value, str)
+                         else f"--set {key}")
+    return parsed
+
+
+def _parsed(data: dict[str, Any], path: Path, where: str) -> TuningFile:
+    """:func:`_parse`, its errors prefixed with ``where`` (the file, or the flag that set the
+    value)."""
     try:
         return _parse(data, path)
-    except TuningError as err:
-        raise TuningError(f"{path}: {err}") from None
-    except TypeError as err:
-        raise TuningError(f"{path}: {err}") from None
+    except (TuningError, TypeError) as err:
+        raise TuningError(f"{where}: {err}") from None
 
 
 def _split(text: str) -> tuple[str, str]:

@@ -136,9 +136,10 @@ def bundled_arms() -> list[str]:
     return sorted(path.stem for path in (_PACKAGE / "urdf").glob("*.urdf"))
 
 
-def check_robot(name: str) -> None:
-    """Refuse a ``--robot`` that is neither a URDF file, a bundled arm nor a fixed-base
-    example-robot-data arm, naming the nearest arm and ``hybrid-impedance robots``."""
+def check_robot(name: str, flag: str = "--robot") -> None:
+    """Refuse a ``--robot`` (or the ``flag`` that names the arm, e.g. a tuning file's
+    ``base.robot``) that is neither a URDF file, a bundled arm nor a fixed-base
+    example-robot-data arm, naming the nearest arm that runs and ``hybrid-impedance robots``."""
     bare = name.split(":", 1)[1] if name.startswith("example-robot-data:") else name
     if name.endswith(".urdf") or Path(name).is_file() or bare in wall_arms() \
             or name in bundled_arms():
@@ -147,7 +148,7 @@ def check_robot(name: str) -> None:
                                 if None in verdict.values())]
     near = difflib.get_close_matches(bare, known, n=1, cutoff=0.5)
     hint = f"did you mean {near[0]}? " if near else ""
-    raise RobotModelError(f"--robot {name}: no such URDF file, bundled arm or fixed-base "
+    raise RobotModelError(f"{flag} {name}: no such URDF file, bundled arm or fixed-base "
                           f"example-robot-data arm; {hint}'hybrid-impedance robots' lists the "
                           "arms the wall scenario fits")
 

@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ...model.errors import ParameterError
-from ._common import positive_count, scheduler_client
+from ._common import check_robot, positive_count, scheduler_client
 
 if TYPE_CHECKING:                 # the tuner loads in run(): --help stays light
     from ...experiments.tune.study import TuneProgress
@@ -87,6 +87,9 @@ def run(args: argparse.Namespace) -> int:
     from ...experiments.tune import RULE, load_tuning_file, tune
 
     file = load_tuning_file(args.file, args.overrides)
+    robot = file.base.arguments.get("robot")
+    if file.base.catalogue == "wall" and isinstance(robot, str):
+        check_robot(robot, "base.robot")               # before the banner, as run wall does
     trials = args.trials or file.trials
     try:
         with scheduler_client(args.scheduler) as client:
