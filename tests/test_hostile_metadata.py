@@ -304,3 +304,11 @@ def test_from_dict_of_an_incomplete_scenario_names_the_missing_section(section):
 def test_from_dict_of_a_complete_scenario_rebuilds_it():
     assert Scenario.from_dict(BASE).to_dict() == BASE
     assert Scenario.from_dict({k: v for k, v in BASE.items() if k != "mujoco"}).to_dict() == BASE
+
+
+def test_a_field_that_moved_into_a_section_is_named_where_it_is_now():
+    """``duration`` is ``simulation.duration`` since the time stepping became a section."""
+    data = {**BASE, "duration": 3.0}
+    with pytest.raises(ParameterError, match=r"^scenario has no parameter\(s\) \['duration'\]; "
+                                             r"it is scenario\.simulation\.duration now; known: "):
+        Scenario.from_dict(data)

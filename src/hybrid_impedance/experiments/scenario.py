@@ -27,7 +27,7 @@ from ..model.engine_support import COMPILED, COMPILED_WHOLE
 from ..model.errors import JointLimitWarning, ParameterError, ReferenceSpaceError
 from ..model.interfaces import FloatArray, Trajectory
 from ..model.robot import Robot
-from ..model.serialization import from_dict, to_jsonable
+from ..model.serialization import from_dict, section_of, to_jsonable
 from ..model.validation import positive_scalar, real_numbers, validated_flag, validated_text
 from ..plant.contact import BoxObstacle, ContactModel
 from ..plant.mujoco import MujocoSettings
@@ -177,17 +177,15 @@ class Scenario:
         return dataclasses.replace(self, **changes)
 
     def _where(self, name: str) -> str:
-        """Where a field ``name`` that the scenario lacks is: the section holding it, or the
-        scenario's own fields."""
-        for section in dataclasses.fields(self):
-            value = getattr(self, section.name)
-            if dataclasses.is_dataclass(value) and name in {f.name for f in
-                                                            dataclasses.fields(value)}:
-                part = section.name
-                return (f"it is {part}.{name}: scenario.replace({part}=dataclasses.replace("
-                        f"scenario.{part}, {name}=...))"
-                        + ("; or scenario.with_duration(...)" if name == "duration" else ""))
-        return f"the fields are {', '.join(sorted(f.name for f in dataclasses.fields(self)))}"
+        """Where a field ``name`` that the scenario lacks is: the section holding it, with the
+        call that sets it, or the scenario's own fields."""
+        path = section_of(self, name)
+        if path is None:
+            return f"the fields are {', '.join(sorted(f.name for f in dataclasses.fields(self)))}"
+        part = path.split(".")[0]
+        return (f"it is {path}: scenario.replace({part}=dataclasses.replace(scenario.{part}, "
+                f"{name}=...))" + ("; or scenario.with_duration(...)" if name == "duration"
+                                   else ""))
 
     def with_duration(self, duration: float) -> Scenario:
         """A copy that runs for ``duration`` seconds (``simulation.duration``)."""

@@ -39,7 +39,7 @@ from .lookup import before_lookup
 
 __all__ = ["MAX_DEPTH", "MAX_INT", "MAX_ITEMS", "MAX_TEXT", "Tagged", "check_bounds",
            "checked_call", "describe", "field_hints", "from_dict", "from_tagged", "read_arguments",
-           "read_value", "registered", "strict_arguments", "to_jsonable"]
+           "read_value", "registered", "section_of", "strict_arguments", "to_jsonable"]
 
 _REGISTRY: dict[str, dict[str, type]] = {}
 _PROTOCOLS: dict[Any, str] = {}
@@ -455,6 +455,22 @@ def _read_tuple(hint: Any, value: Any, where: str) -> tuple[Any, ...]:
                  for i, (entry, v) in enumerate(zip(entries, value, strict=True)))
 
 
+def section_of(owner: Any, name: str) -> str | None:
+    """``SECTION.name`` where ``name`` is not a field of the dataclass ``owner`` (a class, or
+    an instance: then each section's own class, e.g. the controller's) but one of its fields is
+    a dataclass that has it (``Scenario``'s ``duration`` is ``simulation.duration``), else
+    None: where a field that moved into a section is now."""
+    cls = owner if isinstance(owner, type) else type(owner)
+    names, _ = _init_fields(cls)
+    if name in names:
+        return None
+    for section, hint in field_hints(cls).items():
+        kind: Any = hint if isinstance(owner, type) else type(getattr(owner, section, None))
+        if section in names and _is_table(kind) and name in _init_fields(kind)[0]:
+            return f"{section}.{name}"
+    return None
+
+
 def from_dict(cls: type, data: dict, where: str | None = None,
               required: frozenset[str] = frozenset()) -> Any:
     """Rebuild dataclass ``cls`` from :func:`to_jsonable` output, reading every field strictly
@@ -494,8 +510,10 @@ def _from_table(cls: type, data: Any, where: str, required: frozenset[str]) -> A
     names, needed = _init_fields(cls)
     unknown = sorted(k for k in data if k not in names)
     if unknown:
+        moved = [f"{where}.{path}" for path in map(lambda k: section_of(cls, k), unknown) if path]
         raise ParameterError(f"{where} has no parameter(s) {unknown}; "
-                             f"known: {sorted(names)}")
+                             + (f"it is {', '.join(moved)} now; " if moved else "")
+                             + f"known: {sorted(names)}")
     missing = sorted(required - set(data))
     if missing:
         optional = sorted(set(names) - required)
