@@ -48,7 +48,26 @@ from ..plant.result import SimulationResult
 __all__ = ["torque_norm", "total_variation", "rms", "peak_force", "first_contact_index",
            "peak_impact_force", "intended_contact", "impacts", "contact_phases",
            "free_samples", "tracking_rms_free", "theorem6_along_run", "controller_params",
-           "saturated_fraction", "impact_ratio", "summary"]
+           "saturated_fraction", "impact_ratio", "summary", "UNITS", "label"]
+
+UNITS: dict[str, str] = {
+    "peak_force": "N", "peak_impact_force_z": "N", "first_contact_time_z": "s",
+    "impact_speed_z": "m/s", "impact_stiffness_d_z": "N/m", "impact_stiffness_d_peak_z": "N/m",
+    "torque_norm": "N·m", "torque_tv": "N·m", "torque_rms": "N·m", "torque_peak": "N·m",
+    "torque_applied_rms": "N·m", "torque_applied_peak": "N·m", "contact_time": "s",
+    "lift_off_time": "s", "tracking_rms_free": "m", "tracking_settle_time": "s",
+    "theorem6_time_negative_i": "s", "theorem6_time_negative_ii": "s",
+    "sample_period": "s", "duration": "s", "impact_window": "s"}
+"""The SI unit of each :func:`summary` figure that has one (counts, fractions, flags and the
+Theorem 6 margins have none). ``tracking_rms_free`` is in m on the position axes of an
+end-effector task; on an orientation or joint axis its entry is in rad."""
+
+
+def label(figure: str) -> str:
+    """``figure`` (a :func:`summary` name, or ``name[i]`` for an entry) with its unit from
+    :data:`UNITS`: ``"torque_rms[0] (N·m)"``; the name alone where it has none."""
+    unit = UNITS.get(figure.split("[", 1)[0])
+    return figure if unit is None else f"{figure} ({unit})"
 
 
 def torque_norm(u: FloatArray) -> FloatArray:

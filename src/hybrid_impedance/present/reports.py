@@ -58,8 +58,9 @@ class PairReport:
         ``diverged`` (kind: when and why) if a run diverged, and what the caller added.
     files : every file written.
     notes : figures skipped, and why.
-    labels : the name of each kind's run in the files, plots and replay ("contact-aware" for
-        the variable kind of a contact-aware pair).
+    labels : the name of each kind's run in the plots, the replay and, unless ``run_pair``'s
+        ``stems`` names them otherwise, the files ("contact-aware" for the variable kind of a
+        contact-aware pair).
     """
 
     results: dict[str, SimulationResult]
@@ -93,7 +94,8 @@ def run_pair(scenarios: Mapping[str, Scenario], out: str | Path,
              labels: Mapping[str, str] | None = None, write_plots: bool = True,
              write_replay: bool = True, title: str = "",
              table: Callable[[dict[str, Any]], str] | None = None,
-             more_plots: Callable[[Path], list[Path]] | None = None) -> PairReport:
+             more_plots: Callable[[Path], list[Path]] | None = None,
+             stems: Mapping[str, str] | None = None) -> PairReport:
     """Run ``{"variable": ..., "constant": ...}`` and write both runs, ``metrics.json``, the
     plots, ``replay.html`` and ``index.html`` (the table, the plots and the replay on one page)
     into ``out``.
@@ -104,7 +106,8 @@ def run_pair(scenarios: Mapping[str, Scenario], out: str | Path,
     into place, so a failure leaves no half-written file; ``memory_limit`` bounds each run's log
     and the replay (:mod:`hybrid_impedance.model.resources`); ``engine`` runs them
     (:mod:`hybrid_impedance.experiments.engines`). ``labels`` names each kind's run in the
-    files (``<label>.npz``), plots and replay (default: the kind). ``write_plots`` and
+    files (``<label>.npz``; ``stems`` names the files instead, e.g. ``{"variable": "variable"}``
+    when the label is not a file name), plots and replay (default: the kind). ``write_plots`` and
     ``write_replay`` False skip the PNGs and ``replay.html``. ``table(figures)`` is the text
     table of ``index.html`` (titled ``title``); ``more_plots(out)`` writes figures of the
     caller's and returns their paths (with the plots).
@@ -141,7 +144,8 @@ def run_pair(scenarios: Mapping[str, Scenario], out: str | Path,
         figures["diverged"] = diverged
     if extra is not None:
         extra(results, figures)
-    files = [r.save(out / f"{names[kind]}.npz") for kind, r in results.items()]
+    stem = names | dict(stems or {})
+    files = [r.save(out / f"{stem[kind]}.npz") for kind, r in results.items()]
     named = {names[kind]: r for kind, r in results.items()}
     marks = {names[kind]: f"diverged {why}" for kind, why in diverged.items()}
     notes: list[str] = []

@@ -33,6 +33,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from ...analysis import metrics
 from ...model.errors import one_line
 from ...model.files import atomic_write
 from .scenario_file import ScenarioSpec, write_scenario_file
@@ -124,8 +125,8 @@ def _scatter(ax: Any, trials: dict[str, list[Any]], i: int, j: int, file: Tuning
         if group:
             ax.scatter([t.values[i] for t in group], [t.values[j] for t in group],
                        label=label, **styles[label])
-    ax.set_xlabel(file.objectives[i].figure, parse_math=False)
-    ax.set_ylabel(file.objectives[j].figure, parse_math=False)
+    ax.set_xlabel(metrics.label(file.objectives[i].figure), parse_math=False)
+    ax.set_ylabel(metrics.label(file.objectives[j].figure), parse_math=False)
     for k, axis in ((i, "x"), (j, "y")):            # a wide positive range: a log axis
         values = np.array([t.values[k] for group in trials.values() for t in group])
         finite = values[np.isfinite(values)]
@@ -154,7 +155,7 @@ def _pareto_png(study: Any, file: TuningFile, chosen: Any | None, folder: Path) 
             if group:
                 ax.scatter([t.number for t in group], [t.values[0] for t in group], label=label)
         ax.set_xlabel("trial")
-        ax.set_ylabel(file.objectives[0].figure, parse_math=False)
+        ax.set_ylabel(metrics.label(file.objectives[0].figure), parse_math=False)
     for ax, (i, j) in zip(axes, pairs, strict=False):
         _scatter(ax, groups, i, j, file)
     axes[0].legend(fontsize=8)

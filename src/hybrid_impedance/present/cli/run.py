@@ -158,7 +158,8 @@ def _run_file(args: argparse.Namespace) -> int:
     """``run FILE.toml``: the file's scenario (the "variable" run; ``--duration`` and
     ``--seed`` override the file's) against its catalogue's constant c_2 with the thesis gains
     on the same scenario (same arm, seed, payload and duration), with the files ``run wall``
-    writes."""
+    writes: ``variable.npz`` and ``constant.npz``, the runs labelled by the file's name and
+    "constant c_2" in the plots, the replay and ``index.html`` (with the table printed here)."""
     from ...experiments.sweep.study import NAMED_SCENARIOS
     from ...experiments.tune.scenario_file import load_scenario_file
     from ...model.serialization import checked_call
@@ -171,10 +172,17 @@ def _run_file(args: argparse.Namespace) -> int:
                             {**spec.arguments, "variable_c2": False, "contact_aware": False},
                             "[scenario]").controller
     pair = {"variable": scenario, "constant": scenario.replace(controller=constant)}
+    name = Path(args.scenario).name
+
+    def table(figures: dict[str, Any]) -> str:
+        return wall_table(figures, name)
+
     report = run_pair(pair, args.out, Progress, memory_limit=args.memory_limit,
-                      engine=args.engine, write_plots=not args.no_plots,
-                      write_replay=not args.no_replay)
-    print(wall_table(report.figures, Path(args.scenario).name))
+                      engine=args.engine, labels={"variable": name, "constant": "constant c_2"},
+                      write_plots=not args.no_plots, write_replay=not args.no_replay,
+                      title=f"{name} against constant c_2", table=table,
+                      stems={"variable": "variable", "constant": "constant"})
+    print(table(report.figures))
     for note in report.notes:
         print(note, file=sys.stderr)
     print(f"wrote {args.out}/index.html, metrics.json, variable.npz ({args.scenario}), "

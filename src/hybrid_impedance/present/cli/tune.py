@@ -3,7 +3,9 @@
 
 Runs (or continues) the tuning study of a tuning file (format:
 :mod:`hybrid_impedance.experiments.tune.tuning_file`) and writes ``best.toml``, ``pareto.png``,
-``importance.png``, ``trials.csv`` and, by default, the storage ``tune.db`` into DIR. Running
+``importance.png``, ``trials.csv``, ``index.html`` (the figures of the base and the chosen
+trial, the plots and links to the files on one page) and, by default, the storage ``tune.db``
+into DIR. Running
 the same command again continues the study up to N finished trials; no finished trial runs
 again. Progress (trials done, best so far, time left) goes to stderr. The exit status is 0 once
 the study has its trials and every output is written, 1 for an error (one line) or an output
@@ -16,6 +18,8 @@ from __future__ import annotations
 
 import argparse
 import sys
+import textwrap
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -23,7 +27,8 @@ from ...model.errors import ParameterError
 from ._common import positive_count, scheduler_client
 
 if TYPE_CHECKING:                 # the tuner loads in run(): --help stays light
-    from ...experiments.tune.study import TuneProgress
+    from ...experiments.tune import TuningFile
+    from ...experiments.tune.study import TuneOutcome, TuneProgress
 
 __all__ = ["add_parser", "run"]
 
@@ -50,7 +55,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser = subparsers.add_parser(
         "tune", help="tune a controller with Optuna (robust, multi-objective, resumable)",
         description="Run or continue the tuning study of FILE.toml; write best.toml, "
-                    "pareto.png, importance.png, trials.csv and the storage into DIR.")
+                    "pareto.png, importance.png, trials.csv, index.html (all of it on one "
+                    "page) and the storage into DIR.")
     parser.add_argument("file", type=Path, help="tuning file (TOML), see studies/tune_*.toml")
     parser.add_argument("--out", type=Path, required=True, metavar="DIR",
                         help="output folder (and the default SQLite storage DIR/tune.db)")
@@ -111,10 +117,42 @@ def run(args: argparse.Namespace) -> int:
               "is violated)")
     else:
         print(f"best.toml: trial {outcome.chosen}, chosen {RULE}")
-    for path in outcome.files:
+    from ..index_page import write_index
+
+    index = write_index(args.out, f"tune {file.name}", trials_table(outcome, file),
+                        outcome.files, outcome.unwritten)
+    for path in (*outcome.files, index):
         print(f"wrote {path}")
     for note in outcome.notes:
         print(f"hybrid-impedance tune: note: {note}", file=sys.stderr)
     for problem in outcome.unwritten:
         print(f"hybrid-impedance tune: error: {problem}", file=sys.stderr)
     return 1 if outcome.unwritten else 0
+
+
+def trials_table(outcome: TuneOutcome, file: TuningFile) -> str:
+    """The table of ``index.html``: the figures of the base trial and of the trial in
+    ``best.toml`` (each objective with its unit; each constraint, met when ≤ 0) and the
+    number of finished trials."""
+    from ...analysis import metrics
+    from ...experiments.tune import RULE
+    from ..text import columns
+
+    trials = outcome.study.get_trials(deepcopy=False)
+    shown = {"base": next((t for t in trials if t.user_attrs.get("base")), None),
+             "best.toml": None if outcome.chosen is None else trials[outcome.chosen]}
+
+    def row(name: str, value: Callable[[Any], float | None]) -> tuple[str, ...]:
+        cells = (None if t is None or t.values is None else value(t) for t in shown.values())
+        return (name, *("—" if v is None else f"{v:.4g}" for v in cells))
+
+    rows = [("trial", *("—" if t is None else f"{t.number} ({t.state.name.lower()})"
+                        for t in shown.values()))]
+    rows += [row(f"{metrics.label(o.figure)}, {o.direction}", lambda t, k=k: t.values[k])
+             for k, o in enumerate(file.objectives)]
+    rows += [row(f"constraint {name} (met: ≤ 0)", lambda t, n=name: t.constraints.get(n))
+             for name in file.constraints.names]
+    finished = sum(t.state.is_finished() for t in trials)
+    chosen = "none feasible: no best.toml" if outcome.chosen is None else f"chosen {RULE}"
+    return columns(("figure", *shown), rows) + "\n" + textwrap.fill(
+        f"{finished} finished trials; best.toml: {chosen}.", 100)
