@@ -1,8 +1,8 @@
 """``index.html``: the page of an output folder that ties its table, plots and replay together.
 
-Every command that writes a folder (``run``, ``compare``, ``sweep``) writes one: the text
-table, each PNG inline, the replay in a frame and links to the data files, all by relative
-path, so the folder can be moved or served as it is. Nothing is fetched from the internet.
+Every command that writes a folder (``run``, ``compare``, ``sweep``, ``tune``) writes one: the
+text table, each PNG inline, the replay in a frame and links to the data files, all by
+relative path, so the folder can be moved or served as it is. Nothing is fetched from the internet.
 """
 
 from __future__ import annotations

@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import sys
 import textwrap
-from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -142,16 +141,20 @@ def trials_table(outcome: TuneOutcome, file: TuningFile) -> str:
     shown = {"base": next((t for t in trials if t.user_attrs.get("base")), None),
              "best.toml": None if outcome.chosen is None else trials[outcome.chosen]}
 
-    def row(name: str, value: Callable[[Any], float | None]) -> tuple[str, ...]:
-        cells = (None if t is None or t.values is None else value(t) for t in shown.values())
-        return (name, *("—" if v is None else f"{v:.4g}" for v in cells))
+    names = [f"{metrics.label(o.figure)}, {o.direction}" for o in file.objectives]
+    names += [f"constraint {name} (met: ≤ 0)" for name in file.constraints.names]
+
+    def figures(trial: Any) -> list[str]:
+        """The trial's objective and constraint values ("—" for a trial without values)."""
+        if trial is None or trial.values is None:
+            return ["—"] * len(names)
+        values = [*trial.values, *(trial.constraints.get(n) for n in file.constraints.names)]
+        return ["—" if v is None else f"{v:.4g}" for v in values]
 
     rows = [("trial", *("—" if t is None else f"{t.number} ({t.state.name.lower()})"
                         for t in shown.values()))]
-    rows += [row(f"{metrics.label(o.figure)}, {o.direction}", lambda t, k=k: t.values[k])
-             for k, o in enumerate(file.objectives)]
-    rows += [row(f"constraint {name} (met: ≤ 0)", lambda t, n=name: t.constraints.get(n))
-             for name in file.constraints.names]
+    rows += [(name, *cells) for name, *cells in zip(names, *map(figures, shown.values()),
+                                                    strict=True)]
     finished = sum(t.state.is_finished() for t in trials)
     chosen = "none feasible: no best.toml" if outcome.chosen is None else f"chosen {RULE}"
     return columns(("figure", *shown), rows) + "\n" + textwrap.fill(
