@@ -462,3 +462,19 @@ def test_a_set_flag_is_named_by_the_flag_and_its_robot_checked_before_the_banner
                    "arm or fixed-base example-robot-data arm; did you mean ur3? "
                    "'hybrid-impedance robots' lists the arms the wall scenario fits\n")
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("figure, words", [
+    ("no_such_figure", "objective 'no_such_figure' is not a figure of metrics.summary for this "
+                       "scenario; figures: duration, "),
+    ("torque_rms[7]", "objective 'torque_rms[7]': torque_rms has no entry 7"),
+])
+def test_an_objective_the_scenario_has_no_figure_for_is_refused_before_any_trial(
+        fast, tmp_path, figure, words):
+    """It was found by the first trial, after the storage and the output folder were made."""
+    fast.write_text(FAST.replace('figure = "torque_rms"\nreduce = "norm"', f'figure = "{figure}"'))
+    assert f'figure = "{figure}"' in fast.read_text()
+    with pytest.raises(TuningError) as caught:
+        tune.tune(tune.load_tuning_file(fast), tmp_path / "out", workers=1)
+    assert str(caught.value).startswith(words) and "\n" not in str(caught.value)
+    assert not (tmp_path / "out").exists()

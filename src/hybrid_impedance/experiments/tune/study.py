@@ -175,6 +175,25 @@ def _base_values(file: TuningFile, base: Scenario) -> dict[str, Any]:
     return values
 
 
+def _check_objectives(file: TuningFile, base: Scenario) -> None:
+    """Read each objective from the figures of a run of ``base`` two control periods long, so
+    that a figure the scenario's metrics do not have is refused before the storage and the
+    output folder are made (the first trial found it, after both).
+
+    Raises
+    ------
+    TuningError
+        Naming the objective and the figures there are.
+    """
+    from ...analysis import metrics
+
+    with cached_loads():
+        probe = base.with_duration(2 * base.simulation.control_dt).run()
+    figures = metrics.summary(probe)
+    for objective in file.objectives:
+        objective.value(figures)
+
+
 def _robot(file: TuningFile, base: Scenario) -> tuple[tuple[float, ...], str]:
     """The arm's effort limits, N·m (checked against the effort constraint), and its
     :func:`robot_model`."""
@@ -336,6 +355,7 @@ def tune(file: TuningFile, out: str | Path, *, trials: int | None = None,
     base = file.base.scenario()
     base_values = _base_values(file, base)
     effort_limit, model = _robot(file, base)
+    _check_objectives(file, base)
     runs = file.robust.runs
     choose(set_parameters(base, run_settings(base_values, runs[0])), engine)
     url = storage or f"sqlite:///{(folder / STORAGE).resolve()}"
