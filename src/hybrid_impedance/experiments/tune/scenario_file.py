@@ -39,7 +39,7 @@ from ...model.errors import ParameterError, TuningError
 from ...model.files import atomic_write
 from ...model.serialization import checked_call, read_arguments
 from ..scenario import Scenario
-from ..sweep.parameters import covers, resolve, set_parameters
+from ..sweep.parameters import Resolved, covers, resolve, set_parameters
 from ..sweep.study import NAMED_SCENARIOS
 from .checks import dotted
 
@@ -119,6 +119,20 @@ class ScenarioSpec:
         except ParameterError as err:
             raise TuningError(str(err)) from None
 
+    def fields(self, table: str) -> tuple[list[tuple[str, Resolved]], list[tuple[str, Resolved]]]:
+        """Where this spec sets scenario fields, as (its dotted path in the file's ``table``,
+        the field): the catalogue arguments that set one field each
+        (:data:`CATALOGUE_FIELDS`), and the settings.
+
+        Raises
+        ------
+        ParameterError
+            For a setting that names no field.
+        """
+        arguments = [(dotted(table, k), resolve(v)) for k, v in CATALOGUE_FIELDS.items()
+                     if k in self.arguments]
+        return arguments, [(dotted(table, "set", k), resolve(k)) for k in self.settings]
+
     def to_table(self) -> dict[str, Any]:
         """The TOML table of this spec (:meth:`from_table` reads it back)."""
         return {"catalogue": self.catalogue, **self.arguments, "set": dict(self.settings)}
@@ -168,19 +182,14 @@ def _one_place(path: str | Path, spec: ScenarioSpec) -> None:
         Naming both places and the field.
     """
     try:
-        settings = {key: resolve(key) for key in spec.settings}
+        arguments, settings = spec.fields("scenario")
     except ParameterError as err:
         raise TuningError(f"{path}: {err}") from None
-    for argument, name in CATALOGUE_FIELDS.items():
-        if argument not in spec.arguments:
-            continue
-        field = resolve(name)
-        for key, setting in settings.items():
-            if covers(field.field, setting.field) or covers(setting.field, field.field):
-                raise TuningError(
-                    f"{path}: {dotted('scenario', argument)} and "
-                    f"{dotted('scenario', 'set', key)} both set {field.name}: a parameter is "
-                    "set in one place only; remove one")
+    for where, argument in arguments:
+        for other, setting in settings:
+            if covers(argument.field, setting.field) or covers(setting.field, argument.field):
+                raise TuningError(f"{path}: {where} and {other} both set {argument.name}: a "
+                                  "parameter is set in one place only; remove one")
 
 
 def _string(text: str) -> str:

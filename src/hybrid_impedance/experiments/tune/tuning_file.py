@@ -54,7 +54,7 @@ from ...model.errors import ParameterError, TuningError
 from ..sweep.parameters import Resolved, covers, distinct, resolve
 from .checks import dotted, integer, number, text
 from .objectives import Constraints, Objective
-from .scenario_file import CATALOGUE_FIELDS, ScenarioSpec, read_toml
+from .scenario_file import ScenarioSpec, read_toml
 from .space import SearchSpace
 
 if sys.version_info >= (3, 11):
@@ -249,9 +249,8 @@ class TuningFile:
 def _places(base: ScenarioSpec, space: SearchSpace) -> list[tuple[str, str, Resolved]]:
     """Where the file sets each field: (table, its dotted path in the file, the field), the
     base's catalogue arguments and settings first, then [robust], then [space]."""
-    places = [("base", dotted("base", k), resolve(v))
-              for k, v in CATALOGUE_FIELDS.items() if k in base.arguments]
-    places += [("base", dotted("base", "set", k), resolve(k)) for k in base.settings]
+    arguments, settings = base.fields("base")
+    places = [("base", where, one) for where, one in (*arguments, *settings)]
     places += [("robust", k, resolve(v)) for k, v in ROBUST_FIELDS.items()]
     places += [("space", dotted("space", p.name), resolve(p.name)) for p in space.parameters]
     return places
