@@ -50,7 +50,7 @@ def _assert_same_run(fast: hi.SimulationResult, reference: hi.SimulationResult) 
     for name, series in reference.diagnostics.items():
         np.testing.assert_allclose(fast.diagnostics[name], series, rtol=1e-7, atol=1e-6,
                                    err_msg=name)
-    timing = {"wall_time_s", "engine"}
+    timing = {"wall_time_s", "engine", "engine_path"}
     assert {k: v for k, v in fast.metadata.items() if k not in timing} == \
         {k: v for k, v in reference.metadata.items() if k not in timing}
 
@@ -357,7 +357,7 @@ def test_the_joint_space_comparison_runs_compiled_without_falling_back():
 # ---------------------------------------------------------------------- what it refuses
 @dataclasses.dataclass(frozen=True)
 class _MyABSMCPID(hi.ABSMCPIDParams, tag="test-my-absmc-pid"):
-    """A user's variant of the law: only the Python engine runs user classes."""
+    """A user's variant of the law: the compiled loop steps its Python law."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -372,27 +372,25 @@ def _mine(scenario: hi.Scenario) -> hi.Scenario:
         for f in dataclasses.fields(scenario.controller)}))
 
 
-def test_a_users_controller_class_is_refused_and_auto_falls_back_saying_why():
+def test_a_users_controller_class_runs_its_python_law_on_the_compiled_loop():
     joints = compare.joint_space_study(duration=0.05)["computed-torque"]
-    for scenario, why in ((_mine(scenarios.thesis(duration=0.05)),
-                           "scenario.controller is a _MyABSMCPID"),
-                          (joints.replace(controller=_MyComputedTorque(100.0, 20.0)),
-                           "scenario.controller is a _MyComputedTorque")):
-        with pytest.raises(hi.UnsupportedError, match=f"compiled engine cannot run .*{why}"):
-            scenario.run(engine="compiled")
-        result = scenario.run(engine="auto")
-        assert result.metadata["engine"] == "python"
-        assert why in result.metadata["engine_note"]
-        assert result.metadata["engine_note"].count("\n") == 0
+    for scenario in (_mine(scenarios.thesis(duration=0.05)),
+                     joints.replace(controller=_MyComputedTorque(100.0, 20.0))):
+        for engine in ("compiled", "auto"):
+            result = scenario.run(engine=engine)
+            assert result.metadata["engine"] == "compiled" and "engine_note" not in \
+                result.metadata
+            assert result.info.engine_path == "python law"
     for supported in (scenarios.thesis(duration=0.05), joints):
         result = supported.run(engine="auto")
         assert result.metadata["engine"] == "compiled" and "engine_note" not in result.metadata
+        assert result.info.engine_path == "compiled law"
 
 
-def test_a_users_subclass_and_an_option_the_engine_does_not_run_are_refused(monkeypatch):
+def test_an_option_the_engine_does_not_run_is_refused(monkeypatch):
     base = scenarios.thesis(duration=0.05)
     engine = compiled.load()
-    assert "scenario.controller is a _MyABSMCPID" in (engine.unsupported(_mine(base)) or "")
+    assert engine.unsupported(_mine(base)) is None
     assert engine.unsupported(base) is None
     # k_hat0 as if it had been added after the engine was written: no COMPILED declaration
     declared = engine_support._declared

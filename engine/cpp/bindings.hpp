@@ -18,6 +18,7 @@
 #include "closed_loop.hpp"
 #include "contact_aware.hpp"
 #include "parameters.hpp"
+#include "python_law.hpp"
 
 namespace hi {
 
@@ -38,6 +39,9 @@ struct LoopConfig {
   bool joint_task = false;   // the joint task (p = n = nq); else an end-effector task
   std::string controller;    // the controller's tag (its parameter class's, e.g. "absmc-pid")
   Parameters parameters;     // its parameters (experiments/compiled.py's parameters())
+  // or a law written in Python (python_law.hpp), without a tag: an object with reset(),
+  // step(k) and its diagnostics (name → size)
+  nanobind::object law = nanobind::none();
   std::array<double, 2> damping{kUnset, kUnset};  // (threshold m/rad, max_damping m²); an
                                                   // end-effector task's only
   std::vector<std::array<double, 8>> boxes;       // (center, half extents, K, D) per box

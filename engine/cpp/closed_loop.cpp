@@ -36,14 +36,14 @@ std::unique_ptr<Controller> make_controller(Arm& model, ControllerGains gains,
 }
 
 ClosedLoop::ClosedLoop(const std::string& plant_text, const std::string& model_text, int frame,
-                       int p, ControllerGains gains, SingularityRobustDamping damping,
-                       std::vector<Box> boxes, SensorModel sensors, Stepping stepping, Log log,
+                       int p, int rows, const ControllerFactory& make, std::vector<Box> boxes,
+                       SensorModel sensors, Stepping stepping, Log log,
                        const DiagnosticLog& diagnostic_log, const Vec& q0, const Vec& v0)
-    : plant_(plant_text, frame, arm_rows(gains, p)), model_(model_text, frame, arm_rows(gains, p)),
+    : plant_(plant_text, frame, rows), model_(model_text, frame, rows),
       contact_(std::move(boxes)),
       sensors_(model_, sensors.time_constant, stepping.control_dt, sensors.position_noise,
                sensors.force_noise),
-      controller_(make_controller(model_, std::move(gains), damping, stepping.control_dt)),
+      controller_(make(model_)),
       st_(std::move(stepping)), log_(log), n_(plant_.nv()), nq_(plant_.nq()), p_(p), q_(q0),
       v_(v0), tau_(n_), J3_(3, n_) {
   for (Vec* v : {&tau_c_, &a1_, &a2_, &a3_, &a4_, &v2_, &v3_, &v4_, &dq_}) v->resize(n_);
@@ -105,6 +105,8 @@ bool ClosedLoop::advance(int until) {
     xdot_.noalias() = J3_.lazyProduct(v_);
     contact_.force(x_, xdot_, F_);
     sensors_.measure(k, q_, F_);
+    put(log_.q_measured, k, sensors_.q);  // before the step: a Python law reads these rows
+    put(log_.v_measured, k, sensors_.v);
     const long r = static_cast<long>(k) * p_;
     controller_->step(sensors_.q, sensors_.v, sensors_.force, log_.ref_x + r, log_.ref_v + r,
                       log_.ref_a + r);
@@ -115,8 +117,6 @@ bool ClosedLoop::advance(int until) {
       tau_ = out.tau;
     put(log_.q, k, q_);
     put(log_.v, k, v_);
-    put(log_.q_measured, k, sensors_.q);
-    put(log_.v_measured, k, sensors_.v);
     put(log_.tau, k, out.tau);
     put(log_.tau_applied, k, tau_);
     put(log_.x, k, x_);

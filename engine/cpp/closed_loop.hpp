@@ -64,12 +64,17 @@ int arm_rows(const ControllerGains& gains, int p);
 std::unique_ptr<Controller> make_controller(Arm& model, ControllerGains gains,
                                             SingularityRobustDamping damping, double dt);
 
+// What builds the loop's controller on the loop's own controller model (a shipped law by
+// make_controller, or a law written in Python: python_law.hpp).
+using ControllerFactory = std::function<std::unique_ptr<Controller>(Arm& model)>;
+
 class ClosedLoop {
  public:
-  // `p`: the task dimension (n on the joint task); every diagnostic the controller declares
-  // is logged into the array `diagnostic_log` gives for it.
+  // `p`: the task dimension (n on the joint task); `rows`: the rows of the end-effector terms
+  // the controller's model evaluates (arm_rows); every diagnostic the controller `make`
+  // builds declares is logged into the array `diagnostic_log` gives for it.
   ClosedLoop(const std::string& plant_text, const std::string& model_text, int frame, int p,
-             ControllerGains gains, SingularityRobustDamping damping, std::vector<Box> boxes,
+             int rows, const ControllerFactory& make, std::vector<Box> boxes,
              SensorModel sensors, Stepping stepping, Log log,
              const DiagnosticLog& diagnostic_log, const Vec& q0, const Vec& v0);
 

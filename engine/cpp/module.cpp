@@ -332,6 +332,7 @@ struct PyClosedLoop {
   Arrays arrays;
   std::unique_ptr<hi::ClosedLoop> loop;
   std::mutex mutex;  // held by advance() and the properties: one thread at a time
+  bool failed = false;  // a step raised: the loop's state is that step's, half taken
 
   explicit PyClosedLoop(const hi::LoopConfig& c)
       : arrays(std::map<std::string, Array>(c.arrays)) {
@@ -347,14 +348,21 @@ struct PyClosedLoop {
     const hi::Vec &q0 = c.q0, &v0 = c.v0;
     require(!plant.empty() && !model.empty(),
             "plant and model must be set (each a Model.saveToString())");
-    hi::check_task(c);
+    const bool python_law = c.law.is_valid() && !c.law.is_none();
+    if (python_law)
+      require(c.controller.empty() && c.parameters.values.empty() && p >= 1 && !c.joint_task,
+              "a law written in Python takes no controller tag, parameters or joint_task, "
+              "and a task dimension p >= 1");
+    else
+      hi::check_task(c);
     check_models(plant, model, frame, nq, n);
     check_stepping(steps, substeps, physics_dt, control_dt, max_joint_speed, time_constant,
                    boxes);
     require(q0.size() == nq && v0.size() == n,
             "q0 must have nq = " + size_text(nq) + " entries and v0 n = " + size_text(n) +
                 ", got " + size_text(q0.size()) + " and " + size_text(v0.size()));
-    hi::ControllerGains config = hi::controller_gains(c);
+    std::optional<hi::ControllerGains> config;
+    if (!python_law) config = hi::controller_gains(c);
 
     std::vector<hi::Box> box_list;
     for (const auto& b : boxes) box_list.push_back({b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]});
@@ -387,10 +395,28 @@ struct PyClosedLoop {
     const hi::DiagnosticLog diagnostic_log = [this, S](const std::string& name, long size) {
       return rows<double>(arrays, name, S, static_cast<std::size_t>(size));
     };
-    loop = std::make_unique<hi::ClosedLoop>(
-        plant, model, frame, p, std::move(config),
-        hi::SingularityRobustDamping{c.damping[0], c.damping[1]}, std::move(box_list), sensors,
-        std::move(stepping), log, diagnostic_log, q0, v0);
+    hi::ControllerFactory make;
+    int arm_rows = 3;  // a Python law evaluates the model in Python: the loop needs the point's
+    if (python_law) {
+      double* measured_force = rows<double>(arrays, "measured_force", S, 3);
+      for (const auto& [name, size] : nb::cast<std::map<std::string, long>>(
+               c.law.attr("diagnostics")))
+        diagnostic_log(name, size);  // written by the law's Python half, checked here
+      make = [&](hi::Arm&) {
+        return std::make_unique<hi::PythonLaw>(c.law, n, p, log.tau, log.force_command,
+                                               measured_force);
+      };
+    } else {
+      arm_rows = hi::arm_rows(*config, p);
+      make = [&](hi::Arm& arm) {
+        return hi::make_controller(arm, std::move(*config),
+                                   hi::SingularityRobustDamping{c.damping[0], c.damping[1]},
+                                   control_dt);
+      };
+    }
+    loop = std::make_unique<hi::ClosedLoop>(plant, model, frame, p, arm_rows, make,
+                                            std::move(box_list), sensors, std::move(stepping),
+                                            log, diagnostic_log, q0, v0);
     for (const auto& given : arrays)
       require(arrays.taken.count(given.first) > 0,
               "array '" + given.first + "' is not one the engine reads or writes (it writes " +
@@ -419,8 +445,10 @@ NB_MODULE(_engine, m) {
   // 6: the controller's gains and options as one parameter tree read by name
   //    (LoopConfig.parameters), instead of a field per option;
   // 7: the tree converted within PARAMETER_LIMITS (a dict that holds itself is an error, not a
-  //    recursion without end), every number of it finite and in its field's range
-  m.attr("API_VERSION") = 7;
+  //    recursion without end), every number of it finite and in its field's range;
+  // 8: a law written in Python (LoopConfig.law) stepped by the loop, the measured force of
+  //    its steps logged (measured_force), q_measured and v_measured logged before the step
+  m.attr("API_VERSION") = 8;
   nb::dict limits;
   limits["depth"] = hi::kMaxDepth;
   limits["values"] = hi::kMaxValues;
@@ -442,6 +470,10 @@ NB_MODULE(_engine, m) {
       .def_rw("n", &hi::LoopConfig::n)
       .def_rw("joint_task", &hi::LoopConfig::joint_task)
       .def_rw("controller", &hi::LoopConfig::controller)
+      .def_rw("law", &hi::LoopConfig::law,
+              "A law written in Python (instead of a controller tag and parameters): an "
+              "object with reset(), step(k) and diagnostics (name -> size), stepped with the "
+              "GIL held; see experiments/compiled.py's PythonLaw")
       .def_prop_rw(
           "parameters", [](const hi::LoopConfig& c) { return to_python(c.parameters); },
           [](hi::LoopConfig& c, nb::handle tree) { c.parameters = to_parameters(tree); },
@@ -470,7 +502,15 @@ NB_MODULE(_engine, m) {
           "advance",
           [](PyClosedLoop& self, int until) {
             const std::lock_guard<std::mutex> hold(self.mutex);
-            return self.loop->advance(until);
+            require(!self.failed, "this loop stopped at step " + size_text(self.loop->done) +
+                                      " with the exception of its controller; build a new "
+                                      "one to run again");
+            try {
+              return self.loop->advance(until);
+            } catch (...) {
+              self.failed = true;
+              throw;
+            }
           },
           "until"_a, nb::call_guard<nb::gil_scoped_release>(),
           "Run the control steps up to `until`; False if the last one diverged. Safe from "

@@ -71,15 +71,17 @@ from ..control.tasks import (
 from ..control.taskspace import SingularityRobustDamping
 from ..model.engine_support import fields_run_by, unsupported_value
 from ..model.errors import ParameterError
-from ..model.interfaces import FloatArray
+from ..model.interfaces import FloatArray, Measurement, Reference
 from ..model.serialization import MAX_DEPTH
 from ..plant.contact import BoxObstacle
+from ..plant.contract import checker, declared, dimension, step_budget
 from ..plant.result import SimulationResult
 from ..plant.sensors import SensorParams
-from ..plant.simulation import ProgressCallback, SimulationParams, Simulator, Viewer
+from ..plant.simulation import ProgressCallback, RunLog, SimulationParams, Simulator, Viewer
 from .scenario import Scenario
 
-__all__ = ["CLASSES", "CONTROLLERS", "CompiledEngine", "load", "loop_config", "parameters"]
+__all__ = ["CLASSES", "COMPILED_LAW", "CONTROLLERS", "PYTHON_LAW", "CompiledEngine", "PythonLaw",
+           "load", "loop_config", "parameters"]
 
 CONTROLLERS: tuple[type[ControllerParams], ...] = (
     ABSMCPIDParams, CartesianImpedanceParams, OperationalSpaceParams, ComputedTorqueParams,
@@ -114,8 +116,18 @@ class CompiledEngine:
 
     def unsupported(self, scenario: Scenario) -> str | None:
         """None if the compiled engine runs ``scenario`` as the Python engine would, else one
-        line saying what it does not run (a class, or a field's value; see :data:`CLASSES`)."""
+        line saying what it does not run (a class, or a field's value; see :data:`CLASSES`).
+        A controller of a class not in :data:`CONTROLLERS` (a user's, a subclass of a shipped
+        one) runs in Python on the compiled loop, with any task (:data:`PYTHON_LAW`)."""
+        if self.path(scenario) == PYTHON_LAW:
+            return unsupported_value(scenario, self.name, CLASSES, whole=_LAW_FIELDS)
         return unsupported_value(scenario, self.name, CLASSES)
+
+    @staticmethod
+    def path(scenario: Scenario) -> str:
+        """How the compiled loop runs ``scenario``'s controller: :data:`COMPILED_LAW` (a class
+        of :data:`CONTROLLERS`, in C++) or :data:`PYTHON_LAW` (any other, called from C++)."""
+        return COMPILED_LAW if type(scenario.controller) in CONTROLLERS else PYTHON_LAW
 
     def run(self, scenario: Scenario, progress: ProgressCallback | None,
             viewer: Viewer | None, memory_limit: int | str | None,
@@ -133,25 +145,38 @@ class CompiledEngine:
             If the log and the pre-drawn noise would need more memory than the limit.
         SimulationDiverged
             As the Python engine does, with the samples until then in ``.result``.
+        Exception
+            Whatever a law written in Python raises in its step (a broken contract's
+            :class:`~hybrid_impedance.model.errors.ControllerError` included, as the Python
+            engine raises it), with the samples of the steps before in ``.partial_result``;
+            a ``KeyboardInterrupt`` stops the run at the step it was in.
         """
         simulator, q0 = scenario.build(self.name, note)
-        controller, task = simulator.controller, getattr(simulator.controller, "task", None)
-        assert isinstance(controller, (ABSMCPID, ImpedanceLaw, ComputedTorque, YangDOB, IADSC))
-        assert isinstance(task, (EndEffectorTask, JointTask))
+        path = self.path(scenario)
+        simulator.metadata["engine_path"] = path
         prm, sensors = simulator.params, simulator.sensors.params
         n, steps = simulator.plant.nv, prm.steps
-        noise_bytes = 8 * ((n if sensors.position_noise else 0)
-                           + (3 if sensors.force_noise else 0))
-        q, v, run = simulator.prepare(q0, None, memory_limit, extra_bytes_per_step=noise_bytes)
+        extra = 8 * ((n if sensors.position_noise else 0) + (3 if sensors.force_noise else 0)
+                     + (3 if path == PYTHON_LAW else 0))       # the noise, the measured force
+        q, v, run = simulator.prepare(q0, None, memory_limit, extra_bytes_per_step=extra)
         arrays: dict[str, np.ndarray] = {**run.series, **run.diagnostics,
                                          "contact_face": run.faces}
         for name, series in (("ref_x", run.ref_x), ("ref_v", run.ref_v), ("ref_a", run.ref_a)):
             arrays[name] = np.ascontiguousarray(series, dtype=float)
         arrays.update(_noise(simulator, steps))
+        if path == PYTHON_LAW:
+            arrays["measured_force"] = np.zeros((steps, 3))
+            law = PythonLaw(simulator, run, arrays)
+            controller_fields = _python_law(simulator, law)
+        else:
+            controller, task = simulator.controller, getattr(simulator.controller, "task", None)
+            assert isinstance(controller, (ABSMCPID, ImpedanceLaw, ComputedTorque, YangDOB,
+                                           IADSC))
+            assert isinstance(task, (EndEffectorTask, JointTask))
+            controller_fields = _controller(simulator, scenario.controller, controller, task)
         try:            # the extension's refusal of a value (a ValueError naming it), as ours
             loop = self.module.ClosedLoop(loop_config(
-                self.module, **_controller(simulator, scenario.controller, controller, task),
-                arrays=arrays,
+                self.module, **controller_fields, arrays=arrays,
                 boxes=[(*ob.center, *ob.half_extents, ob.stiffness, ob.damping)
                        for ob in simulator.contact.obstacles],
                 time_constant=sensors.velocity_time_constant,
@@ -166,7 +191,11 @@ class CompiledEngine:
         chunk = 1 if viewer is not None else report_every
         started = time.perf_counter()
         while loop.done < steps:
-            finite = loop.advance(min(loop.done + chunk, steps))
+            try:
+                finite = loop.advance(min(loop.done + chunk, steps))
+            except Exception as err:          # raised by a law written in Python, as it is
+                err.partial_result = simulator.result(run, loop.done, started)  # type: ignore[attr-defined]
+                raise
             k = loop.done - 1
             if viewer is not None:
                 viewer.update(float(run.t[k]), run.series["q"][k], run.series["x"][k],
@@ -178,10 +207,84 @@ class CompiledEngine:
         return simulator.result(run, steps, started)
 
 
+COMPILED_LAW = "compiled law"
+"""``result.info.engine_path`` of a compiled run whose controller ran in C++."""
+
+PYTHON_LAW = "python law"
+"""``result.info.engine_path`` of a compiled run whose controller ran in Python, called by the
+C++ loop once per control step (:class:`PythonLaw`)."""
+
+_LAW_FIELDS = ("scenario.controller", "scenario.task")
+"""What the compiled loop hands to Python as it is when the controller is a law written in
+Python: the controller and its task (the task's coordinates are logged in Python too)."""
+
+
+class PythonLaw:
+    """The Python half of a controller written in Python on the compiled loop
+    (``engine/cpp/python_law.hpp``): the C++ loop calls :meth:`reset` once and ``step(k)`` at
+    every control step k, after it has written the step's measured positions and velocities
+    and the measured force into the log. ``step`` hands the controller a new
+    :class:`~hybrid_impedance.model.interfaces.Measurement` and
+    :class:`~hybrid_impedance.model.interfaces.Reference` of read-only views of those rows
+    and of the reference (no array is copied), checks its output by the contract the Python
+    engine checks (:func:`~hybrid_impedance.plant.contract.checker`, with the per-step budget
+    in force: the same one-line errors naming the step) and writes τ, F_c and the
+    diagnostics into the log's rows of step k, from where the loop takes τ.
+
+    Parameters
+    ----------
+    simulator : the scenario's simulator (its controller, sizes and step budget).
+    run : the run's log.
+    arrays : the arrays the loop is given, with ``measured_force`` (steps × 3, N).
+
+    Attributes
+    ----------
+    diagnostics : the controller's declared diagnostics, name → length.
+    """
+
+    def __init__(self, simulator: Simulator, run: RunLog, arrays: dict[str, np.ndarray]
+                 ) -> None:
+        controller = simulator.controller
+        checked = checker(controller, simulator.plant.nv, dimension(controller),
+                          step_budget(simulator.step_budget))
+        self.diagnostics = declared(controller)
+        self.reset = controller.reset
+        t, ltau, lfc = run.t, run.series["tau"], run.series["force_command"]
+        qm, vm, fm, rx, rv, ra = (_read_only(a) for a in (
+            run.series["q_measured"], run.series["v_measured"], arrays["measured_force"],
+            arrays["ref_x"], arrays["ref_v"], arrays["ref_a"]))
+        logs = tuple((name, run.diagnostics[name]) for name in self.diagnostics)
+
+        def step(k: int) -> None:
+            out = checked(k, Measurement(t[k], qm[k], vm[k], fm[k]),
+                          Reference(rx[k], rv[k], ra[k]))
+            ltau[k], lfc[k] = out.tau, out.force_command
+            for name, series in logs:
+                series[k] = out.diagnostics[name]
+
+        self.step = step
+
+
+def _read_only(array: np.ndarray) -> np.ndarray:
+    """A read-only view of ``array`` (which stays writable: the loop writes into it)."""
+    view = array.view()
+    view.flags.writeable = False
+    return view
+
+
+def _python_law(simulator: Simulator, law: PythonLaw) -> dict[str, Any]:
+    """The ``LoopConfig`` fields of a law written in Python: the plant (for the loop's model
+    too, which serves only the sensors' ⊕ and ⊖ there: the same joints) and the law."""
+    plant = simulator.plant
+    text = plant.model.saveToString()
+    return dict(plant=text, model=text, frame=plant.ee_id, p=dimension(simulator.controller),
+                nq=plant.nq, n=plant.nv, law=law)
+
+
 def _controller(simulator: Simulator, params: ControllerParams,
                 controller: ABSMCPID | ImpedanceLaw | ComputedTorque | YangDOB | IADSC,
                 task: EndEffectorTask | JointTask) -> dict[str, Any]:
-    """The models and the task of the controller ``params``, with its tag and its
+    """The models and the task of the shipped controller ``params``, with its tag and its
     :func:`parameters`, as the extension's ``LoopConfig`` takes them."""
     model, plant = task.robot, simulator.plant
     fields: dict[str, Any] = {}
@@ -303,8 +406,8 @@ def _noise(simulator: Simulator, steps: int) -> dict[str, FloatArray]:
     return {"position_noise": position, "force_noise": force} if a else {"force_noise": force}
 
 
-# 7: the parameter tree converted within bounds, every number finite and in range
-API_VERSION = 7
+# 8: a law written in Python stepped by the compiled loop (LoopConfig.law)
+API_VERSION = 8
 """The extension's interface this module speaks: 2 checks every argument against the models it
 loads and lets two threads advance one loop (an extension of 1 trusted them); 3 runs the
 contact-aware options and the two impedance baselines; 4 takes one :func:`loop_config`
@@ -318,7 +421,9 @@ refuses a name it does not read, instead of a ``LoopConfig`` field per option; 7
 tree within its ``PARAMETER_LIMITS`` (depth, values, array entries, text length: a dict that
 holds itself is a ValueError naming it, where 6 recursed until the interpreter crashed) and
 refuses, by its path, a number that is not finite or outside its field's range (6 took NaN,
-inf and negative gains and stopped the run later as non-finite)."""
+inf and negative gains and stopped the run later as non-finite); 8 steps a law written in
+Python (``LoopConfig.law``, :class:`PythonLaw`), logging the measured force of its steps
+(``measured_force``) and the measured positions and velocities before the step."""
 
 
 def load() -> CompiledEngine:

@@ -102,7 +102,7 @@ def _nested(value: Any) -> list[Any]:
 
 
 def unsupported_value(value: Any, engine: str, classes: Collection[type],
-                      path: str = "scenario") -> str | None:
+                      path: str = "scenario", whole: Collection[str] = ()) -> str | None:
     """Why ``engine`` does not run the parameter object ``value``, in one line, or None.
 
     Parameters
@@ -111,6 +111,8 @@ def unsupported_value(value: Any, engine: str, classes: Collection[type],
     engine : the engine's name, as the :class:`Runs` declarations name it.
     classes : the classes the engine runs (exactly: a subclass may change what a method does).
     path : the dotted name of ``value`` in the messages.
+    whole : the dotted names of fields the engine takes as they are, of any class (what it
+        hands to Python: the compiled engine's law written in Python and its task).
     """
     if type(value) not in classes:
         family = getattr(type(value), "family", None)      # a tagged class: its peers
@@ -123,7 +125,7 @@ def unsupported_value(value: Any, engine: str, classes: Collection[type],
     declared = _declared(type(value))  # type: ignore[arg-type]  # mypy: type[Any] hashes
     for f in dataclasses.fields(value):
         name = f"{path}.{f.name}"
-        if not f.init:
+        if not f.init or name in whole:
             continue
         item = getattr(value, f.name)
         runs = declared.get(f.name)
@@ -135,7 +137,7 @@ def unsupported_value(value: Any, engine: str, classes: Collection[type],
                         f"its default only ({shown}); run it on Python (engine='python')")
         elif not runs.whole:
             for nested in _nested(item):
-                reason = unsupported_value(nested, engine, classes, name)
+                reason = unsupported_value(nested, engine, classes, name, whole)
                 if reason is not None:
                     return reason
     return None

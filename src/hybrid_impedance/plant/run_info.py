@@ -47,6 +47,9 @@ class RunInfo:
     ----------
     engine : the engine that ran it ("python", "compiled", "mujoco", ...), None if unknown.
     engine_note : why ``engine="auto"`` chose that engine, or None.
+    engine_path : how the compiled engine ran the controller: ``"compiled law"`` (in C++) or
+        ``"python law"`` (a law written in Python, called by the C++ loop at every step);
+        None for the other engines (Python runs the whole loop, MuJoCo calls the Python law).
     control_dt : control period Δt_c (the sample period of every series), s; None if unknown.
     physics_dt : the plant's integration step, s; None if unknown.
     wall_time_s : wall-clock time of the loop, s; None if unknown.
@@ -57,6 +60,7 @@ class RunInfo:
 
     engine: str | None
     engine_note: str | None
+    engine_path: str | None
     control_dt: float | None
     physics_dt: float | None
     wall_time_s: float | None
@@ -91,7 +95,8 @@ class RunInfo:
         return dataclasses.replace(info, scenario=MappingProxyType(dict(info.scenario)))
 
 
-_ENTRIES = ("engine", "engine_note", "control_dt", "physics_dt", "wall_time_s", "task_axes")
+_ENTRIES = ("engine", "engine_note", "engine_path", "control_dt", "physics_dt", "wall_time_s",
+            "task_axes")
 """The entries of the metadata that are fields of :class:`RunInfo` as they are."""
 
 _BOX = ("intended_face", "center", "half_extents")

@@ -1,0 +1,239 @@
+"""A controller written in Python on the compiled loop (``engine_path`` "python law"): the
+Python engine's run to 1e-12 for the how-to's TaskPD and a law on the task's dynamics, on the
+thesis arm (with sensor noise), the Panda wall and a joint task; ``"auto"`` picks it for a
+user's class and a subclass of a shipped law; a broken contract, an exception, a
+KeyboardInterrupt and the step budget end the run as on the Python engine; loops in two threads
+each step their own controller."""
+
+from __future__ import annotations
+
+import dataclasses
+import threading
+import time
+
+import numpy as np
+import pytest
+from engine_helpers import require_engine
+from user_laws import TaskInverseDynamics, TaskPD, TaskPDLaw
+
+import hybrid_impedance as hi
+from hybrid_impedance import CosineTrajectory, JointPositions, scenarios
+from hybrid_impedance.experiments import compiled
+from hybrid_impedance.model.errors import ControllerError
+from hybrid_impedance.plant.sensors import SensorParams
+
+require_engine()
+
+SERIES = ("q", "v", "q_measured", "v_measured", "tau", "tau_applied", "x", "force",
+          "force_command", "task_position", "task_error")
+
+
+def _joint_task(duration: float) -> hi.Scenario:
+    """The thesis arm on the joint task, tracking q_d = q0 + 0.2 cos 2t rad, with noise."""
+    base = scenarios.thesis(duration=duration)
+    q0 = tuple(float(a) for a in base.q0)
+    return base.replace(task=JointPositions(), obstacles=(), reference=CosineTrajectory(
+        offset=q0, amplitude=(0.2,) * len(q0), angular_frequency=2.0, space="joints"))
+
+
+CASES = {
+    "thesis (noise on both sensors)": lambda: scenarios.thesis(duration=0.3).replace(
+        sensors=SensorParams(force_noise=0.5)),
+    "panda wall (n = 7)": lambda: scenarios.wall("panda", duration=0.3),
+    "joint task (thesis arm, noise)": lambda: _joint_task(0.3),
+}
+LAWS = {"TaskPD": TaskPD(), "task inverse dynamics": TaskInverseDynamics()}
+
+
+def _assert_equal_runs(fast: hi.SimulationResult, reference: hi.SimulationResult) -> None:
+    """Every series and diagnostic within 1e-12 of the reference (relative to the series'
+    scale, with a floor of 1e-12 of it), the same contact faces and times."""
+    assert len(fast) == len(reference)
+    assert np.array_equal(fast.t, reference.t)
+    assert np.array_equal(fast.contact_face, reference.contact_face)
+    assert fast.diagnostics.keys() == reference.diagnostics.keys()
+    pairs = [(name, getattr(fast, name), getattr(reference, name)) for name in SERIES]
+    pairs += [(name, fast.diagnostics[name], series)
+              for name, series in reference.diagnostics.items()]
+    for name, got, want in pairs:
+        scale = max(float(np.max(np.abs(want))), 1.0)
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-12 * scale, err_msg=name)
+
+
+@pytest.mark.parametrize("case", CASES)
+@pytest.mark.parametrize("law", LAWS)
+def test_a_law_written_in_python_runs_the_python_engines_loop_to_1e_12(case, law):
+    scenario = CASES[case]().replace(controller=LAWS[law])
+    fast, reference = scenario.run(engine="auto"), scenario.run(engine="python")
+    assert fast.info.engine == "compiled" and fast.metadata["engine_path"] == "python law"
+    assert reference.info.engine == "python" and "engine_path" not in reference.metadata
+    _assert_equal_runs(fast, reference)
+    assert np.any(fast.tau != 0.0)
+
+
+@dataclasses.dataclass(frozen=True)
+class _MyABSMCPID(hi.ABSMCPIDParams, tag="test-python-law-my-absmc-pid"):
+    """A user's subclass of the shipped law: its law is the shipped Python one."""
+
+
+def test_a_subclass_of_a_shipped_law_runs_in_python_on_the_compiled_loop():
+    base = scenarios.thesis(duration=0.3)
+    mine = base.replace(controller=_MyABSMCPID(**{
+        f.name: getattr(base.controller, f.name) for f in dataclasses.fields(base.controller)}))
+    engine = compiled.load()
+    assert engine.path(mine) == "python law" and engine.path(base) == "compiled law"
+    fast = mine.run(engine="auto")
+    assert fast.info.engine == "compiled" and fast.info.engine_path == "python law"
+    _assert_equal_runs(fast, mine.run(engine="python"))
+    shipped = base.run(engine="auto")
+    assert shipped.info.engine_path == "compiled law"
+
+
+@dataclasses.dataclass(frozen=True)
+class _MySensors(SensorParams):
+    """A user's sensors: their class may measure otherwise, so the C++ loop does not run it."""
+
+
+def test_the_rest_of_the_scenario_is_held_to_what_the_loop_runs():
+    scenario = scenarios.thesis(duration=0.05).replace(controller=TaskPD())
+    engine = compiled.load()
+    assert engine.unsupported(scenario) is None
+    reason = engine.unsupported(scenario.replace(sensors=_MySensors())) or ""
+    assert reason.startswith("scenario.sensors is a _MySensors, which the compiled engine "
+                             "does not run")
+    assert scenario.replace(sensors=_MySensors()).run(engine="auto").info.engine == "python"
+
+
+# ------------------------------------------------------------------------ failure modes
+@dataclasses.dataclass(frozen=True)
+class _Failing(hi.ControllerParams, tag="test-python-law-failing"):
+    """TaskPD that, at step ``at``, does ``how``: raise, break its contract, interrupt, or
+    spin for ``spin`` s holding the GIL."""
+
+    at: int = 5
+    how: str = "raise"
+    spin: float = 0.0
+
+    def build(self, model, control_dt, task):
+        return _FailingLaw(self, task)
+
+
+class _FailingLaw(TaskPDLaw):
+    def __init__(self, params, task):
+        super().__init__(TaskPD(), task)
+        self.failing, self.k = params, 0
+
+    def step(self, measurement, reference):
+        out = super().step(measurement, reference)
+        k, self.k = self.k, self.k + 1
+        if k != self.failing.at:
+            return out
+        if self.failing.how == "raise":
+            raise RuntimeError(f"boom at {measurement.t:g}")
+        if self.failing.how == "interrupt":
+            raise KeyboardInterrupt
+        if self.failing.how == "write":
+            measurement.q[0] = 0.0
+        if self.failing.how == "spin":
+            end = time.perf_counter() + self.failing.spin
+            while time.perf_counter() < end:
+                pass
+        if self.failing.how == "shape":
+            return hi.ControlOutput(out.tau[:-1], out.force_command, out.diagnostics)
+        return out
+
+
+def _failing(**fields) -> hi.Scenario:
+    return scenarios.thesis(duration=0.05).replace(controller=_Failing(**fields))
+
+
+def _errors(scenario: hi.Scenario, kind: type[BaseException]) -> list[BaseException]:
+    """The error of ``scenario`` on the compiled loop and on the Python engine."""
+    out = []
+    for engine in ("compiled", "python"):
+        with pytest.raises(kind) as caught:
+            scenario.run(engine=engine)
+        out.append(caught.value)
+    return out
+
+
+def test_an_exception_in_the_step_is_the_python_engines_with_the_partial_run_kept():
+    fast, reference = _errors(_failing(at=7), RuntimeError)
+    assert str(fast) == str(reference) == "boom at 0.007"
+    partial = fast.partial_result
+    assert len(partial) == 7 and partial.info.engine_path == "python law"
+    full = _failing(at=10**6).run(engine="python")
+    np.testing.assert_allclose(partial.tau, full.tau[:7], rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("how, words", [
+    ("shape", r"_FailingLaw at step 3 \(t = 0.003 s\): tau has shape \(2,\), not \(3,\)"),
+    ("write", r"_FailingLaw at step 3 \(t = 0.003 s\) wrote into its Measurement or Reference"),
+])
+def test_a_broken_contract_is_the_python_engines_one_line_error(how, words):
+    fast, reference = _errors(_failing(at=3, how=how), ControllerError)
+    assert str(fast) == str(reference)
+    assert "\n" not in str(fast)
+    with pytest.raises(ControllerError, match=words):
+        raise fast
+
+
+def test_a_keyboard_interrupt_stops_the_run_and_the_next_run_is_whole():
+    with pytest.raises(KeyboardInterrupt):
+        _failing(at=4, how="interrupt").run(engine="compiled")
+    after = _failing(at=10**6).run(engine="compiled")
+    assert len(after) == 50 and np.all(np.isfinite(after.tau))
+
+
+def test_a_step_holding_the_gil_past_its_budget_stops_the_run(monkeypatch):
+    monkeypatch.setenv("HI_STEP_BUDGET", "0.05")
+    fast, reference = _errors(_failing(at=2, how="spin", spin=0.5), ControllerError)
+    for err in (fast, reference):
+        assert str(err).startswith("_FailingLaw at step 2 (t = 0.002 s) took ")
+        assert "over its budget of 0.05 s per step" in str(err)
+
+
+def test_a_loop_that_raised_is_refused_another_advance():
+    engine = compiled.load()
+    scenario = _failing(at=3)
+    simulator, q0 = scenario.build("compiled")
+    q, v, run = simulator.prepare(q0)
+    arrays = {**run.series, **run.diagnostics, "contact_face": run.faces,
+              "ref_x": run.ref_x, "ref_v": run.ref_v, "ref_a": run.ref_a,
+              "measured_force": np.zeros((len(run.t), 3))}
+    loop = engine.module.ClosedLoop(compiled.loop_config(
+        engine.module, **compiled._python_law(simulator, compiled.PythonLaw(
+            simulator, run, arrays)),
+        arrays=arrays, boxes=[(*ob.center, *ob.half_extents, ob.stiffness, ob.damping)
+                              for ob in simulator.contact.obstacles],
+        time_constant=simulator.sensors.params.velocity_time_constant,
+        torque_limit=simulator.torque_limit, steps=len(run.t),
+        substeps=scenario.simulation.substeps, physics_dt=scenario.simulation.physics_dt,
+        control_dt=scenario.simulation.control_dt,
+        max_joint_speed=scenario.simulation.max_joint_speed, q0=q, v0=v))
+    with pytest.raises(RuntimeError, match="boom"):
+        loop.advance(10)
+    assert loop.done == 3
+    with pytest.raises(ValueError, match="this loop stopped at step 3 with the exception of "
+                                         "its controller; build a new one"):
+        loop.advance(10)
+
+
+def test_two_loops_in_two_threads_each_step_their_own_controller():
+    scenarios_ = [scenarios.thesis(duration=0.2).replace(controller=TaskPD(stiffness=s))
+                  for s in (300.0, 500.0)]
+    alone = [s.run(engine="compiled") for s in scenarios_]
+    together: list[hi.SimulationResult | None] = [None, None]
+
+    def work(i: int) -> None:
+        together[i] = scenarios_[i].run(engine="compiled")
+
+    pool = [threading.Thread(target=work, args=(i,)) for i in range(2)]
+    for thread in pool:
+        thread.start()
+    for thread in pool:
+        thread.join()
+    for one, two in zip(alone, together, strict=True):
+        assert two is not None
+        assert np.array_equal(one.tau, two.tau) and np.array_equal(one.q, two.q)
+    assert not np.array_equal(together[0].tau, together[1].tau)
