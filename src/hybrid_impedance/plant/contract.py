@@ -178,6 +178,8 @@ def check(controller: Controller, out: Any, n: int, p: int, k: int, t: float,
     ControllerError
         Naming the step, its time and the array.
     """
+    if diagnostics is not None and _holds(out, n, p, diagnostics):
+        return out
     where = _where(controller, k, t)
     if not isinstance(out, ControlOutput):
         raise ControllerError(f"{where} returned a {type(out).__name__}, not a ControlOutput("
@@ -212,6 +214,30 @@ def check(controller: Controller, out: Any, n: int, p: int, k: int, t: float,
                                   f"{size})")
         logged[name] = plain
     return ControlOutput(arrays[0], arrays[1], logged)
+
+
+_FLOAT64 = np.dtype(np.float64)
+
+
+def _holds(out: Any, n: int, p: int, diagnostics: Mapping[str, int]) -> bool:
+    """Whether ``out`` keeps the contract as plainly as a law usually does (a ControlOutput
+    of plain float64 arrays of the right shapes, a dict of exactly the declared names, every
+    entry finite), tested in a few µs: then :func:`check` returns ``out`` as it is, which is
+    what its full test would return. False sends :func:`check` to its full test, which finds
+    what is wrong or accepts what this one does not test for (a float32 array, a mapping
+    that is no dict, entries whose squares overflow)."""
+    if type(out) is not ControlOutput:
+        return False
+    tau, force, given = out
+    if type(given) is not dict or given.keys() != diagnostics.keys():
+        return False
+    total = 0.0
+    for value, size in ((tau, n), (force, p), *((given[k], s) for k, s in diagnostics.items())):
+        if type(value) is not np.ndarray or value.dtype is not _FLOAT64 or value.shape != (
+                size,):
+            return False
+        total += float(value @ value)
+    return math.isfinite(total)
 
 
 def _wrote(controller: Controller, k: int, t: float, err: ValueError) -> ControllerError:
