@@ -19,6 +19,11 @@ the same load, each at its best): wall-clock time that other work on the machine
 for minutes at a time as well as in short bursts, so short intervals, of which one run among
 several usually misses that work, and the load average printed too. Without the compiled engine
 (``pip install ./engine``) only the Python figures are printed.
+
+A user's law (the how-to's TaskPD, docs/how-to/your-controller.md, as written there) is timed
+beside them on the thesis and the Panda wall: on the Python engine, and on the compiled loop,
+which calls it in Python at every step (``engine_path`` "python law"), with its ratio to the
+compiled ABSMC-PID step and the Python engine's speed-up.
 """
 
 from __future__ import annotations
@@ -27,10 +32,12 @@ import argparse
 import os
 import time
 import timeit
+from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
+import hybrid_impedance as hi
 from hybrid_impedance import Impedance, Scenario, scenarios
 from hybrid_impedance.control.baselines import (
     CartesianImpedanceParams,
@@ -39,6 +46,36 @@ from hybrid_impedance.control.baselines import (
 )
 from hybrid_impedance.control.tasks import JointTask
 from hybrid_impedance.experiments import compare
+
+
+@dataclass(frozen=True)
+class TaskPD(hi.ControllerParams, tag="bench-task-pd"):
+    """The how-to's PD law on the task error with gravity compensation."""
+
+    stiffness: float = 400.0                     # N/m (N·m/rad on a joint task)
+    damping: float = 40.0                        # N·s/m
+
+    def build(self, model, control_dt, task):
+        return TaskPDLaw(self, task)
+
+
+class TaskPDLaw:
+    diagnostics = {"error_norm": 1}
+
+    def __init__(self, params, task):
+        self.params, self.task, self.dim = params, task, task.dim
+
+    def reset(self):
+        pass
+
+    def step(self, measurement, reference):
+        task = self.task
+        task.update(measurement.q, measurement.v)   # the controller's model at the measurement
+        e, e_dot = task.errors(reference.position, reference.velocity)
+        force = -self.params.stiffness * e - self.params.damping * e_dot
+        tau = task.joint_torque(force) + task.terms.G
+        return hi.ControlOutput(tau, force, {"error_norm": np.array([np.linalg.norm(e)])})
+
 
 try:
     import hybrid_impedance_engine
@@ -156,12 +193,15 @@ def main() -> None:
             "computed torque": joints["computed-torque"], "IADSC": joints["iadsc"],
             "Yang et al. (no model pass)": joints["yang"]},
     }
+    with_user_law = set(list(cases)[:2])                 # the thesis and the Panda wall
     for label, laws in cases.items():
         first = next(iter(laws.values()))
         sim = first.simulation
         print(f"\n{label}: {sim.steps} control steps of {sim.control_dt * 1e3:g} ms, RK4 "
               f"physics at {sim.physics_dt * 1e3:g} ms")
+        user = first.replace(controller=TaskPD()) if label in with_user_law else None
         (python,), result = per_step([first], "python", args.repeats)
+        python_user = per_step([user], "python", args.repeats)[0][0] if user else None
         k = len(result) // 2                             # a state mid-run
         state = (result.q[k], result.v[k], result.tau_applied[k])
         floor_py = python_floor(first, *state)
@@ -170,18 +210,23 @@ def main() -> None:
         rows: list[tuple[str, float, float | None]] = [
             (f"Python engine, {next(iter(laws))}", python, None),
             ("Pinocchio calls alone, from Python", floor_py, None)]
+        if python_user is not None:
+            rows.append(("Python engine, TaskPD (a user's law)", python_user, None))
         if hybrid_impedance_engine is not None:
             cpp = np.array(state[0]), np.array(state[1]), np.array(state[2])
             kinds = {model_pass(scenario) for scenario in laws.values()}  # one floor per kind
-            fast = [np.inf] * len(laws)
+            timed = list(laws.values()) + ([user] if user else [])
+            fast = [np.inf] * len(timed)
             floors = dict.fromkeys(kinds, np.inf)
             for _ in range(args.repeats):          # the loops and the floors alternate, so
-                times, _ = per_step(list(laws.values()), "compiled", 3)  # that both see the
+                times, _ = per_step(timed, "compiled", 3)           # that both see the
                 fast = [min(a, b) for a, b in zip(fast, times, strict=True)]  # same machine
                 floors = {kind: min(floors[kind], compiled_floor(first, *cpp, kind))
                           for kind in kinds}
             rows += [(f"compiled, {name}", us, floors[model_pass(scenario)])
                      for (name, scenario), us in zip(laws.items(), fast, strict=True)]
+            if user is not None:
+                rows.append(("compiled loop, TaskPD in Python", fast[-1], floors[True]))
         for name, us, floor in rows:
             line = f"  {name:<46} {us:8.2f} {sim.control_dt * 1e6 / us:12.1f}"
             if floor is not None:
@@ -189,6 +234,10 @@ def main() -> None:
             print(line)
         if hybrid_impedance_engine is not None:
             print(f"  Python / compiled {python / fast[0]:6.1f}")
+            if user is not None and python_user is not None:
+                print(f"  TaskPD on the compiled loop: {fast[-1] / fast[0]:.2f} x the compiled "
+                      f"ABSMC-PID step, {python_user / fast[-1]:.1f} x faster than on the "
+                      "Python engine")
     print(f"\nload average after: {os.getloadavg()[0]:.2f}")
 
 

@@ -349,12 +349,13 @@ struct PyClosedLoop {
     require(!plant.empty() && !model.empty(),
             "plant and model must be set (each a Model.saveToString())");
     const bool python_law = c.law.is_valid() && !c.law.is_none();
+    const bool task_terms = python_law && arrays.count("terms.M") > 0;
     if (python_law)
-      require(c.controller.empty() && c.parameters.values.empty() && p >= 1 && !c.joint_task,
-              "a law written in Python takes no controller tag, parameters or joint_task, "
-              "and a task dimension p >= 1");
-    else
-      hi::check_task(c);
+      require(c.controller.empty() && c.parameters.values.empty() && p >= 1 &&
+                  (task_terms || !c.joint_task),
+              "a law written in Python takes no controller tag or parameters, a task "
+              "dimension p >= 1, and joint_task only with its task's terms (terms.M, ...)");
+    if (!python_law || task_terms) hi::check_task(c);
     check_models(plant, model, frame, nq, n);
     check_stepping(steps, substeps, physics_dt, control_dt, max_joint_speed, time_constant,
                    boxes);
@@ -396,15 +397,40 @@ struct PyClosedLoop {
       return rows<double>(arrays, name, S, static_cast<std::size_t>(size));
     };
     hi::ControllerFactory make;
-    int arm_rows = 3;  // a Python law evaluates the model in Python: the loop needs the point's
+    int arm_rows = 3;  // the end-effector terms' rows: the task's p, or the point's 3
     if (python_law) {
       double* measured_force = rows<double>(arrays, "measured_force", S, 3);
       for (const auto& [name, size] : nb::cast<std::map<std::string, long>>(
                c.law.attr("diagnostics")))
         diagnostic_log(name, size);  // written by the law's Python half, checked here
-      make = [&](hi::Arm&) {
-        return std::make_unique<hi::PythonLaw>(c.law, n, p, log.tau, log.force_command,
-                                               measured_force);
+      hi::TermsOut where{};
+      std::optional<hi::SingularityRobustDamping> damping;
+      if (task_terms) {
+        arm_rows = c.joint_task ? 3 : p;
+        const auto R = static_cast<std::size_t>(arm_rows);
+        where.M = rows<double>(arrays, "terms.M", N, N);
+        where.C = rows<double>(arrays, "terms.C", N, N);
+        where.J = rows<double>(arrays, "terms.J", R, N);
+        where.dJ = rows<double>(arrays, "terms.dJ", R, N);
+        where.G = rows<double>(arrays, "terms.G", 1, N);
+        where.xdot = rows<double>(arrays, "terms.xdot", 1, R);
+        where.x = rows<double>(arrays, "terms.x", 1, 3);
+        where.R = rows<double>(arrays, "terms.R", 3, 3);
+        if (!c.joint_task) {
+          damping = hi::SingularityRobustDamping{c.damping[0], c.damping[1]};
+          where.Jinv_T = rows<double>(arrays, "space.Jinv_T", P, N);
+          where.M_T = rows<double>(arrays, "space.M_T", P, P);
+          where.C_T = rows<double>(arrays, "space.C_T", P, P);
+          where.G_T = rows<double>(arrays, "space.G_T", 1, P);
+          where.coupling = rows<double>(arrays, "space.coupling", 1, P);
+          where.scalars = rows<double>(arrays, "space.scalars", 1, 2);
+        }
+      }
+      make = [&c, &log, n, p, measured_force, task_terms, where, damping](hi::Arm& arm) {
+        auto law = std::make_unique<hi::PythonLaw>(c.law, n, p, log.tau, log.force_command,
+                                                   measured_force);
+        if (task_terms) law->task_terms(arm, where, damping);
+        return law;
       };
     } else {
       arm_rows = hi::arm_rows(*config, p);

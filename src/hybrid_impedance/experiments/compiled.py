@@ -249,20 +249,94 @@ class PythonLaw:
                           step_budget(simulator.step_budget))
         self.diagnostics = declared(controller)
         self.reset = controller.reset
+        self.task = handed_task(controller)
         t, ltau, lfc = run.t, run.series["tau"], run.series["force_command"]
         qm, vm, fm, rx, rv, ra = (_read_only(a) for a in (
             run.series["q_measured"], run.series["v_measured"], arrays["measured_force"],
             arrays["ref_x"], arrays["ref_v"], arrays["ref_a"]))
         logs = tuple((name, run.diagnostics[name]) for name in self.diagnostics)
+        measured: list[Any] = [None, None]      # the step's q and v, as the law sees them
+        if self.task is not None:
+            arrays.update(_hand_terms(self.task, measured))
 
         def step(k: int) -> None:
-            out = checked(k, Measurement(t[k], qm[k], vm[k], fm[k]),
-                          Reference(rx[k], rv[k], ra[k]))
+            q = measured[0] = qm[k]
+            v = measured[1] = vm[k]
+            out = checked(k, Measurement(t[k], q, v, fm[k]), Reference(rx[k], rv[k], ra[k]))
             ltau[k], lfc[k] = out.tau, out.force_command
             for name, series in logs:
                 series[k] = out.diagnostics[name]
 
         self.step = step
+
+
+def handed_task(controller: Any) -> EndEffectorTask | JointTask | None:
+    """The task whose terms the compiled loop computes for a law written in Python: the law's
+    ``task`` attribute (as the how-to's TaskPD and the shipped laws keep it) if it is one of
+    the toolkit's runtime tasks of the law's size, unless the law sets
+    ``python_task_update = True`` (for a law that reads its model's Pinocchio data after
+    ``task.update``, which the loop's terms leave as they were). None: every ``update`` runs
+    in Python."""
+    task = getattr(controller, "task", None)
+    if getattr(controller, "python_task_update", False) is not False or type(task) not in (
+            EndEffectorTask, JointTask):
+        return None
+    assert isinstance(task, (EndEffectorTask, JointTask))
+    return task if task.dim == dimension(controller) else None
+
+
+def _hand_terms(task: EndEffectorTask | JointTask, measured: list[Any]
+                ) -> dict[str, np.ndarray]:
+    """Make ``task.update(q, v)`` at the step's measurement (``measured``: the very arrays the
+    law was given) take the terms the loop computed there in C++ (the same operations as
+    ``Robot.evaluate`` and ``TaskSpace.update``, held to 1e-12 by tests/test_engine_pieces.py),
+    setting the very attributes those set, to new arrays as they do; at any other (q, v) it
+    runs in Python. Returns the arrays the loop writes them into."""
+    n, rows, p = task.robot.nv, task.terms.J.shape[0], task.dim
+    out = {"terms.M": np.zeros((n, n)), "terms.C": np.zeros((n, n)),
+           "terms.J": np.zeros((rows, n)), "terms.dJ": np.zeros((rows, n)),
+           "terms.G": np.zeros((1, n)), "terms.xdot": np.zeros((1, rows)),
+           "terms.x": np.zeros((1, 3)), "terms.R": np.zeros((3, 3))}
+    if isinstance(task, EndEffectorTask):
+        out.update({"space.Jinv_T": np.zeros((p, n)), "space.M_T": np.zeros((p, p)),
+                    "space.C_T": np.zeros((p, p)), "space.G_T": np.zeros((1, p)),
+                    "space.coupling": np.zeros((1, p)), "space.scalars": np.zeros((1, 2))})
+    python_update, terms = task.update, task.terms
+    M, C, J, dJ, R = (out[f"terms.{k}"] for k in ("M", "C", "J", "dJ", "R"))
+    G, xdot, x = (out[f"terms.{k}"][0] for k in ("G", "xdot", "x"))
+
+    def joint_terms() -> None:
+        terms.M, terms.C, terms.J, terms.dJ = M.copy(), C.copy(), J.copy(), dJ.copy()
+        terms.G, terms.xdot, terms.x, terms.rotation = G.copy(), xdot.copy(), x.copy(), R.copy()
+
+    if isinstance(task, JointTask):
+        def joint_update(q: FloatArray, v: FloatArray) -> None:
+            if q is not measured[0] or v is not measured[1]:
+                return python_update(q, v)
+            joint_terms()
+            task.x, task.xdot = q, v
+            return None
+
+        task.update = joint_update  # type: ignore[method-assign]
+        return out
+    space, redundant = task.space, task.space.redundant
+    Jinv_T, M_T, C_T = out["space.Jinv_T"], out["space.M_T"], out["space.C_T"]
+    G_T, coupling, scalars = (out[f"space.{k}"][0] for k in ("G_T", "coupling", "scalars"))
+
+    def task_update(q: FloatArray, v: FloatArray) -> None:
+        if q is not measured[0] or v is not measured[1]:
+            return python_update(q, v)
+        joint_terms()
+        space.J, space.Jinv_T, space.M_T, space.C_T = J.copy(), Jinv_T.copy(), M_T.copy(), \
+            C_T.copy()
+        space.G_T = G_T.copy()
+        space.sigma_min, space.damping = float(scalars[0]), float(scalars[1])
+        if redundant:
+            space.coupling = coupling.copy()
+        return None
+
+    task.update = task_update  # type: ignore[method-assign]
+    return out
 
 
 def _read_only(array: np.ndarray) -> np.ndarray:
@@ -273,12 +347,18 @@ def _read_only(array: np.ndarray) -> np.ndarray:
 
 
 def _python_law(simulator: Simulator, law: PythonLaw) -> dict[str, Any]:
-    """The ``LoopConfig`` fields of a law written in Python: the plant (for the loop's model
-    too, which serves only the sensors' ⊕ and ⊖ there: the same joints) and the law."""
-    plant = simulator.plant
-    text = plant.model.saveToString()
-    return dict(plant=text, model=text, frame=plant.ee_id, p=dimension(simulator.controller),
-                nq=plant.nq, n=plant.nv, law=law)
+    """The ``LoopConfig`` fields of a law written in Python: the plant, the controller's model
+    (its task's, whose terms the loop computes; without such a task the plant's, which then
+    serves only the sensors' ⊕ and ⊖: the same joints) and the law."""
+    plant, task = simulator.plant, law.task
+    fields: dict[str, Any] = {}
+    if isinstance(task, EndEffectorTask):
+        damping = task.space.damping_law
+        fields["damping"] = (damping.threshold, damping.max_damping)
+    model = plant if task is None else task.robot
+    return dict(plant=plant.model.saveToString(), model=model.model.saveToString(),
+                frame=model.ee_id, p=dimension(simulator.controller), nq=plant.nq, n=plant.nv,
+                joint_task=isinstance(task, JointTask), law=law, **fields)
 
 
 def _controller(simulator: Simulator, params: ControllerParams,

@@ -221,11 +221,11 @@ _FLOAT64 = np.dtype(np.float64)
 
 def _holds(out: Any, n: int, p: int, diagnostics: Mapping[str, int]) -> bool:
     """Whether ``out`` keeps the contract as plainly as a law usually does (a ControlOutput
-    of plain float64 arrays of the right shapes, a dict of exactly the declared names, every
-    entry finite), tested in a few µs: then :func:`check` returns ``out`` as it is, which is
-    what its full test would return. False sends :func:`check` to its full test, which finds
-    what is wrong or accepts what this one does not test for (a float32 array, a mapping
-    that is no dict, entries whose squares overflow)."""
+    of plain float64 arrays of the right shapes, a dict of exactly the declared names, the
+    sum of every entry finite), tested in about a µs: then :func:`check` returns ``out`` as
+    it is, which is what its full test would return. False sends :func:`check` to its full
+    test, which finds what is wrong or accepts what this one does not test for (a float32
+    array, a mapping that is no dict, finite entries whose sum overflows)."""
     if type(out) is not ControlOutput:
         return False
     tau, force, given = out
@@ -236,7 +236,7 @@ def _holds(out: Any, n: int, p: int, diagnostics: Mapping[str, int]) -> bool:
         if type(value) is not np.ndarray or value.dtype is not _FLOAT64 or value.shape != (
                 size,):
             return False
-        total += float(value @ value)
+        total += sum(value.tolist())        # NaN or ±inf in any entry makes it non-finite
     return math.isfinite(total)
 
 

@@ -99,7 +99,8 @@ def _defining_run(trial: Any) -> RunSpec:
 def _best_toml(study: Any, file: TuningFile, trial: Any, folder: Path) -> Path:
     run = _defining_run(trial)
     spec = ScenarioSpec(file.base.catalogue, file.base.arguments,
-                        {**file.base.settings, **run_settings(trial.params, run)})
+                        {**file.base.settings, **run_settings(trial.params, run)},
+                        file.base.modules)
     runs = trial.user_attrs["runs"]
     figures = ", ".join(f"{o.figure} = {v:.6g}" for o, v in zip(file.objectives, trial.values,
                                                                  strict=True))

@@ -13,6 +13,12 @@ FILE.toml`` runs one, and the ``[base]`` table of a tuning file has the same for
     payload_mass = 0.25         # kg
     "controller.c1[0]" = 35.5   # 1/s
 
+A controller (or task, or reference) of a user's own is named by its type tag once the module
+that defines it is imported: ``modules = ["my_laws"]`` in the table imports each named module
+(from ``sys.path``: the folder it is in on ``PYTHONPATH``) before the settings are read, so
+``"controller" = { type = "task-pd", stiffness = 400.0 }`` in ``[scenario.set]`` sets it, and
+a tuning file's ``[base]`` tunes it (``"controller.stiffness"`` in ``[space]``).
+
 The file is read by :func:`~hybrid_impedance.model.files.read_toml` (a regular file of at most
 1 MiB). The catalogue's arguments are read strictly by the annotations of the catalogue
 function (``contact_aware = "false"`` is refused, not true; a table such as ``impedance = {...}``
@@ -25,6 +31,7 @@ field (``"simulation.duration"``, or the ``simulation`` table whole) are refused
 
 from __future__ import annotations
 
+import importlib
 import json
 import math
 import re
@@ -64,11 +71,14 @@ class ScenarioSpec:
     catalogue : a named scenario (``"thesis"``, ``"wall"``).
     arguments : its keyword arguments (e.g. ``robot``, ``contact_aware``, ``duration``).
     settings : dotted parameter name → value, applied in order to the catalogue's scenario.
+    modules : the modules imported before the settings are read (a user's classes register
+        their type tags on import), dotted names.
     """
 
     catalogue: str
     arguments: Mapping[str, Any] = field(default_factory=dict)
     settings: Mapping[str, Any] = field(default_factory=dict)
+    modules: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if self.catalogue not in NAMED_SCENARIOS:
@@ -85,12 +95,13 @@ class ScenarioSpec:
                               f"\"thesis\") and its arguments, got {table!r}")
         options = dict(table)
         settings = options.pop("set", {})
+        modules = import_modules(options.pop("modules", []), f"{where}.modules")
         if "catalogue" not in options:
             raise TuningError(f"{where} needs catalogue = one of {sorted(NAMED_SCENARIOS)}")
         if not isinstance(settings, Mapping):
             raise TuningError(f"{where}.set must be a table of dotted names, got {settings!r}")
         try:
-            spec = cls(options.pop("catalogue"), options, settings)
+            spec = cls(options.pop("catalogue"), options, settings, modules)
         except TuningError as err:
             raise TuningError(f"{where}: {err}") from None
         try:
@@ -135,7 +146,41 @@ class ScenarioSpec:
 
     def to_table(self) -> dict[str, Any]:
         """The TOML table of this spec (:meth:`from_table` reads it back)."""
-        return {"catalogue": self.catalogue, **self.arguments, "set": dict(self.settings)}
+        modules = {"modules": list(self.modules)} if self.modules else {}
+        return {"catalogue": self.catalogue, **modules, **self.arguments,
+                "set": dict(self.settings)}
+
+
+_MODULE = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*")
+
+MAX_MODULES = 16
+"""The most modules a scenario table imports."""
+
+
+def import_modules(names: Any, where: str) -> tuple[str, ...]:
+    """Import the modules ``names`` (a list of dotted module names, at most
+    :data:`MAX_MODULES`) and return them.
+
+    Raises
+    ------
+    TuningError
+        In one line naming ``where`` (``[scenario].modules[0]``): for a value that is not a
+        list of dotted names, or a module that cannot be imported (with its error).
+    """
+    if not isinstance(names, list) or len(names) > MAX_MODULES:
+        raise TuningError(f"{where} must be a list of at most {MAX_MODULES} module names "
+                          f"(\"my_laws\"), got {names!r:.80}")
+    for i, name in enumerate(names):
+        if not isinstance(name, str) or len(name) > 200 or not _MODULE.fullmatch(name):
+            raise TuningError(f"{where}[{i}] = {name!r:.80} is not a module name; give a "
+                              "dotted name such as \"my_laws\" or \"package.laws\"")
+        try:
+            importlib.import_module(name)
+        except Exception as err:          # the module's own code may raise anything
+            text = " ".join(str(err).split()) or type(err).__name__
+            raise TuningError(f"{where}[{i}]: cannot import {name!r} ({text:.200}); put the "
+                              "folder that holds it on PYTHONPATH") from None
+    return tuple(names)
 
 
 def read_toml(path: str | Path) -> dict[str, Any]:
@@ -227,6 +272,8 @@ def write_scenario_file(path: str | Path, spec: ScenarioSpec, header: str = "") 
     """Write ``spec`` as a scenario file, ``header`` as its leading comment lines."""
     lines = [f"# {line}".rstrip() for line in header.splitlines()]
     lines += ["[scenario]", f"catalogue = {toml_value(spec.catalogue)}"]
+    if spec.modules:
+        lines.append(f"modules = {toml_value(list(spec.modules))}")
     lines += [f"{toml_key(k)} = {toml_value(v)}" for k, v in spec.arguments.items()]
     lines += ["", "[scenario.set]"]
     lines += [f"{toml_key(k)} = {toml_value(v)}" for k, v in spec.settings.items()]

@@ -236,7 +236,7 @@ class TuningFile:
         except ParameterError as err:
             raise TuningError(str(err)) from None
         object.__setattr__(self, "base", ScenarioSpec(self.base.catalogue, self.base.arguments, {
-            settings[k].name: v for k, v in self.base.settings.items()}))
+            settings[k].name: v for k, v in self.base.settings.items()}, self.base.modules))
         _one_place(self.base, self.space)
 
     @property
