@@ -224,7 +224,8 @@ def main() -> None:
                 floors = {kind: min(floors[kind], compiled_floor(first, *cpp, kind))
                           for kind in kinds}
             rows += [(f"compiled, {name}", us, floors[model_pass(scenario)])
-                     for (name, scenario), us in zip(laws.items(), fast, strict=True)]
+                     for (name, scenario), us in zip(laws.items(), fast[:len(laws)],
+                                                     strict=True)]
             if user is not None:
                 rows.append(("compiled loop, TaskPD in Python", fast[-1], floors[True]))
         for name, us, floor in rows:

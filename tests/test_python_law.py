@@ -19,7 +19,7 @@ from user_laws import TaskInverseDynamics, TaskPD, TaskPDLaw
 import hybrid_impedance as hi
 from hybrid_impedance import CosineTrajectory, JointPositions, scenarios
 from hybrid_impedance.experiments import compiled
-from hybrid_impedance.model.errors import ControllerError
+from hybrid_impedance.model.errors import ControllerError, TuningError
 from hybrid_impedance.plant.sensors import SensorParams
 
 require_engine()
@@ -237,3 +237,85 @@ def test_two_loops_in_two_threads_each_step_their_own_controller():
         assert two is not None
         assert np.array_equal(one.tau, two.tau) and np.array_equal(one.q, two.q)
     assert not np.array_equal(together[0].tau, together[1].tau)
+
+
+# ------------------------------------------------------- files that name a user's module
+USER_TUNING = """\
+name = "user-law"
+seed = 1
+engine = "auto"
+[base]
+catalogue = "thesis"
+modules = ["user_laws"]
+duration = 0.2
+[base.set]
+"controller" = { type = "test-user-task-pd", stiffness = 400.0, damping = 40.0 }
+[space]
+"controller.stiffness" = { low = 100.0, high = 1000.0, log = true }
+[robust]
+seeds = [0, 1]
+[[objective]]
+figure = "torque_rms"
+reduce = "norm"
+"""
+
+
+def test_tune_and_run_reach_a_users_law_through_the_module_its_file_names(tmp_path, capsys):
+    from hybrid_impedance import tune
+    from hybrid_impedance.present.cli import main
+
+    file = tmp_path / "user.toml"
+    file.write_text(USER_TUNING)
+    out = tmp_path / "out"
+    assert main(["tune", str(file), "--out", str(out), "--trials", "2", "--workers", "1"]) == 0
+    best = (out / "best.toml").read_text()
+    assert 'modules = ["user_laws"]' in best
+    spec, scenario = tune.load_scenario_file(out / "best.toml")
+    assert spec.modules == ("user_laws",) and isinstance(scenario.controller, TaskPD)
+    assert main(["run", str(out / "best.toml"), "--engine", "auto", "--out",
+                 str(tmp_path / "run")]) == 0
+    paths = {p.stem: hi.SimulationResult.load(p).info for p in (tmp_path / "run").glob("*.npz")}
+    assert paths["variable"].engine == "compiled"                     # the file's own law
+    assert paths["variable"].engine_path == "python law"
+    assert paths["constant"].engine_path == "compiled law"            # its constant-c2 pair
+    page = (tmp_path / "run" / "index.html").read_text(encoding="utf-8")
+    assert "best.toml: the compiled engine (python law)" in page
+    assert "constant c_2: the compiled engine (compiled law)" in page
+
+
+@pytest.mark.parametrize("modules, words", [
+    ('"user_laws"', r"\[scenario\]\.modules must be a list of at most 16 module names"),
+    ('["no_such_module_for_a_test"]',
+     r"\[scenario\]\.modules\[0\]: cannot import 'no_such_module_for_a_test' \(No module "
+     r"named 'no_such_module_for_a_test'\); put the folder that holds it on PYTHONPATH"),
+    ('["user laws"]', r"\[scenario\]\.modules\[0\] = 'user laws' is not a module name"),
+    ("[1]", r"\[scenario\]\.modules\[0\] = 1 is not a module name"),
+])
+def test_a_module_a_scenario_file_cannot_import_is_a_one_line_error(tmp_path, modules, words):
+    from hybrid_impedance import tune
+
+    file = tmp_path / "scenario.toml"
+    file.write_text(f'[scenario]\ncatalogue = "thesis"\nmodules = {modules}\n')
+    with pytest.raises(TuningError, match=words) as caught:
+        tune.load_scenario_file(file)
+    assert "\n" not in str(caught.value)
+
+
+@dataclasses.dataclass(frozen=True)
+class _PythonUpdate(hi.ControllerParams, tag="test-python-law-python-update"):
+    """TaskPD whose law keeps every task.update in Python."""
+
+    def build(self, model, control_dt, task):
+        law = TaskPDLaw(TaskPD(), task)
+        law.python_task_update = True
+        return law
+
+
+def test_a_law_may_keep_its_task_update_in_python_with_the_same_run():
+    scenario = scenarios.wall("panda", duration=0.1)
+    kept = scenario.replace(controller=_PythonUpdate())
+    simulator, _ = kept.build("compiled")
+    assert compiled.handed_task(simulator.controller) is None
+    handed, _ = scenario.replace(controller=TaskPD()).build("compiled")
+    assert compiled.handed_task(handed.controller) is handed.controller.task
+    _assert_equal_runs(kept.run(engine="compiled"), kept.run(engine="python"))

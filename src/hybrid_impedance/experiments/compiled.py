@@ -11,12 +11,15 @@ loop writes into its arrays), and the result and a divergence are made by the sa
 and in the order the Python sensors draw it (per control step: the joint-position noise, then
 the force noise; one position sample before the first step), and handed over as arrays.
 
-What it runs, and what :meth:`CompiledEngine.unsupported` refuses (``"auto"`` then falls back
-to Python): every controller the toolkit ships, each class itself (not a subclass), with its
-diagnostics: the :class:`~hybrid_impedance.control.absmc_pid.ABSMCPIDParams` controller with
-every option it has, the contact-aware ones (:mod:`~hybrid_impedance.control.contact_aware`)
-included, on an end-effector task (:class:`EndEffectorPosition`, p = 3, or
-:class:`EndEffectorPose`, p = 6) or the joint task (:class:`JointPositions`, p = n); the two
+Any other controller (a user's class, or a subclass of a shipped one) runs in Python on the C++
+loop (:data:`PYTHON_LAW`, :class:`PythonLaw`): the same run as the Python engine's, with any
+task. What it runs in C++ (:data:`COMPILED_LAW`), and what :meth:`CompiledEngine.unsupported`
+refuses (``"auto"`` then falls back to Python): every controller the toolkit ships, each class
+itself (not a subclass), with its diagnostics: the
+:class:`~hybrid_impedance.control.absmc_pid.ABSMCPIDParams` controller with every option it has,
+the contact-aware ones (:mod:`~hybrid_impedance.control.contact_aware`) included, on an
+end-effector task (:class:`EndEffectorPosition`, p = 3, or :class:`EndEffectorPose`, p = 6) or
+the joint task (:class:`JointPositions`, p = n); the two
 impedance baselines (:class:`~hybrid_impedance.control.baselines.CartesianImpedanceParams`,
 :class:`~hybrid_impedance.control.baselines.OperationalSpaceParams`) on an end-effector task;
 and the three joint-space baselines

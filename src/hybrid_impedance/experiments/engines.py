@@ -1,7 +1,7 @@
 """Engines: the ways to run one :class:`~hybrid_impedance.experiments.scenario.Scenario`.
 
 ``"python"`` is the readable reference (the :class:`~hybrid_impedance.plant.simulation.
-Simulator` loop, and the only home of user-written controllers); other engines register here
+Simulator` loop); other engines register here
 (:func:`register_engine`) and say, for each scenario, whether they can run it. ``"auto"`` takes
 the fastest registered engine that can and falls back to Python otherwise; the engine that ran
 is written into ``result.metadata["engine"]`` (read as ``result.info.engine``), with
@@ -9,7 +9,9 @@ is written into ``result.metadata["engine"]`` (read as ``result.info.engine``), 
 the run, never into a result afterwards.
 
 ``"compiled"`` (:mod:`~hybrid_impedance.experiments.compiled`, the optional extension built from
-the repository's ``engine/``, ``pip install ./engine``) runs ABSMC-PID scenarios in C++.
+the repository's ``engine/``, ``pip install ./engine``) runs the shipped controllers' scenarios
+in C++, and a user's controller (or a subclass of a shipped one) in Python on its C++ loop
+(``result.info.engine_path`` says which), so ``"auto"`` picks it for those too.
 ``"mujoco"`` (:mod:`~hybrid_impedance.experiments.mujoco_engine`, with ``pip install -e
 ".[mujoco]"``) runs the same sensors and controller (any controller: it calls the Python one) on
 MuJoCo, set up by ``Scenario.mujoco``; it is another plant, not a faster one, so ``"auto"``

@@ -8,12 +8,12 @@ relative path, so the folder can be moved or served as it is. Nothing is fetched
 from __future__ import annotations
 
 import html
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-from ..plant.result import atomic_write
+from ..plant.result import SimulationResult, atomic_write
 
-__all__ = ["write_index"]
+__all__ = ["engine_lines", "write_index"]
 
 _STYLE = """body {font: 14px sans-serif; margin: 1.5em auto; max-width: 1100px; color: #222;}
 pre {background: #f6f6f6; padding: 0.8em; overflow-x: auto; font-size: 12px;}
@@ -22,8 +22,21 @@ iframe {width: 100%; height: 600px; border: 1px solid #ddd;}
 .warning {color: #b00; font-weight: bold;}"""
 
 
+def engine_lines(results: Mapping[str, SimulationResult]) -> list[str]:
+    """One line per run saying what ran it: ``"variable: the compiled engine (python law)"``
+    (the engine and, on the compiled engine, whether the law ran in C++ or in Python), with
+    why ``engine="auto"`` fell back where it did."""
+    lines = []
+    for label, result in results.items():
+        info = result.info
+        path = f" ({info.engine_path})" if info.engine_path else ""
+        note = f"; {info.engine_note}" if info.engine_note else ""
+        lines.append(f"{label}: the {info.engine or 'unknown'} engine{path}{note}")
+    return lines
+
+
 def write_index(folder: str | Path, title: str, table: str, files: Sequence[Path],
-                warnings: Sequence[str] = ()) -> Path:
+                warnings: Sequence[str] = (), notes: Sequence[str] = ()) -> Path:
     """Write ``folder/index.html`` and return its path.
 
     Parameters
@@ -39,6 +52,8 @@ def write_index(folder: str | Path, title: str, table: str, files: Sequence[Path
         linked.
     warnings
         Lines shown in red above the table (a diverged run, for instance).
+    notes
+        Lines shown under the table (the engine of each run: :func:`engine_lines`).
     """
     folder = Path(folder)
     names = list(dict.fromkeys(Path(f).name for f in files if Path(f).name != "index.html"))
@@ -46,6 +61,7 @@ def write_index(folder: str | Path, title: str, table: str, files: Sequence[Path
     parts += [f'<p class="warning">{html.escape(line)}</p>' for line in warnings]
     if table:
         parts.append(f"<pre>{html.escape(table)}</pre>")
+    parts += [f'<p class="note">{html.escape(line)}</p>' for line in notes]
     pictures = [n for n in names if n.endswith(".png")]
     if "replay.html" in names:
         parts.append('<h2>Replay</h2><iframe src="replay.html" title="replay"></iframe>'

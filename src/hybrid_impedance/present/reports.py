@@ -34,7 +34,7 @@ from ..model.robot import Robot
 from ..plant.result import SimulationResult, atomic_write, writable_folder
 from ..plant.simulation import ProgressCallback, SimulationDiverged
 from . import plots
-from .index_page import write_index
+from .index_page import engine_lines, write_index
 from .text import columns, end_progress_line, fmt, progress_line
 
 __all__ = ["PairDiverged", "PairReport", "run_pair", "run_thesis", "run_wall", "thesis_table",
@@ -166,7 +166,8 @@ def run_pair(scenarios: Mapping[str, Scenario], out: str | Path,
     files.append(out / "metrics.json")
     text = "" if table is None else table(figures)
     files.append(write_index(out, title or ", ".join(named), text, files,
-                             [f"the {label} run {why}" for label, why in marks.items()]))
+                             [f"the {label} run {why}" for label, why in marks.items()],
+                             engine_lines(named)))
     report = PairReport(results, figures, files, notes, names)
     if diverged:
         raise PairDiverged(report, out)
