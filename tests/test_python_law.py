@@ -14,6 +14,8 @@ import time
 import numpy as np
 import pytest
 from engine_helpers import require_engine
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from user_laws import TaskInverseDynamics, TaskPD, TaskPDLaw
 
 import hybrid_impedance as hi
@@ -319,3 +321,47 @@ def test_a_law_may_keep_its_task_update_in_python_with_the_same_run():
     handed, _ = scenario.replace(controller=TaskPD()).build("compiled")
     assert compiled.handed_task(handed.controller) is handed.controller.task
     _assert_equal_runs(kept.run(engine="compiled"), kept.run(engine="python"))
+
+
+# ------------------------------------------------------------ the contract's quick test
+_ENTRIES = st.sampled_from([0.0, 1.5, -2.0, 1e200, -1e200, np.nan, np.inf, -np.inf])
+
+
+@st.composite
+def _outputs(draw):
+    """A ControlOutput of n = 3, p = 3 and one diagnostic 'e' of length 1, each array of a
+    drawn dtype, shape and entries (finite, huge, NaN, ±inf), the names sometimes wrong."""
+    def array(size: int) -> np.ndarray:
+        dtype = draw(st.sampled_from([np.float64, np.float32, np.int64]))
+        shape = draw(st.sampled_from([(size,), (size + 1,), (size, 1)]))
+        if dtype is np.int64:
+            return np.arange(int(np.prod(shape))).reshape(shape)
+        entries = draw(st.lists(_ENTRIES, min_size=int(np.prod(shape)),
+                                max_size=int(np.prod(shape))))
+        with np.errstate(over="ignore"):                  # 1e200 as float32 is inf
+            return np.array(entries).reshape(shape).astype(dtype)
+
+    names = draw(st.sampled_from([("e",), ("e", "f"), ()]))
+    return hi.ControlOutput(array(3), array(3), {name: array(1) for name in names})
+
+
+class _Task:
+    dim = 3
+
+
+@settings(max_examples=300, derandomize=True, deadline=None)
+@given(_outputs())
+def test_the_quick_contract_test_changes_no_verdict_of_the_full_one(out):
+    from hybrid_impedance.plant.contract import check
+
+    law = TaskPDLaw(TaskPD(), _Task())
+    outcomes = []
+    for diagnostics in ({"e": 1}, None):      # None: the full test alone
+        law.diagnostics = {"e": 1}
+        try:
+            checked = check(law, out, 3, 3, 2, 0.002, diagnostics)
+            outcomes.append(("ok", checked.tau.tolist(), checked.force_command.tolist(),
+                             {k: v.tolist() for k, v in checked.diagnostics.items()}))
+        except ControllerError as err:
+            outcomes.append(("error", str(err)))
+    assert outcomes[0] == outcomes[1]

@@ -229,14 +229,17 @@ def _holds(out: Any, n: int, p: int, diagnostics: Mapping[str, int]) -> bool:
     if type(out) is not ControlOutput:
         return False
     tau, force, given = out
-    if type(given) is not dict or given.keys() != diagnostics.keys():
+    if (type(tau) is not np.ndarray or type(force) is not np.ndarray or type(given) is not dict
+            or tau.dtype is not _FLOAT64 or force.dtype is not _FLOAT64 or tau.shape != (n,)
+            or force.shape != (p,) or given.keys() != diagnostics.keys()):
         return False
-    total = 0.0
-    for value, size in ((tau, n), (force, p), *((given[k], s) for k, s in diagnostics.items())):
+    total = sum(tau.tolist()) + sum(force.tolist())   # NaN or ±inf in an entry: not finite
+    for name, size in diagnostics.items():
+        value = given[name]
         if type(value) is not np.ndarray or value.dtype is not _FLOAT64 or value.shape != (
                 size,):
             return False
-        total += sum(value.tolist())        # NaN or ±inf in any entry makes it non-finite
+        total += sum(value.tolist())
     return math.isfinite(total)
 
 
