@@ -195,30 +195,58 @@ def test_a_step_holding_the_gil_past_its_budget_stops_the_run(monkeypatch):
         assert "over its budget of 0.05 s per step" in str(err)
 
 
-def test_a_loop_that_raised_is_refused_another_advance():
+def _loop(scenario: hi.Scenario):
+    """The extension's loop of ``scenario`` (a law written in Python) as CompiledEngine.run
+    builds it, with its log."""
     engine = compiled.load()
-    scenario = _failing(at=3)
     simulator, q0 = scenario.build("compiled")
     q, v, run = simulator.prepare(q0)
     arrays = {**run.series, **run.diagnostics, "contact_face": run.faces,
               "ref_x": run.ref_x, "ref_v": run.ref_v, "ref_a": run.ref_a,
-              "measured_force": np.zeros((len(run.t), 3))}
+              "measured_force": np.zeros((len(run.t), 3)),
+              **compiled._noise(simulator, len(run.t))}
+    law = compiled.PythonLaw(simulator, run, arrays)
     loop = engine.module.ClosedLoop(compiled.loop_config(
-        engine.module, **compiled._python_law(simulator, compiled.PythonLaw(
-            simulator, run, arrays)),
-        arrays=arrays, boxes=[(*ob.center, *ob.half_extents, ob.stiffness, ob.damping)
-                              for ob in simulator.contact.obstacles],
+        engine.module, **compiled._python_law(simulator, law), arrays=arrays,
+        boxes=[(*ob.center, *ob.half_extents, ob.stiffness, ob.damping)
+               for ob in simulator.contact.obstacles],
         time_constant=simulator.sensors.params.velocity_time_constant,
         torque_limit=simulator.torque_limit, steps=len(run.t),
         substeps=scenario.simulation.substeps, physics_dt=scenario.simulation.physics_dt,
         control_dt=scenario.simulation.control_dt,
+        rk4=scenario.simulation.integrator == "rk4",
         max_joint_speed=scenario.simulation.max_joint_speed, q0=q, v0=v))
+    return loop, run
+
+
+def test_a_loop_that_raised_is_refused_another_advance():
+    loop, _ = _loop(_failing(at=3))
     with pytest.raises(RuntimeError, match="boom"):
         loop.advance(10)
     assert loop.done == 3
     with pytest.raises(ValueError, match="this loop stopped at step 3 with the exception of "
                                          "its controller; build a new one"):
         loop.advance(10)
+
+
+def test_two_threads_advancing_one_loop_take_turns_and_write_the_log_of_one():
+    scenario = scenarios.wall("panda", duration=0.2).replace(controller=TaskPD())
+    alone = scenario.run(engine="compiled")
+    loop, run = _loop(scenario)
+    steps = len(run.t)
+
+    def work() -> None:
+        while loop.done < steps:
+            loop.advance(min(loop.done + 7, steps))
+
+    pool = [threading.Thread(target=work) for _ in range(2)]
+    for thread in pool:
+        thread.start()
+    for thread in pool:
+        thread.join()
+    assert loop.done == steps
+    np.testing.assert_array_equal(run.series["q"], alone.q)
+    np.testing.assert_array_equal(run.series["tau"], alone.tau)
 
 
 def test_two_loops_in_two_threads_each_step_their_own_controller():
@@ -365,3 +393,36 @@ def test_the_quick_contract_test_changes_no_verdict_of_the_full_one(out):
         except ControllerError as err:
             outcomes.append(("error", str(err)))
     assert outcomes[0] == outcomes[1]
+
+
+_INTERRUPTED = """\
+import os, signal, sys, threading, time
+sys.path.insert(0, {tests!r})
+from user_laws import TaskPD
+from hybrid_impedance import scenarios
+scenario = scenarios.thesis(duration=60.0).replace(controller=TaskPD())
+threading.Timer(2.0, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
+started = time.perf_counter()
+try:
+    scenario.run(engine="compiled")
+except KeyboardInterrupt:
+    print(f"interrupted after {{time.perf_counter() - started:.1f}} s")
+after = scenarios.thesis(duration=0.05).replace(controller=TaskPD()).run(engine="compiled")
+print("then ran", len(after), after.info.engine_path)
+"""
+
+
+@pytest.mark.slow
+def test_ctrl_c_stops_a_python_law_on_the_compiled_loop_and_the_next_run_works(tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = tmp_path / "interrupted.py"
+    script.write_text(_INTERRUPTED.format(tests=str(Path(__file__).parent)))
+    done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                          timeout=120, check=False)
+    assert done.returncode == 0, done.stderr
+    lines = done.stdout.splitlines()
+    assert lines[0].startswith("interrupted after ") and float(lines[0].split()[2]) < 30
+    assert lines[1] == "then ran 50 python law"
