@@ -78,6 +78,7 @@ def comparisons_on_both() -> None:
     """The shipped comparisons as ``hybrid-impedance compare contact`` and ``compare
     joint-space`` run them (one process, one scenario after another), on each engine."""
     from hybrid_impedance.experiments import compare
+    from hybrid_impedance.experiments.run_service import run_scenarios
 
     print(f"\n{'comparison':<20} {'runs':>5} {'compiled':>9} {'python':>8} {'speed-up':>9}")
     for name, study in (("contact", compare.contact_study()),
@@ -85,7 +86,7 @@ def comparisons_on_both() -> None:
         took = {}
         for engine in ("compiled", "python"):
             start = time.perf_counter()
-            outcomes = compare.run_comparison(study, engine=engine)
+            outcomes = run_scenarios(study, engine=engine)
             took[engine] = time.perf_counter() - start
             ran = {o.result.metadata["engine"] for o in outcomes.values()}
             assert ran == {engine}, f"{name} on {engine} ran on {ran}"

@@ -53,11 +53,11 @@ def _worst(scenario: Any, file: Any, limit: np.ndarray) -> dict[str, float]:
             result = one.run(engine="auto")
         except SimulationDiverged:
             return {"diverged": 1.0}
-        s = metrics.summary(result)
+        s = metrics.summary(result, params=one.controller)
         impact, tracking, torque = (o.value(s) for o in file.objectives)
         rows.append({"impact": impact, "tracking": 1e3 * tracking, "effort": torque,
                      "peak_over_limit": 1.0 + effort.values(result, s, limit)[0],
-                     "saturated": 100.0 * s["torque_saturated_any"]})
+                     "saturated": 100.0 * s.torque_saturated_any})
     return {key: max(r[key] for r in rows) for key in rows[0]} | {"diverged": 0.0}
 
 

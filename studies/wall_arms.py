@@ -58,15 +58,13 @@ def figures(path: Path) -> dict[str, float | str]:
     limited = limit > 0
     effort = (float(np.max(np.abs(result.tau[:, limited]) / limit[limited]))
               if limited.any() else float("nan"))
-    rms = s["tracking_rms_free"]
-    done = s["duration"] >= scenario["simulation"]["duration"] - 1e-9
-    return {"impact": s["peak_impact_force_z"],
-            "rms_x": 1e3 * rms[0] if rms[0] is not None else float("nan"),
-            "rms_y": 1e3 * rms[1] if rms[1] is not None else float("nan"),
-            "lift_offs": float(s["lift_offs"].get("table", 0)),
-            "saturated": 100.0 * s["torque_saturated_any"],
+    rms = s.tracking_rms_free                      # NaN on an axis never free of contact
+    done = s.duration >= scenario["simulation"]["duration"] - 1e-9
+    return {"impact": s.peak_impact_force_z, "rms_x": 1e3 * rms[0], "rms_y": 1e3 * rms[1],
+            "lift_offs": float(s.lift_offs.get("table", 0)),
+            "saturated": 100.0 * s.torque_saturated_any,
             "effort": effort,
-            "status": "ok" if done else f"diverged at {s['duration']:.2f} s"}
+            "status": "ok" if done else f"diverged at {s.duration:.2f} s"}
 
 
 def _cell(after: float, before: float | None, digits: int) -> str:

@@ -97,8 +97,8 @@ def test_every_shipped_controller_saves_reloads_and_rebuilds_bit_for_bit(tmp_pat
     assert type(rebuilt.controller) is type(scenario.controller)
     _assert_same(result, rebuilt.run())
     summary = metrics.summary(result)
-    assert len(summary["tracking_rms_free"]) == result.task_error.shape[1]
-    assert ("theorem6_min_margin_ii" in summary) == (name == "absmc-pid")
+    assert len(summary.tracking_rms_free) == result.task_error.shape[1]
+    assert (summary.theorem6_min_margin_ii is not None) == (name == "absmc-pid")
 
 
 def test_a_joint_space_law_on_a_cartesian_task_is_refused():
@@ -192,7 +192,8 @@ def test_a_pose_task_goes_through_metrics_plots_and_replay(pose_run, tmp_path):
     r = pose_run
     assert r.task_axes == ("x", "y", "z", "rx", "ry", "rz") and r.x.shape == (500, 3)
     summary = metrics.summary(r)
-    assert len(summary["tracking_rms_free"]) == 6 and len(summary["theorem6_min_margin_ii"]) == 6
+    margins = summary.theorem6_min_margin_ii
+    assert len(summary.tracking_rms_free) == 6 and margins is not None and len(margins) == 6
     assert np.abs(r.task_error[:, 3:]).max() < 0.05                 # rad: it holds its attitude
     saved = plots.save_all({"pose": r}, tmp_path)
     assert not saved.skipped and len(saved.written) == 6

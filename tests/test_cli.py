@@ -176,11 +176,13 @@ def test_a_refused_run_leaves_no_folder_behind(tmp_path, capsys):
 
 def test_a_diverged_run_writes_what_it_has_and_says_so(tmp_path, capsys, monkeypatch):
     import dataclasses
+    import functools
 
     from hybrid_impedance.experiments import catalogue
 
     thesis = catalogue.thesis
 
+    @functools.wraps(thesis)                # its defaults are the catalogue's
     def fragile(variable_c2: bool = True, **options):
         """The thesis scenario with a joint-speed bound its variable run exceeds at once."""
         scenario = thesis(variable_c2, **options)

@@ -22,6 +22,7 @@ from hybrid_impedance import (
 )
 from hybrid_impedance.control.tasks import EndEffectorTask, JointTask
 from hybrid_impedance.experiments import compare, tables
+from hybrid_impedance.experiments.run_service import run_scenarios
 from hybrid_impedance.present.cli import compare as compare_cli
 
 
@@ -59,8 +60,8 @@ def short_study():
 
 
 def test_joint_space_runs_repeat_bit_for_bit_and_share_the_noise(short_study):
-    first, again = compare.run_comparison(short_study), compare.run_comparison(short_study)
-    other = compare.run_comparison(compare.joint_space_study(duration=0.3, seed=6))
+    first, again = run_scenarios(short_study), run_scenarios(short_study)
+    other = run_scenarios(compare.joint_space_study(duration=0.3, seed=6))
     noise = {}
     for name in first:
         for series in ("q", "q_measured", "v_measured", "tau", "task_error"):
@@ -79,7 +80,7 @@ def test_joint_space_runs_repeat_bit_for_bit_and_share_the_noise(short_study):
 
 def test_contact_runs_repeat_bit_for_bit_and_rebuild_from_their_metadata():
     study = compare.contact_study(duration=0.2, seed=3)
-    runs = [compare.run_comparison(study) for _ in range(2)]
+    runs = [run_scenarios(study) for _ in range(2)]
     assert list(runs[0]) == ["absmc-pid-variable", "absmc-pid-constant", "cartesian-impedance",
                              "operational-space"]
     for name in runs[0]:
@@ -114,7 +115,7 @@ class Runaway(ControllerParams, tag="test-runaway"):
 def test_a_diverging_controller_is_recorded_not_raised(short_study):
     study = {"runaway": short_study["yang"].replace(controller=Runaway()),
              "yang": short_study["yang"]}
-    outcomes = compare.run_comparison(study)
+    outcomes = run_scenarios(study)
     assert outcomes["runaway"].diverged is not None
     assert outcomes["runaway"].status.startswith("diverged at t = ")
     assert len(outcomes["runaway"].result) < 300

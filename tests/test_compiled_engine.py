@@ -15,6 +15,7 @@ import hybrid_impedance as hi
 from hybrid_impedance import ContactSelection, IntegralManagement, metrics, scenarios
 from hybrid_impedance.control.baselines import CartesianImpedanceParams, OperationalSpaceParams
 from hybrid_impedance.experiments import compare, compiled
+from hybrid_impedance.experiments.run_service import run_scenarios
 from hybrid_impedance.model import engine_support
 from hybrid_impedance.model.errors import ParameterError, ResourceLimitError
 from hybrid_impedance.plant.sensors import SensorParams
@@ -216,7 +217,8 @@ def _assert_same_figures(runs: list[hi.Scenario]) -> None:
     """Every figure of each run's metrics summary within 1e-6 relative on both engines."""
     for scenario in runs:
         fast, reference = _both(scenario)
-        got, want = _figures(metrics.summary(fast)), _figures(metrics.summary(reference))
+        got, want = (_figures(metrics.summary(r, params=scenario.controller).to_dict())
+                     for r in (fast, reference))
         assert got.keys() == want.keys()
         for key, value in want.items():
             if isinstance(value, (float, np.floating)) and not isinstance(value, bool):
@@ -347,7 +349,7 @@ def test_the_joint_space_comparison_runs_compiled_without_falling_back():
     study on the compiled engine, and ``auto`` picks it for each."""
     study = compare.joint_space_study(duration=0.05)
     for engine in ("compiled", "auto"):
-        outcomes = compare.run_comparison(study, engine=engine)
+        outcomes = run_scenarios(study, engine=engine)
         assert set(outcomes) == set(JOINT_LAWS)
         for outcome in outcomes.values():
             assert outcome.result.metadata["engine"] == "compiled"

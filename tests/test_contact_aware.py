@@ -172,7 +172,7 @@ def test_sliding_reset_puts_the_arm_on_the_sliding_surface_at_the_touch(blended)
 
 
 def test_approach_shaping_slows_the_arm_before_the_surface(blended):
-    speeds = {name: metrics.summary(blended[name])["impact_speed_z"]
+    speeds = {name: metrics.summary(blended[name]).impact_speed_z
               for name in ("literal", "approach")}
     assert speeds["approach"] < 0.75 * speeds["literal"]
     held = blended["approach"].diagnostics["approach_bound"][:, 2]

@@ -13,7 +13,7 @@ from hybrid_impedance import metrics, scenarios
 def impacts() -> dict[str, float]:
     runs = {"variable": scenarios.thesis(True), "constant": scenarios.thesis(False),
             "contact-aware": scenarios.thesis(True, contact_aware=True)}
-    return {law: metrics.summary(s.run(engine="python"))["peak_impact_force_z"]
+    return {law: metrics.summary(s.run(engine="python")).peak_impact_force_z
             for law, s in runs.items()}
 
 

@@ -1,19 +1,26 @@
 """Hostile saved results and scenario data: tampered NPZ metadata and series are refused by the
 one loader (``SimulationResult.load``) in one line before replay or metrics use them;
-``Scenario.from_dict`` is strict on types and complete; same-named files replay side by side."""
+``Scenario.from_dict`` is strict on types and complete; same-named files replay side by side;
+tampered figures and ``metrics.json`` files (``Figures.from_dict``, ``PairFigures.from_dict``)
+are refused in one line naming the entry."""
 
 from __future__ import annotations
 
 import ast
 import json
 import re
+import typing
 from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from hybrid_impedance import ParameterError, Scenario, scenarios
 from hybrid_impedance.analysis import metrics
+from hybrid_impedance.analysis.metrics import Figures
+from hybrid_impedance.experiments.run_service import PairFigures
 from hybrid_impedance.model.errors import ResultFileError
 from hybrid_impedance.plant.result import SimulationResult
 from hybrid_impedance.present.cli import main
@@ -230,7 +237,7 @@ def test_replay_and_metrics_of_a_tampered_file_are_one_line(saved, tmp_path, cap
 def test_an_untampered_file_loads_and_measures_as_saved(saved):
     result = SimulationResult.load(saved)
     figures = metrics.summary(result)
-    assert figures["samples"] == 20 and figures["duration"] == pytest.approx(0.02)
+    assert figures.samples == 20 and figures.duration == pytest.approx(0.02)
 
 
 def test_same_named_files_replay_side_by_side_labelled_by_their_folders(saved, tmp_path):
@@ -326,3 +333,81 @@ def test_a_field_that_moved_into_a_section_is_named_where_it_is_now():
     with pytest.raises(ParameterError, match=r"^scenario has no parameter\(s\) \['duration'\]; "
                                              r"it is scenario\.simulation\.duration now; known: "):
         Scenario.from_dict(data)
+
+
+# ---------------------------------------------------------------------- metrics.json, figures
+SAVED_METRICS = Path(__file__).parent / "data" / "metrics_thesis_contact_aware.json"
+"""``metrics.json`` of ``run thesis --contact-aware --duration 1.5`` as the version before the
+typed records wrote it."""
+
+
+@pytest.fixture(scope="module")
+def figures_data():
+    """The figures of a short thesis run, as ``metrics.json`` writes them."""
+    scenario = scenarios.thesis(duration=0.3)
+    return metrics.summary(scenario.run(), params=scenario.controller).to_dict()
+
+
+_HINTS = typing.get_type_hints(Figures)
+_WRONG: list[object] = ["1", True, [True], [1.0, "x"], None]
+"""Values of another kind than a figure declares: a string, a flag, a list holding a flag or a
+string, and None (right only where the declaration allows None)."""
+
+
+def _allowed(name: str, value: object) -> bool:
+    """Whether the declared type of figure ``name`` takes ``value``."""
+    hint = _HINTS[name]
+    if value is None:
+        return type(None) in typing.get_args(hint)
+    return value is True and hint is bool
+
+
+@settings(max_examples=60, derandomize=True, deadline=None)
+@given(name=st.sampled_from(sorted(_HINTS)), value=st.sampled_from(_WRONG))
+def test_a_figure_of_the_wrong_kind_is_one_line_naming_it(figures_data, name, value):
+    """Each field's declared type refuses values of another kind, with its dotted path."""
+    data = dict(figures_data)
+    data[name] = value
+    if _allowed(name, value):
+        assert getattr(Figures.from_dict(data), name) is value
+        return
+    with pytest.raises(ParameterError) as caught:
+        Figures.from_dict(data, "metrics.variable")
+    message = str(caught.value)
+    assert message.startswith(f"metrics.variable.{name}") and "\n" not in message
+
+
+def test_a_missing_or_unknown_figure_is_refused_in_one_line(figures_data):
+    data = dict(figures_data)
+    with pytest.raises(ParameterError, match=r"^figures has no parameter\(s\) \['peak_forse'\]"):
+        Figures.from_dict({**data, "peak_forse": [1.0]})
+    missing = dict(data)
+    del missing["torque_rms"]
+    with pytest.raises(ParameterError, match=r"^figures has no torque_rms; give every field"):
+        Figures.from_dict(missing)
+    with pytest.raises(ParameterError, match=r"^figures.impacts.surface.faces must be a string"):
+        Figures.from_dict({**data, "impacts": {"surface": {**data["impacts"]["surface"],
+                                                           "faces": 3}}})
+    with pytest.raises(ParameterError, match=r"^figures.peak_force\[1\] must be a finite number, "
+                                             r"got inf$"):
+        Figures.from_dict({**data, "peak_force": [1.0, float("inf"), 0.0]})
+
+
+def test_a_tampered_metrics_file_is_one_line_naming_the_entry():
+    saved = json.loads(SAVED_METRICS.read_text())
+    with pytest.raises(ParameterError, match=r"^metrics has no entries \['extra'\]"):
+        PairFigures.from_dict({**saved, "extra": 1})
+    with pytest.raises(ParameterError, match=r"^metrics.impact_ratio_z must be a number or "
+                                             r"none, got '0.5'"):
+        PairFigures.from_dict({**saved, "impact_ratio_z": "0.5"})
+    one_sided = {**saved, "constant": {k: v for k, v in saved["constant"].items()
+                                       if k != "elbow_branch"}}
+    with pytest.raises(ParameterError, match=r"^metrics.constant has no elbow_branch"):
+        PairFigures.from_dict(one_sided)
+    without = {k: v for k, v in saved.items() if k != "impact_ratio_z_literal"}
+    with pytest.raises(ParameterError, match="literal_variable and impact_ratio_z_literal"):
+        PairFigures.from_dict(without)
+    with pytest.raises(ParameterError, match=r"^metrics.literal_variable.samples must be a "
+                                             r"whole number"):
+        PairFigures.from_dict({**saved, "literal_variable": {**saved["literal_variable"],
+                                                             "samples": 1.5}})

@@ -48,27 +48,27 @@ def test_a_landing_on_the_wall_top_is_not_the_surface_impact():
     wall_top = result.contact_face[:, 1] == 5
     assert wall_top.any()                                   # the path does land on it (+z)
     m = metrics.summary(result)
-    assert m["first_contact_time_z"] == pytest.approx(0.6, abs=2 * DT)   # the surface's
-    assert m["peak_impact_force_z"] == pytest.approx(10_000 * 0.002, rel=1e-6)
-    assert m["impact_speed_z"] == pytest.approx(0.1, rel=0.01)
-    assert m["impact_stiffness_d_z"] == 80.0
-    assert m["contacts_on_intended_faces"] is False
-    wall, surface = m["impacts"]["wall"], m["impacts"]["surface"]
-    assert wall["faces"] == "+z" and not wall["on_intended_face"]
-    assert wall["first_contact_time"] is None               # no contact on its +x face
-    assert surface["on_intended_face"] and surface["impact_speed"] == pytest.approx(0.1, 0.01)
+    assert m.first_contact_time_z == pytest.approx(0.6, abs=2 * DT)   # the surface's
+    assert m.peak_impact_force_z == pytest.approx(10_000 * 0.002, rel=1e-6)
+    assert m.impact_speed_z == pytest.approx(0.1, rel=0.01)
+    assert m.impact_stiffness_d_z == 80.0
+    assert m.contacts_on_intended_faces is False
+    wall, surface = m.impacts["wall"], m.impacts["surface"]
+    assert wall.faces == "+z" and not wall.on_intended_face
+    assert wall.first_contact_time is None                  # no contact on its +x face
+    assert surface.on_intended_face and surface.impact_speed == pytest.approx(0.1, 0.01)
     # without intended faces every contact counts: the wall's top comes first
     anywhere = tuple(dataclasses.replace(ob, intended_face=None) for ob in thesis_obstacles())
     old = metrics.summary(_result(_landing_on_the_wall_top_first(), anywhere))
-    assert old["first_contact_time_z"] == pytest.approx(0.1, abs=2 * DT)
-    assert old["peak_impact_force_z"] == pytest.approx(2_000 * 0.003, rel=1e-6)   # K_wall
-    assert old["contacts_on_intended_faces"] is True
-    assert old["peak_impact_force_z"] == metrics.peak_impact_force(result.t, result.force)
+    assert old.first_contact_time_z == pytest.approx(0.1, abs=2 * DT)
+    assert old.peak_impact_force_z == pytest.approx(2_000 * 0.003, rel=1e-6)   # K_wall
+    assert old.contacts_on_intended_faces is True
+    assert old.peak_impact_force_z == metrics.peak_impact_force(result.t, result.force)
 
 
 def test_impacts_flatten_to_one_column_per_obstacle_and_figure():
     row = flatten(metrics.summary(_result(_landing_on_the_wall_top_first(),
-                                          thesis_obstacles())))
+                                          thesis_obstacles())).to_dict())
     assert row["impacts_wall_faces"] == "+z" and row["impacts_wall_on_intended_face"] is False
     assert np.isnan(row["impacts_wall_peak_impact_force"])
     assert row["impacts_surface_peak_impact_force"] == pytest.approx(20.0)

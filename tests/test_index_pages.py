@@ -156,4 +156,4 @@ def test_every_declared_unit_is_a_figure_of_summary():
     from hybrid_impedance.experiments import catalogue
 
     figures = metrics.summary(catalogue.thesis(duration=0.02).run())
-    assert set(metrics.UNITS) <= set(figures)
+    assert set(metrics.UNITS) <= set(figures.to_dict())

@@ -97,7 +97,7 @@ def _on_mujoco(scenario: hi.Scenario, physics_dt: float = MUJOCO_PHYSICS_DT,
 def _figures(result: hi.SimulationResult) -> dict[str, float]:
     """The numbers of metrics.summary, one per name (lists entry by entry)."""
     flat: dict[str, float] = {}
-    for key, value in metrics.summary(result).items():
+    for key, value in metrics.summary(result).to_dict().items():
         for i, v in enumerate(value if isinstance(value, list) else [value]):
             if isinstance(v, (int, float)) and not isinstance(v, bool):
                 flat[f"{key}[{i}]"] = float(v)

@@ -83,11 +83,11 @@ def test_the_theorem6_margins_are_asked_of_the_controller_parameters(thesis_run)
     margin_i, margin_ii = hi.theorem6_margins(params.c1, thesis_run.diagnostics["c2"],
                                               thesis_run.diagnostics["c2_rate"],
                                               params.impedance_inertia)
-    assert summary["theorem6_min_margin_i"] == margin_i.min(axis=0).tolist()
-    assert summary["theorem6_min_margin_ii"] == margin_ii.min(axis=0).tolist()
+    assert summary.theorem6_min_margin_i.tolist() == margin_i.min(axis=0).tolist()
+    assert summary.theorem6_min_margin_ii.tolist() == margin_ii.min(axis=0).tolist()
     lookalike = scenarios.thesis(duration=0.1).replace(controller=LooksLikeABSMC()).run()
     assert {"c1", "impedance_inertia"} <= set(lookalike.metadata["scenario"]["controller"])
-    assert not [k for k in metrics.summary(lookalike) if k.startswith("theorem6")]
+    assert not [k for k in metrics.summary(lookalike).names() if k.startswith("theorem6")]
 
 
 def test_the_saturated_fraction_and_the_impact_ratio_are_computed_in_analysis(thesis_run):
@@ -100,8 +100,9 @@ def test_the_saturated_fraction_and_the_impact_ratio_are_computed_in_analysis(th
             "task_reference", "task_error", "force_command", "contact_face")},
         tau=tau, tau_applied=clipped, diagnostics={})
     assert metrics.saturated_fraction(result) == [0.5, 0.0, 0.0]
-    assert metrics.summary(result)["torque_saturated_fraction"] == [0.5, 0.0, 0.0]
-    assert metrics.impact_ratio({"peak_impact_force_z": 30.0},
-                                {"peak_impact_force_z": 60.0}) == 0.5
-    assert metrics.impact_ratio({"peak_impact_force_z": 30.0},
-                                {"peak_impact_force_z": 0.0}) is None
+    figures = metrics.summary(result)
+    assert figures.torque_saturated_fraction.tolist() == [0.5, 0.0, 0.0]
+    assert metrics.impact_ratio(dataclasses.replace(figures, peak_impact_force_z=30.0),
+                                dataclasses.replace(figures, peak_impact_force_z=60.0)) == 0.5
+    assert metrics.impact_ratio(figures, dataclasses.replace(figures,
+                                                             peak_impact_force_z=0.0)) is None

@@ -35,8 +35,8 @@ def test_every_contact_is_made_from_the_intended_side(runs, kind, blend):
     assert set(np.unique(wall)) == {-1, 1}           # only ever the +x face
     # so the intended-face rule of the impact metrics changes none of the thesis figures
     summary = metrics.summary(runs[kind, blend])
-    assert summary["contacts_on_intended_faces"] is True
-    assert summary["peak_impact_force_z"] == metrics.peak_impact_force(runs[kind, blend].t,
+    assert summary.contacts_on_intended_faces is True
+    assert summary.peak_impact_force_z == metrics.peak_impact_force(runs[kind, blend].t,
                                                                        runs[kind, blend].force)
 
 

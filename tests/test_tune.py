@@ -4,6 +4,7 @@ get one-line errors."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import signal
@@ -19,6 +20,7 @@ import pytest
 optuna = pytest.importorskip("optuna")
 
 from hybrid_impedance import tune  # noqa: E402
+from hybrid_impedance.experiments.run_service import PairFigures  # noqa: E402
 from hybrid_impedance.present.cli import main  # noqa: E402
 
 SMALL = """\
@@ -274,7 +276,10 @@ def test_objectives_take_the_stated_quantile_towards_the_bad_side():
     impact, gain = tune.Objective("peak_impact_force_z"), tune.Objective("x", "maximize")
     assert (impact.aggregate(runs, 1.0), impact.aggregate(runs, 0.8)) == (5.0, 4.0)
     assert (gain.aggregate(runs, 1.0), gain.aggregate(runs, 0.8)) == (1.0, 2.0)
-    figures = {"tracking_rms_free": [None, 0.002, 0.001], "torque_rms": [3.0, 4.0]}
+    saved = json.loads((Path(__file__).parent / "data" / "metrics_wall_pose.json").read_text())
+    figures = dataclasses.replace(PairFigures.from_dict(saved).constant,
+                                  tracking_rms_free=np.array([np.nan, 0.002, 0.001]),
+                                  torque_rms=np.array([3.0, 4.0]))
     assert tune.Objective("tracking_rms_free").value(figures) == 0.002   # axes without a value
     assert tune.Objective("torque_rms", reduce="norm").value(figures) == 5.0
     assert tune.Objective("torque_rms[1]").value(figures) == 4.0

@@ -130,8 +130,8 @@ def test_every_arm_marked_yes_runs_the_default_wall_on_its_faces(name, task):
             warnings.simplefilter("ignore")
             figures = summary(wall(name, pose=task == "pose", variable_c2=variable)
                               .run(engine=ENGINE))
-        table, wall_ = figures["impacts"]["table"], figures["impacts"]["wall"]
-        assert table["faces"] == "+z" and wall_["faces"] == wall_["intended_face"]
-        assert table["first_contact_time"] < wall_["first_contact_time"]
-        assert figures["contacts_on_intended_faces"] and figures["torque_saturated_any"] == 0.0
+        table, wall_ = figures.impacts["table"], figures.impacts["wall"]
+        assert table.faces == "+z" and wall_.faces == wall_.intended_face
+        assert table.first_contact_time < wall_.first_contact_time
+        assert figures.contacts_on_intended_faces and figures.torque_saturated_any == 0.0
     assert wall_fit(name, task == "pose", ENGINE) is None

@@ -33,35 +33,28 @@ contributes every contact (which is all there is for a result without a scenario
 
 from __future__ import annotations
 
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..control.base import ControllerParams
 from ..control.impedance import theorem6_margins
 from ..model.errors import ParameterError
 from ..model.interfaces import FloatArray
-from ..model.serialization import from_tagged
+from ..model.serialization import check_bounds, from_dict, from_tagged, read_value
 from ..plant.contact import FACE_NAMES
 from ..plant.result import SimulationResult
 
 __all__ = ["torque_norm", "total_variation", "rms", "peak_force", "first_contact_index",
            "peak_impact_force", "intended_contact", "impacts", "contact_phases",
            "free_samples", "tracking_rms_free", "theorem6_along_run", "controller_params",
-           "saturated_fraction", "impact_ratio", "summary", "UNITS", "label"]
-
-UNITS: dict[str, str] = {
-    "peak_force": "N", "peak_impact_force_z": "N", "first_contact_time_z": "s",
-    "impact_speed_z": "m/s", "impact_stiffness_d_z": "N/m", "impact_stiffness_d_peak_z": "N/m",
-    "torque_norm": "N·m", "torque_tv": "N·m", "torque_rms": "N·m", "torque_peak": "N·m",
-    "torque_applied_rms": "N·m", "torque_applied_peak": "N·m", "contact_time": "s",
-    "lift_off_time": "s", "tracking_rms_free": "m", "tracking_settle_time": "s",
-    "theorem6_time_negative_i": "s", "theorem6_time_negative_ii": "s",
-    "sample_period": "s", "duration": "s", "impact_window": "s"}
-"""The SI unit of each :func:`summary` figure that has one (counts, fractions, flags and the
-Theorem 6 margins have none). ``tracking_rms_free`` is in m on the position axes of an
-end-effector task; on an orientation or joint axis its entry is in rad."""
-
+           "saturated_fraction", "impact_ratio", "summary", "Figures", "Impact", "UNITS",
+           "label"]
 
 def label(figure: str) -> str:
     """``figure`` (a :func:`summary` name, or ``name[i]`` for an entry) with its unit from
@@ -189,16 +182,13 @@ def _stiffness_at(result: SimulationResult, k: int | None, axis: int) -> float |
     return float(result.diagnostics["stiffness_d"][k, names.index("xyz"[axis])])
 
 
-def impacts(result: SimulationResult, window: float = 0.5) -> dict[str, dict[str, Any]]:
-    """The first impact on each obstacle, by obstacle name: ``intended_face`` (None: any),
-    ``faces`` touched (comma-separated :data:`FACE_NAMES`, "" for none), ``on_intended_face``
-    (every contact on it), and, along the normal of the intended face (of the face touched
-    first where none is intended), ``first_contact_time`` (s), ``peak_impact_force`` (N,
-    :func:`peak_impact_force` over this obstacle's counted contacts), ``impact_speed`` (m/s,
-    the approach speed over the control period before the touch), ``stiffness_d_at_contact``
-    and ``stiffness_d_at_peak`` (the ``stiffness_d`` diagnostic, N/m, where logged). The
-    figures are None without a counted contact."""
-    out: dict[str, dict[str, Any]] = {}
+def impacts(result: SimulationResult, window: float = 0.5) -> dict[str, Impact]:
+    """The first impact on each obstacle, by obstacle name (:class:`Impact`): the faces
+    touched, whether every contact was on the intended face, and, along the normal of the
+    intended face (of the face touched first where none is intended), the first contact's
+    time, peak force (:func:`peak_impact_force` over this obstacle's counted contacts),
+    approach speed and ``stiffness_d``; None without a counted contact."""
+    out: dict[str, Impact] = {}
     t, force = result.t, result.force
     for i, ob in enumerate(result.info.obstacles):
         column = result.contact_face[:, i]
@@ -207,20 +197,17 @@ def impacts(result: SimulationResult, window: float = 0.5) -> dict[str, dict[str
         first = np.flatnonzero(column >= 0)
         face = (FACE_NAMES.index(wanted) if wanted is not None
                 else int(column[first[0]]) if first.size else None)
-        entry: dict[str, Any] = {
-            "intended_face": wanted, "faces": ",".join(FACE_NAMES[f] for f in touched),
-            "on_intended_face": wanted is None or all(f == face for f in touched),
-            "first_contact_time": None, "peak_impact_force": None, "impact_speed": None,
-            "stiffness_d_at_contact": None, "stiffness_d_at_peak": None}
+        faces = ",".join(FACE_NAMES[f] for f in touched)
+        on_face = wanted is None or all(f == face for f in touched)
         hit = None if face is None else _impact(t, force, face // 2, window, column == face)
-        if face is not None and hit is not None:
-            axis, (k0, k_peak) = face // 2, hit
-            entry.update(first_contact_time=float(t[k0]),
-                         peak_impact_force=float(abs(force[k_peak, axis])),
-                         impact_speed=_speed_at(result, k0, axis),
-                         stiffness_d_at_contact=_stiffness_at(result, k0, axis),
-                         stiffness_d_at_peak=_stiffness_at(result, k_peak, axis))
-        out[ob.name] = entry
+        if face is None or hit is None:
+            out[ob.name] = Impact(wanted, faces, on_face)
+            continue
+        axis, (k0, k_peak) = face // 2, hit
+        out[ob.name] = Impact(wanted, faces, on_face, float(t[k0]),
+                              float(abs(force[k_peak, axis])), _speed_at(result, k0, axis),
+                              _stiffness_at(result, k0, axis),
+                              _stiffness_at(result, k_peak, axis))
     return out
 
 
@@ -283,16 +270,56 @@ def saturated_fraction(result: SimulationResult) -> list[float]:
     return np.mean(result.tau != result.tau_applied, axis=0).tolist()
 
 
-def impact_ratio(variable: dict[str, Any], constant: dict[str, Any],
-                 key: str = "peak_impact_force_z") -> float | None:
-    """The ratio of two runs' peak impact forces, ``variable[key] / constant[key]``, from
-    their :func:`summary`; None when the constant run has no impact (0 N)."""
-    return variable[key] / constant[key] if constant[key] else None
+# ---------------------------------------------------------------------- the records
+def _figure(unit: str | None = None, *, omitted: bool = False) -> Any:
+    """A field of :class:`Figures`: its SI ``unit`` (None: a count, fraction, flag or margin)
+    and, with ``omitted``, left out of :meth:`Figures.to_dict` when None (a figure the run's
+    controller does not define, rather than one that is undefined for this run)."""
+    meta = {"omitted": omitted} if unit is None else {"unit": unit, "omitted": omitted}
+    return field(default=None, metadata=meta) if omitted else field(metadata=meta)
 
 
-def summary(result: SimulationResult, impact_window: float = 0.5,
-            settle: float = 1.0) -> dict[str, Any]:
-    """The docs/method.md §8 figures of one run as a JSON-ready dict (SI units).
+@dataclass(frozen=True, slots=True)
+class Impact:
+    """The first impact on one obstacle (:func:`impacts`).
+
+    Attributes
+    ----------
+    intended_face : the face the arm must touch (a :data:`FACE_NAMES` entry), None: any.
+    faces : the faces touched, comma-separated ("" for none).
+    on_intended_face : every contact was on the intended face.
+    first_contact_time : s; the figures below are along the normal of the intended face (of
+        the face touched first where none is intended), None without a counted contact.
+    peak_impact_force : N, within the impact window of the first contact.
+    impact_speed : m/s, the approach speed over the control period before the touch.
+    stiffness_d_at_contact, stiffness_d_at_peak : the ``stiffness_d`` diagnostic (N/m),
+        where logged.
+    """
+
+    intended_face: str | None
+    faces: str
+    on_intended_face: bool
+    first_contact_time: float | None = None
+    peak_impact_force: float | None = None
+    impact_speed: float | None = None
+    stiffness_d_at_contact: float | None = None
+    stiffness_d_at_peak: float | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON-ready fields."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Figures:
+    """The docs/method.md §8 figures of one run (:func:`summary`), SI units; one field per
+    figure (its unit in the field's metadata, :data:`UNITS`).
+
+    Per-axis and per-joint figures are read-only 1-D NumPy arrays (``tracking_rms_free`` is
+    NaN on an axis with no free sample; :meth:`to_dict` writes it as None); a figure that is
+    undefined for the run is None (``first_contact_time_z`` without contact, the
+    ``theorem6_*`` figures for a controller whose parameters give no margins). Per-obstacle
+    figures are mappings by obstacle name.
 
     ``peak_impact_force_z`` and ``first_contact_time_z`` count the contacts of
     :func:`intended_contact` along z; ``impact_speed_z`` (m/s) and ``impact_stiffness_d_z`` /
@@ -300,60 +327,211 @@ def summary(result: SimulationResult, impact_window: float = 0.5,
     them; ``impacts`` has the same per obstacle (:func:`impacts`) and
     ``contacts_on_intended_faces`` says whether every contact was on its obstacle's intended
     face. ``tracking_free_samples`` counts the samples :func:`tracking_rms_free` averages per
-    axis (free motion after the settling time); ``contact_time`` and ``lift_off_time`` (s) and
-    ``lift_offs`` (count) are per obstacle with an intended face (:func:`contact_phases`).
-    ``torque_*`` describe the command, ``torque_applied_*`` what the plant received, and
-    ``torque_saturated_fraction`` (:func:`saturated_fraction`) / ``torque_saturated_any`` the
-    fraction of samples clipped per joint / on any joint. The ``theorem6_*`` figures (for a
-    controller whose parameters give margins, :func:`controller_params`) are the smallest
-    margins, the fraction of samples with (ii) > 0, and ``theorem6_time_negative_i`` /
-    ``_ii``, the time (s) each margin was negative, per axis.
+    axis (free motion after ``tracking_settle_time``); ``contact_time`` and ``lift_off_time``
+    (s) and ``lift_offs`` (count) are per obstacle with an intended face
+    (:func:`contact_phases`). ``torque_*`` describe the command, ``torque_applied_*`` what the
+    plant received, and ``torque_saturated_fraction`` (:func:`saturated_fraction`) /
+    ``torque_saturated_any`` the fraction of samples clipped per joint / on any joint. The
+    ``theorem6_*`` figures are the smallest margins, the fraction of samples with (ii) > 0, and
+    the time (s) each margin was negative, per task axis.
+    """
+
+    sample_period: float = _figure("s")
+    samples: int = _figure()
+    duration: float = _figure("s")
+    peak_force: FloatArray = _figure("N")
+    peak_impact_force_z: float = _figure("N")
+    impact_window: float = _figure("s")
+    first_contact_time_z: float | None = _figure("s")
+    impact_speed_z: float | None = _figure("m/s")
+    impact_stiffness_d_z: float | None = _figure("N/m")
+    impact_stiffness_d_peak_z: float | None = _figure("N/m")
+    impacts: Mapping[str, Impact] = _figure()
+    contacts_on_intended_faces: bool = _figure()
+    torque_norm: FloatArray = _figure("N·m")
+    torque_tv: FloatArray = _figure("N·m")
+    torque_rms: FloatArray = _figure("N·m")
+    torque_peak: FloatArray = _figure("N·m")
+    torque_applied_rms: FloatArray = _figure("N·m")
+    torque_applied_peak: FloatArray = _figure("N·m")
+    torque_saturated_fraction: FloatArray = _figure()
+    torque_saturated_any: float = _figure()
+    contact_time: Mapping[str, float] = _figure("s")
+    lift_off_time: Mapping[str, float] = _figure("s")
+    lift_offs: Mapping[str, int] = _figure()
+    tracking_rms_free: FloatArray = _figure("m")
+    tracking_free_samples: NDArray[np.int64] = _figure()
+    tracking_settle_time: float = _figure("s")
+    theorem6_min_margin_i: FloatArray | None = _figure(omitted=True)
+    theorem6_min_margin_ii: FloatArray | None = _figure(omitted=True)
+    theorem6_fraction_ii_positive: FloatArray | None = _figure(omitted=True)
+    theorem6_time_negative_i: FloatArray | None = _figure("s", omitted=True)
+    theorem6_time_negative_ii: FloatArray | None = _figure("s", omitted=True)
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name in _VECTORS and value is not None:
+                object.__setattr__(self, f.name, _vector(f.name, value))
+            elif f.name in _TABLES:
+                object.__setattr__(self, f.name, MappingProxyType(dict(value)))
+
+    def names(self) -> tuple[str, ...]:
+        """The figures this run has (those :meth:`to_dict` writes), in field order."""
+        return tuple(f.name for f in fields(self)
+                     if not (f.metadata["omitted"] and getattr(self, f.name) is None))
+
+    def to_dict(self) -> dict[str, Any]:
+        """The figures as JSON data (``metrics.json``): arrays as lists (NaN as None),
+        mappings as tables; the omitted figures left out when None."""
+        return {name: _jsonable(getattr(self, name)) for name in self.names()}
+
+    @classmethod
+    def from_dict(cls, data: Any, where: str = "figures") -> Figures:
+        """The figures :meth:`to_dict` wrote (``metrics.json`` of this and earlier versions),
+        read strictly (:func:`~hybrid_impedance.model.serialization.from_dict`: every field,
+        no coercion, numbers finite).
+
+        Raises
+        ------
+        ParameterError
+            In one line naming the figure by its dotted path from ``where``.
+        """
+        check_bounds(data, where)
+        if not isinstance(data, dict):
+            raise ParameterError(f"{where} must be a table of figures, got {data!r:.80}")
+        values = dict(data)
+        for name, entry in _TABLES.items():
+            if isinstance(values.get(name), dict):
+                values[name] = {key: read_value(entry, value, f"{where}.{name}.{key}")
+                                for key, value in values[name].items()}
+        figures: Figures = from_dict(cls, values, where)
+        return figures
+
+
+_VECTORS = frozenset({"peak_force", "torque_norm", "torque_tv", "torque_rms", "torque_peak",
+                      "torque_applied_rms", "torque_applied_peak", "torque_saturated_fraction",
+                      "tracking_rms_free", "tracking_free_samples", "theorem6_min_margin_i",
+                      "theorem6_min_margin_ii", "theorem6_fraction_ii_positive",
+                      "theorem6_time_negative_i", "theorem6_time_negative_ii"})
+"""The :class:`Figures` given per axis or joint (arrays)."""
+
+_TABLES: dict[str, type] = {"impacts": Impact, "contact_time": float, "lift_off_time": float,
+                            "lift_offs": int}
+"""The :class:`Figures` given per obstacle, with the type of their entries."""
+
+_UNDEFINED_ENTRIES = frozenset({"tracking_rms_free"})
+"""Vectors whose entries may be undefined (None in JSON, NaN in the array)."""
+
+_INTEGER_VECTORS = frozenset({"tracking_free_samples"})
+
+UNITS: dict[str, str] = {f.name: f.metadata["unit"] for f in fields(Figures)
+                         if "unit" in f.metadata}
+"""The SI unit of each :class:`Figures` field that has one (counts, fractions, flags and the
+Theorem 6 margins have none). ``tracking_rms_free`` is in m on the position axes of an
+end-effector task; on an orientation or joint axis its entry is in rad."""
+
+
+def _vector(name: str, value: Any) -> np.ndarray:
+    """A figure's entries as a read-only 1-D array: finite numbers (integers for
+    ``tracking_free_samples``; None, read as NaN, where an entry may be undefined)."""
+    if isinstance(value, np.ndarray) and value.dtype.kind in "fi":
+        array = value.astype(np.int64 if name in _INTEGER_VECTORS else float)
+    else:
+        if not isinstance(value, (list, tuple)):
+            raise ParameterError(f"{name} must be a list of numbers, got {value!r:.80}")
+        array = np.array([_entry(name, i, v) for i, v in enumerate(value)],
+                         dtype=np.int64 if name in _INTEGER_VECTORS else float)
+    if array.ndim != 1:
+        raise ParameterError(f"{name} must be a list of numbers, got shape {array.shape}")
+    defined = array if name in _INTEGER_VECTORS else array[~np.isnan(array)] \
+        if name in _UNDEFINED_ENTRIES else array
+    if not np.all(np.isfinite(defined)):
+        raise ParameterError(f"{name} must be finite numbers, got {array.tolist()!r:.80}")
+    array.flags.writeable = False
+    return array
+
+
+def _entry(name: str, index: int, value: Any) -> float:
+    """Entry ``index`` of the vector figure ``name`` from JSON data, strictly."""
+    if value is None and name in _UNDEFINED_ENTRIES:
+        return math.nan
+    return read_value(int if name in _INTEGER_VECTORS else float, value, f"{name}[{index}]")
+
+
+def _jsonable(value: Any) -> Any:
+    """A figure as JSON data: arrays as lists (NaN as None), records and mappings as tables."""
+    if isinstance(value, np.ndarray):
+        return [None if isinstance(v, float) and math.isnan(v) else v for v in value.tolist()]
+    if isinstance(value, Impact):
+        return value.to_dict()
+    if isinstance(value, Mapping):
+        return {key: _jsonable(v) for key, v in value.items()}
+    return value
+
+
+def impact_ratio(variable: Figures, constant: Figures) -> float | None:
+    """The ratio of two runs' peak impact forces along z, variable / constant; None when the
+    constant run has no impact (0 N)."""
+    if not constant.peak_impact_force_z:
+        return None
+    return variable.peak_impact_force_z / constant.peak_impact_force_z
+
+
+def summary(result: SimulationResult, impact_window: float = 0.5, settle: float = 1.0,
+            params: ControllerParams | None = None) -> Figures:
+    """The docs/method.md §8 figures of one run (:class:`Figures`, SI units).
+
+    ``params`` are the run's controller parameters (the in-process scenario's
+    ``controller``), which give the Theorem 6 margins; without them they are rebuilt from the
+    result's saved scenario (:func:`controller_params`, for a result read from a file).
+    ``impact_window`` (s) bounds the search for the peak after a first contact; ``settle`` (s)
+    starts the free tracking figures.
     """
     hit = _impact(result.t, result.force, 2, impact_window, intended_contact(result, 2))
     k0, k_peak = (None, None) if hit is None else hit
     per_obstacle = impacts(result, impact_window)
     phases = contact_phases(result)
     free = free_samples(result, phases) & (result.t >= settle)[:, None]
-    out = {
-        "sample_period": result.sample_period,
-        "samples": len(result),
-        "duration": float(result.t[-1] + result.sample_period) if len(result) else 0.0,
-        "peak_force": peak_force(result.force).tolist(),
-        "peak_impact_force_z": 0.0 if k_peak is None else float(abs(result.force[k_peak, 2])),
-        "impact_window": impact_window,
-        "first_contact_time_z": None if k0 is None else float(result.t[k0]),
-        "impact_speed_z": None if k0 is None else _speed_at(result, k0, 2),
-        "impact_stiffness_d_z": _stiffness_at(result, k0, 2),
-        "impact_stiffness_d_peak_z": _stiffness_at(result, k_peak, 2),
-        "impacts": per_obstacle,
-        "contacts_on_intended_faces": all(e["on_intended_face"]
-                                          for e in per_obstacle.values()),
-        "torque_norm": torque_norm(result.tau).tolist(),
-        "torque_tv": total_variation(result.tau).tolist(),
-        "torque_rms": rms(result.tau).tolist(),
-        "torque_peak": np.max(np.abs(result.tau), axis=0).tolist(),
-        "torque_applied_rms": rms(result.tau_applied).tolist(),
-        "torque_applied_peak": np.max(np.abs(result.tau_applied), axis=0).tolist(),
-        "torque_saturated_fraction": saturated_fraction(result),
-        "torque_saturated_any": float(np.mean(np.any(result.tau != result.tau_applied,
-                                                     axis=1))) if len(result) else 0.0,
-        "contact_time": {name: float(ph["contact"].sum() * result.sample_period)
-                         for name, ph in phases.items()},
-        "lift_off_time": {name: float(ph["lift_off"].sum() * result.sample_period)
-                          for name, ph in phases.items()},
-        "lift_offs": {name: _lift_offs(ph["lift_off"]) for name, ph in phases.items()},
-        "tracking_rms_free": _rms_where(result.task_error, free),
-        "tracking_free_samples": free.sum(axis=0).tolist(),
-        "tracking_settle_time": settle,
-    }
-    params = controller_params(result)
-    margins = None if params is None else params.theorem6_margins(result.diagnostics)
+    period = result.sample_period
+    params = controller_params(result) if params is None else params
+    margins = params.theorem6_margins(result.diagnostics) if params is not None else None
+    theorem6: dict[str, Any] = {}
     if margins is not None:
         margin_i, margin_ii = margins
-        out["theorem6_min_margin_i"] = margin_i.min(axis=0).tolist()
-        out["theorem6_min_margin_ii"] = margin_ii.min(axis=0).tolist()
-        out["theorem6_fraction_ii_positive"] = (margin_ii > 0).mean(axis=0).tolist()
-        period = result.sample_period
-        out["theorem6_time_negative_i"] = ((margin_i < 0).sum(axis=0) * period).tolist()
-        out["theorem6_time_negative_ii"] = ((margin_ii < 0).sum(axis=0) * period).tolist()
-    return out
+        theorem6 = {"theorem6_min_margin_i": margin_i.min(axis=0),
+                    "theorem6_min_margin_ii": margin_ii.min(axis=0),
+                    "theorem6_fraction_ii_positive": (margin_ii > 0).mean(axis=0),
+                    "theorem6_time_negative_i": (margin_i < 0).sum(axis=0) * period,
+                    "theorem6_time_negative_ii": (margin_ii < 0).sum(axis=0) * period}
+    rms_free = _rms_where(result.task_error, free)
+    return Figures(
+        sample_period=period,
+        samples=len(result),
+        duration=float(result.t[-1] + period) if len(result) else 0.0,
+        peak_force=peak_force(result.force),
+        peak_impact_force_z=0.0 if k_peak is None else float(abs(result.force[k_peak, 2])),
+        impact_window=impact_window,
+        first_contact_time_z=None if k0 is None else float(result.t[k0]),
+        impact_speed_z=None if k0 is None else _speed_at(result, k0, 2),
+        impact_stiffness_d_z=_stiffness_at(result, k0, 2),
+        impact_stiffness_d_peak_z=_stiffness_at(result, k_peak, 2),
+        impacts=per_obstacle,
+        contacts_on_intended_faces=all(e.on_intended_face for e in per_obstacle.values()),
+        torque_norm=torque_norm(result.tau),
+        torque_tv=total_variation(result.tau),
+        torque_rms=rms(result.tau),
+        torque_peak=np.max(np.abs(result.tau), axis=0),
+        torque_applied_rms=rms(result.tau_applied),
+        torque_applied_peak=np.max(np.abs(result.tau_applied), axis=0),
+        torque_saturated_fraction=np.asarray(saturated_fraction(result)),
+        torque_saturated_any=float(np.mean(np.any(result.tau != result.tau_applied, axis=1)))
+        if len(result) else 0.0,
+        contact_time={name: float(ph["contact"].sum() * period) for name, ph in phases.items()},
+        lift_off_time={name: float(ph["lift_off"].sum() * period)
+                       for name, ph in phases.items()},
+        lift_offs={name: _lift_offs(ph["lift_off"]) for name, ph in phases.items()},
+        tracking_rms_free=np.array([math.nan if v is None else v for v in rms_free]),
+        tracking_free_samples=free.sum(axis=0),
+        tracking_settle_time=settle,
+        **theorem6)

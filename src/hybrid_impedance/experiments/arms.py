@@ -20,7 +20,9 @@ import re
 import warnings
 from typing import Any
 
-from ..analysis.metrics import summary
+import numpy as np
+
+from ..analysis.metrics import Figures, summary
 from ..model.errors import HybridImpedanceError, one_line
 from ..plant.simulation import SimulationDiverged
 from .catalogue import wall
@@ -57,28 +59,28 @@ def wall_fit(name: str, pose: bool, engine: str = "auto") -> Verdict:
             except HybridImpedanceError as err:
                 return {"reason": _ROOT.sub("example-robot-data/", one_line(str(err))),
                         "run": False}
-            reason = _run_refusal(summary(result))
+            reason = _run_refusal(summary(result, params=scenario.controller))
             if reason is not None:
                 return {"reason": f"with the default gains and the {law} c_2 {reason}",
                         "run": True}
     return None
 
 
-def _run_refusal(figures: dict[str, Any]) -> str | None:
+def _run_refusal(figures: Figures) -> str | None:
     """Why a wall run's :func:`~hybrid_impedance.analysis.metrics.summary` does not count as
     fitting (a missed obstacle, a contact off an intended face, a saturated step), or None."""
-    for obstacle, impact in figures["impacts"].items():
-        if impact["first_contact_time"] is None:
-            touched = f" (it touches only {impact['faces']})" if impact["faces"] else ""
+    for obstacle, impact in figures.impacts.items():
+        if impact.first_contact_time is None:
+            touched = f" (it touches only {impact.faces})" if impact.faces else ""
             return (f"its tool never touches the {obstacle}'s face "
-                    f"{impact['intended_face']}{touched}")
-        if not impact["on_intended_face"]:
-            return (f"it touches the {obstacle} on {impact['faces']}, not only on its face "
-                    f"{impact['intended_face']}")
-    if figures["torque_saturated_any"] > 0:
-        fractions = figures["torque_saturated_fraction"]
-        worst = max(range(len(fractions)), key=fractions.__getitem__)
-        return (f"{100 * figures['torque_saturated_any']:.1f} % of the steps saturate an effort "
+                    f"{impact.intended_face}{touched}")
+        if not impact.on_intended_face:
+            return (f"it touches the {obstacle} on {impact.faces}, not only on its face "
+                    f"{impact.intended_face}")
+    if figures.torque_saturated_any > 0:
+        fractions = figures.torque_saturated_fraction
+        worst = int(np.argmax(fractions))
+        return (f"{100 * figures.torque_saturated_any:.1f} % of the steps saturate an effort "
                 f"limit (most often joint {worst + 1} of {len(fractions)})")
     return None
 

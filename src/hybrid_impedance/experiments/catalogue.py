@@ -27,6 +27,8 @@ serialization.strict_arguments`): ``thesis(contact_aware="false")`` is a one-lin
 
 from __future__ import annotations
 
+import inspect
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -142,6 +144,13 @@ def thesis(variable_c2: bool = True, blend: float = 0.0, duration: float = 10.0,
         simulation=SimulationParams(duration=duration, physics_dt=0.001, control_dt=0.001,
                                     integrator="rk4", seed=seed),
     )
+
+
+def default(scenario: Callable[..., Any], option: str) -> Any:
+    """The default of ``option`` of the catalogue function ``scenario`` (:func:`thesis`,
+    :func:`wall`): its signature is the one place each default is written, and the command
+    line and the run service read it here."""
+    return inspect.signature(scenario).parameters[option].default
 
 
 def elbow_branch(q: FloatArray) -> str:

@@ -1,8 +1,9 @@
 """Controller comparisons: sets of scenarios that differ in one field (the controller).
 
-* :func:`run_comparison` is the harness: each scenario runs on its own (same plant, payload,
-  reference, contact and noise seed, since only the controller differs), a divergence is
-  recorded instead of raised, and every result carries its own scenario in its metadata.
+* They run with the run service (:func:`~hybrid_impedance.experiments.run_service.
+  run_scenarios`): each scenario on its own (same plant, payload, reference, contact and noise
+  seed, since only the controller differs), a divergence recorded instead of raised, every
+  run holding its own scenario (and its result's metadata too).
 * The joint-space study (docs/method.md §8, last item; the seed's Section 3.2, its Figure 3.2 and
   Table 3.2): :func:`joint_space_study` on the 2-DoF arm.
 * The contact study (the thesis scenario, docs/method.md §7; the seed's Table 3.3):
@@ -16,8 +17,7 @@ The tables of both are in :mod:`hybrid_impedance.experiments.tables`.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -37,72 +37,17 @@ from ..model.robot import Robot, RobotTerms
 from ..model.validation import positive_scalar
 from ..plant.mujoco import MujocoSettings
 from ..plant.sensors import SensorParams
-from ..plant.simulation import SimulationDiverged, SimulationParams, SimulationResult
+from ..plant.simulation import SimulationParams
 from .catalogue import THESIS_IMPEDANCE, thesis, thesis_controller
-from .engines import choose, execute
 from .scenario import Scenario
 from .trajectory import CosineTrajectory
 
-__all__ = ["Outcome", "run_comparison", "vary_controller", "joint_space_controllers",
+__all__ = ["vary_controller", "joint_space_controllers",
            "joint_space_study", "contact_controllers", "contact_study", "JOINT_SPACE_SETTLE",
            "ENGINE_PLANTS", "MUJOCO_PHYSICS_DT", "engine_study"]
 
 JOINT_SPACE_SETTLE = 2.0
 """The joint-space study measures tracking errors after this time, s."""
-
-
-@dataclass(frozen=True)
-class Outcome:
-    """One scenario's run in a comparison.
-
-    Attributes
-    ----------
-    name : the scenario's key in the comparison.
-    result : the whole run, or the samples up to the divergence.
-    diverged : ``None``, or when and why the run diverged.
-    """
-
-    name: str
-    result: SimulationResult
-    diverged: str | None = None
-
-    @property
-    def status(self) -> str:
-        return "ok" if self.diverged is None else f"diverged at {self.diverged}"
-
-
-def run_comparison(scenarios: Mapping[str, Scenario],
-                   report: Callable[[Outcome], None] | None = None, engine: str = "python",
-                   engines: Mapping[str, str] | None = None) -> dict[str, Outcome]:
-    """Run every scenario in order and collect the outcomes.
-
-    Parameters
-    ----------
-    scenarios
-        ``{name: scenario}``; a comparison is fair when they differ in one field only (see
-        :func:`vary_controller`).
-    report
-        Called with each outcome as soon as it is known (e.g. to print progress).
-    engine
-        What runs each scenario ("python", "compiled", "auto", ...; see
-        :mod:`~hybrid_impedance.experiments.engines`); the one that ran is in each result's
-        metadata. Every scenario is checked against its engine before the first one runs.
-    engines
-        ``{name: engine}`` for scenarios that run on another engine than ``engine`` (the
-        engine comparison runs one scenario on each).
-    """
-    chosen = {name: choose(scenario, (engines or {}).get(name, engine))
-              for name, scenario in scenarios.items()}
-    outcomes: dict[str, Outcome] = {}
-    for name, scenario in scenarios.items():
-        try:
-            outcome = Outcome(name, execute(scenario, *chosen[name]))
-        except SimulationDiverged as err:
-            outcome = Outcome(name, err.result, f"t = {err.time:.3f} s: {err.reason}")
-        outcomes[name] = outcome
-        if report is not None:
-            report(outcome)
-    return outcomes
 
 
 def vary_controller(base: Scenario,
@@ -212,7 +157,7 @@ def engine_study(blend: float = 0.0, duration: float = 10.0,
                  seed: int = 0) -> tuple[dict[str, Scenario], dict[str, str]]:
     """The thesis pair (variable and constant c_2) on each plant of :data:`ENGINE_PLANTS`: the
     scenarios ``<plant>-<variable|constant>`` and the engine each runs on, for
-    :func:`run_comparison`."""
+    :func:`~hybrid_impedance.experiments.run_service.run_scenarios`."""
     scenarios, engines = {}, {}
     for label, (engine, settings) in ENGINE_PLANTS.items():
         for kind in ("variable", "constant"):

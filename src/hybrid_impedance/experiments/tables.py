@@ -1,5 +1,5 @@
-"""Comparison tables over the outcomes of
-:func:`~hybrid_impedance.experiments.compare.run_comparison`.
+"""Comparison tables over the runs of
+:func:`~hybrid_impedance.experiments.run_service.run_scenarios`.
 
 Every row states the sample period its torque figures were computed at (docs/method.md §9: ‖u‖ grows
 like √(number of samples), TV with the sample rate and the noise).
@@ -17,7 +17,7 @@ from ..analysis import metrics
 from ..plant.contact import FACE_NAMES
 from ..plant.result import SimulationResult
 from .catalogue import elbow_branch
-from .compare import Outcome
+from .run_service import Run
 from .sweep.records import flatten
 
 __all__ = ["COMPARISON_PERIOD", "INTENDED_FACES", "joint_space_table", "contact_table",
@@ -32,7 +32,7 @@ INTENDED_FACES = {"surface": FACE_NAMES.index("+z"), "wall": FACE_NAMES.index("+
 behind)."""
 
 
-def joint_space_table(outcomes: Mapping[str, Outcome], settle: float,
+def joint_space_table(outcomes: Mapping[str, Run], settle: float,
                       comparison_period: float = COMPARISON_PERIOD) -> list[dict[str, Any]]:
     """One row per controller and joint.
 
@@ -70,7 +70,7 @@ def faces_ok(result: SimulationResult) -> bool:
                for i, name in enumerate(names) if name in INTENDED_FACES)
 
 
-def contact_table(outcomes: Mapping[str, Outcome], steady_window: float = 2.0,
+def contact_table(outcomes: Mapping[str, Run], steady_window: float = 2.0,
                   impact_window: float = 0.5, settle: float = 1.0) -> list[dict[str, Any]]:
     """One row per controller.
 
@@ -113,24 +113,25 @@ def lift_offs(force: np.ndarray, axis: int = 2) -> int:
     return max(starts - 1, 0)
 
 
-def engine_table(outcomes: Mapping[str, Outcome],
+def engine_table(outcomes: Mapping[str, Run],
                  steady_window: float = 2.0) -> list[dict[str, Any]]:
     """One row per run of :func:`~hybrid_impedance.experiments.compare.engine_study` (named
     ``<plant>-<variable|constant>``).
 
     Columns: ``engine`` (the plant's label), ``c2`` (variable or constant), ``status``; the
-    figures of ``metrics.json`` (:func:`~hybrid_impedance.analysis.metrics.summary`, lists
-    flattened: ``peak_force_z``, ``torque_norm_j2``, ``tracking_rms_free_x``, ...; None where
-    a figure is undefined), ``impact_ratio_z`` (variable / constant on the same plant);
-    ``surface_lift_offs`` (:func:`lift_offs` along z), ``steady_force_{x,y,z}`` (N, mean over the
-    last ``steady_window`` s), ``elbow_branch``, ``contact_faces_ok`` and ``wall_time_s``.
+    figures of ``metrics.json`` (each run's :class:`~hybrid_impedance.analysis.metrics.
+    Figures`, lists flattened: ``peak_force_z``, ``torque_norm_j2``, ``tracking_rms_free_x``,
+    ...; None where a figure is undefined), ``impact_ratio_z`` (variable / constant on the
+    same plant); ``surface_lift_offs`` (:func:`lift_offs` along z), ``steady_force_{x,y,z}``
+    (N, mean over the last ``steady_window`` s), ``elbow_branch``, ``contact_faces_ok`` and
+    ``wall_time_s``.
     """
-    figures = {name: metrics.summary(o.result) for name, o in outcomes.items()}
+    figures = {name: run.figures for name, run in outcomes.items()}
     rows = []
     for name, outcome in outcomes.items():
         r = outcome.result
         plant, kind = name.rsplit("-", 1)
-        flat = flatten(figures[name], r.task_axes)
+        flat = flatten(figures[name].to_dict(), r.task_axes)
         steady = r.force[r.t >= r.t[-1] - steady_window].mean(axis=0)
         rows.append({
             "engine": plant, "c2": kind, "status": outcome.status,

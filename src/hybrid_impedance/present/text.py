@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from typing import Any
 
 __all__ = ["LOG_EVERY", "columns", "end_progress_line", "fmt", "progress_line"]
@@ -19,9 +19,10 @@ def columns(head: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
     return "\n".join(lines)
 
 
-def fmt(values: Sequence[float | None], digits: int = 1, scale: float = 1.0) -> str:
-    """Numbers joined by " / ", "—" for a missing one."""
-    return " / ".join("—" if v is None else f"{v * scale:.{digits}f}" for v in values)
+def fmt(values: Iterable[float | None], digits: int = 1, scale: float = 1.0) -> str:
+    """Numbers joined by " / ", "—" for a missing one (None or NaN)."""
+    return " / ".join("—" if v is None or math.isnan(v) else f"{v * scale:.{digits}f}"
+                      for v in values)
 
 
 LOG_EVERY = 10.0

@@ -103,7 +103,8 @@ def evaluate(scenario: Scenario, engine: str = "python") -> dict[str, Any]:
         ran = chosen.name
         result = execute(scenario, chosen, note)
         record = {"status": "ok", "error": None,
-                  **flatten({**metrics.summary(result), "final_q": result.q[-1].tolist()},
+                  **flatten({**metrics.summary(result, params=scenario.controller).to_dict(),
+                             "final_q": result.q[-1].tolist()},
                             result.task_axes),
                   **_faces(scenario, result)}
     except SimulationDiverged as err:

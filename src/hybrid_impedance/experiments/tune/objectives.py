@@ -37,6 +37,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from ...analysis.metrics import Figures
 from ...model.errors import TuningError
 from ...plant.result import SimulationResult
 from .checks import MAX_TEXT
@@ -44,6 +45,13 @@ from .checks import MAX_TEXT
 __all__ = ["Constraints", "Objective", "REDUCTIONS"]
 
 _FIGURE = re.compile(r"([a-z_][a-z0-9_]*)(?:\[(\d+)\])?")
+
+
+def _numeric(value: Any) -> bool:
+    """Whether a figure is a number or a vector of numbers (not a flag or a table)."""
+    return isinstance(value, np.ndarray) or (isinstance(value, (int, float))
+                                             and not isinstance(value, bool))
+
 
 def _norm(values: np.ndarray) -> float:
     finite = values[~np.isnan(values)]
@@ -99,7 +107,7 @@ class Objective:
                               f"index ([{match[2]}])")
         return objective
 
-    def value(self, figures: Mapping[str, Any]) -> float:
+    def value(self, figures: Figures) -> float:
         """This objective's value in one run's figures; a figure that is None (e.g. no
         contact) counts as the worst value (inf).
 
@@ -111,22 +119,21 @@ class Objective:
         match = _FIGURE.fullmatch(self.figure)
         assert match is not None
         name, index = match[1], match[2]
-        if name not in figures:
-            known = sorted(k for k, v in figures.items()
-                           if isinstance(v, (int, float, list)) and not isinstance(v, bool))
+        if name not in figures.names():
+            known = [k for k in figures.names() if _numeric(getattr(figures, k))]
             raise TuningError(f"objective {self.figure!r} is not a figure of metrics.summary "
-                              f"for this scenario; figures: {', '.join(known)}")
-        value = figures[name]
+                              f"for this scenario; figures: {', '.join(sorted(known))}")
+        value = getattr(figures, name)
         if value is None:
             return math.inf if self.direction == "minimize" else -math.inf
-        if isinstance(value, bool) or not isinstance(value, (int, float, list)):
+        if not _numeric(value):
             raise TuningError(f"objective {self.figure!r} is not a number or a vector of numbers")
         if index is not None:
-            if not isinstance(value, list) or int(index) >= len(value):
+            if not isinstance(value, np.ndarray) or int(index) >= len(value):
                 raise TuningError(f"objective {self.figure!r}: {name} has no entry {index}")
             return float(value[int(index)])
-        if isinstance(value, list):
-            entries = np.array([math.nan if v is None else v for v in value], dtype=float)
+        if isinstance(value, np.ndarray):
+            entries = value.astype(float)
             if np.all(np.isnan(entries)):
                 return math.nan
             return float(REDUCTIONS[self.reduce](entries))
@@ -185,7 +192,7 @@ class Constraints:
             ("theorem6_negative_time", self.theorem6_negative_time is not None),
             ("intended_faces", self.intended_faces)) if on)
 
-    def values(self, result: SimulationResult, figures: Mapping[str, Any],
+    def values(self, result: SimulationResult, figures: Figures,
                effort_limit: np.ndarray) -> list[float]:
         """The constraint values of one run (feasible when ≤ 0), in the order of :attr:`names`.
 
@@ -202,13 +209,14 @@ class Constraints:
                 effort_limit)
             out.append(float(np.max(peak[limited] / effort_limit[limited])) - 1.0)
         if self.theorem6_negative_time is not None:
-            if "theorem6_time_negative_i" not in figures:
+            if figures.theorem6_time_negative_i is None \
+                    or figures.theorem6_time_negative_ii is None:
                 raise TuningError("constraint theorem6_negative_time is impossible here: this "
                                   "controller has no Theorem 6 margins (it needs ABSMC-PID's "
                                   "c_1, M_d and c_2); remove it from [constraints]")
-            negative = np.maximum(figures["theorem6_time_negative_i"],
-                                  figures["theorem6_time_negative_ii"])
+            negative = np.maximum(figures.theorem6_time_negative_i,
+                                  figures.theorem6_time_negative_ii)
             out.append(float(np.max(negative)) - float(self.theorem6_negative_time))
         if self.intended_faces:
-            out.append(0.0 if figures["contacts_on_intended_faces"] else 1.0)
+            out.append(0.0 if figures.contacts_on_intended_faces else 1.0)
         return out

@@ -189,7 +189,7 @@ def _check_objectives(file: TuningFile, base: Scenario) -> None:
 
     with cached_loads():
         probe = base.with_duration(2 * base.simulation.control_dt).run()
-    figures = metrics.summary(probe)
+    figures = metrics.summary(probe, params=base.controller)
     for objective in file.objectives:
         objective.value(figures)
 

@@ -90,7 +90,7 @@ def evaluate_trial(job: TrialJob) -> dict[str, Any]:
                     out.update(status="pruned", message=f"seed {run.seed}, payload "
                                f"{run.payload:g} kg: {err}")
                     break
-                figures = metrics.summary(result)
+                figures = metrics.summary(result, params=scenario.controller)
                 runs.append({"seed": run.seed, "payload": run.payload,
                              "values": [o.value(figures) for o in job.objectives],
                              "constraints": job.constraints.values(result, figures, limit),

@@ -15,6 +15,9 @@ from typing import Any
 from matplotlib.figure import Figure
 
 from ...experiments import compare, tables
+from ...experiments.catalogue import default
+from ...experiments.run_service import Comparison, Run, run_scenarios
+from ...experiments.scenario import Scenario
 from ...experiments.seed_figures import SEED_FIGURES, SEED_TABLE_3_2
 from ...model.serialization import to_jsonable
 from .. import plots
@@ -24,12 +27,22 @@ from ..viz import Replay
 __all__ = ["STUDIES"]
 
 
-def _report(outcome: compare.Outcome) -> None:
+def _report(outcome: Run) -> None:
     info = outcome.result.info
     wall = float("nan") if info.wall_time_s is None else info.wall_time_s
     engine = info.engine or "python"
     print(f"  {outcome.name:<20} {outcome.status}  ({wall:.1f} s wall, {engine})",
           file=sys.stderr)
+
+
+def _run(scenarios: Mapping[str, Scenario], engine: str | None) -> Comparison:
+    """Run a study's scenarios (on Python unless ``--engine`` says), a status line each."""
+    return run_scenarios(scenarios, engine or "python", report=_report)
+
+
+def _given(value: Any, study: Any, option: str) -> Any:
+    """A flag's value, or the study function's default of ``option`` where it was not given."""
+    return default(study, option) if value is None else value
 
 
 def _cell(value: Any, scale: float = 1.0, digits: int = 3) -> str:
@@ -52,7 +65,7 @@ def _write_table(rows: list[dict[str, Any]], out: Path, about: dict[str, Any]) -
     return [csv_path, json_path]
 
 
-def _save_runs(outcomes: Mapping[str, compare.Outcome], out: Path) -> list[Path]:
+def _save_runs(outcomes: Mapping[str, Run], out: Path) -> list[Path]:
     return [o.result.save(out / f"{name}.npz") for name, o in outcomes.items()]
 
 
@@ -60,12 +73,12 @@ def _save(fig: Figure, path: Path) -> Path:
     return plots.save_figure(fig, path)
 
 
-def _marks(outcomes: Mapping[str, compare.Outcome]) -> dict[str, str]:
+def _marks(outcomes: Mapping[str, Run]) -> dict[str, str]:
     """``{name: "diverged at ..."}`` of the runs that diverged (marked in plots and replay)."""
     return {name: o.status for name, o in outcomes.items() if o.diverged is not None}
 
 
-def _joint_space_figures(outcomes: Mapping[str, compare.Outcome], out: Path) -> list[Path]:
+def _joint_space_figures(outcomes: Mapping[str, Run], out: Path) -> list[Path]:
     """Torques per joint, one panel per controller (the seed's Figure 3.2), and |q − q_d|."""
     results = {name: o.result for name, o in outcomes.items()}
     n = next(iter(results.values())).tau.shape[1]
@@ -123,9 +136,8 @@ def _contact_text(rows: list[dict[str, Any]]) -> str:
 
 
 def _run_joint_space(args: argparse.Namespace) -> tuple[str, list[Path]]:
-    duration = 20.0 if args.duration is None else args.duration
-    outcomes = compare.run_comparison(compare.joint_space_study(duration, args.seed), _report,
-                                      args.engine or "python")
+    duration = _given(args.duration, compare.joint_space_study, "duration")
+    outcomes = _run(compare.joint_space_study(duration, args.seed), args.engine)
     rows = tables.joint_space_table(outcomes, compare.JOINT_SPACE_SETTLE)
     about = {"study": "joint-space", "duration": duration, "seed": args.seed,
              "seed_table_3_2": SEED_TABLE_3_2}
@@ -136,11 +148,11 @@ def _run_joint_space(args: argparse.Namespace) -> tuple[str, list[Path]]:
 
 
 def _run_contact(args: argparse.Namespace) -> tuple[str, list[Path]]:
-    duration = 10.0 if args.duration is None else args.duration
-    outcomes = compare.run_comparison(compare.contact_study(args.blend or 0.0, duration, args.seed),
-                                      _report, args.engine or "python")
+    duration = _given(args.duration, compare.contact_study, "duration")
+    blend = _given(args.blend, compare.contact_study, "blend")
+    outcomes = _run(compare.contact_study(blend, duration, args.seed), args.engine)
     rows = tables.contact_table(outcomes)
-    about = {"study": "contact", "duration": duration, "blend": args.blend or 0.0,
+    about = {"study": "contact", "duration": duration, "blend": blend,
              "seed": args.seed,
              "seed_figures": SEED_FIGURES}
     text = _contact_text(rows)
@@ -182,11 +194,12 @@ def _engine_text(rows: list[dict[str, Any]]) -> str:
 
 
 def _run_engines(args: argparse.Namespace) -> tuple[str, list[Path]]:
-    duration = 10.0 if args.duration is None else args.duration
-    scenarios, engines = compare.engine_study(args.blend or 0.0, duration, args.seed)
-    outcomes = compare.run_comparison(scenarios, _report, engines=engines)
+    duration = _given(args.duration, compare.engine_study, "duration")
+    blend = _given(args.blend, compare.engine_study, "blend")
+    scenarios, engines = compare.engine_study(blend, duration, args.seed)
+    outcomes = run_scenarios(scenarios, engines=engines, report=_report)
     rows = tables.engine_table(outcomes)
-    about = {"study": "engines", "duration": duration, "blend": args.blend or 0.0,
+    about = {"study": "engines", "duration": duration, "blend": blend,
              "seed": args.seed,
              "plants": {label: {"engine": engine, "mujoco": to_jsonable(settings)}
                         for label, (engine, settings) in compare.ENGINE_PLANTS.items()}}

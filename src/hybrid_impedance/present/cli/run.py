@@ -16,6 +16,9 @@ says them (``contact_aware = true``); ``--engine``, ``--memory-limit``, ``--out`
 from __future__ import annotations
 
 import argparse
+import ast
+import functools
+import re
 import sys
 from pathlib import Path
 from typing import Any
@@ -30,11 +33,47 @@ from ._common import (
     reject_options,
 )
 
-__all__ = ["add_parser", "run"]
+__all__ = ["add_parser", "catalogue_default", "run"]
 
 _WALL_ONLY = {"robot": "--robot", "payload": "--payload", "ee_frame": "--ee-frame",
               "lock": "--lock", "pose": "--pose"}
 _THESIS_ONLY = {"blend": "--blend"}
+
+
+_CATALOGUE = Path(__file__).parents[2] / "experiments" / "catalogue.py"
+
+
+@functools.cache
+def catalogue_default(scenario: str, option: str) -> Any:
+    """The default of ``option`` of the catalogue's ``scenario`` function ("thesis", "wall"),
+    read from the signature in its source, the one place it is written
+    (:func:`~hybrid_impedance.experiments.catalogue.default` reads the same), without
+    importing the catalogue (NumPy, Pinocchio) for a flag's help or check."""
+    tree = ast.parse(_CATALOGUE.read_text(encoding="utf-8"))
+    function = next(node for node in tree.body
+                    if isinstance(node, ast.FunctionDef) and node.name == scenario)
+    arguments = function.args
+    named = arguments.args[len(arguments.args) - len(arguments.defaults):]
+    pairs = [*zip(named, arguments.defaults, strict=True),
+             *zip(arguments.kwonlyargs, arguments.kw_defaults, strict=True)]
+    return next(ast.literal_eval(value) for argument, value in pairs
+                if argument.arg == option and value is not None)
+
+
+class _CatalogueDefaults(argparse.HelpFormatter):
+    """Writes the catalogue's default of each option into its help (``{thesis.duration}``,
+    :func:`catalogue_default`)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        text = super()._get_help_string(action)
+        if text is None or "{" not in text:
+            return text
+
+        def shown(match: re.Match[str]) -> str:
+            value = catalogue_default(match[1], match[2])
+            return f"{value:g}" if isinstance(value, float) else str(value)
+
+        return re.sub(r"\{(thesis|wall)\.(\w+)\}", shown, text)
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -44,7 +83,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         description="Run a named scenario twice (the variable c_2, or with --contact-aware the "
                     "contact-aware law, and the constant c_2) and write the runs (NPZ), "
                     "metrics.json, the plots, replay.html and index.html (all of it on one "
-                    "page) into --out.")
+                    "page) into --out.", formatter_class=_CatalogueDefaults)
     parser.add_argument("scenario", metavar="{thesis,wall,FILE.toml}",
                         help="thesis: docs/method.md §7 on the COOL arm; wall: push against a "
                              "table and a wall, any fixed-base arm (--robot); FILE.toml: a "
@@ -53,11 +92,12 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     parser.add_argument("--out", type=Path, default=Path("out"), metavar="DIR",
                         help="output folder (default: ./out)")
     parser.add_argument("--duration", type=positive_number, default=None, metavar="SECONDS",
-                        help="simulated time, s (default: 10 for thesis, 5 for wall, the "
-                             "file's for FILE.toml, which this overrides)")
+                        help="simulated time, s (default: {thesis.duration} for thesis, "
+                             "{wall.duration} for wall, the file's for FILE.toml, which this "
+                             "overrides)")
     parser.add_argument("--seed", type=non_negative_integer, default=None,
-                        help="sensor-noise seed (default: 0, or the file's for FILE.toml, "
-                             "which this overrides)")
+                        help="sensor-noise seed (default: {thesis.seed}, or the file's for "
+                             "FILE.toml, which this overrides)")
     parser.add_argument("--contact-aware", action="store_true",
                         help="run the contact-aware ABSMC-PID (sensed selection and approach "
                              "shaping) against the constant c_2, and the literal variable c_2 "
@@ -74,18 +114,18 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     thesis = parser.add_argument_group("thesis only")
     thesis.add_argument("--blend", type=non_negative, default=None, metavar="SECONDS",
                         help="blend the reference in from the start pose over SECONDS "
-                             "(default: 0, the literal scenario)")
+                             "(default: {thesis.blend}, the literal scenario)")
     wall = parser.add_argument_group("wall only")
     wall.add_argument("--robot", default=None, metavar="NAME",
                       help="a URDF path, a bundled arm or an example-robot-data arm "
-                           "(default: panda; 'hybrid-impedance robots' lists them)")
+                           "(default: {wall.robot}; 'hybrid-impedance robots' lists them)")
     wall.add_argument("--payload", type=non_negative, default=None, metavar="KG",
-                      help="payload mass, kg (default: 0.5)")
+                      help="payload mass, kg (default: {wall.payload})")
     wall.add_argument("--ee-frame", default=None, metavar="FRAME",
                       help="end-effector frame (default: picked by name)")
     wall.add_argument("--lock", type=joint_names, default=None, metavar="JOINTS",
-                      help="comma-separated joints to lock, 'auto' (those named *finger* or "
-                           "*gripper*; default) or 'none'")
+                      help="comma-separated joints to lock, '{wall.locked_joints}' (those "
+                           "named *finger* or *gripper*; default) or 'none'")
     wall.add_argument("--pose", action="store_true",
                       help="control the tool's orientation too (a 6-D task)")
     return parser
@@ -106,37 +146,34 @@ def run(args: argparse.Namespace) -> int:
                              "scenario file FILE.toml")
     if args.scenario == "thesis":
         reject_options(args, _WALL_ONLY, "'run thesis' (the COOL arm)", "'run wall'")
-        duration, blend = args.duration or 10.0, args.blend or 0.0
-        if duration < blend:
-            raise ParameterError(f"--blend {blend:g} s is longer than the run ({duration:g} "
-                                 "s): the reference would still be blending in when it ends; "
-                                 "give a blend of at most --duration, or 0 for none")
     else:
         reject_options(args, _THESIS_ONLY, "'run wall' (it always blends in over 1 s)",
                        "'run thesis'")
-        check_robot(args.robot or "panda")
-    from ..reports import PairDiverged, Progress, run_thesis, run_wall
+    if args.scenario == "thesis":
+        _check_blend(args, catalogue_default("thesis", "duration"),
+                     catalogue_default("thesis", "blend"))
+    else:
+        check_robot(args.robot or catalogue_default("wall", "robot"))
+    from ..reports import PairDiverged, Progress, run_thesis, run_wall, table_of
 
-    seed = 0 if args.seed is None else args.seed
     try:
         if args.scenario == "thesis":
-            report, table = run_thesis(args.out, args.duration or 10.0, args.blend or 0.0,
-                                       seed, Progress, args.memory_limit, args.engine,
+            report, table = run_thesis(args.out, args.duration, args.blend, args.seed,
+                                       Progress, args.memory_limit, args.engine,
                                        args.contact_aware, not args.no_plots,
                                        not args.no_replay)
         else:
-            report, table = run_wall(args.out, args.robot or "panda", args.duration or 5.0,
-                                     seed, 0.5 if args.payload is None else args.payload,
-                                     args.ee_frame, args.lock or "auto", args.pose, Progress,
-                                     args.memory_limit, args.engine, args.contact_aware,
-                                     not args.no_plots, not args.no_replay)
+            report, table = run_wall(args.out, args.robot, args.duration, args.seed,
+                                     args.payload, args.ee_frame, args.lock, args.pose,
+                                     Progress, args.memory_limit, args.engine,
+                                     args.contact_aware, not args.no_plots, not args.no_replay)
     except PairDiverged as err:
-        print(_table(args.scenario, err.report))
+        print(table_of(err.report, args.scenario))
         raise
     print(table)
     for note in report.notes:
         print(note, file=sys.stderr)
-    runs = ", ".join(f"{label}.npz" for label in report.labels.values())
+    runs = ", ".join(f"{report.labels[kind]}.npz" for kind in ("variable", "constant"))
     extras = [name for name, skip in (("plots", args.no_plots), ("replay.html", args.no_replay))
               if not skip]
     print(f"wrote {args.out}/index.html, metrics.json, {runs}"
@@ -144,14 +181,15 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _table(scenario: str, report: Any) -> str:
-    """The table of a pair that diverged (the elbow branch of the thesis from its figures)."""
-    from ..reports import thesis_table, wall_table
-
-    if scenario == "thesis":
-        return thesis_table(report.figures, {kind: report.figures[kind]["elbow_branch"]
-                                             for kind in ("variable", "constant")})
-    return wall_table(report.figures)
+def _check_blend(args: argparse.Namespace, duration: float, blend: float) -> None:
+    """Refuse a ``--blend`` longer than the run (``duration`` and ``blend``: the defaults of
+    the flags not given)."""
+    duration = duration if args.duration is None else args.duration
+    blend = blend if args.blend is None else args.blend
+    if duration < blend:
+        raise ParameterError(f"--blend {blend:g} s is longer than the run ({duration:g} "
+                             "s): the reference would still be blending in when it ends; "
+                             "give a blend of at most --duration, or 0 for none")
 
 
 def _run_file(args: argparse.Namespace) -> int:
@@ -160,10 +198,11 @@ def _run_file(args: argparse.Namespace) -> int:
     on the same scenario (same arm, seed, payload and duration), with the files ``run wall``
     writes: ``variable.npz`` and ``constant.npz``, the runs labelled by the file's name and
     "constant c_2" in the plots, the replay and ``index.html`` (with the table printed here)."""
+    from ...experiments.run_service import PairSpec
     from ...experiments.sweep.study import NAMED_SCENARIOS
     from ...experiments.tune.scenario_file import load_scenario_file
     from ...model.serialization import checked_call
-    from ..reports import Progress, run_pair, wall_table
+    from ..reports import PairDiverged, Progress, run_file, table_of
 
     overrides = {name: value for name, value in (("duration", args.duration),
                                                  ("seed", args.seed)) if value is not None}
@@ -171,18 +210,15 @@ def _run_file(args: argparse.Namespace) -> int:
     constant = checked_call(NAMED_SCENARIOS[spec.catalogue],
                             {**spec.arguments, "variable_c2": False, "contact_aware": False},
                             "[scenario]").controller
-    pair = {"variable": scenario, "constant": scenario.replace(controller=constant)}
-    name = Path(args.scenario).name
-
-    def table(figures: dict[str, Any]) -> str:
-        return wall_table(figures, name)
-
-    report = run_pair(pair, args.out, Progress, memory_limit=args.memory_limit,
-                      engine=args.engine, labels={"variable": name, "constant": "constant c_2"},
-                      write_plots=not args.no_plots, write_replay=not args.no_replay,
-                      title=f"{name} against constant c_2", table=table,
-                      stems={"variable": "variable", "constant": "constant"})
-    print(table(report.figures))
+    pair = PairSpec({"variable": scenario, "constant": scenario.replace(controller=constant)})
+    try:
+        report, table = run_file(pair, Path(args.scenario).name, args.out, Progress,
+                                 args.memory_limit, args.engine, not args.no_plots,
+                                 not args.no_replay)
+    except PairDiverged as err:
+        print(table_of(err.report, args.scenario))
+        raise
+    print(table)
     for note in report.notes:
         print(note, file=sys.stderr)
     print(f"wrote {args.out}/index.html, metrics.json, variable.npz ({args.scenario}), "
