@@ -36,8 +36,8 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
-from types import MappingProxyType
-from typing import Any
+from types import MappingProxyType, UnionType
+from typing import Any, Union, get_args, get_origin, get_type_hints
 
 import numpy as np
 from numpy.typing import NDArray
@@ -271,11 +271,17 @@ def saturated_fraction(result: SimulationResult) -> list[float]:
 
 
 # ---------------------------------------------------------------------- the records
-def _figure(unit: str | None = None, *, omitted: bool = False) -> Any:
-    """A field of :class:`Figures`: its SI ``unit`` (None: a count, fraction, flag or margin)
-    and, with ``omitted``, left out of :meth:`Figures.to_dict` when None (a figure the run's
-    controller does not define, rather than one that is undefined for this run)."""
-    meta = {"omitted": omitted} if unit is None else {"unit": unit, "omitted": omitted}
+def _figure(unit: str | None = None, *, omitted: bool = False,
+            undefined_entries: bool = False) -> Any:
+    """A field of :class:`Figures`: its SI ``unit`` (None: a count, fraction, flag or margin);
+    with ``omitted``, left out of :meth:`Figures.to_dict` when None (a figure the run's
+    controller does not define, rather than one that is undefined for this run); with
+    ``undefined_entries``, a vector whose entries may be undefined (NaN, None in JSON). Whether
+    a figure is a scalar, a vector (an array annotation, its dtype the entries') or a table by
+    obstacle (a ``Mapping`` annotation, its values the entries) is read from its annotation."""
+    meta: dict[str, Any] = {"omitted": omitted, "undefined_entries": undefined_entries}
+    if unit is not None:
+        meta["unit"] = unit
     return field(default=None, metadata=meta) if omitted else field(metadata=meta)
 
 
@@ -359,7 +365,7 @@ class Figures:
     contact_time: Mapping[str, float] = _figure("s")
     lift_off_time: Mapping[str, float] = _figure("s")
     lift_offs: Mapping[str, int] = _figure()
-    tracking_rms_free: FloatArray = _figure("m")
+    tracking_rms_free: FloatArray = _figure("m", undefined_entries=True)
     tracking_free_samples: NDArray[np.int64] = _figure()
     tracking_settle_time: float = _figure("s")
     theorem6_min_margin_i: FloatArray | None = _figure(omitted=True)
@@ -409,23 +415,30 @@ class Figures:
         return figures
 
 
-_VECTORS = frozenset({"peak_force", "torque_norm", "torque_tv", "torque_rms", "torque_peak",
-                      "torque_applied_rms", "torque_applied_peak", "torque_saturated_fraction",
-                      "tracking_rms_free", "tracking_free_samples", "theorem6_min_margin_i",
-                      "theorem6_min_margin_ii", "theorem6_fraction_ii_positive",
-                      "theorem6_time_negative_i", "theorem6_time_negative_ii"})
-"""The :class:`Figures` given per axis or joint (arrays)."""
+def _kinds() -> tuple[dict[str, type], dict[str, type]]:
+    """From the annotations of :class:`Figures`: the vector figures with the type of their
+    entries (float or int), and the figures by obstacle with the type of theirs."""
+    vectors: dict[str, type] = {}
+    tables: dict[str, type] = {}
+    for name, hint in get_type_hints(Figures).items():
+        hint = next(a for a in (get_args(hint) if get_origin(hint) in (Union, UnionType)
+                                else (hint,)) if a is not type(None))
+        if get_origin(hint) is np.ndarray:
+            dtype = get_args(get_args(hint)[1])[0]
+            dtype = get_origin(dtype) or dtype
+            vectors[name] = int if issubclass(dtype, np.integer) else float
+        elif get_origin(hint) is Mapping:
+            tables[name] = get_args(hint)[1]
+    return vectors, tables
 
-_TABLES: dict[str, type] = {"impacts": Impact, "contact_time": float, "lift_off_time": float,
-                            "lift_offs": int}
-"""The :class:`Figures` given per obstacle, with the type of their entries."""
 
-_UNDEFINED_ENTRIES = frozenset({"tracking_rms_free"})
-"""Vectors whose entries may be undefined (None in JSON, NaN in the array)."""
+_VECTORS, _TABLES = _kinds()
+"""The :class:`Figures` given per axis or joint (arrays), and per obstacle (mappings), each
+with the type of its entries."""
 
-_INTEGER_VECTORS = frozenset({"tracking_free_samples"})
+_FIELDS = {f.name: f for f in fields(Figures)}
 
-UNITS: dict[str, str] = {f.name: f.metadata["unit"] for f in fields(Figures)
+UNITS: dict[str, str] = {f.name: f.metadata["unit"] for f in _FIELDS.values()
                          if "unit" in f.metadata}
 """The SI unit of each :class:`Figures` field that has one (counts, fractions, flags and the
 Theorem 6 margins have none). ``tracking_rms_free`` is in m on the position axes of an
@@ -433,30 +446,25 @@ end-effector task; on an orientation or joint axis its entry is in rad."""
 
 
 def _vector(name: str, value: Any) -> np.ndarray:
-    """A figure's entries as a read-only 1-D array: finite numbers (integers for
-    ``tracking_free_samples``; None, read as NaN, where an entry may be undefined)."""
+    """A figure's entries as a read-only 1-D array of its entry type: finite numbers (None,
+    read as NaN, where its entries may be undefined)."""
+    entry = _VECTORS[name]
+    undefined = _FIELDS[name].metadata["undefined_entries"]
     if isinstance(value, np.ndarray) and value.dtype.kind in "fi":
-        array = value.astype(np.int64 if name in _INTEGER_VECTORS else float)
+        array = value.astype(np.int64 if entry is int else float)
     else:
         if not isinstance(value, (list, tuple)):
             raise ParameterError(f"{name} must be a list of numbers, got {value!r:.80}")
-        array = np.array([_entry(name, i, v) for i, v in enumerate(value)],
-                         dtype=np.int64 if name in _INTEGER_VECTORS else float)
+        array = np.array([math.nan if v is None and undefined
+                          else read_value(entry, v, f"{name}[{i}]")
+                          for i, v in enumerate(value)],
+                         dtype=np.int64 if entry is int else float)
     if array.ndim != 1:
         raise ParameterError(f"{name} must be a list of numbers, got shape {array.shape}")
-    defined = array if name in _INTEGER_VECTORS else array[~np.isnan(array)] \
-        if name in _UNDEFINED_ENTRIES else array
-    if not np.all(np.isfinite(defined)):
+    if not np.all(np.isfinite(array[~np.isnan(array)] if undefined else array)):
         raise ParameterError(f"{name} must be finite numbers, got {array.tolist()!r:.80}")
     array.flags.writeable = False
     return array
-
-
-def _entry(name: str, index: int, value: Any) -> float:
-    """Entry ``index`` of the vector figure ``name`` from JSON data, strictly."""
-    if value is None and name in _UNDEFINED_ENTRIES:
-        return math.nan
-    return read_value(int if name in _INTEGER_VECTORS else float, value, f"{name}[{index}]")
 
 
 def _jsonable(value: Any) -> Any:
