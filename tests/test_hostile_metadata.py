@@ -411,3 +411,14 @@ def test_a_tampered_metrics_file_is_one_line_naming_the_entry():
                                              r"whole number"):
         PairFigures.from_dict({**saved, "literal_variable": {**saved["literal_variable"],
                                                              "samples": 1.5}})
+
+
+@pytest.mark.parametrize("entry", ["variable", "constant", "impact_ratio_z", "diverged", "scenario",
+                                   "literal_variable", "impact_ratio_z_literal"])
+@pytest.mark.parametrize("value", ["1", True, [1.0]])
+def test_each_entry_of_a_metrics_file_of_the_wrong_kind_is_one_line_naming_it(entry, value):
+    saved = json.loads(SAVED_METRICS.read_text())
+    with pytest.raises(ParameterError) as caught:
+        PairFigures.from_dict({**saved, entry: value})
+    message = str(caught.value)
+    assert message.startswith(f"metrics.{entry} must be ") and "\n" not in message
