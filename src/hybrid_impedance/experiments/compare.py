@@ -38,7 +38,7 @@ from ..model.validation import positive_scalar
 from ..plant.mujoco import MujocoSettings
 from ..plant.sensors import SensorParams
 from ..plant.simulation import SimulationParams
-from .catalogue import THESIS_IMPEDANCE, thesis, thesis_controller
+from .catalogue import THESIS_IMPEDANCE, default, thesis, thesis_controller
 from .scenario import Scenario
 from .trajectory import CosineTrajectory
 
@@ -126,10 +126,12 @@ def contact_controllers() -> dict[str, ControllerParams]:
     }
 
 
-def contact_study(blend: float = 0.0, duration: float = 10.0,
-                  seed: int = 0) -> dict[str, Scenario]:
+def contact_study(blend: float = default(thesis, "blend"),
+                  duration: float = default(thesis, "duration"),
+                  seed: int = default(thesis, "seed")) -> dict[str, Scenario]:
     """The thesis scenario (its task, with the singularity-robust damping of docs/method.md §9, and
-    its plant) under each of :func:`contact_controllers`."""
+    its plant) under each of :func:`contact_controllers`; the defaults are
+    :func:`~hybrid_impedance.experiments.catalogue.thesis`'s."""
     base = thesis(True, blend=blend, duration=duration, seed=seed).replace(
         name="contact" + (f"-blend{blend:g}s" if blend else ""))
     return vary_controller(base, contact_controllers())
@@ -153,11 +155,13 @@ force over its step, and at 5e-5 s the thesis pair's figures agree with the Pyth
 within 1 % (at the Python plant's 1 ms the torque norms differ by up to about 30 %)."""
 
 
-def engine_study(blend: float = 0.0, duration: float = 10.0,
-                 seed: int = 0) -> tuple[dict[str, Scenario], dict[str, str]]:
+def engine_study(blend: float = default(thesis, "blend"),
+                 duration: float = default(thesis, "duration"),
+                 seed: int = default(thesis, "seed")) -> tuple[dict[str, Scenario], dict[str, str]]:
     """The thesis pair (variable and constant c_2) on each plant of :data:`ENGINE_PLANTS`: the
     scenarios ``<plant>-<variable|constant>`` and the engine each runs on, for
-    :func:`~hybrid_impedance.experiments.run_service.run_scenarios`."""
+    :func:`~hybrid_impedance.experiments.run_service.run_scenarios`; the defaults are
+    :func:`~hybrid_impedance.experiments.catalogue.thesis`'s."""
     scenarios, engines = {}, {}
     for label, (engine, settings) in ENGINE_PLANTS.items():
         for kind in ("variable", "constant"):
