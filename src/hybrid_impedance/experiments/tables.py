@@ -46,10 +46,9 @@ def joint_space_table(outcomes: Mapping[str, Run], settle: float,
         r = outcome.result
         error = np.abs(r.task_error)[r.t >= settle]
         every = max(round(comparison_period / r.sample_period), 1)
-        tau = r.tau
-        figures = {"torque_norm": metrics.torque_norm(tau),
-                   "torque_tv": metrics.total_variation(tau), "torque_rms": metrics.rms(tau),
-                   "torque_peak": np.max(np.abs(tau), axis=0),
+        tau, f = r.tau, outcome.figures
+        figures = {"torque_norm": f.torque_norm, "torque_tv": f.torque_tv,
+                   "torque_rms": f.torque_rms, "torque_peak": f.torque_peak,
                    "torque_norm_decimated": metrics.torque_norm(tau[::every]),
                    "torque_tv_decimated": metrics.total_variation(tau[::every])}
         for j in range(tau.shape[1]):
@@ -71,14 +70,15 @@ def faces_ok(result: SimulationResult) -> bool:
 
 
 def contact_table(outcomes: Mapping[str, Run], steady_window: float = 2.0,
-                  impact_window: float = 0.5, settle: float = 1.0) -> list[dict[str, Any]]:
+                  impact_window: float = 0.5) -> list[dict[str, Any]]:
     """One row per controller.
 
     Columns: ``peak_impact_force_{x,y,z}`` (N, the largest |F_e| within ``impact_window`` s of
     the first contact on that axis, 0 without contact); ``steady_force_{x,z}``, the mean F_e
     over the last ``steady_window`` s (N; F_e is the force on the environment, so pressing down
-    on the surface is F_z < 0); ``tracking_rms_free_{x,y,z}`` (m, after ``settle`` s, samples
-    without contact along that axis; None if there are none); per joint ``torque_norm_j*``,
+    on the surface is F_z < 0); ``tracking_rms_free_{x,y,z}`` (m, the run's figure: after its
+    settling time, samples in free motion along that axis; None if there are none); per joint
+    ``torque_norm_j*``,
     ``torque_tv_j*``, ``torque_rms_j*``, ``torque_peak_j*`` (N·m) at ``sample_period`` (s);
     ``elbow_branch`` at the end; ``contact_faces_ok`` (every contact on the intended face).
     """
@@ -92,12 +92,11 @@ def contact_table(outcomes: Mapping[str, Run], steady_window: float = 2.0,
                                                                          impact_window)
         row["steady_force_x"] = float(steady[:, 0].mean())
         row["steady_force_z"] = float(steady[:, 2].mean())
-        for axis, value in zip(r.task_axes, metrics.tracking_rms_free(r, settle), strict=True):
-            row[f"tracking_rms_free_{axis}"] = value
-        for key, values in (("torque_norm", metrics.torque_norm(r.tau)),
-                            ("torque_tv", metrics.total_variation(r.tau)),
-                            ("torque_rms", metrics.rms(r.tau)),
-                            ("torque_peak", np.max(np.abs(r.tau), axis=0))):
+        f = outcome.figures
+        for axis, value in zip(r.task_axes, f.tracking_rms_free, strict=True):
+            row[f"tracking_rms_free_{axis}"] = None if math.isnan(value) else float(value)
+        for key, values in (("torque_norm", f.torque_norm), ("torque_tv", f.torque_tv),
+                            ("torque_rms", f.torque_rms), ("torque_peak", f.torque_peak)):
             row.update({f"{key}_j{j + 1}": float(v) for j, v in enumerate(values)})
         row.update(elbow_branch=elbow_branch(r.q[-1]), contact_faces_ok=faces_ok(r),
                    sample_period=r.sample_period, steady_window=steady_window)

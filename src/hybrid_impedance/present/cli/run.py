@@ -146,13 +146,11 @@ def run(args: argparse.Namespace) -> int:
                              "scenario file FILE.toml")
     if args.scenario == "thesis":
         reject_options(args, _WALL_ONLY, "'run thesis' (the COOL arm)", "'run wall'")
-    else:
-        reject_options(args, _THESIS_ONLY, "'run wall' (it always blends in over 1 s)",
-                       "'run thesis'")
-    if args.scenario == "thesis":
         _check_blend(args, catalogue_default("thesis", "duration"),
                      catalogue_default("thesis", "blend"))
     else:
+        reject_options(args, _THESIS_ONLY, "'run wall' (it always blends in over 1 s)",
+                       "'run thesis'")
         check_robot(args.robot or catalogue_default("wall", "robot"))
     from ..reports import PairDiverged, Progress, run_thesis, run_wall, table_of
 
