@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from ...model.errors import ParameterError
+from ...model.files import SCRIPT, read_input
 from ._common import (
     check_robot,
     joint_names,
@@ -49,7 +50,7 @@ def catalogue_default(scenario: str, option: str) -> Any:
     read from the signature in its source, the one place it is written
     (:func:`~hybrid_impedance.experiments.catalogue.default` reads the same), without
     importing the catalogue (NumPy, Pinocchio) for a flag's help or check."""
-    tree = ast.parse(_CATALOGUE.read_text(encoding="utf-8"))
+    tree = ast.parse(read_input(_CATALOGUE, SCRIPT).decode("utf-8"))
     function = next(node for node in tree.body
                     if isinstance(node, ast.FunctionDef) and node.name == scenario)
     arguments = function.args
