@@ -80,12 +80,14 @@ if TYPE_CHECKING:
     from .plant.result import SimulationResult
     from .plant.sensors import SensorParams, Sensors
     from .plant.simulation import SimulationDiverged, SimulationParams, Simulator
+    from .present.explore import explore
 
 __all__ = [
     "ABSMCPID", "ABSMCPIDParams", "ApproachShaping", "ApproachSurface", "BacksteppingGains",
     "BlendedTrajectory", "BoxObstacle", "CartesianImpedance", "CartesianImpedanceParams",
     "ComputedTorque", "ComputedTorqueParams", "ContactModel", "ContactSelection",
     "ControllerError", "ControllerParams", "ControlOutput", "CosineTrajectory", "EndEffectorPose",
+    "explore",
     "EndEffectorPosition", "EndEffectorTask", "FolderInUseError", "HybridImpedanceError", "IADSC",
     "IADSCParams", "Impedance", "IntegralManagement", "JointLimitWarning", "JointPositions",
     "JointTask", "Measurement", "OperationalSpaceImpedance", "OperationalSpaceParams",
@@ -130,6 +132,7 @@ _EXPORTS: dict[str, tuple[str, ...]] = {
     "plant.result": ("SimulationResult",),
     "plant.sensors": ("SensorParams", "Sensors"),
     "plant.simulation": ("SimulationDiverged", "SimulationParams", "Simulator"),
+    "present.explore": ("explore",),
 }
 _HOME = {name: module for module, names in _EXPORTS.items() for name in names}
 
