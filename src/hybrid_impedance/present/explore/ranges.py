@@ -155,19 +155,21 @@ def declaration(scenario: Scenario, name: str) -> Declaration:
     node: Any = scenario.to_dict()
     hint: Any = Scenario
     owner: type | None = None
-    leaf = ""
+    leaf, here = "", "the scenario"
     for token in resolved.field:
         if isinstance(token, int):
             if not isinstance(node, list) or token >= len(node):
-                raise ParameterError(f"unknown parameter {name!r}: {resolved.path} has no "
+                size = f"{len(node)} entries" if isinstance(node, list) else "no entries"
+                raise ParameterError(f"unknown parameter {name!r}: {here} has {size}, no "
                                      f"entry [{token}]")
-            node, hint = node[token], _entry_hint(hint)
+            node, hint, here = node[token], _entry_hint(hint), f"{here}[{token}]"
             continue
         cls = _dataclass_of(hint, node)
         if cls is None or not isinstance(node, dict) or token not in field_hints(cls):
-            raise ParameterError(f"unknown parameter {name!r}: no field {token!r} there "
-                                 "(or the section holding it is None in this scenario)")
+            raise ParameterError(f"unknown parameter {name!r}: {here} has no field {token!r} "
+                                 "(or is None in this scenario)")
         owner, leaf = cls, token
+        here = token if here == "the scenario" else f"{here}.{token}"
         node, hint = node[token], field_hints(cls)[token]
     check = (owner.checks().get(leaf) if owner is not None
              and issubclass(owner, ControllerParams) else None)
