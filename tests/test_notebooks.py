@@ -9,6 +9,9 @@ import pytest
 from nbclient import NotebookClient
 
 NOTEBOOKS = sorted((Path(__file__).resolve().parents[1] / "notebooks").glob("*.ipynb"))
+DURATIONS = {"07_explore": "3.0"}
+"""HI_DURATION of a notebook whose checks need more than 0.5 s: 07's wall arm touches the wall
+at about 2.1 s (its panel's runs are compiled, a few tenths of a second each)."""
 
 
 def test_the_notebooks_are_there():
@@ -17,7 +20,8 @@ def test_the_notebooks_are_there():
                                            "03_your_own_robot.ipynb",
                                            "04_your_own_controller.ipynb",
                                            "05_why_the_impact_halves.ipynb",
-                                           "06_tuning.ipynb"]
+                                           "06_tuning.ipynb",
+                                           "07_explore.ipynb"]
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
@@ -33,7 +37,7 @@ def test_notebook_is_stored_without_outputs(path):
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
 def test_notebook_runs_top_to_bottom(path, monkeypatch, tmp_path):
     """Run in a folder of its own: the notebooks write replay.html and out/ where they run."""
-    monkeypatch.setenv("HI_DURATION", "0.5")
+    monkeypatch.setenv("HI_DURATION", DURATIONS.get(path.stem, "0.5"))
     monkeypatch.setenv("MPLBACKEND", "module://matplotlib_inline.backend_inline")
     notebook = nbformat.read(path, as_version=4)
     NotebookClient(notebook, timeout=300, kernel_name="python3",
@@ -42,4 +46,8 @@ def test_notebook_runs_top_to_bottom(path, monkeypatch, tmp_path):
     assert not [out for out in outputs if out.output_type == "error"]
     # the last cell shows the Meshcat replay inline, as a self-contained page in an iframe
     last = notebook.cells[-1].outputs
+    if path.stem == "07_explore":         # the panels are widgets, their checks assertions
+        views = [out for out in outputs if "application/vnd.jupyter.widget-view+json"
+                 in out.get("data", {})]
+        assert len(views) == 2
     assert last and "<iframe srcdoc=" in last[0]["data"]["text/html"]

@@ -43,6 +43,8 @@ class Figures:
     Attributes
     ----------
     peak_impact_force_z : the first impact's peak force along z, N.
+    peak_impact_force : the first impact's peak force on each obstacle's intended face, N
+        (None for one not touched).
     first_contact_time_z : when it began, s (None without contact).
     lift_off_time : time off an obstacle's intended face after touching it, s, per obstacle
         (the bounces: less damping, more of it).
@@ -54,6 +56,7 @@ class Figures:
     """
 
     peak_impact_force_z: float
+    peak_impact_force: dict[str, float | None]
     first_contact_time_z: float | None
     lift_off_time: dict[str, float]
     damping_z: float | None
@@ -67,6 +70,8 @@ def figures(result: SimulationResult) -> Figures:
     damping = result.diagnostics.get("damping_d")
     return Figures(
         peak_impact_force_z=float(summary["peak_impact_force_z"]),
+        peak_impact_force={name: entry["peak_impact_force"]
+                           for name, entry in summary["impacts"].items()},
         first_contact_time_z=summary["first_contact_time_z"],
         lift_off_time=dict(summary["lift_off_time"]),
         damping_z=None if damping is None or damping.shape[1] < 3 or not len(damping)
@@ -84,6 +89,8 @@ def _rows(fig: Figures) -> list[tuple[str, str]]:
     rows = [("peak impact force F_z (N)", _number(fig.peak_impact_force_z)),
             ("first contact along z (s)", _number(fig.first_contact_time_z)),
             ("mean damping B_d,z (N·s/m)", _number(fig.damping_z))]
+    rows += [(f"peak impact force, {name} (N)", _number(value))
+             for name, value in fig.peak_impact_force.items()]
     rows += [(f"lift-off time, {name} (s)", _number(value))
              for name, value in fig.lift_off_time.items()]
     rows += [(f"free tracking RMS, axis {i} (mm or mrad)", _number(value, 1e3))

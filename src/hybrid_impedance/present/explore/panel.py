@@ -189,6 +189,11 @@ class Panel:
         assert self.last is not None
         return self.last
 
+    @property
+    def results(self) -> dict[str, SimulationResult]:
+        """The runs of the last good redraw, by their labels (for a replay or a report)."""
+        return {self.labels[role]: r for role, r in self._results.items()}
+
     def _submit(self, full: bool = False) -> None:
         self.runner.submit((self.values(), full))
 
