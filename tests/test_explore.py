@@ -5,9 +5,11 @@ the panel served as a page by Voilà in headless Chromium (``slow``)."""
 from __future__ import annotations
 
 import math
+import os
 import subprocess
 import sys
 import threading
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -298,3 +300,31 @@ def test_explore_is_a_package_name():
 
     assert hybrid_impedance.explore is explore and "explore" in hybrid_impedance.__all__
 
+
+
+# ---------------------------------------------------------------------------- the page
+@pytest.mark.slow
+def test_the_panel_as_a_page_redraws_when_its_slider_is_dragged(tmp_path):
+    """Voilà serves notebook 07 on 127.0.0.1; headless Chromium drags the first slider; the
+    plot's line in the DOM and the pixels of the plot's region change, the slider's readout
+    moves, and every request the page made went to that server."""
+    import shutil
+
+    if shutil.which("chromium") is None:
+        if os.environ.get("CI"):
+            pytest.fail("CI must have chromium (.ci/run installs it)", pytrace=False)
+        pytest.skip("no chromium")
+    pytest.importorskip("voila")
+    pytest.importorskip("websocket")
+    from explore_page import drive
+
+    shot = os.environ.get("HI_EXPLORE_SCREENSHOT")
+    report = drive(tmp_path, Path(shot) if shot else tmp_path / "page.png")
+    before, after = report["points"]
+    assert before and after and before != after
+    assert report["readout"][0] != report["readout"][1]
+    assert report["changed_pixels"] > 500, report["changed_pixels"]
+    local = (report["url"].rstrip("/"), report["url"].replace("http", "ws", 1).rstrip("/"),
+             "data:", "blob:", "about:")
+    assert report["requests"] and all(url.startswith(local) for url in report["requests"]), [
+        url for url in report["requests"] if not url.startswith(local)]

@@ -151,7 +151,7 @@ class ForceTrackingPlot:
     width, height : pixels.
     """
 
-    LEFT, RIGHT, GAP, BOTTOM, TOP = 62.0, 12.0, 30.0, 34.0, 22.0
+    LEFT, RIGHT, GAP, BOTTOM, TOP = 62.0, 12.0, 30.0, 34.0, 40.0
 
     def __init__(self, width: int = 640, height: int = 400) -> None:
         self.width, self.height = width, height
@@ -235,5 +235,5 @@ class ForceTrackingPlot:
         colours = " ".join(f"<tspan fill='{COLOURS[i]}'>{AXES[i]}</tspan>" for i in range(3))
         runs = "".join(f" · {html.escape(labels[role])} {kind}" for role, kind in (
             ("explored", "solid"), ("comparison", "dashed")) if role in labels)
-        return (f"<text x='{self.width - self.RIGHT}' y='{self.TOP - 6}' text-anchor='end' "
+        return (f"<text x='{self.width - self.RIGHT}' y='12' text-anchor='end' "
                 f"fill='#444'>axes {colours}{runs} · faint: before the change</text>")
