@@ -15,6 +15,7 @@ nav:
       - Tuning: how-to/tuning.md
       - Engines: how-to/engines.md
       - The viewer: how-to/viewer.md
+      - Explore live: how-to/explore.md
   - Results: results.md
   - Testing: testing.md
   - API reference:

@@ -43,6 +43,7 @@ NOT_RUN = {
     "jupyter lab": "an interactive server (the notebooks run in test_notebooks.py)",
     "jupyter nbconvert": "executes a notebook, as test_notebooks.py does for every notebook",
     "optuna-dashboard": "a separate web server, not a dependency of the toolkit",
+    "voila": "a web server (tests/test_explore.py serves notebook 07 with it, in Chromium)",
 }
 """Commands of the ``bash`` blocks this test does not run, by their first words."""
 

@@ -53,6 +53,8 @@ class Redraw:
     timings : seconds spent in each stage: ``build`` (setting the parameters), ``run`` (both
         runs, in parallel), ``metrics``, ``plot`` (the SVG and the table), ``viewer``.
     duration : the simulated time of the runs, s.
+    shown : when the plot and the table were on show (``time.perf_counter()``, s), or None for
+        a refused change (nothing redrawn).
     """
 
     values: dict[str, Any]
@@ -61,6 +63,7 @@ class Redraw:
     error: str | None = None
     timings: dict[str, float] = field(default_factory=dict)
     duration: float = 0.0
+    shown: float | None = None
 
 
 def _slider(name: str, found: Range, value: Any) -> widgets.ValueWidget:
@@ -262,6 +265,7 @@ class Panel:
             if "comparison" in self.labels:
                 columns[self.labels["comparison"]] = redraw.figures.get("comparison")
             self.table_view.value = table_html(columns)
+            redraw.shown = time.perf_counter()
         if redraw.error is not None:
             self._show_error(redraw.error)
         else:
