@@ -28,7 +28,9 @@ from typing import Any
 import ipywidgets as widgets
 
 from ...experiments.engines import run_with
+from ...experiments.scenario import Scenario
 from ...model.errors import HybridImpedanceError, ParameterError
+from ...model.robot import cached_loads
 from ...plant.result import SimulationResult
 from ...plant.simulation import SimulationDiverged
 from .figures import Figures, ForceTrackingPlot, figures, table_html
@@ -64,6 +66,14 @@ class Redraw:
     timings: dict[str, float] = field(default_factory=dict)
     duration: float = 0.0
     shown: float | None = None
+
+
+def _run_cached(scenario: Scenario, engine: str) -> SimulationResult:
+    """``scenario`` run on ``engine``, its robot built once per process
+    (:func:`~hybrid_impedance.model.robot.cached_loads`: parsing and checking a URDF took
+    20 ms of each compiled thesis run, and 0.5–0.8 s for an example-robot-data arm)."""
+    with cached_loads():
+        return run_with(scenario, engine)
 
 
 def _slider(name: str, found: Range, value: Any) -> widgets.ValueWidget:
@@ -202,7 +212,17 @@ class Panel:
 
     # ------------------------------------------------------------------ serving a change
     def _serve(self, request: tuple[dict[str, Any], bool]) -> None:
-        """Run, measure and redraw for one request (in the runner's thread)."""
+        """Serve one request (in the runner's thread). An unexpected exception (a bug, not a
+        refused value) is shown in the status line in one line too, and kept for
+        :meth:`wait` to raise."""
+        try:
+            self._serve_one(request)
+        except Exception as err:
+            self._show_error(" ".join(f"{type(err).__name__}: {err}".split()))
+            raise
+
+    def _serve_one(self, request: tuple[dict[str, Any], bool]) -> None:
+        """Run, measure and redraw for one request."""
         values, full = request
         redraw = Redraw(values)
         start = time.perf_counter()
@@ -239,7 +259,7 @@ class Panel:
         """Run the scenarios in parallel (the compiled engine releases the GIL); a diverged
         run's samples up to then are kept and its message is the redraw's error."""
         mark = time.perf_counter()
-        futures = {role: self._pool.submit(run_with, s, self.engine)
+        futures = {role: self._pool.submit(_run_cached, s, self.engine)
                    for role, s in scenarios.items() if s is not None}
         results: dict[str, SimulationResult] = {}
         for role, future in futures.items():
@@ -313,7 +333,8 @@ class Panel:
         from ..viz import Replay
 
         runs = {self.labels[role]: r for role, r in results.items()}
-        Replay(runs, fps=20.0).draw(self._viewer.visualizer)
+        with cached_loads():
+            Replay(runs, fps=20.0).draw(self._viewer.visualizer)
 
     # ------------------------------------------------------------------ display, close
     def _repr_mimebundle_(self, **kwargs: Any) -> Any:
