@@ -142,6 +142,32 @@ def test_the_constant_law_keeps_the_gains_and_drops_the_schedule():
     assert to_jsonable(constant) == to_jsonable(catalogue.thesis(variable_c2=False).controller)
 
 
+SESSION = Session(THESIS, ["controller.c2_bar[2]", "controller.leakage", "variable_c2",
+                           "controller.variable_c2.selection[1]", "seed", "payload_mass",
+                           "simulation.integrator", "obstacles[0].stiffness"])
+
+
+@settings(max_examples=60, derandomize=True, deadline=None)
+@given(name=st.sampled_from(sorted(SESSION.ranges)),
+       value=st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-10, 10),
+                       st.booleans(), st.none(), st.text(max_size=5),
+                       st.sampled_from(["rk4", "1", "true"])))
+def test_any_value_is_set_as_given_or_refused_in_one_line(name, value):
+    """Whatever a slider or a caller hands the panel, the scenarios carry exactly that value
+    (no coercion: "1" is no number, 1 no flag), or the change is a one-line ParameterError
+    naming the parameter."""
+    try:
+        main, other = SESSION.scenarios({name: value})
+    except ParameterError as err:
+        assert "\n" not in str(err) and name.split("[")[0].split(".")[-1] in str(err)
+        return
+    from hybrid_impedance.experiments.sweep.parameters import get_parameter
+
+    shown = get_parameter(main.to_dict(), name)
+    assert shown == value and type(shown) is type(value) or (
+        isinstance(value, int) and not isinstance(value, bool) and shown == float(value))
+
+
 def test_a_change_applies_to_the_comparison_where_the_field_is_there():
     session = Session("thesis", ["controller.c1[2]", "controller.variable_c2.eta[0]"],
                       horizon=0.5)

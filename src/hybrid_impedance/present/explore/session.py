@@ -120,8 +120,10 @@ class Session:
                     self.not_applied[name] = str(err)
 
     def changes(self, values: Mapping[str, Any]) -> dict[str, Any]:
-        """The values that differ from the explored scenario's, by name."""
-        return {name: value for name, value in values.items() if value != self.initial[name]}
+        """The values that differ from the explored scenario's, by name: in value or in type
+        (``True`` is not the selection's 1.0: it is set, and refused)."""
+        return {name: value for name, value in values.items()
+                if type(value) is not type(self.initial[name]) or value != self.initial[name]}
 
     def scenarios(self, values: Mapping[str, Any], full: bool = False
                   ) -> tuple[Scenario, Scenario | None]:
