@@ -354,3 +354,16 @@ def test_the_panel_as_a_page_redraws_when_its_slider_is_dragged(tmp_path):
              "data:", "blob:", "about:")
     assert report["requests"] and all(url.startswith(local) for url in report["requests"]), [
         url for url in report["requests"] if not url.startswith(local)]
+
+
+@pytest.mark.slow
+def test_the_viewer_replays_each_change_in_a_local_meshcat_server():
+    made = explore(catalogue.thesis(duration=0.5), ["payload_mass"], horizon=0.5, viewer=True)
+    try:
+        redraw = made.set("payload_mass", 1.0)
+        assert redraw.error is None and "viewer" in redraw.timings
+        assert f"<iframe src='{made._viewer.url}'" in made.viewer_view.value
+        assert made._viewer.url.startswith("http://127.0.0.1:")
+    finally:
+        made.close()
+    assert made._viewer.process.poll() is not None          # the server is stopped
