@@ -70,8 +70,8 @@ class Redraw:
 
 def _run_cached(scenario: Scenario, engine: str) -> SimulationResult:
     """``scenario`` run on ``engine``, its robot built once per process
-    (:func:`~hybrid_impedance.model.robot.cached_loads`: parsing and checking a URDF took
-    20 ms of each compiled thesis run, and 0.5–0.8 s for an example-robot-data arm)."""
+    (:func:`~hybrid_impedance.model.robot.cached_loads`: parsing and checking the URDF, twice
+    per run, took about 20 ms of each compiled thesis run and 60 ms of each Panda run)."""
     with cached_loads():
         return run_with(scenario, engine)
 
