@@ -16,7 +16,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-pytest.importorskip("ipywidgets")
+try:
+    import ipywidgets  # noqa: F401
+except ImportError:                         # CI installs the test extra, which has it
+    if os.environ.get("CI"):
+        raise
+    pytest.skip("needs ipywidgets (pip install -e \".[explore]\")", allow_module_level=True)
 
 from hybrid_impedance import ParameterError, explore  # noqa: E402
 from hybrid_impedance.control.absmc_pid import ABSMCPIDParams  # noqa: E402
@@ -340,8 +345,8 @@ def test_the_panel_as_a_page_redraws_when_its_slider_is_dragged(tmp_path):
         if os.environ.get("CI"):
             pytest.fail("CI must have chromium (.ci/run installs it)", pytrace=False)
         pytest.skip("no chromium")
-    pytest.importorskip("voila")
-    pytest.importorskip("websocket")
+    import voila  # noqa: F401  (the test extra has voila and websocket-client)
+    import websocket  # noqa: F401
     from explore_page import drive
 
     shot = os.environ.get("HI_EXPLORE_SCREENSHOT")

@@ -25,7 +25,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import ipywidgets as widgets
+try:
+    import ipywidgets as widgets
+except ImportError as err:                  # an optional extra
+    raise ImportError(f"hybrid_impedance.explore needs ipywidgets ({err}): pip install -e "
+                      '".[explore]"') from None
 
 from ...experiments.engines import run_with
 from ...experiments.scenario import Scenario
