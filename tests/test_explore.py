@@ -186,6 +186,22 @@ def test_a_change_applies_to_the_comparison_where_the_field_is_there():
     assert main.simulation.duration == other.simulation.duration == 0.5
 
 
+@pytest.mark.parametrize("options, words", [
+    ({"horizon": 0.0}, "horizon must be a number of seconds > 0, got 0.0"),
+    ({"horizon": "3"}, "horizon must be a number of seconds > 0, got '3'"),
+    ({"horizon": float("nan")}, "horizon must be a number of seconds > 0, got nan"),
+    ({"compare": 42}, "explore takes a Scenario, a ScenarioSpec, a catalogue name .* got int"),
+    ({"compare": "nope"}, "unknown catalogue scenario 'nope'; known: \\['thesis', 'wall'\\]"),
+    ({"parameters": []}, "parameters is empty: name at least one"),
+    ({"parameters": "payload_mass"}, "parameters must be a list of dotted names or a dict"),
+])
+def test_a_bad_option_is_refused_in_one_line(options, words):
+    arguments = {"parameters": ["payload_mass"], **options}
+    with pytest.raises(ParameterError, match=words) as err:
+        Session(THESIS, **arguments)
+    one_line(err)
+
+
 def test_a_baseline_cannot_be_compared_to_its_constant_law():
     from hybrid_impedance.control.baselines import CartesianImpedanceParams
 

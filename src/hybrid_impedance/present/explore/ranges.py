@@ -197,7 +197,7 @@ def derived_range(declared: Declaration, value: Any) -> Range:
     if literal is not None:
         return Range("choice", choices=get_args(literal))
     if isinstance(value, int) and int in options:
-        return Range("integer", max(0, value // 2) if value > 0 else 0, max(10, 2 * value))
+        return Range("integer", max(0, value // 2), max(10, 2 * value))
     if not isinstance(value, (int, float)) or not math.isfinite(value):
         raise ParameterError(f"a slider shows one number or a flag, and this parameter is "
                              f"{value!r}; name one entry of it (e.g. 'controller.c1[2]')")
