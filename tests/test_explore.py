@@ -342,6 +342,22 @@ def test_the_full_length_button_runs_the_whole_scenario():
         made.close()
 
 
+def test_a_run_of_a_scenario_seen_recently_is_shown_again_without_running():
+    """η along x does not apply to the constant law: its run is the one before; dragging c̄_2
+    back to a value it had shows both runs of then."""
+    made = explore("thesis", ["controller.variable_c2.eta[0]", "controller.c2_bar[2]"],
+                   horizon=0.5)
+    try:
+        assert made.wait().reused == []
+        eta = made.set("controller.variable_c2.eta[0]", 50.0)
+        assert eta.reused == ["comparison"]
+        assert made.set("controller.c2_bar[2]", 30.0).reused == []
+        back = made.set("controller.c2_bar[2]", 20.0)
+        assert back.reused == ["explored", "comparison"] and back.figures == eta.figures
+    finally:
+        made.close()
+
+
 def test_explore_is_a_package_name():
     import hybrid_impedance
 

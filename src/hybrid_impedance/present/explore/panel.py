@@ -16,6 +16,7 @@ code, the benchmark); :attr:`Panel.timings` tell where the last redraw's time we
 from __future__ import annotations
 
 import html
+import json
 import math
 import threading
 import time
@@ -42,7 +43,11 @@ from .ranges import Range
 from .runner import LatestRunner
 from .session import Explored, Session
 
-__all__ = ["Panel", "Redraw", "explore"]
+__all__ = ["RECENT", "Panel", "Redraw", "explore"]
+
+RECENT = 8
+"""Finished runs a panel keeps, each by its scenario, to show again without running (a 3 s
+thesis run holds about 1 MB)."""
 
 
 @dataclass
@@ -59,6 +64,9 @@ class Redraw:
     timings : seconds spent in each stage: ``build`` (setting the parameters), ``run`` (both
         runs, in parallel), ``metrics``, ``plot`` (the SVG and the table), ``viewer``.
     duration : the simulated time of the runs, s.
+    reused : the roles whose run was not made again: the same scenario ran in one of the last
+        :data:`RECENT` changes (a change that does not apply to the comparison, a slider
+        dragged back).
     shown : when the plot and the table were on show (``time.perf_counter()``, s), or None for
         a refused change (nothing redrawn).
     """
@@ -70,6 +78,7 @@ class Redraw:
     timings: dict[str, float] = field(default_factory=dict)
     duration: float = 0.0
     shown: float | None = None
+    reused: list[str] = field(default_factory=list)
 
 
 def _run_cached(scenario: Scenario, engine: str) -> SimulationResult:
@@ -140,6 +149,8 @@ class Panel:
             self._start_viewer()
         self._results: dict[str, SimulationResult] = {}
         """The runs of the last good redraw (drawn faintly after the next change)."""
+        self._recent: dict[str, SimulationResult] = {}
+        """The last :data:`RECENT` finished runs, by their scenario (its JSON)."""
         self._good: Redraw | None = None
         self._lock = threading.Lock()
         self.redraws = 0
@@ -263,12 +274,20 @@ class Panel:
         """Run the scenarios in parallel (the compiled engine releases the GIL); a diverged
         run's samples up to then are kept and its message is the redraw's error."""
         mark = time.perf_counter()
-        futures = {role: self._pool.submit(_run_cached, s, self.engine)
-                   for role, s in scenarios.items() if s is not None}
+        keys = {role: json.dumps(s.to_dict(), sort_keys=True)
+                for role, s in scenarios.items() if s is not None}
+        futures = {role: self._pool.submit(_run_cached, scenarios[role], self.engine)
+                   for role, key in keys.items() if key not in self._recent}
         results: dict[str, SimulationResult] = {}
-        for role, future in futures.items():
+        for role, key in keys.items():
+            if role not in futures:
+                results[role] = self._recent[key]
+                redraw.reused.append(role)
+                continue
             try:
-                results[role] = future.result()
+                results[role] = self._recent[key] = futures[role].result()
+                while len(self._recent) > RECENT:
+                    self._recent.pop(next(iter(self._recent)))
             except SimulationDiverged as err:
                 results[role] = err.result
                 redraw.error = f"{self.labels[role]}: {err}"
