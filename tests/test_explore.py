@@ -256,6 +256,20 @@ def test_the_plot_redraws_and_keeps_the_run_before_the_change_faint(panel):
     assert "before the change" in panel.table_view.value
 
 
+def test_a_drag_runs_its_last_value_and_does_not_queue_a_run_per_value(panel):
+    """Twenty values sent as a drag sends them (no wait between): the panel serves the last
+    one, having run far fewer than twenty."""
+    before = panel.redraws
+    slider = panel.sliders["obstacles[0].stiffness"]
+    values = np.linspace(5_000.0, 15_000.0, 20)
+    for value in values:
+        slider.value = float(value)
+    last = panel.wait()
+    assert last.values["obstacles[0].stiffness"] == values[-1]
+    assert panel.redraws - before <= 5
+    panel.set("obstacles[0].stiffness", 10_000.0)
+
+
 def test_a_value_outside_the_slider_is_refused_and_the_panel_keeps_working(panel):
     before = panel.redraws
     with pytest.raises(ParameterError, match=r"controller.c2_bar\[2\] = 1000.0 is outside the "
