@@ -132,7 +132,7 @@ def test_help_states_the_defaults_without_markup_and_loads_nothing_heavy():
 
 
 def test_the_sweep_help_states_the_studys_default_bound():
-    from hybrid_impedance.experiments.sweep.study import MAX_POINTS
+    from hybrid_impedance.experiments.sweep.study_file import MAX_POINTS
     from hybrid_impedance.present.cli import sweep
 
     assert sweep.MAX_POINTS == MAX_POINTS
@@ -177,9 +177,9 @@ def test_a_refused_run_leaves_no_folder_behind(tmp_path, capsys):
 def test_a_diverged_run_writes_what_it_has_and_says_so(tmp_path, capsys, monkeypatch):
     import dataclasses
 
-    from hybrid_impedance.experiments import catalogue
+    from hybrid_impedance.experiments import scenarios
 
-    thesis = catalogue.thesis
+    thesis = scenarios.thesis
 
     def fragile(variable_c2: bool = True, **options):
         """The thesis scenario with a joint-speed bound its variable run exceeds at once."""
@@ -189,7 +189,7 @@ def test_a_diverged_run_writes_what_it_has_and_says_so(tmp_path, capsys, monkeyp
         return scenario.replace(simulation=dataclasses.replace(scenario.simulation,
                                                                max_joint_speed=0.5))
 
-    monkeypatch.setattr(catalogue, "thesis", fragile)
+    monkeypatch.setattr(scenarios, "thesis", fragile)
     out = tmp_path / "fragile"
     assert main(["run", "thesis", "--duration", "0.3", "--out", str(out), "--no-plots"]) == 1
     err = capsys.readouterr().err

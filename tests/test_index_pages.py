@@ -153,7 +153,7 @@ def test_a_figure_label_has_its_declared_unit_or_none(figure, shown):
 
 
 def test_every_declared_unit_is_a_figure_of_summary():
-    from hybrid_impedance.experiments import catalogue
+    from hybrid_impedance.experiments import scenarios
 
-    figures = metrics.summary(catalogue.thesis(duration=0.02).run())
+    figures = metrics.summary(scenarios.thesis(duration=0.02).run())
     assert set(metrics.UNITS) <= set(figures)

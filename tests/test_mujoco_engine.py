@@ -21,8 +21,8 @@ import pytest
 
 import hybrid_impedance as hi
 from hybrid_impedance.analysis import metrics
-from hybrid_impedance.experiments.catalogue import thesis, wall
 from hybrid_impedance.experiments.compare import MUJOCO_PHYSICS_DT
+from hybrid_impedance.experiments.scenarios import thesis, wall
 from hybrid_impedance.experiments.sweep import set_parameters
 from hybrid_impedance.experiments.trajectory import CosineTrajectory
 from hybrid_impedance.plant.contact import FACE_NAMES, BoxObstacle

@@ -31,7 +31,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from hybrid_impedance import ParameterError, Scenario, scenarios
-from hybrid_impedance.experiments.catalogue import thesis, wall
+from hybrid_impedance.experiments.scenarios import thesis, wall
 from hybrid_impedance.experiments.tune.scenario_file import (
     ScenarioSpec,
     load_scenario_file,

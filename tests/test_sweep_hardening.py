@@ -18,7 +18,7 @@ import pytest
 from sweep_helpers import CountingExecutor
 
 from hybrid_impedance import ParameterError, scenarios
-from hybrid_impedance.experiments.sweep import study as study_module
+from hybrid_impedance.experiments.sweep import study_file as study_module
 from hybrid_impedance.experiments.sweep.lock import LOCK
 from hybrid_impedance.experiments.sweep.records import REJECTED, load_checkpoint, record_problem
 from hybrid_impedance.experiments.sweep.runner import CHECKPOINT, CheckpointWarning

@@ -253,7 +253,7 @@ def test_robots_are_built_once_per_process_inside_cached_loads(tmp_path):
 
 
 def test_the_shipped_tuning_files_share_their_budget_runs_and_objectives():
-    from hybrid_impedance.experiments.tune.study import _base_values
+    from hybrid_impedance.experiments.tune.tuner import _base_values
 
     studies = Path(__file__).resolve().parents[1] / "studies"
     aware, cartesian = (tune.load_tuning_file(studies / name, ["base.duration=0.2"])

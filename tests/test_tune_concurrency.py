@@ -41,7 +41,7 @@ reduce = "norm"
 TUNER = r"""
 import sys, time
 from hybrid_impedance import tune
-from hybrid_impedance.experiments.tune import study   # imported before the start time
+from hybrid_impedance.experiments.tune import tuner   # imported before the start time
 import optuna
 
 file, out, trials, storage, start, heartbeat, workers, pause = sys.argv[1:9]

@@ -14,7 +14,7 @@ import pytest
 
 from hybrid_impedance.analysis.metrics import summary
 from hybrid_impedance.experiments.arms import check_wall_survey, wall_arms, wall_fit
-from hybrid_impedance.experiments.catalogue import wall
+from hybrid_impedance.experiments.scenarios import wall
 from hybrid_impedance.model.errors import RobotModelError
 from hybrid_impedance.present.cli import main
 
@@ -50,8 +50,8 @@ def test_an_arm_whose_reference_pose_cannot_reach_climbs_to_one_that_can():
     """panda_collision's reference pose stands upright and tiago_pro's reaches far out: the
     table 3 cm below the tool is out of reach there, so wall() takes a later start pose of
     START_POSES, from which it reaches and the arm fits."""
-    from hybrid_impedance.experiments.catalogue import _circle_points, _layout
     from hybrid_impedance.experiments.placement import check_reach, working_configuration
+    from hybrid_impedance.experiments.scenarios import _circle_points, _layout
     from hybrid_impedance.model.robot import Robot
 
     for name in ("panda_collision", "tiago_pro"):

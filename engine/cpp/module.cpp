@@ -29,7 +29,7 @@
 #include <variant>
 #include <vector>
 
-#include "bindings.hpp"
+#include "loop_config.hpp"
 #include "closed_loop.hpp"
 
 namespace nb = nanobind;

@@ -25,7 +25,7 @@
 #include <vector>
 
 #include "arm.hpp"
-#include "bindings.hpp"
+#include "loop_config.hpp"
 #include "closed_loop.hpp"
 #include "contact.hpp"
 #include "sensors.hpp"

@@ -1,6 +1,7 @@
-"""Named scenarios (a public alias of :mod:`hybrid_impedance.experiments.catalogue`)."""
+"""Named scenarios (a public alias of :mod:`hybrid_impedance.experiments.scenarios`)."""
 
-from .experiments.catalogue import (
+from .experiments.placement import working_configuration
+from .experiments.scenarios import (
     ROTATIONAL_GAINS,
     THESIS_IMPEDANCE,
     THESIS_INERTIA_ESTIMATE,
@@ -12,7 +13,6 @@ from .experiments.catalogue import (
     thesis_obstacles,
     wall,
 )
-from .experiments.placement import working_configuration
 from .experiments.seed_figures import SEED_FIGURES
 
 __all__ = ["ROTATIONAL_GAINS", "SEED_FIGURES", "THESIS_IMPEDANCE", "THESIS_INERTIA_ESTIMATE",

@@ -1,4 +1,4 @@
-"""Whether the wall scenario (:func:`~hybrid_impedance.experiments.catalogue.wall`) fits an arm,
+"""Whether the wall scenario (:func:`~hybrid_impedance.experiments.scenarios.wall`) fits an arm,
 with and without ``pose``: one check, :func:`wall_fit`, that ``hybrid-impedance robots``,
 ``run wall`` and every other caller of :func:`wall` rely on.
 
@@ -9,8 +9,8 @@ table from the start pose: :func:`~hybrid_impedance.experiments.placement.check_
 variable and with the constant c_2, do not diverge, touch the table and the wall on their
 intended faces only, and saturate no step. The static part is checked by :func:`wall` itself
 on every call; the runs take a few seconds per arm, so :func:`wall_arm_survey` runs them once
-for every fixed-base robot of example-robot-data and ``scripts/wall_arms.py`` ships the answer
-as the package's ``data/wall_arms.json``, which ``wall_survey.check_wall_survey`` (called by
+for every fixed-base robot of example-robot-data and ``scripts/write_wall_survey.py`` ships the
+answer as the package's ``data/wall_arms.json``, which ``wall_survey.check_wall_survey`` (called by
 :func:`wall`) and ``hybrid-impedance robots`` read without loading a robot.
 """
 
@@ -23,7 +23,7 @@ from typing import Any
 from ..analysis.metrics import summary
 from ..model.errors import HybridImpedanceError, one_line
 from ..plant.simulation import SimulationDiverged
-from .catalogue import wall
+from .scenarios import wall
 from .wall_survey import WALL_ARMS_FILE, Verdict, check_wall_survey, surveying, wall_arms
 
 __all__ = ["WALL_ARMS_FILE", "check_wall_survey", "fixed_base_names", "wall_arm_survey",

@@ -38,9 +38,9 @@ from ..model.validation import positive_scalar
 from ..plant.mujoco import MujocoSettings
 from ..plant.sensors import SensorParams
 from ..plant.simulation import SimulationDiverged, SimulationParams, SimulationResult
-from .catalogue import THESIS_IMPEDANCE, thesis, thesis_controller
 from .engines import choose, execute
 from .scenario import Scenario
+from .scenarios import THESIS_IMPEDANCE, thesis, thesis_controller
 from .trajectory import CosineTrajectory
 
 __all__ = ["Outcome", "run_comparison", "vary_controller", "joint_space_controllers",

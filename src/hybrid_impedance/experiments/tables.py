@@ -16,8 +16,8 @@ import numpy as np
 from ..analysis import metrics
 from ..plant.contact import FACE_NAMES
 from ..plant.result import SimulationResult
-from .catalogue import elbow_branch
 from .compare import Outcome
+from .scenarios import elbow_branch
 from .sweep.records import flatten
 
 __all__ = ["COMPARISON_PERIOD", "INTENDED_FACES", "joint_space_table", "contact_table",

@@ -1,6 +1,6 @@
 """The shipped verdicts of :func:`~hybrid_impedance.experiments.arms.wall_fit` (whether the
 wall scenario fits each fixed-base example-robot-data arm), as
-:func:`~hybrid_impedance.experiments.catalogue.wall` reads them: apart from ``arms`` so that
+:func:`~hybrid_impedance.experiments.scenarios.wall` reads them: apart from ``arms`` so that
 the scenario and the check that runs it do not import each other."""
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ __all__ = ["WALL_ARMS_FILE", "Verdict", "check_wall_survey", "surveying", "wall_
 
 WALL_ARMS_FILE = Path(__file__).resolve().parents[1] / "data" / "wall_arms.json"
 """The shipped answer of :func:`~hybrid_impedance.experiments.arms.wall_arm_survey`
-(``scripts/wall_arms.py`` writes it)."""
+(``scripts/write_wall_survey.py`` writes it)."""
 
 Verdict = dict[str, Any] | None
 """None if the scenario fits; else ``{"reason": one line, "run": True if a run found it}``."""

@@ -10,7 +10,7 @@ so.
 
 With ``contact_aware=True`` (``--contact-aware``) the "variable" run (saved, plotted and
 replayed as "contact-aware") is the contact-aware configuration
-(:func:`~hybrid_impedance.experiments.catalogue.contact_aware_options`), so
+(:func:`~hybrid_impedance.experiments.scenarios.contact_aware_options`), so
 ``impact_ratio_z`` is contact-aware / constant; the seed's literal variable law runs too, for
 ``first_contact.png`` (F_z, ż, s_z and K_d,z around the first contact of the three laws) and
 the ``literal_variable`` and ``impact_ratio_z_literal`` entries of ``metrics.json``.
@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from ..analysis import metrics
-from ..experiments import catalogue
+from ..experiments import scenarios
 from ..experiments.scenario import Scenario
 from ..experiments.seed_figures import SEED_FIGURES
 from ..model.errors import HybridImpedanceError
@@ -303,7 +303,7 @@ def run_thesis(out: str | Path, duration: float = 10.0, blend: float = 0.0, seed
     and constant c_2; returns the report and the table with the seed's figures alongside.
     ``write_plots``, ``write_replay``: see :func:`run_pair`."""
     def scenario(kind: str, aware: bool = False) -> Scenario:
-        return catalogue.thesis(kind == "variable", blend=blend, duration=duration, seed=seed,
+        return scenarios.thesis(kind == "variable", blend=blend, duration=duration, seed=seed,
                                 contact_aware=aware)
 
     pair = {kind: scenario(kind, contact_aware and kind == "variable") for kind in PAIR}
@@ -315,7 +315,7 @@ def run_thesis(out: str | Path, duration: float = 10.0, blend: float = 0.0, seed
     def extra(runs: dict[str, SimulationResult], figures: dict[str, Any]) -> None:
         results.update(runs)
         for kind, r in runs.items():
-            branches[kind] = figures[kind]["elbow_branch"] = catalogue.elbow_branch(r.q[-1])
+            branches[kind] = figures[kind]["elbow_branch"] = scenarios.elbow_branch(r.q[-1])
         figures["scenario"] = {"duration": duration, "blend": blend, "seed": seed}
         if contact_aware:
             figures["scenario"]["contact_aware"] = True
@@ -337,12 +337,12 @@ def run_wall(out: str | Path, robot: str = "panda", duration: float = 5.0, seed:
              engine: str = "python",
              contact_aware: bool = False, write_plots: bool = True,
              write_replay: bool = True) -> tuple[PairReport, str]:
-    """"Push against a wall" (:func:`~hybrid_impedance.experiments.catalogue.wall`) on any
+    """"Push against a wall" (:func:`~hybrid_impedance.experiments.scenarios.wall`) on any
     fixed-base arm, variable (or, with ``contact_aware``, contact-aware) and constant c_2;
     returns the report and its table. ``write_plots``, ``write_replay``: see
     :func:`run_pair`."""
     def scenario(kind: str, aware: bool = False) -> Scenario:
-        return catalogue.wall(robot, ee_frame=ee_frame, locked_joints=locked_joints,
+        return scenarios.wall(robot, ee_frame=ee_frame, locked_joints=locked_joints,
                               variable_c2=kind == "variable", duration=duration, seed=seed,
                               payload=payload, pose=pose, contact_aware=aware)
 

@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from ..experiments.sweep.study import Study
+from ..experiments.sweep.study_file import Study
 from ..model.files import atomic_write
 
 __all__ = ["SEEDS", "Panel", "aggregate", "axis_label", "format_summary", "panels", "plot",

@@ -17,7 +17,8 @@
 * :mod:`~hybrid_impedance.experiments.sweep.parameters`: dotted names
   (``obstacles[0].stiffness``) and
   aliases (``seed``, ``duration``, ``variable_c2``), set with validation;
-* :mod:`~hybrid_impedance.experiments.sweep.study`: :class:`Sweep`, :class:`Study`, the TOML format;
+* :mod:`~hybrid_impedance.experiments.sweep.study_file`: :class:`Sweep`, :class:`Study`, the TOML
+  format;
 * :mod:`~hybrid_impedance.experiments.sweep.runner`: :func:`run_study`, executors, resuming;
 * :mod:`~hybrid_impedance.experiments.sweep.workers`: the default process pool, whose workers
   never outlive the sweep;
@@ -37,7 +38,7 @@ from .runner import (
     process_pool,
     run_study,
 )
-from .study import Choice, Integers, LogUniform, Study, Sweep, Uniform, load_study
+from .study_file import Choice, Integers, LogUniform, Study, Sweep, Uniform, load_study
 
 __all__ = ["ALIASES", "CheckpointWarning", "Choice", "FailedPointsWarning", "Integers",
            "LogUniform", "Study", "Sweep", "SweepOutcome", "Uniform", "evaluate", "get_parameter",

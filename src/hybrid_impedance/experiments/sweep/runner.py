@@ -58,7 +58,7 @@ from .records import (
     load_checkpoint,
     write_table,
 )
-from .study import Point, Study
+from .study_file import Point, Study
 from .workers import available_cores, check_workers, owned_pool, process_pool, refuse_unguarded_main
 
 __all__ = ["CheckpointWarning", "FailedPointsWarning", "SweepOutcome", "available_cores",

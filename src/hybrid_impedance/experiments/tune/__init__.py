@@ -17,7 +17,7 @@ noise and payload, resumable, on one machine or many.
   ``metrics.summary``) and constraints;
 * :mod:`~hybrid_impedance.experiments.tune.trial`: the robust trial over seeds and payloads,
   pruned at the first divergence, with the robot models built once per process;
-* :mod:`~hybrid_impedance.experiments.tune.study`: the ask-and-tell runner, storage, resuming,
+* :mod:`~hybrid_impedance.experiments.tune.tuner`: the ask-and-tell runner, storage, resuming,
   local processes or Dask;
 * :mod:`~hybrid_impedance.experiments.tune.outputs`: the selection rule, ``best.toml``, the
   plots and ``trials.csv``.
@@ -29,8 +29,8 @@ from .objectives import Constraints, Objective
 from .outputs import RULE, choose_trial, pareto_front
 from .scenario_file import ScenarioSpec, load_scenario_file, write_scenario_file
 from .space import Parameter, SearchSpace
-from .study import STORAGE, TuneOutcome, TuneProgress, tune
 from .trial import TrialJob, evaluate_trial
+from .tuner import STORAGE, TuneOutcome, TuneProgress, tune
 from .tuning_file import Robust, RunSpec, TuningFile, load_tuning_file, override
 
 __all__ = ["Constraints", "Objective", "Parameter", "RULE", "Robust", "RunSpec", "STORAGE",

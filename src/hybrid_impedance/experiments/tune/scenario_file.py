@@ -40,7 +40,7 @@ from ...model.files import atomic_write
 from ...model.serialization import checked_call, read_arguments
 from ..scenario import Scenario
 from ..sweep.parameters import Resolved, covers, resolve, set_parameters
-from ..sweep.study import NAMED_SCENARIOS
+from ..sweep.study_file import NAMED_SCENARIOS
 from .checks import dotted
 
 __all__ = ["ScenarioSpec", "load_scenario_file", "read_toml", "toml_value", "write_scenario_file"]

@@ -27,7 +27,7 @@ __all__ = ["scheduler_client", "SCHEDULER_TIMEOUT", "positive_count", "positive_
 
 _PACKAGE = Path(__file__).resolve().parents[2]
 WALL_ARMS_FILE = _PACKAGE / "data" / "wall_arms.json"
-"""Whether the wall scenario fits each example-robot-data arm (``scripts/wall_arms.py``)."""
+"""Whether the wall scenario fits each example-robot-data arm (``scripts/write_wall_survey.py``)."""
 
 
 _DECIMAL = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
@@ -124,8 +124,8 @@ def wall_arms() -> dict[str, dict[str, dict[str, Any] | None]]:
     """``{name: {"position": verdict, "pose": verdict}}``: every fixed-base example-robot-data
     arm and whether the wall scenario fits it (None: it does; else ``{"reason": ..., "run":
     ...}``), as :func:`~hybrid_impedance.experiments.arms.wall_fit` found and
-    ``scripts/wall_arms.py`` shipped it. Read here, not through ``experiments.arms``, so that a
-    refused ``--robot`` costs no heavy import."""
+    ``scripts/write_wall_survey.py`` shipped it. Read here, not through ``experiments.arms``, so
+    that a refused ``--robot`` costs no heavy import."""
     arms: dict[str, dict[str, dict[str, Any] | None]] = json.loads(
         read_input(WALL_ARMS_FILE, JSON))["arms"]
     return arms

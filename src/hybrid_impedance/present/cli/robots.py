@@ -6,7 +6,7 @@ the wall scenario fits (``run wall --robot NAME``), with and without ``--pose``,
 divergence, every contact on its intended face, no saturated step, with either c_2 law), the
 same check that makes ``wall()`` refuse an arm; its answers for every fixed-base arm of
 example-robot-data ship with the package (``data/wall_arms.json``, written by
-``scripts/wall_arms.py``), so this answers without loading a robot. The bundled arms and any
+``scripts/write_wall_survey.py``), so this answers without loading a robot. The bundled arms and any
 URDF file of a fixed-base arm are accepted by ``--robot`` too.
 """
 

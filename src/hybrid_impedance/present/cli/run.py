@@ -160,7 +160,7 @@ def _run_file(args: argparse.Namespace) -> int:
     on the same scenario (same arm, seed, payload and duration), with the files ``run wall``
     writes: ``variable.npz`` and ``constant.npz``, the runs labelled by the file's name and
     "constant c_2" in the plots, the replay and ``index.html`` (with the table printed here)."""
-    from ...experiments.sweep.study import NAMED_SCENARIOS
+    from ...experiments.sweep.study_file import NAMED_SCENARIOS
     from ...experiments.tune.scenario_file import load_scenario_file
     from ...model.serialization import checked_call
     from ..reports import Progress, run_pair, wall_table

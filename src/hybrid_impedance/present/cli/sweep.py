@@ -1,7 +1,7 @@
 """``hybrid-impedance sweep STUDY.toml --out DIR [--workers N | --scheduler ADDRESS]
 [--max-points N] [--fresh]``.
 
-Runs a study file (format: :mod:`hybrid_impedance.experiments.sweep.study`) on a local process
+Runs a study file (format: :mod:`hybrid_impedance.experiments.sweep.study_file`) on a local process
 pool or a Dask cluster, resuming from the runs already in DIR, and writes ``results.csv``,
 ``results.parquet``, ``runs.jsonl``, ``summary.csv`` and one PNG per swept parameter into DIR.
 A point that fails is recorded with its error. The exit status is 0 once the sweep is complete
@@ -34,7 +34,7 @@ from ._common import cli_words, positive_count, scheduler_client
 __all__ = ["add_parser", "run"]
 
 MAX_POINTS = 100_000
-"""The default bound on a study's points (``experiments.sweep.study.MAX_POINTS``, kept here
+"""The default bound on a study's points (``experiments.sweep.study_file.MAX_POINTS``, kept here
 so that ``--help`` does not import the sweep machinery; a test holds them equal)."""
 
 

@@ -27,7 +27,7 @@ from ._common import check_robot, positive_count, scheduler_client
 
 if TYPE_CHECKING:                 # the tuner loads in run(): --help stays light
     from ...experiments.tune import TuningFile
-    from ...experiments.tune.study import TuneOutcome, TuneProgress
+    from ...experiments.tune.tuner import TuneOutcome, TuneProgress
 
 __all__ = ["add_parser", "run"]
 

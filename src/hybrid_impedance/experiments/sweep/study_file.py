@@ -71,7 +71,7 @@ from ...model.errors import ParameterError
 from ...model.files import JSON, read_input, read_toml
 from ...model.resources import EXPANSION, check_work
 from ...model.serialization import checked_call
-from .. import catalogue
+from .. import scenarios
 from ..scenario import Scenario
 from .parameters import distinct, set_parameters
 from .records import scenario_hash
@@ -79,8 +79,8 @@ from .records import scenario_hash
 __all__ = ["Choice", "Distribution", "Integers", "LogUniform", "MAX_POINTS", "NAMED_SCENARIOS",
            "Point", "Study", "Sweep", "Uniform", "load_study"]
 
-NAMED_SCENARIOS: dict[str, Callable[..., Scenario]] = {"thesis": catalogue.thesis,
-                                                       "wall": catalogue.wall}
+NAMED_SCENARIOS: dict[str, Callable[..., Scenario]] = {"thesis": scenarios.thesis,
+                                                       "wall": scenarios.wall}
 """Base scenarios a TOML study can name (``[base] scenario = "thesis"``)."""
 
 MAX_POINTS = 100_000

@@ -2,7 +2,7 @@
 fixed-base example-robot-data arm, with and without --pose, and why not
 (:func:`hybrid_impedance.experiments.arms.wall_fit`; ``hybrid-impedance robots`` and ``wall()``
 read it). Run it again after an example-robot-data upgrade or a change to the wall scenario:
-``python scripts/wall_arms.py`` (about a minute with the compiled engine)."""
+``python scripts/write_wall_survey.py`` (about a minute with the compiled engine)."""
 
 import json
 import sys
