@@ -341,13 +341,32 @@ def _cycles(graph: dict[tuple[str, ...], set[tuple[str, ...]]]) -> list[list[str
     return found
 
 
+def _without_functions(path: Path) -> str:
+    """The source of ``path`` without its function bodies: what runs when it is imported."""
+    class Drop(ast.NodeTransformer):
+        def visit_FunctionDef(self, node: ast.FunctionDef) -> None:
+            return None
+
+    return ast.unparse(Drop().visit(ast.parse(path.read_text())))
+
+
+CLOSES_A_CYCLE = {(("experiments", "scenario"), ("experiments", "engines"))}
+"""The imports inside a layer that close a cycle, each inside a function: ``Scenario.run`` is
+``engines.run``, and the engines import the scenario's type."""
+
+
 def test_no_import_cycle_inside_a_layer():
     """No module of a layer imports, directly or through others of its layer, a module that
-    imports it back (function-level imports count: the scenario does not import the engines
-    that run it)."""
+    imports it back (function-level imports count), but for the named function-level imports
+    of CLOSES_A_CYCLE, which the walk sees."""
     graph = {module: {t for t in _imports(path) if t[0] == module[0] and t != module}
              for module, path in MODULES.items() if module and module[0] in LAYERS}
     assert sum(len(edges) for edges in graph.values()) > 50
+    assert {(a, b) for a, b in CLOSES_A_CYCLE if b in graph[a]} == CLOSES_A_CYCLE
+    assert len(_cycles(graph)) == len(CLOSES_A_CYCLE)
+    for a, b in CLOSES_A_CYCLE:
+        graph[a] = graph[a] - {b}
+        assert b not in _imports(MODULES[a], _without_functions(MODULES[a]))
     assert _cycles(graph) == []
     assert _cycles({("a",): {("b",)}, ("b",): {("c",)}, ("c",): {("a",)}}) == [["a", "b", "c"]]
 

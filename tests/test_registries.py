@@ -1,7 +1,8 @@
 """Registries and caches, each in a fresh interpreter, so that no test passes because another
-test imported something first: the controller and task families after ``import
-hybrid_impedance`` alone, a user's class known exactly once its module is imported, the engines
-listed without importing them, and the type-hint cache following a redefined class."""
+test imported something first: every shipped controller, task and trajectory known by its
+family's first look-up (and nothing of them imported by ``import hybrid_impedance``), a user's
+class known exactly once its module is imported, the engines listed without importing them,
+and the type-hint cache following a redefined class."""
 
 from __future__ import annotations
 
@@ -25,20 +26,46 @@ def _fresh(code: str, tmp_path: Path) -> dict:
     return json.loads(done.stdout.splitlines()[-1])
 
 
-def test_import_alone_registers_every_shipped_controller_and_task(tmp_path):
+def test_a_familys_first_look_up_registers_every_shipped_member(tmp_path):
     found = _fresh("""
         import json, sys
-        import hybrid_impedance
+        import hybrid_impedance as hi
         from hybrid_impedance.model.serialization import registered
-        print(json.dumps({"controller": sorted(registered("controller")),
-                          "task": sorted(registered("task")),
+        light = sorted(m for m in sys.modules if m.startswith("hybrid_impedance.control"))
+        print(json.dumps({"light": light,
+                          "controller": sorted(registered(hi.ControllerParams.family)),
+                          "task": sorted(registered(hi.TaskSpec.family)),
+                          "trajectory": sorted(registered(hi.TrajectorySpec.family)),
                           "mujoco": "mujoco" in sys.modules,
                           "engine": "hybrid_impedance_engine" in sys.modules}))
         """, tmp_path)
-    assert found == {"controller": ["absmc-pid", "cartesian-impedance", "computed-torque",
+    assert found == {"light": [],
+                     "controller": ["absmc-pid", "cartesian-impedance", "computed-torque",
                                     "iadsc", "operational-space", "yang"],
                      "task": ["ee-pose", "ee-position", "joints"],
+                     "trajectory": ["blended", "cosine"],
                      "mujoco": False, "engine": False}
+
+
+def test_each_familys_base_names_every_module_that_defines_a_member(tmp_path):
+    """The ``shipped=`` table of each family's base is complete: importing every module of
+    the package afterwards registers no member its first look-up had not."""
+    found = _fresh("""
+        import importlib, json, pkgutil
+        import hybrid_impedance as hi
+        from hybrid_impedance.model.serialization import registered
+        families = [hi.ControllerParams.family, hi.TaskSpec.family, hi.TrajectorySpec.family]
+        first = {f: sorted(registered(f)) for f in families}
+        for module in pkgutil.walk_packages(hi.__path__, "hybrid_impedance."):
+            if module.name not in ("hybrid_impedance.__main__",
+                                   "hybrid_impedance.plant.mujoco.simulator",
+                                   "hybrid_impedance.experiments.mujoco_engine"):
+                importlib.import_module(module.name)
+        print(json.dumps({"first": first,
+                          "after": {f: sorted(registered(f)) for f in families}}))
+        """, tmp_path)
+    assert found["first"] == found["after"]
+    assert len(found["first"]["controller"]) == 6
 
 
 def test_a_users_controller_is_known_once_its_module_is_imported(tmp_path):

@@ -6,19 +6,16 @@ The package is layered (ARCHITECTURE.md): ``model`` < ``control``, ``plant`` < `
 entry points.
 
 They are imported on first use (PEP 562), so that ``import hybrid_impedance.<module>`` (the
-command line above all) loads only what that module needs. Importing the package still makes
-every shipped controller, task and trajectory class known by its type tag: the first look-up
-of a tag (:func:`~hybrid_impedance.model.serialization.registered`, ``Scenario.from_dict``)
-imports the modules that define them (:data:`SHIPPED`), so any saved scenario rebuilds in a
-fresh interpreter, whatever was imported before.
+command line above all) loads only what that module needs. A family's first look-up of a type
+tag imports the modules its base names (``shipped=``,
+:mod:`~hybrid_impedance.model.serialization`), so any saved scenario rebuilds in a fresh
+interpreter, whatever was imported before.
 """
 
 from __future__ import annotations
 
 import importlib
 from typing import TYPE_CHECKING, Any
-
-from .model.lookup import on_first_lookup
 
 if TYPE_CHECKING:
     from .control.absmc_pid import ABSMCPID, ABSMCPIDParams
@@ -99,9 +96,6 @@ __all__ = [
 __version__ = "0.2.0"
 """The package version, the same as ``pyproject.toml``'s (a test holds them equal)."""
 
-SHIPPED = ("control.absmc_pid", "control.baselines", "control.tasks", "experiments.trajectory")
-"""The modules that define the package's own tagged classes (imported on the first look-up)."""
-
 # Where each public name lives: module (relative to the package) -> names.
 _EXPORTS: dict[str, tuple[str, ...]] = {
     "control.absmc_pid": ("ABSMCPID", "ABSMCPIDParams"),
@@ -132,14 +126,6 @@ _EXPORTS: dict[str, tuple[str, ...]] = {
     "plant.simulation": ("SimulationDiverged", "SimulationParams", "Simulator"),
 }
 _HOME = {name: module for module, names in _EXPORTS.items() for name in names}
-
-
-def _import_shipped() -> None:
-    for module in SHIPPED:
-        importlib.import_module(f".{module}", __name__)
-
-
-on_first_lookup(_import_shipped)
 
 
 def __getattr__(name: str) -> Any:

@@ -130,7 +130,7 @@ def _checks(cls: type) -> dict[str, Check]:
 
 
 @dataclass(frozen=True)
-class ControllerParams(Tagged, family="controller"):
+class ControllerParams(Tagged, family="controller", shipped=("absmc_pid", "baselines")):
     """Base of every controller's parameters (a frozen dataclass with a type tag).
 
     Each field is validated (and converted) at construction as its annotation declares (see

@@ -9,11 +9,16 @@ is written into ``result.metadata["engine"]`` (read as ``result.info.engine``), 
 the run, never into a result afterwards.
 
 ``"compiled"`` (:mod:`~hybrid_impedance.experiments.compiled`, the optional extension built from
-the repository's ``engine/``, ``pip install ./engine``) runs ABSMC-PID scenarios in C++.
+the repository's ``engine/``, ``pip install ./engine``) runs every shipped controller in C++, on
+every task it runs on in Python (a user's class runs on Python only).
 ``"mujoco"`` (:mod:`~hybrid_impedance.experiments.mujoco_engine`, with ``pip install -e
 ".[mujoco]"``) runs the same sensors and controller (any controller: it calls the Python one) on
 MuJoCo, set up by ``Scenario.mujoco``; it is another plant, not a faster one, so ``"auto"``
 never picks it.
+
+:meth:`Scenario.run <hybrid_impedance.experiments.scenario.Scenario.run>` is :func:`run`: the
+scenario module imports this one inside that method (this module imports the scenario's type),
+the one import inside the layer that closes a cycle, which ``tests/test_architecture.py`` names.
 """
 
 from __future__ import annotations
@@ -24,10 +29,9 @@ from typing import Protocol
 from ..model.errors import ParameterError, UnsupportedError
 from ..plant.result import SimulationResult
 from ..plant.simulation import ProgressCallback, Viewer
-from .scenario import Scenario, use_runner
+from .scenario import Scenario
 
-__all__ = ["Engine", "PythonEngine", "choose", "engine_names", "execute", "register_engine",
-           "run_with"]
+__all__ = ["Engine", "PythonEngine", "choose", "engine_names", "execute", "register_engine", "run"]
 
 
 class Engine(Protocol):
@@ -142,7 +146,7 @@ def choose(scenario: Scenario, engine: str = "python") -> tuple[Engine, str | No
     return found, None
 
 
-def run_with(scenario: Scenario, engine: str = "python",
+def run(scenario: Scenario, engine: str = "python",
              progress: ProgressCallback | None = None, viewer: Viewer | None = None,
              memory_limit: int | str | None = None) -> SimulationResult:
     """Run ``scenario`` on ``engine`` ("python", a registered engine, or "auto").
@@ -163,9 +167,6 @@ def execute(scenario: Scenario, chosen: Engine, note: str | None,
     """Run ``scenario`` on the engine :func:`choose` gave (with its note), without checking
     it again; the result's metadata (and a divergence's partial result's) names the engine."""
     return chosen.run(scenario, progress, viewer, memory_limit, note)
-
-
-use_runner(run_with)               # Scenario.run calls run_with; scenario.py imports no engine
 
 
 def _compiled() -> Engine:

@@ -6,10 +6,9 @@ written with their type tag, as is the reference (any
 :class:`~hybrid_impedance.experiments.trajectory.TrajectorySpec`), so
 ``Scenario.from_dict(result.metadata["scenario"])`` rebuilds every saved run.
 
-The scenario is data: this module imports no engine. :meth:`Scenario.run` hands the scenario
-to the runner that :mod:`~hybrid_impedance.experiments.engines` installs with
-:func:`use_runner` when it is imported (the experiments package imports it), so the engines
-import the scenario and never the other way round.
+The scenario is data: this module imports no engine at its top. :meth:`Scenario.run` is
+:func:`~hybrid_impedance.experiments.engines.run`, imported inside the method because the
+engines import this module.
 """
 
 from __future__ import annotations
@@ -17,7 +16,7 @@ from __future__ import annotations
 import dataclasses
 import warnings
 from dataclasses import dataclass, field
-from typing import Annotated, Any, Protocol
+from typing import Annotated, Any
 
 import numpy as np
 
@@ -42,25 +41,8 @@ from ..plant.simulation import (
 )
 from .trajectory import BlendedTrajectory, CosineTrajectory, TrajectorySpec
 
-__all__ = ["Scenario", "ScenarioRunner", "use_runner"]
+__all__ = ["Scenario"]
 
-
-class ScenarioRunner(Protocol):
-    """What runs a scenario on a named engine (:func:`~hybrid_impedance.experiments.engines.
-    run_with`)."""
-
-    def __call__(self, scenario: Scenario, engine: str, progress: ProgressCallback | None,
-                 viewer: Viewer | None, memory_limit: int | str | None
-                 ) -> SimulationResult: ...
-
-
-_RUNNER: dict[str, ScenarioRunner] = {}
-"""The runner :meth:`Scenario.run` calls, under the key "run" (set by :func:`use_runner`)."""
-
-
-def use_runner(runner: ScenarioRunner) -> None:
-    """Make ``runner`` the one :meth:`Scenario.run` calls (done by the engines module)."""
-    _RUNNER["run"] = runner
 
 OPTIONAL_SECTIONS = frozenset({"mujoco"})
 """Fields :meth:`Scenario.from_dict` fills with their default when absent."""
@@ -266,8 +248,11 @@ class Scenario:
         """Run the scenario from rest at q0 on ``engine`` ("python", the reference; another
         registered engine; or "auto", the fastest that can run it; see
         :mod:`~hybrid_impedance.experiments.engines`). ``viewer`` and ``memory_limit``: see
-        :meth:`Simulator.run`."""
-        return _RUNNER["run"](self, engine, progress, viewer, memory_limit)
+        :meth:`Simulator.run`. This is :func:`.engines.run` (imported here: the engines
+        module imports this one)."""
+        from .engines import run
+
+        return run(self, engine, progress, viewer, memory_limit)
 
 
 _REQUIRED = frozenset(f.name for f in dataclasses.fields(Scenario) if f.init) - OPTIONAL_SECTIONS

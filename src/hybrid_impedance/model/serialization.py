@@ -8,6 +8,11 @@ an object as ``{"type": tag, **fields}`` and :func:`from_dict` finds the class a
 so a class of a user's own round-trips as soon as the module defining it has been imported.
 Nothing is ever imported by name from a file.
 
+The family's base names the modules that define the package's own members (``shipped=``,
+relative to the base's package): they are imported on the family's first look-up
+(:func:`registered`, and reading a tagged table), so every shipped tag is known whenever one is
+looked up, whatever was imported before, and importing the package stays light.
+
 A family may also stand for a protocol (``stands_for=``): a dataclass field annotated with that
 protocol (``Scenario.reference: Trajectory``) is then rebuilt from the family's tags.
 
@@ -24,6 +29,7 @@ from __future__ import annotations
 import collections.abc
 import dataclasses
 import functools
+import importlib
 import inspect
 import math
 import re
@@ -35,7 +41,6 @@ from typing import Any, ClassVar, Literal, get_args, get_origin, get_type_hints
 import numpy as np
 
 from .errors import ParameterError
-from .lookup import before_lookup
 
 __all__ = ["MAX_DEPTH", "MAX_INT", "MAX_ITEMS", "MAX_TEXT", "Tagged", "check_bounds",
            "checked_call", "describe", "field_hints", "from_dict", "from_tagged", "read_arguments",
@@ -44,6 +49,9 @@ __all__ = ["MAX_DEPTH", "MAX_INT", "MAX_ITEMS", "MAX_TEXT", "Tagged", "check_bou
 _REGISTRY: dict[str, dict[str, type]] = {}
 _PROTOCOLS: dict[Any, str] = {}
 """Protocol → the family whose classes a field annotated with it holds."""
+_SHIPPED: dict[str, tuple[str, tuple[str, ...]]] = {}
+"""Family → (its base's package, the modules there that define the package's own members), until
+the family's first look-up imports them."""
 
 
 class Tagged:
@@ -54,11 +62,12 @@ class Tagged:
 
     def __init_subclass__(cls, *, family: str | None = None, tag: str | None = None,
                           abstract: bool = False, stands_for: Any = None,
-                          **kwargs: Any) -> None:
+                          shipped: tuple[str, ...] = (), **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
         if family is not None:
             cls.family = family
             _REGISTRY.setdefault(family, {})
+            _SHIPPED[family] = (cls.__module__.rpartition(".")[0], shipped)
             if stands_for is not None:
                 _PROTOCOLS[stands_for] = family
             return
@@ -83,9 +92,17 @@ def field_hints(cls: type) -> dict[str, Any]:
     return get_type_hints(cls)
 
 
+def _import_shipped(family: str) -> None:
+    """Import, on the first look-up of ``family``, the modules its base names ``shipped``."""
+    package, modules = _SHIPPED.pop(family, ("", ()))
+    for module in modules:
+        importlib.import_module(f".{module}", package)
+
+
 def registered(family: str) -> dict[str, type]:
-    """Tag → class of every class of ``family`` defined so far (the package's own always)."""
-    before_lookup()
+    """Tag → class of every class of ``family`` defined so far (the package's own always,
+    once the family's base is imported: ``registered(ControllerParams.family)``)."""
+    _import_shipped(family)
     return dict(_REGISTRY.get(family, {}))
 
 
@@ -123,10 +140,10 @@ def resolve_tagged(hint: Any, value: Any) -> type | None:
     ParameterError
         If the tag is missing or unknown.
     """
-    before_lookup()
     family = _family_of(hint)
     if family is None:
         return None
+    _import_shipped(family)
     if not isinstance(value, dict) or "type" not in value:
         raise ParameterError(f"a {family} must be given as a table with a 'type' (one of "
                              f"{sorted(_REGISTRY[family])}), got {value!r:.80}")
