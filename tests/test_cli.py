@@ -139,16 +139,36 @@ def test_the_sweep_help_states_the_studys_default_bound():
 
 
 def test_messages_speak_flags_at_the_command_line():
-    from hybrid_impedance.present.cli._common import cli_words
+    """The command words each keyword argument an error names as its own flag, where it has
+    that option; the library's message says the keyword."""
+    import argparse
 
-    assert cli_words("the compiled engine cannot run 'x': y; use engine='python' (or 'auto', "
-                     "which falls back to it)") == (
+    from hybrid_impedance.model.errors import Argument, ResourceLimitError, UnsupportedError
+    from hybrid_impedance.model.resources import check_memory
+    from hybrid_impedance.plant.simulation import DURATION
+    from hybrid_impedance.present.cli._common import flag_words
+
+    refused = UnsupportedError("the compiled engine cannot run 'x': y; use ",
+                               Argument("engine", "python"), " (or ",
+                               Argument("engine", "auto", "'auto'"),
+                               ", which falls back to it)", field="engine", value="compiled")
+    words = flag_words(argparse.Namespace(engine="compiled", memory_limit=None, duration=None))
+    assert str(refused) == ("the compiled engine cannot run 'x': y; use engine='python' (or "
+                            "'auto', which falls back to it)")
+    assert refused.worded(words) == (
         "the compiled engine cannot run 'x': y; use --engine python (or --engine auto, which "
         "falls back to it)")
-    assert cli_words("a run of 9 s needs about 3 GB; shorten the duration or raise control_dt, "
-                     "or raise the limit with memory_limit") == (
-        "a run of 9 s needs about 3 GB; shorten --duration, or raise the limit with "
-        "--memory-limit")
+    assert (refused.field, refused.value) == ("engine", "compiled")
+    with pytest.raises(ResourceLimitError) as caught:
+        check_memory("a run of 9 s", 3e9, ("shorten ", DURATION, " or raise control_dt"), 1e9)
+    assert caught.value.worded(words) == (
+        "a run of 9 s needs about 2.79 GiB, above the limit of 954 MiB (the given limit); shorten "
+        "--duration or raise control_dt, or raise the limit with HI_MEMORY_LIMIT (e.g. "
+        "HI_MEMORY_LIMIT=8G) or --memory-limit")
+    assert str(caught.value).endswith("; shorten the duration or raise control_dt, or raise "
+                                      "the limit with HI_MEMORY_LIMIT (e.g. HI_MEMORY_LIMIT=8G) "
+                                      "or memory_limit")
+    assert caught.value.worded(flag_words(argparse.Namespace())) == str(caught.value)
 
 
 def test_robots_lists_the_arms_the_wall_scenario_fits(capsys):

@@ -45,7 +45,7 @@ def test_declared_fields_run_at_any_value_and_undeclared_ones_at_their_default()
     assert check(_Outer(vector=(1.0, 2.0), array=np.zeros(3))) is None
     assert check(_Outer(vector=(1.0, 2.5))) == (
         "scenario.vector = (1.0, 2.5): the compiled engine runs this field at its default only "
-        "((1.0, 2.0)); run it on Python (engine='python')")
+        "((1.0, 2.0)); run it on Python")
     assert check(_Outer(array=np.zeros(4))).startswith("scenario.array = array(")
     assert check(_Outer(array=np.eye(1)[0] * np.ones(3))).startswith("scenario.array")
 
@@ -62,7 +62,7 @@ def test_nested_objects_are_checked_in_turn_and_a_class_the_engine_does_not_run_
 
     assert check(_Outer(inner=Mine())) == (
         "scenario.inner is a Mine, which the compiled engine does not run (of its kind it runs "
-        "_Inner only); run it on Python (engine='python')")
+        "_Inner only); run it on Python")
 
 
 def test_a_field_taken_whole_is_not_looked_into():

@@ -327,3 +327,50 @@ def test_a_reference_of_the_wrong_size_is_one_line_naming_it_and_the_task(case, 
 def test_a_fine_reference_of_ones_own_runs(given):
     result = scenarios.thesis(duration=0.01).replace(reference=given()).run()
     np.testing.assert_array_equal(result.task_reference, np.tile([0.2, 0.2, 0.3], (10, 1)))
+
+
+@pytest.mark.parametrize("table, field, value", [
+    ({"simulation": {"duration": "1"}}, "scenario.simulation.duration", "1"),
+    ({"simulation": {"duration": float("nan")}}, "scenario.simulation.duration", None),
+    ({"simulation": {"duration": -1.0}}, "scenario.simulation.duration", -1.0),
+    ({"controller": {"c1": [1.0, -2.0, 3.0]}}, "scenario.controller.c1", [1.0, -2.0, 3.0]),
+    ({"controller": {"c1": "x"}}, "scenario.controller.c1", "x"),
+])
+def test_the_strict_reader_names_the_field_and_value_as_attributes(table, field, value):
+    """The error says the field in its text and carries it (``field``, ``value``), so a front
+    end need not parse the text."""
+    data = scenarios.thesis(duration=0.05).to_dict()
+    for section, entries in table.items():
+        data[section] = {**data[section], **entries}
+    with pytest.raises(hi.ParameterError) as caught:
+        hi.Scenario.from_dict(data)
+    assert caught.value.field == field and str(caught.value).startswith(field)
+    if value is not None:
+        assert caught.value.value == value
+    assert "\n" not in str(caught.value)
+
+
+def test_a_catalogue_argument_error_carries_the_argument():
+    with pytest.raises(hi.ParameterError) as caught:
+        serialization.checked_call(scenarios.thesis, {"durationn": 1.0}, "[scenario]")
+    assert (caught.value.field, caught.value.value) == ("[scenario].durationn", 1.0)
+    with pytest.raises(hi.ParameterError) as caught:
+        scenarios.thesis(duration="1")
+    assert (caught.value.field, caught.value.value) == ("thesis().duration", "1")
+    with pytest.raises(hi.ParameterError, match=r"^the contact-aware options act on the "
+                       r"variable c_2: give variable_c2=True with contact_aware=True$") as caught:
+        scenarios.thesis(False, contact_aware=True)
+    assert (caught.value.field, caught.value.value) == ("variable_c2", False)
+
+
+def test_an_error_crosses_a_process_with_its_parts_and_field():
+    import pickle
+
+    from hybrid_impedance.model.errors import Argument
+
+    sent = hi.UnsupportedError("use ", Argument("engine", "python"), field="engine",
+                               value="compiled")
+    back = pickle.loads(pickle.dumps(sent))
+    assert type(back) is hi.UnsupportedError and str(back) == "use engine='python'"
+    assert (back.field, back.value) == ("engine", "compiled")
+    assert back.worded(lambda a: f"--{a.name} {a.value}") == "use --engine python"

@@ -402,7 +402,7 @@ def test_an_out_that_is_a_file_is_refused_before_a_point_is_built(tmp_path, caps
     assert main(["sweep", str(_grid_study(tmp_path, "seed = [0]")), "--out", str(afile)]) == 1
     assert capsys.readouterr().err.splitlines()[-1] == (
         f"hybrid-impedance sweep: error: --out {afile} is a file, not a folder; give a folder")
-    with pytest.raises(ParameterError, match=r"^out .* is a file, not a folder; give a folder$"):
+    with pytest.raises(ParameterError, match=r"^out='.*' is a file, not a folder; give a folder$"):
         run_study(Study(scenarios.thesis(duration=0.01), (Sweep("s", grid={"seed": [0]}),)),
                   afile, executor=CountingExecutor())
     assert built == []

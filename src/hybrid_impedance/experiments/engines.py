@@ -26,7 +26,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Protocol
 
-from ..model.errors import ParameterError, UnsupportedError
+from ..model.errors import Argument, ParameterError, UnsupportedError
 from ..plant.result import SimulationResult
 from ..plant.simulation import ProgressCallback, Viewer
 from .scenario import Scenario
@@ -125,7 +125,8 @@ def choose(scenario: Scenario, engine: str = "python") -> tuple[Engine, str | No
         raises it, it falls back to Python).
     """
     if not isinstance(engine, str):
-        raise ParameterError(f"engine must be a name, got {engine!r}")
+        raise ParameterError(f"engine must be a name, got {engine!r}", field="engine",
+                             value=engine)
     if engine == "auto":
         reasons = []
         for name in sorted((n for n in _LOADERS if _RANKS[n] > _RANKS["python"]),
@@ -138,11 +139,13 @@ def choose(scenario: Scenario, engine: str = "python") -> tuple[Engine, str | No
         return _ENGINES["python"], ("auto ran python: " + "; ".join(reasons)) if reasons else None
     found = _engine(engine)
     if isinstance(found, str):
-        raise ParameterError(found)
+        raise ParameterError(found, field="engine", value=engine)
     reason = found.unsupported(scenario)
     if reason is not None:
         raise UnsupportedError(f"the {engine} engine cannot run {scenario.name!r}: {reason}; "
-                               "use engine='python' (or 'auto', which falls back to it)")
+                               "use ", Argument("engine", "python"), " (or ",
+                               Argument("engine", "auto", "'auto'"), ", which falls back to it)",
+                               field="engine", value=engine)
     return found, None
 
 

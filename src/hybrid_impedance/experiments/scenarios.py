@@ -36,7 +36,7 @@ from ..control.absmc_pid import ABSMCPIDParams
 from ..control.contact_aware import ApproachShaping, ApproachSurface, ContactSelection
 from ..control.impedance import Impedance, VariableC2
 from ..control.tasks import EndEffectorPose, EndEffectorPosition, TaskSpec
-from ..model.errors import ParameterError, RobotModelError
+from ..model.errors import Argument, ParameterError, RobotModelError
 from ..model.interfaces import FloatArray
 from ..model.robot import Robot
 from ..model.serialization import strict_arguments
@@ -105,6 +105,13 @@ def thesis_controller(variable_c2: bool = True, **overrides: Any) -> ABSMCPIDPar
     return ABSMCPIDParams.from_impedance(THESIS_IMPEDANCE, "larger", **params)
 
 
+def _check_contact_aware(variable_c2: bool, contact_aware: bool) -> None:
+    """Refuse the contact-aware options without the variable c_2 they act on."""
+    if contact_aware and not variable_c2:
+        raise ParameterError("the contact-aware options act on the variable c_2: give ",
+                             Argument("variable_c2", True), " with ",
+                             Argument("contact_aware", True), field="variable_c2", value=False)
+
 @strict_arguments
 def thesis(variable_c2: bool = True, blend: float = 0.0, duration: float = 10.0,
            seed: int = 0, contact_aware: bool = False) -> Scenario:
@@ -120,9 +127,7 @@ def thesis(variable_c2: bool = True, blend: float = 0.0, duration: float = 10.0,
     contact_aware : the variable c_2 with the options of :func:`contact_aware_options`
         (needs ``variable_c2``).
     """
-    if contact_aware and not variable_c2:
-        raise ParameterError("the contact-aware options act on the variable c_2: give "
-                             "variable_c2=True with contact_aware=True")
+    _check_contact_aware(variable_c2, contact_aware)
     kind = ("contact-aware" if contact_aware else "variable") if variable_c2 else "constant"
     obstacles = thesis_obstacles()
     options = contact_aware_options(obstacles) if contact_aware else {}
@@ -206,9 +211,7 @@ def wall(robot: str = "panda", *, ee_frame: str | None = None,
     example-robot-data arm whose default runs diverge, miss a face or saturate
     (:func:`~hybrid_impedance.experiments.wall_survey.check_wall_survey`).
     """
-    if contact_aware and not variable_c2:
-        raise ParameterError("the contact-aware options act on the variable c_2: give "
-                             "variable_c2=True with contact_aware=True")
+    _check_contact_aware(variable_c2, contact_aware)
     check_wall_survey(robot, pose)
     model = Robot.load(robot, ee_frame, locked_joints)
     plant, q0 = _wall_start(model, payload, pose, radius)

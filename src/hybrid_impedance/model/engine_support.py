@@ -119,7 +119,7 @@ def unsupported_value(value: Any, engine: str, classes: Collection[type],
         kind = (f"of its kind it runs {', '.join(sorted(c.__name__ for c in peers))} only"
                 if peers else "it runs no class of its kind")
         return (f"{path} is a {type(value).__name__}, which the {engine} engine does not run "
-                f"({kind}); run it on Python (engine='python')")
+                f"({kind}); run it on Python")
     declared = _declared(type(value))  # type: ignore[arg-type]  # mypy: type[Any] hashes
     for f in dataclasses.fields(value):
         name = f"{path}.{f.name}"
@@ -132,7 +132,7 @@ def unsupported_value(value: Any, engine: str, classes: Collection[type],
             if default is dataclasses.MISSING or not _same(item, default):
                 shown = "no default" if default is dataclasses.MISSING else f"{default!r}"
                 return (f"{name} = {reprlib.repr(item)}: the {engine} engine runs this field at "
-                        f"its default only ({shown}); run it on Python (engine='python')")
+                        f"its default only ({shown}); run it on Python")
         elif not runs.whole:
             for nested in _nested(item):
                 reason = unsupported_value(nested, engine, classes, name)

@@ -2,15 +2,20 @@
 
 Every error the toolkit raises on purpose is a :class:`HybridImpedanceError`; its message names
 the problem and the fix in one line. Types that were ``ValueError`` before the root existed stay
-``ValueError`` too, so ``except ValueError`` keeps working.
+``ValueError`` too, so ``except ValueError`` keeps working. An error about one field or keyword
+argument carries it (``field``, ``value``), and the keyword arguments its message names are
+:class:`Argument` parts, which the command line words as its flags.
 """
 
 from __future__ import annotations
 
-__all__ = ["HybridImpedanceError", "ParameterError", "RobotModelError", "UnknownFrameError",
-           "URDFError", "ReferenceSpaceError", "ResultFileError", "ResourceLimitError",
-           "UnsupportedError", "FolderInUseError", "UnsafeFileError", "ControllerError",
-           "TuningError", "JointLimitWarning", "one_line"]
+from collections.abc import Callable
+from typing import Any
+
+__all__ = ["Argument", "HybridImpedanceError", "ParameterError", "RobotModelError",
+           "UnknownFrameError", "URDFError", "ReferenceSpaceError", "ResultFileError",
+           "ResourceLimitError", "UnsupportedError", "FolderInUseError", "UnsafeFileError",
+           "ControllerError", "TuningError", "JointLimitWarning", "one_line"]
 
 
 def one_line(text: object) -> str:
@@ -19,8 +24,72 @@ def one_line(text: object) -> str:
     return " ".join(str(text).split())
 
 
+_NOTHING = object()
+
+
+class Argument:
+    """A keyword argument a message names: the one at fault or the one its fix sets, with the
+    value it was given or should take (if the message shows one), and the library's words for
+    it (``text``, default ``engine='python'`` or ``memory_limit``). A front end words it its
+    own way (:meth:`HybridImpedanceError.worded`: the command line as ``--engine python``)."""
+
+    __slots__ = ("name", "value", "text")
+
+    def __init__(self, name: str, value: object = _NOTHING, text: str | None = None) -> None:
+        self.name = name
+        self.value = value
+        self.text = text
+
+    @property
+    def shown(self) -> bool:
+        """Whether the message shows a value."""
+        return self.value is not _NOTHING
+
+    def __str__(self) -> str:
+        if self.text is not None:
+            return self.text
+        return f"{self.name}={self.value!r}" if self.shown else self.name
+
+    def __repr__(self) -> str:
+        return f"Argument({self.name!r}, {self.value!r}, {self.text!r})"
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (Argument, (self.name, self.value, self.text))
+
+
 class HybridImpedanceError(Exception):
-    """Root of every error the toolkit raises on purpose."""
+    """Root of every error the toolkit raises on purpose.
+
+    Parameters
+    ----------
+    *parts : the one-line message: texts and :class:`Argument` (keyword arguments it names),
+        joined; ``str(error)`` writes each argument in the library's words.
+    field : the offending field or keyword argument (its dotted path, ``duration`` or
+        ``scenario.controller.c1[2]``), when the error is about one; else None.
+    value : the value given there (None when ``field`` is None).
+    """
+
+    def __init__(self, *parts: object, field: str | None = None, value: object = None) -> None:
+        super().__init__("".join(map(str, parts)))
+        self.parts = parts
+        self.field = field
+        self.value = value
+
+    def worded(self, word: Callable[[Argument], str]) -> str:
+        """The message with each :class:`Argument` it names written by ``word``."""
+        return "".join(word(p) if isinstance(p, Argument) else str(p) for p in self.parts)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickled with its parts and field (an error a sweep's worker process raised); a
+        subclass with an ``__init__`` of its own pickles as it defines."""
+        if type(self).__init__ is not HybridImpedanceError.__init__:
+            return super().__reduce__()  # type: ignore[return-value]  # a tuple for exceptions
+        return (_rebuilt, (type(self), self.parts, self.field, self.value))
+
+
+def _rebuilt(cls: type[HybridImpedanceError], parts: tuple[object, ...], field: str | None,
+             value: object) -> HybridImpedanceError:
+    return cls(*parts, field=field, value=value)
 
 
 class ParameterError(HybridImpedanceError, ValueError):

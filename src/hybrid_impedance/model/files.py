@@ -24,16 +24,18 @@ and written whole or not at all, with the user's umask, never through a link.
 
 from __future__ import annotations
 
+import errno
 import os
 import secrets
 import stat
 import sys
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
 from typing import Any, BinaryIO
 
-from .errors import ParameterError, ResourceLimitError, UnsafeFileError
+from .errors import Argument, ParameterError, ResourceLimitError, UnsafeFileError
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -41,7 +43,8 @@ else:
     import tomli as tomllib
 
 __all__ = ["JSON", "Kind", "MESH", "RESULT", "SCRIPT", "TOML", "URDF", "atomic_write", "open_input",
-           "open_regular", "read_input", "read_text_input", "read_toml", "write_all"]
+           "open_regular", "read_input", "read_text_input", "read_toml", "writable_folder",
+           "write_all"]
 
 _NOFOLLOW = getattr(os, "O_NOFOLLOW", 0)
 _NONBLOCK = getattr(os, "O_NONBLOCK", 0)
@@ -281,3 +284,26 @@ def _remove(name: str) -> None:
         os.unlink(name)
     except FileNotFoundError:
         pass
+
+
+def writable_folder(folder: str | Path, argument: str = "out") -> Path:
+    """Create ``folder`` (given as the keyword ``argument``) if needed and check that files can
+    be written into it, before any work starts: a folder that is a file, a name longer than the
+    file system allows, or one that cannot be written, is a
+    :class:`~hybrid_impedance.model.errors.ParameterError` naming it (its ``field``
+    ``argument``) and the fix."""
+    folder = Path(folder)
+    named = Argument(argument, str(folder))
+    try:
+        if folder.exists() and not folder.is_dir():
+            raise ParameterError(named, " is a file, not a folder; give a folder",
+                                 field=argument, value=str(folder))
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as err:
+        fix = ("give a shorter name" if err.errno == errno.ENAMETOOLONG
+               else "choose a folder you can write to")
+        raise ParameterError("cannot write into ", named, f" ({err.strerror or err}); {fix}",
+                             field=argument, value=str(folder)) from None
+    return folder

@@ -18,7 +18,7 @@ import os
 import re
 from dataclasses import dataclass
 
-from .errors import ResourceLimitError
+from .errors import Argument, ResourceLimitError
 
 __all__ = ["DEFAULT_MEMORY_FRACTION", "EXPANSION", "MAX_EXPANSION_SECONDS", "MAX_PHYSICS_STEPS",
            "MAX_SIZE", "MAX_SUBSTEPS", "MAX_TRIANGLES", "PHYSICS_STEPS", "SUBSTEPS", "TRIANGLES",
@@ -108,14 +108,16 @@ def memory_limit(limit: int | str | None = None) -> tuple[int, str]:
     return share, f"half of the {format_size(available_memory())} available"
 
 
-def check_memory(what: str, needed: float, lower: str, limit: int | str | None = None) -> None:
+def check_memory(what: str, needed: float, lower: str | tuple[object, ...],
+                 limit: int | str | None = None) -> None:
     """Refuse to start ``what`` if it needs more than the memory limit.
 
     Parameters
     ----------
     what : what needs it, e.g. "the log of a 1e+05 s run".
     needed : estimated bytes.
-    lower : how to need less, e.g. "shorten the duration".
+    lower : how to need less, e.g. ``("shorten ", Argument("duration", text="the duration"))``
+        (texts and the :class:`~hybrid_impedance.model.errors.Argument` they name).
     limit : an explicit limit (bytes or a size string), else :func:`memory_limit`'s default.
 
     Raises
@@ -127,8 +129,13 @@ def check_memory(what: str, needed: float, lower: str, limit: int | str | None =
     if needed > allowed:
         raise ResourceLimitError(
             f"{what} needs about {format_size(needed)}, above the limit of "
-            f"{format_size(allowed)} ({source}); {lower}, or raise the limit with "
-            "HI_MEMORY_LIMIT (e.g. HI_MEMORY_LIMIT=8G) or --memory-limit")
+            f"{format_size(allowed)} ({source}); ", *_parts(lower), ", or raise the limit with "
+            "HI_MEMORY_LIMIT (e.g. HI_MEMORY_LIMIT=8G) or ", Argument("memory_limit"))
+
+
+def _parts(lower: str | tuple[object, ...]) -> tuple[object, ...]:
+    """How to need less, as the parts of a message."""
+    return (lower,) if isinstance(lower, str) else lower
 
 
 @dataclass(frozen=True)
@@ -195,7 +202,8 @@ EXPANSION = WorkLimit(MAX_EXPANSION_SECONDS, "HI_MAX_EXPANSION_SECONDS", "s", "3
 """The budget of the time a study spends building its points before its first run, s."""
 
 
-def check_work(what: str, needed: float, lower: str, budget: WorkLimit) -> None:
+def check_work(what: str, needed: float, lower: str | tuple[object, ...],
+               budget: WorkLimit) -> None:
     """Refuse to start ``what`` if it needs more work than ``budget`` allows.
 
     Parameters
@@ -215,5 +223,5 @@ def check_work(what: str, needed: float, lower: str, budget: WorkLimit) -> None:
     if needed > allowed:
         raise ResourceLimitError(
             f"{what} needs about {needed:.3g} {budget.unit}, above the limit of {allowed:.3g} "
-            f"({source}); {lower}, or raise the limit with {budget.variable} (e.g. "
-            f"{budget.variable}={budget.example})")
+            f"({source}); ", *_parts(lower), f", or raise the limit with {budget.variable} "
+            f"(e.g. {budget.variable}={budget.example})")

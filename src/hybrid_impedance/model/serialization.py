@@ -294,7 +294,8 @@ def _same_kind(hint: Any, value: Any) -> bool:
 
 
 def _wrong(hint: Any, value: Any, where: str) -> ParameterError:
-    return ParameterError(f"{where} must be {describe(hint)}, got {value!r:.80}")
+    return ParameterError(f"{where} must be {describe(hint)}, got {value!r:.80}", field=where,
+                          value=value)
 
 
 Reader = Callable[[Any, str], Any]
@@ -356,7 +357,8 @@ def _make_reader(hint: Any) -> Reader:
 def _read_mapping(value: Any, where: str) -> Any:
     """A table whose keys are free (its entries are read by whoever uses them)."""
     if not isinstance(value, Mapping):
-        raise ParameterError(f"{where} must be a table, got {value!r:.80}")
+        raise ParameterError(f"{where} must be a table, got {value!r:.80}", field=where,
+                             value=value)
     return value
 
 
@@ -418,7 +420,7 @@ def _read_int(value: Any, where: str) -> int:
         raise _wrong(int, value, where)
     if abs(int(value)) > MAX_INT:
         raise ParameterError(f"{where} must be a whole number of magnitude at most 2**63 - 1, "
-                             f"got {value}")
+                             f"got {value}", field=where, value=value)
     return int(value)
 
 
@@ -431,7 +433,8 @@ def _read_float(value: Any, where: str) -> float:
     except OverflowError:                # an integer beyond the floats
         number = math.inf
     if not math.isfinite(number):
-        raise ParameterError(f"{where} must be a finite number, got {value!r:.40}")
+        raise ParameterError(f"{where} must be a finite number, got {value!r:.40}",
+                             field=where, value=value)
     return number
 
 
@@ -465,7 +468,7 @@ def _read_tuple(hint: Any, value: Any, where: str) -> tuple[Any, ...]:
         entries = [args[0]] * len(value)
     elif len(args) != len(value):
         raise ParameterError(f"{where} must be a list of {len(args)} entries, got "
-                             f"{len(value)}: {value!r:.80}")
+                             f"{len(value)}: {value!r:.80}", field=where, value=value)
     else:
         entries = list(args)
     return tuple(read_value(entry, v, f"{where}[{i}]")
@@ -546,7 +549,9 @@ def _from_table(cls: type, data: Any, where: str, required: frozenset[str]) -> A
     try:
         return cls(**values)
     except ParameterError as err:
-        raise type(err)(_located(where, str(err), names)) from None
+        message, field = _located(where, str(err), names)
+        value = data.get(field[len(where) + 1:], err.value)
+        raise type(err)(message, field=field, value=value) from None
     except TypeError as err:
         raise ParameterError(f"{where}: {err}") from None
 
@@ -560,13 +565,14 @@ def _init_fields(cls: type) -> tuple[tuple[str, ...], tuple[str, ...]]:
                   and f.default_factory is dataclasses.MISSING))
 
 
-def _located(where: str, message: str, names: tuple[str, ...]) -> str:
-    """A class's own error ``message`` under the dotted path ``where``: ``where.c1 must be >
-    0`` when it starts with a field's name, else ``where: message``."""
+def _located(where: str, message: str, names: tuple[str, ...]) -> tuple[str, str]:
+    """A class's own error ``message`` under the dotted path ``where``, and the field it is
+    about: ``where.c1 must be > 0`` and ``where.c1`` when it starts with a field's name, else
+    ``where: message`` and ``where``."""
     head = re.match(r"[A-Za-z_]\w*", message)
     if head is not None and head[0] in names and message[head.end():head.end() + 1] in " [.":
-        return f"{where}.{message}"
-    return f"{where}: {message}"
+        return f"{where}.{message}", f"{where}.{head[0]}"
+    return f"{where}: {message}", where
 
 
 def read_arguments(func: Callable[..., Any], arguments: Mapping[str, Any], where: str
@@ -585,10 +591,11 @@ def read_arguments(func: Callable[..., Any], arguments: Mapping[str, Any], where
     hints, names, needed = _signature(func)
     unknown = sorted(set(arguments) - set(names))
     if unknown:
-        raise ParameterError(f"{where} has no argument(s) {unknown}; known: {list(names)}")
+        raise ParameterError(f"{where} has no argument(s) {unknown}; known: {list(names)}",
+                             field=f"{where}.{unknown[0]}", value=arguments[unknown[0]])
     missing = [n for n in needed if n not in arguments]
     if missing:
-        raise ParameterError(f"{where} needs {', '.join(missing)}")
+        raise ParameterError(f"{where} needs {', '.join(missing)}", field=f"{where}.{missing[0]}")
     return {k: read_value(hints.get(k, Any), v, f"{where}.{k}") for k, v in arguments.items()}
 
 

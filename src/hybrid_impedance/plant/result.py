@@ -3,10 +3,8 @@ and its NPZ file format."""
 
 from __future__ import annotations
 
-import errno
 import json
 import math
-import tempfile
 import zipfile
 from dataclasses import dataclass, field, fields
 from functools import cached_property
@@ -23,7 +21,7 @@ from ..model.serialization import from_dict
 from .contact import FACE_NAMES, BoxObstacle
 from .run_info import RunInfo
 
-__all__ = ["SimulationResult", "FORMAT", "FORMAT_VERSION", "atomic_write", "writable_folder"]
+__all__ = ["SimulationResult", "FORMAT", "FORMAT_VERSION", "atomic_write"]
 
 FORMAT = "hybrid-impedance result"
 FORMAT_VERSION = 2
@@ -351,26 +349,6 @@ def _check_metadata(path: Path, metadata: dict[str, Any], arrays: dict[str, np.n
         RunInfo.from_metadata(metadata)          # every entry it reads, by its declared type
     except ParameterError as err:
         raise bad(str(err)) from None
-
-
-def writable_folder(folder: str | Path, flag: str = "--out") -> Path:
-    """Create ``folder`` if needed and check that files can be written into it, before any
-    work starts: a folder that is a file, a name longer than the file system allows, or one
-    that cannot be written, is a :class:`~hybrid_impedance.model.errors.ParameterError`
-    naming it and the fix."""
-    folder = Path(folder)
-    try:
-        if folder.exists() and not folder.is_dir():
-            raise ParameterError(f"{flag} {folder} is a file, not a folder; give a folder")
-        folder.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryFile(dir=folder):
-            pass
-    except OSError as err:
-        fix = ("give a shorter name" if err.errno == errno.ENAMETOOLONG
-               else "choose a folder you can write to")
-        raise ParameterError(f"cannot write into {flag} {folder} ({err.strerror or err}); "
-                             f"{fix}") from None
-    return folder
 
 
 def _json_default(obj: Any) -> Any:

@@ -29,7 +29,13 @@ from typing import Annotated, Any, Literal, Protocol
 import numpy as np
 
 from ..model.engine_support import COMPILED
-from ..model.errors import HybridImpedanceError, ParameterError, ReferenceSpaceError, one_line
+from ..model.errors import (
+    Argument,
+    HybridImpedanceError,
+    ParameterError,
+    ReferenceSpaceError,
+    one_line,
+)
 from ..model.interfaces import Controller, FloatArray, Reference, TaskCoordinates, Trajectory
 from ..model.resources import PHYSICS_STEPS, SUBSTEPS, check_memory, check_work
 from ..model.robot import Robot
@@ -103,6 +109,10 @@ class SimulationParams:
     def steps(self) -> int:
         """Number of control steps."""
         return int(math.floor(self.duration / self.control_dt + 1e-9))
+
+
+DURATION = Argument("duration", text="the duration")
+"""The run's duration, as a budget's message names it (the command line: ``--duration``)."""
 
 
 class SimulationDiverged(HybridImpedanceError, RuntimeError):
@@ -389,14 +399,14 @@ class Simulator:
                    "raise the physics step (dividing control_dt)", SUBSTEPS)
         check_work(f"a {prm.duration:g} s run at a physics step of {self.physics_step:g} s",
                    steps * substeps,
-                   "raise the physics step (dividing control_dt) or shorten the duration",
+                   ("raise the physics step (dividing control_dt) or shorten ", DURATION),
                    PHYSICS_STEPS)
         diagnostics = declared(self.controller)
         check_memory(f"the log of a {prm.duration:g} s run ({steps} control steps)",
                      steps * (_bytes_per_step(nq, n, p, sum(diagnostics.values()),
                                               len(self.contact.obstacles))
                               + extra_bytes_per_step),
-                     "shorten the duration or raise control_dt", memory_limit)
+                     ("shorten ", DURATION, " or raise control_dt"), memory_limit)
         t = np.arange(steps) * prm.control_dt
         ref_x, ref_v, ref_a = sample_reference(self.trajectory, t, f"the controller's task of "
                                                f"{plant.name}",

@@ -30,8 +30,9 @@ from ..experiments import scenarios
 from ..experiments.scenario import Scenario
 from ..experiments.seed_figures import SEED_FIGURES
 from ..model.errors import HybridImpedanceError
+from ..model.files import writable_folder
 from ..model.robot import Robot
-from ..plant.result import SimulationResult, atomic_write, writable_folder
+from ..plant.result import SimulationResult, atomic_write
 from ..plant.simulation import ProgressCallback, SimulationDiverged
 from . import plots
 from .index_page import write_index

@@ -40,9 +40,9 @@ import pandas as pd
 
 from ...analysis import metrics
 from ...model.errors import ParameterError
-from ...model.files import atomic_write
+from ...model.files import atomic_write, writable_folder
 from ...plant.contact import FACE_NAMES
-from ...plant.result import SimulationResult, writable_folder
+from ...plant.result import SimulationResult
 from ...plant.simulation import SimulationDiverged
 from ..engines import choose, execute
 from ..scenario import Scenario
@@ -292,7 +292,7 @@ def _new_folder(folder: Path | None) -> Iterator[None]:
         created = not folder.exists()
     except OSError:
         created = False
-    writable_folder(folder, "out")
+    writable_folder(folder)
     try:
         yield
     except BaseException:

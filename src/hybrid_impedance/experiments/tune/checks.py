@@ -13,7 +13,7 @@ import math
 import re
 from typing import Any
 
-from ...model.errors import TuningError
+from ...model.errors import Argument, TuningError
 
 __all__ = ["LIMIT", "MAX_TEXT", "dotted", "integer", "number", "text"]
 
@@ -63,8 +63,9 @@ def number(path: str, value: Any, low: float, high: float, unit: str = "") -> fl
     return float(value)
 
 
-def integer(path: str, value: Any, low: int, high: int) -> int:
-    """``value`` as an integer in ``[low, high]`` (a TOML integer, not a float or a flag).
+def integer(path: str | Argument, value: Any, low: int, high: int) -> int:
+    """``value`` as an integer in ``[low, high]`` (a TOML integer, not a float or a flag);
+    ``path`` is the file's dotted key, or the keyword :class:`Argument` that gave it.
 
     Raises
     ------
@@ -72,7 +73,10 @@ def integer(path: str, value: Any, low: int, high: int) -> int:
         Naming ``path``, the value and the bounds.
     """
     if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
-        raise TuningError(f"{path} = {value!r}: must be an integer in [{low}, {high}]")
+        field = path.name if isinstance(path, Argument) else path
+        named = Argument(field, value) if isinstance(path, Argument) else f"{path} = {value!r}"
+        raise TuningError(named, f": must be an integer in [{low}, {high}]", field=field,
+                          value=value)
     return value
 
 

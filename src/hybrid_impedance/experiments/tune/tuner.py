@@ -46,7 +46,7 @@ from typing import Any
 
 import numpy as np
 
-from ...model.errors import ParameterError, TuningError
+from ...model.errors import Argument, ParameterError, TuningError
 from ...model.robot import Robot, cached_loads
 from ..engines import choose
 from ..scenario import Scenario
@@ -350,7 +350,7 @@ def tune(file: TuningFile, out: str | Path, *, trials: int | None = None,
 
     started = time.perf_counter()
     folder = Path(out)
-    target = integer("trials", file.trials if trials is None else trials, 1, MAX_TRIALS)
+    target = integer(Argument("trials"), file.trials if trials is None else trials, 1, MAX_TRIALS)
     engine = file.engine if engine is None else engine
     base = file.base.scenario()
     base_values = _base_values(file, base)

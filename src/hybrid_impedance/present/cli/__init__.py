@@ -23,7 +23,7 @@ from types import ModuleType
 from ...model.errors import HybridImpedanceError
 from ..text import end_progress_line
 from . import compare, replay, robots, run, sweep, tune
-from ._common import cli_words
+from ._common import flag_words
 
 __all__ = ["main", "COMMANDS"]
 
@@ -72,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(COMMANDS[args.command].run(args))
     except HybridImpedanceError as err:
-        message = cli_words(str(err))
+        message = err.worded(flag_words(args))
     except OSError as err:                     # a path of the user's: missing, read-only, ...
         where = f": {err.filename}" if err.filename else ""
         message = f"{err.strerror or err}{where}; check the path and its permissions"

@@ -1,6 +1,6 @@
 """What the subcommands share at the command-line boundary, all of it light to import: argument
 types, the check of options that do not apply, the robot-name check against the shipped list of
-arms, and the translation of the toolkit's keyword-argument wording into flags.
+arms, and the wording of the keyword arguments an error names as the command's flags.
 
 Nothing here imports NumPy, Pinocchio or the layers below ``present``: ``--help`` and every
 error caught here answer before any of them loads.
@@ -14,16 +14,17 @@ import difflib
 import json
 import math
 import re
+from collections.abc import Callable
 from functools import cache
 from pathlib import Path
 from typing import Any
 
-from ...model.errors import ParameterError, RobotModelError, one_line
+from ...model.errors import Argument, ParameterError, RobotModelError, one_line
 from ...model.files import JSON, read_input
 
 __all__ = ["scheduler_client", "SCHEDULER_TIMEOUT", "positive_count", "positive_number",
            "non_negative", "non_negative_integer", "joint_names", "reject_options",
-           "check_robot", "wall_arms", "bundled_arms", "cli_words"]
+           "check_robot", "wall_arms", "bundled_arms", "flag_words"]
 
 _PACKAGE = Path(__file__).resolve().parents[2]
 WALL_ARMS_FILE = _PACKAGE / "data" / "wall_arms.json"
@@ -153,24 +154,18 @@ def check_robot(name: str, flag: str = "--robot") -> None:
                           "arms the wall scenario fits")
 
 
-_WORDS = (
-    (re.compile(r"engine='(\w+)'"), r"--engine \1"),
-    (re.compile(r"\(or '(\w+)', which"), r"(or --engine \1, which"),
-    (re.compile(r"\bmemory_limit\b"), "--memory-limit"),
-    (re.compile(r"\bshorten the duration\b"), "shorten --duration"),
-    (re.compile(r" or raise control_dt\b"), ""),
-    (re.compile(r"\blower fps\b"), "lower --fps"),
-    (re.compile(r"\bvariable_c2=True with contact_aware=True\b"), "--contact-aware"),
-    (re.compile(r"^trials = (\d+): must be"), r"--trials \1: must be"),   # tune()'s trials
-)
+def flag_words(args: argparse.Namespace) -> Callable[[Argument], str]:
+    """How the command of ``args`` words a keyword :class:`Argument` an error names: as its
+    flag (``--engine python``, ``--memory-limit``) when the command has that option, else in
+    the library's words."""
+    def word(argument: Argument) -> str:
+        if not hasattr(args, argument.name):
+            return str(argument)
+        flag = "--" + argument.name.replace("_", "-")
+        return f"{flag} {argument.value}" if argument.shown and argument.value is not True \
+            else flag
 
-
-def cli_words(message: str) -> str:
-    """A message of the toolkit in the command line's words: flags (``--engine python``) where
-    the library speaks of keyword arguments (``engine='python'``)."""
-    for pattern, replacement in _WORDS:
-        message = pattern.sub(replacement, message)
-    return message
+    return word
 
 
 SCHEDULER_TIMEOUT = 10.0

@@ -79,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
         reject_options(args, {"engine": "--engine"},
                        "'compare engines' (it runs each plant on its own engine)",
                        "'compare joint-space' and 'compare contact'")
-    from ...plant.result import writable_folder
+    from ...model.files import writable_folder
     from ..index_page import write_index
     from ._compare_studies import STUDIES
 

@@ -29,7 +29,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from ..text import end_progress_line, progress_line
-from ._common import cli_words, positive_count, scheduler_client
+from ._common import positive_count, scheduler_client
 
 __all__ = ["add_parser", "run"]
 
@@ -124,7 +124,7 @@ def run(args: argparse.Namespace) -> int:
     """Execute the ``sweep`` subcommand parsed by :func:`add_parser`; returns the exit status."""
     from ...experiments.sweep import FailedPointsWarning, load_study, run_study
     from ...experiments.sweep.workers import available_cores
-    from ...plant.result import writable_folder
+    from ...model.files import writable_folder
     from ..index_page import write_index
     from ..sweep_report import format_summary, summary, write_report
 
@@ -160,7 +160,7 @@ def run(args: argparse.Namespace) -> int:
     print(text)
     bad = table[table["status"] != "ok"]
     for row in bad.head(5).itertuples():
-        print(f"  {row.sweep}[{row.point}] {row.status}: {cli_words(str(row.error))}",
+        print(f"  {row.sweep}[{row.point}] {row.status}: {row.error}",
               file=sys.stderr)
     print(f"{len(table)} points: {outcome.executed} runs now, {outcome.reused} from earlier, "
           f"{len(bad)} not ok")

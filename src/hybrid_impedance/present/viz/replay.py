@@ -21,7 +21,7 @@ import numpy as np
 import pinocchio as pin
 from meshcat.animation import Animation
 
-from ...model.errors import ParameterError
+from ...model.errors import Argument, ParameterError
 from ...model.resources import check_memory
 from ...model.robot import Robot
 from ...plant.contact import BoxObstacle
@@ -190,7 +190,7 @@ class Replay:
         """Number of animation frames (frame k shows time k / fps)."""
         drawn = sum(len(run.robot.model.frames) + 3 for run in self.runs)
         check_memory(f"a replay of {self.frames} frames", FRAME_BYTES * drawn * self.frames,
-                     "lower --fps or replay a shorter run", memory_limit)
+                     ("lower ", Argument("fps"), " or replay a shorter run"), memory_limit)
 
     # ------------------------------------------------------------------ layout
     def _scene_points(self) -> np.ndarray:
