@@ -35,7 +35,7 @@ HERE = Path(__file__).resolve().parents[1]
 PROBE = """
 import json, sys, time
 import numpy as np
-from hybrid_impedance import scenarios
+from hybrid_impedance.experiments import scenarios
 engine, duration, runs = sys.argv[1], float(sys.argv[2]), int(sys.argv[3])
 scenario = scenarios.thesis(duration=duration)
 scenario.run(engine=engine)                               # imports, caches, the extension

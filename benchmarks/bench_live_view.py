@@ -13,8 +13,8 @@ import argparse
 import os
 import time
 
-from hybrid_impedance import scenarios
-from hybrid_impedance.viz import LiveViewer
+from hybrid_impedance.experiments import scenarios
+from hybrid_impedance.present.viz import LiveViewer
 
 
 def wall_time(viewer: LiveViewer | None) -> float:

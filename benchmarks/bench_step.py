@@ -31,14 +31,14 @@ import timeit
 import numpy as np
 import pinocchio as pin
 
-from hybrid_impedance import Impedance, Scenario, scenarios
+from hybrid_impedance import Impedance, Scenario
 from hybrid_impedance.control.baselines import (
     CartesianImpedanceParams,
     OperationalSpaceParams,
     YangParams,
 )
 from hybrid_impedance.control.tasks import JointTask
-from hybrid_impedance.experiments import compare
+from hybrid_impedance.experiments import compare, scenarios
 
 try:
     import hybrid_impedance_engine

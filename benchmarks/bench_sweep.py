@@ -26,9 +26,10 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from hybrid_impedance import ParameterError, scenarios
+from hybrid_impedance import ParameterError
+from hybrid_impedance.experiments import scenarios
+from hybrid_impedance.experiments.sweep import Study, Sweep, load_study, process_pool, run_study
 from hybrid_impedance.experiments.sweep.runner import available_cores
-from hybrid_impedance.sweep import Study, Sweep, load_study, process_pool, run_study
 
 STUDIES = tuple(Path(__file__).resolve().parent.parent / "studies" / name
                 for name in ("impact_force.toml", "contact_aware.toml"))

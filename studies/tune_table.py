@@ -41,7 +41,8 @@ def _worst(scenario: Any, file: Any, limit: np.ndarray) -> dict[str, float]:
     as the tuner scores a trial: its three objectives (first impact N, free tracking m at the
     worst axis, torque RMS N·m as a norm), its effort constraint (peak command over the limit,
     minus 1) and the steps with a saturated joint."""
-    from hybrid_impedance import SimulationDiverged, metrics
+    from hybrid_impedance import SimulationDiverged
+    from hybrid_impedance.analysis import metrics
     from hybrid_impedance.experiments.sweep.parameters import set_parameters
     from hybrid_impedance.experiments.tune import Constraints
 
@@ -109,7 +110,8 @@ def target(study_dir: Path, constant: dict[str, float]) -> str:
 def table(out: Path, robots: list[str]) -> str:
     """Run the three laws on each arm that has both studies' best.toml; the Markdown tables
     (figures, the target, the tuned parameters)."""
-    from hybrid_impedance import Robot, scenarios
+    from hybrid_impedance import Robot
+    from hybrid_impedance.experiments import scenarios
     from hybrid_impedance.experiments.tune import load_tuning_file
 
     rows: list[dict[str, Any]] = []

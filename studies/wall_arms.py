@@ -24,7 +24,8 @@ LAWS = ("constant", "variable", "contact-aware")
 def run(out: Path, robots: list[str]) -> None:
     """Run and save every arm × law (a divergence saves its partial result; an arm the wall
     scenario refuses is reported and skipped)."""
-    from hybrid_impedance import HybridImpedanceError, SimulationDiverged, scenarios
+    from hybrid_impedance import HybridImpedanceError, SimulationDiverged
+    from hybrid_impedance.experiments import scenarios
 
     out.mkdir(parents=True, exist_ok=True)
     for robot in robots:
@@ -46,7 +47,8 @@ def run(out: Path, robots: list[str]) -> None:
 
 def figures(path: Path) -> dict[str, float | str]:
     """The table's figures of one saved run."""
-    from hybrid_impedance import Robot, SimulationResult, metrics
+    from hybrid_impedance import Robot, SimulationResult
+    from hybrid_impedance.analysis import metrics
 
     result = SimulationResult.load(path)
     s = metrics.summary(result)

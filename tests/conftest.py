@@ -6,9 +6,9 @@ from __future__ import annotations
 import pytest
 from sweep_helpers import CountingExecutor
 
-from hybrid_impedance import scenarios
+from hybrid_impedance.experiments import scenarios
+from hybrid_impedance.experiments.sweep import Study, Sweep, run_study
 from hybrid_impedance.experiments.sweep.runner import CHECKPOINT
-from hybrid_impedance.sweep import Study, Sweep, run_study
 
 
 @pytest.fixture(scope="module")

@@ -18,9 +18,9 @@ from hybrid_impedance import (
     Scenario,
     UnknownFrameError,
     URDFError,
-    metrics,
-    scenarios,
 )
+from hybrid_impedance.analysis import metrics
+from hybrid_impedance.experiments import scenarios
 from hybrid_impedance.experiments.trajectory import CosineTrajectory
 
 
@@ -211,7 +211,8 @@ def test_a_reference_posture_outside_the_limits_is_turned_into_them_not_moved():
     rad: the start turns it by 2π (the same pose), so its wall scenario no longer warns."""
     import warnings
 
-    from hybrid_impedance import Robot, scenarios
+    from hybrid_impedance import Robot
+    from hybrid_impedance.experiments import scenarios
     from hybrid_impedance.experiments.placement import within_turns
 
     arm = Robot.load("kinova")

@@ -16,11 +16,12 @@ import pytest
 
 import hybrid_impedance as hi
 import hybrid_impedance.experiments.engines
-from hybrid_impedance import metrics, plots, scenarios
-from hybrid_impedance.experiments import compare
+from hybrid_impedance.analysis import metrics
+from hybrid_impedance.experiments import compare, scenarios
+from hybrid_impedance.experiments.sweep import Study, Sweep, run_study
+from hybrid_impedance.present import plots
 from hybrid_impedance.present.cli import main
-from hybrid_impedance.sweep import Study, Sweep, run_study
-from hybrid_impedance.viz import write_replay_html
+from hybrid_impedance.present.viz import write_replay_html
 
 # ---------------------------------------------------------------------- tasks
 TASKS = {"position": ("cool_arm_3dof", hi.EndEffectorPosition(), [0.8, 0.9, -1.2]),

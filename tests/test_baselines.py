@@ -8,33 +8,30 @@ import pytest
 from scipy.linalg import expm
 
 from hybrid_impedance import (
+    IADSC,
+    CartesianImpedance,
+    CartesianImpedanceParams,
+    ComputedTorque,
+    ComputedTorqueParams,
     ContactModel,
     CosineTrajectory,
     EndEffectorPosition,
+    IADSCParams,
     JointPositions,
     Measurement,
+    OperationalSpaceImpedance,
+    OperationalSpaceParams,
     Reference,
     Robot,
     SensorParams,
     Sensors,
     SimulationParams,
     Simulator,
-    scenarios,
-)
-from hybrid_impedance.control.tasks import EndEffectorTask
-from hybrid_impedance.controllers import (
-    IADSC,
-    CartesianImpedance,
-    CartesianImpedanceParams,
-    ComputedTorque,
-    ComputedTorqueParams,
-    IADSCParams,
-    OperationalSpaceImpedance,
-    OperationalSpaceParams,
     YangDOB,
     YangParams,
 )
-from hybrid_impedance.experiments import compare
+from hybrid_impedance.control.tasks import EndEffectorTask
+from hybrid_impedance.experiments import compare, scenarios
 from hybrid_impedance.model.robot import RobotTerms
 
 HOLD = CosineTrajectory(offset=(0.3, 0.6), amplitude=(0.0, 0.0))     # rad, two-link arm

@@ -13,9 +13,9 @@ from hybrid_impedance import (
     Robot,
     SimulationDiverged,
     SimulationParams,
-    metrics,
-    scenarios,
 )
+from hybrid_impedance.analysis import metrics
+from hybrid_impedance.experiments import scenarios
 
 
 def _free_motion(variable_c2: bool, duration: float = 6.0):

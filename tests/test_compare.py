@@ -18,10 +18,9 @@ from hybrid_impedance import (
     Robot,
     Scenario,
     SimulationResult,
-    scenarios,
 )
 from hybrid_impedance.control.tasks import EndEffectorTask, JointTask
-from hybrid_impedance.experiments import compare, tables
+from hybrid_impedance.experiments import compare, scenarios, tables
 from hybrid_impedance.present.cli import compare as compare_cli
 
 

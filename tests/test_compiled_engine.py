@@ -12,9 +12,10 @@ import pytest
 from engine_helpers import on_joints, require_engine, turning_orientation
 
 import hybrid_impedance as hi
-from hybrid_impedance import ContactSelection, IntegralManagement, metrics, scenarios
+from hybrid_impedance import ContactSelection, IntegralManagement
+from hybrid_impedance.analysis import metrics
 from hybrid_impedance.control.baselines import CartesianImpedanceParams, OperationalSpaceParams
-from hybrid_impedance.experiments import compare, compiled
+from hybrid_impedance.experiments import compare, compiled, scenarios
 from hybrid_impedance.model import engine_support
 from hybrid_impedance.model.errors import ParameterError, ResourceLimitError
 from hybrid_impedance.plant.sensors import SensorParams

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from hybrid_impedance import BoxObstacle, ContactModel, ParameterError
-from hybrid_impedance.scenarios import thesis_obstacles
+from hybrid_impedance.experiments.scenarios import thesis_obstacles
 
 
 @pytest.fixture

@@ -21,12 +21,12 @@ from hybrid_impedance import (
     Scenario,
     UnsupportedError,
     VariableC2,
-    metrics,
-    plots,
-    scenarios,
     theorem6_margins,
 )
+from hybrid_impedance.analysis import metrics
 from hybrid_impedance.control.contact_aware import ApproachGovernor, ForceSelection
+from hybrid_impedance.experiments import scenarios
+from hybrid_impedance.present import plots
 
 C1 = np.array([30.0, 40.0, 20.0])
 C2_BAR = np.array([20.0, 40.0, 20.0])

@@ -181,7 +181,7 @@ def test_bash_block_runs(block: Block, tmp_path: Path):
 @pytest.mark.parametrize("block", [b for b in BLOCKS if b.language == "toml"],
                          ids=lambda b: b.id)
 def test_toml_block_is_read_by_its_reader(block: Block, tmp_path: Path):
-    from hybrid_impedance import tune
+    from hybrid_impedance.experiments import tune
     from hybrid_impedance.experiments.tune.scenario_file import load_scenario_file
 
     path = tmp_path / "example.toml"

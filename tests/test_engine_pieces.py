@@ -26,9 +26,8 @@ import numpy as np
 import pytest
 from engine_helpers import on_joints, require_engine
 
-from hybrid_impedance import scenarios
 from hybrid_impedance.control.taskspace import TaskSpace
-from hybrid_impedance.experiments import compare, compiled
+from hybrid_impedance.experiments import compare, compiled, scenarios
 from hybrid_impedance.model.interfaces import Measurement, Reference
 from hybrid_impedance.model.robot import RobotTerms
 from hybrid_impedance.plant.contact import BoxObstacle, ContactModel

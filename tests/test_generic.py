@@ -13,11 +13,10 @@ import numpy as np
 import pytest
 
 import hybrid_impedance as hi
-from hybrid_impedance import scenarios
 from hybrid_impedance.control.base import Gain, NonNegativeGain, PositiveFloat
-from hybrid_impedance.experiments import compare
+from hybrid_impedance.experiments import compare, scenarios
+from hybrid_impedance.experiments.sweep import set_parameters
 from hybrid_impedance.model.serialization import registered
-from hybrid_impedance.sweep import set_parameters
 
 
 # ---------------------------------------------------------------------- the variable_c2 alias

@@ -6,7 +6,8 @@ from __future__ import annotations
 
 import pytest
 
-from hybrid_impedance import metrics, scenarios
+from hybrid_impedance.analysis import metrics
+from hybrid_impedance.experiments import scenarios
 
 
 @pytest.fixture(scope="module")

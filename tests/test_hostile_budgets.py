@@ -13,13 +13,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from sweep_helpers import CountingExecutor
 
-from hybrid_impedance import scenarios
+from hybrid_impedance.experiments import scenarios
+from hybrid_impedance.experiments.sweep import FailedPointsWarning, Study, Sweep, run_study
 from hybrid_impedance.model import resources
 from hybrid_impedance.model.errors import ParameterError, ResourceLimitError
 from hybrid_impedance.model.resources import memory_limit
 from hybrid_impedance.plant import contract
 from hybrid_impedance.present.cli import main
-from hybrid_impedance.sweep import FailedPointsWarning, Study, Sweep, run_study
 
 STEPS = "HI_MAX_PHYSICS_STEPS"
 SUBSTEPS = "HI_MAX_SUBSTEPS"
@@ -213,9 +213,9 @@ def test_a_replay_or_a_live_view_of_too_many_triangles_is_refused_before_loading
     import meshcat
 
     from hybrid_impedance import Robot
+    from hybrid_impedance.present.viz import Replay
     from hybrid_impedance.present.viz._offline import OfflineWindow
     from hybrid_impedance.present.viz.scene import RobotDrawing
-    from hybrid_impedance.viz import Replay
 
     result = scenarios.wall("ur5", duration=0.01).run()
     monkeypatch.setenv(TRIANGLES, "1000")

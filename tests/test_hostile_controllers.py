@@ -15,8 +15,8 @@ from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 import hybrid_impedance as hi
-from hybrid_impedance import scenarios
 from hybrid_impedance.control.absmc_pid import ABSMCPID
+from hybrid_impedance.experiments import scenarios
 from hybrid_impedance.model.errors import ControllerError
 from hybrid_impedance.plant import contract
 

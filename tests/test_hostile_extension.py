@@ -17,8 +17,7 @@ import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from hybrid_impedance import scenarios
-from hybrid_impedance.experiments import compare, compiled
+from hybrid_impedance.experiments import compare, compiled, scenarios
 from hybrid_impedance.model.engine_support import fields_run_by
 
 engine = pytest.importorskip("hybrid_impedance_engine")

@@ -20,7 +20,8 @@ import numpy as np
 import pytest
 from sweep_helpers import CountingExecutor
 
-from hybrid_impedance import scenarios
+from hybrid_impedance.experiments import scenarios
+from hybrid_impedance.experiments.sweep import run_study
 from hybrid_impedance.experiments.sweep.lock import LOCK, hold_folder
 from hybrid_impedance.experiments.sweep.records import REJECTED, load_checkpoint, write_table
 from hybrid_impedance.experiments.sweep.runner import CHECKPOINT, CheckpointWarning
@@ -29,7 +30,6 @@ from hybrid_impedance.model.errors import FolderInUseError, UnsafeFileError
 from hybrid_impedance.model.files import atomic_write
 from hybrid_impedance.present.cli import _common as cli_common
 from hybrid_impedance.present.cli import main
-from hybrid_impedance.sweep import run_study
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 
@@ -405,6 +405,7 @@ _READ_CALLS = {"np.load", "numpy.load", "ET.parse", "tomllib.load", "json.load",
 
 _ALLOWED = {
     ("model/files.py", "open"),                # the opener itself
+    ("__init__.py", "open"),                   # the package's own source: its public names
     ("model/resources.py", "open"),            # /proc/meminfo, the kernel's, not a user's file
     ("experiments/tune/storage.py", "open"),   # /proc/PID/stat, the kernel's: a tuner's start
     ("present/viz/_offline.py", "read_text"),  # the package's own viewer script

@@ -18,9 +18,9 @@ import numpy as np
 import pytest
 
 import hybrid_impedance as hi
-from hybrid_impedance import scenarios
+from hybrid_impedance.experiments import scenarios
 from hybrid_impedance.model import serialization
-from hybrid_impedance.viz import Replay
+from hybrid_impedance.present.viz import Replay
 
 SRC = Path(hi.__file__).resolve().parents[1]
 

@@ -12,8 +12,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hybrid_impedance import ParameterError, Scenario, scenarios
+from hybrid_impedance import ParameterError, Scenario
 from hybrid_impedance.analysis import metrics
+from hybrid_impedance.experiments import scenarios
 from hybrid_impedance.model.errors import ResultFileError
 from hybrid_impedance.plant.result import SimulationResult
 from hybrid_impedance.present.cli import main

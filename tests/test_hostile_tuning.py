@@ -18,7 +18,9 @@ from hypothesis import strategies as st
 
 optuna = pytest.importorskip("optuna")
 
-from hybrid_impedance import ParameterError, scenarios, tune  # noqa: E402
+from hybrid_impedance import ParameterError  # noqa: E402
+from hybrid_impedance.experiments import scenarios, tune  # noqa: E402
+from hybrid_impedance.experiments.sweep import Sweep  # noqa: E402
 from hybrid_impedance.experiments.sweep.parameters import resolve, set_parameters  # noqa: E402
 from hybrid_impedance.experiments.tune import outputs  # noqa: E402
 from hybrid_impedance.experiments.tune.objectives import Constraints, Objective  # noqa: E402
@@ -28,7 +30,6 @@ from hybrid_impedance.experiments.tune.tuning_file import Robust  # noqa: E402
 from hybrid_impedance.model.errors import TuningError  # noqa: E402
 from hybrid_impedance.model.robot import bundled_urdf  # noqa: E402
 from hybrid_impedance.present.cli import main  # noqa: E402
-from hybrid_impedance.sweep import Sweep  # noqa: E402
 
 if sys.version_info >= (3, 11):
     import tomllib

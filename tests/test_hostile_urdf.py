@@ -11,14 +11,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from hybrid_impedance import (
-    Robot,
-    RobotModelError,
-    RobotTerms,
-    UnsupportedError,
-    URDFError,
-    scenarios,
-)
+from hybrid_impedance import Robot, RobotModelError, RobotTerms, UnsupportedError, URDFError
+from hybrid_impedance.experiments import scenarios
 from hybrid_impedance.model.urdf_check import check_model, check_urdf
 
 SRC = Path(__file__).resolve().parents[1] / "src"

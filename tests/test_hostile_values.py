@@ -10,12 +10,13 @@ import copy
 import pytest
 from sweep_helpers import CountingExecutor
 
-from hybrid_impedance import ParameterError, Scenario, scenarios
+from hybrid_impedance import ParameterError, Scenario
+from hybrid_impedance.experiments import scenarios
+from hybrid_impedance.experiments.sweep import Study, Sweep, load_study, run_study
 from hybrid_impedance.experiments.sweep.parameters import set_parameters
 from hybrid_impedance.plant.mujoco import MujocoSettings
 from hybrid_impedance.plant.mujoco.settings import solref_problem
 from hybrid_impedance.present.cli import main
-from hybrid_impedance.sweep import Study, Sweep, load_study, run_study
 
 BASE = scenarios.thesis(duration=0.05).to_dict()
 

@@ -5,9 +5,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from hybrid_impedance import ContactModel, ParameterError, SimulationResult, metrics
+from hybrid_impedance import ContactModel, ParameterError, SimulationResult
+from hybrid_impedance.analysis import metrics
+from hybrid_impedance.experiments.scenarios import thesis_obstacles
 from hybrid_impedance.experiments.sweep.records import flatten
-from hybrid_impedance.scenarios import thesis_obstacles
 
 DT = 0.001
 

@@ -10,7 +10,7 @@ from hybrid_impedance import (
     VariableC2,
     theorem6_margins,
 )
-from hybrid_impedance.scenarios import THESIS_IMPEDANCE
+from hybrid_impedance.experiments.scenarios import THESIS_IMPEDANCE
 
 
 def test_thesis_impedance_gives_the_thesis_gains():

@@ -274,7 +274,7 @@ def test_auto_never_picks_mujoco_and_a_scenario_it_cannot_run_says_why():
 
 def test_without_mujoco_the_engine_says_how_to_install_it_and_the_rest_works():
     code = ("import sys; sys.modules['mujoco'] = None\n"           # import mujoco now fails
-            "import hybrid_impedance as hi\nfrom hybrid_impedance import scenarios\n"
+            "import hybrid_impedance as hi\nfrom hybrid_impedance.experiments import scenarios\n"
             "scenario = scenarios.thesis(duration=0.01)\n"
             "assert scenario.run(engine='auto').metadata['engine'] != 'mujoco'\n"
             "try:\n    scenario.run(engine='mujoco')\n"

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import hybrid_impedance as hi
-from hybrid_impedance import scenarios
+from hybrid_impedance.experiments import scenarios
 from hybrid_impedance.plant.mujoco.simulator import MujocoPhysics, MujocoSimulator
 from hybrid_impedance.plant.simulation import Physics, PinocchioPhysics
 

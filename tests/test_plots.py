@@ -10,7 +10,7 @@ import pytest
 
 
 def test_plots_fit_the_data_and_keep_a_diverged_run_off_the_scale():
-    from hybrid_impedance import scenarios
+    from hybrid_impedance.experiments import scenarios
     from hybrid_impedance.present import plots
 
     good = scenarios.thesis(True, duration=0.3).run()
@@ -66,7 +66,7 @@ def runs():
     under computed torque (no s, k̂, c_2) and under ABSMC-PID (s, k̂ in joint units)."""
     from engine_helpers import on_joints
 
-    from hybrid_impedance import scenarios
+    from hybrid_impedance.experiments import scenarios
 
     base = scenarios.thesis(True, duration=0.3)
     return {"ee": base.run(), "ct": on_joints(base, "computed-torque").run(),

@@ -14,8 +14,8 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 import hybrid_impedance as hi
-from hybrid_impedance import scenarios
 from hybrid_impedance.control.tasks import angular_rates
+from hybrid_impedance.experiments import scenarios
 from hybrid_impedance.plant.sensors import SensorParams
 
 POSE = hi.EndEffectorPose()

@@ -12,7 +12,7 @@ from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 import hybrid_impedance as hi
-from hybrid_impedance import scenarios
+from hybrid_impedance.experiments import scenarios
 
 GAIN = st.floats(1e-3, 1e4)
 BASE = scenarios.thesis(duration=0.1)

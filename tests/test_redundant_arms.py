@@ -19,11 +19,11 @@ from hybrid_impedance import (
     Reference,
     Robot,
     RobotTerms,
-    scenarios,
 )
 from hybrid_impedance.control.baselines.cartesian_impedance import CartesianImpedanceParams
 from hybrid_impedance.control.baselines.operational_space import OperationalSpaceParams
 from hybrid_impedance.control.taskspace import SingularityRobustDamping, TaskSpace
+from hybrid_impedance.experiments import scenarios
 from hybrid_impedance.experiments.trajectory import CosineTrajectory
 from hybrid_impedance.plant.sensors import SensorParams
 

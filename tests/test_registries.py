@@ -82,7 +82,8 @@ def test_a_users_controller_is_known_once_its_module_is_imported(tmp_path):
         """))
     found = _fresh("""
         import json
-        from hybrid_impedance import ParameterError, scenarios
+        from hybrid_impedance import ParameterError
+        from hybrid_impedance.experiments import scenarios
         from hybrid_impedance.experiments.scenario import Scenario
         data = scenarios.thesis(duration=0.05).to_dict()
         data["controller"] = {"type": "my-law", "gain": 2.0}

@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 import hybrid_impedance as hi
-from hybrid_impedance import metrics, scenarios
+from hybrid_impedance.analysis import metrics
+from hybrid_impedance.experiments import scenarios
 from hybrid_impedance.plant.run_info import ObstacleInfo, RunInfo
 
 

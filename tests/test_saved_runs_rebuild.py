@@ -4,10 +4,13 @@ metadata in a fresh one (which imports nothing but the package) and runs again b
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 import textwrap
 from pathlib import Path
+
+import pytest
 
 WRITE = textwrap.dedent("""
     import sys
@@ -16,7 +19,7 @@ WRITE = textwrap.dedent("""
     import numpy as np
 
     import hybrid_impedance as hi
-    from hybrid_impedance import scenarios
+    from hybrid_impedance.experiments import scenarios
     from hybrid_impedance.experiments import compare
 
     out = Path(sys.argv[1])
@@ -98,7 +101,10 @@ def test_every_shipped_controller_and_task_rebuilds_bit_for_bit_in_a_fresh_inter
         assert int(equal) == 14 + int(diagnostics), stem          # every series, bit for bit
 
 
-def test_one_version_and_the_module_paths_from_before_the_layers_still_import() -> None:
+def test_one_version_and_one_public_surface_loaded_on_first_use() -> None:
+    """The root's names are its type-checking imports, each written once: a fresh ``import
+    hybrid_impedance`` loads none of them (nor NumPy), each resolves to the class its line
+    imports, and the alias modules of before the layers are gone (one way to each name)."""
     try:
         import tomllib
     except ModuleNotFoundError:                         # Python 3.10
@@ -108,10 +114,24 @@ def test_one_version_and_the_module_paths_from_before_the_layers_still_import() 
 
     project = tomllib.loads((Path(hi.__file__).parents[2] / "pyproject.toml").read_text())
     assert project["project"]["version"] == hi.__version__ == "0.2.0"
-    out = _python("import hybrid_impedance.simulation as s, hybrid_impedance.trajectory as t\n"
+    out = _python("import importlib.util, json, sys\n"
                   "import hybrid_impedance as hi\n"
-                  "print(s.Simulator is hi.Simulator, t.CosineTrajectory is hi.CosineTrajectory)")
-    assert out.split() == ["True", "True"]
+                  "light = not any(m in sys.modules for m in ('numpy', 'pinocchio'))\n"
+                  "homes = {n: getattr(hi, n).__module__ for n in hi.__all__}\n"
+                  "gone = [m for m in ('controllers', 'metrics', 'plots', 'scenarios', "
+                  "'simulation', 'sweep', 'trajectory', 'tune', 'viz') "
+                  "if importlib.util.find_spec('hybrid_impedance.' + m) is not None]\n"
+                  "print(json.dumps([light, homes, gone, sorted(set(hi.__all__) - set(dir(hi)))]))")
+    light, homes, gone, hidden = json.loads(out.splitlines()[-1])
+    assert light and gone == [] and hidden == []
+    assert len(homes) == 61
+    assert homes["Robot"] == "hybrid_impedance.model.robot"
+    assert homes["Scenario"] == "hybrid_impedance.experiments.scenario"
+    assert homes["YangDOB"].startswith("hybrid_impedance.control.baselines")
+    assert all(module.split(".")[1] in {"model", "control", "plant", "experiments"}
+               for module in homes.values())
+    with pytest.raises(AttributeError, match="has no attribute 'scenarios'"):
+        hi.scenarios  # noqa: B018
 
 
 def test_the_method_document_has_the_nine_sections_the_code_cites() -> None:

@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 import hybrid_impedance as hi
-from hybrid_impedance import scenarios
-from hybrid_impedance.sweep import Study, Sweep, run_study
+from hybrid_impedance.experiments import scenarios
+from hybrid_impedance.experiments.sweep import Study, Sweep, run_study
 
 USER_MODULE = textwrap.dedent('''
     """A user's own reference: a straight line at a constant rate from a start point."""
@@ -42,7 +42,7 @@ WRITE = textwrap.dedent("""
     import sys
     sys.path.insert(0, sys.argv[1])
     from user_ramp import Ramp
-    from hybrid_impedance import scenarios
+    from hybrid_impedance.experiments import scenarios
 
     scenario = scenarios.thesis(blend=0.2, duration=0.3).replace(
         reference=Ramp((0.2, 0.2, 0.3), (0.05, 0.0, -0.02)))

@@ -30,8 +30,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from hybrid_impedance import ParameterError, Scenario, scenarios
+from hybrid_impedance import ParameterError, Scenario
+from hybrid_impedance.experiments import scenarios
 from hybrid_impedance.experiments.scenarios import thesis, wall
+from hybrid_impedance.experiments.sweep import load_study
 from hybrid_impedance.experiments.tune.scenario_file import (
     ScenarioSpec,
     load_scenario_file,
@@ -40,7 +42,6 @@ from hybrid_impedance.experiments.tune.scenario_file import (
 )
 from hybrid_impedance.model.serialization import MAX_DEPTH, MAX_ITEMS, MAX_TEXT, registered
 from hybrid_impedance.present.cli import _parser, main
-from hybrid_impedance.sweep import load_study
 
 SETTINGS = settings(max_examples=150, deadline=None, derandomize=True,
                     suppress_health_check=[HealthCheck.too_slow,

@@ -9,10 +9,9 @@ import pandas as pd
 import pytest
 from sweep_helpers import CountingExecutor
 
-from hybrid_impedance import ParameterError, scenarios
-from hybrid_impedance.present.cli import main
-from hybrid_impedance.present.cli import sweep as sweep_cli
-from hybrid_impedance.sweep import (
+from hybrid_impedance import ParameterError
+from hybrid_impedance.experiments import scenarios
+from hybrid_impedance.experiments.sweep import (
     FailedPointsWarning,
     LogUniform,
     Study,
@@ -23,6 +22,8 @@ from hybrid_impedance.sweep import (
     scenario_hash,
     set_parameters,
 )
+from hybrid_impedance.present.cli import main
+from hybrid_impedance.present.cli import sweep as sweep_cli
 
 STUDIES = Path(__file__).resolve().parents[1] / "studies"
 

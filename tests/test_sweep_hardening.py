@@ -17,7 +17,9 @@ from pathlib import Path
 import pytest
 from sweep_helpers import CountingExecutor
 
-from hybrid_impedance import ParameterError, scenarios
+from hybrid_impedance import ParameterError
+from hybrid_impedance.experiments import scenarios
+from hybrid_impedance.experiments.sweep import Study, Sweep, load_study, run_study
 from hybrid_impedance.experiments.sweep import study_file as study_module
 from hybrid_impedance.experiments.sweep.lock import LOCK
 from hybrid_impedance.experiments.sweep.records import REJECTED, load_checkpoint, record_problem
@@ -25,7 +27,6 @@ from hybrid_impedance.experiments.sweep.runner import CHECKPOINT, CheckpointWarn
 from hybrid_impedance.experiments.sweep.workers import WATCH_PERIOD
 from hybrid_impedance.model.errors import FolderInUseError
 from hybrid_impedance.present.cli import main
-from hybrid_impedance.sweep import Study, Sweep, load_study, run_study
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 CLI = [sys.executable, "-c", "from hybrid_impedance.present.cli import main; "

@@ -5,7 +5,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from hybrid_impedance import Scenario, SimulationResult, metrics, scenarios
+from hybrid_impedance import Scenario, SimulationResult
+from hybrid_impedance.analysis import metrics
+from hybrid_impedance.experiments import scenarios
 
 VARIANTS = [(kind, blend) for blend in (0.0, 1.0) for kind in ("variable", "constant")]
 

@@ -18,7 +18,7 @@ import pytest
 
 optuna = pytest.importorskip("optuna")
 
-from hybrid_impedance import tune  # noqa: E402
+from hybrid_impedance.experiments import tune  # noqa: E402
 from hybrid_impedance.present.cli import main  # noqa: E402
 
 SMALL = """\

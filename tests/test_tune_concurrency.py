@@ -40,7 +40,7 @@ reduce = "norm"
 
 TUNER = r"""
 import sys, time
-from hybrid_impedance import tune
+from hybrid_impedance.experiments import tune
 from hybrid_impedance.experiments.tune import tuner   # imported before the start time
 import optuna
 

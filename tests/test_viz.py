@@ -1,5 +1,5 @@
-"""hybrid_impedance.viz: the offline HTML replay, its rendering in a real browser, and the live
-viewer on a real local Meshcat server."""
+"""hybrid_impedance.present.viz: the offline HTML replay, its rendering in a real browser, and
+the live viewer on a real local Meshcat server."""
 
 from __future__ import annotations
 
@@ -22,10 +22,11 @@ import pytest
 import umsgpack
 from tornado.websocket import websocket_connect
 
-from hybrid_impedance import Robot, scenarios
+from hybrid_impedance import Robot
+from hybrid_impedance.experiments import scenarios
+from hybrid_impedance.present.viz import LiveViewer, Replay, write_replay_html
 from hybrid_impedance.present.viz._offline import MAIN_JS, OfflineWindow
 from hybrid_impedance.present.viz.replay import ROOT
-from hybrid_impedance.viz import LiveViewer, Replay, write_replay_html
 
 CHROMIUM = Path("/usr/bin/chromium")
 FPS = 30.0

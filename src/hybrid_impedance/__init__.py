@@ -1,20 +1,22 @@
 """hybrid-impedance: robust variable hybrid impedance control (ABSMC-PID) of robot arms.
 
 The package is layered (ARCHITECTURE.md): ``model`` < ``control``, ``plant`` < ``analysis`` <
-``experiments`` < ``present``, imports pointing down only. The names below, and the modules
-``scenarios``, ``metrics``, ``plots``, ``viz``, ``sweep`` and ``controllers``, are the public
-entry points.
+``experiments`` < ``present``, imports pointing down only. Its public names are the classes and
+functions imported below (``hybrid_impedance.Robot``, ``hybrid_impedance.Scenario``, ...); every
+other public function is in the module of its layer that holds it
+(``hybrid_impedance.experiments.scenarios.thesis``, ``hybrid_impedance.analysis.metrics``,
+``hybrid_impedance.present.plots``, ...).
 
-They are imported on first use (PEP 562), so that ``import hybrid_impedance.<module>`` (the
-command line above all) loads only what that module needs. A family's first look-up of a type
-tag imports the modules its base names (``shipped=``,
-:mod:`~hybrid_impedance.model.serialization`), so any saved scenario rebuilds in a fresh
-interpreter, whatever was imported before.
+Each name is written once, in the imports below, which run for a type checker only: at run time
+a name is imported from its module on first use (PEP 562, :func:`__getattr__` reads the module
+from those imports), so that ``import hybrid_impedance.<module>`` (the command line above all)
+loads only what that module needs.
 """
 
 from __future__ import annotations
 
 import importlib
+from functools import cache
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
@@ -78,59 +80,29 @@ if TYPE_CHECKING:
     from .plant.sensors import SensorParams, Sensors
     from .plant.simulation import SimulationDiverged, SimulationParams, Simulator
 
-__all__ = [
-    "ABSMCPID", "ABSMCPIDParams", "ApproachShaping", "ApproachSurface", "BacksteppingGains",
-    "BlendedTrajectory", "BoxObstacle", "CartesianImpedance", "CartesianImpedanceParams",
-    "ComputedTorque", "ComputedTorqueParams", "ContactModel", "ContactSelection",
-    "ControllerError", "ControllerParams", "ControlOutput", "CosineTrajectory", "EndEffectorPose",
-    "EndEffectorPosition", "EndEffectorTask", "FolderInUseError", "HybridImpedanceError", "IADSC",
-    "IADSCParams", "Impedance", "IntegralManagement", "JointLimitWarning", "JointPositions",
-    "JointTask", "Measurement", "OperationalSpaceImpedance", "OperationalSpaceParams",
-    "ParameterError", "PseudoDifferentiator", "Reference", "ReferenceSpaceError",
-    "ResourceLimitError", "ResultFileError", "Robot", "RobotModelError", "RobotTerms", "Scenario",
-    "SensorParams", "Sensors", "SimulationDiverged", "SimulationParams", "SimulationResult",
-    "Simulator", "SingularityRobustDamping", "TaskSpace", "TaskSpec", "theorem6_margins",
-    "thesis_reference", "TrajectorySpec", "UnknownFrameError", "UnsafeFileError",
-    "UnsupportedError", "URDFError", "VariableC2", "YangDOB", "YangParams",
-]
 __version__ = "0.2.0"
 """The package version, the same as ``pyproject.toml``'s (a test holds them equal)."""
 
-# Where each public name lives: module (relative to the package) -> names.
-_EXPORTS: dict[str, tuple[str, ...]] = {
-    "control.absmc_pid": ("ABSMCPID", "ABSMCPIDParams"),
-    "control.base": ("ControllerParams",),
-    "control.baselines": ("IADSC", "CartesianImpedance", "CartesianImpedanceParams",
-                          "ComputedTorque", "ComputedTorqueParams", "IADSCParams",
-                          "OperationalSpaceImpedance", "OperationalSpaceParams", "YangDOB",
-                          "YangParams"),
-    "control.contact_aware": ("ApproachShaping", "ApproachSurface", "ContactSelection",
-                              "IntegralManagement"),
-    "control.impedance": ("BacksteppingGains", "Impedance", "VariableC2", "theorem6_margins"),
-    "control.tasks": ("EndEffectorPose", "EndEffectorPosition", "EndEffectorTask", "JointPositions",
-                      "JointTask", "TaskSpec"),
-    "control.taskspace": ("SingularityRobustDamping", "TaskSpace"),
-    "experiments.scenario": ("Scenario",),
-    "experiments.trajectory": ("BlendedTrajectory", "CosineTrajectory", "TrajectorySpec",
-                               "thesis_reference"),
-    "model.errors": ("ControllerError", "FolderInUseError", "HybridImpedanceError",
-                     "JointLimitWarning", "ParameterError", "ReferenceSpaceError",
-                     "ResourceLimitError", "ResultFileError", "RobotModelError",
-                     "UnknownFrameError", "UnsafeFileError", "UnsupportedError", "URDFError"),
-    "model.filters": ("PseudoDifferentiator",),
-    "model.interfaces": ("ControlOutput", "Measurement", "Reference"),
-    "model.robot": ("Robot", "RobotTerms"),
-    "plant.contact": ("BoxObstacle", "ContactModel"),
-    "plant.result": ("SimulationResult",),
-    "plant.sensors": ("SensorParams", "Sensors"),
-    "plant.simulation": ("SimulationDiverged", "SimulationParams", "Simulator"),
-}
-_HOME = {name: module for module, names in _EXPORTS.items() for name in names}
+
+@cache
+def _homes() -> dict[str, str]:
+    """Public name → the module (relative to the package) the imports above take it from
+    (``ast`` imported here, so that ``import hybrid_impedance`` stays light)."""
+    import ast
+
+    with open(__file__, encoding="utf-8") as source:
+        tree = ast.parse(source.read())
+    block = next(node for node in tree.body if isinstance(node, ast.If)
+                 and ast.unparse(node.test) == "TYPE_CHECKING")
+    return {alias.name: "." * (node.level - 1) + (node.module or "")
+            for node in block.body if isinstance(node, ast.ImportFrom) for alias in node.names}
 
 
 def __getattr__(name: str) -> Any:
     """Import a public name from its layer on first use and keep it in the package."""
-    module = _HOME.get(name)
+    if name == "__all__":
+        return sorted(_homes())
+    module = _homes().get(name)
     if module is None:
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
     value = getattr(importlib.import_module(f".{module}", __name__), name)
@@ -139,4 +111,4 @@ def __getattr__(name: str) -> Any:
 
 
 def __dir__() -> list[str]:
-    return sorted({*globals(), *__all__})
+    return sorted({*globals(), *_homes()})

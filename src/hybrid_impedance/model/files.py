@@ -29,7 +29,6 @@ import os
 import secrets
 import stat
 import sys
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
@@ -292,6 +291,8 @@ def writable_folder(folder: str | Path, argument: str = "out") -> Path:
     file system allows, or one that cannot be written, is a
     :class:`~hybrid_impedance.model.errors.ParameterError` naming it (its ``field``
     ``argument``) and the fix."""
+    import tempfile  # here: the command line imports this module at once
+
     folder = Path(folder)
     named = Argument(argument, str(folder))
     try:

@@ -268,7 +268,7 @@ class Simulator:
         q0, v0 : initial joint positions (rad) and velocities (rad/s, default rest).
         progress : called as ``progress(t, duration)`` about a hundred times during the run.
         viewer : any object with ``update(t, q, x, force)``, called at every control step with
-            the true state (e.g. :class:`~hybrid_impedance.viz.LiveViewer`, which draws only
+            the true state (e.g. :class:`~hybrid_impedance.present.viz.LiveViewer`, which draws only
             at its own frame rate of simulated time).
         memory_limit : bytes (or a size such as "2G") the run's log may take; default half of
             the available memory or ``HI_MEMORY_LIMIT`` (:mod:`~hybrid_impedance.model.

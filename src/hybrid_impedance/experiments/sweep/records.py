@@ -3,8 +3,8 @@
 A *record* is what one run returns (:func:`~hybrid_impedance.experiments.sweep.runner.evaluate`):
 ``status`` (``"ok"``, ``"diverged"`` or ``"error"``), ``error`` (the message, or None),
 ``diverged_at`` (s, diverged runs only), ``wall_time`` (s) and, for ``"ok"`` runs, the
-docs/method.md §8 figures of :func:`hybrid_impedance.metrics.summary` flattened into scalars
-(``peak_force_z``,
+docs/method.md §8 figures of :func:`~hybrid_impedance.analysis.metrics.summary` flattened into
+scalars (``peak_force_z``,
 ``torque_rms_j2``, ...), the final joint positions ``final_q_j1...`` (rad) and, per obstacle,
 the faces touched (``contact_faces_surface = "+z"``, names of
 :data:`~hybrid_impedance.plant.contact.FACE_NAMES`).

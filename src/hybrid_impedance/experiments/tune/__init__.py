@@ -3,7 +3,7 @@ noise and payload, resumable, on one machine or many.
 
 ::
 
-    from hybrid_impedance import tune
+    from hybrid_impedance.experiments import tune
 
     file = tune.load_tuning_file("studies/tune_wall.toml", ["base.robot=ur5", "trials=40"])
     outcome = tune.tune(file, "out/tune-ur5", workers=2)    # continues if run again

@@ -1,6 +1,7 @@
 """Objectives and constraints of a tuning study, from the figures of each run.
 
-Objectives are figures of :func:`~hybrid_impedance.metrics.summary`, minimised or maximised::
+Objectives are figures of :func:`~hybrid_impedance.analysis.metrics.summary`, minimised or
+maximised::
 
     [[objective]]
     figure = "peak_impact_force_z"      # N, the first impact on the intended face

@@ -8,7 +8,7 @@ FILE.toml`` runs one, and the ``[base]`` table of a tuning file has the same for
     robot = "panda"             # ... and its keyword arguments
     contact_aware = true
     duration = 5.0              # s
-    [scenario.set]              # then parameters set by dotted name (hybrid_impedance.sweep)
+    [scenario.set]              # then parameters set by dotted name (experiments.sweep)
     seed = 3
     payload_mass = 0.25         # kg
     "controller.c1[0]" = 35.5   # 1/s
@@ -17,7 +17,7 @@ The file is read by :func:`~hybrid_impedance.model.files.read_toml` (a regular f
 1 MiB). The catalogue's arguments are read strictly by the annotations of the catalogue
 function (``contact_aware = "false"`` is refused, not true; a table such as ``impedance = {...}``
 must give every field of its class), and every dotted setting is checked as the sweeps check it
-(:func:`~hybrid_impedance.sweep.set_parameters`): a wrong name or type is a one-line
+(:func:`~hybrid_impedance.experiments.sweep.set_parameters`): a wrong name or type is a one-line
 :class:`~hybrid_impedance.TuningError` naming the file and the key (``[scenario].blend``).
 A field is set in one place: a catalogue argument (``duration``) and a setting of the same
 field (``"simulation.duration"``, or the ``simulation`` table whole) are refused together.

@@ -9,9 +9,9 @@ In a tuning file::
     "controller.integral.at_touch" = { choices = ["keep", "reset"] }
     "some.count" = { low = 1, high = 5, integer = true }
 
-Names are those of :mod:`hybrid_impedance.sweep.parameters` (fields separated by dots, list
-entries as ``[i]``). Each trial draws one value per parameter (Optuna's ``suggest_float``,
-``suggest_int`` or ``suggest_categorical``) and sets it in the base scenario.
+Names are those of :mod:`hybrid_impedance.experiments.sweep.parameters` (fields separated by
+dots, list entries as ``[i]``). Each trial draws one value per parameter (Optuna's
+``suggest_float``, ``suggest_int`` or ``suggest_categorical``) and sets it in the base scenario.
 """
 
 from __future__ import annotations
@@ -161,8 +161,8 @@ class Parameter:
 @dataclass(frozen=True)
 class SearchSpace:
     """The searched parameters, in file order, each under its canonical name
-    (:func:`~hybrid_impedance.sweep.parameters.resolve`); two names of one field, or of a field
-    and a part of it, are refused."""
+    (:func:`~hybrid_impedance.experiments.sweep.parameters.resolve`); two names of one field,
+    or of a field and a part of it, are refused."""
 
     parameters: tuple[Parameter, ...]
 

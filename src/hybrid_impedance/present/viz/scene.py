@@ -34,7 +34,8 @@ __all__ = ["PALETTE", "visual_model", "mesh_arrays", "RobotDrawing", "draw_obsta
            "ForceArrow", "set_camera", "rgba", "visual_triangles", "check_triangles"]
 
 PALETTE = (0x1F77B4, 0xFF7F0E, 0x2CA02C, 0xD62728, 0x9467BD, 0x8C564B)
-"""Run colours, in the order of matplotlib's default cycle (as in :mod:`hybrid_impedance.plots`)."""
+"""Run colours, in the order of matplotlib's default cycle (as in
+:mod:`hybrid_impedance.present.plots`)."""
 
 OBSTACLE_COLOR = 0x8C8C8C
 PATH_COLOR = 0x202020
