@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import ast
 import json
+import re
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -395,3 +396,38 @@ def test_a_sweep_varies_the_controller_itself(tmp_path):
     assert list(table["status"]) == ["ok"] * 3
     assert table["torque_rms_j2"].nunique() == 3                 # three different laws ran
     assert (tmp_path / "results.parquet").exists()
+
+
+def _architecture_blocks(text: str) -> list[str]:
+    """ARCHITECTURE.md's paragraphs, each table row a block of its own."""
+    return [block for paragraph in re.split(r"\n\s*\n", text)
+            for block in (paragraph.splitlines() if paragraph.lstrip().startswith("|")
+                          else [paragraph])]
+
+
+def _described(module: tuple[str, ...], blocks: list[str]) -> bool:
+    """Whether a block names the module: by its path (`experiments/tune/tuner`), or by its
+    name (`tuner`) beside its folder (`tune/`); a package by its folder (`tune/`)."""
+    def named(block: str, word: str) -> bool:
+        return re.search(f"`{re.escape(word)}(\\.py)?[`/ (]", block) is not None
+
+    if module[-1] == "__init__":
+        return any(f"`{'/'.join(module[:-1])}/`" in b or f"`{module[-2]}/`" in b for b in blocks)
+    folder = f"{module[-2]}/" if len(module) > 1 else ""
+    return any(named(b, "/".join(module)) or (named(b, module[-1]) and folder in b)
+               for b in blocks)
+
+
+def test_every_module_of_the_tree_is_described_in_the_architecture():
+    """Each module of the package and each file of engine/cpp is named in ARCHITECTURE.md."""
+    text = (PACKAGE.parents[1] / "ARCHITECTURE.md").read_text()
+    blocks = _architecture_blocks(text)
+    modules = [path.relative_to(PACKAGE).with_suffix("").parts
+               for path in sorted(PACKAGE.rglob("*.py")) if path != PACKAGE / "__init__.py"]
+    assert len(modules) > 90
+    assert [m for m in modules if not _described(m, blocks)] == []
+    sources = sorted((PACKAGE.parents[1] / "engine" / "cpp").glob("*.[ch]pp"))
+    assert len(sources) > 15
+    assert [p.name for p in sources if not re.search(rf"\b{re.escape(p.name)}\b", text)] == []
+    assert not _described(("present", "viz", "live"), ["`live` alone, no folder"])
+    assert _described(("present", "viz", "live"), ["`viz/` (`live`: the live view)"])

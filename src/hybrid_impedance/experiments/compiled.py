@@ -1,6 +1,6 @@
 """The compiled engine: the closed loop of :class:`~hybrid_impedance.plant.simulation.Simulator`
-with the ABSMC-PID law, in C++ (the optional ``hybrid_impedance_engine`` extension, built from
-this repository's ``engine/`` with ``pip install ./engine``).
+with every shipped control law, in C++ (the optional ``hybrid_impedance_engine`` extension,
+built from this repository's ``engine/`` with ``pip install ./engine``).
 
 It runs a scenario the Python engine would run, with the same result: the scenario is built as
 for the Python engine (:meth:`Scenario.build`: the plant with its payload, the controller's
@@ -305,20 +305,13 @@ def _noise(simulator: Simulator, steps: int) -> dict[str, FloatArray]:
 
 # 7: the parameter tree converted within bounds, every number finite and in range
 API_VERSION = 7
-"""The extension's interface this module speaks: 2 checks every argument against the models it
-loads and lets two threads advance one loop (an extension of 1 trusted them); 3 runs the
-contact-aware options and the two impedance baselines; 4 takes one :func:`loop_config`
-instead of 25 arguments, binds the loop's pieces on their own, reports the series a loop
-writes (``ClosedLoop.writes``) and refuses an array it does not know; 5 runs the joint task
-(``joint_task``) and the three joint-space baselines, logs each diagnostic a law declares by
-its name, binds any controller's step (``Controller``) and times the floor with or without
-the controller's model pass; 6 takes the controller's gains and options as one tree of its
-parameters (``LoopConfig.parameters``, :func:`parameters`), read by name by the law, which
-refuses a name it does not read, instead of a ``LoopConfig`` field per option; 7 converts the
-tree within its ``PARAMETER_LIMITS`` (depth, values, array entries, text length: a dict that
-holds itself is a ValueError naming it, where 6 recursed until the interpreter crashed) and
-refuses, by its path, a number that is not finite or outside its field's range (6 took NaN,
-inf and negative gains and stopped the run later as non-finite)."""
+"""The extension's interface this module speaks (an older extension is refused by
+:func:`load`): it takes one :func:`loop_config` whose ``parameters`` are the controller's gains
+and options as one tree (:func:`parameters`), converted within its ``PARAMETER_LIMITS`` and
+read by name by the law, which refuses a name it does not read and, by its path, a number that
+is not finite or outside its field's range; it runs the end-effector and joint tasks and every
+shipped law, binds the loop's pieces on their own, logs each diagnostic a law declares by its
+name and reports the series a loop writes (``ClosedLoop.writes``)."""
 
 
 def load() -> CompiledEngine:
