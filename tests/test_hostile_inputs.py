@@ -374,3 +374,34 @@ def test_an_error_crosses_a_process_with_its_parts_and_field():
     assert type(back) is hi.UnsupportedError and str(back) == "use engine='python'"
     assert (back.field, back.value) == ("engine", "compiled")
     assert back.worded(lambda a: f"--{a.name} {a.value}") == "use --engine python"
+
+
+def _wrong_kind(hint) -> object:
+    """A value of the wrong kind for the annotation ``hint``: text for a number or a flag,
+    a number for a text."""
+    return 1.5 if hint is str or "Literal" in str(hint) else "1"
+
+
+@pytest.mark.parametrize("section", ["simulation", "sensors"])
+def test_every_field_of_a_section_is_named_with_its_value_when_wrong(section):
+    """Derived from the section's declared fields: a value of the wrong kind in any of them is
+    one line naming its dotted path, and the error carries the path and the value."""
+    import typing
+
+    cls = type(getattr(scenarios.thesis(duration=0.05), section))
+    hints = typing.get_type_hints(cls)
+    base = scenarios.thesis(duration=0.05).to_dict()
+    checked = 0
+    for f in dataclasses.fields(cls):
+        if not f.init:
+            continue
+        wrong = _wrong_kind(typing.get_args(hints[f.name])[0] if typing.get_origin(
+            hints[f.name]) is typing.Annotated else hints[f.name])
+        data = {**base, section: {**base[section], f.name: wrong}}
+        with pytest.raises(hi.ParameterError) as caught:
+            hi.Scenario.from_dict(data)
+        path = f"scenario.{section}.{f.name}"
+        assert str(caught.value).startswith(path) and "\n" not in str(caught.value)
+        assert (caught.value.field, caught.value.value) == (path, wrong)
+        checked += 1
+    assert checked >= 3
