@@ -32,14 +32,15 @@ def test_a_familys_first_look_up_registers_every_shipped_member(tmp_path):
         import hybrid_impedance as hi
         from hybrid_impedance.model.serialization import registered
         light = sorted(m for m in sys.modules if m.startswith("hybrid_impedance.control"))
-        print(json.dumps({"light": light,
+        early = registered("controller")            # before its family's base is imported
+        print(json.dumps({"light": light, "early": early,
                           "controller": sorted(registered(hi.ControllerParams.family)),
                           "task": sorted(registered(hi.TaskSpec.family)),
                           "trajectory": sorted(registered(hi.TrajectorySpec.family)),
                           "mujoco": "mujoco" in sys.modules,
                           "engine": "hybrid_impedance_engine" in sys.modules}))
         """, tmp_path)
-    assert found == {"light": [],
+    assert found == {"light": [], "early": {},
                      "controller": ["absmc-pid", "cartesian-impedance", "computed-torque",
                                     "iadsc", "operational-space", "yang"],
                      "task": ["ee-pose", "ee-position", "joints"],

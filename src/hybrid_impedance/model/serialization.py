@@ -50,8 +50,9 @@ _REGISTRY: dict[str, dict[str, type]] = {}
 _PROTOCOLS: dict[Any, str] = {}
 """Protocol → the family whose classes a field annotated with it holds."""
 _SHIPPED: dict[str, tuple[str, tuple[str, ...]]] = {}
-"""Family → (its base's package, the modules there that define the package's own members), until
-the family's first look-up imports them."""
+"""Family → (its base's package, the modules there that define the package's own members)."""
+_LOADED: set[str] = set()
+"""The families whose shipped modules are imported."""
 
 
 class Tagged:
@@ -93,10 +94,14 @@ def field_hints(cls: type) -> dict[str, Any]:
 
 
 def _import_shipped(family: str) -> None:
-    """Import, on the first look-up of ``family``, the modules its base names ``shipped``."""
-    package, modules = _SHIPPED.pop(family, ("", ()))
+    """Import the modules the base of ``family`` names ``shipped`` (at its first look-up; later
+    none, and a thread looking up meanwhile waits for the import)."""
+    if family in _LOADED or family not in _SHIPPED:    # done, or its base not imported yet
+        return
+    package, modules = _SHIPPED[family]
     for module in modules:
         importlib.import_module(f".{module}", package)
+    _LOADED.add(family)
 
 
 def registered(family: str) -> dict[str, type]:
