@@ -37,6 +37,8 @@ plugins:
         python:
           paths: [src]
           options:
+            extensions:
+              - docs/griffe_exports.py:RootExports   # the root's names: no literal __all__
             docstring_style: numpy
             show_source: false
             show_root_heading: true
