@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import ast
 import json
+import re
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -16,11 +17,12 @@ import pytest
 
 import hybrid_impedance as hi
 import hybrid_impedance.experiments.engines
-from hybrid_impedance import metrics, plots, scenarios
-from hybrid_impedance.experiments import compare
+from hybrid_impedance.analysis import metrics
+from hybrid_impedance.experiments import compare, scenarios
+from hybrid_impedance.experiments.sweep import Study, Sweep, run_study
+from hybrid_impedance.present import plots
 from hybrid_impedance.present.cli import main
-from hybrid_impedance.sweep import Study, Sweep, run_study
-from hybrid_impedance.viz import write_replay_html
+from hybrid_impedance.present.viz import write_replay_html
 
 # ---------------------------------------------------------------------- tasks
 TASKS = {"position": ("cool_arm_3dof", hi.EndEffectorPosition(), [0.8, 0.9, -1.2]),
@@ -342,13 +344,32 @@ def _cycles(graph: dict[tuple[str, ...], set[tuple[str, ...]]]) -> list[list[str
     return found
 
 
+def _without_functions(path: Path) -> str:
+    """The source of ``path`` without its function bodies: what runs when it is imported."""
+    class Drop(ast.NodeTransformer):
+        def visit_FunctionDef(self, node: ast.FunctionDef) -> None:
+            return None
+
+    return ast.unparse(Drop().visit(ast.parse(path.read_text())))
+
+
+CLOSES_A_CYCLE = {(("experiments", "scenario"), ("experiments", "engines"))}
+"""The imports inside a layer that close a cycle, each inside a function: ``Scenario.run`` is
+``engines.run``, and the engines import the scenario's type."""
+
+
 def test_no_import_cycle_inside_a_layer():
     """No module of a layer imports, directly or through others of its layer, a module that
-    imports it back (function-level imports count: the scenario does not import the engines
-    that run it)."""
+    imports it back (function-level imports count), but for the named function-level imports
+    of CLOSES_A_CYCLE, which the walk sees."""
     graph = {module: {t for t in _imports(path) if t[0] == module[0] and t != module}
              for module, path in MODULES.items() if module and module[0] in LAYERS}
     assert sum(len(edges) for edges in graph.values()) > 50
+    assert {(a, b) for a, b in CLOSES_A_CYCLE if b in graph[a]} == CLOSES_A_CYCLE
+    assert len(_cycles(graph)) == len(CLOSES_A_CYCLE)
+    for a, b in CLOSES_A_CYCLE:
+        graph[a] = graph[a] - {b}
+        assert b not in _imports(MODULES[a], _without_functions(MODULES[a]))
     assert _cycles(graph) == []
     assert _cycles({("a",): {("b",)}, ("b",): {("c",)}, ("c",): {("a",)}}) == [["a", "b", "c"]]
 
@@ -376,3 +397,38 @@ def test_a_sweep_varies_the_controller_itself(tmp_path):
     assert list(table["status"]) == ["ok"] * 3
     assert table["torque_rms_j2"].nunique() == 3                 # three different laws ran
     assert (tmp_path / "results.parquet").exists()
+
+
+def _architecture_blocks(text: str) -> list[str]:
+    """ARCHITECTURE.md's paragraphs, each table row a block of its own."""
+    return [block for paragraph in re.split(r"\n\s*\n", text)
+            for block in (paragraph.splitlines() if paragraph.lstrip().startswith("|")
+                          else [paragraph])]
+
+
+def _described(module: tuple[str, ...], blocks: list[str]) -> bool:
+    """Whether a block names the module: by its path (`experiments/tune/tuner`), or by its
+    name (`tuner`) beside its folder (`tune/`); a package by its folder (`tune/`)."""
+    def named(block: str, word: str) -> bool:
+        return re.search(f"`{re.escape(word)}(\\.py)?[`/ (]", block) is not None
+
+    if module[-1] == "__init__":
+        return any(f"`{'/'.join(module[:-1])}/`" in b or f"`{module[-2]}/`" in b for b in blocks)
+    folder = f"{module[-2]}/" if len(module) > 1 else ""
+    return any(named(b, "/".join(module)) or (named(b, module[-1]) and folder in b)
+               for b in blocks)
+
+
+def test_every_module_of_the_tree_is_described_in_the_architecture():
+    """Each module of the package and each file of engine/cpp is named in ARCHITECTURE.md."""
+    text = (PACKAGE.parents[1] / "ARCHITECTURE.md").read_text()
+    blocks = _architecture_blocks(text)
+    modules = [path.relative_to(PACKAGE).with_suffix("").parts
+               for path in sorted(PACKAGE.rglob("*.py")) if path != PACKAGE / "__init__.py"]
+    assert len(modules) > 90
+    assert [m for m in modules if not _described(m, blocks)] == []
+    sources = sorted((PACKAGE.parents[1] / "engine" / "cpp").glob("*.[ch]pp"))
+    assert len(sources) > 15
+    assert [p.name for p in sources if not re.search(rf"\b{re.escape(p.name)}\b", text)] == []
+    assert not _described(("present", "viz", "live"), ["`live` alone, no folder"])
+    assert _described(("present", "viz", "live"), ["`viz/` (`live`: the live view)"])

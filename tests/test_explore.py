@@ -25,7 +25,7 @@ except ImportError:                         # CI installs the test extra, which 
 
 from hybrid_impedance import ParameterError, explore  # noqa: E402
 from hybrid_impedance.control.absmc_pid import ABSMCPIDParams  # noqa: E402
-from hybrid_impedance.experiments import catalogue  # noqa: E402
+from hybrid_impedance.experiments import scenarios  # noqa: E402
 from hybrid_impedance.experiments.tune.scenario_file import load_scenario_file  # noqa: E402
 from hybrid_impedance.model.serialization import to_jsonable  # noqa: E402
 from hybrid_impedance.present.explore.figures import ForceTrackingPlot, nice_ticks  # noqa: E402
@@ -39,7 +39,7 @@ from hybrid_impedance.present.explore.ranges import (  # noqa: E402
 from hybrid_impedance.present.explore.runner import LatestRunner  # noqa: E402
 from hybrid_impedance.present.explore.session import Session, constant_law  # noqa: E402
 
-THESIS = catalogue.thesis(duration=2.0)
+THESIS = scenarios.thesis(duration=2.0)
 
 
 def one_line(err: pytest.ExceptionInfo) -> str:
@@ -143,8 +143,8 @@ def test_a_failing_job_is_kept_and_the_runner_goes_on():
 
 # ---------------------------------------------------------------------------- session
 def test_the_constant_law_keeps_the_gains_and_drops_the_schedule():
-    constant = constant_law(catalogue.thesis(contact_aware=True)).controller
-    assert to_jsonable(constant) == to_jsonable(catalogue.thesis(variable_c2=False).controller)
+    constant = constant_law(scenarios.thesis(contact_aware=True)).controller
+    assert to_jsonable(constant) == to_jsonable(scenarios.thesis(variable_c2=False).controller)
 
 
 SESSION = Session(THESIS, ["controller.c2_bar[2]", "controller.leakage", "variable_c2",
@@ -205,7 +205,7 @@ def test_a_bad_option_is_refused_in_one_line(options, words):
 def test_a_baseline_cannot_be_compared_to_its_constant_law():
     from hybrid_impedance.control.baselines import CartesianImpedanceParams
 
-    baseline = THESIS.replace(controller=CartesianImpedanceParams(catalogue.THESIS_IMPEDANCE))
+    baseline = THESIS.replace(controller=CartesianImpedanceParams(scenarios.THESIS_IMPEDANCE))
     with pytest.raises(ParameterError, match="the constant law is ABSMC-PID's constant c_2, "
                                              "and this scenario runs CartesianImpedanceParams; "
                                              "give compare=None") as err:
@@ -348,7 +348,7 @@ def test_the_saved_file_runs_on_the_command_line(panel, tmp_path):
 
 
 def test_the_full_length_button_runs_the_whole_scenario():
-    made = explore(catalogue.thesis(duration=1.5), ["payload_mass"], compare=None, horizon=0.5)
+    made = explore(scenarios.thesis(duration=1.5), ["payload_mass"], compare=None, horizon=0.5)
     try:
         assert math.isclose(made.wait().duration, 0.5)
         assert math.isclose(made.run_full_length().duration, 1.5)
@@ -409,7 +409,7 @@ def test_the_panel_as_a_page_redraws_when_its_slider_is_dragged(tmp_path):
 
 @pytest.mark.slow
 def test_the_viewer_replays_each_change_in_a_local_meshcat_server():
-    made = explore(catalogue.thesis(duration=0.5), ["payload_mass"], horizon=0.5, viewer=True)
+    made = explore(scenarios.thesis(duration=0.5), ["payload_mass"], horizon=0.5, viewer=True)
     try:
         redraw = made.set("payload_mass", 1.0)
         assert redraw.error is None and "viewer" in redraw.timings

@@ -17,9 +17,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hybrid_impedance import ParameterError, Scenario, scenarios
+from hybrid_impedance import ParameterError, Scenario
 from hybrid_impedance.analysis import metrics
 from hybrid_impedance.analysis.metrics import Figures
+from hybrid_impedance.experiments import scenarios
 from hybrid_impedance.experiments.run_service import PairFigures
 from hybrid_impedance.model.errors import ResultFileError
 from hybrid_impedance.plant.result import SimulationResult

@@ -15,7 +15,7 @@ import pytest
 
 from hybrid_impedance.analysis import metrics
 from hybrid_impedance.analysis.metrics import Figures, Impact
-from hybrid_impedance.experiments import catalogue, run_service
+from hybrid_impedance.experiments import run_service, scenarios
 from hybrid_impedance.experiments.run_service import (
     Divergence,
     PairFigures,
@@ -35,7 +35,7 @@ SAVED = {name: json.loads((DATA / f"metrics_{name}.json").read_text())
 
 @pytest.fixture(scope="module")
 def short_run():
-    scenario = catalogue.thesis(duration=0.3)
+    scenario = scenarios.thesis(duration=0.3)
     return scenario, scenario.run()
 
 
@@ -91,7 +91,7 @@ def test_one_divergence_format():
 
 
 def test_the_run_service_keeps_each_scenario_with_its_run_and_figures():
-    study = {"a": catalogue.thesis(duration=0.05), "b": catalogue.thesis(False, duration=0.05)}
+    study = {"a": scenarios.thesis(duration=0.05), "b": scenarios.thesis(False, duration=0.05)}
     seen: list[str] = []
     labels: list[str] = []
     comparison = run_scenarios(study, report=lambda run: seen.append(run.name),
@@ -126,16 +126,16 @@ def test_a_pair_computes_each_figure_once_and_writes_metrics_json(tmp_path, monk
 
 def test_the_pairs_take_every_default_from_the_catalogue():
     spec = thesis_pair()
-    assert spec.options == {name: catalogue.default(catalogue.thesis, name)
+    assert spec.options == {name: scenarios.default(scenarios.thesis, name)
                             for name in ("duration", "blend", "seed")}
-    assert spec.scenarios["variable"].simulation.duration == catalogue.default(
-        catalogue.thesis, "duration")
+    assert spec.scenarios["variable"].simulation.duration == scenarios.default(
+        scenarios.thesis, "duration")
     wall = wall_pair(duration=0.5)
-    assert wall.options == {"robot": catalogue.default(catalogue.wall, "robot"),
+    assert wall.options == {"robot": scenarios.default(scenarios.wall, "robot"),
                             "duration": 0.5, "seed": 0,
-                            "payload": catalogue.default(catalogue.wall, "payload"),
+                            "payload": scenarios.default(scenarios.wall, "payload"),
                             "pose": False}
-    assert wall.scenarios["constant"].payload_mass == catalogue.default(catalogue.wall,
+    assert wall.scenarios["constant"].payload_mass == scenarios.default(scenarios.wall,
                                                                         "payload")
     with pytest.raises(ParameterError, match=r"a pair is the scenarios \('variable', "
                                              r"'constant'\), got \('variable',\)"):
@@ -147,18 +147,18 @@ def test_the_command_line_help_shows_the_catalogues_defaults(capsys):
 
     assert main(["run", "--help"]) == 0
     shown = " ".join(capsys.readouterr().out.split())
-    duration = catalogue.default(catalogue.thesis, "duration")
+    duration = scenarios.default(scenarios.thesis, "duration")
     assert f"(default: {duration:g} for thesis, " \
-           f"{catalogue.default(catalogue.wall, 'duration'):g} for wall" in shown
-    assert f"(default: {catalogue.default(catalogue.wall, 'payload'):g})" in shown
+           f"{scenarios.default(scenarios.wall, 'duration'):g} for wall" in shown
+    assert f"(default: {scenarios.default(scenarios.wall, 'payload'):g})" in shown
     assert "{" not in shown.replace("{thesis,wall,FILE.toml}", "")
 
 
 def test_the_command_line_reads_the_same_defaults_without_importing_the_catalogue():
     from hybrid_impedance.present.cli.run import catalogue_default
 
-    for function in (catalogue.thesis, catalogue.wall):
+    for function in (scenarios.thesis, scenarios.wall):
         for name, parameter in inspect.signature(function).parameters.items():
             if parameter.default is not inspect.Parameter.empty and not isinstance(
-                    parameter.default, catalogue.Impedance):
+                    parameter.default, scenarios.Impedance):
                 assert catalogue_default(function.__name__, name) == parameter.default, name

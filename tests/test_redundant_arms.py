@@ -19,11 +19,11 @@ from hybrid_impedance import (
     Reference,
     Robot,
     RobotTerms,
-    scenarios,
 )
 from hybrid_impedance.control.baselines.cartesian_impedance import CartesianImpedanceParams
 from hybrid_impedance.control.baselines.operational_space import OperationalSpaceParams
 from hybrid_impedance.control.taskspace import SingularityRobustDamping, TaskSpace
+from hybrid_impedance.experiments import scenarios
 from hybrid_impedance.experiments.trajectory import CosineTrajectory
 from hybrid_impedance.plant.sensors import SensorParams
 
@@ -175,7 +175,7 @@ def test_a_null_space_motion_leaves_the_end_effector_in_place():
 def test_the_pose_wall_runs_finish_their_default_duration(robot):
     """Both diverged before: the UR5 from a start pose on its wrist singularity, the Kinova
     from a reaching gain 10× above the explicit-step bound of its wrist's rotational inertia
-    (catalogue.REACHING_STEP_RATIO)."""
+    (scenarios.REACHING_STEP_RATIO)."""
     scenario = scenarios.wall(robot, pose=True)
     result = scenario.run(engine="python")
     assert len(result) == round(scenario.simulation.duration / scenario.simulation.control_dt)

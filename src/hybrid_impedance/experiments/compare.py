@@ -38,8 +38,8 @@ from ..model.validation import positive_scalar
 from ..plant.mujoco import MujocoSettings
 from ..plant.sensors import SensorParams
 from ..plant.simulation import SimulationParams
-from .catalogue import THESIS_IMPEDANCE, default, thesis, thesis_controller
 from .scenario import Scenario
+from .scenarios import THESIS_IMPEDANCE, default, thesis, thesis_controller
 from .trajectory import CosineTrajectory
 
 __all__ = ["vary_controller", "joint_space_controllers",
@@ -131,7 +131,7 @@ def contact_study(blend: float = default(thesis, "blend"),
                   seed: int = default(thesis, "seed")) -> dict[str, Scenario]:
     """The thesis scenario (its task, with the singularity-robust damping of docs/method.md §9, and
     its plant) under each of :func:`contact_controllers`; the defaults are
-    :func:`~hybrid_impedance.experiments.catalogue.thesis`'s."""
+    :func:`~hybrid_impedance.experiments.scenarios.thesis`'s."""
     base = thesis(True, blend=blend, duration=duration, seed=seed).replace(
         name="contact" + (f"-blend{blend:g}s" if blend else ""))
     return vary_controller(base, contact_controllers())
@@ -161,7 +161,7 @@ def engine_study(blend: float = default(thesis, "blend"),
     """The thesis pair (variable and constant c_2) on each plant of :data:`ENGINE_PLANTS`: the
     scenarios ``<plant>-<variable|constant>`` and the engine each runs on, for
     :func:`~hybrid_impedance.experiments.run_service.run_scenarios`; the defaults are
-    :func:`~hybrid_impedance.experiments.catalogue.thesis`'s."""
+    :func:`~hybrid_impedance.experiments.scenarios.thesis`'s."""
     scenarios, engines = {}, {}
     for label, (engine, settings) in ENGINE_PLANTS.items():
         for kind in ("variable", "constant"):

@@ -10,8 +10,8 @@ from the scenario's own controller parameters); a :class:`Comparison` holds the 
 law of a contact-aware pair) and gives the figures of its ``metrics.json``
 (:class:`PairFigures`, which also reads the files earlier versions wrote);
 :func:`thesis_pair` and :func:`wall_pair` are the pairs of ``hybrid-impedance run``, with the
-catalogue's defaults (:func:`~hybrid_impedance.experiments.catalogue.thesis`,
-:func:`~hybrid_impedance.experiments.catalogue.wall`) for every option not given.
+catalogue's defaults (:func:`~hybrid_impedance.experiments.scenarios.thesis`,
+:func:`~hybrid_impedance.experiments.scenarios.wall`) for every option not given.
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ from ..analysis.metrics import Figures
 from ..model.errors import ParameterError
 from ..model.serialization import check_bounds, read_value
 from ..plant.simulation import ProgressCallback, SimulationDiverged, SimulationResult
-from . import catalogue
+from . import scenarios
 from .engines import choose, execute
 from .scenario import Scenario
 
@@ -337,7 +337,7 @@ def run_pair(spec: PairSpec, engine: str = "python", *,
         {kind: str(why) for kind, why in runs.divergences.items()},
         spec.options, literal,
         None if literal is None else metrics.impact_ratio(literal, figures["constant"]),
-        {kind: catalogue.elbow_branch(runs[kind].result.q[-1]) for kind in PAIR}
+        {kind: scenarios.elbow_branch(runs[kind].result.q[-1]) for kind in PAIR}
         if spec.elbow_branch else None,
         {kind: tuple(runs[kind].result.task_axes) for kind in PAIR}
         if spec.task_axes else None))
@@ -346,20 +346,20 @@ def run_pair(spec: PairSpec, engine: str = "python", *,
 def _options(function: Callable[..., Scenario], given: Mapping[str, Any]) -> dict[str, Any]:
     """``given`` with the catalogue ``function``'s default for every option that is None: the
     one place the defaults are written."""
-    return {name: catalogue.default(function, name) if value is None else value
+    return {name: scenarios.default(function, name) if value is None else value
             for name, value in given.items()}
 
 
 def thesis_pair(duration: float | None = None, blend: float | None = None,
                 seed: int | None = None, contact_aware: bool = False) -> PairSpec:
-    """The thesis pair (:func:`~hybrid_impedance.experiments.catalogue.thesis`, whose
+    """The thesis pair (:func:`~hybrid_impedance.experiments.scenarios.thesis`, whose
     defaults every option left None takes): the variable (or, with ``contact_aware``, the
     contact-aware) and the constant c_2, and for a contact-aware pair the literal variable
     law."""
-    options = _options(catalogue.thesis, {"duration": duration, "blend": blend, "seed": seed})
+    options = _options(scenarios.thesis, {"duration": duration, "blend": blend, "seed": seed})
 
     def scenario(variable: bool, aware: bool = False) -> Scenario:
-        return catalogue.thesis(variable, contact_aware=aware, **options)
+        return scenarios.thesis(variable, contact_aware=aware, **options)
 
     return PairSpec({"variable": scenario(True, contact_aware), "constant": scenario(False)},
                     scenario(True) if contact_aware else None,
@@ -371,14 +371,14 @@ def wall_pair(robot: str | None = None, duration: float | None = None,
               seed: int | None = None, payload: float | None = None,
               ee_frame: str | None = None, locked_joints: tuple[str, ...] | str | None = None,
               pose: bool = False, contact_aware: bool = False) -> PairSpec:
-    """The wall pair (:func:`~hybrid_impedance.experiments.catalogue.wall`, whose defaults
+    """The wall pair (:func:`~hybrid_impedance.experiments.scenarios.wall`, whose defaults
     every option left None takes), as :func:`thesis_pair`."""
-    options = _options(catalogue.wall, {"robot": robot, "duration": duration, "seed": seed,
+    options = _options(scenarios.wall, {"robot": robot, "duration": duration, "seed": seed,
                                         "payload": payload})
-    frame = _options(catalogue.wall, {"ee_frame": ee_frame, "locked_joints": locked_joints})
+    frame = _options(scenarios.wall, {"ee_frame": ee_frame, "locked_joints": locked_joints})
 
     def scenario(variable: bool, aware: bool = False) -> Scenario:
-        return catalogue.wall(variable_c2=variable, contact_aware=aware, pose=pose,
+        return scenarios.wall(variable_c2=variable, contact_aware=aware, pose=pose,
                               **options, **frame)
 
     return PairSpec({"variable": scenario(True, contact_aware), "constant": scenario(False)},

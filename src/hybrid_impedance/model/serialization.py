@@ -8,6 +8,11 @@ an object as ``{"type": tag, **fields}`` and :func:`from_dict` finds the class a
 so a class of a user's own round-trips as soon as the module defining it has been imported.
 Nothing is ever imported by name from a file.
 
+The family's base names the modules that define the package's own members (``shipped=``,
+relative to the base's package): they are imported on the family's first look-up
+(:func:`registered`, and reading a tagged table), so every shipped tag is known whenever one is
+looked up, whatever was imported before, and importing the package stays light.
+
 A family may also stand for a protocol (``stands_for=``): a dataclass field annotated with that
 protocol (``Scenario.reference: Trajectory``) is then rebuilt from the family's tags.
 
@@ -24,6 +29,7 @@ from __future__ import annotations
 import collections.abc
 import dataclasses
 import functools
+import importlib
 import inspect
 import math
 import re
@@ -35,7 +41,6 @@ from typing import Any, ClassVar, Literal, get_args, get_origin, get_type_hints
 import numpy as np
 
 from .errors import ParameterError
-from .lookup import before_lookup
 
 __all__ = ["MAX_DEPTH", "MAX_INT", "MAX_ITEMS", "MAX_TEXT", "Tagged", "check_bounds",
            "checked_call", "describe", "field_hints", "from_dict", "from_tagged", "read_arguments",
@@ -44,6 +49,10 @@ __all__ = ["MAX_DEPTH", "MAX_INT", "MAX_ITEMS", "MAX_TEXT", "Tagged", "check_bou
 _REGISTRY: dict[str, dict[str, type]] = {}
 _PROTOCOLS: dict[Any, str] = {}
 """Protocol → the family whose classes a field annotated with it holds."""
+_SHIPPED: dict[str, tuple[str, tuple[str, ...]]] = {}
+"""Family → (its base's package, the modules there that define the package's own members)."""
+_LOADED: set[str] = set()
+"""The families whose shipped modules are imported."""
 
 
 class Tagged:
@@ -54,11 +63,12 @@ class Tagged:
 
     def __init_subclass__(cls, *, family: str | None = None, tag: str | None = None,
                           abstract: bool = False, stands_for: Any = None,
-                          **kwargs: Any) -> None:
+                          shipped: tuple[str, ...] = (), **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
         if family is not None:
             cls.family = family
             _REGISTRY.setdefault(family, {})
+            _SHIPPED[family] = (cls.__module__.rpartition(".")[0], shipped)
             if stands_for is not None:
                 _PROTOCOLS[stands_for] = family
             return
@@ -83,9 +93,21 @@ def field_hints(cls: type) -> dict[str, Any]:
     return get_type_hints(cls)
 
 
+def _import_shipped(family: str) -> None:
+    """Import the modules the base of ``family`` names ``shipped`` (at its first look-up; later
+    none, and a thread looking up meanwhile waits for the import)."""
+    if family in _LOADED or family not in _SHIPPED:    # done, or its base not imported yet
+        return
+    package, modules = _SHIPPED[family]
+    for module in modules:
+        importlib.import_module(f".{module}", package)
+    _LOADED.add(family)
+
+
 def registered(family: str) -> dict[str, type]:
-    """Tag → class of every class of ``family`` defined so far (the package's own always)."""
-    before_lookup()
+    """Tag → class of every class of ``family`` defined so far (the package's own always,
+    once the family's base is imported: ``registered(ControllerParams.family)``)."""
+    _import_shipped(family)
     return dict(_REGISTRY.get(family, {}))
 
 
@@ -123,10 +145,10 @@ def resolve_tagged(hint: Any, value: Any) -> type | None:
     ParameterError
         If the tag is missing or unknown.
     """
-    before_lookup()
     family = _family_of(hint)
     if family is None:
         return None
+    _import_shipped(family)
     if not isinstance(value, dict) or "type" not in value:
         raise ParameterError(f"a {family} must be given as a table with a 'type' (one of "
                              f"{sorted(_REGISTRY[family])}), got {value!r:.80}")
@@ -277,7 +299,8 @@ def _same_kind(hint: Any, value: Any) -> bool:
 
 
 def _wrong(hint: Any, value: Any, where: str) -> ParameterError:
-    return ParameterError(f"{where} must be {describe(hint)}, got {value!r:.80}")
+    return ParameterError(f"{where} must be {describe(hint)}, got {value!r:.80}", field=where,
+                          value=value)
 
 
 Reader = Callable[[Any, str], Any]
@@ -339,7 +362,8 @@ def _make_reader(hint: Any) -> Reader:
 def _read_mapping(value: Any, where: str) -> Any:
     """A table whose keys are free (its entries are read by whoever uses them)."""
     if not isinstance(value, Mapping):
-        raise ParameterError(f"{where} must be a table, got {value!r:.80}")
+        raise ParameterError(f"{where} must be a table, got {value!r:.80}", field=where,
+                             value=value)
     return value
 
 
@@ -401,7 +425,7 @@ def _read_int(value: Any, where: str) -> int:
         raise _wrong(int, value, where)
     if abs(int(value)) > MAX_INT:
         raise ParameterError(f"{where} must be a whole number of magnitude at most 2**63 - 1, "
-                             f"got {value}")
+                             f"got {value}", field=where, value=value)
     return int(value)
 
 
@@ -414,7 +438,8 @@ def _read_float(value: Any, where: str) -> float:
     except OverflowError:                # an integer beyond the floats
         number = math.inf
     if not math.isfinite(number):
-        raise ParameterError(f"{where} must be a finite number, got {value!r:.40}")
+        raise ParameterError(f"{where} must be a finite number, got {value!r:.40}",
+                             field=where, value=value)
     return number
 
 
@@ -448,7 +473,7 @@ def _read_tuple(hint: Any, value: Any, where: str) -> tuple[Any, ...]:
         entries = [args[0]] * len(value)
     elif len(args) != len(value):
         raise ParameterError(f"{where} must be a list of {len(args)} entries, got "
-                             f"{len(value)}: {value!r:.80}")
+                             f"{len(value)}: {value!r:.80}", field=where, value=value)
     else:
         entries = list(args)
     return tuple(read_value(entry, v, f"{where}[{i}]")
@@ -529,7 +554,9 @@ def _from_table(cls: type, data: Any, where: str, required: frozenset[str]) -> A
     try:
         return cls(**values)
     except ParameterError as err:
-        raise type(err)(_located(where, str(err), names)) from None
+        message, field = _located(where, str(err), names)
+        value = data.get(field[len(where) + 1:], err.value)
+        raise type(err)(message, field=field, value=value) from None
     except TypeError as err:
         raise ParameterError(f"{where}: {err}") from None
 
@@ -543,13 +570,14 @@ def _init_fields(cls: type) -> tuple[tuple[str, ...], tuple[str, ...]]:
                   and f.default_factory is dataclasses.MISSING))
 
 
-def _located(where: str, message: str, names: tuple[str, ...]) -> str:
-    """A class's own error ``message`` under the dotted path ``where``: ``where.c1 must be >
-    0`` when it starts with a field's name, else ``where: message``."""
+def _located(where: str, message: str, names: tuple[str, ...]) -> tuple[str, str]:
+    """A class's own error ``message`` under the dotted path ``where``, and the field it is
+    about: ``where.c1 must be > 0`` and ``where.c1`` when it starts with a field's name, else
+    ``where: message`` and ``where``."""
     head = re.match(r"[A-Za-z_]\w*", message)
     if head is not None and head[0] in names and message[head.end():head.end() + 1] in " [.":
-        return f"{where}.{message}"
-    return f"{where}: {message}"
+        return f"{where}.{message}", f"{where}.{head[0]}"
+    return f"{where}: {message}", where
 
 
 def read_arguments(func: Callable[..., Any], arguments: Mapping[str, Any], where: str
@@ -568,10 +596,11 @@ def read_arguments(func: Callable[..., Any], arguments: Mapping[str, Any], where
     hints, names, needed = _signature(func)
     unknown = sorted(set(arguments) - set(names))
     if unknown:
-        raise ParameterError(f"{where} has no argument(s) {unknown}; known: {list(names)}")
+        raise ParameterError(f"{where} has no argument(s) {unknown}; known: {list(names)}",
+                             field=f"{where}.{unknown[0]}", value=arguments[unknown[0]])
     missing = [n for n in needed if n not in arguments]
     if missing:
-        raise ParameterError(f"{where} needs {', '.join(missing)}")
+        raise ParameterError(f"{where} needs {', '.join(missing)}", field=f"{where}.{missing[0]}")
     return {k: read_value(hints.get(k, Any), v, f"{where}.{k}") for k, v in arguments.items()}
 
 

@@ -12,7 +12,7 @@ diverges is written up to its divergence before :class:`PairDiverged` says so.
 
 With ``contact_aware=True`` (``--contact-aware``) the "variable" run (saved, plotted and
 replayed as "contact-aware") is the contact-aware configuration
-(:func:`~hybrid_impedance.experiments.catalogue.contact_aware_options`), so
+(:func:`~hybrid_impedance.experiments.scenarios.contact_aware_options`), so
 ``impact_ratio_z`` is contact-aware / constant; the seed's literal variable law runs too, for
 ``first_contact.png`` (F_z, ż, s_z and K_d,z around the first contact of the three laws) and
 the ``literal_variable`` and ``impact_ratio_z_literal`` entries of ``metrics.json``.
@@ -45,8 +45,9 @@ from ..experiments.run_service import (
 )
 from ..experiments.seed_figures import SEED_FIGURES
 from ..model.errors import HybridImpedanceError
+from ..model.files import writable_folder
 from ..model.robot import Robot
-from ..plant.result import atomic_write, writable_folder
+from ..plant.result import atomic_write
 from ..plant.simulation import ProgressCallback
 from . import plots
 from .index_page import write_index
@@ -289,7 +290,7 @@ def run_wall(out: str | Path, robot: str | None = None, duration: float | None =
              memory_limit: int | str | None = None, engine: str = "python",
              contact_aware: bool = False, write_plots: bool = True,
              write_replay: bool = True) -> tuple[PairReport, str]:
-    """"Push against a wall" (:func:`~hybrid_impedance.experiments.catalogue.wall`) on any
+    """"Push against a wall" (:func:`~hybrid_impedance.experiments.scenarios.wall`) on any
     fixed-base arm, variable (or, with ``contact_aware``, contact-aware) and constant c_2
     (:func:`~hybrid_impedance.experiments.run_service.wall_pair`); returns the report and its
     table. ``write_plots``, ``write_replay``: see :func:`write_pair`."""

@@ -40,9 +40,9 @@ import pandas as pd
 
 from ...analysis import metrics
 from ...model.errors import ParameterError
-from ...model.files import atomic_write
+from ...model.files import atomic_write, writable_folder
 from ...plant.contact import FACE_NAMES
-from ...plant.result import SimulationResult, writable_folder
+from ...plant.result import SimulationResult
 from ...plant.simulation import SimulationDiverged
 from ..engines import choose, execute
 from ..scenario import Scenario
@@ -58,7 +58,7 @@ from .records import (
     load_checkpoint,
     write_table,
 )
-from .study import Point, Study
+from .study_file import Point, Study
 from .workers import available_cores, check_workers, owned_pool, process_pool, refuse_unguarded_main
 
 __all__ = ["CheckpointWarning", "FailedPointsWarning", "SweepOutcome", "available_cores",
@@ -293,7 +293,7 @@ def _new_folder(folder: Path | None) -> Iterator[None]:
         created = not folder.exists()
     except OSError:
         created = False
-    writable_folder(folder, "out")
+    writable_folder(folder)
     try:
         yield
     except BaseException:

@@ -3,7 +3,7 @@ noise and payload, resumable, on one machine or many.
 
 ::
 
-    from hybrid_impedance import tune
+    from hybrid_impedance.experiments import tune
 
     file = tune.load_tuning_file("studies/tune_wall.toml", ["base.robot=ur5", "trials=40"])
     outcome = tune.tune(file, "out/tune-ur5", workers=2)    # continues if run again
@@ -17,7 +17,7 @@ noise and payload, resumable, on one machine or many.
   ``metrics.summary``) and constraints;
 * :mod:`~hybrid_impedance.experiments.tune.trial`: the robust trial over seeds and payloads,
   pruned at the first divergence, with the robot models built once per process;
-* :mod:`~hybrid_impedance.experiments.tune.study`: the ask-and-tell runner, storage, resuming,
+* :mod:`~hybrid_impedance.experiments.tune.tuner`: the ask-and-tell runner, storage, resuming,
   local processes or Dask;
 * :mod:`~hybrid_impedance.experiments.tune.outputs`: the selection rule, ``best.toml``, the
   plots and ``trials.csv``.
@@ -29,8 +29,8 @@ from .objectives import Constraints, Objective
 from .outputs import RULE, choose_trial, pareto_front
 from .scenario_file import ScenarioSpec, load_scenario_file, write_scenario_file
 from .space import Parameter, SearchSpace
-from .study import STORAGE, TuneOutcome, TuneProgress, tune
 from .trial import TrialJob, evaluate_trial
+from .tuner import STORAGE, TuneOutcome, TuneProgress, tune
 from .tuning_file import Robust, RunSpec, TuningFile, load_tuning_file, override
 
 __all__ = ["Constraints", "Objective", "Parameter", "RULE", "Robust", "RunSpec", "STORAGE",

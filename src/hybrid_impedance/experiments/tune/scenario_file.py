@@ -8,7 +8,7 @@ FILE.toml`` runs one, and the ``[base]`` table of a tuning file has the same for
     robot = "panda"             # ... and its keyword arguments
     contact_aware = true
     duration = 5.0              # s
-    [scenario.set]              # then parameters set by dotted name (hybrid_impedance.sweep)
+    [scenario.set]              # then parameters set by dotted name (experiments.sweep)
     seed = 3
     payload_mass = 0.25         # kg
     "controller.c1[0]" = 35.5   # 1/s
@@ -17,7 +17,7 @@ The file is read by :func:`~hybrid_impedance.model.files.read_toml` (a regular f
 1 MiB). The catalogue's arguments are read strictly by the annotations of the catalogue
 function (``contact_aware = "false"`` is refused, not true; a table such as ``impedance = {...}``
 must give every field of its class), and every dotted setting is checked as the sweeps check it
-(:func:`~hybrid_impedance.sweep.set_parameters`): a wrong name or type is a one-line
+(:func:`~hybrid_impedance.experiments.sweep.set_parameters`): a wrong name or type is a one-line
 :class:`~hybrid_impedance.TuningError` naming the file and the key (``[scenario].blend``).
 A field is set in one place: a catalogue argument (``duration``) and a setting of the same
 field (``"simulation.duration"``, or the ``simulation`` table whole) are refused together.
@@ -40,7 +40,7 @@ from ...model.files import atomic_write
 from ...model.serialization import checked_call, read_arguments
 from ..scenario import Scenario
 from ..sweep.parameters import Resolved, covers, resolve, set_parameters
-from ..sweep.study import NAMED_SCENARIOS
+from ..sweep.study_file import NAMED_SCENARIOS
 from .checks import dotted
 
 __all__ = ["ScenarioSpec", "load_scenario_file", "read_toml", "toml_value", "write_scenario_file"]

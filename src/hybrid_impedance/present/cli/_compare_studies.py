@@ -15,9 +15,9 @@ from typing import Any
 from matplotlib.figure import Figure
 
 from ...experiments import compare, tables
-from ...experiments.catalogue import default
 from ...experiments.run_service import Comparison, Run, run_scenarios
 from ...experiments.scenario import Scenario
+from ...experiments.scenarios import default
 from ...experiments.seed_figures import SEED_FIGURES, SEED_TABLE_3_2
 from ...model.serialization import to_jsonable
 from .. import plots

@@ -41,14 +41,14 @@ _WALL_ONLY = {"robot": "--robot", "payload": "--payload", "ee_frame": "--ee-fram
 _THESIS_ONLY = {"blend": "--blend"}
 
 
-_CATALOGUE = Path(__file__).parents[2] / "experiments" / "catalogue.py"
+_CATALOGUE = Path(__file__).parents[2] / "experiments" / "scenarios.py"
 
 
 @functools.cache
 def catalogue_default(scenario: str, option: str) -> Any:
     """The default of ``option`` of the catalogue's ``scenario`` function ("thesis", "wall"),
     read from the signature in its source, the one place it is written
-    (:func:`~hybrid_impedance.experiments.catalogue.default` reads the same), without
+    (:func:`~hybrid_impedance.experiments.scenarios.default` reads the same), without
     importing the catalogue (NumPy, Pinocchio) for a flag's help or check."""
     tree = ast.parse(read_input(_CATALOGUE, SCRIPT).decode("utf-8"))
     function = next(node for node in tree.body
@@ -198,7 +198,7 @@ def _run_file(args: argparse.Namespace) -> int:
     writes: ``variable.npz`` and ``constant.npz``, the runs labelled by the file's name and
     "constant c_2" in the plots, the replay and ``index.html`` (with the table printed here)."""
     from ...experiments.run_service import PairSpec
-    from ...experiments.sweep.study import NAMED_SCENARIOS
+    from ...experiments.sweep.study_file import NAMED_SCENARIOS
     from ...experiments.tune.scenario_file import load_scenario_file
     from ...model.serialization import checked_call
     from ..reports import PairDiverged, Progress, run_file, table_of

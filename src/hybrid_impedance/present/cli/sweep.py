@@ -1,7 +1,7 @@
 """``hybrid-impedance sweep STUDY.toml --out DIR [--workers N | --scheduler ADDRESS]
 [--max-points N] [--fresh]``.
 
-Runs a study file (format: :mod:`hybrid_impedance.experiments.sweep.study`) on a local process
+Runs a study file (format: :mod:`hybrid_impedance.experiments.sweep.study_file`) on a local process
 pool or a Dask cluster, resuming from the runs already in DIR, and writes ``results.csv``,
 ``results.parquet``, ``runs.jsonl``, ``summary.csv`` and one PNG per swept parameter into DIR.
 A point that fails is recorded with its error. The exit status is 0 once the sweep is complete
@@ -29,12 +29,12 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from ..text import end_progress_line, progress_line
-from ._common import cli_words, positive_count, scheduler_client
+from ._common import positive_count, scheduler_client
 
 __all__ = ["add_parser", "run"]
 
 MAX_POINTS = 100_000
-"""The default bound on a study's points (``experiments.sweep.study.MAX_POINTS``, kept here
+"""The default bound on a study's points (``experiments.sweep.study_file.MAX_POINTS``, kept here
 so that ``--help`` does not import the sweep machinery; a test holds them equal)."""
 
 
@@ -124,7 +124,7 @@ def run(args: argparse.Namespace) -> int:
     """Execute the ``sweep`` subcommand parsed by :func:`add_parser`; returns the exit status."""
     from ...experiments.sweep import FailedPointsWarning, load_study, run_study
     from ...experiments.sweep.workers import available_cores
-    from ...plant.result import writable_folder
+    from ...model.files import writable_folder
     from ..index_page import write_index
     from ..sweep_report import format_summary, summary, write_report
 
@@ -160,7 +160,7 @@ def run(args: argparse.Namespace) -> int:
     print(text)
     bad = table[table["status"] != "ok"]
     for row in bad.head(5).itertuples():
-        print(f"  {row.sweep}[{row.point}] {row.status}: {cli_words(str(row.error))}",
+        print(f"  {row.sweep}[{row.point}] {row.status}: {row.error}",
               file=sys.stderr)
     print(f"{len(table)} points: {outcome.executed} runs now, {outcome.reused} from earlier, "
           f"{len(bad)} not ok")

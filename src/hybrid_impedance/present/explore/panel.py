@@ -32,7 +32,7 @@ except ImportError as err:                  # an optional extra
     raise ImportError(f"hybrid_impedance.explore needs ipywidgets ({err}): pip install -e "
                       '".[explore]"') from None
 
-from ...experiments.engines import run_with
+from ...experiments import engines
 from ...experiments.scenario import Scenario
 from ...model.errors import HybridImpedanceError, ParameterError
 from ...model.robot import cached_loads
@@ -86,7 +86,7 @@ def _run_cached(scenario: Scenario, engine: str) -> SimulationResult:
     (:func:`~hybrid_impedance.model.robot.cached_loads`: parsing and checking the URDF, twice
     per run, took about 20 ms of each compiled thesis run and 60 ms of each Panda run)."""
     with cached_loads():
-        return run_with(scenario, engine)
+        return engines.run(scenario, engine)
 
 
 def _slider(name: str, found: Range, value: Any) -> widgets.ValueWidget:
@@ -253,9 +253,10 @@ class Panel:
             self._publish(redraw, None)
             return
         mark = time.perf_counter()
-        scenarios = {"explored": main, "comparison": other}
-        redraw.figures = {role: figures(r, scenarios[role].controller)
-                          for role, r in results.items()}
+        ran = {"explored": main, "comparison": other}
+        redraw.figures = {role: figures(r, scenario.controller)
+                          for role, r in results.items()
+                          if (scenario := ran[role]) is not None}
         redraw.timings["metrics"] = time.perf_counter() - mark
         mark = time.perf_counter()
         if redraw.error is None and self._good is not None:
