@@ -15,6 +15,7 @@ nav:
       - Tuning: how-to/tuning.md
       - Engines: how-to/engines.md
       - The viewer: how-to/viewer.md
+      - Explore live: how-to/explore.md
   - Results: results.md
   - Testing: testing.md
   - API reference:
@@ -37,6 +38,8 @@ plugins:
         python:
           paths: [src]
           options:
+            extensions:
+              - docs/griffe_exports.py:RootExports   # the root's names: no literal __all__
             docstring_style: numpy
             show_source: false
             show_root_heading: true

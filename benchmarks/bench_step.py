@@ -38,14 +38,14 @@ import numpy as np
 import pinocchio as pin
 
 import hybrid_impedance as hi
-from hybrid_impedance import Impedance, Scenario, scenarios
+from hybrid_impedance import Impedance, Scenario
 from hybrid_impedance.control.baselines import (
     CartesianImpedanceParams,
     OperationalSpaceParams,
     YangParams,
 )
 from hybrid_impedance.control.tasks import JointTask
-from hybrid_impedance.experiments import compare
+from hybrid_impedance.experiments import compare, scenarios
 
 
 @dataclass(frozen=True)

@@ -26,9 +26,10 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from hybrid_impedance import ParameterError, scenarios
+from hybrid_impedance import ParameterError
+from hybrid_impedance.experiments import scenarios
+from hybrid_impedance.experiments.sweep import Study, Sweep, load_study, process_pool, run_study
 from hybrid_impedance.experiments.sweep.runner import available_cores
-from hybrid_impedance.sweep import Study, Sweep, load_study, process_pool, run_study
 
 STUDIES = tuple(Path(__file__).resolve().parent.parent / "studies" / name
                 for name in ("impact_force.toml", "contact_aware.toml"))
@@ -78,6 +79,7 @@ def comparisons_on_both() -> None:
     """The shipped comparisons as ``hybrid-impedance compare contact`` and ``compare
     joint-space`` run them (one process, one scenario after another), on each engine."""
     from hybrid_impedance.experiments import compare
+    from hybrid_impedance.experiments.run_service import run_scenarios
 
     print(f"\n{'comparison':<20} {'runs':>5} {'compiled':>9} {'python':>8} {'speed-up':>9}")
     for name, study in (("contact", compare.contact_study()),
@@ -85,7 +87,7 @@ def comparisons_on_both() -> None:
         took = {}
         for engine in ("compiled", "python"):
             start = time.perf_counter()
-            outcomes = compare.run_comparison(study, engine=engine)
+            outcomes = run_scenarios(study, engine=engine)
             took[engine] = time.perf_counter() - start
             ran = {o.result.metadata["engine"] for o in outcomes.values()}
             assert ran == {engine}, f"{name} on {engine} ran on {ran}"

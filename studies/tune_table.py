@@ -41,7 +41,8 @@ def _worst(scenario: Any, file: Any, limit: np.ndarray) -> dict[str, float]:
     as the tuner scores a trial: its three objectives (first impact N, free tracking m at the
     worst axis, torque RMS N·m as a norm), its effort constraint (peak command over the limit,
     minus 1) and the steps with a saturated joint."""
-    from hybrid_impedance import SimulationDiverged, metrics
+    from hybrid_impedance import SimulationDiverged
+    from hybrid_impedance.analysis import metrics
     from hybrid_impedance.experiments.sweep.parameters import set_parameters
     from hybrid_impedance.experiments.tune import Constraints
 
@@ -53,11 +54,11 @@ def _worst(scenario: Any, file: Any, limit: np.ndarray) -> dict[str, float]:
             result = one.run(engine="auto")
         except SimulationDiverged:
             return {"diverged": 1.0}
-        s = metrics.summary(result)
+        s = metrics.summary(result, params=one.controller)
         impact, tracking, torque = (o.value(s) for o in file.objectives)
         rows.append({"impact": impact, "tracking": 1e3 * tracking, "effort": torque,
                      "peak_over_limit": 1.0 + effort.values(result, s, limit)[0],
-                     "saturated": 100.0 * s["torque_saturated_any"]})
+                     "saturated": 100.0 * s.torque_saturated_any})
     return {key: max(r[key] for r in rows) for key in rows[0]} | {"diverged": 0.0}
 
 
@@ -109,7 +110,8 @@ def target(study_dir: Path, constant: dict[str, float]) -> str:
 def table(out: Path, robots: list[str]) -> str:
     """Run the three laws on each arm that has both studies' best.toml; the Markdown tables
     (figures, the target, the tuned parameters)."""
-    from hybrid_impedance import Robot, scenarios
+    from hybrid_impedance import Robot
+    from hybrid_impedance.experiments import scenarios
     from hybrid_impedance.experiments.tune import load_tuning_file
 
     rows: list[dict[str, Any]] = []

@@ -21,12 +21,12 @@ from hybrid_impedance import (
     Scenario,
     UnsupportedError,
     VariableC2,
-    metrics,
-    plots,
-    scenarios,
     theorem6_margins,
 )
+from hybrid_impedance.analysis import metrics
 from hybrid_impedance.control.contact_aware import ApproachGovernor, ForceSelection
+from hybrid_impedance.experiments import scenarios
+from hybrid_impedance.present import plots
 
 C1 = np.array([30.0, 40.0, 20.0])
 C2_BAR = np.array([20.0, 40.0, 20.0])
@@ -172,7 +172,7 @@ def test_sliding_reset_puts_the_arm_on_the_sliding_surface_at_the_touch(blended)
 
 
 def test_approach_shaping_slows_the_arm_before_the_surface(blended):
-    speeds = {name: metrics.summary(blended[name])["impact_speed_z"]
+    speeds = {name: metrics.summary(blended[name]).impact_speed_z
               for name in ("literal", "approach")}
     assert speeds["approach"] < 0.75 * speeds["literal"]
     held = blended["approach"].diagnostics["approach_bound"][:, 2]

@@ -43,6 +43,7 @@ NOT_RUN = {
     "jupyter lab": "an interactive server (the notebooks run in test_notebooks.py)",
     "jupyter nbconvert": "executes a notebook, as test_notebooks.py does for every notebook",
     "optuna-dashboard": "a separate web server, not a dependency of the toolkit",
+    "voila": "a web server (tests/test_explore.py serves notebook 07 with it, in Chromium)",
 }
 """Commands of the ``bash`` blocks this test does not run, by their first words."""
 
@@ -181,7 +182,7 @@ def test_bash_block_runs(block: Block, tmp_path: Path):
 @pytest.mark.parametrize("block", [b for b in BLOCKS if b.language == "toml"],
                          ids=lambda b: b.id)
 def test_toml_block_is_read_by_its_reader(block: Block, tmp_path: Path):
-    from hybrid_impedance import tune
+    from hybrid_impedance.experiments import tune
     from hybrid_impedance.experiments.tune.scenario_file import load_scenario_file
 
     path = tmp_path / "example.toml"

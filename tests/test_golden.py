@@ -6,14 +6,15 @@ from __future__ import annotations
 
 import pytest
 
-from hybrid_impedance import metrics, scenarios
+from hybrid_impedance.analysis import metrics
+from hybrid_impedance.experiments import scenarios
 
 
 @pytest.fixture(scope="module")
 def impacts() -> dict[str, float]:
     runs = {"variable": scenarios.thesis(True), "constant": scenarios.thesis(False),
             "contact-aware": scenarios.thesis(True, contact_aware=True)}
-    return {law: metrics.summary(s.run(engine="python"))["peak_impact_force_z"]
+    return {law: metrics.summary(s.run(engine="python")).peak_impact_force_z
             for law, s in runs.items()}
 
 

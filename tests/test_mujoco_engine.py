@@ -21,8 +21,8 @@ import pytest
 
 import hybrid_impedance as hi
 from hybrid_impedance.analysis import metrics
-from hybrid_impedance.experiments.catalogue import thesis, wall
 from hybrid_impedance.experiments.compare import MUJOCO_PHYSICS_DT
+from hybrid_impedance.experiments.scenarios import thesis, wall
 from hybrid_impedance.experiments.sweep import set_parameters
 from hybrid_impedance.experiments.trajectory import CosineTrajectory
 from hybrid_impedance.plant.contact import FACE_NAMES, BoxObstacle
@@ -97,7 +97,7 @@ def _on_mujoco(scenario: hi.Scenario, physics_dt: float = MUJOCO_PHYSICS_DT,
 def _figures(result: hi.SimulationResult) -> dict[str, float]:
     """The numbers of metrics.summary, one per name (lists entry by entry)."""
     flat: dict[str, float] = {}
-    for key, value in metrics.summary(result).items():
+    for key, value in metrics.summary(result).to_dict().items():
         for i, v in enumerate(value if isinstance(value, list) else [value]):
             if isinstance(v, (int, float)) and not isinstance(v, bool):
                 flat[f"{key}[{i}]"] = float(v)
@@ -274,7 +274,7 @@ def test_auto_never_picks_mujoco_and_a_scenario_it_cannot_run_says_why():
 
 def test_without_mujoco_the_engine_says_how_to_install_it_and_the_rest_works():
     code = ("import sys; sys.modules['mujoco'] = None\n"           # import mujoco now fails
-            "import hybrid_impedance as hi\nfrom hybrid_impedance import scenarios\n"
+            "import hybrid_impedance as hi\nfrom hybrid_impedance.experiments import scenarios\n"
             "scenario = scenarios.thesis(duration=0.01)\n"
             "assert scenario.run(engine='auto').metadata['engine'] != 'mujoco'\n"
             "try:\n    scenario.run(engine='mujoco')\n"

@@ -17,15 +17,16 @@ from pathlib import Path
 import pytest
 from sweep_helpers import CountingExecutor
 
-from hybrid_impedance import ParameterError, scenarios
-from hybrid_impedance.experiments.sweep import study as study_module
+from hybrid_impedance import ParameterError
+from hybrid_impedance.experiments import scenarios
+from hybrid_impedance.experiments.sweep import Study, Sweep, load_study, run_study
+from hybrid_impedance.experiments.sweep import study_file as study_module
 from hybrid_impedance.experiments.sweep.lock import LOCK
 from hybrid_impedance.experiments.sweep.records import REJECTED, load_checkpoint, record_problem
 from hybrid_impedance.experiments.sweep.runner import CHECKPOINT, CheckpointWarning
 from hybrid_impedance.experiments.sweep.workers import WATCH_PERIOD
 from hybrid_impedance.model.errors import FolderInUseError
 from hybrid_impedance.present.cli import main
-from hybrid_impedance.sweep import Study, Sweep, load_study, run_study
 
 SRC = Path(__file__).resolve().parents[1] / "src"
 CLI = [sys.executable, "-c", "from hybrid_impedance.present.cli import main; "
@@ -402,7 +403,7 @@ def test_an_out_that_is_a_file_is_refused_before_a_point_is_built(tmp_path, caps
     assert main(["sweep", str(_grid_study(tmp_path, "seed = [0]")), "--out", str(afile)]) == 1
     assert capsys.readouterr().err.splitlines()[-1] == (
         f"hybrid-impedance sweep: error: --out {afile} is a file, not a folder; give a folder")
-    with pytest.raises(ParameterError, match=r"^out .* is a file, not a folder; give a folder$"):
+    with pytest.raises(ParameterError, match=r"^out='.*' is a file, not a folder; give a folder$"):
         run_study(Study(scenarios.thesis(duration=0.01), (Sweep("s", grid={"seed": [0]}),)),
                   afile, executor=CountingExecutor())
     assert built == []

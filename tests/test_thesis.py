@@ -5,7 +5,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from hybrid_impedance import Scenario, SimulationResult, metrics, scenarios
+from hybrid_impedance import Scenario, SimulationResult
+from hybrid_impedance.analysis import metrics
+from hybrid_impedance.experiments import scenarios
 
 VARIANTS = [(kind, blend) for blend in (0.0, 1.0) for kind in ("variable", "constant")]
 
@@ -35,8 +37,8 @@ def test_every_contact_is_made_from_the_intended_side(runs, kind, blend):
     assert set(np.unique(wall)) == {-1, 1}           # only ever the +x face
     # so the intended-face rule of the impact metrics changes none of the thesis figures
     summary = metrics.summary(runs[kind, blend])
-    assert summary["contacts_on_intended_faces"] is True
-    assert summary["peak_impact_force_z"] == metrics.peak_impact_force(runs[kind, blend].t,
+    assert summary.contacts_on_intended_faces is True
+    assert summary.peak_impact_force_z == metrics.peak_impact_force(runs[kind, blend].t,
                                                                        runs[kind, blend].force)
 
 

@@ -9,13 +9,18 @@ is written into ``result.metadata["engine"]`` (read as ``result.info.engine``), 
 the run, never into a result afterwards.
 
 ``"compiled"`` (:mod:`~hybrid_impedance.experiments.compiled`, the optional extension built from
-the repository's ``engine/``, ``pip install ./engine``) runs the shipped controllers' scenarios
-in C++, and a user's controller (or a subclass of a shipped one) in Python on its C++ loop
-(``result.info.engine_path`` says which), so ``"auto"`` picks it for those too.
+the repository's ``engine/``, ``pip install ./engine``) runs every shipped controller in C++, on
+every task it runs on in Python, and a user's controller (or a subclass of a shipped one) in
+Python on its C++ loop (``result.info.engine_path`` says which), so ``"auto"`` picks it for
+those too.
 ``"mujoco"`` (:mod:`~hybrid_impedance.experiments.mujoco_engine`, with ``pip install -e
 ".[mujoco]"``) runs the same sensors and controller (any controller: it calls the Python one) on
 MuJoCo, set up by ``Scenario.mujoco``; it is another plant, not a faster one, so ``"auto"``
 never picks it.
+
+:meth:`Scenario.run <hybrid_impedance.experiments.scenario.Scenario.run>` is :func:`run`: the
+scenario module imports this one inside that method (this module imports the scenario's type),
+the one import inside the layer that closes a cycle, which ``tests/test_architecture.py`` names.
 """
 
 from __future__ import annotations
@@ -23,13 +28,12 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Protocol
 
-from ..model.errors import ParameterError, UnsupportedError
+from ..model.errors import Argument, ParameterError, UnsupportedError
 from ..plant.result import SimulationResult
 from ..plant.simulation import ProgressCallback, Viewer
-from .scenario import Scenario, use_runner
+from .scenario import Scenario
 
-__all__ = ["Engine", "PythonEngine", "choose", "engine_names", "execute", "register_engine",
-           "run_with"]
+__all__ = ["Engine", "PythonEngine", "choose", "engine_names", "execute", "register_engine", "run"]
 
 
 class Engine(Protocol):
@@ -123,7 +127,8 @@ def choose(scenario: Scenario, engine: str = "python") -> tuple[Engine, str | No
         raises it, it falls back to Python).
     """
     if not isinstance(engine, str):
-        raise ParameterError(f"engine must be a name, got {engine!r}")
+        raise ParameterError(f"engine must be a name, got {engine!r}", field="engine",
+                             value=engine)
     if engine == "auto":
         reasons = []
         for name in sorted((n for n in _LOADERS if _RANKS[n] > _RANKS["python"]),
@@ -136,15 +141,17 @@ def choose(scenario: Scenario, engine: str = "python") -> tuple[Engine, str | No
         return _ENGINES["python"], ("auto ran python: " + "; ".join(reasons)) if reasons else None
     found = _engine(engine)
     if isinstance(found, str):
-        raise ParameterError(found)
+        raise ParameterError(found, field="engine", value=engine)
     reason = found.unsupported(scenario)
     if reason is not None:
         raise UnsupportedError(f"the {engine} engine cannot run {scenario.name!r}: {reason}; "
-                               "use engine='python' (or 'auto', which falls back to it)")
+                               "use ", Argument("engine", "python"), " (or ",
+                               Argument("engine", "auto", "'auto'"), ", which falls back to it)",
+                               field="engine", value=engine)
     return found, None
 
 
-def run_with(scenario: Scenario, engine: str = "python",
+def run(scenario: Scenario, engine: str = "python",
              progress: ProgressCallback | None = None, viewer: Viewer | None = None,
              memory_limit: int | str | None = None) -> SimulationResult:
     """Run ``scenario`` on ``engine`` ("python", a registered engine, or "auto").
@@ -165,9 +172,6 @@ def execute(scenario: Scenario, chosen: Engine, note: str | None,
     """Run ``scenario`` on the engine :func:`choose` gave (with its note), without checking
     it again; the result's metadata (and a divergence's partial result's) names the engine."""
     return chosen.run(scenario, progress, viewer, memory_limit, note)
-
-
-use_runner(run_with)               # Scenario.run calls run_with; scenario.py imports no engine
 
 
 def _compiled() -> Engine:

@@ -1,5 +1,5 @@
-"""Comparison tables over the outcomes of
-:func:`~hybrid_impedance.experiments.compare.run_comparison`.
+"""Comparison tables over the runs of
+:func:`~hybrid_impedance.experiments.run_service.run_scenarios`.
 
 Every row states the sample period its torque figures were computed at (docs/method.md §9: ‖u‖ grows
 like √(number of samples), TV with the sample rate and the noise).
@@ -16,8 +16,8 @@ import numpy as np
 from ..analysis import metrics
 from ..plant.contact import FACE_NAMES
 from ..plant.result import SimulationResult
-from .catalogue import elbow_branch
-from .compare import Outcome
+from .run_service import Run
+from .scenarios import elbow_branch
 from .sweep.records import flatten
 
 __all__ = ["COMPARISON_PERIOD", "INTENDED_FACES", "joint_space_table", "contact_table",
@@ -32,7 +32,7 @@ INTENDED_FACES = {"surface": FACE_NAMES.index("+z"), "wall": FACE_NAMES.index("+
 behind)."""
 
 
-def joint_space_table(outcomes: Mapping[str, Outcome], settle: float,
+def joint_space_table(outcomes: Mapping[str, Run], settle: float,
                       comparison_period: float = COMPARISON_PERIOD) -> list[dict[str, Any]]:
     """One row per controller and joint.
 
@@ -46,10 +46,9 @@ def joint_space_table(outcomes: Mapping[str, Outcome], settle: float,
         r = outcome.result
         error = np.abs(r.task_error)[r.t >= settle]
         every = max(round(comparison_period / r.sample_period), 1)
-        tau = r.tau
-        figures = {"torque_norm": metrics.torque_norm(tau),
-                   "torque_tv": metrics.total_variation(tau), "torque_rms": metrics.rms(tau),
-                   "torque_peak": np.max(np.abs(tau), axis=0),
+        tau, f = r.tau, outcome.figures
+        figures = {"torque_norm": f.torque_norm, "torque_tv": f.torque_tv,
+                   "torque_rms": f.torque_rms, "torque_peak": f.torque_peak,
                    "torque_norm_decimated": metrics.torque_norm(tau[::every]),
                    "torque_tv_decimated": metrics.total_variation(tau[::every])}
         for j in range(tau.shape[1]):
@@ -70,15 +69,16 @@ def faces_ok(result: SimulationResult) -> bool:
                for i, name in enumerate(names) if name in INTENDED_FACES)
 
 
-def contact_table(outcomes: Mapping[str, Outcome], steady_window: float = 2.0,
-                  impact_window: float = 0.5, settle: float = 1.0) -> list[dict[str, Any]]:
+def contact_table(outcomes: Mapping[str, Run], steady_window: float = 2.0,
+                  impact_window: float = 0.5) -> list[dict[str, Any]]:
     """One row per controller.
 
     Columns: ``peak_impact_force_{x,y,z}`` (N, the largest |F_e| within ``impact_window`` s of
     the first contact on that axis, 0 without contact); ``steady_force_{x,z}``, the mean F_e
     over the last ``steady_window`` s (N; F_e is the force on the environment, so pressing down
-    on the surface is F_z < 0); ``tracking_rms_free_{x,y,z}`` (m, after ``settle`` s, samples
-    without contact along that axis; None if there are none); per joint ``torque_norm_j*``,
+    on the surface is F_z < 0); ``tracking_rms_free_{x,y,z}`` (m, the run's figure: after its
+    settling time, samples in free motion along that axis; None if there are none); per joint
+    ``torque_norm_j*``,
     ``torque_tv_j*``, ``torque_rms_j*``, ``torque_peak_j*`` (N·m) at ``sample_period`` (s);
     ``elbow_branch`` at the end; ``contact_faces_ok`` (every contact on the intended face).
     """
@@ -92,12 +92,11 @@ def contact_table(outcomes: Mapping[str, Outcome], steady_window: float = 2.0,
                                                                          impact_window)
         row["steady_force_x"] = float(steady[:, 0].mean())
         row["steady_force_z"] = float(steady[:, 2].mean())
-        for axis, value in zip(r.task_axes, metrics.tracking_rms_free(r, settle), strict=True):
-            row[f"tracking_rms_free_{axis}"] = value
-        for key, values in (("torque_norm", metrics.torque_norm(r.tau)),
-                            ("torque_tv", metrics.total_variation(r.tau)),
-                            ("torque_rms", metrics.rms(r.tau)),
-                            ("torque_peak", np.max(np.abs(r.tau), axis=0))):
+        f = outcome.figures
+        for axis, value in zip(r.task_axes, f.tracking_rms_free, strict=True):
+            row[f"tracking_rms_free_{axis}"] = None if math.isnan(value) else float(value)
+        for key, values in (("torque_norm", f.torque_norm), ("torque_tv", f.torque_tv),
+                            ("torque_rms", f.torque_rms), ("torque_peak", f.torque_peak)):
             row.update({f"{key}_j{j + 1}": float(v) for j, v in enumerate(values)})
         row.update(elbow_branch=elbow_branch(r.q[-1]), contact_faces_ok=faces_ok(r),
                    sample_period=r.sample_period, steady_window=steady_window)
@@ -113,24 +112,25 @@ def lift_offs(force: np.ndarray, axis: int = 2) -> int:
     return max(starts - 1, 0)
 
 
-def engine_table(outcomes: Mapping[str, Outcome],
+def engine_table(outcomes: Mapping[str, Run],
                  steady_window: float = 2.0) -> list[dict[str, Any]]:
     """One row per run of :func:`~hybrid_impedance.experiments.compare.engine_study` (named
     ``<plant>-<variable|constant>``).
 
     Columns: ``engine`` (the plant's label), ``c2`` (variable or constant), ``status``; the
-    figures of ``metrics.json`` (:func:`~hybrid_impedance.analysis.metrics.summary`, lists
-    flattened: ``peak_force_z``, ``torque_norm_j2``, ``tracking_rms_free_x``, ...; None where
-    a figure is undefined), ``impact_ratio_z`` (variable / constant on the same plant);
-    ``surface_lift_offs`` (:func:`lift_offs` along z), ``steady_force_{x,y,z}`` (N, mean over the
-    last ``steady_window`` s), ``elbow_branch``, ``contact_faces_ok`` and ``wall_time_s``.
+    figures of ``metrics.json`` (each run's :class:`~hybrid_impedance.analysis.metrics.
+    Figures`, lists flattened: ``peak_force_z``, ``torque_norm_j2``, ``tracking_rms_free_x``,
+    ...; None where a figure is undefined), ``impact_ratio_z`` (variable / constant on the
+    same plant); ``surface_lift_offs`` (:func:`lift_offs` along z), ``steady_force_{x,y,z}``
+    (N, mean over the last ``steady_window`` s), ``elbow_branch``, ``contact_faces_ok`` and
+    ``wall_time_s``.
     """
-    figures = {name: metrics.summary(o.result) for name, o in outcomes.items()}
+    figures = {name: run.figures for name, run in outcomes.items()}
     rows = []
     for name, outcome in outcomes.items():
         r = outcome.result
         plant, kind = name.rsplit("-", 1)
-        flat = flatten(figures[name], r.task_axes)
+        flat = flatten(figures[name].to_dict(), r.task_axes)
         steady = r.force[r.t >= r.t[-1] - steady_window].mean(axis=0)
         rows.append({
             "engine": plant, "c2": kind, "status": outcome.status,
