@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from hybrid_impedance import ContactModel, ParameterError, SimulationResult, metrics
+from hybrid_impedance.analysis import metrics as analysis_metrics
 from hybrid_impedance.experiments.sweep.records import flatten
 from hybrid_impedance.scenarios import thesis_obstacles
 
@@ -77,3 +78,115 @@ def test_impacts_flatten_to_one_column_per_obstacle_and_figure():
 def test_intended_face_is_validated():
     with pytest.raises(ParameterError, match="intended_face must be one of"):
         dataclasses.replace(thesis_obstacles()[0], intended_face="top")
+
+
+def _pressing(reference_depth: float) -> tuple[np.ndarray, np.ndarray]:
+    """Down onto the thesis surface (top z = 0.33 m) at 0.1 m/s, then resting 2 mm into it for
+    1 s (the contact force 10⁴ N/m × 2 mm = 20 N); the reference ``reference_depth`` m below
+    the tool throughout, both (T, 3) at (0.25, 0.2) m."""
+    t = np.arange(0, 1.4, DT)
+    z = np.maximum(0.35 - 0.1 * t, 0.328)
+    path = np.column_stack([np.full_like(t, 0.25), np.full_like(t, 0.2), z])
+    reference = path - [0.0, 0.0, reference_depth]
+    return path, reference
+
+
+def test_the_contact_force_after_the_impact_is_set_against_the_target():
+    path, reference = _pressing(0.01)
+    result = dataclasses.replace(_result(path, thesis_obstacles()), task_reference=reference)
+    touch = np.flatnonzero(result.contact_face[:, 0] == 5)[0]
+    after = np.count_nonzero(result.t[touch:] >= result.t[touch] + 0.5)
+    # K_F = [600, 1600, 400] N/m: F_t = 400 N/m × 10 mm = 4 N on the surface's normal (z)
+    figures = metrics.contact_force(result, 0.5, np.array([600.0, 1600.0, 400.0]))
+    assert figures["surface"] == pytest.approx({"samples": after, "mean": 20.0, "peak": 20.0,
+                                                "target_mean": 4.0, "target_peak": 4.0})
+    assert figures["wall"] == {"samples": 0, "mean": None, "peak": None, "target_mean": None,
+                               "target_peak": None}                      # never touched
+    # a reference above the tool asks for no force: the target is 0, not negative
+    path, above = _pressing(-0.01)
+    lifted = dataclasses.replace(_result(path, thesis_obstacles()), task_reference=above)
+    assert metrics.contact_force(lifted, 0.5, np.full(3, 400.0))["surface"]["target_peak"] == 0
+
+
+def test_the_default_target_is_the_run_controllers_and_summary_carries_it():
+    from hybrid_impedance.scenarios import thesis
+
+    path, reference = _pressing(0.01)
+    result = _result(path, thesis_obstacles())
+    scenario = {**result.info.scenario, "controller": thesis().to_dict()["controller"]}
+    result = dataclasses.replace(result, task_reference=reference, metadata={
+        **result.metadata, "scenario": scenario})
+    # the thesis's c_1 c̄_2 / k_f = K_d / M_d = 80 / 0.2 = 400 N/m on z: 4 N at 10 mm
+    surface = metrics.summary(result)["contact_force"]["surface"]
+    assert (surface["mean"], surface["target_mean"]) == pytest.approx((20.0, 4.0))
+    without = metrics.summary(_result(path, thesis_obstacles()))["contact_force"]["surface"]
+    assert without["mean"] == pytest.approx(20.0) and without["target_mean"] is None
+    assert analysis_metrics.UNITS["contact_force"] == "N"
+
+
+def test_the_target_stiffness_of_each_law():
+    from hybrid_impedance import ABSMCPIDParams, CartesianImpedanceParams, OperationalSpaceParams
+    from hybrid_impedance.scenarios import THESIS_IMPEDANCE, thesis_controller
+
+    # K_F = c_1 c̄_2 / k_f = K_d / (M_d k_f) by (3.65)
+    assert thesis_controller().target_stiffness(3) == pytest.approx([600.0, 1600.0, 400.0])
+    halved = ABSMCPIDParams.from_impedance(THESIS_IMPEDANCE, force_gain=2.0)
+    assert halved.target_stiffness(3) == pytest.approx([300.0, 800.0, 200.0])
+    cartesian = CartesianImpedanceParams(THESIS_IMPEDANCE)
+    assert list(cartesian.target_stiffness(3)) == [120.0, 320.0, 80.0]
+    assert OperationalSpaceParams(THESIS_IMPEDANCE).target_stiffness(3) is None
+
+
+def test_the_tuning_constraints_judge_missed_faces_and_the_force_against_the_base_target():
+    from hybrid_impedance.experiments.tune import Constraints
+
+    path, reference = _pressing(0.01)
+    result = dataclasses.replace(_result(path, thesis_obstacles()), task_reference=reference)
+    figures = metrics.summary(result)
+    limit = np.ones(3)
+    # the surface touched on its top, the wall never: one intended face missed
+    assert Constraints(intended_faces=True).values(result, figures, limit) == [1.0]
+    untouched = _result(np.tile([0.25, 0.2, 0.4], (500, 1)), thesis_obstacles())
+    assert Constraints(intended_faces=True).values(
+        untouched, metrics.summary(untouched), limit) == [2.0]
+    # 20 N pressed against a 4 N target: 20 − 1.2 × 4 = 15.2 N over, mean and peak alike
+    force = Constraints(contact_force=0.2)
+    assert force.values(result, figures, limit, np.full(3, 400.0)) == pytest.approx([15.2])
+    assert force.values(result, figures, limit, np.full(3, 2500.0)) == pytest.approx([-10.0])
+    assert force.values(untouched, metrics.summary(untouched), limit,
+                        np.full(3, 400.0)) == [0.0]     # nothing after an impact to judge
+
+
+# The contact-aware law tuned on the UR5's wall (= the UR3's: example-robot-data's ur3 loaders
+# read ur5_robot.urdf) before the contact force was constrained: its first impact 2.2 N against
+# the constant law's 10 N, but c_1 c̄_2 up to 8x the wall's own on the table's axis
+OLD_TUNED_UR5 = {
+    "controller.c1[0]": 76.82005037800943, "controller.c1[1]": 115.49194739950796,
+    "controller.c1[2]": 63.97655557644835, "controller.c2_bar[0]": 66.45823630232593,
+    "controller.c2_bar[1]": 9.437865921259837, "controller.c2_bar[2]": 52.60514639607336,
+    "controller.adaptation_gain": 133.95821022427398,
+    "controller.reaching_gain": 93.56845797649791,
+    "controller.contact_selection.force_on": 1.9377976177472083,
+    "controller.contact_selection.dwell": 0.23855053385927222,
+    "controller.approach.contact_speed": 0.012738120724538454,
+    "controller.approach.time_constant": 0.05501922500515562}
+
+
+@pytest.mark.slow
+def test_a_tuned_law_that_wins_the_impact_by_pressing_harder_is_infeasible():
+    from hybrid_impedance import scenarios
+    from hybrid_impedance.experiments.sweep.parameters import set_parameters
+    from hybrid_impedance.experiments.tune import Constraints
+
+    base = scenarios.wall("ur3", contact_aware=True)
+    target = base.controller.target_stiffness(3)
+    constant = scenarios.wall("ur3", variable_c2=False).run(engine="auto")
+    tuned = set_parameters(base, OLD_TUNED_UR5).run(engine="auto")
+    constraint = Constraints(intended_faces=True, contact_force=0.2)
+    old, new = metrics.summary(constant), metrics.summary(tuned)
+    assert new["peak_impact_force_z"] < 0.5 * old["peak_impact_force_z"]     # it wins that
+    table, wall = (metrics.contact_force(tuned, 0.5, target)[k] for k in ("table", "wall"))
+    assert table["mean"] > 4 * table["target_mean"] and wall["peak"] > 2 * wall["target_peak"]
+    faces, over = constraint.values(tuned, new, np.ones(6), target)
+    assert faces == 0.0 and over > 30.0                  # N above 1.2 x the target: infeasible
+    assert constraint.values(constant, old, np.ones(6), target)[1] <= 0.0   # the constant law

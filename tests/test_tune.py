@@ -42,7 +42,6 @@ figure = "torque_rms"
 reduce = "norm"
 [constraints]
 theorem6_negative_time = 1.0
-intended_faces = true
 """
 
 
@@ -160,8 +159,17 @@ def test_a_killed_tuner_resumes(small, tmp_path):
      "small.toml: [constraints] theorem6_negative_time = -1.0 can never hold: give a time >= 0 "
      "s (0: margins never negative)"),
     ({"constraints": "torque = true"},
-     "small.toml: [constraints]: unknown constraint(s) ['torque']; known: ['effort_limits', "
-     "'intended_faces', 'theorem6_negative_time']"),
+     "small.toml: [constraints]: unknown constraint(s) ['torque']; known: ['contact_force', "
+     "'effort_limits', 'intended_faces', 'theorem6_negative_time']"),
+    ({"constraints": "contact_force = -0.1"},
+     "small.toml: [constraints] contact_force = -0.1: give the tolerance as a number >= 0 (0.2: "
+     "at most 1.2 x the target force)"),
+    ({"constraints": 'contact_force = "0.2"'},
+     "small.toml: [constraints] contact_force = '0.2': give the tolerance as a number >= 0"),
+    ({"constraints": "contact_force = true"},
+     "small.toml: [constraints] contact_force = True: give the tolerance as a number >= 0"),
+    ({"constraints": "contact_force = nan"},
+     "small.toml: [constraints] contact_force = nan: give the tolerance as a number >= 0"),
     ({"top": "trails = 5"}, "small.toml: unknown key(s) ['trails']"),
     ({"top": "name = [1"}, "small.toml is not TOML"),
 ])
@@ -221,6 +229,42 @@ def test_a_diverging_trial_is_pruned_at_its_first_run(small, tmp_path):
     assert slow.user_attrs["message"].startswith("seed 0, payload 0 kg: ")
     assert "max_joint_speed" in slow.user_attrs["message"]
     assert pd.read_csv(tmp_path / "out" / "trials.csv")["chosen"].tolist() == [True, False]
+
+
+def test_trials_that_never_touch_the_intended_faces_are_infeasible_not_best(small, tmp_path,
+                                                                           capsys):
+    # the small base never reaches the surface in 0.3 s: its best first impact is 0 N, which
+    # was "best"; with intended_faces no such trial is feasible, none is chosen or on the front
+    small.write_text(SMALL.replace("theorem6_negative_time = 1.0", "intended_faces = true"))
+    assert _tune(small, tmp_path / "out", 2) == 0
+    trials = _study(tmp_path / "out").trials
+    assert [t.values[0] for t in trials] == [0.0, 0.0]                      # no impact ...
+    assert [t.constraints for t in trials] == [{"intended_faces": 2.0}] * 2   # two missed
+    table = pd.read_csv(tmp_path / "out" / "trials.csv")
+    assert not table["feasible"].any() and not table["pareto"].any()
+    assert not (tmp_path / "out" / "best.toml").exists()
+    out = capsys.readouterr()
+    assert "no feasible trial: best.toml not written" in out.out
+    assert "none feasible yet" in out.err and "best: peak_impact_force_z" not in out.err
+
+
+def test_a_contact_force_constraint_on_a_law_without_a_target_stops_the_study(small, tmp_path,
+                                                                            capsys):
+    osc = ('controller = { type = "operational-space", impedance = { inertia = 0.2, '
+           'damping = [10.0, 16.0, 8.0], stiffness = [120.0, 320.0, 80.0] } }')
+    small.write_text(SMALL.replace("contact_aware = true", "contact_aware = false")
+                     .replace("[space]\n", f"[base.set]\n{osc}\n[space]\n")
+                     .replace('"controller.c1[2]" = { low = 10.0, high = 40.0, log = true }',
+                              '"controller.impedance.stiffness[2]" = { low = 40.0, high = 160.0 }')
+                     .replace('"controller.approach.contact_speed" = { low = 0.02, high = 0.2 }',
+                              "")
+                     .replace("theorem6_negative_time = 1.0", "contact_force = 0.2"))
+    assert _tune(small, tmp_path / "out", 2) == 1
+    assert capsys.readouterr().err.strip().splitlines()[-1] == (
+        "hybrid-impedance tune: error: constraint contact_force is impossible: the base law "
+        "OperationalSpaceParams has no target stiffness (only ABSMC-PID and the Cartesian "
+        "impedance baseline give one); remove it from [constraints]")
+    assert not (tmp_path / "out").exists()
 
 
 def test_trials_on_a_dask_cluster_are_those_of_local_processes(small, tmp_path):

@@ -46,7 +46,7 @@ from ..plant.contact import FACE_NAMES
 from ..plant.result import SimulationResult
 
 __all__ = ["torque_norm", "total_variation", "rms", "peak_force", "first_contact_index",
-           "peak_impact_force", "intended_contact", "impacts", "contact_phases",
+           "peak_impact_force", "intended_contact", "impacts", "contact_phases", "contact_force",
            "free_samples", "tracking_rms_free", "theorem6_along_run", "controller_params",
            "saturated_fraction", "impact_ratio", "summary", "UNITS", "label"]
 
@@ -55,8 +55,8 @@ UNITS: dict[str, str] = {
     "impact_speed_z": "m/s", "impact_stiffness_d_z": "N/m", "impact_stiffness_d_peak_z": "N/m",
     "torque_norm": "N·m", "torque_tv": "N·m", "torque_rms": "N·m", "torque_peak": "N·m",
     "torque_applied_rms": "N·m", "torque_applied_peak": "N·m", "contact_time": "s",
-    "lift_off_time": "s", "tracking_rms_free": "m", "tracking_settle_time": "s",
-    "theorem6_time_negative_i": "s", "theorem6_time_negative_ii": "s",
+    "lift_off_time": "s", "contact_force": "N", "tracking_rms_free": "m",
+    "tracking_settle_time": "s", "theorem6_time_negative_i": "s", "theorem6_time_negative_ii": "s",
     "sample_period": "s", "duration": "s", "impact_window": "s"}
 """The SI unit of each :func:`summary` figure that has one (counts, fractions, flags and the
 Theorem 6 margins have none). ``tracking_rms_free`` is in m on the position axes of an
@@ -224,6 +224,44 @@ def impacts(result: SimulationResult, window: float = 0.5) -> dict[str, dict[str
     return out
 
 
+def contact_force(result: SimulationResult, window: float = 0.5,
+                  stiffness: FloatArray | None = None) -> dict[str, dict[str, Any]]:
+    """The contact force after the first impact against the law's target (docs/method.md §8),
+    per obstacle with an intended face (by name), N.
+
+    Counted are the samples from ``window`` seconds after the first touch of the intended face
+    on at which the end effector touches it (:func:`contact_phases`): ``samples``, the ``mean``
+    and ``peak`` of |F_e,n| along the face's normal axis n, and the ``target_mean`` and
+    ``target_peak`` of ``F_t = K_F,n max(0, ±(x_n − x_d,n))`` (+ for a "+" face), the force the
+    target stiffness K_F asks for at the tool's position x (m) against the reference x_d (m).
+    ``stiffness`` is K_F per task axis, N/m (default: the run's controller's
+    ``target_stiffness``); the figures are None without such samples, the targets also without
+    a K_F along n (a joint task, a law without one)."""
+    axes = result.task_axes
+    if stiffness is None:
+        params = controller_params(result)
+        stiffness = None if params is None else params.target_stiffness(len(axes))
+    out: dict[str, dict[str, Any]] = {}
+    for name, masks in contact_phases(result).items():
+        face = next(ob.intended_face for ob in result.info.obstacles if ob.name == name)
+        axis, sign = "xyz".index(str(face)[1]), 1.0 if str(face)[0] == "+" else -1.0
+        touching = np.flatnonzero(masks["contact"])
+        after = masks["contact"] & (result.t >= (result.t[touching[0]] + window if
+                                                 touching.size else np.inf))
+        force = np.abs(result.force[after, axis])
+        entry: dict[str, Any] = {"samples": int(after.sum()), "mean": None, "peak": None,
+                                 "target_mean": None, "target_peak": None}
+        if force.size:
+            entry.update(mean=float(force.mean()), peak=float(force.max()))
+            if stiffness is not None and "xyz"[axis] in axes:
+                depth = sign * (result.x[after, axis] - result.task_reference[
+                    after, axes.index("xyz"[axis])])
+                target = float(stiffness[axes.index("xyz"[axis])]) * np.maximum(depth, 0.0)
+                entry.update(target_mean=float(target.mean()), target_peak=float(target.max()))
+        out[name] = entry
+    return out
+
+
 def free_samples(result: SimulationResult,
                  phases: dict[str, dict[str, np.ndarray]] | None = None) -> np.ndarray:
     """(T, p) mask of the samples in free motion along each task axis: for a Cartesian axis
@@ -301,7 +339,9 @@ def summary(result: SimulationResult, impact_window: float = 0.5,
     ``contacts_on_intended_faces`` says whether every contact was on its obstacle's intended
     face. ``tracking_free_samples`` counts the samples :func:`tracking_rms_free` averages per
     axis (free motion after the settling time); ``contact_time`` and ``lift_off_time`` (s) and
-    ``lift_offs`` (count) are per obstacle with an intended face (:func:`contact_phases`).
+    ``lift_offs`` (count) are per obstacle with an intended face (:func:`contact_phases`), and
+    so is ``contact_force`` (N), the force after the impact against the law's target
+    (:func:`contact_force`).
     ``torque_*`` describe the command, ``torque_applied_*`` what the plant received, and
     ``torque_saturated_fraction`` (:func:`saturated_fraction`) / ``torque_saturated_any`` the
     fraction of samples clipped per joint / on any joint. The ``theorem6_*`` figures (for a
@@ -342,6 +382,7 @@ def summary(result: SimulationResult, impact_window: float = 0.5,
         "lift_off_time": {name: float(ph["lift_off"].sum() * result.sample_period)
                           for name, ph in phases.items()},
         "lift_offs": {name: _lift_offs(ph["lift_off"]) for name, ph in phases.items()},
+        "contact_force": contact_force(result, impact_window),
         "tracking_rms_free": _rms_where(result.task_error, free),
         "tracking_free_samples": free.sum(axis=0).tolist(),
         "tracking_settle_time": settle,

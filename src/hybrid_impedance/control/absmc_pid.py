@@ -155,6 +155,12 @@ class ABSMCPIDParams(ControllerParams, tag="absmc-pid"):
         return theorem6_margins(self.c1, diagnostics["c2"], diagnostics["c2_rate"],
                                 self.impedance_inertia)
 
+    def target_stiffness(self, p: int) -> FloatArray:
+        """K_F = c_1 c̄_2 / k_f per axis (p,), N/m (for k_f in 1/kg; K_d / (M_d k_f) by (3.65)):
+        at rest on the sliding surface of the constant c̄_2, c_1 c̄_2 e_x + k_f F_e = 0 (§3)."""
+        gains = self.vectors(p)
+        return gains["c1"] * gains["c2_bar"] / gains["force_gain"]
+
     @classmethod
     def from_impedance(cls, impedance: Impedance,
                        c1_root: Literal["larger", "smaller"] = "larger",

@@ -162,6 +162,14 @@ class ControllerParams(Tagged, family="controller"):
         theorem6_margins`)."""
         return None
 
+    def target_stiffness(self, p: int) -> FloatArray | None:
+        """K_F per task axis (p,), N/m: the static stiffness of the law's target impedance
+        between the task error and the contact force, F_e = K_F (x_d − x) at rest
+        (docs/method.md §8, "Contact force after the impact"); None for a law whose target
+        force is not a fixed stiffness (every law but ABSMC-PID's and the Cartesian impedance
+        baseline's)."""
+        return None
+
     def build(self, model: Robot, control_dt: float, task: Task) -> Controller:
         """The controller, on the controller's own robot ``model`` (nominal: no payload) and
         ``task`` (built on that model), stepped every ``control_dt`` seconds."""

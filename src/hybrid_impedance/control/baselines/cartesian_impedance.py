@@ -20,8 +20,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ...model.interfaces import ControlOutput, Measurement, Reference
+from ...model.interfaces import ControlOutput, FloatArray, Measurement, Reference
 from ...model.robot import Robot
+from ...model.validation import as_vector
 from ..tasks import Task
 from ._impedance_law import ImpedanceLaw, ImpedanceLawParams
 
@@ -34,6 +35,11 @@ class CartesianImpedanceParams(ImpedanceLawParams, tag="cartesian-impedance"):
 
     def build(self, model: Robot, control_dt: float, task: Task) -> CartesianImpedance:
         return CartesianImpedance(model, self, control_dt, task)
+
+    def target_stiffness(self, p: int) -> FloatArray:
+        """K_d per axis (p,), N/m: at rest the law commands −K_d e against the contact
+        force."""
+        return as_vector("impedance stiffness", self.impedance.stiffness, p)
 
 
 class CartesianImpedance(ImpedanceLaw):

@@ -16,15 +16,22 @@ Constraints (every one optional; a trial is feasible when all hold in every run)
     [constraints]
     effort_limits = true            # commanded |τ_i| ≤ the URDF effort limit of every joint
     theorem6_negative_time = 0.5    # s: each Theorem 6 margin negative for at most this long
-    intended_faces = true           # every contact on its obstacle's intended face
+    intended_faces = true           # each intended face touched, and no other face
+    contact_force = 0.2             # after the impact, force at most 1.2 x the base law's target
 
 Each constraint is a number, feasible when ≤ 0, as Optuna's constrained samplers take them
 (``constraints_func``): ``max_i max_t |τ_i| / τ_max,i − 1`` over the joints with a limit (the
 commanded torque, before any clipping: a figure the metrics do not give, computed here from the
 result's ``tau``); ``max_axis max(T_i, T_ii) − bound`` with ``T`` the times the two margins of
-Theorem 6 were negative (``theorem6_time_negative_i`` / ``_ii``); 0 or 1 for the faces. No
-divergence is not a number: a run that diverges prunes its trial
-(:mod:`~hybrid_impedance.experiments.tune.trial`).
+Theorem 6 were negative (``theorem6_time_negative_i`` / ``_ii``); for the faces, the number of
+obstacles with an intended face that the run never touches there or touches on another face
+(a run that touches nothing is infeasible, so a trial cannot win the impact by missing the
+surface); for the contact force, ``max(F̄ − (1 + tol) F̄_t, F̂ − (1 + tol) F̂_t)`` in N over
+the obstacles, the mean F̄ and peak F̂ of the force after the impact against the target
+F̄_t, F̂_t of the *base* scenario's law (:func:`~hybrid_impedance.analysis.metrics.
+contact_force` with the base law's K_F: a trial's gains move its own target, so its own
+would let it press harder). No divergence is not a number: a run that diverges prunes its
+trial (:mod:`~hybrid_impedance.experiments.tune.trial`).
 """
 
 from __future__ import annotations
@@ -37,6 +44,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from ...analysis import metrics
 from ...model.errors import TuningError
 from ...plant.result import SimulationResult
 from .checks import MAX_TEXT
@@ -44,6 +52,12 @@ from .checks import MAX_TEXT
 __all__ = ["Constraints", "Objective", "REDUCTIONS"]
 
 _FIGURE = re.compile(r"([a-z_][a-z0-9_]*)(?:\[(\d+)\])?")
+
+
+def _non_negative(value: Any) -> bool:
+    """Whether ``value`` is a finite number ≥ 0 (not a bool)."""
+    return (not isinstance(value, bool) and isinstance(value, (int, float))
+            and math.isfinite(value) and value >= 0)
 
 def _norm(values: np.ndarray) -> float:
     finite = values[~np.isnan(values)]
@@ -150,12 +164,15 @@ class Constraints:
     effort_limits : commanded torques within the effort limits.
     theorem6_negative_time : longest time, s, either Theorem 6 margin may be negative on any
         axis (None: not constrained).
-    intended_faces : every contact on its obstacle's intended face.
+    intended_faces : each obstacle with an intended face touched on it, and on no other face.
+    contact_force : the tolerance tol ≥ 0 of the force after the impact: its mean and peak on
+        each obstacle at most (1 + tol) times the base law's target (None: not constrained).
     """
 
     effort_limits: bool = False
     theorem6_negative_time: float | None = None
     intended_faces: bool = False
+    contact_force: float | None = None
 
     def __post_init__(self) -> None:
         for flag in ("effort_limits", "intended_faces"):
@@ -163,14 +180,17 @@ class Constraints:
                 raise TuningError(f"[constraints] {flag} must be true or false, got "
                                   f"{getattr(self, flag)!r}")
         bound = self.theorem6_negative_time
-        if bound is not None and (isinstance(bound, bool) or not isinstance(bound, (int, float))
-                                  or not math.isfinite(bound) or bound < 0):
+        if bound is not None and not _non_negative(bound):
             raise TuningError(f"[constraints] theorem6_negative_time = {bound!r} can never hold: "
                               "give a time >= 0 s (0: margins never negative)")
+        if self.contact_force is not None and not _non_negative(self.contact_force):
+            raise TuningError(f"[constraints] contact_force = {self.contact_force!r:.80}: give "
+                              "the tolerance as a number >= 0 (0.2: at most 1.2 x the target "
+                              "force)")
 
     @classmethod
     def from_table(cls, table: Any) -> Constraints:
-        known = {"effort_limits", "theorem6_negative_time", "intended_faces"}
+        known = {"effort_limits", "theorem6_negative_time", "intended_faces", "contact_force"}
         if not isinstance(table, Mapping) or set(table) - known:
             unknown = sorted(set(table) - known) if isinstance(table, Mapping) else table
             raise TuningError(f"[constraints]: unknown constraint(s) {unknown}; known: "
@@ -183,11 +203,14 @@ class Constraints:
         return tuple(name for name, on in (
             ("effort_limits", self.effort_limits),
             ("theorem6_negative_time", self.theorem6_negative_time is not None),
-            ("intended_faces", self.intended_faces)) if on)
+            ("intended_faces", self.intended_faces),
+            ("contact_force", self.contact_force is not None)) if on)
 
     def values(self, result: SimulationResult, figures: Mapping[str, Any],
-               effort_limit: np.ndarray) -> list[float]:
-        """The constraint values of one run (feasible when ≤ 0), in the order of :attr:`names`.
+               effort_limit: np.ndarray, target_stiffness: np.ndarray | None = None
+               ) -> list[float]:
+        """The constraint values of one run (feasible when ≤ 0), in the order of :attr:`names`;
+        ``target_stiffness`` is the base law's K_F per task axis, N/m (for ``contact_force``).
 
         Raises
         ------
@@ -210,5 +233,22 @@ class Constraints:
                                   figures["theorem6_time_negative_ii"])
             out.append(float(np.max(negative)) - float(self.theorem6_negative_time))
         if self.intended_faces:
-            out.append(0.0 if figures["contacts_on_intended_faces"] else 1.0)
+            out.append(float(sum(e["intended_face"] is not None and (
+                e["first_contact_time"] is None or not e["on_intended_face"])
+                for e in figures["impacts"].values())))
+        if self.contact_force is not None:
+            out.append(self._force_excess(result, figures, target_stiffness))
         return out
+
+    def _force_excess(self, result: SimulationResult, figures: Mapping[str, Any],
+                      target_stiffness: np.ndarray | None) -> float:
+        """The contact-force constraint's value, N (see the module docstring); 0 where no
+        obstacle is touched after its impact window (the faces constraint judges that)."""
+        if target_stiffness is None:
+            raise TuningError("constraint contact_force needs the base law's target stiffness")
+        scale = 1.0 + float(self.contact_force or 0.0)
+        excess = [e[k] - scale * (e[f"target_{k}"] or 0.0)
+                  for e in metrics.contact_force(result, figures["impact_window"],
+                                                 target_stiffness).values()
+                  if e["samples"] for k in ("mean", "peak")]
+        return max(excess, default=0.0)

@@ -207,6 +207,28 @@ def _robot(file: TuningFile, base: Scenario) -> tuple[tuple[float, ...], str]:
     return tuple(float(v) for v in limit), robot_model(robot)
 
 
+def _target_stiffness(file: TuningFile, base: Scenario) -> tuple[float, ...] | None:
+    """The base law's K_F per task axis, N/m (``target_stiffness``), when the contact force is
+    constrained.
+
+    Raises
+    ------
+    TuningError
+        If the base law has no target stiffness.
+    """
+    if file.constraints.contact_force is None:
+        return None
+    with cached_loads():
+        robot = Robot.load(base.robot, base.ee_frame, base.locked_joints)
+    stiffness = base.controller.target_stiffness(len(base.task.axis_names(robot)))
+    if stiffness is None:
+        raise TuningError(f"constraint contact_force is impossible: the base law "
+                          f"{type(base.controller).__name__} has no target stiffness (only "
+                          "ABSMC-PID and the Cartesian impedance baseline give one); remove it "
+                          "from [constraints]")
+    return tuple(float(v) for v in stiffness)
+
+
 def _sampler(file: TuningFile, offset: int) -> Any:
     import optuna
 
@@ -355,6 +377,7 @@ def tune(file: TuningFile, out: str | Path, *, trials: int | None = None,
     base = file.base.scenario()
     base_values = _base_values(file, base)
     effort_limit, model = _robot(file, base)
+    target_stiffness = _target_stiffness(file, base)
     _check_objectives(file, base)
     runs = file.robust.runs
     choose(set_parameters(base, run_settings(base_values, runs[0])), engine)
@@ -375,7 +398,7 @@ def tune(file: TuningFile, out: str | Path, *, trials: int | None = None,
 
         def job(params: dict[str, Any]) -> TrialJob:
             return TrialJob(base, params, runs, file.objectives, file.constraints,
-                            file.robust.quantile, effort_limit, engine)
+                            file.robust.quantile, effort_limit, engine, target_stiffness)
 
         def claim(beats: Heartbeats) -> Any | None:
             """A new trial of this tuner, or None once the finished and running trials of the

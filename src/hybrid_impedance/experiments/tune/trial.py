@@ -48,6 +48,8 @@ class TrialJob:
     quantile : see :class:`~hybrid_impedance.experiments.tune.tuning_file.Robust`.
     effort_limit : the arm's joint effort limits, N·m (0: none), for the effort constraint.
     engine : what runs each scenario.
+    target_stiffness : the base law's K_F per task axis, N/m, for the contact-force constraint
+        (None without it).
     """
 
     base: Scenario
@@ -58,6 +60,7 @@ class TrialJob:
     quantile: float
     effort_limit: tuple[float, ...]
     engine: str = "python"
+    target_stiffness: tuple[float, ...] | None = None
 
 
 def run_settings(params: Mapping[str, Any], run: RunSpec) -> dict[str, Any]:
@@ -78,6 +81,7 @@ def evaluate_trial(job: TrialJob) -> dict[str, Any]:
     """
     started = time.perf_counter()
     limit = np.asarray(job.effort_limit, dtype=float)
+    stiffness = None if job.target_stiffness is None else np.asarray(job.target_stiffness)
     runs: list[dict[str, Any]] = []
     out: dict[str, Any] = {"runs": runs}
     try:
@@ -93,7 +97,8 @@ def evaluate_trial(job: TrialJob) -> dict[str, Any]:
                 figures = metrics.summary(result)
                 runs.append({"seed": run.seed, "payload": run.payload,
                              "values": [o.value(figures) for o in job.objectives],
-                             "constraints": job.constraints.values(result, figures, limit),
+                             "constraints": job.constraints.values(result, figures, limit,
+                                                                     stiffness),
                              "engine": result.metadata.get("engine", job.engine)})
             else:
                 values = [o.aggregate([r["values"][i] for r in runs], job.quantile)
