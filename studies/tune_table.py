@@ -1,23 +1,31 @@
 """The tuned laws against the constant law on every tuned arm, on the tuning's seeds and payloads.
 
-    studies/tune_all.sh OUT --workers 2 --engine compiled     # the studies and their best.toml
-    python studies/tune_table.py OUT [--robots panda,ur5,...] # this table
+    studies/tune_all.sh OUT --workers 1 --engine compiled     # the studies and their best.toml
+    python studies/tune_table.py OUT [--robots panda,ur5,...] [--ship]   # this table
 
-For each arm, three laws on the wall scenario, each run over the five (seed, payload) pairs of
-``studies/tune_wall.toml``'s ``[robust]`` section (the pairs every trial of both studies ran):
+For each arm, the laws on the wall scenario, each run over the five (seed, payload) pairs of
+``studies/tune_wall.toml``'s ``[robust]`` section (the pairs every trial of the studies ran):
 
 * **constant**: the constant c_2 with the wall scenario's gains (the thesis's gains, scaled to
   the arm by the catalogue), no contact-aware option;
+* **default contact-aware**: ``wall(ARM, contact_aware=True)``, the study's base trial;
 * **tuned contact-aware**: the contact-aware ABSMC-PID with ``OUT/ARM/aware/best.toml``'s
   parameters;
-* **tuned Cartesian**: the Cartesian impedance baseline with ``OUT/ARM/cartesian/best.toml``'s.
+* **previous tuned contact-aware** and **previous tuned Cartesian**: ``studies/tuned``'s files
+  of the studies before the contact-force constraint (the contact-aware one with the η it was
+  tuned with), where they exist; **tuned Cartesian** instead where ``OUT/ARM/cartesian`` has a
+  study.
 
 Every figure is the worst of the five runs (the tuner's quantile 1): the first impact on the
 table (N), the free-motion tracking RMS (mm, worst axis), the effort (torque RMS, N·m, norm over
-the joints), the peak command over the effort limit, and the steps with a saturated joint (%).
-The ratio is the first impact over the constant law's, and ``tracking`` says whether the free
-tracking is within 10 % of the constant law's (the issue's target). Prints the Markdown tables
-(figures, then the tuned parameters) and writes ``OUT/table.csv``. Runs on the compiled engine
+the joints), the peak command over the effort limit, the steps with a saturated joint (%), and
+the force after the impact over the target of the default law (the largest of mean over target
+mean and peak over target peak, on the table and the wall: ``metrics.contact_force``), with
+whether the run meets the tuning file's constraints as they are now (effort, intended faces,
+contact force). The ratio is the first impact over the constant law's, and ``tracking`` says
+whether the free tracking is within 10 % of the constant law's (the issue's target). Prints the
+Markdown tables (figures, then the tuned parameters) and writes ``OUT/table.csv``; ``--ship``
+first writes each arm's ``data/tuned/ARM.toml`` (:func:`ship`). Runs on the compiled engine
 when it is installed (``engine="auto"``).
 """
 
@@ -33,19 +41,26 @@ import numpy as np
 
 ROBOTS = ("cool_arm_3dof", "panda", "ur5", "kinova", "z1", "xarm7", "ur10")
 HERE = Path(__file__).resolve().parent
-LAWS = ("constant", "tuned contact-aware", "tuned Cartesian")
 
 
-def _worst(scenario: Any, file: Any, limit: np.ndarray) -> dict[str, float]:
+PREVIOUS_ETA = [100.0, 100.0, 1.0]
+"""η of the wall's variable c_2 before ``catalogue.CONTACT_AWARE_ETA``: the previous tuned
+files (``studies/tuned/ARM-aware.toml``) were tuned with it, so they run with it here."""
+
+
+def _worst(scenario: Any, file: Any, limit: np.ndarray, target: np.ndarray) -> dict[str, float]:
     """The table's figures of ``scenario``, each the worst over the tuning file's runs, scored
     as the tuner scores a trial: its three objectives (first impact N, free tracking m at the
     worst axis, torque RMS N·m as a norm), its effort constraint (peak command over the limit,
-    minus 1) and the steps with a saturated joint."""
+    minus 1), the steps with a saturated joint, and the force after the impact over the base
+    law's target (``target``, K_F per axis: the largest of mean / target mean and peak /
+    target peak over the table and the wall) with the contact-force constraint's value (N)."""
     from hybrid_impedance import SimulationDiverged, metrics
     from hybrid_impedance.experiments.sweep.parameters import set_parameters
     from hybrid_impedance.experiments.tune import Constraints
 
-    effort = Constraints(effort_limits=True)
+    checks = Constraints(effort_limits=True, intended_faces=True,
+                         contact_force=file.constraints.contact_force)
     rows = []
     for run in file.robust.runs:
         one = set_parameters(scenario, {"simulation.seed": run.seed, "payload_mass": run.payload})
@@ -55,20 +70,47 @@ def _worst(scenario: Any, file: Any, limit: np.ndarray) -> dict[str, float]:
             return {"diverged": 1.0}
         s = metrics.summary(result)
         impact, tracking, torque = (o.value(s) for o in file.objectives)
+        effort, faces, over = checks.values(result, s, limit, target)
+        force = metrics.contact_force(result, s["impact_window"], target).values()
+        ratio = max((e[k] / e[f"target_{k}"] for e in force if e["samples"]
+                     for k in ("mean", "peak")), default=math.nan)
         rows.append({"impact": impact, "tracking": 1e3 * tracking, "effort": torque,
-                     "peak_over_limit": 1.0 + effort.values(result, s, limit)[0],
-                     "saturated": 100.0 * s["torque_saturated_any"]})
+                     "peak_over_limit": 1.0 + effort, "saturated": 100.0 * s[
+                         "torque_saturated_any"], "force_ratio": ratio, "faces_missed": faces,
+                     "force_over": over})
     return {key: max(r[key] for r in rows) for key in rows[0]} | {"diverged": 0.0}
 
 
-def _tuned(path: Path) -> tuple[Any, dict[str, Any]]:
-    """The scenario of a best.toml and its tuned settings (its seed and payload left out)."""
+def _tuned(path: Path, extra: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
+    """The scenario of a best.toml (with the dotted settings ``extra``) and its tuned settings
+    (its seed and payload left out)."""
     from hybrid_impedance.experiments.tune import load_scenario_file
 
-    spec, scenario = load_scenario_file(path)
+    spec, scenario = load_scenario_file(path, extra)
     settings = {k: v for k, v in spec.settings.items()
                 if k not in ("simulation.seed", "payload_mass")}
     return scenario, settings
+
+
+def ship(out: Path, robot: str) -> Path:
+    """Write the package's ``data/tuned/ROBOT.toml`` (what ``run wall --robot ROBOT --tuned``
+    runs) from ``OUT/ROBOT/aware/best.toml``: its catalogue call and controller settings, its
+    header kept, without the seed and payload of the run it names."""
+    from hybrid_impedance.experiments.tune import load_scenario_file
+    from hybrid_impedance.experiments.tune.scenario_file import ScenarioSpec, write_scenario_file
+    from hybrid_impedance.experiments.tuned import TUNED_DIR
+
+    best = out / robot / "aware" / "best.toml"
+    spec, _ = load_scenario_file(best)
+    header = [line.removeprefix("# ") for line in best.read_text().splitlines()
+              if line.startswith("# ") and not line.startswith(("# This scenario",
+                                                                  "# Run it"))]
+    shipped = ScenarioSpec(spec.catalogue, spec.arguments, {
+        k: v for k, v in spec.settings.items() if k.startswith("controller.")})
+    return write_scenario_file(TUNED_DIR / f"{robot}.toml", shipped, "\n".join([
+        f"The contact-aware ABSMC-PID tuned for {robot}'s wall scenario by "
+        "studies/tune_wall.toml: hybrid-impedance run wall --robot "
+        f"{robot} --tuned", *header]))
 
 
 def target(study_dir: Path, constant: dict[str, float]) -> str:
@@ -106,56 +148,83 @@ def target(study_dir: Path, constant: dict[str, float]) -> str:
     return "not met: no feasible trial at 0.5x impact or within 10 % tracking"
 
 
+def _laws(out: Path, robot: str) -> dict[str, tuple[Any, dict[str, Any] | None]]:
+    """The laws of ``robot``'s rows, each its scenario and tuned settings (None for the
+    untuned): the constant c_2 and the default contact-aware law of the wall, the tuned
+    contact-aware law of ``OUT/ROBOT/aware/best.toml``, and, where ``studies/tuned`` still has
+    them, the previous tuned laws (tuned without the contact-force constraint and with the
+    faces constraint blind to a missed face; the contact-aware one with :data:`PREVIOUS_ETA`)
+    and the tuned Cartesian law of ``OUT/ROBOT/cartesian/best.toml``."""
+    from hybrid_impedance import scenarios
+
+    laws: dict[str, tuple[Any, dict[str, Any] | None]] = {
+        "constant": (scenarios.wall(robot, variable_c2=False), None),
+        "default contact-aware": (scenarios.wall(robot, contact_aware=True), None),
+        "tuned contact-aware": _tuned(out / robot / "aware" / "best.toml")}
+    previous = HERE / "tuned" / f"{robot}-aware.toml"
+    if previous.exists():
+        laws["previous tuned contact-aware"] = _tuned(previous, {
+            "controller.variable_c2.eta": PREVIOUS_ETA})
+    for name, path in (("tuned Cartesian", out / robot / "cartesian" / "best.toml"),
+                       ("previous tuned Cartesian", HERE / "tuned" / f"{robot}-cartesian.toml")):
+        if path.exists():
+            laws[name] = _tuned(path)
+            break
+    return laws
+
+
 def table(out: Path, robots: list[str]) -> str:
-    """Run the three laws on each arm that has both studies' best.toml; the Markdown tables
-    (figures, the target, the tuned parameters)."""
-    from hybrid_impedance import Robot, scenarios
+    """Run the laws (:func:`_laws`) on each arm that has a contact-aware study's best.toml;
+    the Markdown tables (figures, the target, the tuned parameters)."""
+    from hybrid_impedance import Robot
     from hybrid_impedance.experiments.tune import load_tuning_file
 
     rows: list[dict[str, Any]] = []
     tuned: list[tuple[str, str, dict[str, Any]]] = []
-    targets: list[tuple[str, str, str]] = []
+    targets: list[tuple[str, str]] = []
     for robot in robots:
-        aware, cartesian = (out / robot / kind / "best.toml" for kind in ("aware", "cartesian"))
-        if not (aware.exists() and cartesian.exists()):
-            print(f"{robot}: no best.toml of both studies under {out / robot}; skipped")
+        if not (out / robot / "aware" / "best.toml").exists():
+            print(f"{robot}: no best.toml of a contact-aware study under {out / robot}; "
+                  "skipped")
             continue
         file = load_tuning_file(HERE / "tune_wall.toml", [f"base.robot={robot}"])
-        constant = scenarios.wall(robot, duration=5.0)
-        limit = Robot.load(constant.robot, constant.ee_frame, constant.locked_joints).effort_limit
-        aware_scenario, aware_settings = _tuned(aware)
-        cartesian_scenario, cartesian_settings = _tuned(cartesian)
-        tuned += [(robot, "contact-aware", aware_settings),
-                  (robot, "Cartesian", cartesian_settings)]
-        figures = {law: _worst(s, file, limit) for law, s in zip(
-            LAWS, (constant, aware_scenario, cartesian_scenario), strict=True)}
-        for law in LAWS:
-            f = figures[law]
-            base = figures["constant"]
+        laws = _laws(out, robot)
+        base = laws["default contact-aware"][0]
+        limit = Robot.load(base.robot, base.ee_frame, base.locked_joints).effort_limit
+        target_stiffness = base.controller.target_stiffness(3)
+        figures = {law: _worst(scenario, file, limit, target_stiffness)
+                   for law, (scenario, _) in laws.items()}
+        tuned += [(robot, law, settings) for law, (_, settings) in laws.items()
+                  if settings is not None]
+        constant = figures["constant"]
+        for law, f in figures.items():
             rows.append({"arm": robot, "law": law, **f,
-                         "ratio": f.get("impact", math.nan) / base.get("impact", math.nan),
+                         "ratio": f.get("impact", math.nan) / constant.get("impact", math.nan),
                          "tracking_ok": f.get("tracking", math.inf)
-                         <= 1.1 * base.get("tracking", math.nan)})
-        targets.append((robot, target(out / robot / "aware", figures["constant"]),
-                        target(out / robot / "cartesian", figures["constant"])))
+                         <= 1.1 * constant.get("tracking", math.nan)})
+        targets.append((robot, target(out / robot / "aware", constant)))
         print(f"{robot}: done", flush=True)
     with open(out / "table.csv", "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer = csv.DictWriter(handle, fieldnames=sorted({k for r in rows for k in r}))
         writer.writeheader()
         writer.writerows(rows)
     lines = ["| arm | law | first impact (N) | / constant | free RMS (mm) | within 10 % | "
-             "effort (N·m) | peak / limit | saturated (%) |", "|" + "---|" * 9]
+             "force after impact / target | feasible now | effort (N·m) | peak / limit | "
+             "saturated (%) |", "|" + "---|" * 11]
     for r in rows:
         if r["diverged"]:
-            lines.append(f"| {r['arm']} | {r['law']} | diverged | | | | | | |")
+            lines.append(f"| {r['arm']} | {r['law']} | diverged |" + " |" * 9)
             continue
+        feasible = (r["peak_over_limit"] <= 1 and r["faces_missed"] == 0
+                    and r["force_over"] <= 0)
         lines.append(f"| {r['arm']} | {r['law']} | {r['impact']:.1f} | {r['ratio']:.2f} | "
                      f"{r['tracking']:.2f} | {'yes' if r['tracking_ok'] else 'no'} | "
+                     f"{r['force_ratio']:.2f} | {'yes' if feasible else 'no'} | "
                      f"{r['effort']:.1f} | {r['peak_over_limit']:.2f} | {r['saturated']:.2f} |")
     lines += ["", "Target: first impact <= 0.5x the constant law's, free tracking within 10 % "
-              "of it (worst of the same five runs, over each study's feasible trials)", "",
-              "| arm | contact-aware study | Cartesian study |", "|---|---|---|"]
-    lines += [f"| {robot} | {aware} | {cartesian} |" for robot, aware, cartesian in targets]
+              "of it (worst of the same five runs, over the study's feasible trials)", "",
+              "| arm | contact-aware study |", "|---|---|"]
+    lines += [f"| {robot} | {aware} |" for robot, aware in targets]
     lines += ["", "| arm | tuned law | parameters |", "|---|---|---|"]
     for robot, law, settings in tuned:
         text = ", ".join(f"{k.removeprefix('controller.')} = {v:.3g}" for k, v in settings.items()
@@ -168,8 +237,15 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("out", type=Path)
     parser.add_argument("--robots", default=",".join(ROBOTS))
+    parser.add_argument("--ship", action="store_true",
+                        help="also write each arm's data/tuned/ARM.toml from its study")
     args = parser.parse_args()
-    print(table(args.out, args.robots.split(",")))
+    robots = args.robots.split(",")
+    if args.ship:
+        for robot in robots:
+            if (args.out / robot / "aware" / "best.toml").exists():
+                print(f"wrote {ship(args.out, robot)}", flush=True)
+    print(table(args.out, robots))
 
 
 if __name__ == "__main__":

@@ -159,8 +159,10 @@ def test_the_tuning_constraints_judge_missed_faces_and_the_force_against_the_bas
 
 # The contact-aware law tuned on the UR5's wall (= the UR3's: example-robot-data's ur3 loaders
 # read ur5_robot.urdf) before the contact force was constrained: its first impact 2.2 N against
-# the constant law's 10 N, but c_1 c̄_2 up to 8x the wall's own on the table's axis
+# the constant law's 10 N, but c_1 c̄_2 up to 8x the wall's own on the table's axis (with the
+# variable schedule's η of then)
 OLD_TUNED_UR5 = {
+    "controller.variable_c2.eta": [100.0, 100.0, 1.0],
     "controller.c1[0]": 76.82005037800943, "controller.c1[1]": 115.49194739950796,
     "controller.c1[2]": 63.97655557644835, "controller.c2_bar[0]": 66.45823630232593,
     "controller.c2_bar[1]": 9.437865921259837, "controller.c2_bar[2]": 52.60514639607336,

@@ -150,6 +150,15 @@ def elbow_branch(q: FloatArray) -> str:
     return "up" if q[2] > 0 else "down"
 
 
+CONTACT_AWARE_ETA = 1e4
+"""η of (3.77) on the contact axes of the contact-aware :func:`wall`, 1/m²: c_2 is soft while
+|z_2| ≪ 1/√η = 1 cm (the scale of the wall's 2–2.5 cm reference depths) and back at c̄_2 beyond.
+With the variable schedule's η (1 on z, 100 on the forward axis: soft for |z_2| up to 0.1–1 m,
+so for the whole run once the table is touched) the contact-aware free tracking on x was up to
+5.8x the constant law's on the 15 arms the wall fits (Panda 0.32 against 0.13 mm); with 1e4 it
+is 0.96–1.09x, the first impact still lower on 14 of them, not on the Kinova
+(docs/results/wall-arms.md)."""
+
 ROTATIONAL_GAINS = {"c1": 20.0, "c2_bar": 20.0, "impedance_inertia": 0.2}
 """c_1, c̄_2 (1/s) and M_d of the orientation axes of the pose variant of :func:`wall`: error
 poles at 20 rad/s, as the thesis's z axis."""
@@ -197,7 +206,7 @@ def wall(robot: str = "panda", *, ee_frame: str | None = None,
 
     The intended faces are the table's top ("+z") and the wall's face towards the robot; with
     ``contact_aware`` the variable c_2 has the options of :func:`contact_aware_options`
-    (needs ``variable_c2``).
+    (needs ``variable_c2``) and :data:`CONTACT_AWARE_ETA` on its contact axes.
 
     Raises :class:`~hybrid_impedance.model.errors.RobotModelError`, one line with the reason,
     for an arm the scenario cannot serve: at no start pose tried does it hold the payload within
@@ -234,6 +243,8 @@ def wall(robot: str = "panda", *, ee_frame: str | None = None,
     gains = impedance.gains("larger")
     c1, c2_bar = np.broadcast_to(gains.c1, 3), np.broadcast_to(gains.c2, 3)
     inertia, eta = np.broadcast_to(impedance.inertia, 3), np.array([100.0, 100.0, 1.0])
+    if contact_aware:
+        eta[selection == 0] = CONTACT_AWARE_ETA
     task: TaskSpec = EndEffectorPosition()
     reaching, adaptation = np.full(3, 10.0), np.full(3, 100.0)
     if pose:

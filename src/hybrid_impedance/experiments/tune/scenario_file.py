@@ -147,10 +147,12 @@ def read_toml(path: str | Path) -> dict[str, Any]:
         raise TuningError(str(err)) from None
 
 
-def load_scenario_file(path: str | Path, extra: Mapping[str, Any] | None = None
+def load_scenario_file(path: str | Path, extra: Mapping[str, Any] | None = None,
+                       arguments: Mapping[str, Any] | None = None
                        ) -> tuple[ScenarioSpec, Scenario]:
     """The spec and the scenario of a scenario file (format in the module docstring), with the
-    dotted settings ``extra`` applied last (the command line's overrides).
+    dotted settings ``extra`` applied last (the command line's overrides) and the catalogue
+    ``arguments`` set over the file's (checked with them: one place per field).
 
     Raises
     ------
@@ -165,6 +167,8 @@ def load_scenario_file(path: str | Path, extra: Mapping[str, Any] | None = None
         raise TuningError(f"{path}: a scenario file has one [scenario] table (catalogue, its "
                           f"arguments, and [scenario.set]); found {sorted(data)}")
     spec = ScenarioSpec.from_table(data["scenario"], f"{path} [scenario]")
+    if arguments:
+        spec = ScenarioSpec(spec.catalogue, {**spec.arguments, **arguments}, spec.settings)
     _one_place(path, spec)
     try:
         return spec, spec.scenario(extra)

@@ -33,7 +33,7 @@ from ._common import (
 __all__ = ["add_parser", "run"]
 
 _WALL_ONLY = {"robot": "--robot", "payload": "--payload", "ee_frame": "--ee-frame",
-              "lock": "--lock", "pose": "--pose"}
+              "lock": "--lock", "pose": "--pose", "tuned": "--tuned"}
 _THESIS_ONLY = {"blend": "--blend"}
 
 
@@ -88,6 +88,10 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                            "*gripper*; default) or 'none'")
     wall.add_argument("--pose", action="store_true",
                       help="control the tool's orientation too (a 6-D task)")
+    wall.add_argument("--tuned", action="store_true",
+                      help="run the contact-aware ABSMC-PID with the settings tuned for this "
+                           "arm (shipped in the package's data/tuned/ARM.toml) against the "
+                           "constant c_2")
     return parser
 
 
@@ -115,6 +119,8 @@ def run(args: argparse.Namespace) -> int:
         reject_options(args, _THESIS_ONLY, "'run wall' (it always blends in over 1 s)",
                        "'run thesis'")
         check_robot(args.robot or "panda")
+        if args.tuned:
+            return _run_tuned(args)
     from ..reports import PairDiverged, Progress, run_thesis, run_wall
 
     seed = 0 if args.seed is None else args.seed
@@ -154,16 +160,36 @@ def _table(scenario: str, report: Any) -> str:
     return wall_table(report.figures)
 
 
+def _run_tuned(args: argparse.Namespace) -> int:
+    """``run wall --robot ARM --tuned``: the arm's shipped tuned settings
+    (:func:`~hybrid_impedance.experiments.tuned.tuned_wall`, with ``--duration``, ``--seed``
+    and ``--payload``) against the constant c_2, as ``run FILE.toml`` runs a file."""
+    for flag, given in (("--contact-aware", args.contact_aware), ("--pose", args.pose),
+                        ("--ee-frame", args.ee_frame is not None),
+                        ("--lock", args.lock is not None)):
+        if given:
+            raise ParameterError(f"{flag} does not apply with --tuned: the tuned settings are "
+                                 "the contact-aware law on the arm's default 3-D wall "
+                                 "scenario; drop one of them")
+    from ...experiments.catalogue import wall
+    from ...experiments.tuned import tuned_file, tuned_wall
+
+    robot = args.robot or "panda"
+    path = tuned_file(robot)
+    scenario = tuned_wall(robot, duration=args.duration or 5.0,
+                          seed=0 if args.seed is None else args.seed,
+                          payload=0.5 if args.payload is None else args.payload)
+    constant = wall(robot, variable_c2=False).controller
+    return _run_scenario(args, scenario, constant, f"tuned {robot}", str(path))
+
+
 def _run_file(args: argparse.Namespace) -> int:
     """``run FILE.toml``: the file's scenario (the "variable" run; ``--duration`` and
-    ``--seed`` override the file's) against its catalogue's constant c_2 with the thesis gains
-    on the same scenario (same arm, seed, payload and duration), with the files ``run wall``
-    writes: ``variable.npz`` and ``constant.npz``, the runs labelled by the file's name and
-    "constant c_2" in the plots, the replay and ``index.html`` (with the table printed here)."""
+    ``--seed`` override the file's) against its catalogue's constant c_2 (:func:`_run_scenario`).
+    """
     from ...experiments.sweep.study import NAMED_SCENARIOS
     from ...experiments.tune.scenario_file import load_scenario_file
     from ...model.serialization import checked_call
-    from ..reports import Progress, run_pair, wall_table
 
     overrides = {name: value for name, value in (("duration", args.duration),
                                                  ("seed", args.seed)) if value is not None}
@@ -171,8 +197,19 @@ def _run_file(args: argparse.Namespace) -> int:
     constant = checked_call(NAMED_SCENARIOS[spec.catalogue],
                             {**spec.arguments, "variable_c2": False, "contact_aware": False},
                             "[scenario]").controller
+    return _run_scenario(args, scenario, constant, Path(args.scenario).name, args.scenario)
+
+
+def _run_scenario(args: argparse.Namespace, scenario: Any, constant: Any, name: str,
+                  source: str) -> int:
+    """``scenario`` (from ``source``) against the ``constant`` c_2 law (its catalogue's, with
+    the thesis gains) on the same scenario (same arm, seed, payload and duration), with the
+    files ``run wall`` writes: ``variable.npz`` and ``constant.npz``, the runs labelled
+    ``name`` and "constant c_2" in the plots, the replay and ``index.html`` (with the table
+    printed here)."""
+    from ..reports import Progress, run_pair, wall_table
+
     pair = {"variable": scenario, "constant": scenario.replace(controller=constant)}
-    name = Path(args.scenario).name
 
     def table(figures: dict[str, Any]) -> str:
         return wall_table(figures, name)
@@ -185,6 +222,6 @@ def _run_file(args: argparse.Namespace) -> int:
     print(table(report.figures))
     for note in report.notes:
         print(note, file=sys.stderr)
-    print(f"wrote {args.out}/index.html, metrics.json, variable.npz ({args.scenario}), "
+    print(f"wrote {args.out}/index.html, metrics.json, variable.npz ({source}), "
           "constant.npz (constant c_2)")
     return 0
