@@ -15,7 +15,9 @@ nav:
       - Tuning: how-to/tuning.md
       - Engines: how-to/engines.md
       - The viewer: how-to/viewer.md
-  - Results: results.md
+  - Results:
+      - results.md
+      - Every arm on the wall: results/wall-arms.md
   - Testing: testing.md
   - API reference:
       - reference/index.md

@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # Tune the contact-aware ABSMC-PID and the Cartesian impedance baseline on the wall scenario of
-# the thesis arm and every arm the README lists, with the same budget, seeds and payloads, and
-# run each best.toml. Rerunning continues every study (nothing finished runs again).
+# the thesis arm and every example-robot-data arm the wall fits, with the same budget, seeds and
+# payloads, and run each best.toml. Rerunning continues every study (nothing finished runs
+# again). ARMS and KINDS (environment) choose a subset.
 #
 #   studies/tune_all.sh [OUT] [extra tune options, e.g. --trials 40 --workers 2]
+#   ARMS="panda ur5" KINDS=aware studies/tune_all.sh OUT --trials 100 --workers 1
 #
 # OUT defaults to out/tune-all; per arm: OUT/ARM/aware, OUT/ARM/cartesian (the studies) and
 # OUT/ARM/aware-best, OUT/ARM/cartesian-best (run best.toml: variable.npz is the tuned law,
@@ -12,9 +14,10 @@ set -euo pipefail
 out=${1:-out/tune-all}
 shift || true
 here=$(cd "$(dirname "$0")" && pwd)
-arms=(cool_arm_3dof panda ur5 kinova z1 xarm7 ur10)
+read -r -a arms <<< "${ARMS:-cool_arm_3dof panda panda_collision ur3 ur3_gripper ur3_limited ur5 ur5_gripper ur5_limited ur10 ur10_limited kinova z1 xarm7 tiago_pro finger_edu}"
+read -r -a kinds <<< "${KINDS:-aware cartesian}"
 for arm in "${arms[@]}"; do
-  for kind in aware cartesian; do
+  for kind in "${kinds[@]}"; do
     file=$here/tune_wall.toml
     [[ $kind == cartesian ]] && file=$here/tune_wall_cartesian.toml
     start=$(date +%s)

@@ -9,8 +9,9 @@ For each arm, the laws on the wall scenario, each run over the five (seed, paylo
 * **constant**: the constant c_2 with the wall scenario's gains (the thesis's gains, scaled to
   the arm by the catalogue), no contact-aware option;
 * **default contact-aware**: ``wall(ARM, contact_aware=True)``, the study's base trial;
-* **tuned contact-aware**: the contact-aware ABSMC-PID with ``OUT/ARM/aware/best.toml``'s
-  parameters;
+* **tuned contact-aware**: the contact-aware ABSMC-PID with the package's
+  ``data/tuned/ARM.toml`` (``run wall --robot ARM --tuned``; ``--ship`` writes it from the
+  study in ``OUT/ARM/aware``);
 * **previous tuned contact-aware** and **previous tuned Cartesian**: ``studies/tuned``'s files
   of the studies before the contact-force constraint (the contact-aware one with the η it was
   tuned with), where they exist; **tuned Cartesian** instead where ``OUT/ARM/cartesian`` has a
@@ -25,7 +26,10 @@ whether the run meets the tuning file's constraints as they are now (effort, int
 contact force). The ratio is the first impact over the constant law's, and ``tracking`` says
 whether the free tracking is within 10 % of the constant law's (the issue's target). Prints the
 Markdown tables (figures, then the tuned parameters) and writes ``OUT/table.csv``; ``--ship``
-first writes each arm's ``data/tuned/ARM.toml`` (:func:`ship`). Runs on the compiled engine
+first writes each arm's ``data/tuned/ARM.toml`` (:func:`ship`: the trial :func:`target` picks,
+the least first impact among the feasible trials that track within 10 % of the constant c_2;
+the tuner's own ``best.toml`` was the base trial on every arm, since every trial of lower impact
+tracks a little worse than the default). Runs on the compiled engine
 when it is installed (``engine="auto"``).
 """
 
@@ -41,11 +45,6 @@ import numpy as np
 
 ROBOTS = ("cool_arm_3dof", "panda", "ur5", "kinova", "z1", "xarm7", "ur10")
 HERE = Path(__file__).resolve().parent
-
-
-PREVIOUS_ETA = [100.0, 100.0, 1.0]
-"""η of the wall's variable c_2 before ``catalogue.CONTACT_AWARE_ETA``: the previous tuned
-files (``studies/tuned/ARM-aware.toml``) were tuned with it, so they run with it here."""
 
 
 def _worst(scenario: Any, file: Any, limit: np.ndarray, target: np.ndarray) -> dict[str, float]:
@@ -81,44 +80,41 @@ def _worst(scenario: Any, file: Any, limit: np.ndarray, target: np.ndarray) -> d
     return {key: max(r[key] for r in rows) for key in rows[0]} | {"diverged": 0.0}
 
 
-def _tuned(path: Path, extra: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
-    """The scenario of a best.toml (with the dotted settings ``extra``) and its tuned settings
-    (its seed and payload left out)."""
+def _tuned(path: Path) -> tuple[Any, dict[str, Any]]:
+    """The scenario of a best.toml and its tuned settings (its seed and payload left out)."""
     from hybrid_impedance.experiments.tune import load_scenario_file
 
-    spec, scenario = load_scenario_file(path, extra)
+    spec, scenario = load_scenario_file(path)
     settings = {k: v for k, v in spec.settings.items()
                 if k not in ("simulation.seed", "payload_mass")}
     return scenario, settings
 
 
-def ship(out: Path, robot: str) -> Path:
+def ship(study_dir: Path, robot: str, trial: Any, verdict: str) -> Path:
     """Write the package's ``data/tuned/ROBOT.toml`` (what ``run wall --robot ROBOT --tuned``
-    runs) from ``OUT/ROBOT/aware/best.toml``: its catalogue call and controller settings, its
-    header kept, without the seed and payload of the run it names."""
-    from hybrid_impedance.experiments.tune import load_scenario_file
+    runs): the contact-aware wall of ``robot`` with the parameters of ``trial`` of the study
+    in ``study_dir`` (:func:`target`'s pick, described by ``verdict``)."""
     from hybrid_impedance.experiments.tune.scenario_file import ScenarioSpec, write_scenario_file
     from hybrid_impedance.experiments.tuned import TUNED_DIR
 
-    best = out / robot / "aware" / "best.toml"
-    spec, _ = load_scenario_file(best)
-    header = [line.removeprefix("# ") for line in best.read_text().splitlines()
-              if line.startswith("# ") and not line.startswith(("# This scenario",
-                                                                  "# Run it"))]
-    shipped = ScenarioSpec(spec.catalogue, spec.arguments, {
-        k: v for k, v in spec.settings.items() if k.startswith("controller.")})
-    return write_scenario_file(TUNED_DIR / f"{robot}.toml", shipped, "\n".join([
+    spec = ScenarioSpec("wall", {"robot": robot, "contact_aware": True, "duration": 5.0},
+                        dict(trial.params))
+    return write_scenario_file(TUNED_DIR / f"{robot}.toml", spec, "\n".join([
         f"The contact-aware ABSMC-PID tuned for {robot}'s wall scenario by "
-        "studies/tune_wall.toml: hybrid-impedance run wall --robot "
-        f"{robot} --tuned", *header]))
+        f"studies/tune_wall.toml ({len(trial.user_attrs['runs'])} runs a trial, "
+        f"{study_dir.parent.name}'s study): hybrid-impedance run wall --robot {robot} --tuned.",
+        "Chosen by studies/tune_table.py: among the feasible trials whose free "
+        "tracking is within 10 % of the constant c_2's, the least first impact (each the worst "
+        "of the study's five runs).", verdict]))
 
 
-def target(study_dir: Path, constant: dict[str, float]) -> str:
+def target(study_dir: Path, constant: dict[str, float]) -> tuple[Any | None, str]:
     """The issue's target on a study (either law's): a feasible trial whose worst-case first
     impact is at most 0.5x the constant law's with free tracking within 10 % of it (each trial's
     figures are the worst over the same runs); the one of least impact if any, else the
     closest: the least impact among those that track within 10 %, or else the best tracking
-    among those at 0.5x."""
+    among those at 0.5x. Returns the trial that tracks within 10 % (None if none does) and the
+    verdict."""
     import optuna
 
     storage = f"sqlite:///{study_dir / 'tune.db'}"
@@ -138,33 +134,36 @@ def target(study_dir: Path, constant: dict[str, float]) -> str:
     tracking_ok = [t for t in feasible if 1e3 * t.values[1] <= 1.1 * tracking]
     both = [t for t in impact_ok if t in tracking_ok]
     if both:
-        return text(min(both, key=lambda t: t.values[0]), "met")
+        best = min(both, key=lambda t: t.values[0])
+        return best, text(best, "met")
     if tracking_ok:
-        return text(min(tracking_ok, key=lambda t: t.values[0]), "not met (least impact "
-                    "tracking within 10 %)")
+        best = min(tracking_ok, key=lambda t: t.values[0])
+        return best, text(best, "not met (least impact tracking within 10 %)")
     if impact_ok:
-        return text(min(impact_ok, key=lambda t: t.values[1]), "not met (best tracking at "
-                    "0.5x impact)")
-    return "not met: no feasible trial at 0.5x impact or within 10 % tracking"
+        return None, text(min(impact_ok, key=lambda t: t.values[1]), "not met (best tracking "
+                          "at 0.5x impact)")
+    return None, "not met: no feasible trial at 0.5x impact or within 10 % tracking"
 
 
 def _laws(out: Path, robot: str) -> dict[str, tuple[Any, dict[str, Any] | None]]:
     """The laws of ``robot``'s rows, each its scenario and tuned settings (None for the
     untuned): the constant c_2 and the default contact-aware law of the wall, the tuned
-    contact-aware law of ``OUT/ROBOT/aware/best.toml``, and, where ``studies/tuned`` still has
-    them, the previous tuned laws (tuned without the contact-force constraint and with the
-    faces constraint blind to a missed face; the contact-aware one with :data:`PREVIOUS_ETA`)
-    and the tuned Cartesian law of ``OUT/ROBOT/cartesian/best.toml``."""
+    contact-aware law of the package (``data/tuned/ROBOT.toml``, where it has one), and, where
+    ``studies/tuned`` still has them, the previous tuned laws (tuned without the contact-force
+    constraint and with the faces constraint blind to a missed face; the contact-aware one
+    with the η it was tuned with, which its file sets), the tuned Cartesian law of
+    ``OUT/ROBOT/cartesian/best.toml`` instead of the previous one where that study exists."""
     from hybrid_impedance import scenarios
+    from hybrid_impedance.experiments.tuned import TUNED_DIR, tuned_arms
 
     laws: dict[str, tuple[Any, dict[str, Any] | None]] = {
         "constant": (scenarios.wall(robot, variable_c2=False), None),
-        "default contact-aware": (scenarios.wall(robot, contact_aware=True), None),
-        "tuned contact-aware": _tuned(out / robot / "aware" / "best.toml")}
+        "default contact-aware": (scenarios.wall(robot, contact_aware=True), None)}
+    if robot in tuned_arms():
+        laws["tuned contact-aware"] = _tuned(TUNED_DIR / f"{robot}.toml")
     previous = HERE / "tuned" / f"{robot}-aware.toml"
     if previous.exists():
-        laws["previous tuned contact-aware"] = _tuned(previous, {
-            "controller.variable_c2.eta": PREVIOUS_ETA})
+        laws["previous tuned contact-aware"] = _tuned(previous)
     for name, path in (("tuned Cartesian", out / robot / "cartesian" / "best.toml"),
                        ("previous tuned Cartesian", HERE / "tuned" / f"{robot}-cartesian.toml")):
         if path.exists():
@@ -173,10 +172,11 @@ def _laws(out: Path, robot: str) -> dict[str, tuple[Any, dict[str, Any] | None]]
     return laws
 
 
-def table(out: Path, robots: list[str]) -> str:
-    """Run the laws (:func:`_laws`) on each arm that has a contact-aware study's best.toml;
+def table(out: Path, robots: list[str], shipping: bool = False) -> str:
+    """Run the laws (:func:`_laws`) on each arm that has a contact-aware study's best.toml,
+    after writing its ``data/tuned/ROBOT.toml`` from :func:`target`'s pick with ``shipping``;
     the Markdown tables (figures, the target, the tuned parameters)."""
-    from hybrid_impedance import Robot
+    from hybrid_impedance import Robot, scenarios
     from hybrid_impedance.experiments.tune import load_tuning_file
 
     rows: list[dict[str, Any]] = []
@@ -188,21 +188,26 @@ def table(out: Path, robots: list[str]) -> str:
                   "skipped")
             continue
         file = load_tuning_file(HERE / "tune_wall.toml", [f"base.robot={robot}"])
-        laws = _laws(out, robot)
-        base = laws["default contact-aware"][0]
+        base = scenarios.wall(robot, contact_aware=True)
         limit = Robot.load(base.robot, base.ee_frame, base.locked_joints).effort_limit
         target_stiffness = base.controller.target_stiffness(3)
-        figures = {law: _worst(scenario, file, limit, target_stiffness)
+        constant = _worst(scenarios.wall(robot, variable_c2=False), file, limit,
+                          target_stiffness)
+        trial, verdict = target(out / robot / "aware", constant)
+        targets.append((robot, verdict))
+        if shipping and trial is not None:
+            print(f"wrote {ship(out / robot / 'aware', robot, trial, verdict)}", flush=True)
+        laws = _laws(out, robot)
+        figures = {law: constant if law == "constant" else _worst(scenario, file, limit,
+                                                                  target_stiffness)
                    for law, (scenario, _) in laws.items()}
         tuned += [(robot, law, settings) for law, (_, settings) in laws.items()
                   if settings is not None]
-        constant = figures["constant"]
         for law, f in figures.items():
             rows.append({"arm": robot, "law": law, **f,
                          "ratio": f.get("impact", math.nan) / constant.get("impact", math.nan),
                          "tracking_ok": f.get("tracking", math.inf)
                          <= 1.1 * constant.get("tracking", math.nan)})
-        targets.append((robot, target(out / robot / "aware", constant)))
         print(f"{robot}: done", flush=True)
     with open(out / "table.csv", "w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=sorted({k for r in rows for k in r}))
@@ -240,12 +245,10 @@ def main() -> None:
     parser.add_argument("--ship", action="store_true",
                         help="also write each arm's data/tuned/ARM.toml from its study")
     args = parser.parse_args()
-    robots = args.robots.split(",")
-    if args.ship:
-        for robot in robots:
-            if (args.out / robot / "aware" / "best.toml").exists():
-                print(f"wrote {ship(args.out, robot)}", flush=True)
-    print(table(args.out, robots))
+    from hybrid_impedance.model.robot import cached_loads
+
+    with cached_loads():                 # each arm's URDF parsed once, not twice a run
+        print(table(args.out, args.robots.split(","), args.ship))
 
 
 if __name__ == "__main__":
