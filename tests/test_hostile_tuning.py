@@ -391,8 +391,9 @@ def test_generated_objectives_and_constraints_load_or_fail_in_one_line(tmp_path,
         return
     (loaded,) = file.objectives
     assert loaded.direction in ("minimize", "maximize") and len(loaded.figure) <= 200
-    bound = file.constraints.theorem6_negative_time
-    assert bound is None or (math.isfinite(bound) and bound >= 0)
+    for bound in (file.constraints.theorem6_negative_time, file.constraints.contact_force):
+        assert bound is None or (type(bound) in (int, float) and math.isfinite(bound)
+                                 and bound >= 0)
 
 
 @pytest.mark.parametrize("text, message", [
