@@ -1,7 +1,8 @@
 """Every fixed-base example-robot-data arm on the wall scenario: fits or refused (with the
 reason the shipped survey gives, ``data/wall_arms.json``), and on each arm it fits the default
-figures of the constant c_2 and of the contact-aware ABSMC-PID, and the figures of the arm's
-tuned settings where the package ships them (``run wall --robot ARM --tuned``).
+figures of the constant c_2, of the literal variable c_2 (the pair ``run wall`` runs) and of the
+contact-aware ABSMC-PID (``--contact-aware``), and the figures of the arm's tuned settings where
+the package ships them (``run wall --robot ARM --tuned``).
 
     python studies/arms_table.py [--robots ur5,kinova,...] > docs/results/wall-arms.md
 
@@ -70,6 +71,8 @@ def table(robots: list[str] | None) -> str:
         target = aware.controller.target_stiffness(3)
         constant = _figures(scenarios.wall(arm, variable_c2=False), target)
         lines.append(_row(arm, "constant c_2", constant, constant))
+        lines.append(_row(arm, "variable c_2 (run wall)", _figures(scenarios.wall(arm), target),
+                          constant))
         lines.append(_row(arm, "contact-aware, default", _figures(aware, target), constant))
         if arm in tuned_arms():
             lines.append(_row(arm, "contact-aware, tuned", _figures(tuned_wall(arm), target),
