@@ -152,7 +152,10 @@ def test_the_tuning_constraints_judge_missed_faces_and_the_force_against_the_bas
     # 20 N pressed against a 4 N target: 20 − 1.2 × 4 = 15.2 N over, mean and peak alike
     force = Constraints(contact_force=0.2)
     assert force.values(result, figures, limit, np.full(3, 400.0)) == pytest.approx([15.2])
-    assert force.values(result, figures, limit, np.full(3, 2500.0)) == pytest.approx([-10.0])
+    # against 22 N: within 20 % (17.6 to 26.4 N) by 2.4 N; against 50 N: 0.8 × 50 − 20 = 20 N
+    # short of it, pressing too little is as infeasible as pressing too hard
+    assert force.values(result, figures, limit, np.full(3, 2200.0)) == pytest.approx([-2.4])
+    assert force.values(result, figures, limit, np.full(3, 5000.0)) == pytest.approx([20.0])
     assert force.values(untouched, metrics.summary(untouched), limit,
                         np.full(3, 400.0)) == [0.0]     # nothing after an impact to judge
 

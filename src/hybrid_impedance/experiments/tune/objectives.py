@@ -17,7 +17,8 @@ Constraints (every one optional; a trial is feasible when all hold in every run)
     effort_limits = true            # commanded |τ_i| ≤ the URDF effort limit of every joint
     theorem6_negative_time = 0.5    # s: each Theorem 6 margin negative for at most this long
     intended_faces = true           # each intended face touched, and no other face
-    contact_force = 0.2             # after the impact, force at most 1.2 x the base law's target
+    contact_force = 0.2             # after the impact, mean force within ±20 % of the base law's
+                                    # target, peak at most 1.2 x its own
 
 Each constraint is a number, feasible when ≤ 0, as Optuna's constrained samplers take them
 (``constraints_func``): ``max_i max_t |τ_i| / τ_max,i − 1`` over the joints with a limit (the
@@ -26,9 +27,10 @@ result's ``tau``); ``max_axis max(T_i, T_ii) − bound`` with ``T`` the times th
 Theorem 6 were negative (``theorem6_time_negative_i`` / ``_ii``); for the faces, the number of
 obstacles with an intended face that the run never touches there or touches on another face
 (a run that touches nothing is infeasible, so a trial cannot win the impact by missing the
-surface); for the contact force, ``max(F̄ − (1 + tol) F̄_t, F̂ − (1 + tol) F̂_t)`` in N over
-the obstacles, the mean F̄ and peak F̂ of the force after the impact against the target
-F̄_t, F̂_t of the *base* scenario's law (:func:`~hybrid_impedance.analysis.metrics.
+surface); for the contact force, ``max(F̄ − (1 + tol) F̄_t, F̂ − (1 + tol) F̂_t,
+(1 − tol) F̄_t − F̄)`` in N over the obstacles, the mean F̄ and peak F̂ of the force after the
+impact against the target F̄_t, F̂_t of the *base* scenario's law (the mean within ±tol of its
+target, the peak at most 1 + tol times its own) (:func:`~hybrid_impedance.analysis.metrics.
 contact_force` with the base law's K_F: a trial's gains move its own target, so its own
 would let it press harder). No divergence is not a number: a run that diverges prunes its
 trial (:mod:`~hybrid_impedance.experiments.tune.trial`).
@@ -165,8 +167,9 @@ class Constraints:
     theorem6_negative_time : longest time, s, either Theorem 6 margin may be negative on any
         axis (None: not constrained).
     intended_faces : each obstacle with an intended face touched on it, and on no other face.
-    contact_force : the tolerance tol ≥ 0 of the force after the impact: its mean and peak on
-        each obstacle at most (1 + tol) times the base law's target (None: not constrained).
+    contact_force : the tolerance tol ≥ 0 of the force after the impact: on each obstacle its
+        mean within (1 ± tol) times the base law's target mean, its peak at most (1 + tol)
+        times the target peak (None: not constrained).
     """
 
     effort_limits: bool = False
@@ -246,9 +249,11 @@ class Constraints:
         obstacle is touched after its impact window (the faces constraint judges that)."""
         if target_stiffness is None:
             raise TuningError("constraint contact_force needs the base law's target stiffness")
-        scale = 1.0 + float(self.contact_force or 0.0)
-        excess = [e[k] - scale * (e[f"target_{k}"] or 0.0)
-                  for e in metrics.contact_force(result, figures["impact_window"],
-                                                 target_stiffness).values()
-                  if e["samples"] for k in ("mean", "peak")]
+        tol = float(self.contact_force or 0.0)
+        excess = [value for e in metrics.contact_force(result, figures["impact_window"],
+                                                       target_stiffness).values()
+                  if e["samples"] for value in (
+                      e["mean"] - (1 + tol) * (e["target_mean"] or 0.0),
+                      e["peak"] - (1 + tol) * (e["target_peak"] or 0.0),
+                      (1 - tol) * (e["target_mean"] or 0.0) - e["mean"])]
         return max(excess, default=0.0)
