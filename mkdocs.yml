@@ -16,7 +16,9 @@ nav:
       - Engines: how-to/engines.md
       - The viewer: how-to/viewer.md
       - Explore live: how-to/explore.md
-  - Results: results.md
+  - Results:
+      - results.md
+      - Every arm on the wall: results/wall-arms.md
   - Testing: testing.md
   - API reference:
       - reference/index.md

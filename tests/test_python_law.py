@@ -291,7 +291,7 @@ reduce = "norm"
 
 
 def test_tune_and_run_reach_a_users_law_through_the_module_its_file_names(tmp_path, capsys):
-    from hybrid_impedance import tune
+    from hybrid_impedance.experiments import tune
     from hybrid_impedance.present.cli import main
 
     file = tmp_path / "user.toml"
@@ -322,7 +322,7 @@ def test_tune_and_run_reach_a_users_law_through_the_module_its_file_names(tmp_pa
     ("[1]", r"\[scenario\]\.modules\[0\] = 1 is not a module name"),
 ])
 def test_a_module_a_scenario_file_cannot_import_is_a_one_line_error(tmp_path, modules, words):
-    from hybrid_impedance import tune
+    from hybrid_impedance.experiments import tune
 
     file = tmp_path / "scenario.toml"
     file.write_text(f'[scenario]\ncatalogue = "thesis"\nmodules = {modules}\n')
@@ -399,7 +399,7 @@ _INTERRUPTED = """\
 import os, signal, sys, threading, time
 sys.path.insert(0, {tests!r})
 from user_laws import TaskPD
-from hybrid_impedance import scenarios
+from hybrid_impedance.experiments import scenarios
 scenario = scenarios.thesis(duration=60.0).replace(controller=TaskPD())
 threading.Timer(2.0, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
 started = time.perf_counter()

@@ -51,10 +51,10 @@ from ..plant.contact import FACE_NAMES
 from ..plant.result import SimulationResult
 
 __all__ = ["torque_norm", "total_variation", "rms", "peak_force", "first_contact_index",
-           "peak_impact_force", "intended_contact", "impacts", "contact_phases",
+           "peak_impact_force", "intended_contact", "impacts", "contact_phases", "contact_force",
            "free_samples", "tracking_rms_free", "theorem6_along_run", "controller_params",
-           "saturated_fraction", "impact_ratio", "summary", "Figures", "Impact", "UNITS",
-           "label"]
+           "saturated_fraction", "impact_ratio", "summary", "Figures", "Impact", "ContactForce",
+           "UNITS", "label"]
 
 def label(figure: str) -> str:
     """``figure`` (a :func:`summary` name, or ``name[i]`` for an entry) with its unit from
@@ -211,6 +211,47 @@ def impacts(result: SimulationResult, window: float = 0.5) -> dict[str, Impact]:
     return out
 
 
+def contact_force(result: SimulationResult, window: float = 0.5,
+                  stiffness: FloatArray | None = None,
+                  params: ControllerParams | None = None) -> dict[str, ContactForce]:
+    """The contact force after the first impact against the law's target (docs/method.md §8),
+    per obstacle with an intended face (by name, :class:`ContactForce`), N.
+
+    Counted are the samples from ``window`` seconds after the first touch of the intended face
+    on at which the end effector touches it (:func:`contact_phases`): their number, the mean
+    and peak of |F_e,n| along the face's normal axis n, and the mean and peak of
+    ``F_t = K_F,n max(0, ±(x_n − x_d,n))`` (+ for a "+" face), the force the target stiffness
+    K_F asks for at the tool's position x (m) against the reference x_d (m). ``stiffness`` is
+    K_F per task axis, N/m (default: the ``target_stiffness`` of ``params``, the run's
+    controller parameters, rebuilt from the saved scenario when not given); the figures are
+    None without such samples, the targets also without a K_F along n (a joint task, a law
+    without one)."""
+    axes = result.task_axes
+    if stiffness is None:
+        params = controller_params(result) if params is None else params
+        stiffness = None if params is None else params.target_stiffness(len(axes))
+    out: dict[str, ContactForce] = {}
+    for name, masks in contact_phases(result).items():
+        face = next(ob.intended_face for ob in result.info.obstacles if ob.name == name)
+        axis, sign = "xyz".index(str(face)[1]), 1.0 if str(face)[0] == "+" else -1.0
+        touching = np.flatnonzero(masks["contact"])
+        after = masks["contact"] & (result.t >= (result.t[touching[0]] + window if
+                                                 touching.size else np.inf))
+        force = np.abs(result.force[after, axis])
+        if not force.size:
+            out[name] = ContactForce(int(after.sum()))
+            continue
+        target_mean = target_peak = None
+        if stiffness is not None and "xyz"[axis] in axes:
+            depth = sign * (result.x[after, axis] - result.task_reference[
+                after, axes.index("xyz"[axis])])
+            target = float(stiffness[axes.index("xyz"[axis])]) * np.maximum(depth, 0.0)
+            target_mean, target_peak = float(target.mean()), float(target.max())
+        out[name] = ContactForce(int(after.sum()), float(force.mean()), float(force.max()),
+                                 target_mean, target_peak)
+    return out
+
+
 def free_samples(result: SimulationResult,
                  phases: dict[str, dict[str, np.ndarray]] | None = None) -> np.ndarray:
     """(T, p) mask of the samples in free motion along each task axis: for a Cartesian axis
@@ -316,6 +357,31 @@ class Impact:
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
+@dataclass(frozen=True, slots=True)
+class ContactForce:
+    """The contact force after the first impact on one obstacle against the law's target
+    (:func:`contact_force`).
+
+    Attributes
+    ----------
+    samples : the samples counted (in contact with the intended face, ``window`` s or more
+        after its first touch).
+    mean, peak : N, of |F_e,n| along the face's normal over those samples; None without one.
+    target_mean, target_peak : N, of the target force K_F,n max(0, ±(x_n − x_d,n)) there;
+        None without a sample or without a target stiffness along n.
+    """
+
+    samples: int
+    mean: float | None = None
+    peak: float | None = None
+    target_mean: float | None = None
+    target_peak: float | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON-ready fields."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
 @dataclass(frozen=True, slots=True, eq=False)
 class Figures:
     """The docs/method.md §8 figures of one run (:func:`summary`), SI units; one field per
@@ -335,9 +401,12 @@ class Figures:
     face. ``tracking_free_samples`` counts the samples :func:`tracking_rms_free` averages per
     axis (free motion after ``tracking_settle_time``); ``contact_time`` and ``lift_off_time``
     (s) and ``lift_offs`` (count) are per obstacle with an intended face
-    (:func:`contact_phases`). ``torque_*`` describe the command, ``torque_applied_*`` what the
-    plant received, and ``torque_saturated_fraction`` (:func:`saturated_fraction`) /
-    ``torque_saturated_any`` the fraction of samples clipped per joint / on any joint. The
+    (:func:`contact_phases`), and so is ``contact_force`` (N, :class:`ContactForce`), the force
+    after the impact against the law's target (:func:`contact_force`; None in a
+    ``metrics.json`` written before it existed). ``torque_*`` describe the command,
+    ``torque_applied_*`` what the plant received, and ``torque_saturated_fraction``
+    (:func:`saturated_fraction`) / ``torque_saturated_any`` the fraction of samples clipped per
+    joint / on any joint. The
     ``theorem6_*`` figures are the smallest margins, the fraction of samples with (ii) > 0, and
     the time (s) each margin was negative, per task axis.
     """
@@ -373,13 +442,14 @@ class Figures:
     theorem6_fraction_ii_positive: FloatArray | None = _figure(omitted=True)
     theorem6_time_negative_i: FloatArray | None = _figure("s", omitted=True)
     theorem6_time_negative_ii: FloatArray | None = _figure("s", omitted=True)
+    contact_force: Mapping[str, ContactForce] | None = _figure("N", omitted=True)
 
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
             if f.name in _VECTORS and value is not None:
                 object.__setattr__(self, f.name, _vector(f.name, value))
-            elif f.name in _TABLES:
+            elif f.name in _TABLES and value is not None:
                 object.__setattr__(self, f.name, MappingProxyType(dict(value)))
 
     def names(self) -> tuple[str, ...]:
@@ -471,7 +541,7 @@ def _jsonable(value: Any) -> Any:
     """A figure as JSON data: arrays as lists (NaN as None), records and mappings as tables."""
     if isinstance(value, np.ndarray):
         return [None if isinstance(v, float) and math.isnan(v) else v for v in value.tolist()]
-    if isinstance(value, Impact):
+    if isinstance(value, (Impact, ContactForce)):
         return value.to_dict()
     if isinstance(value, Mapping):
         return {key: _jsonable(v) for key, v in value.items()}
@@ -542,4 +612,5 @@ def summary(result: SimulationResult, impact_window: float = 0.5, settle: float 
         tracking_rms_free=np.array([math.nan if v is None else v for v in rms_free]),
         tracking_free_samples=free.sum(axis=0),
         tracking_settle_time=settle,
+        contact_force=contact_force(result, impact_window, params=params),
         **theorem6)

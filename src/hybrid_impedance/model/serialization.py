@@ -288,7 +288,8 @@ def _list_of(entries: str) -> str:
 def _same_kind(hint: Any, value: Any) -> bool:
     """Whether ``value`` is of the kind (table, list, text, number, flag) ``hint`` asks for."""
     if isinstance(value, dict):
-        return _is_table(hint) or _family_of(hint) is not None
+        return (_is_table(hint) or _family_of(hint) is not None or hint in (dict, Mapping)
+                or get_origin(hint) in (dict, collections.abc.Mapping))
     if isinstance(value, (list, tuple, np.ndarray)):
         return get_origin(hint) is tuple or _is_array(hint)
     if isinstance(value, str):

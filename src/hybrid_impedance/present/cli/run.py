@@ -37,7 +37,7 @@ from ._common import (
 __all__ = ["add_parser", "catalogue_default", "run"]
 
 _WALL_ONLY = {"robot": "--robot", "payload": "--payload", "ee_frame": "--ee-frame",
-              "lock": "--lock", "pose": "--pose"}
+              "lock": "--lock", "pose": "--pose", "tuned": "--tuned"}
 _THESIS_ONLY = {"blend": "--blend"}
 
 
@@ -129,6 +129,10 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                            "named *finger* or *gripper*; default) or 'none'")
     wall.add_argument("--pose", action="store_true",
                       help="control the tool's orientation too (a 6-D task)")
+    wall.add_argument("--tuned", action="store_true",
+                      help="run the contact-aware ABSMC-PID with the settings tuned for this "
+                           "arm (shipped in the package's data/tuned/ARM.toml) against the "
+                           "constant c_2")
     return parser
 
 
@@ -153,6 +157,8 @@ def run(args: argparse.Namespace) -> int:
         reject_options(args, _THESIS_ONLY, "'run wall' (it always blends in over 1 s)",
                        "'run thesis'")
         check_robot(args.robot or catalogue_default("wall", "robot"))
+        if args.tuned:
+            return _run_tuned(args)
     from ..reports import PairDiverged, Progress, run_thesis, run_wall, table_of
 
     try:
@@ -191,17 +197,34 @@ def _check_blend(args: argparse.Namespace, duration: float, blend: float) -> Non
                              "give a blend of at most --duration, or 0 for none")
 
 
+def _run_tuned(args: argparse.Namespace) -> int:
+    """``run wall --robot ARM --tuned``: the arm's shipped tuned settings
+    (:func:`~hybrid_impedance.experiments.tuned.tuned_wall`, with ``--duration``, ``--seed``
+    and ``--payload``) against the constant c_2, as ``run FILE.toml`` runs a file."""
+    for flag, given in (("--contact-aware", args.contact_aware), ("--pose", args.pose),
+                        ("--ee-frame", args.ee_frame is not None),
+                        ("--lock", args.lock is not None)):
+        if given:
+            raise ParameterError(f"{flag} does not apply with --tuned: the tuned settings are "
+                                 "the contact-aware law on the arm's default 3-D wall "
+                                 "scenario; drop one of them")
+    from ...experiments.scenarios import wall
+    from ...experiments.tuned import tuned_file, tuned_wall
+
+    robot = args.robot or catalogue_default("wall", "robot")
+    path = tuned_file(robot)
+    scenario = tuned_wall(robot, duration=args.duration, seed=args.seed, payload=args.payload)
+    constant = wall(robot, variable_c2=False).controller
+    return _run_pair(args, scenario, constant, f"tuned {robot}", str(path))
+
+
 def _run_file(args: argparse.Namespace) -> int:
     """``run FILE.toml``: the file's scenario (the "variable" run; ``--duration`` and
     ``--seed`` override the file's) against its catalogue's constant c_2 with the thesis gains
-    on the same scenario (same arm, seed, payload and duration), with the files ``run wall``
-    writes: ``variable.npz`` and ``constant.npz``, the runs labelled by the file's name and
-    "constant c_2" in the plots, the replay and ``index.html`` (with the table printed here)."""
-    from ...experiments.run_service import PairSpec
+    (:func:`_run_pair`)."""
     from ...experiments.sweep.study_file import NAMED_SCENARIOS
     from ...experiments.tune.scenario_file import load_scenario_file
     from ...model.serialization import checked_call
-    from ..reports import PairDiverged, Progress, run_file, table_of
 
     overrides = {name: value for name, value in (("duration", args.duration),
                                                  ("seed", args.seed)) if value is not None}
@@ -209,17 +232,28 @@ def _run_file(args: argparse.Namespace) -> int:
     constant = checked_call(NAMED_SCENARIOS[spec.catalogue],
                             {**spec.arguments, "variable_c2": False, "contact_aware": False},
                             "[scenario]").controller
+    return _run_pair(args, scenario, constant, Path(args.scenario).name, args.scenario)
+
+
+def _run_pair(args: argparse.Namespace, scenario: Any, constant: Any, name: str,
+              source: str) -> int:
+    """``scenario`` (from the file ``source``) against the ``constant`` c_2 law on the same
+    scenario (same arm, seed, payload and duration), with the files ``run wall`` writes:
+    ``variable.npz`` and ``constant.npz``, the runs labelled ``name`` and "constant c_2" in
+    the plots, the replay and ``index.html`` (with the table printed here)."""
+    from ...experiments.run_service import PairSpec
+    from ..reports import PairDiverged, Progress, run_file, table_of
+
     pair = PairSpec({"variable": scenario, "constant": scenario.replace(controller=constant)})
     try:
-        report, table = run_file(pair, Path(args.scenario).name, args.out, Progress,
-                                 args.memory_limit, args.engine, not args.no_plots,
-                                 not args.no_replay)
+        report, table = run_file(pair, name, args.out, Progress, args.memory_limit,
+                                 args.engine, not args.no_plots, not args.no_replay)
     except PairDiverged as err:
-        print(table_of(err.report, args.scenario))
+        print(table_of(err.report, source))
         raise
     print(table)
     for note in report.notes:
         print(note, file=sys.stderr)
-    print(f"wrote {args.out}/index.html, metrics.json, variable.npz ({args.scenario}), "
+    print(f"wrote {args.out}/index.html, metrics.json, variable.npz ({source}), "
           "constant.npz (constant c_2)")
     return 0
