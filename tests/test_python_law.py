@@ -19,8 +19,8 @@ from hypothesis import strategies as st
 from user_laws import TaskInverseDynamics, TaskPD, TaskPDLaw
 
 import hybrid_impedance as hi
-from hybrid_impedance import CosineTrajectory, JointPositions, scenarios
-from hybrid_impedance.experiments import compiled
+from hybrid_impedance import CosineTrajectory, JointPositions
+from hybrid_impedance.experiments import compiled, scenarios
 from hybrid_impedance.model.errors import ControllerError, TuningError
 from hybrid_impedance.plant.sensors import SensorParams
 

@@ -6,8 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hybrid_impedance import ParameterError, metrics, scenarios
-from hybrid_impedance.experiments import tuned
+from hybrid_impedance import ParameterError
+from hybrid_impedance.analysis import metrics
+from hybrid_impedance.experiments import scenarios, tuned
 from hybrid_impedance.experiments.scenarios import CONTACT_AWARE_ETA
 from hybrid_impedance.model.errors import TuningError
 from hybrid_impedance.present.cli import main
@@ -37,10 +38,12 @@ def test_the_contact_aware_default_tracks_as_the_constant_law_and_hits_softer(ar
     constant = metrics.summary(scenarios.wall(arm, variable_c2=False).run(engine="auto"))
     aware = metrics.summary(scenarios.wall(arm, contact_aware=True).run(engine="auto"))
     # free tracking on x was 2.5x (Panda 0.32 against 0.13 mm) and 2.6x (UR5) the constant's
-    assert aware["tracking_rms_free"][0] <= 1.1 * constant["tracking_rms_free"][0]
-    assert aware["peak_impact_force_z"] < constant["peak_impact_force_z"]
-    for entry in aware["contact_force"].values():   # and presses as its target asks
-        assert entry["mean"] <= 1.1 * entry["target_mean"]
+    assert aware.tracking_rms_free[0] <= 1.1 * constant.tracking_rms_free[0]
+    assert aware.peak_impact_force_z < constant.peak_impact_force_z
+    assert aware.contact_force is not None
+    for entry in aware.contact_force.values():   # and presses as its target asks
+        assert entry.mean is not None and entry.target_mean is not None
+        assert entry.mean <= 1.1 * entry.target_mean
 
 
 def test_every_shipped_tuned_file_is_read_by_the_strict_reader():
