@@ -30,14 +30,14 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 import time
 import timeit
-from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-import hybrid_impedance as hi
 from hybrid_impedance import Impedance, Scenario
 from hybrid_impedance.control.baselines import (
     CartesianImpedanceParams,
@@ -47,35 +47,8 @@ from hybrid_impedance.control.baselines import (
 from hybrid_impedance.control.tasks import JointTask
 from hybrid_impedance.experiments import compare, scenarios
 
-
-@dataclass(frozen=True)
-class TaskPD(hi.ControllerParams, tag="bench-task-pd"):
-    """The how-to's PD law on the task error with gravity compensation."""
-
-    stiffness: float = 400.0                     # N/m (N·m/rad on a joint task)
-    damping: float = 40.0                        # N·s/m
-
-    def build(self, model, control_dt, task):
-        return TaskPDLaw(self, task)
-
-
-class TaskPDLaw:
-    diagnostics = {"error_norm": 1}
-
-    def __init__(self, params, task):
-        self.params, self.task, self.dim = params, task, task.dim
-
-    def reset(self):
-        pass
-
-    def step(self, measurement, reference):
-        task = self.task
-        task.update(measurement.q, measurement.v)   # the controller's model at the measurement
-        e, e_dot = task.errors(reference.position, reference.velocity)
-        force = -self.params.stiffness * e - self.params.damping * e_dot
-        tau = task.joint_torque(force) + task.terms.G
-        return hi.ControlOutput(tau, force, {"error_norm": np.array([np.linalg.norm(e)])})
-
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from user_laws import TaskPD  # noqa: E402  (the how-to's law, as the tests run it)
 
 try:
     import hybrid_impedance_engine
