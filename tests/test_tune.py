@@ -149,6 +149,19 @@ def test_a_killed_tuner_resumes(small, tmp_path):
             if t.state.name == "COMPLETE"] == finished
 
 
+def test_a_trial_left_by_a_tuner_killed_within_its_claim_is_failed_on_resume(small, tmp_path):
+    # a tuner killed between Optuna's ask and recording the trial's owner and first heartbeat
+    # (all under the storage's lock) leaves a running trial that no heartbeat can show stale:
+    # the next tuner fails it instead of waiting for it for ever
+    out = tmp_path / "out"
+    assert _tune(small, out, 2) == 0
+    orphan = _study(out).ask()                          # running, no owner, no heartbeat
+    assert _tune(small, out, 3) == 0
+    trials = _study(out).trials
+    assert trials[orphan.number].state.name == "FAIL"
+    assert sum(t.state.name == "COMPLETE" for t in trials) == 3
+
+
 @pytest.mark.parametrize(("edit", "message"), [
     ({"space": '"controller.cx" = { low = 1.0, high = 2.0 }'},
      "[space]: unknown parameter 'controller.cx': controller has no field 'cx'"),

@@ -313,13 +313,15 @@ def _open_study(file: TuningFile, storage: Any, lock: StorageLock, model: str,
 
 def _fail_lost(study: Any, storage: Any) -> None:
     """Fail the running trials no tuner runs any more: those of a dead process of this host,
-    and those whose heartbeat is older than the grace period (call under the storage's
-    lock)."""
+    those whose heartbeat is older than the grace period, and those without an owner (call
+    under the storage's lock: a claim records the trial's owner and first heartbeat under it,
+    so a running trial without one was left by a tuner killed in the middle of its claim)."""
     import optuna
     from optuna.trial import TrialState
 
     for trial in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
-        if not alive(trial.user_attrs.get(OWNER, "")):
+        recorded = trial.user_attrs.get(OWNER)
+        if recorded is None or not alive(recorded):
             with contextlib.suppress(optuna.exceptions.UpdateFinishedTrialError):
                 storage.set_trial_state_values(trial._trial_id, state=TrialState.FAIL)
     with warnings.catch_warnings():
