@@ -426,3 +426,24 @@ def test_ctrl_c_stops_a_python_law_on_the_compiled_loop_and_the_next_run_works(t
     lines = done.stdout.splitlines()
     assert lines[0].startswith("interrupted after ") and float(lines[0].split()[2]) < 30
     assert lines[1] == "then ran 50 python law"
+
+
+def test_a_sweep_of_a_users_law_runs_it_on_the_compiled_loop_as_python_does():
+    from sweep_helpers import CountingExecutor
+
+    from hybrid_impedance.experiments.sweep import Study, Sweep, run_study
+
+    study = Study(scenarios.thesis(duration=0.3).replace(controller=TaskPD()),
+                  (Sweep("k", grid={"controller.stiffness": [300.0, 500.0]}),),
+                  metrics=("peak_impact_force_z", "torque_rms"))
+    tables = {}
+    for engine in ("auto", "python"):
+        with CountingExecutor() as pool:
+            tables[engine] = run_study(study, executor=pool, engine=engine).table
+    fast, slow = tables["auto"], tables["python"]
+    assert list(fast["engine"]) == ["compiled"] * 2 and list(slow["engine"]) == ["python"] * 2
+    assert list(fast["status"]) == ["ok"] * 2
+    columns = [c for c in fast.columns if c.startswith(("peak_impact_force_z", "torque_rms"))]
+    assert columns
+    np.testing.assert_allclose(fast[columns].to_numpy(float), slow[columns].to_numpy(float),
+                               rtol=1e-12, atol=1e-12)
