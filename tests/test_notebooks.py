@@ -9,9 +9,11 @@ import pytest
 from nbclient import NotebookClient
 
 NOTEBOOKS = sorted((Path(__file__).resolve().parents[1] / "notebooks").glob("*.ipynb"))
-DURATIONS = {"07_explore": "3.0"}
+DURATIONS = {"06_tuning": "3.0", "07_explore": "3.0"}
 """HI_DURATION of a notebook whose checks need more than 0.5 s: 07's wall arm touches the wall
-at about 2.1 s (its panel's runs are compiled, a few tenths of a second each)."""
+at about 2.1 s (its panel's runs are compiled, a few tenths of a second each); 06's thesis
+touches its wall at 2.1 s too, and a trial whose runs miss an intended face is infeasible, so
+shorter runs leave no feasible trial and no best.toml."""
 
 
 def test_the_notebooks_are_there():
