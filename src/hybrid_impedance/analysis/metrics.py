@@ -213,7 +213,9 @@ def impacts(result: SimulationResult, window: float = 0.5) -> dict[str, Impact]:
 
 def contact_force(result: SimulationResult, window: float = 0.5,
                   stiffness: FloatArray | None = None,
-                  params: ControllerParams | None = None) -> dict[str, ContactForce]:
+                  params: ControllerParams | None = None,
+                  phases: dict[str, dict[str, np.ndarray]] | None = None
+                  ) -> dict[str, ContactForce]:
     """The contact force after the first impact against the law's target (docs/method.md §8),
     per obstacle with an intended face (by name, :class:`ContactForce`), N.
 
@@ -225,13 +227,13 @@ def contact_force(result: SimulationResult, window: float = 0.5,
     K_F per task axis, N/m (default: the ``target_stiffness`` of ``params``, the run's
     controller parameters, rebuilt from the saved scenario when not given); the figures are
     None without such samples, the targets also without a K_F along n (a joint task, a law
-    without one)."""
+    without one). ``phases``: :func:`contact_phases` of ``result``, computed unless given."""
     axes = result.task_axes
     if stiffness is None:
         params = controller_params(result) if params is None else params
         stiffness = None if params is None else params.target_stiffness(len(axes))
     out: dict[str, ContactForce] = {}
-    for name, masks in contact_phases(result).items():
+    for name, masks in (contact_phases(result) if phases is None else phases).items():
         face = next(ob.intended_face for ob in result.info.obstacles if ob.name == name)
         axis, sign = "xyz".index(str(face)[1]), 1.0 if str(face)[0] == "+" else -1.0
         touching = np.flatnonzero(masks["contact"])
@@ -612,5 +614,5 @@ def summary(result: SimulationResult, impact_window: float = 0.5, settle: float 
         tracking_rms_free=np.array([math.nan if v is None else v for v in rms_free]),
         tracking_free_samples=free.sum(axis=0),
         tracking_settle_time=settle,
-        contact_force=contact_force(result, impact_window, params=params),
+        contact_force=contact_force(result, impact_window, params=params, phases=phases),
         **theorem6)

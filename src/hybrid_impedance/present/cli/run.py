@@ -45,13 +45,18 @@ _CATALOGUE = Path(__file__).parents[2] / "experiments" / "scenarios.py"
 
 
 @functools.cache
+def _catalogue_source() -> ast.Module:
+    """The catalogue's source, parsed once per process."""
+    return ast.parse(read_input(_CATALOGUE, SCRIPT).decode("utf-8"))
+
+
+@functools.cache
 def catalogue_default(scenario: str, option: str) -> Any:
     """The default of ``option`` of the catalogue's ``scenario`` function ("thesis", "wall"),
     read from the signature in its source, the one place it is written
     (:func:`~hybrid_impedance.experiments.scenarios.default` reads the same), without
     importing the catalogue (NumPy, Pinocchio) for a flag's help or check."""
-    tree = ast.parse(read_input(_CATALOGUE, SCRIPT).decode("utf-8"))
-    function = next(node for node in tree.body
+    function = next(node for node in _catalogue_source().body
                     if isinstance(node, ast.FunctionDef) and node.name == scenario)
     arguments = function.args
     named = arguments.args[len(arguments.args) - len(arguments.defaults):]
