@@ -4,6 +4,7 @@ get one-line errors."""
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import os
@@ -61,6 +62,22 @@ def _tune(file: Path, out: Path, trials: int, *extra: str) -> int:
 
 def _study(out: Path):
     return optuna.load_study(study_name="small", storage=f"sqlite:///{out / 'tune.db'}")
+
+
+def _states(out: Path) -> list[str]:
+    """The trials' states in the tuner's storage, read only: opening it with Optuna would
+    create its tables, racing the tuner creating them under its lock ("table trials already
+    exists"); [] while it has no file or no tables yet."""
+    import sqlite3
+
+    if not (out / "tune.db").is_file():
+        return []
+    try:
+        with contextlib.closing(sqlite3.connect(f"file:{out / 'tune.db'}?mode=ro", uri=True,
+                                                timeout=5)) as db:
+            return [row[0] for row in db.execute("SELECT state FROM trials ORDER BY number")]
+    except sqlite3.Error:                                 # no tables yet, or busy
+        return []
 
 
 def test_a_small_study_writes_its_storage_best_toml_and_plots(small, tmp_path):
@@ -124,10 +141,7 @@ def test_a_killed_tuner_resumes(small, tmp_path):
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline:
             time.sleep(0.2)
-            try:
-                states = [t.state.name for t in _study(out).trials]
-            except (KeyError, optuna.exceptions.StorageInternalError, Exception):
-                continue                                      # no storage or study yet
+            states = _states(out)
             if "COMPLETE" in states and states[-1] == "RUNNING":
                 break
         tuner.send_signal(signal.SIGKILL)
