@@ -198,6 +198,9 @@ def test_every_failure_after_the_write_removes_the_part_file(tmp_path, monkeypat
      "status 'diverged' with diverged_at = nan; it must be finite and >= 0"),
     ({"engine": None}, "engine must be an engine name, got None"),
     ({"engine": "py thon"}, "engine must be an engine name, got 'py thon'"),
+    ({"engine_path": "c++ law"}, "engine_path must be null, 'compiled law' or 'python law', "
+                                 "got 'c++ law'"),
+    ({"engine_path": 1}, "engine_path must be null, 'compiled law' or 'python law', got 1"),
 ])
 def test_a_hash_matching_record_with_bad_figures_is_refused_said_and_run_again(
         study, checkpoint_lines, tmp_path, change, reason):
@@ -212,12 +215,14 @@ def test_a_hash_matching_record_with_bad_figures_is_refused_said_and_run_again(
     assert (tmp_path / REJECTED).read_bytes() == tampered
 
 
-def test_a_record_without_an_engine_is_not_trusted(checkpoint_lines, tmp_path):
+@pytest.mark.parametrize("field", ["engine", "engine_path"])
+def test_a_record_without_an_engine_or_its_path_is_not_trusted(checkpoint_lines, tmp_path,
+                                                               field):
     old = json.loads(checkpoint_lines[0])
-    del old["engine"]
+    del old[field]
     (tmp_path / CHECKPOINT).write_text(json.dumps(old) + "\n")
     loaded = load_checkpoint(tmp_path / CHECKPOINT)
-    assert [r.reason for r in loaded.rejected] == ["not a record: no engine"]
+    assert [r.reason for r in loaded.rejected] == [f"not a record: no {field}"]
     assert loaded.runs == {} and (tmp_path / CHECKPOINT).read_bytes() == b""
 
 

@@ -10,8 +10,10 @@ from __future__ import annotations
 import dataclasses
 import threading
 import time
+import types
 
 import numpy as np
+import pandas as pd
 import pytest
 from engine_helpers import require_engine
 from hypothesis import given, settings
@@ -21,6 +23,7 @@ from user_laws import TaskInverseDynamics, TaskPD, TaskPDLaw
 import hybrid_impedance as hi
 from hybrid_impedance import CosineTrajectory, JointPositions
 from hybrid_impedance.experiments import compiled, scenarios
+from hybrid_impedance.experiments.python_law import PythonLaw, handed_task
 from hybrid_impedance.model.errors import ControllerError, TuningError
 from hybrid_impedance.plant.sensors import SensorParams
 
@@ -205,7 +208,7 @@ def _loop(scenario: hi.Scenario):
               "ref_x": run.ref_x, "ref_v": run.ref_v, "ref_a": run.ref_a,
               "measured_force": np.zeros((len(run.t), 3)),
               **compiled._noise(simulator, len(run.t))}
-    law = compiled.PythonLaw(simulator, run, arrays)
+    law = PythonLaw(simulator, run, arrays)
     loop = engine.module.ClosedLoop(compiled.loop_config(
         engine.module, **compiled._python_law(simulator, law), arrays=arrays,
         boxes=[(*ob.center, *ob.half_extents, ob.stiffness, ob.damping)
@@ -300,6 +303,11 @@ def test_tune_and_run_reach_a_users_law_through_the_module_its_file_names(tmp_pa
     assert main(["tune", str(file), "--out", str(out), "--trials", "2", "--workers", "1"]) == 0
     best = (out / "best.toml").read_text()
     assert 'modules = ["user_laws"]' in best
+    trials = pd.read_csv(out / "trials.csv")
+    assert list(trials["engines"]) == ["compiled (python law)"] * 2
+    rows = (out / "index.html").read_text(encoding="utf-8").splitlines()
+    assert [row.split(None, 1)[1] for row in rows if row.startswith("engine ")] == [
+        "compiled (python law)  compiled (python law)"]               # the base and the best
     spec, scenario = tune.load_scenario_file(out / "best.toml")
     assert spec.modules == ("user_laws",) and isinstance(scenario.controller, TaskPD)
     assert main(["run", str(out / "best.toml"), "--engine", "auto", "--out",
@@ -345,9 +353,9 @@ def test_a_law_may_keep_its_task_update_in_python_with_the_same_run():
     scenario = scenarios.wall("panda", duration=0.1)
     kept = scenario.replace(controller=_PythonUpdate())
     simulator, _ = kept.build("compiled")
-    assert compiled.handed_task(simulator.controller) is None
+    assert handed_task(simulator.controller) is None
     handed, _ = scenario.replace(controller=TaskPD()).build("compiled")
-    assert compiled.handed_task(handed.controller) is handed.controller.task
+    assert handed_task(handed.controller) is handed.controller.task
     _assert_equal_runs(kept.run(engine="compiled"), kept.run(engine="python"))
 
 
@@ -395,6 +403,96 @@ def test_the_quick_contract_test_changes_no_verdict_of_the_full_one(out):
     assert outcomes[0] == outcomes[1]
 
 
+class _Sub(np.ndarray):
+    """An ndarray subclass: the full test reads its data as a plain array."""
+
+
+_LAYOUTS = st.sampled_from(["plain", "strided", "big-endian", "subclass", "read-only"])
+_MOSTLY_FINITE = st.sampled_from([0.0, 1.5, -2.0, 0.5, -0.25, 3.0, -1.0, 2.0, 0.125, np.nan,
+                                  -np.inf])
+
+
+@st.composite
+def _loop_outputs(draw):
+    """What a law may return at one step for the loop to take: the drawn outputs of
+    :func:`_outputs` and, for n = 3, p = 3 and the diagnostic 'e', float64 arrays laid out as
+    the C++ half cannot read straight (strided, big-endian, a subclass) or as it can (plain,
+    read-only), in a ControlOutput or a subclass of it, with a dict or another mapping."""
+    if draw(st.booleans()):
+        return draw(_outputs())
+
+    def array(size: int) -> np.ndarray:
+        entries = np.array(draw(st.lists(_MOSTLY_FINITE, min_size=size, max_size=size)))
+        layout = draw(_LAYOUTS)
+        if layout == "strided":
+            wide = np.zeros(2 * size)
+            wide[::2] = entries
+            return wide[::2]
+        if layout == "big-endian":
+            return entries.astype(">f8")
+        if layout == "subclass":
+            return entries.view(_Sub)
+        if layout == "read-only":
+            entries.flags.writeable = False
+        return entries
+
+    diagnostics = {"e": array(1)}
+    if draw(st.booleans()):
+        diagnostics = types.MappingProxyType(diagnostics)
+    kind = draw(st.sampled_from([hi.ControlOutput, _MyOutput]))
+    return kind(array(3), array(3), diagnostics)
+
+
+class _MyOutput(hi.ControlOutput):
+    """A subclass of ControlOutput: the full test accepts it, the C++ half leaves it to it."""
+
+
+_DRAWN: list[object] = []
+"""The output :class:`_DrawnLaw` returns at step 2 (the test's drawn example)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class _Drawn(hi.ControllerParams, tag="test-python-law-drawn"):
+    """TaskPD with the diagnostic 'e', returning the drawn output at step 2."""
+
+    def build(self, model, control_dt, task):
+        return _DrawnLaw(TaskPD(), task)
+
+
+class _DrawnLaw(TaskPDLaw):
+    diagnostics = {"e": 1}
+
+    def reset(self):
+        self.k = 0
+
+    def step(self, measurement, reference):
+        out = super().step(measurement, reference)
+        self.k += 1
+        if self.k == 3:
+            return _DRAWN[0]
+        return hi.ControlOutput(out.tau, out.force_command, {"e": out.diagnostics["error_norm"]})
+
+
+@settings(max_examples=150, derandomize=True, deadline=None)
+@given(_loop_outputs())
+def test_what_the_loop_takes_in_cpp_is_what_the_python_engines_check_lets_through(out):
+    # the C++ half takes a plain output itself and hands any other to the Python check: the
+    # same error, or the same logged tau, F_c and diagnostics, as on the Python engine
+    _DRAWN[:] = [out]
+    scenario = scenarios.thesis(duration=0.005).replace(controller=_Drawn())
+    outcomes = []
+    for engine in ("compiled", "python"):
+        try:
+            result = scenario.run(engine=engine)
+            outcomes.append(("ok", result.tau.tolist(), result.force_command.tolist(),
+                             result.diagnostics["e"].tolist()))
+        except ControllerError as err:
+            outcomes.append(("error", str(err)))
+        except hi.SimulationDiverged as err:
+            outcomes.append(("diverged", str(err)))
+    assert outcomes[0] == outcomes[1]
+
+
 _INTERRUPTED = """\
 import os, signal, sys, threading, time
 sys.path.insert(0, {tests!r})
@@ -432,6 +530,7 @@ def test_a_sweep_of_a_users_law_runs_it_on_the_compiled_loop_as_python_does():
     from sweep_helpers import CountingExecutor
 
     from hybrid_impedance.experiments.sweep import Study, Sweep, run_study
+    from hybrid_impedance.present.sweep_report import engines_line
 
     study = Study(scenarios.thesis(duration=0.3).replace(controller=TaskPD()),
                   (Sweep("k", grid={"controller.stiffness": [300.0, 500.0]}),),
@@ -442,6 +541,10 @@ def test_a_sweep_of_a_users_law_runs_it_on_the_compiled_loop_as_python_does():
             tables[engine] = run_study(study, executor=pool, engine=engine).table
     fast, slow = tables["auto"], tables["python"]
     assert list(fast["engine"]) == ["compiled"] * 2 and list(slow["engine"]) == ["python"] * 2
+    assert list(fast["engine_path"]) == ["python law"] * 2
+    assert list(slow["engine_path"]) == [None] * 2
+    assert engines_line(fast) == "ran on: compiled (python law) 2 points"
+    assert engines_line(slow) == "ran on: python 2 points"
     assert list(fast["status"]) == ["ok"] * 2
     columns = [c for c in fast.columns if c.startswith(("peak_impact_force_z", "torque_rms"))]
     assert columns

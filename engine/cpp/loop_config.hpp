@@ -39,8 +39,8 @@ struct LoopConfig {
   bool joint_task = false;   // the joint task (p = n = nq); else an end-effector task
   std::string controller;    // the controller's tag (its parameter class's, e.g. "absmc-pid")
   Parameters parameters;     // its parameters (experiments/compiled.py's parameters())
-  // or a law written in Python (python_law.hpp), without a tag: an object with reset(),
-  // step(k) and its diagnostics (name → size)
+  // or a law written in Python (python_law.hpp), without a tag: its Python half
+  // (experiments/python_law.py's PythonLaw)
   nanobind::object law = nanobind::none();
   std::array<double, 2> damping{kUnset, kUnset};  // (threshold m/rad, max_damping m²); an
                                                   // end-effector task's only

@@ -349,12 +349,12 @@ struct PyClosedLoop {
     require(!plant.empty() && !model.empty(),
             "plant and model must be set (each a Model.saveToString())");
     const bool python_law = c.law.is_valid() && !c.law.is_none();
-    const bool task_terms = python_law && arrays.count("terms.M") > 0;
+    const bool task_terms = python_law && nb::len(nb::object(c.law.attr("terms"))) > 0;
     if (python_law)
       require(c.controller.empty() && c.parameters.values.empty() && p >= 1 &&
                   (task_terms || !c.joint_task),
               "a law written in Python takes no controller tag or parameters, a task "
-              "dimension p >= 1, and joint_task only with its task's terms (terms.M, ...)");
+              "dimension p >= 1, and joint_task only with its task's terms (law.terms)");
     if (!python_law || task_terms) hi::check_task(c);
     check_models(plant, model, frame, nq, n);
     check_stepping(steps, substeps, physics_dt, control_dt, max_joint_speed, time_constant,
@@ -400,36 +400,14 @@ struct PyClosedLoop {
     int arm_rows = 3;  // the end-effector terms' rows: the task's p, or the point's 3
     if (python_law) {
       double* measured_force = rows<double>(arrays, "measured_force", S, 3);
-      for (const auto& [name, size] : nb::cast<std::map<std::string, long>>(
-               c.law.attr("diagnostics")))
-        diagnostic_log(name, size);  // written by the law's Python half, checked here
-      hi::TermsOut where{};
       std::optional<hi::SingularityRobustDamping> damping;
       if (task_terms) {
         arm_rows = c.joint_task ? 3 : p;
-        const auto R = static_cast<std::size_t>(arm_rows);
-        where.M = rows<double>(arrays, "terms.M", N, N);
-        where.C = rows<double>(arrays, "terms.C", N, N);
-        where.J = rows<double>(arrays, "terms.J", R, N);
-        where.dJ = rows<double>(arrays, "terms.dJ", R, N);
-        where.G = rows<double>(arrays, "terms.G", 1, N);
-        where.xdot = rows<double>(arrays, "terms.xdot", 1, R);
-        where.x = rows<double>(arrays, "terms.x", 1, 3);
-        where.R = rows<double>(arrays, "terms.R", 3, 3);
-        if (!c.joint_task) {
-          damping = hi::SingularityRobustDamping{c.damping[0], c.damping[1]};
-          where.Jinv_T = rows<double>(arrays, "space.Jinv_T", P, N);
-          where.M_T = rows<double>(arrays, "space.M_T", P, P);
-          where.C_T = rows<double>(arrays, "space.C_T", P, P);
-          where.G_T = rows<double>(arrays, "space.G_T", 1, P);
-          where.coupling = rows<double>(arrays, "space.coupling", 1, P);
-          where.scalars = rows<double>(arrays, "space.scalars", 1, 2);
-        }
+        if (!c.joint_task) damping = hi::SingularityRobustDamping{c.damping[0], c.damping[1]};
       }
-      make = [&c, &log, n, p, measured_force, task_terms, where, damping](hi::Arm& arm) {
-        auto law = std::make_unique<hi::PythonLaw>(c.law, n, p, log.tau, log.force_command,
-                                                   measured_force);
-        if (task_terms) law->task_terms(arm, where, damping);
+      make = [&c, n, p, measured_force, damping](hi::Arm& arm) {
+        auto law = std::make_unique<hi::PythonLaw>(c.law, n, p, measured_force);
+        if (law->terms_given()) law->task_terms(arm, damping);
         return law;
       };
     } else {
@@ -473,8 +451,10 @@ NB_MODULE(_engine, m) {
   // 7: the tree converted within PARAMETER_LIMITS (a dict that holds itself is an error, not a
   //    recursion without end), every number of it finite and in its field's range;
   // 8: a law written in Python (LoopConfig.law) stepped by the loop, the measured force of
-  //    its steps logged (measured_force), q_measured and v_measured logged before the step
-  m.attr("API_VERSION") = 8;
+  //    its steps logged (measured_force), q_measured and v_measured logged before the step;
+  // 9: that law's output taken into the log here (its verdict(k, out) judging any other), its
+  //    task's terms written into the rows it allocates a chunk at a time (rows(k))
+  m.attr("API_VERSION") = 9;
   nb::dict limits;
   limits["depth"] = hi::kMaxDepth;
   limits["values"] = hi::kMaxValues;
@@ -498,8 +478,9 @@ NB_MODULE(_engine, m) {
       .def_rw("controller", &hi::LoopConfig::controller)
       .def_rw("law", &hi::LoopConfig::law,
               "A law written in Python (instead of a controller tag and parameters): an "
-              "object with reset(), step(k) and diagnostics (name -> size), stepped with the "
-              "GIL held; see experiments/compiled.py's PythonLaw")
+              "object with reset(), step(k) -> its output, verdict(k, output), diagnostics "
+              "(name -> size), output_type, terms, rows(k) and chunk, stepped with the GIL "
+              "held; see experiments/python_law.py's PythonLaw")
       .def_prop_rw(
           "parameters", [](const hi::LoopConfig& c) { return to_python(c.parameters); },
           [](hi::LoopConfig& c, nb::handle tree) { c.parameters = to_parameters(tree); },

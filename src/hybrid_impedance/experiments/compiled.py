@@ -12,10 +12,10 @@ and in the order the Python sensors draw it (per control step: the joint-positio
 the force noise; one position sample before the first step), and handed over as arrays.
 
 Any other controller (a user's class, or a subclass of a shipped one) runs in Python on the C++
-loop (:data:`PYTHON_LAW`, :class:`PythonLaw`): the same run as the Python engine's, with any
-task. What it runs in C++ (:data:`COMPILED_LAW`), and what :meth:`CompiledEngine.unsupported`
-refuses (``"auto"`` then falls back to Python): every controller the toolkit ships, each class
-itself (not a subclass), with its diagnostics: the
+loop (:data:`PYTHON_LAW`, :class:`~.python_law.PythonLaw`): the same run as the Python
+engine's, with any task. What it runs in C++ (:data:`COMPILED_LAW`), and what
+:meth:`CompiledEngine.unsupported` refuses (``"auto"`` then falls back to Python): every
+controller the toolkit ships, each class itself (not a subclass), with its diagnostics: the
 :class:`~hybrid_impedance.control.absmc_pid.ABSMCPIDParams` controller with every option it has,
 the contact-aware ones (:mod:`~hybrid_impedance.control.contact_aware`) included, on an
 end-effector task (:class:`EndEffectorPosition`, p = 3, or :class:`EndEffectorPose`, p = 6) or
@@ -74,16 +74,17 @@ from ..control.tasks import (
 from ..control.taskspace import SingularityRobustDamping
 from ..model.engine_support import fields_run_by, unsupported_value
 from ..model.errors import ParameterError
-from ..model.interfaces import FloatArray, Measurement, Reference
+from ..model.interfaces import FloatArray
 from ..model.serialization import MAX_DEPTH
 from ..plant.contact import BoxObstacle
-from ..plant.contract import checker, declared, dimension, step_budget
+from ..plant.contract import dimension
 from ..plant.result import SimulationResult
 from ..plant.sensors import SensorParams
-from ..plant.simulation import ProgressCallback, RunLog, SimulationParams, Simulator, Viewer
+from ..plant.simulation import ProgressCallback, SimulationParams, Simulator, Viewer
+from .python_law import PythonLaw
 from .scenario import Scenario
 
-__all__ = ["CLASSES", "COMPILED_LAW", "CONTROLLERS", "PYTHON_LAW", "CompiledEngine", "PythonLaw",
+__all__ = ["CLASSES", "COMPILED_LAW", "CONTROLLERS", "PYTHON_LAW", "CompiledEngine",
            "load", "loop_config", "parameters"]
 
 CONTROLLERS: tuple[type[ControllerParams], ...] = (
@@ -215,138 +216,11 @@ COMPILED_LAW = "compiled law"
 
 PYTHON_LAW = "python law"
 """``result.info.engine_path`` of a compiled run whose controller ran in Python, called by the
-C++ loop once per control step (:class:`PythonLaw`)."""
+C++ loop once per control step (:class:`~.python_law.PythonLaw`)."""
 
 _LAW_FIELDS = ("scenario.controller", "scenario.task")
 """What the compiled loop hands to Python as it is when the controller is a law written in
 Python: the controller and its task (the task's coordinates are logged in Python too)."""
-
-
-class PythonLaw:
-    """The Python half of a controller written in Python on the compiled loop
-    (``engine/cpp/python_law.hpp``): the C++ loop calls :meth:`reset` once and ``step(k)`` at
-    every control step k, after it has written the step's measured positions and velocities
-    and the measured force into the log. ``step`` hands the controller a new
-    :class:`~hybrid_impedance.model.interfaces.Measurement` and
-    :class:`~hybrid_impedance.model.interfaces.Reference` of read-only views of those rows
-    and of the reference (no array is copied), checks its output by the contract the Python
-    engine checks (:func:`~hybrid_impedance.plant.contract.checker`, with the per-step budget
-    in force: the same one-line errors naming the step) and writes τ, F_c and the
-    diagnostics into the log's rows of step k, from where the loop takes τ.
-
-    Parameters
-    ----------
-    simulator : the scenario's simulator (its controller, sizes and step budget).
-    run : the run's log.
-    arrays : the arrays the loop is given, with ``measured_force`` (steps × 3, N).
-
-    Attributes
-    ----------
-    diagnostics : the controller's declared diagnostics, name → length.
-    """
-
-    def __init__(self, simulator: Simulator, run: RunLog, arrays: dict[str, np.ndarray]
-                 ) -> None:
-        controller = simulator.controller
-        checked = checker(controller, simulator.plant.nv, dimension(controller),
-                          step_budget(simulator.step_budget))
-        self.diagnostics = declared(controller)
-        self.reset = controller.reset
-        self.task = handed_task(controller)
-        t, ltau, lfc = run.t, run.series["tau"], run.series["force_command"]
-        qm, vm, fm, rx, rv, ra = (_read_only(a) for a in (
-            run.series["q_measured"], run.series["v_measured"], arrays["measured_force"],
-            arrays["ref_x"], arrays["ref_v"], arrays["ref_a"]))
-        logs = tuple((name, run.diagnostics[name]) for name in self.diagnostics)
-        measured: list[Any] = [None, None]      # the step's q and v, as the law sees them
-        if self.task is not None:
-            arrays.update(_hand_terms(self.task, measured))
-
-        def step(k: int) -> None:
-            q = measured[0] = qm[k]
-            v = measured[1] = vm[k]
-            out = checked(k, Measurement(t[k], q, v, fm[k]), Reference(rx[k], rv[k], ra[k]))
-            ltau[k], lfc[k] = out.tau, out.force_command
-            for name, series in logs:
-                series[k] = out.diagnostics[name]
-
-        self.step = step
-
-
-def handed_task(controller: Any) -> EndEffectorTask | JointTask | None:
-    """The task whose terms the compiled loop computes for a law written in Python: the law's
-    ``task`` attribute (as the how-to's TaskPD and the shipped laws keep it) if it is one of
-    the toolkit's runtime tasks of the law's size, unless the law sets
-    ``python_task_update = True`` (for a law that reads its model's Pinocchio data after
-    ``task.update``, which the loop's terms leave as they were). None: every ``update`` runs
-    in Python."""
-    task = getattr(controller, "task", None)
-    if getattr(controller, "python_task_update", False) is not False or type(task) not in (
-            EndEffectorTask, JointTask):
-        return None
-    assert isinstance(task, (EndEffectorTask, JointTask))
-    return task if task.dim == dimension(controller) else None
-
-
-def _hand_terms(task: EndEffectorTask | JointTask, measured: list[Any]
-                ) -> dict[str, np.ndarray]:
-    """Make ``task.update(q, v)`` at the step's measurement (``measured``: the very arrays the
-    law was given) take the terms the loop computed there in C++ (the same operations as
-    ``Robot.evaluate`` and ``TaskSpace.update``, held to 1e-12 by tests/test_engine_pieces.py),
-    setting the very attributes those set, to new arrays as they do; at any other (q, v) it
-    runs in Python. Returns the arrays the loop writes them into."""
-    n, rows, p = task.robot.nv, task.terms.J.shape[0], task.dim
-    out = {"terms.M": np.zeros((n, n)), "terms.C": np.zeros((n, n)),
-           "terms.J": np.zeros((rows, n)), "terms.dJ": np.zeros((rows, n)),
-           "terms.G": np.zeros((1, n)), "terms.xdot": np.zeros((1, rows)),
-           "terms.x": np.zeros((1, 3)), "terms.R": np.zeros((3, 3))}
-    if isinstance(task, EndEffectorTask):
-        out.update({"space.Jinv_T": np.zeros((p, n)), "space.M_T": np.zeros((p, p)),
-                    "space.C_T": np.zeros((p, p)), "space.G_T": np.zeros((1, p)),
-                    "space.coupling": np.zeros((1, p)), "space.scalars": np.zeros((1, 2))})
-    python_update, terms = task.update, task.terms
-    M, C, J, dJ, R = (out[f"terms.{k}"] for k in ("M", "C", "J", "dJ", "R"))
-    G, xdot, x = (out[f"terms.{k}"][0] for k in ("G", "xdot", "x"))
-
-    def joint_terms() -> None:
-        terms.M, terms.C, terms.J, terms.dJ = M.copy(), C.copy(), J.copy(), dJ.copy()
-        terms.G, terms.xdot, terms.x, terms.rotation = G.copy(), xdot.copy(), x.copy(), R.copy()
-
-    if isinstance(task, JointTask):
-        def joint_update(q: FloatArray, v: FloatArray) -> None:
-            if q is not measured[0] or v is not measured[1]:
-                return python_update(q, v)
-            joint_terms()
-            task.x, task.xdot = q, v
-            return None
-
-        task.update = joint_update  # type: ignore[method-assign]
-        return out
-    space, redundant = task.space, task.space.redundant
-    Jinv_T, M_T, C_T = out["space.Jinv_T"], out["space.M_T"], out["space.C_T"]
-    G_T, coupling, scalars = (out[f"space.{k}"][0] for k in ("G_T", "coupling", "scalars"))
-
-    def task_update(q: FloatArray, v: FloatArray) -> None:
-        if q is not measured[0] or v is not measured[1]:
-            return python_update(q, v)
-        joint_terms()
-        space.J, space.Jinv_T, space.M_T, space.C_T = J.copy(), Jinv_T.copy(), M_T.copy(), \
-            C_T.copy()
-        space.G_T = G_T.copy()
-        space.sigma_min, space.damping = float(scalars[0]), float(scalars[1])
-        if redundant:
-            space.coupling = coupling.copy()
-        return None
-
-    task.update = task_update  # type: ignore[method-assign]
-    return out
-
-
-def _read_only(array: np.ndarray) -> np.ndarray:
-    """A read-only view of ``array`` (which stays writable: the loop writes into it)."""
-    view = array.view()
-    view.flags.writeable = False
-    return view
 
 
 def _python_law(simulator: Simulator, law: PythonLaw) -> dict[str, Any]:
@@ -490,7 +364,9 @@ def _noise(simulator: Simulator, steps: int) -> dict[str, FloatArray]:
 
 
 # 8: a law written in Python stepped by the compiled loop (LoopConfig.law)
-API_VERSION = 8
+# 9: its output taken into the log in C++ (the Python check for any other), its task's terms
+#    written into rows the law allocates in chunks (PythonLaw.rows)
+API_VERSION = 9
 """The extension's interface this module speaks (an older extension is refused by
 :func:`load`): it takes one :func:`loop_config` whose ``parameters`` are the controller's gains
 and options as one tree (:func:`parameters`), converted within its ``PARAMETER_LIMITS`` and
@@ -498,8 +374,11 @@ read by name by the law, which refuses a name it does not read and, by its path,
 is not finite or outside its field's range; it runs the end-effector and joint tasks and every
 shipped law, binds the loop's pieces on their own, logs each diagnostic a law declares by its
 name and reports the series a loop writes (``ClosedLoop.writes``); since 8 it steps a law
-written in Python (``LoopConfig.law``, :class:`PythonLaw`), logging the measured force of its
-steps (``measured_force``) and the measured positions and velocities before the step."""
+written in Python (``LoopConfig.law``, :class:`~.python_law.PythonLaw`), logging the measured
+force of its steps (``measured_force``) and the measured positions and velocities before the
+step; since 9 it takes that law's output into the log itself (the law's ``verdict`` judging any
+output it does not take as it is) and writes its task's terms into the rows of
+``PythonLaw.rows``."""
 
 
 def load() -> CompiledEngine:

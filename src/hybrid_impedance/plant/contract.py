@@ -46,7 +46,8 @@ from ..model.interfaces import Controller, ControlOutput, FloatArray, Measuremen
 from ..model.resources import plain_number
 
 __all__ = ["BUDGET_VARIABLE", "MAX_STEP_BUDGET", "MIN_STEP_BUDGET", "Step", "StepOverBudget",
-           "check", "checker", "declared", "dimension", "is_shipped", "read_only", "step_budget"]
+           "Verdict", "check", "checker", "declared", "dimension", "guarded", "is_shipped",
+           "read_only", "step_budget", "verdict"]
 
 BUDGET_VARIABLE = "HI_STEP_BUDGET"
 """Environment variable of the per-step wall-clock budget of a user's controller, s."""
@@ -279,8 +280,59 @@ class _Alarm:
 _ALARM = hasattr(signal, "setitimer") and hasattr(signal, "SIGALRM")
 
 
+Verdict = Callable[[int, float, Any], ControlOutput]
+"""``verdict(k, t, out)``: the output of step k (time t, s) as the contract lets it through
+(plain float64 arrays), or the :class:`ControllerError` it raises."""
+
+
+def verdict(controller: Controller, n: int, p: int) -> Verdict:
+    """The check of ``controller``'s output for a plant of ``n`` joints and a task of ``p``
+    axes: in full at every step for a user's controller, at the first step and then for
+    finite ``tau`` and ``force_command`` for one of the toolkit's own (module docstring).
+
+    Raises
+    ------
+    ControllerError
+        If the controller's declared diagnostics are not names and lengths (:func:`declared`).
+    """
+    diagnostics = declared(controller)
+    if is_shipped(controller):
+        def shipped(k: int, t: float, out: Any) -> ControlOutput:
+            if k == 0:
+                return check(controller, out, n, p, k, t, diagnostics)
+            _finite(controller, out, k, t)
+            return out
+
+        return shipped
+
+    def full(k: int, t: float, out: Any) -> ControlOutput:
+        return check(controller, out, n, p, k, t, diagnostics)
+
+    return full
+
+
+def guarded(controller: Controller) -> Callable[[int, Measurement, Reference], Any]:
+    """``controller``'s step k, its output unchecked: for a user's controller, a write into
+    its read-only Measurement or Reference is the one-line :class:`ControllerError` naming the
+    step."""
+    step = controller.step
+    if is_shipped(controller):
+        return lambda k, meas, ref: step(meas, ref)
+
+    def call(k: int, meas: Measurement, ref: Reference) -> Any:
+        try:
+            return step(meas, ref)
+        except ValueError as err:
+            if not str(err).endswith("is read-only"):
+                raise
+            raise _wrote(controller, k, meas.t, err) from None
+
+    return call
+
+
 def checker(controller: Controller, n: int, p: int, budget: float | None = None) -> Step:
-    """The checked step of ``controller`` for a plant of ``n`` joints and a task of ``p`` axes.
+    """The checked step of ``controller`` for a plant of ``n`` joints and a task of ``p`` axes:
+    its :func:`guarded` step, its output judged by its :func:`verdict`.
 
     Parameters
     ----------
@@ -294,28 +346,12 @@ def checker(controller: Controller, n: int, p: int, budget: float | None = None)
     ControllerError
         If the controller's declared diagnostics are not names and lengths (:func:`declared`).
     """
-    step = controller.step
-    diagnostics = declared(controller)
-    if is_shipped(controller):
-        def shipped(k: int, meas: Measurement, ref: Reference) -> ControlOutput:
-            out = step(meas, ref)
-            if k == 0:
-                return check(controller, out, n, p, k, meas.t, diagnostics)
-            _finite(controller, out, k, meas.t)
-            return out
-
-        return shipped
+    judge, step = verdict(controller, n, p), guarded(controller)
 
     def call(k: int, meas: Measurement, ref: Reference) -> ControlOutput:
-        try:
-            out = step(meas, ref)
-        except ValueError as err:
-            if not str(err).endswith("is read-only"):
-                raise
-            raise _wrote(controller, k, meas.t, err) from None
-        return check(controller, out, n, p, k, meas.t, diagnostics)
+        return judge(k, meas.t, step(k, meas, ref))
 
-    if budget is None:
+    if budget is None or is_shipped(controller):
         return call
     limit = budget
 

@@ -11,7 +11,10 @@ the faces touched (``contact_faces_surface = "+z"``, names of
 
 Every record names the ``engine`` that ran it (``"python"``, ``"compiled"``, ...; for
 ``engine="auto"`` the one auto chose): a run is reused only by a sweep on the same engine, so the
-resume key is the scenario hash and the engine.
+resume key is the scenario hash and the engine. Its ``engine_path`` says how the compiled engine
+ran the controller (``"compiled law"`` in C++, ``"python law"`` a law written in Python on the
+C++ loop), null on the other engines and for a run that raised an error; a record without
+it (of an earlier version) is run again, as one without its engine is.
 
 The checkpoint ``runs.jsonl`` has one JSON line per run: its record with the ``scenario_hash``
 and the full ``scenario``. Each line is appended whole (:func:`append_run`); on reading
@@ -36,11 +39,12 @@ from typing import Any
 import pandas as pd
 
 from ...model.files import atomic_write, open_regular, write_all
+from ..compiled import COMPILED_LAW, PYTHON_LAW
 from ..scenario import Scenario
 
 __all__ = ["FINISHED", "JOINT_FIGURES", "RECORD_FIELDS", "REJECTED", "STATUSES", "TASK_FIGURES",
-           "Checkpoint", "Rejected", "append_run", "flatten", "load_checkpoint", "record_problem",
-           "scenario_hash", "write_table"]
+           "Checkpoint", "Rejected", "append_run", "flatten", "load_checkpoint",
+           "record_problem", "scenario_hash", "write_table"]
 
 REJECTED = "runs.rejected.jsonl"
 """File next to the checkpoint that receives its rejected lines (see the module docstring)."""
@@ -123,6 +127,9 @@ _NON_NEGATIVE = frozenset({"peak_impact_force_z", "peak_force_z", "torque_rms_j1
 
 _HEX64 = re.compile(r"[0-9a-f]{64}")
 
+_ENGINE_PATHS = frozenset({COMPILED_LAW, PYTHON_LAW})
+"""How the compiled engine ran a controller (``RunInfo.engine_path``)."""
+
 RECORD_FIELDS: dict[str, tuple[str, Callable[[Any], bool]]] = {
     "scenario_hash": ("64 hex digits",
                       lambda v: isinstance(v, str) and _HEX64.fullmatch(v) is not None),
@@ -131,6 +138,8 @@ RECORD_FIELDS: dict[str, tuple[str, Callable[[Any], bool]]] = {
     "error": ("a string or null", lambda v: v is None or isinstance(v, str)),
     "wall_time": ("a number", _is_number),
     "engine": ("an engine name", lambda v: isinstance(v, str) and v.isidentifier()),
+    "engine_path": ("null, 'compiled law' or 'python law'",
+                    lambda v: v is None or (isinstance(v, str) and v in _ENGINE_PATHS)),
 }
 """Fields of every checkpoint entry: name → (what it must be, test)."""
 

@@ -91,28 +91,32 @@ def _faces(scenario: Scenario, result: SimulationResult) -> dict[str, str]:
 def evaluate(scenario: Scenario, engine: str = "python") -> dict[str, Any]:
     """Run one scenario on ``engine`` (:mod:`~hybrid_impedance.experiments.engines`) and return
     its record (see :mod:`~hybrid_impedance.experiments.sweep.records`), whose ``engine`` is
-    the engine that ran it (for "auto", the one chosen).
+    the engine that ran it (for "auto", the one chosen) and ``engine_path`` how the compiled
+    engine ran its controller (``result.info.engine_path``; None on another engine or for a
+    run that raised an error).
 
     Never raises for a failing run: a :class:`~hybrid_impedance.SimulationDiverged` gives
     status ``"diverged"``, any other exception status ``"error"``, each with its message.
     """
     started = time.perf_counter()
-    ran = engine
+    ran, path = engine, None
     try:
         chosen, note = choose(scenario, engine)
         ran = chosen.name
         result = execute(scenario, chosen, note)
+        path = result.info.engine_path
         record = {"status": "ok", "error": None,
                   **flatten({**metrics.summary(result, params=scenario.controller).to_dict(),
                              "final_q": result.q[-1].tolist()},
                             result.task_axes),
                   **_faces(scenario, result)}
     except SimulationDiverged as err:
+        path = err.result.info.engine_path
         record = {"status": "diverged", "error": str(err), "diverged_at": err.time}
     except Exception as err:  # one failing point must not stop the sweep
         record = {"status": "error", "error": f"{type(err).__name__}: {err}"}
     record["wall_time"] = round(time.perf_counter() - started, 3)
-    record["engine"] = ran
+    record["engine"], record["engine_path"] = ran, path
     return record
 
 
@@ -362,7 +366,7 @@ def _record(future: Future, engine: str) -> dict[str, Any]:
         record: dict[str, Any] = future.result()
     except Exception as err:     # the worker died or the task was lost
         record = {"status": "error", "error": f"{type(err).__name__}: {err}",
-                  "wall_time": math.nan, "engine": engine}
+                  "wall_time": math.nan, "engine": engine, "engine_path": None}
     return record
 
 

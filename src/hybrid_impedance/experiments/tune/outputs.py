@@ -40,7 +40,7 @@ from .scenario_file import ScenarioSpec, write_scenario_file
 from .trial import run_settings
 from .tuning_file import RunSpec, TuningFile
 
-__all__ = ["RULE", "Written", "choose_trial", "pareto_front", "write_outputs",
+__all__ = ["RULE", "Written", "choose_trial", "engines_of", "pareto_front", "write_outputs",
            "write_trials_csv"]
 
 RULE = ("among the feasible Pareto-optimal trials no worse than the base trial in any objective "
@@ -228,7 +228,7 @@ def _trials_csv(study: Any, file: TuningFile, chosen: Any | None, folder: Path) 
         row.update(feasible=_feasible(t), pareto=t.number in front,
                    chosen=chosen is not None and t.number == chosen.number,
                    runs=len(t.user_attrs.get("runs", [])),
-                   engines=" ".join(sorted({r["engine"] for r in t.user_attrs.get("runs", [])})),
+                   engines=engines_of(t),
                    wall_time=t.user_attrs.get("wall_time", math.nan),
                    message=t.user_attrs.get("message", ""))
         rows.append(row)
@@ -236,6 +236,17 @@ def _trials_csv(study: Any, file: TuningFile, chosen: Any | None, folder: Path) 
     with atomic_write(path) as handle:
         handle.write(pd.DataFrame(rows).to_csv(index=False).encode())
     return path
+
+
+def engines_of(trial: Any) -> str:
+    """What ran the runs of ``trial`` (a frozen Optuna trial), e.g. ``compiled (python law)``:
+    each run's engine and, where the run recorded it, how the compiled engine ran the
+    controller; "" for a trial without runs."""
+    ran = set()
+    for run in trial.user_attrs.get("runs", []):
+        path = run.get("engine_path")
+        ran.add(f"{run['engine']} ({path})" if path else str(run["engine"]))
+    return ", ".join(sorted(ran))
 
 
 def write_trials_csv(study: Any, file: TuningFile, folder: Path) -> Path:

@@ -99,7 +99,8 @@ def evaluate_trial(job: TrialJob) -> dict[str, Any]:
                              "values": [o.value(figures) for o in job.objectives],
                              "constraints": job.constraints.values(result, figures, limit,
                                                                      stiffness),
-                             "engine": result.metadata.get("engine", job.engine)})
+                             "engine": result.metadata.get("engine", job.engine),
+                             "engine_path": result.info.engine_path})
             else:
                 values = [o.aggregate([r["values"][i] for r in runs], job.quantile)
                           for i, o in enumerate(job.objectives)]

@@ -126,7 +126,7 @@ def run(args: argparse.Namespace) -> int:
     from ...experiments.sweep.workers import available_cores
     from ...model.files import writable_folder
     from ..index_page import write_index
-    from ..sweep_report import format_summary, summary, write_report
+    from ..sweep_report import engines_line, format_summary, summary, write_report
 
     main = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGTERM, _terminate) if main else None
@@ -156,7 +156,7 @@ def run(args: argparse.Namespace) -> int:
         if main:
             signal.signal(signal.SIGTERM, previous)
     table = outcome.table
-    text = format_summary(summary(study, table))
+    text = format_summary(summary(study, table)) + "\n" + engines_line(table)
     print(text)
     bad = table[table["status"] != "ok"]
     for row in bad.head(5).itertuples():

@@ -138,6 +138,7 @@ def trials_table(outcome: TuneOutcome, file: TuningFile) -> str:
     number of finished trials."""
     from ...analysis import metrics
     from ...experiments.tune import RULE
+    from ...experiments.tune.outputs import engines_of
     from ..text import columns
 
     trials = outcome.study.get_trials(deepcopy=False)
@@ -155,7 +156,8 @@ def trials_table(outcome: TuneOutcome, file: TuningFile) -> str:
         return ["—" if v is None else f"{v:.4g}" for v in values]
 
     rows = [("trial", *("—" if t is None else f"{t.number} ({t.state.name.lower()})"
-                        for t in shown.values()))]
+                        for t in shown.values())),
+            ("engine", *("—" if t is None else engines_of(t) or "—" for t in shown.values()))]
     rows += [(name, *cells) for name, *cells in zip(names, *map(figures, shown.values()),
                                                     strict=True)]
     finished = sum(t.state.is_finished() for t in trials)
