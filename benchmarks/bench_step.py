@@ -23,7 +23,11 @@ several usually misses that work, and the load average printed too. Without the 
 A user's law (the how-to's TaskPD, docs/how-to/your-controller.md, as written there) is timed
 beside them on the thesis and the Panda wall: on the Python engine, and on the compiled loop,
 which calls it in Python at every step (``engine_path`` "python law"), with its ratio to the
-compiled ABSMC-PID step and the Python engine's speed-up.
+compiled ABSMC-PID step and the Python engine's speed-up. Where its time goes on the compiled
+loop: two laws replay TaskPD's outputs of the same run step by step (the same trajectory), one
+alone (the loop, the task's terms computed in C++, the call into Python, the step's Measurement
+and Reference, the output taken into the log) and one after calling ``task.update`` (the terms
+handed to the task); TaskPD's own row adds its arithmetic in NumPy.
 """
 
 from __future__ import annotations
@@ -33,11 +37,13 @@ import os
 import sys
 import time
 import timeit
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
+import hybrid_impedance as hi
 from hybrid_impedance import Impedance, Scenario
 from hybrid_impedance.control.baselines import (
     CartesianImpedanceParams,
@@ -48,7 +54,7 @@ from hybrid_impedance.control.tasks import JointTask
 from hybrid_impedance.experiments import compare, scenarios
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from user_laws import TaskPD  # noqa: E402  (the how-to's law, as the tests run it)
+from user_laws import TaskPD, TaskPDLaw  # noqa: E402  (the how-to's law, as the tests run it)
 
 try:
     import hybrid_impedance_engine
@@ -89,6 +95,55 @@ def python_floor(scenario: Scenario, q, v, tau, repeats: int = 50, blocks: int =
             pin.integrate(pm, q, v)
 
     return min(timeit.repeat(step, number=repeats, repeat=blocks)) / repeats * 1e6
+
+
+_REPLAYED: list[hi.ControlOutput] = []
+"""The outputs :class:`_Replay` returns, one per step: TaskPD's own on the same run."""
+
+
+@dataclass(frozen=True)
+class _Replay(hi.ControllerParams, tag="bench-step-taskpd-replayed"):
+    """TaskPD's outputs of the same run replayed, step by step: on the compiled loop, what a
+    law in Python costs beyond its own arithmetic (the same run, so the same trajectory)."""
+
+    def build(self, model, control_dt, task):
+        return _ReplayLaw(TaskPD(), task)
+
+
+@dataclass(frozen=True)
+class _UpdateThenReplay(hi.ControllerParams, tag="bench-step-taskpd-update-replayed"):
+    """:class:`_Replay` after ``task.update`` at the measurement (the terms handed in)."""
+
+    def build(self, model, control_dt, task):
+        law = _ReplayLaw(TaskPD(), task)
+        law.update = True
+        return law
+
+
+class _ReplayLaw(TaskPDLaw):
+    update = False
+
+    def reset(self):
+        self.k = 0
+
+    def step(self, measurement, reference):
+        if self.update:
+            self.task.update(measurement.q, measurement.v)
+        out, self.k = _REPLAYED[self.k], self.k + 1
+        return out
+
+
+def replayed(user: Scenario) -> dict[str, Scenario]:
+    """``user``'s scenario with TaskPD's outputs of its run replayed (:class:`_Replay`), alone
+    and after ``task.update``."""
+    result = user.run(engine="compiled")
+    _REPLAYED[:] = [hi.ControlOutput(tau, force, {"error_norm": norm})
+                    for tau, force, norm in zip(result.tau.copy(), result.force_command.copy(),
+                                                result.diagnostics["error_norm"].copy(),
+                                                strict=True)]
+    return {"compiled loop, TaskPD's outputs replayed": user.replace(controller=_Replay()),
+            "  the same after task.update (terms handed)": user.replace(
+                controller=_UpdateThenReplay())}
 
 
 def model_pass(scenario: Scenario) -> bool:
@@ -188,7 +243,8 @@ def main() -> None:
         if hybrid_impedance_engine is not None:
             cpp = np.array(state[0]), np.array(state[1]), np.array(state[2])
             kinds = {model_pass(scenario) for scenario in laws.values()}  # one floor per kind
-            timed = list(laws.values()) + ([user] if user else [])
+            parts = replayed(user) if user else {}
+            timed = list(laws.values()) + list(parts.values()) + ([user] if user else [])
             fast = [np.inf] * len(timed)
             floors = dict.fromkeys(kinds, np.inf)
             for _ in range(args.repeats):          # the loops and the floors alternate, so
@@ -200,6 +256,8 @@ def main() -> None:
                      for (name, scenario), us in zip(laws.items(), fast[:len(laws)],
                                                      strict=True)]
             if user is not None:
+                rows += [(name, us, floors[True]) for name, us in zip(
+                    parts, fast[len(laws):len(laws) + len(parts)], strict=True)]
                 rows.append(("compiled loop, TaskPD in Python", fast[-1], floors[True]))
         for name, us, floor in rows:
             line = f"  {name:<46} {us:8.2f} {sim.control_dt * 1e6 / us:12.1f}"
