@@ -107,6 +107,29 @@ def test_the_contact_force_after_the_impact_is_set_against_the_target():
     assert metrics.contact_force(lifted, 0.5, np.full(3, 400.0))["surface"].target_peak == 0
 
 
+def test_touching_the_face_and_leaving_it_meets_no_force_target():
+    # down onto the surface (top z = 0.33 m) at 0.1 m/s, 2 mm into it, then lifted 10 mm above
+    # it from 0.5 s on, while the reference stays 12 mm into the surface: after the impact
+    # window every sample is a lift-off, which counts as no force against the target
+    # K_F (x − x_d) = 400 N/m × 22 mm = 8.8 N; a law cannot meet the target by leaving the face
+    t = np.arange(0, 1.4, DT)
+    z = np.where(t < 0.5, np.maximum(0.35 - 0.1 * t, 0.328), 0.34)
+    path = np.column_stack([np.full_like(t, 0.25), np.full_like(t, 0.2), z])
+    reference = path.copy()
+    reference[:, 2] = np.maximum(0.35 - 0.1 * t, 0.318)
+    result = dataclasses.replace(_result(path, thesis_obstacles()), task_reference=reference)
+    touch = np.flatnonzero(result.contact_face[:, 0] == 5)[0]
+    counted = np.count_nonzero(result.t >= result.t[touch] + 0.5)
+    surface = metrics.contact_force(result, 0.5, np.full(3, 400.0))["surface"]
+    assert surface.to_dict() == pytest.approx({"samples": counted, "mean": 0.0, "peak": 0.0,
+                                               "target_mean": 8.8, "target_peak": 8.8})
+    from hybrid_impedance.experiments.tune import Constraints
+
+    (force,) = Constraints(contact_force=0.2).values(result, metrics.summary(result),
+                                                     np.ones(3), np.full(3, 400.0))
+    assert force == pytest.approx(0.8 * 8.8)               # N below 0.8 x the target: infeasible
+
+
 def test_the_default_target_is_the_run_controllers_and_summary_carries_it():
     from hybrid_impedance.experiments.scenarios import thesis
 

@@ -220,8 +220,10 @@ def contact_force(result: SimulationResult, window: float = 0.5,
     per obstacle with an intended face (by name, :class:`ContactForce`), N.
 
     Counted are the samples from ``window`` seconds after the first touch of the intended face
-    on at which the end effector touches it (:func:`contact_phases`): their number, the mean
-    and peak of |F_e,n| along the face's normal axis n, and the mean and peak of
+    on at which the reference presses into the obstacle, the end effector touching the face
+    or lifted off it (:func:`contact_phases`: ``contact`` or ``lift_off``; a lift-off counts
+    with the force it has there, none on that face): their number, the mean and peak of
+    |F_e,n| along the face's normal axis n, and the mean and peak of
     ``F_t = K_F,n max(0, ±(x_n − x_d,n))`` (+ for a "+" face), the force the target stiffness
     K_F asks for at the tool's position x (m) against the reference x_d (m). ``stiffness`` is
     K_F per task axis, N/m (default: the ``target_stiffness`` of ``params``, the run's
@@ -237,8 +239,8 @@ def contact_force(result: SimulationResult, window: float = 0.5,
         face = next(ob.intended_face for ob in result.info.obstacles if ob.name == name)
         axis, sign = "xyz".index(str(face)[1]), 1.0 if str(face)[0] == "+" else -1.0
         touching = np.flatnonzero(masks["contact"])
-        after = masks["contact"] & (result.t >= (result.t[touching[0]] + window if
-                                                 touching.size else np.inf))
+        after = (masks["contact"] | masks["lift_off"]) & (
+            result.t >= (result.t[touching[0]] + window if touching.size else np.inf))
         force = np.abs(result.force[after, axis])
         if not force.size:
             out[name] = ContactForce(int(after.sum()))
@@ -366,8 +368,9 @@ class ContactForce:
 
     Attributes
     ----------
-    samples : the samples counted (in contact with the intended face, ``window`` s or more
-        after its first touch).
+    samples : the samples counted (``window`` s or more after the first touch of the
+        intended face, the reference pressing into the obstacle: in contact with that face or
+        lifted off it).
     mean, peak : N, of |F_e,n| along the face's normal over those samples; None without one.
     target_mean, target_peak : N, of the target force K_F,n max(0, ±(x_n − x_d,n)) there;
         None without a sample or without a target stiffness along n.
