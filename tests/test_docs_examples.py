@@ -8,8 +8,13 @@
   reads them) in such a folder, except the commands :data:`NOT_RUN` names, each with the reason.
 * A ``text`` block is a picture or a program's output (a layer diagram, a progress line): not
   code, not run.
-* A ``toml`` block is read by the reader of its kind: a tuning file (it has ``[base]``) by
-  ``tune.load_tuning_file``, a scenario file (``[scenario]``) by ``load_scenario_file``.
+* A ``toml`` block is read by the reader of its kind, in a fresh interpreter in such a
+  folder (on ``PYTHONPATH``): a tuning file (it has ``[base]``) by ``tune.load_tuning_file``,
+  a scenario file (``[scenario]``) by ``load_scenario_file``.
+* A ``python`` block the page introduces with a line of its file's name alone
+  (`` `my_laws.py`: ``) is that module: it is saved under that name in the folder of every
+  block of its page, as the reader saves it, so that a later block imports it or a TOML block
+  names it in ``modules``.
 
 Blocks that simulate are ``slow`` (each runs seconds to a minute); the TOML blocks, the
 extraction itself and the rules below run in the default suite. Where a block would run
@@ -32,6 +37,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
 FENCE = re.compile(r"^```(\w*)\n(.*?)^```", re.M | re.S)
+MODULE = re.compile(r"`(\w+\.py)`:\n\n\Z")
+"""The end of a page's text before a block that is a module: its file's name alone."""
 
 NOT_RUN = {
     "python3 -m venv": "makes the environment the suite runs in",
@@ -59,12 +66,13 @@ SHORTER = {
 @dataclass(frozen=True)
 class Block:
     """A fenced code block: its page (relative to the repository), its number on the page
-    (from 1), its language and its text."""
+    (from 1), its language, its text and, for a module, its file's name."""
 
     page: str
     number: int
     language: str
     text: str
+    file: str | None = None
 
     @property
     def id(self) -> str:
@@ -76,8 +84,12 @@ def blocks() -> list[Block]:
     found = []
     for page in PAGES:
         name = str(page.relative_to(ROOT))
-        for number, match in enumerate(FENCE.finditer(page.read_text()), 1):
-            found.append(Block(name, number, match.group(1), match.group(2)))
+        text = page.read_text()
+        for number, match in enumerate(FENCE.finditer(text), 1):
+            module = MODULE.search(text, 0, match.start())
+            found.append(Block(name, number, match.group(1), match.group(2),
+                               module.group(1) if module and match.group(1) == "python"
+                               else None))
     return found
 
 
@@ -92,10 +104,14 @@ def _shortened(block: Block) -> str:
     return text
 
 
-def _reader_folder(tmp_path: Path) -> Path:
-    """A folder like a clone's root for the files the examples name."""
+def _reader_folder(tmp_path: Path, page: str) -> Path:
+    """A folder like a clone's root for the files the examples name, with the modules of
+    ``page`` saved in it."""
     for name in ("studies", "urdf", "notebooks"):
         (tmp_path / name).symlink_to(ROOT / name)
+    for block in BLOCKS:
+        if block.page == page and block.file is not None:
+            (tmp_path / block.file).write_text(block.text)
     return tmp_path
 
 
@@ -163,7 +179,7 @@ def test_every_command_of_the_bash_blocks_is_run_or_says_why_not():
 @pytest.mark.parametrize("block", [b for b in BLOCKS if b.language == "python"],
                          ids=lambda b: b.id)
 def test_python_block_runs_as_a_script(block: Block, tmp_path: Path):
-    folder = _reader_folder(tmp_path)
+    folder = _reader_folder(tmp_path, block.page)
     script = folder / "example.py"
     script.write_text(_shortened(block))
     _ran([sys.executable, str(script)], folder, block.id)
@@ -173,7 +189,7 @@ def test_python_block_runs_as_a_script(block: Block, tmp_path: Path):
 @pytest.mark.parametrize("block", [b for b in BLOCKS if b.language == "bash" and any(
     not_run(c) is None for c in commands(b.text))], ids=lambda b: b.id)
 def test_bash_block_runs(block: Block, tmp_path: Path):
-    folder = _reader_folder(tmp_path)
+    folder = _reader_folder(tmp_path, block.page)
     for command in commands(_shortened(block)):
         if not_run(command) is None:
             _ran(["bash", "-c", command], folder, f"{block.id}: {command}")
@@ -182,15 +198,26 @@ def test_bash_block_runs(block: Block, tmp_path: Path):
 @pytest.mark.parametrize("block", [b for b in BLOCKS if b.language == "toml"],
                          ids=lambda b: b.id)
 def test_toml_block_is_read_by_its_reader(block: Block, tmp_path: Path):
-    from hybrid_impedance.experiments import tune
-    from hybrid_impedance.experiments.tune.scenario_file import load_scenario_file
-
-    path = tmp_path / "example.toml"
-    path.write_text(block.text)
+    folder = _reader_folder(tmp_path, block.page)
+    (folder / "example.toml").write_text(block.text)
     if re.search(r"^\[base\]", block.text, re.M):
-        file = tune.load_tuning_file(path)
-        assert file.space.names, block.id
+        check = ("from hybrid_impedance.experiments import tune\n"
+                 "assert tune.load_tuning_file('example.toml').space.names\n")
     else:
         assert re.search(r"^\[scenario\]", block.text, re.M), block.id
-        spec, scenario = load_scenario_file(path)
-        assert scenario.simulation.duration > 0
+        check = ("from hybrid_impedance.experiments.tune import load_scenario_file\n"
+                 "spec, scenario = load_scenario_file('example.toml')\n"
+                 "assert scenario.simulation.duration > 0\n")
+    env = _environment()
+    env["PYTHONPATH"] = os.pathsep.join([str(folder), *filter(None, [env.get("PYTHONPATH")])])
+    run = subprocess.run([sys.executable, "-c", check], cwd=folder, env=env,
+                         capture_output=True, text=True, timeout=300, stdin=subprocess.DEVNULL)
+    assert run.returncode == 0, f"{block.id}:\n{run.stderr[-3000:]}"
+
+
+def test_a_module_block_is_found_and_named():
+    """The how-to's law is a module its script and its tuning file use."""
+    modules = [b for b in BLOCKS if b.file is not None]
+    assert [(b.page, b.file) for b in modules] == [("docs/how-to/your-controller.md",
+                                                    "my_laws.py")]
+    assert "class TaskPD(" in modules[0].text
