@@ -227,3 +227,29 @@ def test_a_tuned_law_that_wins_the_impact_by_pressing_harder_is_infeasible():
     faces, over = constraint.values(tuned, new, np.ones(6), target)
     assert faces == 0.0 and over > 30.0                  # N above 1.2 x the target: infeasible
     assert constraint.values(constant, old, np.ones(6), target)[1] <= 0.0   # the constant law
+
+
+def test_every_vector_figure_says_what_its_entries_are_per():
+    from hybrid_impedance.experiments.sweep.records import AXES
+
+    vectors = {f.name for f in dataclasses.fields(metrics.Figures)
+               if f.name in metrics.AXES}
+    assert set(metrics.AXES.values()) <= {"joint", "task axis", "force axis"}
+    assert vectors == set(metrics.AXES) and AXES["final_q"] == "joint"
+    assert metrics.AXES["torque_applied_rms"] == metrics.AXES["torque_saturated_fraction"] == \
+        "joint"
+
+
+def test_a_records_columns_name_joints_task_axes_and_force_axes():
+    # 7 joints and a task of x, y, z: the applied torque and the saturation per joint (they
+    # were once labelled x, y, z and 0..6 like forces), the tracking per task axis
+    n = 7
+    figures = {"torque_applied_rms": [1.0] * n, "torque_saturated_fraction": [0.0] * n,
+               "tracking_rms_free": [1e-3, None, 2e-3], "peak_force": [0.0, 0.0, 5.0]}
+    row = flatten(figures, ("x", "y", "z"))
+    assert [k for k in row if k.startswith("torque_applied_rms")] == [
+        f"torque_applied_rms_j{i}" for i in range(1, n + 1)]
+    assert "torque_saturated_fraction_j7" in row and np.isnan(row["tracking_rms_free_y"])
+    assert row["peak_force_z"] == 5.0
+    with pytest.raises(ValueError, match="'gains' is a list whose entries no axis names"):
+        flatten({"gains": [1.0, 2.0]})

@@ -54,7 +54,7 @@ __all__ = ["torque_norm", "total_variation", "rms", "peak_force", "first_contact
            "peak_impact_force", "intended_contact", "impacts", "contact_phases", "contact_force",
            "free_samples", "tracking_rms_free", "theorem6_along_run", "controller_params",
            "saturated_fraction", "impact_ratio", "summary", "Figures", "Impact", "ContactForce",
-           "UNITS", "label"]
+           "AXES", "UNITS", "label"]
 
 def label(figure: str) -> str:
     """``figure`` (a :func:`summary` name, or ``name[i]`` for an entry) with its unit from
@@ -316,15 +316,18 @@ def saturated_fraction(result: SimulationResult) -> list[float]:
 
 
 # ---------------------------------------------------------------------- the records
-def _figure(unit: str | None = None, *, omitted: bool = False,
+def _figure(unit: str | None = None, *, per: str | None = None, omitted: bool = False,
             undefined_entries: bool = False) -> Any:
     """A field of :class:`Figures`: its SI ``unit`` (None: a count, fraction, flag or margin);
-    with ``omitted``, left out of :meth:`Figures.to_dict` when None (a figure the run's
-    controller does not define, rather than one that is undefined for this run); with
-    ``undefined_entries``, a vector whose entries may be undefined (NaN, None in JSON). Whether
-    a figure is a scalar, a vector (an array annotation, its dtype the entries') or a table by
-    obstacle (a ``Mapping`` annotation, its values the entries) is read from its annotation."""
-    meta: dict[str, Any] = {"omitted": omitted, "undefined_entries": undefined_entries}
+    for a vector, what its entries are ``per`` (:data:`AXES`: ``"joint"``, ``"task axis"`` or
+    ``"force axis"``); with ``omitted``, left out of :meth:`Figures.to_dict` when None (a figure
+    the run's controller does not define, rather than one that is undefined for this run);
+    with ``undefined_entries``, a vector whose entries may be undefined (NaN, None in JSON).
+    Whether a figure is a scalar, a vector (an array annotation, its dtype the entries') or a
+    table by obstacle (a ``Mapping`` annotation, its values the entries) is read from its
+    annotation."""
+    meta: dict[str, Any] = {"omitted": omitted, "undefined_entries": undefined_entries,
+                            "per": per}
     if unit is not None:
         meta["unit"] = unit
     return field(default=None, metadata=meta) if omitted else field(metadata=meta)
@@ -419,7 +422,7 @@ class Figures:
     sample_period: float = _figure("s")
     samples: int = _figure()
     duration: float = _figure("s")
-    peak_force: FloatArray = _figure("N")
+    peak_force: FloatArray = _figure("N", per="force axis")
     peak_impact_force_z: float = _figure("N")
     impact_window: float = _figure("s")
     first_contact_time_z: float | None = _figure("s")
@@ -428,25 +431,26 @@ class Figures:
     impact_stiffness_d_peak_z: float | None = _figure("N/m")
     impacts: Mapping[str, Impact] = _figure()
     contacts_on_intended_faces: bool = _figure()
-    torque_norm: FloatArray = _figure("N·m")
-    torque_tv: FloatArray = _figure("N·m")
-    torque_rms: FloatArray = _figure("N·m")
-    torque_peak: FloatArray = _figure("N·m")
-    torque_applied_rms: FloatArray = _figure("N·m")
-    torque_applied_peak: FloatArray = _figure("N·m")
-    torque_saturated_fraction: FloatArray = _figure()
+    torque_norm: FloatArray = _figure("N·m", per="joint")
+    torque_tv: FloatArray = _figure("N·m", per="joint")
+    torque_rms: FloatArray = _figure("N·m", per="joint")
+    torque_peak: FloatArray = _figure("N·m", per="joint")
+    torque_applied_rms: FloatArray = _figure("N·m", per="joint")
+    torque_applied_peak: FloatArray = _figure("N·m", per="joint")
+    torque_saturated_fraction: FloatArray = _figure(per="joint")
     torque_saturated_any: float = _figure()
     contact_time: Mapping[str, float] = _figure("s")
     lift_off_time: Mapping[str, float] = _figure("s")
     lift_offs: Mapping[str, int] = _figure()
-    tracking_rms_free: FloatArray = _figure("m", undefined_entries=True)
-    tracking_free_samples: NDArray[np.int64] = _figure()
+    tracking_rms_free: FloatArray = _figure("m", per="task axis", undefined_entries=True)
+    tracking_free_samples: NDArray[np.int64] = _figure(per="task axis")
     tracking_settle_time: float = _figure("s")
-    theorem6_min_margin_i: FloatArray | None = _figure(omitted=True)
-    theorem6_min_margin_ii: FloatArray | None = _figure(omitted=True)
-    theorem6_fraction_ii_positive: FloatArray | None = _figure(omitted=True)
-    theorem6_time_negative_i: FloatArray | None = _figure("s", omitted=True)
-    theorem6_time_negative_ii: FloatArray | None = _figure("s", omitted=True)
+    theorem6_min_margin_i: FloatArray | None = _figure(per="task axis", omitted=True)
+    theorem6_min_margin_ii: FloatArray | None = _figure(per="task axis", omitted=True)
+    theorem6_fraction_ii_positive: FloatArray | None = _figure(per="task axis",
+                                                                 omitted=True)
+    theorem6_time_negative_i: FloatArray | None = _figure("s", per="task axis", omitted=True)
+    theorem6_time_negative_ii: FloatArray | None = _figure("s", per="task axis", omitted=True)
     contact_force: Mapping[str, ContactForce] | None = _figure("N", omitted=True)
 
     def __post_init__(self) -> None:
@@ -512,6 +516,10 @@ _VECTORS, _TABLES = _kinds()
 with the type of its entries."""
 
 _FIELDS = {f.name: f for f in fields(Figures)}
+
+AXES: dict[str, str] = {name: _FIELDS[name].metadata["per"] for name in _VECTORS}
+"""What the entries of each vector of :class:`Figures` are per: ``"joint"`` (j1, j2, ...),
+``"task axis"`` (the run's task axes) or ``"force axis"`` (x, y, z of the contact force)."""
 
 UNITS: dict[str, str] = {f.name: f.metadata["unit"] for f in _FIELDS.values()
                          if "unit" in f.metadata}

@@ -34,17 +34,19 @@ import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any
 
 import pandas as pd
 
+from ...analysis import metrics
 from ...model.files import atomic_write, open_regular, write_all
 from ..compiled import COMPILED_LAW, PYTHON_LAW
 from ..scenario import Scenario
 
-__all__ = ["FINISHED", "JOINT_FIGURES", "RECORD_FIELDS", "REJECTED", "STATUSES", "TASK_FIGURES",
-           "Checkpoint", "Rejected", "append_run", "flatten", "load_checkpoint",
-           "record_problem", "scenario_hash", "write_table"]
+__all__ = ["AXES", "FINISHED", "RECORD_FIELDS", "REJECTED", "STATUSES", "Checkpoint", "Rejected",
+           "append_run", "flatten", "load_checkpoint", "record_problem", "scenario_hash",
+           "write_table"]
 
 REJECTED = "runs.rejected.jsonl"
 """File next to the checkpoint that receives its rejected lines (see the module docstring)."""
@@ -52,14 +54,11 @@ REJECTED = "runs.rejected.jsonl"
 FINISHED = frozenset({"ok", "diverged"})
 """Statuses a resumed sweep does not run again (an ``"error"`` run is retried)."""
 
-JOINT_FIGURES = frozenset({"torque_norm", "torque_tv", "torque_rms", "torque_peak", "final_q"})
-"""Figures given per joint (columns ``_j1``, ``_j2``, ...)."""
-
-TASK_FIGURES = frozenset({"tracking_rms_free", "tracking_free_samples", "theorem6_min_margin_i",
-                          "theorem6_min_margin_ii", "theorem6_fraction_ii_positive",
-                          "theorem6_time_negative_i", "theorem6_time_negative_ii"})
-"""Figures given per task axis (columns named after the run's task axes); other lists are per
-force axis (``_x``, ``_y``, ``_z``)."""
+AXES: Mapping[str, str] = MappingProxyType({**metrics.AXES, "final_q": "joint"})
+"""What each list of a record is per: the :class:`~hybrid_impedance.analysis.metrics.Figures`
+vectors as ``metrics.AXES`` declares them, and ``final_q`` (rad) per joint. Its columns are
+``_j1``, ``_j2``, ... per joint, the run's task axes per task axis, ``_x``, ``_y``, ``_z`` per
+force axis."""
 
 
 def _canonical(value: Any) -> Any:
@@ -88,9 +87,14 @@ def flatten(figures: Mapping[str, Any],
             task_axes: Sequence[str] = ("x", "y", "z")) -> dict[str, Any]:
     """Lists of per-axis or per-joint figures as one scalar column each, and tables of
     figures (such as ``impacts``) as one column per entry, ``impacts_surface_impact_speed``;
-    None (a figure that is not defined for the run) as NaN. Per-task-axis figures are labelled
-    with the run's ``task_axes`` (``x``, ..., ``rz`` or ``q1``, ...), per-joint ones ``j1``,
-    ..., and force figures ``x``, ``y``, ``z``."""
+    None (a figure that is not defined for the run) as NaN. Each list is labelled by what its
+    entries are per (:data:`AXES`): the run's ``task_axes`` (``x``, ..., ``rz`` or ``q1``,
+    ...), ``j1``, ... per joint, ``x``, ``y``, ``z`` per force axis.
+
+    Raises
+    ------
+    ValueError
+        For a list :data:`AXES` does not declare (its labels would be guessed)."""
     out: dict[str, Any] = {}
     for key, value in figures.items():
         if isinstance(value, Mapping):            # e.g. impacts: obstacle → figures
@@ -99,13 +103,12 @@ def flatten(figures: Mapping[str, Any],
         if not isinstance(value, list):
             out[key] = math.nan if value is None else value
             continue
-        n = len(value)
-        if key in JOINT_FIGURES:
-            labels = [f"j{i + 1}" for i in range(n)]
-        elif key in TASK_FIGURES:
-            labels = list(task_axes)
-        else:
-            labels = list("xyz"[:n]) if n <= 3 else [str(i) for i in range(n)]
+        per = AXES.get(key)
+        if per is None:
+            raise ValueError(f"{key!r} is a list whose entries no axis names: declare it "
+                             "per joint, task axis or force axis (metrics.AXES)")
+        labels = ([f"j{i + 1}" for i in range(len(value))] if per == "joint"
+                  else list(task_axes) if per == "task axis" else list("xyz"))
         out.update({f"{key}_{label}": math.nan if v is None else v
                     for label, v in zip(labels, value, strict=True)})
     return out
