@@ -321,6 +321,17 @@ def test_tune_and_run_reach_a_users_law_through_the_module_its_file_names(tmp_pa
     assert "constant c_2: the compiled engine (compiled law)" in page
 
 
+def test_a_scenario_file_read_with_other_arguments_keeps_its_modules(tmp_path):
+    from hybrid_impedance.experiments import tune
+
+    file = tmp_path / "scenario.toml"
+    file.write_text('[scenario]\ncatalogue = "thesis"\nmodules = ["user_laws"]\n'
+                    '[scenario.set]\n"controller" = { type = "test-user-task-pd" }\n')
+    spec, scenario = tune.load_scenario_file(file, arguments={"duration": 0.1})
+    assert spec.modules == ("user_laws",) and spec.arguments == {"duration": 0.1}
+    assert scenario.simulation.duration == 0.1 and isinstance(scenario.controller, TaskPD)
+
+
 @pytest.mark.parametrize("modules, words", [
     ('"user_laws"', r"\[scenario\]\.modules must be a list of at most 16 module names"),
     ('["no_such_module_for_a_test"]',

@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -36,7 +36,7 @@ from matplotlib.figure import Figure
 from ...analysis import metrics
 from ...model.errors import one_line
 from ...model.files import atomic_write
-from .scenario_file import ScenarioSpec, write_scenario_file
+from .scenario_file import write_scenario_file
 from .trial import run_settings
 from .tuning_file import RunSpec, TuningFile
 
@@ -98,9 +98,7 @@ def _defining_run(trial: Any) -> RunSpec:
 
 def _best_toml(study: Any, file: TuningFile, trial: Any, folder: Path) -> Path:
     run = _defining_run(trial)
-    spec = ScenarioSpec(file.base.catalogue, file.base.arguments,
-                        {**file.base.settings, **run_settings(trial.params, run)},
-                        file.base.modules)
+    spec = replace(file.base, settings={**file.base.settings, **run_settings(trial.params, run)})
     runs = trial.user_attrs["runs"]
     figures = ", ".join(f"{o.figure} = {v:.6g}" for o, v in zip(file.objectives, trial.values,
                                                                  strict=True))

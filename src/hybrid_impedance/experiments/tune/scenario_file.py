@@ -36,7 +36,7 @@ import json
 import math
 import re
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -213,7 +213,7 @@ def load_scenario_file(path: str | Path, extra: Mapping[str, Any] | None = None,
                           f"arguments, and [scenario.set]); found {sorted(data)}")
     spec = ScenarioSpec.from_table(data["scenario"], f"{path} [scenario]")
     if arguments:
-        spec = ScenarioSpec(spec.catalogue, {**spec.arguments, **arguments}, spec.settings)
+        spec = replace(spec, arguments={**spec.arguments, **arguments})
     _one_place(path, spec)
     try:
         return spec, spec.scenario(extra)

@@ -44,7 +44,7 @@ from __future__ import annotations
 import copy
 import sys
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal
 
@@ -235,8 +235,8 @@ class TuningFile:
             settings = distinct(self.base.settings, "[base.set]")
         except ParameterError as err:
             raise TuningError(str(err)) from None
-        object.__setattr__(self, "base", ScenarioSpec(self.base.catalogue, self.base.arguments, {
-            settings[k].name: v for k, v in self.base.settings.items()}, self.base.modules))
+        object.__setattr__(self, "base", replace(self.base, settings={
+            settings[k].name: v for k, v in self.base.settings.items()}))
         _one_place(self.base, self.space)
 
     @property
