@@ -418,7 +418,8 @@ class _Sub(np.ndarray):
     """An ndarray subclass: the full test reads its data as a plain array."""
 
 
-_LAYOUTS = st.sampled_from(["plain", "strided", "big-endian", "subclass", "read-only"])
+_LAYOUTS = st.sampled_from(["plain", "strided", "big-endian", "subclass", "read-only",
+                            "unaligned"])
 _MOSTLY_FINITE = st.sampled_from([0.0, 1.5, -2.0, 0.5, -0.25, 3.0, -1.0, 2.0, 0.125, np.nan,
                                   -np.inf])
 
@@ -428,7 +429,8 @@ def _loop_outputs(draw):
     """What a law may return at one step for the loop to take: the drawn outputs of
     :func:`_outputs` and, for n = 3, p = 3 and the diagnostic 'e', float64 arrays laid out as
     the C++ half cannot read straight (strided, big-endian, a subclass) or as it can (plain,
-    read-only), in a ControlOutput or a subclass of it, with a dict or another mapping."""
+    read-only, unaligned), in a ControlOutput or a subclass of it, with a dict or another
+    mapping."""
     if draw(st.booleans()):
         return draw(_outputs())
 
@@ -445,6 +447,11 @@ def _loop_outputs(draw):
             return entries.view(_Sub)
         if layout == "read-only":
             entries.flags.writeable = False
+        if layout == "unaligned":                 # native float64 at an odd address ("=d")
+            raw = np.zeros(8 * size + 1, dtype=np.uint8)
+            unaligned = np.frombuffer(raw[1:].data, dtype=np.float64)
+            unaligned[:] = entries
+            return unaligned
         return entries
 
     diagnostics = {"e": array(1)}

@@ -20,7 +20,7 @@ bool on_joint_task(const ControllerGains& gains) {
   return !std::holds_alternative<ImpedanceLawGains>(gains);
 }
 
-int arm_rows(const ControllerGains& gains, int p) { return on_joint_task(gains) ? 3 : p; }
+int arm_rows(bool joint_task, int p) { return joint_task ? 3 : p; }
 
 std::unique_ptr<Controller> make_controller(Arm& model, ControllerGains gains,
                                             SingularityRobustDamping damping, double dt) {
@@ -107,6 +107,7 @@ bool ClosedLoop::advance(int until) {
     sensors_.measure(k, q_, F_);
     put(log_.q_measured, k, sensors_.q);  // before the step: a Python law reads these rows
     put(log_.v_measured, k, sensors_.v);
+    if (log_.measured_force != nullptr) put(log_.measured_force, k, sensors_.force);
     const long r = static_cast<long>(k) * p_;
     controller_->step(sensors_.q, sensors_.v, sensors_.force, log_.ref_x + r, log_.ref_v + r,
                       log_.ref_a + r);

@@ -26,6 +26,7 @@ struct Log {
   double *q, *v, *q_measured, *v_measured, *tau, *tau_applied, *x, *force, *force_command;
   std::int8_t* contact_face;
   const double *ref_x, *ref_v, *ref_a;
+  double* measured_force = nullptr;  // steps×3, the sensed F_e (a law written in Python's)
 };
 
 // The array of `steps` rows of `size` columns that the diagnostic `name` is logged into, looked
@@ -58,7 +59,7 @@ bool on_joint_task(const ControllerGains& gains);
 
 // The rows of the end-effector terms the controller's Arms evaluate: the task's p, or 3 on the
 // joint task (p = n), as Python's JointTask keeps RobotTerms.zeros(n, 3).
-int arm_rows(const ControllerGains& gains, int p);
+int arm_rows(bool joint_task, int p);
 
 // The controller `gains` describe on the controller's `model`, stepped every `dt` seconds.
 std::unique_ptr<Controller> make_controller(Arm& model, ControllerGains gains,

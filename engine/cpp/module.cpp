@@ -399,19 +399,18 @@ struct PyClosedLoop {
     hi::ControllerFactory make;
     int arm_rows = 3;  // the end-effector terms' rows: the task's p, or the point's 3
     if (python_law) {
-      double* measured_force = rows<double>(arrays, "measured_force", S, 3);
+      log.measured_force = rows<double>(arrays, "measured_force", S, 3);
       std::optional<hi::SingularityRobustDamping> damping;
       if (task_terms) {
-        arm_rows = c.joint_task ? 3 : p;
+        arm_rows = hi::arm_rows(c.joint_task, p);
         if (!c.joint_task) damping = hi::SingularityRobustDamping{c.damping[0], c.damping[1]};
       }
-      make = [&c, n, p, measured_force, damping](hi::Arm& arm) {
-        auto law = std::make_unique<hi::PythonLaw>(c.law, n, p, measured_force);
-        if (law->terms_given()) law->task_terms(arm, damping);
-        return law;
+      make = [&c, n, p, task_terms, damping](hi::Arm& arm) {
+        return std::make_unique<hi::PythonLaw>(c.law, n, p, task_terms ? &arm : nullptr,
+                                               damping);
       };
     } else {
-      arm_rows = hi::arm_rows(*config, p);
+      arm_rows = hi::arm_rows(hi::on_joint_task(*config), p);
       make = [&](hi::Arm& arm) {
         return hi::make_controller(arm, std::move(*config),
                                    hi::SingularityRobustDamping{c.damping[0], c.damping[1]},

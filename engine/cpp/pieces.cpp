@@ -170,7 +170,7 @@ struct PyController {
     require(std::isfinite(c.control_dt) && c.control_dt > 0.0,
             "control_dt must be finite and > 0");
     hi::ControllerGains gains = hi::controller_gains(c);
-    arm = std::make_unique<hi::Arm>(c.model, c.frame, hi::arm_rows(gains, p));
+    arm = std::make_unique<hi::Arm>(c.model, c.frame, hi::arm_rows(hi::on_joint_task(gains), p));
     require(arm->nq() == c.nq && arm->nv() == c.n,
             "the model has nq = " + std::to_string(arm->nq()) + " and nv = " +
                 std::to_string(arm->nv()) + ", not the nq and n given");

@@ -2,8 +2,9 @@
 // integrator, the sensors, contact, the torque limits and the log in C++ and calls the law's
 // Python half (experiments/python_law.py's PythonLaw) once per control step, with the GIL
 // taken for the call only. That half builds the step's Measurement and Reference from
-// read-only views of the log's rows (q_measured, v_measured, the reference and the measured
-// force this class writes) and returns the user's controller's output as it is. This class
+// read-only views of the log's rows (q_measured, v_measured, measured_force, which the loop
+// writes before the step, and the reference) and returns the user's controller's output as
+// it is. This class
 // takes an output that keeps the contract plainly (plant/contract.py: a ControlOutput of
 // float64 NumPy arrays of n, p and the declared lengths, every entry finite) into τ, F_c and
 // its diagnostics, which the loop logs; any other output goes to the Python half's verdict(k,
@@ -36,12 +37,15 @@ class PythonLaw : public Controller {
  public:
   // `law`: the Python half, with reset(), step(k), verdict(k, out), diagnostics (name →
   // length), output_type, terms (name → shape; empty without a handed task), rows(k) and
-  // chunk; called with the GIL held. `measured_force_log`: steps×3, row-major.
-  PythonLaw(nanobind::handle law, long n, long p, double* measured_force_log)
+  // chunk; called with the GIL held. `model`: the controller's model, whose task terms the
+  // law is handed (null without a handed task), with the task space of `damping` on an
+  // end-effector task.
+  PythonLaw(nanobind::handle law, long n, long p, Arm* model,
+            std::optional<SingularityRobustDamping> damping)
       : reset_(law.attr("reset")), step_(law.attr("step")), verdict_(law.attr("verdict")),
         output_type_(law.attr("output_type")),
         ndarray_(nanobind::module_::import_("numpy").attr("ndarray")), n_(n), p_(p),
-        measured_force_log_(measured_force_log) {
+        model_(model) {
     out.tau = Vec::Zero(n);
     out.force_command = Vec::Zero(p);
     const auto declared = nanobind::cast<nanobind::dict>(law.attr("diagnostics"));
@@ -51,12 +55,12 @@ class PythonLaw : public Controller {
       names_.push_back(nanobind::borrow<nanobind::object>(name));
       diagnose(nanobind::cast<std::string>(name), values_[i++], nanobind::cast<long>(size));
     }
-    terms_given_ = nanobind::len(nanobind::object(law.attr("terms"))) > 0;
-    if (terms_given_) {
-      rows_ = law.attr("rows");
-      chunk_ = nanobind::cast<long>(law.attr("chunk"));
-      if (chunk_ < 1) throw std::invalid_argument("law.chunk must be >= 1");
-    }
+    if (model_ == nullptr) return;
+    rows_ = law.attr("rows");
+    chunk_ = nanobind::cast<long>(law.attr("chunk"));
+    if (chunk_ < 1) throw std::invalid_argument("law.chunk must be >= 1");
+    terms_.resize(static_cast<int>(model_->nv()), static_cast<int>(model_->p()));
+    if (damping) space_ = std::make_unique<TaskSpace>(model_->nv(), p_, *damping);
   }
 
   PythonLaw(const PythonLaw&) = delete;
@@ -70,27 +74,14 @@ class PythonLaw : public Controller {
     names_.clear();
   }
 
-  // Whether the law is handed its task's terms (Python's `terms` is not empty): then
-  // task_terms() must be called before the first step.
-  bool terms_given() const { return terms_given_; }
-
-  // Evaluate the task's terms at every measurement on `model` (the loop's controller model),
-  // with the task space of `damping` on an end-effector task.
-  void task_terms(Arm& model, std::optional<SingularityRobustDamping> damping) {
-    model_ = &model;
-    terms_.resize(static_cast<int>(model.nv()), static_cast<int>(model.p()));
-    if (damping) space_ = std::make_unique<TaskSpace>(model.nv(), p_, *damping);
-  }
-
   void reset() override {
     nanobind::gil_scoped_acquire gil;
     reset_();
     k_ = 0;
   }
 
-  void step(const Vec& q, const Vec& v, const Vec3& measured_force, const double*,
-            const double*, const double*) override {
-    Eigen::Map<Vec3>(measured_force_log_ + 3 * k_) = measured_force;
+  void step(const Vec& q, const Vec& v, const Vec3&, const double*, const double*,
+            const double*) override {
     if (model_ != nullptr) {
       if (k_ % chunk_ == 0) {
         nanobind::gil_scoped_acquire gil;
@@ -113,7 +104,13 @@ class PythonLaw : public Controller {
   }
 
  private:
-  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  // Where a chunk's rows of each term start (row-major, chunk × the term's size), in
+  // Python's names; the space's rows on an end-effector task only, μ_N's on a redundant one.
+  struct Rows {
+    double *M, *C, *J, *dJ, *G, *xdot, *x, *R;
+    double *space_J = nullptr, *Jinv_T = nullptr, *M_T = nullptr, *C_T = nullptr,
+           *G_T = nullptr, *coupling = nullptr, *scalars = nullptr;
+  };
 
   // Whether the ControlOutput `o` keeps the contract plainly (every array a NumPy array of
   // its exact type, 1-D, native float64, of its size, and with `finite` every entry finite;
@@ -139,6 +136,12 @@ class PythonLaw : public Controller {
     return true;
   }
 
+  // A native float64 buffer: NumPy's format "d", or "=d" for an array that is not aligned.
+  static bool native_double(const Py_buffer& view) {
+    return view.itemsize == 8 && view.format != nullptr &&
+           (std::strcmp(view.format, "d") == 0 || std::strcmp(view.format, "=d") == 0);
+  }
+
   bool take_array(PyObject* a, Vec& to, bool finite) const {
     if (Py_TYPE(a) != reinterpret_cast<PyTypeObject*>(ndarray_.ptr())) return false;
     Py_buffer view;
@@ -147,8 +150,7 @@ class PythonLaw : public Controller {
       return false;
     }
     const long size = to.size();
-    bool ok = view.ndim == 1 && view.shape[0] == size && view.itemsize == 8 &&
-              view.format != nullptr && std::strcmp(view.format, "d") == 0;
+    bool ok = view.ndim == 1 && view.shape[0] == size && native_double(view);
     const char* at = static_cast<const char*>(view.buf);
     for (long i = 0; ok && i < size; ++i) {
       double x;
@@ -160,80 +162,86 @@ class PythonLaw : public Controller {
     return ok;
   }
 
-  // The rows the Python half allocated for the next chunk of steps: name → C-contiguous
-  // float64 array of chunk × the term's size, held here until the next chunk.
+  // Row 0 of `name` in the chunk the Python half allocated: a C-contiguous float64 array of
+  // chunk × `size` entries (the chunk's dict holds it).
+  double* chunk_row(const nanobind::dict& given, const char* name, long size) const {
+    if (!given.contains(name))
+      throw std::invalid_argument(std::string("rows(k) gave no array '") + name + "'");
+    Py_buffer view;
+    if (PyObject_GetBuffer(given[name].ptr(), &view,
+                           PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE) != 0)
+      throw nanobind::python_error();
+    const bool ok = native_double(view) && view.ndim >= 1 && view.shape[0] == chunk_ &&
+                    view.len == 8 * chunk_ * size;
+    double* data = static_cast<double*>(view.buf);
+    PyBuffer_Release(&view);
+    if (!ok)
+      throw std::invalid_argument(std::string("rows(k)['") + name +
+                                  "'] must be a C-contiguous float64 array of " +
+                                  std::to_string(chunk_) + " rows of " + std::to_string(size) +
+                                  " entries");
+    return data;
+  }
+
+  // The rows the Python half allocated for the next chunk of steps, held here until the next.
   void retarget(nanobind::object chunk_rows) {
     const auto given = nanobind::cast<nanobind::dict>(chunk_rows);
     const long n = n_, rows = terms_.J.rows(), p = p_;
-    const std::vector<std::pair<const char*, long>> sizes = {
-        {"terms.M", n * n}, {"terms.C", n * n},  {"terms.J", rows * n}, {"terms.dJ", rows * n},
-        {"terms.G", n},     {"terms.xdot", rows}, {"terms.x", 3},        {"terms.R", 9},
-        {"space.J", p * n}, {"space.Jinv_T", p * n}, {"space.M_T", p * p},
-        {"space.C_T", p * p}, {"space.G_T", p}, {"space.coupling", p}, {"space.scalars", 2}};
-    at_.clear();
-    for (const auto& [name, size] : sizes) {
-      if (!space_ && name[0] == 's') break;  // the space's rows: an end-effector task only
-      if (!given.contains(name))
-        throw std::invalid_argument(std::string("rows(k) gave no array '") + name + "'");
-      Py_buffer view;
-      if (PyObject_GetBuffer(given[name].ptr(), &view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT |
-                                                           PyBUF_WRITABLE) != 0)
-        throw nanobind::python_error();
-      const bool ok = view.itemsize == 8 && view.format != nullptr &&
-                      std::strcmp(view.format, "d") == 0 && view.ndim >= 1 &&
-                      view.shape[0] == chunk_ && view.len == 8 * chunk_ * size;
-      double* data = static_cast<double*>(view.buf);
-      PyBuffer_Release(&view);  // the array itself is held by chunk_rows_
-      if (!ok)
-        throw std::invalid_argument(std::string("rows(k)['") + name +
-                                    "'] must be a C-contiguous float64 array of " +
-                                    std::to_string(chunk_) + " rows of " +
-                                    std::to_string(size) + " entries");
-      at_.push_back(data);
+    at_ = Rows{chunk_row(given, "terms.M", n * n),     chunk_row(given, "terms.C", n * n),
+               chunk_row(given, "terms.J", rows * n),  chunk_row(given, "terms.dJ", rows * n),
+               chunk_row(given, "terms.G", n),         chunk_row(given, "terms.xdot", rows),
+               chunk_row(given, "terms.x", 3),         chunk_row(given, "terms.R", 9)};
+    if (space_) {
+      at_.space_J = chunk_row(given, "space.J", p * n);
+      at_.Jinv_T = chunk_row(given, "space.Jinv_T", p * n);
+      at_.M_T = chunk_row(given, "space.M_T", p * p);
+      at_.C_T = chunk_row(given, "space.C_T", p * p);
+      at_.G_T = chunk_row(given, "space.G_T", p);
+      at_.scalars = chunk_row(given, "space.scalars", 2);
+      if (space_->redundant) at_.coupling = chunk_row(given, "space.coupling", p);
     }
     chunk_rows_ = std::move(chunk_rows);
   }
 
-  static void write(double* to, const Mat& m) {
-    Eigen::Map<RowMajor>(to, m.rows(), m.cols()) = m;
+  template <typename Matrix>
+  static void write(double* to, const Eigen::MatrixBase<Matrix>& m) {
+    Eigen::Map<Eigen::Matrix<double, Matrix::RowsAtCompileTime, Matrix::ColsAtCompileTime,
+                              Eigen::RowMajor>>(to, m.rows(), m.cols()) = m;
   }
 
-  // The task's terms at (q, v) into row i of the chunk (the order of retarget's sizes).
+  // The task's terms at (q, v) into row i of the chunk.
   void evaluate(const Vec& q, const Vec& v, long i) {
     model_->evaluate(q, v, terms_);
     const long n = n_, rows = terms_.J.rows(), p = p_;
-    write(at_[0] + i * n * n, terms_.M);
-    write(at_[1] + i * n * n, terms_.C);
-    write(at_[2] + i * rows * n, terms_.J);
-    write(at_[3] + i * rows * n, terms_.dJ);
-    Eigen::Map<Vec>(at_[4] + i * n, n) = terms_.G;
-    Eigen::Map<Vec>(at_[5] + i * rows, rows) = terms_.xdot;
-    Eigen::Map<Vec3>(at_[6] + i * 3) = terms_.x;
-    write(at_[7] + i * 9, terms_.R);
+    write(at_.M + i * n * n, terms_.M);
+    write(at_.C + i * n * n, terms_.C);
+    write(at_.J + i * rows * n, terms_.J);
+    write(at_.dJ + i * rows * n, terms_.dJ);
+    Eigen::Map<Vec>(at_.G + i * n, n) = terms_.G;
+    Eigen::Map<Vec>(at_.xdot + i * rows, rows) = terms_.xdot;
+    Eigen::Map<Vec3>(at_.x + i * 3) = terms_.x;
+    write(at_.R + i * 9, terms_.R);
     if (!space_) return;
     TaskSpace& s = *space_;
     s.update(terms_, v);
-    write(at_[8] + i * p * n, terms_.J);
-    write(at_[9] + i * p * n, s.Jinv_T);
-    write(at_[10] + i * p * p, s.M_T);
-    write(at_[11] + i * p * p, s.C_T);
-    Eigen::Map<Vec>(at_[12] + i * p, p) = s.G_T;
-    Eigen::Map<Vec>(at_[13] + i * p, p) = s.coupling;
-    at_[14][2 * i] = s.sigma_min;
-    at_[14][2 * i + 1] = s.damping;
+    write(at_.space_J + i * p * n, terms_.J);
+    write(at_.Jinv_T + i * p * n, s.Jinv_T);
+    write(at_.M_T + i * p * p, s.M_T);
+    write(at_.C_T + i * p * p, s.C_T);
+    Eigen::Map<Vec>(at_.G_T + i * p, p) = s.G_T;
+    if (at_.coupling != nullptr) Eigen::Map<Vec>(at_.coupling + i * p, p) = s.coupling;
+    at_.scalars[2 * i] = s.sigma_min;
+    at_.scalars[2 * i + 1] = s.damping;
   }
 
   nanobind::object reset_, step_, verdict_, output_type_, ndarray_, rows_, chunk_rows_;
   std::vector<nanobind::object> names_;  // the declared diagnostics' names, as Python's str
   std::vector<Vec> values_;              // their values, logged by the loop
-  bool terms_given_ = false;
-  long chunk_ = 1;
-  Arm* model_ = nullptr;
-  std::vector<double*> at_;  // this chunk's rows, in retarget's order
+  long n_, p_, k_ = 0, chunk_ = 1;
+  Arm* model_;  // null: no handed task
+  Rows at_{};   // this chunk's rows
   Terms terms_;
   std::unique_ptr<TaskSpace> space_;
-  long n_, p_, k_ = 0;
-  double* measured_force_log_;
 };
 
 }  // namespace hi

@@ -78,17 +78,22 @@ class PythonLaw:
         qm, vm, fm, rx, rv, ra = (_read_only(a) for a in (
             run.series["q_measured"], run.series["v_measured"], arrays["measured_force"],
             arrays["ref_x"], arrays["ref_v"], arrays["ref_a"]))
-        measured: list[Any] = [None, None, 0]   # the step's q and v, as the law sees them; k
         self.terms: dict[str, tuple[int, ...]] = {}
         self.rows: Callable[[int], dict[str, np.ndarray]] | None = None
-        if self.task is not None:
+
+        if self.task is None:
+            def step(k: int) -> Any:
+                return call(k, Measurement(t[k], qm[k], vm[k], fm[k]),
+                            Reference(rx[k], rv[k], ra[k]))
+        else:
+            measured: list[Any] = [None, None, 0]   # the step's q and v, as the law sees them; k
             self.terms, self.rows = _hand_terms(self.task, measured, self.chunk)
 
-        def step(k: int) -> Any:
-            q = measured[0] = qm[k]
-            v = measured[1] = vm[k]
-            measured[2] = k
-            return call(k, Measurement(t[k], q, v, fm[k]), Reference(rx[k], rv[k], ra[k]))
+            def step(k: int) -> Any:
+                q = measured[0] = qm[k]
+                v = measured[1] = vm[k]
+                measured[2] = k
+                return call(k, Measurement(t[k], q, v, fm[k]), Reference(rx[k], rv[k], ra[k]))
 
         def judged(k: int, out: Any) -> ControlOutput:
             return judge(k, t[k], out)
@@ -124,24 +129,29 @@ def _hand_terms(task: EndEffectorTask | JointTask, measured: list[Any], chunk: i
     shapes: dict[str, tuple[int, ...]] = {
         "terms.M": (n, n), "terms.C": (n, n), "terms.J": (rows, n), "terms.dJ": (rows, n),
         "terms.G": (n,), "terms.xdot": (rows,), "terms.x": (3,), "terms.R": (3, 3)}
+    joint_names = tuple(shapes)
+    space_names: tuple[str, ...] = ()
     if isinstance(task, EndEffectorTask):
         shapes.update({"space.J": (p, n), "space.Jinv_T": (p, n), "space.M_T": (p, p),
-                       "space.C_T": (p, p), "space.G_T": (p,), "space.coupling": (p,),
-                       "space.scalars": (2,)})
-    current: list[tuple[np.ndarray, ...]] = [()]      # this chunk's rows, in `shapes` order
+                       "space.C_T": (p, p), "space.G_T": (p,), "space.scalars": (2,)})
+        space_names = tuple(shapes)[len(joint_names):]
+        if task.space.redundant:                      # μ_N: zero on a square task, not handed
+            shapes["space.coupling"] = (p,)
+    current: list[Any] = [(), (), None]    # this chunk's rows: joint, space, μ_N (or None)
 
     def allocate(k: int) -> dict[str, np.ndarray]:
         chunk_rows = {name: np.empty((chunk, *shape)) for name, shape in shapes.items()}
-        current[0] = tuple(chunk_rows.values())
+        current[:] = (tuple(chunk_rows[name] for name in joint_names),
+                      tuple(chunk_rows[name] for name in space_names),
+                      chunk_rows.get("space.coupling"))
         return chunk_rows
 
     python_update, terms = task.update, task.terms
 
-    def joint_terms(i: int) -> tuple[np.ndarray, ...]:
-        M, C, J, dJ, G, xdot, x, R, *space_rows = current[0]
+    def joint_terms(i: int) -> None:
+        M, C, J, dJ, G, xdot, x, R = current[0]
         terms.M, terms.C, terms.J, terms.dJ = M[i], C[i], J[i], dJ[i]
         terms.G, terms.xdot, terms.x, terms.rotation = G[i], xdot[i], x[i], R[i]
-        return tuple(space_rows)
 
     if isinstance(task, JointTask):
         def joint_update(q: np.ndarray, v: np.ndarray) -> None:
@@ -153,17 +163,19 @@ def _hand_terms(task: EndEffectorTask | JointTask, measured: list[Any], chunk: i
 
         task.update = joint_update  # type: ignore[method-assign]
         return shapes, allocate
-    space, redundant = task.space, task.space.redundant
+    space = task.space
 
     def task_update(q: np.ndarray, v: np.ndarray) -> None:
         if q is not measured[0] or v is not measured[1]:
             return python_update(q, v)
         i = measured[2] % chunk
-        J, Jinv_T, M_T, C_T, G_T, coupling, scalars = joint_terms(i)
+        joint_terms(i)
+        J, Jinv_T, M_T, C_T, G_T, scalars = current[1]
         space.J, space.Jinv_T, space.M_T, space.C_T, space.G_T = J[i], Jinv_T[i], M_T[i], \
             C_T[i], G_T[i]
         space.sigma_min, space.damping = scalars[i].tolist()
-        if redundant:
+        coupling = current[2]
+        if coupling is not None:
             space.coupling = coupling[i]
         return None
 
