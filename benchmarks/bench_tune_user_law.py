@@ -4,7 +4,7 @@
 in Python, called from C++), each as ``hybrid-impedance tune`` runs it, wall-clock from the
 command to its last output file, printed side by side in one run.
 
-    python benchmarks/bench_tune_user_law.py                 # 200 trials, 2 workers, both
+    python benchmarks/bench_tune_user_law.py                 # 200 trials, a worker per core, both
     python benchmarks/bench_tune_user_law.py --trials 20 --engines compiled
 """
 

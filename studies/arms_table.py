@@ -89,7 +89,10 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robots", default=None, help="comma-separated (default: every arm)")
     args = parser.parse_args()
-    print(table(None if args.robots is None else args.robots.split(",")))
+    from hybrid_impedance.model.robot import cached_loads
+
+    with cached_loads():                  # each arm parsed once for its four laws
+        print(table(None if args.robots is None else args.robots.split(",")))
 
 
 if __name__ == "__main__":

@@ -24,6 +24,7 @@ from typing import Any
 from ..analysis import metrics
 from ..analysis.metrics import Figures
 from ..model.errors import ParameterError
+from ..model.robot import cached_loads
 from ..model.serialization import check_bounds, read_value
 from ..plant.simulation import ProgressCallback, SimulationDiverged, SimulationResult
 from . import scenarios
@@ -132,18 +133,19 @@ def run_scenarios(scenarios: Mapping[str, Scenario], engine: str = "python", *,
     chosen = {name: choose(scenario, (engines or {}).get(name, engine))
               for name, scenario in scenarios.items()}
     runs: dict[str, Run] = {}
-    for name, scenario in scenarios.items():
-        watch = None if progress is None else progress(name)
-        diverged = None
-        try:
-            result = execute(scenario, *chosen[name], watch, None, memory_limit)
-        except SimulationDiverged as err:
-            result, diverged = err.result, Divergence(err.time, err.reason)
-        run = Run(name, scenario, result, metrics.summary(result, params=scenario.controller),
-                  diverged)
-        runs[name] = run
-        if report is not None:
-            report(run)
+    with cached_loads():                       # the scenarios' robots built once each
+        for name, scenario in scenarios.items():
+            watch = None if progress is None else progress(name)
+            diverged = None
+            try:
+                result = execute(scenario, *chosen[name], watch, None, memory_limit)
+            except SimulationDiverged as err:
+                result, diverged = err.result, Divergence(err.time, err.reason)
+            run = Run(name, scenario, result,
+                      metrics.summary(result, params=scenario.controller), diverged)
+            runs[name] = run
+            if report is not None:
+                report(run)
     return Comparison(runs)
 
 
@@ -381,8 +383,10 @@ def wall_pair(robot: str | None = None, duration: float | None = None,
         return scenarios.wall(variable_c2=variable, contact_aware=aware, pose=pose,
                               **options, **frame)
 
-    return PairSpec({"variable": scenario(True, contact_aware), "constant": scenario(False)},
-                    scenario(True) if contact_aware else None,
-                    {**options, "pose": pose,
-                     **({"contact_aware": True} if contact_aware else {})},
-                    task_axes=True)
+    with cached_loads():                       # each wall() loads the arm: once for all
+        return PairSpec({"variable": scenario(True, contact_aware),
+                         "constant": scenario(False)},
+                        scenario(True) if contact_aware else None,
+                        {**options, "pose": pose,
+                         **({"contact_aware": True} if contact_aware else {})},
+                        task_axes=True)

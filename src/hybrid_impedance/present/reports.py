@@ -46,7 +46,7 @@ from ..experiments.run_service import (
 from ..experiments.seed_figures import SEED_FIGURES
 from ..model.errors import HybridImpedanceError
 from ..model.files import writable_folder
-from ..model.robot import Robot
+from ..model.robot import Robot, cached_loads
 from ..plant.result import atomic_write
 from ..plant.simulation import ProgressCallback
 from . import plots
@@ -124,9 +124,10 @@ def _run(spec: PairSpec, out: str | Path, labels: Mapping[str, str],
     if write_replay:            # the replay's mesh budget, before the runs
         from .viz.scene import check_triangles
 
-        for scenario in spec.all().values():
-            check_triangles(Robot.load(scenario.robot, scenario.ee_frame,
-                                       scenario.locked_joints))
+        arms = {(s.robot, s.ee_frame, s.locked_joints) for s in spec.scenarios.values()}
+        with cached_loads():    # the runs then build each arm from the same load
+            for robot, ee_frame, locked_joints in arms:
+                check_triangles(Robot.load(robot, ee_frame, locked_joints))
     watch = None if progress is None else lambda kind: progress(labels.get(kind, kind))
     return run_pair(spec, engine, progress=watch, memory_limit=memory_limit,
                     report=_end_line), folder
