@@ -18,7 +18,7 @@ from typing import Any
 from ..model.errors import ParameterError
 from ..model.serialization import from_dict
 
-__all__ = ["ObstacleInfo", "RunInfo"]
+__all__ = ["ObstacleInfo", "RunInfo", "ran_on"]
 
 
 @dataclass(frozen=True)
@@ -101,6 +101,12 @@ _ENTRIES = ("engine", "engine_note", "engine_path", "control_dt", "physics_dt", 
 
 _BOX = ("intended_face", "center", "half_extents")
 """The entries of a scenario's obstacle that are fields of :class:`ObstacleInfo`."""
+
+
+def ran_on(engine: str, path: str | None) -> str:
+    """What ran a run, in one phrase: its ``engine`` and, where the compiled engine recorded
+    it, how it ran the controller (``RunInfo.engine_path``): ``"compiled (python law)"``."""
+    return f"{engine} ({path})" if path else engine
 
 
 def _get(table: Any, key: str) -> Any:

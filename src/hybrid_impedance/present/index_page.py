@@ -12,6 +12,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 from ..plant.result import SimulationResult, atomic_write
+from ..plant.run_info import ran_on
 
 __all__ = ["engine_lines", "write_index"]
 
@@ -29,9 +30,9 @@ def engine_lines(results: Mapping[str, SimulationResult]) -> list[str]:
     lines = []
     for label, result in results.items():
         info = result.info
-        path = f" ({info.engine_path})" if info.engine_path else ""
         note = f"; {info.engine_note}" if info.engine_note else ""
-        lines.append(f"{label}: the {info.engine or 'unknown'} engine{path}{note}")
+        engine = f"the {info.engine or 'unknown'} engine"
+        lines.append(f"{label}: {ran_on(engine, info.engine_path)}{note}")
     return lines
 
 

@@ -21,6 +21,7 @@ from matplotlib.figure import Figure
 
 from ..experiments.sweep.study_file import Study
 from ..model.files import atomic_write
+from ..plant.run_info import ran_on
 
 __all__ = ["SEEDS", "Panel", "aggregate", "axis_label", "engines_line", "format_summary", "panels",
            "plot", "summary", "unit", "write_report"]
@@ -93,11 +94,9 @@ def summary(study: Study, table: pd.DataFrame) -> pd.DataFrame:
 
 def engines_line(table: pd.DataFrame) -> str:
     """What ran the sweep's points, e.g. ``ran on: compiled (python law) 12 points``: each
-    point's engine and, where its record says it, how the compiled engine ran the controller
-    (a record of an earlier version may not say)."""
-    paths = table["engine_path"] if "engine_path" in table else pd.Series([None] * len(table))
-    ran = [f"{engine} ({path})" if isinstance(path, str) else str(engine)
-           for engine, path in zip(table["engine"], paths, strict=True)]
+    point's engine and how the compiled engine ran the controller (:func:`ran_on`)."""
+    ran = [ran_on(engine, path if isinstance(path, str) else None)
+           for engine, path in zip(table["engine"], table["engine_path"], strict=True)]
     counts = pd.Series(ran, dtype=object).value_counts(sort=False).sort_index()
     return "ran on: " + ", ".join(f"{name} {n} point{'s' if n != 1 else ''}"
                                   for name, n in counts.items())

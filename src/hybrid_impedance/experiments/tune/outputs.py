@@ -36,6 +36,7 @@ from matplotlib.figure import Figure
 from ...analysis import metrics
 from ...model.errors import one_line
 from ...model.files import atomic_write
+from ...plant.run_info import ran_on
 from .scenario_file import write_scenario_file
 from .trial import run_settings
 from .tuning_file import RunSpec, TuningFile
@@ -240,11 +241,8 @@ def engines_of(trial: Any) -> str:
     """What ran the runs of ``trial`` (a frozen Optuna trial), e.g. ``compiled (python law)``:
     each run's engine and, where the run recorded it, how the compiled engine ran the
     controller; "" for a trial without runs."""
-    ran = set()
-    for run in trial.user_attrs.get("runs", []):
-        path = run.get("engine_path")
-        ran.add(f"{run['engine']} ({path})" if path else str(run["engine"]))
-    return ", ".join(sorted(ran))
+    return ", ".join(sorted({ran_on(run["engine"], run.get("engine_path"))
+                             for run in trial.user_attrs.get("runs", [])}))
 
 
 def write_trials_csv(study: Any, file: TuningFile, folder: Path) -> Path:
