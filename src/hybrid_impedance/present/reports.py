@@ -53,8 +53,8 @@ from . import plots
 from .index_page import engine_lines, write_index
 from .text import columns, end_progress_line, fmt, progress_line
 
-__all__ = ["PairDiverged", "PairReport", "run_file", "run_thesis", "run_wall", "table_of",
-           "thesis_table", "wall_table", "write_pair"]
+__all__ = ["PairDiverged", "PairReport", "run_file", "run_thesis", "run_wall", "thesis_table",
+           "wall_table", "write_pair"]
 
 Progresses = Callable[[str], ProgressCallback | None]
 """Makes the progress callback of a run from its label."""
@@ -68,6 +68,7 @@ class PairReport:
     ----------
     pair : the runs (with their scenarios) and the figures (:class:`~hybrid_impedance.
         experiments.run_service.Pair`); a diverged run up to its last finite sample.
+    table : the text table of the figures (``index.html``'s, as ``run`` prints it).
     files : every file written.
     notes : figures skipped, and why.
     labels : the name of each kind's run in the plots, the replay and, unless
@@ -76,6 +77,7 @@ class PairReport:
     """
 
     pair: Pair
+    table: str
     files: list[Path]
     notes: list[str]
     labels: dict[str, str] = field(default_factory=dict)
@@ -185,7 +187,7 @@ def write_pair(pair: Pair, out: Path, table: str, labels: Mapping[str, str],
         warnings.append(f"the literal variable run diverged {pair.divergences[LITERAL]}")
     files.append(write_index(out, title or ", ".join(named), table, files, warnings,
                              engine_lines(named)))
-    report = PairReport(pair, files, notes, {**names, LITERAL: "literal variable"})
+    report = PairReport(pair, table, files, notes, {**names, LITERAL: "literal variable"})
     if pair.divergences:
         raise PairDiverged(report, out)
     return report
@@ -319,15 +321,6 @@ def run_file(spec: PairSpec, name: str, out: str | Path, progress: Progresses | 
                                                      "constant": "constant"},
                         write_plots, write_replay, f"{name} against constant c_2", memory_limit)
     return report, text
-
-
-def table_of(report: PairReport, scenario: str) -> str:
-    """The text table of a pair's report (of ``run thesis``, or the wall's table otherwise),
-    e.g. of a pair that diverged."""
-    if scenario == "thesis":
-        return thesis_table(report.figures)
-    return wall_table(report.figures, _axes(report.pair), report.labels["variable"]
-                      if scenario.endswith(".toml") else None)
 
 
 def _title(spec: PairSpec) -> str:

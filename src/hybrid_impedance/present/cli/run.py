@@ -164,7 +164,7 @@ def run(args: argparse.Namespace) -> int:
         check_robot(args.robot or catalogue_default("wall", "robot"))
         if args.tuned:
             return _run_tuned(args)
-    from ..reports import PairDiverged, Progress, run_thesis, run_wall, table_of
+    from ..reports import PairDiverged, Progress, run_thesis, run_wall
 
     try:
         if args.scenario == "thesis":
@@ -178,7 +178,7 @@ def run(args: argparse.Namespace) -> int:
                                      Progress, args.memory_limit, args.engine,
                                      args.contact_aware, not args.no_plots, not args.no_replay)
     except PairDiverged as err:
-        print(table_of(err.report, args.scenario))
+        print(err.report.table)
         raise
     print(table)
     for note in report.notes:
@@ -247,14 +247,14 @@ def _run_pair(args: argparse.Namespace, scenario: Any, constant: Any, name: str,
     ``variable.npz`` and ``constant.npz``, the runs labelled ``name`` and "constant c_2" in
     the plots, the replay and ``index.html`` (with the table printed here)."""
     from ...experiments.run_service import PairSpec
-    from ..reports import PairDiverged, Progress, run_file, table_of
+    from ..reports import PairDiverged, Progress, run_file
 
     pair = PairSpec({"variable": scenario, "constant": scenario.replace(controller=constant)})
     try:
         report, table = run_file(pair, name, args.out, Progress, args.memory_limit,
                                  args.engine, not args.no_plots, not args.no_replay)
     except PairDiverged as err:
-        print(table_of(err.report, source))
+        print(err.report.table)
         raise
     print(table)
     for note in report.notes:
