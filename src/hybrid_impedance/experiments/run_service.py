@@ -345,20 +345,14 @@ def run_pair(spec: PairSpec, engine: str = "python", *,
         if spec.task_axes else None))
 
 
-def _options(function: Callable[..., Scenario], given: Mapping[str, Any]) -> dict[str, Any]:
-    """``given`` with the catalogue ``function``'s default for every option that is None: the
-    one place the defaults are written."""
-    return {name: scenarios.default(function, name) if value is None else value
-            for name, value in given.items()}
-
-
 def thesis_pair(duration: float | None = None, blend: float | None = None,
                 seed: int | None = None, contact_aware: bool = False) -> PairSpec:
     """The thesis pair (:func:`~hybrid_impedance.experiments.scenarios.thesis`, whose
     defaults every option left None takes): the variable (or, with ``contact_aware``, the
     contact-aware) and the constant c_2, and for a contact-aware pair the literal variable
     law."""
-    options = _options(scenarios.thesis, {"duration": duration, "blend": blend, "seed": seed})
+    options = scenarios.defaults(scenarios.thesis,
+                                 {"duration": duration, "blend": blend, "seed": seed})
 
     def scenario(variable: bool, aware: bool = False) -> Scenario:
         return scenarios.thesis(variable, contact_aware=aware, **options)
@@ -375,9 +369,10 @@ def wall_pair(robot: str | None = None, duration: float | None = None,
               pose: bool = False, contact_aware: bool = False) -> PairSpec:
     """The wall pair (:func:`~hybrid_impedance.experiments.scenarios.wall`, whose defaults
     every option left None takes), as :func:`thesis_pair`."""
-    options = _options(scenarios.wall, {"robot": robot, "duration": duration, "seed": seed,
-                                        "payload": payload})
-    frame = _options(scenarios.wall, {"ee_frame": ee_frame, "locked_joints": locked_joints})
+    options = scenarios.defaults(scenarios.wall, {"robot": robot, "duration": duration,
+                                                  "seed": seed, "payload": payload})
+    frame = scenarios.defaults(scenarios.wall,
+                               {"ee_frame": ee_frame, "locked_joints": locked_joints})
 
     def scenario(variable: bool, aware: bool = False) -> Scenario:
         return scenarios.wall(variable_c2=variable, contact_aware=aware, pose=pose,

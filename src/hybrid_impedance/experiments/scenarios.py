@@ -28,7 +28,7 @@ serialization.strict_arguments`): ``thesis(contact_aware="false")`` is a one-lin
 from __future__ import annotations
 
 import inspect
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -53,8 +53,8 @@ from .trajectory import CosineTrajectory, thesis_reference
 from .wall_survey import check_wall_survey
 
 __all__ = ["THESIS_IMPEDANCE", "SEED_FIGURES", "approach_surfaces", "contact_aware_options",
-           "elbow_branch", "thesis", "thesis_controller", "thesis_obstacles", "wall",
-           "working_configuration"]
+           "default", "defaults", "elbow_branch", "thesis", "thesis_controller",
+           "thesis_obstacles", "wall", "working_configuration"]
 
 
 THESIS_IMPEDANCE = Impedance(inertia=0.2, damping=(10.0, 16.0, 8.0), stiffness=(120.0, 320.0, 80.0))
@@ -156,6 +156,13 @@ def default(scenario: Callable[..., Any], option: str) -> Any:
     :func:`wall`): its signature is the one place each default is written, and the command
     line and the run service read it here."""
     return inspect.signature(scenario).parameters[option].default
+
+
+def defaults(scenario: Callable[..., Any], given: Mapping[str, Any]) -> dict[str, Any]:
+    """``given`` (option → value) with the :func:`default` of ``scenario`` for every option
+    that is None."""
+    return {option: default(scenario, option) if value is None else value
+            for option, value in given.items()}
 
 
 def elbow_branch(q: FloatArray) -> str:

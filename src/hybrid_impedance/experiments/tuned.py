@@ -15,7 +15,7 @@ from pathlib import Path
 
 from ..model.errors import ParameterError, TuningError
 from .scenario import Scenario
-from .scenarios import default, wall
+from .scenarios import defaults, wall
 from .tune.scenario_file import load_scenario_file
 
 __all__ = ["TUNED_DIR", "tuned_arms", "tuned_file", "tuned_wall"]
@@ -62,9 +62,8 @@ def tuned_wall(robot: str, *, duration: float | None = None, seed: int | None = 
         settings only, or values the reader refuses.
     """
     path = tuned_file(robot)
-    given = {"duration": duration, "seed": seed, "payload": payload}
-    spec, scenario = load_scenario_file(path, arguments={
-        name: default(wall, name) if value is None else value for name, value in given.items()})
+    spec, scenario = load_scenario_file(path, arguments=defaults(
+        wall, {"duration": duration, "seed": seed, "payload": payload}))
     foreign = [key for key in spec.settings if not key.startswith("controller.")]
     if (spec.catalogue, spec.arguments.get("robot"), spec.arguments.get("contact_aware")) != (
             "wall", path.stem, True) or foreign:

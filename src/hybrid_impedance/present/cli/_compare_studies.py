@@ -17,7 +17,7 @@ from matplotlib.figure import Figure
 from ...experiments import compare, tables
 from ...experiments.run_service import Comparison, Run, run_scenarios
 from ...experiments.scenario import Scenario
-from ...experiments.scenarios import default
+from ...experiments.scenarios import defaults
 from ...experiments.seed_figures import SEED_FIGURES, SEED_TABLE_3_2
 from ...model.serialization import to_jsonable
 from .. import plots
@@ -38,11 +38,6 @@ def _report(outcome: Run) -> None:
 def _run(scenarios: Mapping[str, Scenario], engine: str | None) -> Comparison:
     """Run a study's scenarios (on Python unless ``--engine`` says), a status line each."""
     return run_scenarios(scenarios, engine or "python", report=_report)
-
-
-def _given(value: Any, study: Any, option: str) -> Any:
-    """A flag's value, or the study function's default of ``option`` where it was not given."""
-    return default(study, option) if value is None else value
 
 
 def _cell(value: Any, scale: float = 1.0, digits: int = 3) -> str:
@@ -136,7 +131,7 @@ def _contact_text(rows: list[dict[str, Any]]) -> str:
 
 
 def _run_joint_space(args: argparse.Namespace) -> tuple[str, list[Path]]:
-    duration = _given(args.duration, compare.joint_space_study, "duration")
+    duration = defaults(compare.joint_space_study, {"duration": args.duration})["duration"]
     outcomes = _run(compare.joint_space_study(duration, args.seed), args.engine)
     rows = tables.joint_space_table(outcomes, compare.JOINT_SPACE_SETTLE)
     about = {"study": "joint-space", "duration": duration, "seed": args.seed,
@@ -148,8 +143,8 @@ def _run_joint_space(args: argparse.Namespace) -> tuple[str, list[Path]]:
 
 
 def _run_contact(args: argparse.Namespace) -> tuple[str, list[Path]]:
-    duration = _given(args.duration, compare.contact_study, "duration")
-    blend = _given(args.blend, compare.contact_study, "blend")
+    duration, blend = defaults(compare.contact_study, {"duration": args.duration,
+                                                       "blend": args.blend}).values()
     outcomes = _run(compare.contact_study(blend, duration, args.seed), args.engine)
     rows = tables.contact_table(outcomes)
     about = {"study": "contact", "duration": duration, "blend": blend,
@@ -194,8 +189,8 @@ def _engine_text(rows: list[dict[str, Any]]) -> str:
 
 
 def _run_engines(args: argparse.Namespace) -> tuple[str, list[Path]]:
-    duration = _given(args.duration, compare.engine_study, "duration")
-    blend = _given(args.blend, compare.engine_study, "blend")
+    duration, blend = defaults(compare.engine_study, {"duration": args.duration,
+                                                      "blend": args.blend}).values()
     scenarios, engines = compare.engine_study(blend, duration, args.seed)
     outcomes = run_scenarios(scenarios, engines=engines, report=_report)
     rows = tables.engine_table(outcomes)
