@@ -213,30 +213,42 @@ def _run_tuned(args: argparse.Namespace) -> int:
             raise ParameterError(f"{flag} does not apply with --tuned: the tuned settings are "
                                  "the contact-aware law on the arm's default 3-D wall "
                                  "scenario; drop one of them")
-    from ...experiments.scenarios import wall
     from ...experiments.tuned import tuned_file, tuned_wall
+    from ...model.robot import cached_loads
 
     robot = args.robot or catalogue_default("wall", "robot")
     path = tuned_file(robot)
-    scenario = tuned_wall(robot, duration=args.duration, seed=args.seed, payload=args.payload)
-    constant = wall(robot, variable_c2=False).controller
+    given = {"duration": args.duration, "seed": args.seed, "payload": args.payload}
+    with cached_loads():                   # the arm parsed once for the two scenarios
+        scenario = tuned_wall(robot, **given)
+        constant = _constant_law("wall", {"robot": robot, **{
+            name: value for name, value in given.items() if value is not None}})
     return _run_pair(args, scenario, constant, f"tuned {robot}", str(path))
+
+
+def _constant_law(catalogue: str, arguments: dict[str, Any]) -> Any:
+    """The constant c_2 law of the ``catalogue`` scenario with ``arguments`` (its gains, the
+    thesis's scaled to the arm), the law a scenario file's or a tuned run is set against."""
+    from ...experiments.sweep.study_file import NAMED_SCENARIOS
+    from ...model.serialization import checked_call
+
+    return checked_call(NAMED_SCENARIOS[catalogue],
+                        {**arguments, "variable_c2": False, "contact_aware": False},
+                        "[scenario]").controller
 
 
 def _run_file(args: argparse.Namespace) -> int:
     """``run FILE.toml``: the file's scenario (the "variable" run; ``--duration`` and
     ``--seed`` override the file's) against its catalogue's constant c_2 with the thesis gains
     (:func:`_run_pair`)."""
-    from ...experiments.sweep.study_file import NAMED_SCENARIOS
     from ...experiments.tune.scenario_file import load_scenario_file
-    from ...model.serialization import checked_call
+    from ...model.robot import cached_loads
 
     overrides = {name: value for name, value in (("duration", args.duration),
                                                  ("seed", args.seed)) if value is not None}
-    spec, scenario = load_scenario_file(args.scenario, overrides)
-    constant = checked_call(NAMED_SCENARIOS[spec.catalogue],
-                            {**spec.arguments, "variable_c2": False, "contact_aware": False},
-                            "[scenario]").controller
+    with cached_loads():                   # the arm parsed once for the two scenarios
+        spec, scenario = load_scenario_file(args.scenario, overrides)
+        constant = _constant_law(spec.catalogue, dict(spec.arguments))
     return _run_pair(args, scenario, constant, Path(args.scenario).name, args.scenario)
 
 
