@@ -14,23 +14,16 @@ from typing import Any
 import numpy as np
 
 from ..analysis import metrics
-from ..plant.contact import FACE_NAMES
-from ..plant.result import SimulationResult
 from .run_service import Run
 from .scenarios import elbow_branch
 from .sweep.records import flatten
 
-__all__ = ["COMPARISON_PERIOD", "INTENDED_FACES", "joint_space_table", "contact_table",
-           "engine_table", "faces_ok", "lift_offs"]
+__all__ = ["COMPARISON_PERIOD", "joint_space_table", "contact_table", "engine_table",
+           "lift_offs"]
 
 COMPARISON_PERIOD = 0.01
 """A second sample period (s) at which the joint-space table also reports ‖u‖ and TV (every
 10th control sample), to set next to the seed's Table 3.2, whose sample period is not stated."""
-
-INTENDED_FACES = {"surface": FACE_NAMES.index("+z"), "wall": FACE_NAMES.index("+x")}
-"""The face of each thesis obstacle the arm must touch (docs/method.md §9: no contact from
-behind)."""
-
 
 def joint_space_table(outcomes: Mapping[str, Run], settle: float,
                       comparison_period: float = COMPARISON_PERIOD) -> list[dict[str, Any]]:
@@ -62,13 +55,6 @@ def joint_space_table(outcomes: Mapping[str, Run], settle: float,
     return rows
 
 
-def faces_ok(result: SimulationResult) -> bool:
-    """Whether every contact with a thesis obstacle was on its intended face."""
-    names = [ob.name for ob in result.info.obstacles]
-    return all(set(np.unique(result.contact_face[:, i]).tolist()) <= {-1, INTENDED_FACES[name]}
-               for i, name in enumerate(names) if name in INTENDED_FACES)
-
-
 def contact_table(outcomes: Mapping[str, Run], steady_window: float = 2.0,
                   impact_window: float = 0.5) -> list[dict[str, Any]]:
     """One row per controller.
@@ -98,7 +84,8 @@ def contact_table(outcomes: Mapping[str, Run], steady_window: float = 2.0,
         for key, values in (("torque_norm", f.torque_norm), ("torque_tv", f.torque_tv),
                             ("torque_rms", f.torque_rms), ("torque_peak", f.torque_peak)):
             row.update({f"{key}_j{j + 1}": float(v) for j, v in enumerate(values)})
-        row.update(elbow_branch=elbow_branch(r.q[-1]), contact_faces_ok=faces_ok(r),
+        row.update(elbow_branch=elbow_branch(r.q[-1]),
+                   contact_faces_ok=f.contacts_on_intended_faces,
                    sample_period=r.sample_period, steady_window=steady_window)
         rows.append(row)
     return rows
@@ -140,6 +127,7 @@ def engine_table(outcomes: Mapping[str, Run],
             if {f"{plant}-variable", f"{plant}-constant"} <= set(figures) else None,
             "surface_lift_offs": lift_offs(r.force, 2),
             **{f"steady_force_{a}": float(steady[i]) for i, a in enumerate("xyz")},
-            "elbow_branch": elbow_branch(r.q[-1]), "contact_faces_ok": faces_ok(r),
+            "elbow_branch": elbow_branch(r.q[-1]),
+            "contact_faces_ok": figures[name].contacts_on_intended_faces,
             "wall_time_s": r.info.wall_time_s})
     return rows
