@@ -71,10 +71,26 @@ def voila(folder: Path, horizon: float = 1.0) -> Iterator[str]:
         cwd=folder, env=env, stdout=subprocess.DEVNULL, stderr=open(folder / "voila.log", "w"),
         start_new_session=True)
     try:
-        _wait_for_http(f"http://127.0.0.1:{port}/", process, 120.0)
+        _wait_for_port(port, process, 120.0)    # a GET of the page would run the notebook
         yield f"http://127.0.0.1:{port}/"
     finally:
         _stop(process)
+
+
+def _wait_for_port(port: int, process: subprocess.Popen, timeout: float) -> None:
+    """Wait until the server listens on 127.0.0.1:``port``, without asking it for a page: each
+    GET of Voilà's page starts a kernel and runs the notebook, and a probe that gave up on a
+    slow one (a loaded machine) left that kernel running beside the browser's."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if process.poll() is not None:
+            raise RuntimeError(f"the server exited with {process.returncode}")
+        try:
+            with socket.create_connection(("127.0.0.1", port), timeout=5):
+                return
+        except OSError:
+            time.sleep(0.5)
+    raise TimeoutError(f"nothing listened on 127.0.0.1:{port} within {timeout:g} s")
 
 
 class Browser:
@@ -183,7 +199,13 @@ def drive(folder: Path, screenshot: Path | None = None) -> dict[str, Any]:
     with voila(folder) as url:
         browser = Browser(url, Path(tempfile.mkdtemp(dir=folder)))
         try:
-            browser.wait_for(f"{FIRST_PLOT} && {EXPLORED_LINE}", 600.0)
+            try:
+                browser.wait_for(f"{FIRST_PLOT} && {EXPLORED_LINE}", 600.0)
+            except TimeoutError as err:             # say what the page and the server showed
+                page = browser.evaluate("document.body ? document.body.innerText : ''")
+                log = (folder / "voila.log").read_text(errors="replace")
+                raise TimeoutError(f"{err}; the page shows: {str(page)[-1500:]!r}; "
+                                   f"voila.log ends: {log[-1500:]!r}") from None
             box = browser.evaluate(f"JSON.parse(JSON.stringify({FIRST_PLOT}"
                                    ".getBoundingClientRect()))")
             before_points = browser.evaluate(EXPLORED_LINE)
