@@ -192,20 +192,46 @@ def changed_pixels(before: bytes, after: bytes, box: dict[str, float]) -> int:
     return int(np.count_nonzero(np.abs(region(before) - region(after)).sum(axis=2) > 30))
 
 
+MODEL_NOT_FOUND = "Error displaying widget: model not found"
+"""What the page shows in place of a panel whose widget state its front end did not get from
+the kernel. Seen in .ci/run with the other marked tests loading both cores (both panels of
+one page; the kernel had run every cell and was idle, and the page never recovered), never
+with the machine otherwise quiet; Voilà's front end is known to fail so intermittently
+(voila-dashboards/voila#1483). Loading the page again runs the notebook in a new kernel."""
+
+LOADS = 3
+"""Page loads :func:`drive` allows for :data:`MODEL_NOT_FOUND`."""
+
+
+def _load_panels(browser: Browser, folder: Path) -> int:
+    """Wait until the page draws the first panel's plot, loading it again (up to
+    :data:`LOADS` loads in all) where it shows :data:`MODEL_NOT_FOUND`; returns the loads."""
+    failed = f"document.body && document.body.innerText.includes({json.dumps(MODEL_NOT_FOUND)})"
+    for load in range(1, LOADS + 1):
+        try:
+            drawn = browser.wait_for(f"({FIRST_PLOT} && {EXPLORED_LINE}) || ({failed} && '!')",
+                                     600.0)
+        except TimeoutError as err:                 # say what the page and the server showed
+            page = browser.evaluate("document.body ? document.body.innerText : ''")
+            log = (folder / "voila.log").read_text(errors="replace")
+            raise TimeoutError(f"{err}; the page shows: {str(page)[-1500:]!r}; "
+                               f"voila.log ends: {log[-1500:]!r}") from None
+        if drawn != "!":
+            return load
+        browser.call("Page.reload", ignoreCache=True)
+        browser.wait_for(f"!({failed})", 120.0)      # the new load's document, not the old
+    raise AssertionError(f"the page showed {MODEL_NOT_FOUND!r} on each of {LOADS} loads")
+
+
 def drive(folder: Path, screenshot: Path | None = None) -> dict[str, Any]:
     """Serve notebook 07, load it, drag the first slider (the surface's stiffness) 30 px right
     and report what changed: the explored line's points before and after, the pixels changed
-    in the plot, the slider's readout before and after, and every URL the page requested."""
+    in the plot, the slider's readout before and after, every URL the page requested and the
+    page loads it took (:func:`_load_panels`)."""
     with voila(folder) as url:
         browser = Browser(url, Path(tempfile.mkdtemp(dir=folder)))
         try:
-            try:
-                browser.wait_for(f"{FIRST_PLOT} && {EXPLORED_LINE}", 600.0)
-            except TimeoutError as err:             # say what the page and the server showed
-                page = browser.evaluate("document.body ? document.body.innerText : ''")
-                log = (folder / "voila.log").read_text(errors="replace")
-                raise TimeoutError(f"{err}; the page shows: {str(page)[-1500:]!r}; "
-                                   f"voila.log ends: {log[-1500:]!r}") from None
+            loads = _load_panels(browser, folder)
             box = browser.evaluate(f"JSON.parse(JSON.stringify({FIRST_PLOT}"
                                    ".getBoundingClientRect()))")
             before_points = browser.evaluate(EXPLORED_LINE)
@@ -225,7 +251,8 @@ def drive(folder: Path, screenshot: Path | None = None) -> dict[str, Any]:
             return {"points": (before_points, browser.evaluate(EXPLORED_LINE)),
                     "readout": (before_readout, browser.evaluate(readout)),
                     "changed_pixels": changed_pixels(before, after, box),
-                    "box": box, "requests": list(browser.requests), "url": url}
+                    "box": box, "requests": list(browser.requests), "url": url,
+                    "loads": loads}
         finally:
             browser.close()
 
