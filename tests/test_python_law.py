@@ -513,6 +513,7 @@ def test_what_the_loop_takes_in_cpp_is_what_the_python_engines_check_lets_throug
 
 _INTERRUPTED = """\
 import os, signal, sys, threading, time
+signal.signal(signal.SIGINT, signal.default_int_handler)  # as a terminal leaves it, not as `cmd &`
 sys.path.insert(0, {tests!r})
 from user_laws import TaskPD
 from hybrid_impedance.experiments import scenarios

@@ -29,8 +29,11 @@ from hybrid_impedance.model.errors import FolderInUseError
 from hybrid_impedance.present.cli import main
 
 SRC = Path(__file__).resolve().parents[1] / "src"
-CLI = [sys.executable, "-c", "from hybrid_impedance.present.cli import main; "
-       "raise SystemExit(main())", "sweep"]
+# SIGINT as a terminal leaves it: a process started in the background by a script (`cmd &`)
+# inherits it ignored, and the CLI, rightly, keeps it so
+CLI = [sys.executable, "-c", "import signal; "
+       "signal.signal(signal.SIGINT, signal.default_int_handler); "
+       "from hybrid_impedance.present.cli import main; raise SystemExit(main())", "sweep"]
 LONG = 60.0
 """Simulated seconds of a point that is still running when the test stops the sweep."""
 
