@@ -146,7 +146,8 @@ def _hand_terms(task: EndEffectorTask | JointTask, measured: list[Any], chunk: i
                       chunk_rows.get("space.coupling"))
         return chunk_rows
 
-    python_update, terms = task.update, task.terms
+    # the class's own update (a task handed to an earlier run keeps that run's wrapper)
+    python_update, terms = type(task).update.__get__(task), task.terms
 
     def joint_terms(i: int) -> None:
         M, C, J, dJ, G, xdot, x, R = current[0]
