@@ -67,6 +67,19 @@ def test_dotted_names_and_aliases_rebuild_the_frozen_scenario(base):
         scenario_hash(set_parameters(base, {"payload_mass": 1.0}))
 
 
+def test_a_field_below_a_table_given_without_it_starts_from_its_default(base):
+    """``task = {type = ...}`` leaves ``damping`` to its default; ``task.damping.threshold``
+    after it sets that default's threshold (it was a KeyError)."""
+    task = set_parameters(base, {"task": {"type": "ee-position"},
+                                 "task.damping.threshold": 0.05}).task
+    assert (task.damping.threshold, task.damping.max_damping) == (0.05, 0.001)
+    assert set_parameters(base, {"task": {"type": "ee-position"}}).task == base.task
+    with pytest.raises(ParameterError, match=r"^cannot set 'obstacles\[0\]\.stiffness': "
+                       r"obstacles\[0\] gives no 'stiffness', which has no default; give it in "
+                       r"'obstacles\[0\]'$"):
+        set_parameters(base, {"obstacles": [{"name": "x"}], "obstacles[0].stiffness": 1.0})
+
+
 @pytest.mark.parametrize("parameters, named", [
     ({"controller.eta": 1.0}, "controller.eta"),
     ({"obstacles[2].stiffness": 1e4}, "obstacles[2].stiffness"),

@@ -286,9 +286,10 @@ def _assign(node: Any, hint: Any, path: tuple[str | int, ...], depth: int, value
         if node is None:
             raise ParameterError(f"cannot set {name!r}: {here} is None in the base scenario; "
                                  f"set {here!r} as a whole")
+        assert cls is not None
         out = dict(node)
-        out[token] = _assign(node[token], field_hints(cls)[token], path, depth + 1, value,
-                             name)
+        current = node[token] if token in node else _default(cls, token, name, here)
+        out[token] = _assign(current, field_hints(cls)[token], path, depth + 1, value, name)
         return out
     if not isinstance(node, list) or token >= len(node):
         size = f"has {len(node)} entries" if isinstance(node, list) else "is not a list"
@@ -296,6 +297,18 @@ def _assign(node: Any, hint: Any, path: tuple[str | int, ...], depth: int, value
     entries = list(node)
     entries[token] = _assign(node[token], _element(hint, token), path, depth + 1, value, name)
     return entries
+
+
+def _default(cls: type, token: str, name: str, here: str) -> Any:
+    """The data of field ``token``'s default in a table ``here`` that leaves it out (a table
+    set as a whole before ``name``, e.g. ``controller = {type = ...}``)."""
+    declared = next(f for f in dataclasses.fields(cls) if f.name == token)
+    if declared.default is not dataclasses.MISSING:
+        return to_jsonable(declared.default)
+    if declared.default_factory is not dataclasses.MISSING:
+        return to_jsonable(declared.default_factory())
+    raise ParameterError(f"cannot set {name!r}: {here} gives no {token!r}, which has no default; "
+                         f"give it in {here!r}")
 
 
 def _plain(value: Any) -> Any:
