@@ -318,6 +318,20 @@ def test_the_saved_settings_are_a_scenario_file(panel, tmp_path):
     panel.set("obstacles[0].stiffness", 10_000.0)
 
 
+def test_the_saved_file_names_the_modules_of_the_explored_file(tmp_path):
+    """A file whose law is a user's class (``modules``) saves as a file that imports it."""
+    explored = tmp_path / "mine.toml"
+    explored.write_text('[scenario]\ncatalogue = "thesis"\nmodules = ["user_laws"]\n'
+                        'duration = 0.5\n[scenario.set]\n'
+                        '"controller" = { type = "test-user-task-pd" }\n')
+    session = Session(explored, ["controller.stiffness"], compare=None)
+    path = session.save(tmp_path / "saved.toml", {"controller.stiffness": 300.0})
+    assert 'modules = ["user_laws"]' in path.read_text()
+    spec, scenario = load_scenario_file(path)
+    assert spec.modules == ("user_laws",) and spec.arguments == {"duration": 0.5}
+    assert scenario.controller.stiffness == 300.0
+
+
 def test_a_scenario_object_cannot_be_saved_as_a_file(tmp_path):
     session = Session(THESIS, ["payload_mass"], compare=None)
     with pytest.raises(ParameterError, match="a scenario file is a catalogue call with "

@@ -172,8 +172,8 @@ class Session:
             raise ParameterError(f"a scenario file ends in .toml, got {str(path)!r}")
         if path.exists():
             raise ParameterError(f"{path} exists; give another name (nothing is overwritten)")
-        spec = ScenarioSpec(self.spec.catalogue, self.spec.arguments,
-                            {**self.spec.settings, **self.changes(values)})
+        spec = dataclasses.replace(self.spec, settings={**self.spec.settings,
+                                                        **self.changes(values)})
         write_scenario_file(path, spec, "written by hybrid_impedance.explore; run it with\n"
                             f"hybrid-impedance run {path.name}")
         try:
