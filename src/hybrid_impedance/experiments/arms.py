@@ -24,6 +24,7 @@ import numpy as np
 
 from ..analysis.metrics import Figures, summary
 from ..model.errors import HybridImpedanceError, one_line
+from ..model.robot import cached_loads
 from ..plant.simulation import SimulationDiverged
 from .scenarios import wall
 from .wall_survey import WALL_ARMS_FILE, Verdict, check_wall_survey, surveying, wall_arms
@@ -45,7 +46,7 @@ def wall_fit(name: str, pose: bool, engine: str = "auto") -> Verdict:
     """Whether the default wall scenario of arm ``name`` (6-D task with ``pose``) fits (see the
     module): None, or the reason it does not, found building it or running it for 5 s with
     each c_2 law on ``engine`` ("auto": the compiled engine where installed)."""
-    with surveying():
+    with surveying(), cached_loads():               # the arm parsed once for both laws
         for variable in (True, False):
             law = "variable" if variable else "constant"
             try:
