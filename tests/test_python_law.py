@@ -569,3 +569,12 @@ def test_a_sweep_of_a_users_law_runs_it_on_the_compiled_loop_as_python_does():
     assert columns
     np.testing.assert_allclose(fast[columns].to_numpy(float), slow[columns].to_numpy(float),
                                rtol=1e-12, atol=1e-12)
+
+
+def test_compares_status_lines_say_how_the_compiled_engine_ran_each_law(tmp_path, capsys):
+    from hybrid_impedance.present.cli import main
+
+    assert main(["compare", "contact", "--engine", "compiled", "--duration", "0.05", "--out",
+                 str(tmp_path)]) == 0
+    lines = [line for line in capsys.readouterr().err.splitlines() if "s wall, " in line]
+    assert len(lines) == 4 and all(line.endswith("compiled (compiled law))") for line in lines)

@@ -20,6 +20,7 @@ from ...experiments.scenario import Scenario
 from ...experiments.scenarios import defaults
 from ...experiments.seed_figures import SEED_FIGURES, SEED_TABLE_3_2
 from ...model.serialization import to_jsonable
+from ...plant.run_info import ran_on
 from .. import plots
 from ..text import columns
 from ..viz import Replay
@@ -30,7 +31,7 @@ __all__ = ["STUDIES"]
 def _report(outcome: Run) -> None:
     info = outcome.result.info
     wall = float("nan") if info.wall_time_s is None else info.wall_time_s
-    engine = info.engine or "python"
+    engine = ran_on(info.engine or "python", info.engine_path)
     print(f"  {outcome.name:<20} {outcome.status}  ({wall:.1f} s wall, {engine})",
           file=sys.stderr)
 
