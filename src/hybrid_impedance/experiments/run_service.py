@@ -177,21 +177,9 @@ class PairFigures:
     elbow_branch: Mapping[str, str] | None = None
     task_axes: Mapping[str, tuple[str, ...]] | None = None
 
-    def of(self, kind: str) -> Figures:
-        """The figures of ``kind`` ("variable", "constant" or :data:`LITERAL`)."""
-        figures = {"variable": self.variable, "constant": self.constant,
-                   LITERAL: self.literal_variable}.get(kind)
-        if figures is None:
-            raise ParameterError(f"the pair has no {kind!r} run; it has {self.kinds()}")
-        return figures
-
-    def kinds(self) -> list[str]:
-        """The runs with figures: the pair, and the literal law's where it ran."""
-        return [*PAIR, *([LITERAL] if self.literal_variable is not None else [])]
-
     def to_dict(self) -> dict[str, Any]:
         """The JSON data of ``metrics.json``."""
-        out: dict[str, Any] = {kind: {**self.of(kind).to_dict(), **self._entries(kind)}
+        out: dict[str, Any] = {kind: {**getattr(self, kind).to_dict(), **self._entries(kind)}
                                for kind in PAIR}
         out["impact_ratio_z"] = self.impact_ratio_z
         if self.diverged:
