@@ -16,7 +16,6 @@ code, the benchmark); :attr:`Panel.timings` tell where the last redraw's time we
 from __future__ import annotations
 
 import html
-import json
 import math
 import threading
 import time
@@ -34,6 +33,7 @@ except ImportError as err:                  # an optional extra
 
 from ...experiments import engines
 from ...experiments.scenario import Scenario
+from ...experiments.sweep.records import scenario_hash
 from ...model.errors import HybridImpedanceError, ParameterError
 from ...model.robot import cached_loads
 from ...plant.result import SimulationResult
@@ -277,7 +277,7 @@ class Panel:
         """Run the scenarios in parallel (the compiled engine releases the GIL); a diverged
         run's samples up to then are kept and its message is the redraw's error."""
         mark = time.perf_counter()
-        keys = {role: json.dumps(s.to_dict(), sort_keys=True)
+        keys = {role: scenario_hash(s)
                 for role, s in scenarios.items() if s is not None}
         futures = {role: self._pool.submit(_run_cached, scenarios[role], self.engine)
                    for role, key in keys.items() if key not in self._recent}
