@@ -432,3 +432,17 @@ def test_the_viewer_replays_each_change_in_a_local_meshcat_server():
     finally:
         made.close()
     assert made._viewer.process.poll() is not None          # the server is stopped
+
+
+def test_the_table_has_no_damping_along_z_for_a_task_without_z():
+    """On the joint task ``damping_d`` is per joint: its third column is q3's, not z's."""
+    from engine_helpers import on_joints
+
+    from hybrid_impedance.present.explore.figures import figures
+
+    scenario = on_joints(scenarios.thesis(duration=0.05), "absmc-pid")
+    result = scenario.run(engine="python")
+    assert result.task_axes == ("q1", "q2", "q3") and result.diagnostics["damping_d"].shape[1] == 3
+    assert figures(result, scenario.controller).damping_z is None
+    wall = scenarios.thesis(duration=0.05)
+    assert figures(wall.run(engine="python"), wall.controller).damping_z is not None

@@ -23,14 +23,13 @@ import numpy as np
 from ...analysis import metrics
 from ...control.base import ControllerParams
 from ...plant.result import SimulationResult
-from ..plots import thin
+from ..plots import AXIS, thin
 
 __all__ = ["POINTS", "Figures", "ForceTrackingPlot", "figures", "nice_ticks", "table_html"]
 
 POINTS = 400
 """Points drawn per line at most."""
 
-AXES = "xyz"
 COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c")
 """The colour of task or world axis 0, 1, 2 (Matplotlib's first three)."""
 FAINT = 0.28
@@ -50,7 +49,8 @@ class Figures:
     lift_off_time : time off an obstacle's intended face after touching it, s, per obstacle
         (the bounces: less damping, more of it).
     damping_z : the mean impedance damping B_d along z that the law realised over the run,
-        N·s/m (the ``damping_d`` diagnostic; None for a law that does not log it).
+        N·s/m (the ``damping_d`` diagnostic; None for a law that does not log it or a task
+        without a z axis).
     tracking_rms_free : the free-motion tracking RMS per task axis, m or rad (None on an axis
         without free motion).
     torque_rms : the RMS torque of each joint, N·m.
@@ -69,15 +69,15 @@ def figures(result: SimulationResult, params: ControllerParams | None = None) ->
     """The table's figures of ``result`` (the one place that reads the metrics' summary);
     ``params`` are the in-process scenario's controller parameters."""
     summary = metrics.summary(result, params=params)
-    damping = result.diagnostics.get("damping_d")
+    damping, axes = result.diagnostics.get("damping_d"), result.task_axes
     return Figures(
         peak_impact_force_z=summary.peak_impact_force_z,
         peak_impact_force={name: entry.peak_impact_force
                            for name, entry in summary.impacts.items()},
         first_contact_time_z=summary.first_contact_time_z,
         lift_off_time=dict(summary.lift_off_time),
-        damping_z=None if damping is None or damping.shape[1] < 3 or not len(damping)
-        else float(np.mean(damping[:, 2])),
+        damping_z=None if damping is None or "z" not in axes or not len(damping)
+        else float(np.mean(damping[:, axes.index("z")])),
         tracking_rms_free=[None if np.isnan(v) else float(v) for v in summary.tracking_rms_free],
         torque_rms=[float(v) for v in summary.torque_rms])
 
@@ -234,7 +234,7 @@ class ForceTrackingPlot:
 
     def _legend(self, labels: Mapping[str, str]) -> str:
         """One line at the top right: the axes' colours and the runs' line styles."""
-        colours = " ".join(f"<tspan fill='{COLOURS[i]}'>{AXES[i]}</tspan>" for i in range(3))
+        colours = " ".join(f"<tspan fill='{COLOURS[i]}'>{AXIS[i]}</tspan>" for i in range(3))
         runs = "".join(f" · {html.escape(labels[role])} {kind}" for role, kind in (
             ("explored", "solid"), ("comparison", "dashed")) if role in labels)
         return (f"<text x='{self.width - self.RIGHT}' y='12' text-anchor='end' "
