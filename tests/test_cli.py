@@ -228,6 +228,35 @@ def test_a_diverged_run_writes_what_it_has_and_says_so(tmp_path, capsys, monkeyp
     assert 'iframe src="replay.html"' in (out / "index.html").read_text()
 
 
+def test_a_contact_aware_pairs_diverged_literal_run_is_named_so(tmp_path, capsys, monkeypatch):
+    import dataclasses
+    import functools
+
+    from hybrid_impedance.experiments import scenarios
+
+    thesis = scenarios.thesis
+
+    @functools.wraps(thesis)
+    def fragile(variable_c2: bool = True, **options):
+        """The thesis scenario whose literal variable run (not contact-aware) diverges."""
+        scenario = thesis(variable_c2, **options)
+        if not variable_c2 or options.get("contact_aware"):
+            return scenario
+        return scenario.replace(simulation=dataclasses.replace(scenario.simulation,
+                                                               max_joint_speed=0.5))
+
+    monkeypatch.setattr(scenarios, "thesis", fragile)
+    out = tmp_path / "fragile"
+    assert main(["run", "thesis", "--contact-aware", "--duration", "0.3", "--out", str(out),
+                 "--no-plots", "--no-replay"]) == 1
+    err = capsys.readouterr().err
+    line = next(x for x in err.splitlines() if x.startswith("hybrid-impedance run: error:"))
+    assert line.startswith("hybrid-impedance run: error: the literal variable run diverged at "
+                           "t = ")
+    assert list(json.loads((out / "metrics.json").read_text())["diverged"]) == ["literal_variable"]
+    assert "the literal variable run diverged at t = " in (out / "index.html").read_text()
+
+
 def test_outputs_follow_the_umask_and_the_index_ties_them_together(tmp_path, capsys):
     old = os.umask(0o022)
     try:

@@ -108,7 +108,7 @@ class PairDiverged(HybridImpedanceError, RuntimeError):
 def _labels(contact_aware: bool) -> dict[str, str]:
     """The run names of a pair: the contact-aware law is "contact-aware", not "variable"."""
     return {"variable": "contact-aware" if contact_aware else "variable", "constant": "constant",
-            LITERAL: "literal"}
+            LITERAL: "literal variable"}
 
 
 def _end_line(run: Run) -> None:
@@ -158,12 +158,12 @@ def write_pair(pair: Pair, out: Path, table: str, labels: Mapping[str, str],
         finite sample; marked in the plots, the replay and ``metrics.json``).
     """
     names = {kind: labels.get(kind, kind) for kind in PAIR}
+    every = {**names, LITERAL: labels.get(LITERAL, "literal variable")}
     stem = names | dict(stems or {})
     runs = pair.runs
     files = [runs[kind].result.save(out / f"{stem[kind]}.npz") for kind in PAIR]
     named = {names[kind]: runs[kind].result for kind in PAIR}
-    marks = {names[kind]: f"diverged {why}" for kind, why in pair.divergences.items()
-             if kind in names}
+    marks = {names[kind]: runs[kind].status for kind in pair.divergences if kind in names}
     notes: list[str] = []
     if write_plots:
         saved = plots.save_all(named, out, runs["variable"].scenario.obstacles, diverged=marks)
@@ -182,12 +182,10 @@ def write_pair(pair: Pair, out: Path, table: str, labels: Mapping[str, str],
     with atomic_write(out / "metrics.json") as handle:
         handle.write((json.dumps(pair.figures.to_dict(), indent=2) + "\n").encode())
     files.append(out / "metrics.json")
-    warnings = [f"the {label} run {why}" for label, why in marks.items()]
-    if LITERAL in pair.divergences:
-        warnings.append(f"the literal variable run diverged {pair.divergences[LITERAL]}")
+    warnings = [f"the {every[kind]} run {runs[kind].status}" for kind in pair.divergences]
     files.append(write_index(out, title or ", ".join(named), table, files, warnings,
                              engine_lines(named)))
-    report = PairReport(pair, table, files, notes, {**names, LITERAL: "literal variable"})
+    report = PairReport(pair, table, files, notes, every)
     if pair.divergences:
         raise PairDiverged(report, out)
     return report
