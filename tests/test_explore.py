@@ -382,6 +382,7 @@ def test_a_run_of_a_scenario_seen_recently_is_shown_again_without_running():
         assert made.set("controller.c2_bar[2]", 30.0).reused == []
         back = made.set("controller.c2_bar[2]", 20.0)
         assert back.reused == ["explored", "comparison"] and back.figures == eta.figures
+        assert back.figures["explored"] is eta.figures["explored"]         # not measured again
     finally:
         made.close()
 

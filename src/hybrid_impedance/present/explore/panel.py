@@ -10,7 +10,8 @@ viewer. A refused value or a run that diverges shows its one-line message in the
 status line and leaves the last good run on show; the panel keeps working.
 
 :meth:`Panel.set` sets a value from code and waits for the redraw (tests, notebooks driven by
-code, the benchmark); :attr:`Panel.timings` tell where the last redraw's time went.
+code, the benchmark) and returns its :class:`Redraw`, whose ``timings`` tell where its
+time went.
 """
 
 from __future__ import annotations
@@ -81,6 +82,15 @@ class Redraw:
     reused: list[str] = field(default_factory=list)
 
 
+@dataclass
+class _Ran:
+    """A run the panel made, with the table's figures once computed (a run shown again from
+    :attr:`Panel._recent` is not measured again)."""
+
+    result: SimulationResult
+    figures: Figures | None = None
+
+
 def _run_cached(scenario: Scenario, engine: str) -> SimulationResult:
     """``scenario`` run on ``engine``, its robot built once per process
     (:func:`~hybrid_impedance.model.robot.cached_loads`: parsing and checking the URDF, twice
@@ -149,8 +159,9 @@ class Panel:
             self._start_viewer()
         self._results: dict[str, SimulationResult] = {}
         """The runs of the last good redraw (drawn faintly after the next change)."""
-        self._recent: dict[str, SimulationResult] = {}
-        """The last :data:`RECENT` finished runs, by their scenario (its JSON)."""
+        self._recent: dict[str, _Ran] = {}
+        """The last :data:`RECENT` finished runs, by their scenario
+        (:func:`~hybrid_impedance.experiments.sweep.records.scenario_hash`)."""
         self._good: Redraw | None = None
         self._lock = threading.Lock()
         self.redraws = 0
@@ -241,23 +252,26 @@ class Panel:
         values, full = request
         redraw = Redraw(values)
         start = time.perf_counter()
+        runs: dict[str, _Ran] = {}
         try:
             main, other = self.session.scenarios(values, full)
             redraw.timings["build"] = time.perf_counter() - start
             redraw.duration = main.simulation.duration
-            results = self._run({"explored": main, "comparison": other}, redraw)
+            scenarios = {role: scenario for role, scenario in (("explored", main),
+                         ("comparison", other)) if scenario is not None}
+            runs = self._run(scenarios, redraw)
         except HybridImpedanceError as err:
             redraw.error = str(err)
-            results = {}
-        if redraw.error is not None and not results:
+        if redraw.error is not None and not runs:
             self._publish(redraw, None)
             return
         mark = time.perf_counter()
-        ran = {"explored": main, "comparison": other}
-        redraw.figures = {role: figures(r, scenario.controller)
-                          for role, r in results.items()
-                          if (scenario := ran[role]) is not None}
+        for role, ran in runs.items():
+            if ran.figures is None:
+                ran.figures = figures(ran.result, scenarios[role].controller)
+            redraw.figures[role] = ran.figures
         redraw.timings["metrics"] = time.perf_counter() - mark
+        results = {role: ran.result for role, ran in runs.items()}
         mark = time.perf_counter()
         if redraw.error is None and self._good is not None:
             self.previous = self._good
@@ -273,32 +287,32 @@ class Panel:
             self._show_motion(results)
             redraw.timings["viewer"] = time.perf_counter() - mark
 
-    def _run(self, scenarios: Mapping[str, Any], redraw: Redraw) -> dict[str, SimulationResult]:
-        """Run the scenarios in parallel (the compiled engine releases the GIL); a diverged
-        run's samples up to then are kept and its message is the redraw's error."""
+    def _run(self, scenarios: Mapping[str, Scenario], redraw: Redraw) -> dict[str, _Ran]:
+        """Run the scenarios in parallel (the compiled engine releases the GIL), those run in
+        the last :data:`RECENT` changes taken as they were; a diverged run's samples up to then
+        are kept and its message is the redraw's error."""
         mark = time.perf_counter()
-        keys = {role: scenario_hash(s)
-                for role, s in scenarios.items() if s is not None}
+        keys = {role: scenario_hash(s) for role, s in scenarios.items()}
         futures = {role: self._pool.submit(_run_cached, scenarios[role], self.engine)
                    for role, key in keys.items() if key not in self._recent}
-        results: dict[str, SimulationResult] = {}
+        runs: dict[str, _Ran] = {}
         for role, key in keys.items():
             if role not in futures:
-                results[role] = self._recent[key]
+                runs[role] = self._recent[key]
                 redraw.reused.append(role)
                 continue
             try:
-                results[role] = self._recent[key] = futures[role].result()
+                runs[role] = self._recent[key] = _Ran(futures[role].result())
                 while len(self._recent) > RECENT:
                     self._recent.pop(next(iter(self._recent)))
             except SimulationDiverged as err:
-                results[role] = err.result
+                runs[role] = _Ran(err.result)
                 redraw.error = f"{self.labels[role]}: {err}"
             except HybridImpedanceError as err:
                 redraw.error = f"{self.labels[role]}: {err}"
         redraw.timings["run"] = time.perf_counter() - mark
-        redraw.engines = {role: str(r.info.engine) for role, r in results.items()}
-        return results
+        redraw.engines = {role: str(ran.result.info.engine) for role, ran in runs.items()}
+        return runs
 
     def _publish(self, redraw: Redraw, svg: str | None) -> None:
         """Show ``redraw``: the plot and table (unless refused), the status line."""
