@@ -39,8 +39,8 @@ from ...model.errors import ParameterError
 from ...model.serialization import field_hints, resolve_tagged, to_jsonable
 from ..scenario import Scenario
 
-__all__ = ["ALIASES", "Alias", "Resolved", "covers", "distinct", "get_parameter", "parse",
-           "resolve", "set_parameters"]
+__all__ = ["ALIASES", "Alias", "Resolved", "covers", "dataclass_at", "distinct", "get_parameter",
+           "parse", "resolve", "set_parameters"]
 
 _PART = re.compile(r"([A-Za-z_]\w*)((?:\[\d+\])*)")
 _INDEX = re.compile(r"\[(\d+)\]")
@@ -201,11 +201,17 @@ def distinct(names: Iterable[str], where: str) -> dict[str, Resolved]:
     return out
 
 
-def _dataclass_in(hint: Any) -> Any:
-    """The dataclass ``hint`` is, or the first one of its union."""
-    if dataclasses.is_dataclass(hint):
+def dataclass_at(hint: Any, node: Any) -> type | None:
+    """The dataclass the annotation ``hint`` stands for at ``node`` (scenario data): a tagged
+    family's member by the tag ``node`` gives, else ``hint`` itself or the first dataclass of
+    its union; None if it names none."""
+    cls = resolve_tagged(hint, node) if isinstance(node, dict) else None
+    if cls is not None:
+        return cls
+    if dataclasses.is_dataclass(hint) and isinstance(hint, type):
         return hint
-    return next((a for a in get_args(hint) if dataclasses.is_dataclass(a)), None)
+    return next((a for a in get_args(hint) if dataclasses.is_dataclass(a)
+                 and isinstance(a, type)), None)
 
 
 def _is_array(hint: Any) -> bool:
@@ -277,8 +283,7 @@ def _assign(node: Any, hint: Any, path: tuple[str | int, ...], depth: int, value
         return _plain(value)
     token, here = path[depth], _render(path[:depth]) or "the scenario"
     if isinstance(token, str):
-        cls = resolve_tagged(hint, node) if isinstance(node, dict) else None
-        cls = cls or _dataclass_in(hint)
+        cls = dataclass_at(hint, node)
         known = [] if cls is None else [f.name for f in dataclasses.fields(cls) if f.init]
         if token not in known:
             raise ParameterError(f"unknown parameter {name!r}: {here} has no field {token!r}"

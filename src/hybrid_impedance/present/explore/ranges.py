@@ -32,7 +32,6 @@ line).
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import types
 import typing
@@ -43,9 +42,9 @@ from typing import Any, Literal, get_args, get_origin
 from ...control.base import ControllerParams
 from ...control.impedance import VariableC2
 from ...experiments.scenario import Scenario
-from ...experiments.sweep.parameters import ALIASES, get_parameter, resolve
+from ...experiments.sweep.parameters import ALIASES, dataclass_at, get_parameter, resolve
 from ...model.errors import ParameterError
-from ...model.serialization import field_hints, resolve_tagged
+from ...model.serialization import field_hints
 
 __all__ = ["Declaration", "Range", "declaration", "derived_range", "range_of", "ranges"]
 
@@ -121,17 +120,6 @@ class Range:
                                                    else "")
 
 
-def _dataclass_of(hint: Any, node: Any) -> type | None:
-    """The dataclass an annotation stands for at ``node`` (a tagged family by its tag)."""
-    cls = resolve_tagged(hint, node) if isinstance(node, dict) else None
-    if cls is not None:
-        return cls
-    if dataclasses.is_dataclass(hint) and isinstance(hint, type):
-        return hint
-    return next((a for a in get_args(hint) if dataclasses.is_dataclass(a)
-                 and isinstance(a, type)), None)
-
-
 def _entry_hint(hint: Any) -> Any:
     """The annotation of one entry of a sequence (a gain's entries are numbers)."""
     for option in (hint, *get_args(hint)):
@@ -164,7 +152,7 @@ def declaration(scenario: Scenario, name: str) -> Declaration:
                                      f"entry [{token}]")
             node, hint, here = node[token], _entry_hint(hint), f"{here}[{token}]"
             continue
-        cls = _dataclass_of(hint, node)
+        cls = dataclass_at(hint, node)
         if cls is None or not isinstance(node, dict) or token not in field_hints(cls):
             raise ParameterError(f"unknown parameter {name!r}: {here} has no field {token!r} "
                                  "(or is None in this scenario)")
