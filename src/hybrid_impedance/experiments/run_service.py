@@ -342,13 +342,9 @@ def thesis_pair(duration: float | None = None, blend: float | None = None,
     options = scenarios.defaults(scenarios.thesis,
                                  {"duration": duration, "blend": blend, "seed": seed})
 
-    def scenario(variable: bool, aware: bool = False) -> Scenario:
-        return scenarios.thesis(variable, contact_aware=aware, **options)
-
-    return PairSpec({"variable": scenario(True, contact_aware), "constant": scenario(False)},
-                    scenario(True) if contact_aware else None,
-                    {**options, **({"contact_aware": True} if contact_aware else {})},
-                    elbow_branch=True)
+    return _pair(lambda variable, aware: scenarios.thesis(variable, contact_aware=aware,
+                                                          **options),
+                 contact_aware, options, elbow_branch=True)
 
 
 def wall_pair(robot: str | None = None, duration: float | None = None,
@@ -362,14 +358,17 @@ def wall_pair(robot: str | None = None, duration: float | None = None,
     frame = scenarios.defaults(scenarios.wall,
                                {"ee_frame": ee_frame, "locked_joints": locked_joints})
 
-    def scenario(variable: bool, aware: bool = False) -> Scenario:
-        return scenarios.wall(variable_c2=variable, contact_aware=aware, pose=pose,
-                              **options, **frame)
-
     with cached_loads():                       # each wall() loads the arm: once for all
-        return PairSpec({"variable": scenario(True, contact_aware),
-                         "constant": scenario(False)},
-                        scenario(True) if contact_aware else None,
-                        {**options, "pose": pose,
-                         **({"contact_aware": True} if contact_aware else {})},
-                        task_axes=True)
+        return _pair(lambda variable, aware: scenarios.wall(
+            variable_c2=variable, contact_aware=aware, pose=pose, **options, **frame),
+            contact_aware, {**options, "pose": pose}, task_axes=True)
+
+
+def _pair(scenario: Callable[[bool, bool], Scenario], contact_aware: bool,
+          options: Mapping[str, Any], **record: bool) -> PairSpec:
+    """The pair of ``scenario(variable_c2, contact_aware)``: the variable (or contact-aware)
+    and the constant c_2, and for a contact-aware pair the literal variable law; ``options``
+    with ``contact_aware`` as the pair records them."""
+    return PairSpec({"variable": scenario(True, contact_aware), "constant": scenario(False, False)},
+                    scenario(True, False) if contact_aware else None,
+                    {**options, **({"contact_aware": True} if contact_aware else {})}, **record)
