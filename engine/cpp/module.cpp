@@ -438,21 +438,11 @@ struct PyClosedLoop {
 }  // namespace
 
 NB_MODULE(_engine, m) {
-  m.doc() = "The compiled closed-loop engine of hybrid-impedance (ABSMC-PID on Pinocchio)";
+  m.doc() = "The compiled closed-loop engine of hybrid-impedance: the plant, sensors, contact "
+            "and log on Pinocchio, stepping a shipped law in C++ or a law written in Python";
   m.attr("PINOCCHIO_VERSION") = hi::pinocchio_version();
-  // 2: every argument checked against the models, advance() safe from several threads;
-  // 3: the contact-aware options and the two impedance baselines;
-  // 4: one LoopConfig struct, the pieces bound on their own, ClosedLoop.writes;
-  // 5: the joint task and the joint-space baselines, the diagnostics by name, the floor's
-  //    model_pass;
-  // 6: the controller's gains and options as one parameter tree read by name
-  //    (LoopConfig.parameters), instead of a field per option;
-  // 7: the tree converted within PARAMETER_LIMITS (a dict that holds itself is an error, not a
-  //    recursion without end), every number of it finite and in its field's range;
-  // 8: a law written in Python (LoopConfig.law) stepped by the loop, the measured force of
-  //    its steps logged (measured_force), q_measured and v_measured logged before the step;
-  // 9: that law's output taken into the log here (its verdict(k, out) judging any other), its
-  //    task's terms written into the rows it allocates a chunk at a time (rows(k))
+  // The interface experiments/compiled.py speaks (its API_VERSION); CHANGELOG.md says what
+  // each version added.
   m.attr("API_VERSION") = 9;
   nb::dict limits;
   limits["depth"] = hi::kMaxDepth;
